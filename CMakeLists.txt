@@ -1,0 +1,34 @@
+cmake_minimum_required(VERSION 3.20)
+project(Ordinate VERSION 0.1.0 LANGUAGES CXX)
+
+set(CMAKE_CXX_STANDARD 20)
+set(CMAKE_CXX_STANDARD_REQUIRED ON)
+set(CMAKE_CXX_EXTENSIONS OFF)
+if(NOT CMAKE_BUILD_TYPE AND NOT CMAKE_CONFIGURATION_TYPES)
+  set(CMAKE_BUILD_TYPE Release CACHE STRING "Build type" FORCE)
+endif()
+set(CMAKE_EXPORT_COMPILE_COMMANDS ON)
+
+option(ORDINATE_BUILD_TESTS "Build the test suite" ON)
+option(ORDINATE_BUILD_BENCHMARKS "Build ordinate-bench" ON)
+
+find_package(OpenMP REQUIRED)
+find_package(glm REQUIRED)
+find_package(tomlplusplus REQUIRED)
+find_package(CLI11 REQUIRED)
+find_package(muparser REQUIRED)
+find_package(VTK 9.1 REQUIRED COMPONENTS CommonCore CommonDataModel IOXML)
+
+# Warnings apply to Ordinate's own targets only.
+add_library(ordinate_warnings INTERFACE)
+target_compile_options(ordinate_warnings INTERFACE -Wall -Wextra -Wpedantic -Wshadow -Wconversion
+                       -Wno-sign-conversion)
+
+add_subdirectory(mesh)
+add_subdirectory(quadrature)
+add_subdirectory(solver)
+
+if(ORDINATE_BUILD_TESTS)
+  enable_testing()
+  add_subdirectory(tests)
+endif()

@@ -1,0 +1,3 @@
+add_library(ordinate_quadrature gauss_legendre.cpp product_quadrature.cpp spherical_harmonics.cpp)
+target_include_directories(ordinate_quadrature PUBLIC ${PROJECT_SOURCE_DIR})
+target_link_libraries(ordinate_quadrature PUBLIC glm::glm PRIVATE ordinate_warnings)

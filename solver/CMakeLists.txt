@@ -1,0 +1,26 @@
+# Physics and numerics: no I/O here.
+add_library(ordinate_core
+  core/scene.cpp
+  core/materials.cpp
+  core/boundary_conditions.cpp
+  core/sweep_kernel.cpp
+  core/transport_solver.cpp
+  core/moments.cpp
+  core/balance.cpp
+  core/effects.cpp
+  core/probes.cpp
+  core/simulation.cpp)
+target_include_directories(ordinate_core PUBLIC ${PROJECT_SOURCE_DIR})
+target_link_libraries(ordinate_core PUBLIC ordinate_mesh ordinate_quadrature OpenMP::OpenMP_CXX
+                      PRIVATE muparser::muparser ordinate_warnings)
+
+# Decks in, files out.
+add_library(ordinate_io io/deck_reader.cpp io/json_writer.cpp io/vtk_writer.cpp io/summary_writer.cpp)
+target_link_libraries(ordinate_io PUBLIC ordinate_core PRIVATE tomlplusplus::tomlplusplus muparser::muparser
+                      ${VTK_LIBRARIES} ordinate_warnings)
+target_compile_definitions(ordinate_io PRIVATE ORDINATE_VERSION="${PROJECT_VERSION}")
+vtk_module_autoinit(TARGETS ordinate_io MODULES ${VTK_LIBRARIES})
+
+add_executable(ordinate app/main.cpp app/commands.cpp app/progress.cpp)
+target_link_libraries(ordinate PRIVATE ordinate_io CLI11::CLI11 ordinate_warnings)
+set_target_properties(ordinate PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${PROJECT_BINARY_DIR})

@@ -1,0 +1,22 @@
+#pragma once
+// The `run` and `check` commands, independent of how the command line is parsed.
+
+#include <string>
+#include <vector>
+
+namespace ordinate::app {
+
+struct RunArguments {
+  std::string deck;
+  std::string out_dir;  // empty: runs/<problem.name>
+  int threads = 0;      // 0: OpenMP's default
+  std::vector<std::string> overrides;
+  bool quiet = false;
+};
+
+/// Exit codes: 0 converged and written; 1 bad deck or input; 2 not converged (output
+/// written and labelled unconverged); 3 any other failure.
+int run_command(const RunArguments& args);
+int check_command(const RunArguments& args);
+
+}  // namespace ordinate::app

@@ -1,0 +1,27 @@
+#pragma once
+// Photon balance of a steady solution: emission + inflow = absorption + outflow.
+// Scattering only moves photons between directions, so it appears on neither side.
+
+#include <array>
+
+#include "mesh/grid.hpp"
+#include "solver/core/materials.hpp"
+#include "solver/core/transport_solver.hpp"
+
+namespace ordinate {
+
+struct Balance {
+  double emission = 0.0;    // sum 4 pi Q V (+ sum_d w_d Q_d V for directional sources)
+  double absorption = 0.0;  // sum sigma_a G V
+  std::array<double, 6> inflow{}, outflow{};
+  double total_inflow() const;
+  double total_outflow() const;
+  /// (emission + inflow - absorption - outflow) / (emission + inflow), or over the
+  /// removal side when nothing enters.
+  double relative_imbalance() const;
+};
+
+Balance compute_balance(const SolveResult& result, const MaterialFields& materials, const mesh::StructuredGrid& grid,
+                        const quadrature::ProductQuadrature& quadrature);
+
+}  // namespace ordinate

@@ -1,0 +1,69 @@
+#pragma once
+// Incoming radiance on the six faces of the grid, and the ordering of ordinates that
+// lets a reflective face take fresh outflow within one pass.
+
+#include <array>
+#include <cstddef>
+#include <span>
+#include <vector>
+
+#include "mesh/grid.hpp"
+#include "quadrature/product_quadrature.hpp"
+#include "solver/core/materials.hpp"
+#include "solver/core/scene.hpp"
+
+namespace ordinate {
+
+/// The face an ordinate enters through along `axis`: 2 axis (min side) when it travels
+/// in +axis, 2 axis + 1 otherwise.
+inline int inflow_face(int axis, const glm::dvec3& omega) { return 2 * axis + (omega[axis] > 0.0 ? 0 : 1); }
+inline int outflow_face(int axis, const glm::dvec3& omega) { return 2 * axis + (omega[axis] > 0.0 ? 1 : 0); }
+
+/// Face boundary conditions. Reflective faces read the outflow of the reflected ordinate
+/// at the same face; periodic faces read the same ordinate's outflow at the opposite
+/// face. Those outflows are stored per [face][bin][ordinate][face cell].
+class BoundaryConditions {
+ public:
+  BoundaryConditions(const Scene& scene, const mesh::StructuredGrid& grid,
+                     const quadrature::ProductQuadrature& quadrature, const FrequencyBins& bins);
+
+  static std::size_t face_cells(const mesh::StructuredGrid& grid, int axis);
+
+  /// Fills `values` with ordinate d's inflow through `face` in bin `bin`.
+  void inflow(int face, std::size_t bin, std::size_t d, std::span<double> values) const;
+  /// Stores ordinate d's outflow through `face` where a condition reads it; returns the
+  /// largest change from the stored value.
+  double record_outflow(int face, std::size_t bin, std::size_t d, std::span<const double> values);
+
+  /// Groups of ordinates swept one after another; ordinates inside a group are
+  /// independent. Groups are ordered so that a face reflective on one side only is
+  /// resolved within a pass.
+  const std::vector<std::vector<std::size_t>>& sweep_groups() const { return groups_; }
+  /// True when some inflow must be lagged from the previous pass (reflective on both
+  /// sides of an axis, or periodic), so that even without scattering the sweep iterates.
+  bool lagged() const { return lagged_; }
+  const char* lag_reason() const { return lag_reason_; }
+  FaceKind kind(int face) const { return specs_[face].kind; }
+  /// True when no face lets photons out or in (all reflective or periodic).
+  bool closed() const { return closed_; }
+  /// The ordinate that carries a beam on `face` (size() when none).
+  std::size_t beam_ordinate(int face) const { return beam_ordinate_[face]; }
+
+ private:
+  std::size_t stored_index(std::size_t bin, std::size_t d) const { return bin * ordinates_ + d; }
+
+  std::array<BoundarySpec, 6> specs_;
+  std::array<std::size_t, 6> face_cells_{};
+  std::array<std::size_t, 6> beam_ordinate_{};
+  std::array<std::vector<double>, 6> beam_radiance_;  // [bin]
+  std::array<std::vector<double>, 6> stored_;         // [bin][ordinate][face cell], empty when unread
+  std::vector<double> isotropic_scale_;               // bin widths
+  const quadrature::ProductQuadrature& quadrature_;
+  std::size_t ordinates_;
+  std::vector<std::vector<std::size_t>> groups_;
+  bool lagged_ = false;
+  bool closed_ = true;
+  const char* lag_reason_ = "";
+};
+
+}  // namespace ordinate

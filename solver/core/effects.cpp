@@ -1,0 +1,32 @@
+#include "solver/core/effects.hpp"
+
+namespace ordinate {
+
+std::vector<Effect> decide_effects(const Scene& scene, const MaterialFields& m, const BoundaryConditions& bc) {
+  std::vector<Effect> e;
+  const std::string dims = std::to_string(scene.dimension) + "D";
+  e.push_back({"streaming", true, "always: upwind sweep on a " + dims + " grid"});
+  e.push_back({"absorption", m.any_absorption(), m.any_absorption() ? "sigma_a > 0 in some cell" : "sigma_a = 0 everywhere"});
+  e.push_back({"emission", m.any_source(),
+               !m.any_source() ? "no volume source"
+               : m.angular_source.empty() ? "source != 0 in some cell (isotropic)"
+                                          : "source != 0 in some cell, direction-dependent"});
+  const bool scat = m.any_scattering();
+  e.push_back({"scattering", scat, scat ? "sigma_s > 0 in some cell: source iteration" : "sigma_s = 0 everywhere: no iteration, no scattering source"});
+  const bool aniso = scat && m.any_anisotropy();
+  e.push_back({"anisotropic_scattering", aniso,
+               aniso ? "Henyey-Greenstein phase in a scattering cell: P" + std::to_string(scene.scattering_order) + " expansion"
+                     : "isotropic phase wherever sigma_s > 0"});
+  e.push_back({"boundary_iteration", bc.lagged(),
+               bc.lagged() ? std::string(bc.lag_reason()) + ": inflow lagged between passes"
+                           : "every inflow is known or resolved within one pass"});
+  e.push_back({"refraction", false, "index of refraction is 1 everywhere: straight rays, no angular fluxes"});
+  e.push_back({"frequency_shift", false, "static index: no flux across bin edges"});
+  e.push_back({"dispersion", false, "index independent of frequency: group speed c"});
+  e.push_back({"time_dependence", false, "problem.mode = \"steady\""});
+  e.push_back({"frequency_coupling", false,
+               std::to_string(scene.frequency_edges.size() - 1) + " bin(s), elastic scattering: bins are independent"});
+  return e;
+}
+
+}  // namespace ordinate

@@ -1,0 +1,146 @@
+#include "solver/core/materials.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <string>
+
+#include <muParser.h>
+
+namespace ordinate {
+namespace {
+
+/// Evaluates one FieldSpec at cell centres, bin centres and (for directional sources)
+/// ordinate directions; one parser per field.
+class FieldEvaluator {
+ public:
+  explicit FieldEvaluator(const FieldSpec& spec) : spec_(spec) {
+    if (!spec.is_expression()) return;
+    const char* names[9] = {"x", "y", "z", "nu", "mu", "phi", "ox", "oy", "oz"};
+    for (int i = 0; i < (spec.directional ? 9 : 4); ++i) parser_.DefineVar(names[i], &vars_[i]);
+    parser_.SetExpr(spec.expression);
+  }
+  double operator()(const glm::dvec3& p, double nu, const quadrature::Ordinate* o = nullptr) {
+    if (!spec_.is_expression()) return spec_.constant;
+    vars_[0] = p.x, vars_[1] = p.y, vars_[2] = p.z, vars_[3] = nu;
+    if (o) vars_[4] = o->mu, vars_[5] = o->phi, vars_[6] = o->omega.x, vars_[7] = o->omega.y, vars_[8] = o->omega.z;
+    try {
+      return parser_.Eval();
+    } catch (const mu::Parser::exception_type& e) {
+      throw MaterialError(spec_.origin + ": " + e.GetMsg());
+    }
+  }
+
+ private:
+  const FieldSpec& spec_;
+  mu::Parser parser_;
+  double vars_[9] = {};
+};
+
+struct FieldTarget {
+  std::vector<double>& values;
+  bool non_negative;
+  bool times_width;  // bin-integrated quantities (sources) carry the bin width
+};
+
+void check_value(double v, const FieldSpec& spec, const glm::dvec3& p, double nu, bool non_negative) {
+  if (std::isfinite(v) && (!non_negative || v >= 0.0)) return;
+  throw MaterialError(spec.origin + ": value " + std::to_string(v) + " at (" + std::to_string(p.x) + ", " +
+                      std::to_string(p.y) + ", " + std::to_string(p.z) + "), nu = " + std::to_string(nu) +
+                      (non_negative ? " must be finite and >= 0" : " must be finite"));
+}
+
+template <class CellFn>
+void for_region_cells(const RegionSpec& region, const mesh::StructuredGrid& grid, CellFn fn) {
+  for (std::size_t k = 0; k < grid.cells(2); ++k)
+    for (std::size_t j = 0; j < grid.cells(1); ++j)
+      for (std::size_t i = 0; i < grid.cells(0); ++i) {
+        const glm::dvec3 p = grid.cell_center(i, j, k);
+        if (region.shape.contains(p, grid.dimension())) fn(grid.index(i, j, k), p);
+      }
+}
+
+void apply(const FieldSpec& spec, const RegionSpec& region, const mesh::StructuredGrid& grid,
+           const FrequencyBins& bins, FieldTarget target) {
+  FieldEvaluator eval(spec);
+  const std::size_t nc = grid.cell_count();
+  for_region_cells(region, grid, [&](std::size_t c, const glm::dvec3& p) {
+    for (std::size_t g = 0; g < bins.count(); ++g) {
+      const double v = eval(p, bins.center(g));
+      check_value(v, spec, p, bins.center(g), target.non_negative);
+      target.values[g * nc + c] = target.times_width ? v * bins.width(g) : v;
+    }
+  });
+}
+
+void apply_directional(const FieldSpec& spec, const RegionSpec& region, const mesh::StructuredGrid& grid,
+                       const FrequencyBins& bins, const quadrature::ProductQuadrature& quad, MaterialFields& m) {
+  FieldEvaluator eval(spec);
+  const std::size_t nc = grid.cell_count(), nd = quad.size();
+  for_region_cells(region, grid, [&](std::size_t c, const glm::dvec3& p) {
+    for (std::size_t g = 0; g < bins.count(); ++g) {
+      m.source[g * nc + c] = 0.0;
+      for (std::size_t d = 0; d < nd; ++d) {
+        const double v = eval(p, bins.center(g), &quad[d]);
+        check_value(v, spec, p, bins.center(g), false);
+        m.angular_source[(g * nd + d) * nc + c] = v * bins.width(g);
+      }
+    }
+  });
+}
+
+}  // namespace
+
+bool MaterialFields::any_scattering() const {
+  return std::any_of(sigma_s.begin(), sigma_s.end(), [](double v) { return v > 0.0; });
+}
+bool MaterialFields::any_absorption() const {
+  return std::any_of(sigma_a.begin(), sigma_a.end(), [](double v) { return v > 0.0; });
+}
+bool MaterialFields::any_source() const {
+  auto nonzero = [](double v) { return v != 0.0; };
+  return std::any_of(source.begin(), source.end(), nonzero) ||
+         std::any_of(angular_source.begin(), angular_source.end(), nonzero);
+}
+bool MaterialFields::any_anisotropy() const {
+  for (std::size_t c = 0; c < cells; ++c) {
+    if (hg_g[c] == 0.0) continue;
+    for (std::size_t g = 0; g < bins; ++g)
+      if (sigma_s[g * cells + c] > 0.0) return true;
+  }
+  return false;
+}
+
+MaterialFields evaluate_materials(const Scene& scene, const mesh::StructuredGrid& grid, const FrequencyBins& bins,
+                                  const quadrature::ProductQuadrature& quadrature) {
+  MaterialFields m;
+  m.cells = grid.cell_count();
+  m.bins = bins.count();
+  m.sigma_a.assign(m.cells * m.bins, 0.0);
+  m.sigma_s.assign(m.cells * m.bins, 0.0);
+  m.source.assign(m.cells * m.bins, 0.0);
+  m.hg_g.assign(m.cells, 0.0);
+  const bool directional = std::any_of(scene.regions.begin(), scene.regions.end(),
+                                       [](const RegionSpec& r) { return r.source && r.source->directional; });
+  if (directional) {
+    m.ordinates = quadrature.size();
+    m.angular_source.assign(m.bins * m.ordinates * m.cells, 0.0);
+  }
+  for (const RegionSpec& r : scene.regions) {
+    if (r.sigma_a) apply(*r.sigma_a, r, grid, bins, {m.sigma_a, true, false});
+    if (r.sigma_s) apply(*r.sigma_s, r, grid, bins, {m.sigma_s, true, false});
+    if (r.source && r.source->directional) {
+      apply_directional(*r.source, r, grid, bins, quadrature, m);
+    } else if (r.source) {
+      apply(*r.source, r, grid, bins, {m.source, false, true});
+      if (directional)  // an isotropic region overrides an earlier directional one
+        for_region_cells(r, grid, [&](std::size_t c, const glm::dvec3&) {
+          for (std::size_t gd = 0; gd < m.bins * m.ordinates; ++gd) m.angular_source[gd * m.cells + c] = 0.0;
+        });
+    }
+    if (r.henyey_greenstein_g)
+      for_region_cells(r, grid, [&](std::size_t c, const glm::dvec3&) { m.hg_g[c] = *r.henyey_greenstein_g; });
+  }
+  return m;
+}
+
+}  // namespace ordinate

@@ -1,0 +1,51 @@
+#pragma once
+// Material fields evaluated once per cell and bin, before any sweep.
+
+#include <cstddef>
+#include <stdexcept>
+#include <vector>
+
+#include "mesh/grid.hpp"
+#include "quadrature/product_quadrature.hpp"
+#include "solver/core/scene.hpp"
+
+namespace ordinate {
+
+class MaterialError : public std::runtime_error {
+ public:
+  using std::runtime_error::runtime_error;
+};
+
+/// Frequency bins: edges, centres and widths.
+struct FrequencyBins {
+  std::vector<double> edges;
+  std::size_t count() const { return edges.size() - 1; }
+  double center(std::size_t g) const { return 0.5 * (edges[g] + edges[g + 1]); }
+  double width(std::size_t g) const { return edges[g + 1] - edges[g]; }
+};
+
+/// Per-bin, per-cell coefficients, stored bin-major ([bin][cell]) so that one sweep of
+/// one bin reads contiguous memory in the grid's x-fastest order.
+struct MaterialFields {
+  std::size_t cells = 0, bins = 0;
+  std::vector<double> sigma_a, sigma_s;  // 1/length
+  std::vector<double> source;            // bin-integrated radiance-form emission Q * dnu
+  std::vector<double> hg_g;              // [cell] Henyey–Greenstein asymmetry, 0 isotropic
+  /// Direction-dependent emission [bin][ordinate][cell], empty unless a source uses the
+  /// direction; where it is set, `source` is zero (and vice versa).
+  std::vector<double> angular_source;
+  std::size_t ordinates = 0;
+
+  double at(const std::vector<double>& f, std::size_t bin, std::size_t cell) const { return f[bin * cells + cell]; }
+  bool any_scattering() const;
+  bool any_anisotropy() const;
+  bool any_absorption() const;
+  bool any_source() const;
+};
+
+/// Applies the regions in order; throws MaterialError naming the field's deck line if
+/// an expression evaluates to a negative cross section or a non-finite value.
+MaterialFields evaluate_materials(const Scene& scene, const mesh::StructuredGrid& grid, const FrequencyBins& bins,
+                                  const quadrature::ProductQuadrature& quadrature);
+
+}  // namespace ordinate

@@ -1,0 +1,39 @@
+#include "solver/core/moments.hpp"
+
+namespace ordinate {
+
+MomentFields compute_moments(const std::vector<double>& raw, std::size_t cells, const FrequencyBins& bins,
+                             const PhysicalConstants& constants, bool per_bin) {
+  MomentFields m;
+  m.cells = cells;
+  m.incident_radiation.assign(cells, 0.0);
+  m.energy_density.assign(cells, 0.0);
+  m.photon_density.assign(cells, 0.0);
+  m.irradiance.assign(3 * cells, 0.0);
+  m.pressure.assign(9 * cells, 0.0);
+  if (per_bin) {
+    m.bin_incident_radiation.assign(bins.count() * cells, 0.0);
+    m.bin_energy_density.assign(bins.count() * cells, 0.0);
+  }
+  const double inv_c = 1.0 / constants.c;
+  // Symmetric storage order of the raw moments -> row-major 3x3.
+  constexpr int kTensor[9] = {kPxx, kPxy, kPxz, kPxy, kPyy, kPyz, kPxz, kPyz, kPzz};
+  for (std::size_t g = 0; g < bins.count(); ++g) {
+    const double photon = 1.0 / (constants.h * bins.center(g) * constants.c);
+    for (std::size_t c = 0; c < cells; ++c) {
+      const double* r = raw.data() + (g * cells + c) * kOutputMoments;
+      m.incident_radiation[c] += r[kG];
+      m.energy_density[c] += r[kG] * inv_c;
+      m.photon_density[c] += r[kG] * photon;
+      for (int a = 0; a < 3; ++a) m.irradiance[3 * c + a] += r[kFx + a];
+      for (int t = 0; t < 9; ++t) m.pressure[9 * c + t] += r[kTensor[t]] * inv_c;
+      if (per_bin) {
+        m.bin_incident_radiation[g * cells + c] = r[kG];
+        m.bin_energy_density[g * cells + c] = r[kG] * inv_c;
+      }
+    }
+  }
+  return m;
+}
+
+}  // namespace ordinate

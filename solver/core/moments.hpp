@@ -1,0 +1,29 @@
+#pragma once
+// Physical moments from the accumulated angular moments of the output sweep.
+//   G = sum_g sum_d w_d psi,  u = G / c,  n = sum_g G_g / (h nu_g c),
+//   F = sum w omega psi,  P = sum w omega omega psi / c   (so tr P = u exactly).
+
+#include <cstddef>
+#include <vector>
+
+#include "solver/core/materials.hpp"
+#include "solver/core/scene.hpp"
+#include "solver/core/transport_solver.hpp"
+
+namespace ordinate {
+
+struct MomentFields {
+  std::size_t cells = 0;
+  std::vector<double> incident_radiation;  // [cell]
+  std::vector<double> energy_density;      // [cell]
+  std::vector<double> photon_density;      // [cell]
+  std::vector<double> irradiance;          // [cell][3]
+  std::vector<double> pressure;            // [cell][9] XX XY XZ YX YY YZ ZX ZY ZZ
+  std::vector<double> bin_incident_radiation;  // [bin][cell], filled on request
+  std::vector<double> bin_energy_density;      // [bin][cell], filled on request
+};
+
+MomentFields compute_moments(const std::vector<double>& raw, std::size_t cells, const FrequencyBins& bins,
+                             const PhysicalConstants& constants, bool per_bin);
+
+}  // namespace ordinate

@@ -1,0 +1,107 @@
+#pragma once
+// The validated, TOML-free description of a problem. Only the deck reader builds it;
+// everything downstream reads it.
+
+#include <array>
+#include <cstddef>
+#include <optional>
+#include <string>
+#include <vector>
+
+#include <glm/vec3.hpp>
+
+#include "quadrature/product_quadrature.hpp"
+
+namespace ordinate {
+
+enum class Units { natural, si };
+
+/// Speed of light and Planck's constant in the deck's unit system.
+struct PhysicalConstants {
+  double c;
+  double h;
+  static PhysicalConstants of(Units u) {
+    return u == Units::natural ? PhysicalConstants{1.0, 1.0}
+                               : PhysicalConstants{299792458.0, 6.62607015e-34};
+  }
+};
+
+enum class SpatialScheme { step, diamond };
+
+/// A material field: a constant or a muparser expression in x, y, z, nu (and, for a
+/// source, the direction: mu, phi of the quadrature frame or components ox, oy, oz). `origin`
+/// ("deck.toml:12 (region 2, sigma_a)") names where it came from for error messages.
+struct FieldSpec {
+  double constant = 0.0;
+  std::string expression;  // empty: the constant applies
+  std::string origin;
+  bool directional = false;  // uses mu, phi, ox, oy or oz (only `source` may)
+  bool is_expression() const { return !expression.empty(); }
+};
+
+enum class ShapeKind { everywhere, box, sphere, cylinder };
+
+struct ShapeSpec {
+  ShapeKind kind = ShapeKind::everywhere;
+  glm::dvec3 lower{0.0}, upper{0.0};  // box
+  glm::dvec3 center{0.0};             // sphere, cylinder (a point on the axis)
+  double radius = 0.0;                // sphere, cylinder
+  int axis = 2;                       // cylinder axis (0 x, 1 y, 2 z)
+  bool contains(const glm::dvec3& p, int dimension) const;
+};
+
+/// A region sets the fields it names where its shape contains a cell centre; later
+/// regions override earlier ones.
+struct RegionSpec {
+  ShapeSpec shape;
+  std::optional<FieldSpec> sigma_a, sigma_s, source;
+  std::optional<double> henyey_greenstein_g;  // set: phase named; 0 = isotropic
+  std::string origin;
+};
+
+enum class FaceKind { vacuum, reflective, periodic, isotropic, beam };
+
+/// Face order used everywhere: xmin, xmax, ymin, ymax, zmin, zmax (face = 2 axis + side).
+inline constexpr std::array<const char*, 6> kFaceNames{"xmin", "xmax", "ymin", "ymax", "zmin", "zmax"};
+
+struct BoundarySpec {
+  FaceKind kind = FaceKind::vacuum;
+  double radiance = 0.0;          // isotropic: incoming spectral radiance L_in
+  double normal_flux = 0.0;       // beam: spectral flux F through the face
+  glm::dvec3 direction{0.0};      // beam: unit direction, pointing into the domain
+};
+
+struct AverageSpec {
+  std::string name;
+  glm::dvec3 lower{0.0}, upper{0.0};
+};
+
+struct Scene {
+  std::string deck_path;
+  std::string name = "ordinate";
+  Units units = Units::natural;
+
+  int dimension = 1;
+  std::array<std::size_t, 3> cells{1, 1, 1};
+  std::array<double, 3> lower{0.0, 0.0, 0.0}, upper{1.0, 1.0, 1.0};
+
+  int n_mu = 8, n_phi = 8;
+  quadrature::PolarAxis polar_axis = quadrature::PolarAxis::z;
+
+  std::vector<double> frequency_edges{0.5, 1.5};
+
+  std::vector<RegionSpec> regions;
+  std::array<BoundarySpec, 6> boundaries{};
+
+  SpatialScheme scheme = SpatialScheme::step;
+  double tolerance = 1e-8;
+  int max_iterations = 1000;
+  int scattering_order = 8;  // Legendre order kept for Henyey–Greenstein phases
+
+  bool write_vtk = true;
+  bool per_bin_moments = false;
+  std::vector<glm::dvec3> probes;
+  std::vector<AverageSpec> averages;
+};
+
+}  // namespace ordinate

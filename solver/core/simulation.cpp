@@ -1,0 +1,41 @@
+#include "solver/core/simulation.hpp"
+
+#include <algorithm>
+
+#include "quadrature/spherical_harmonics.hpp"
+
+namespace ordinate {
+
+Simulation::Simulation(const Scene& scene, int threads)
+    : scene_(scene),
+      grid_(scene.dimension, scene.cells, scene.lower, scene.upper),
+      quadrature_(scene.n_mu, scene.n_phi, scene.polar_axis),
+      bins_{scene.frequency_edges},
+      materials_(evaluate_materials(scene, grid_, bins_, quadrature_)),
+      boundaries_(std::make_unique<BoundaryConditions>(scene, grid_, quadrature_, bins_)),
+      effects_(decide_effects(scene, materials_, *boundaries_)),
+      options_{scene.scheme, scene.tolerance, scene.max_iterations, scene.scattering_order, std::max(1, threads)} {}
+
+ProblemSize Simulation::size() const {
+  ProblemSize s{grid_.cell_count(), quadrature_.size(), bins_.count(), 0};
+  const std::size_t cb = s.cells * s.bins;
+  const std::size_t terms = materials_.any_scattering() && materials_.any_anisotropy()
+                                ? static_cast<std::size_t>(quadrature::harmonic_count(scene_.scattering_order))
+                                : 1;
+  // materials (4) + sigma_t + source, scatter moments, previous G + output moments + the
+  // per-thread moment buffers of the widest sweep + stored boundary faces.
+  std::size_t doubles = cb * 5 + cb * terms * 2 + cb + cb * kOutputMoments +
+                        static_cast<std::size_t>(options_.threads) * cb * std::max<std::size_t>(terms, kOutputMoments);
+  for (int f = 0; f < 2 * grid_.dimension(); ++f)
+    if (scene_.boundaries[f].kind == FaceKind::reflective || scene_.boundaries[f].kind == FaceKind::periodic)
+      doubles += s.bins * s.ordinates * BoundaryConditions::face_cells(grid_, f / 2);
+  s.memory_bytes = doubles * sizeof(double);
+  return s;
+}
+
+SolveResult Simulation::solve(const IterationObserver& observer) {
+  TransportSolver solver({grid_, quadrature_, bins_, materials_, *boundaries_}, options_);
+  return solver.solve(observer);
+}
+
+}  // namespace ordinate

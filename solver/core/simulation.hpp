@@ -1,0 +1,55 @@
+#pragma once
+// A scene turned into the objects the solver works on: grid, directions, bins,
+// evaluated materials, boundary conditions and the effects they imply.
+
+#include <memory>
+#include <string>
+#include <vector>
+
+#include "mesh/grid.hpp"
+#include "quadrature/product_quadrature.hpp"
+#include "solver/core/balance.hpp"
+#include "solver/core/boundary_conditions.hpp"
+#include "solver/core/effects.hpp"
+#include "solver/core/materials.hpp"
+#include "solver/core/scene.hpp"
+#include "solver/core/transport_solver.hpp"
+
+namespace ordinate {
+
+struct ProblemSize {
+  std::size_t cells, ordinates, bins;
+  std::size_t unknowns() const { return cells * ordinates * bins; }
+  std::size_t memory_bytes;  // estimate of the solver's working set
+};
+
+class Simulation {
+ public:
+  /// Throws MaterialError (naming the deck line) when a field evaluates badly.
+  Simulation(const Scene& scene, int threads);
+  Simulation(const Simulation&) = delete;  // the boundary conditions refer to members
+  Simulation& operator=(const Simulation&) = delete;
+
+  const Scene& scene() const { return scene_; }
+  const mesh::StructuredGrid& grid() const { return grid_; }
+  const quadrature::ProductQuadrature& quadrature() const { return quadrature_; }
+  const FrequencyBins& bins() const { return bins_; }
+  const MaterialFields& materials() const { return materials_; }
+  const std::vector<Effect>& effects() const { return effects_; }
+  ProblemSize size() const;
+  const SolverOptions& options() const { return options_; }
+
+  SolveResult solve(const IterationObserver& observer = {});
+
+ private:
+  Scene scene_;
+  mesh::StructuredGrid grid_;
+  quadrature::ProductQuadrature quadrature_;
+  FrequencyBins bins_;
+  MaterialFields materials_;
+  std::unique_ptr<BoundaryConditions> boundaries_;
+  std::vector<Effect> effects_;
+  SolverOptions options_;
+};
+
+}  // namespace ordinate

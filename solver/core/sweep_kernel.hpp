@@ -1,0 +1,53 @@
+#pragma once
+// Upwind sweep of one ordinate through one block of cells.
+//
+// Discrete relation (per cell, per ordinate, bin-integrated radiance psi):
+//   sum_a |omega_a| / d_a (psi_out,a - psi_in,a) + sigma_t psi = q
+// closed by psi_out = psi (step) or psi_out = 2 psi - psi_in (diamond, with the
+// set-to-zero fixup for negative outflow). The block knows nothing global: it takes its
+// inflow faces and returns its outflow faces in the same arrays, so that a domain
+// decomposition (KBA pipelining) can hand faces between blocks.
+
+#include <cstddef>
+
+#include <glm/vec3.hpp>
+
+#include "solver/core/scene.hpp"
+
+namespace ordinate::sweep {
+
+/// A block of nx x ny x nz cells, x fastest, with uniform spacing.
+struct Block {
+  std::size_t nx, ny, nz;
+  double dx, dy, dz;
+};
+
+/// Everything one ordinate's sweep reads and writes. The source at a cell is
+/// sum_s source[cell * source_terms + s] * source_basis[s] (angular moments of the
+/// emission plus scattering); moments[cell * moment_terms + k] += moment_basis[k] * psi.
+struct OrdinateSweep {
+  glm::dvec3 omega;
+  const double* sigma_t;
+  const double* source;
+  const double* source_basis;
+  int source_terms;
+  const double* angular_source;  // [cell] this ordinate's own emission, or nullptr
+  double* moments;
+  const double* moment_basis;
+  int moment_terms;
+  double* x_face;  // [nz * ny]: inflow on entry, outflow on return
+  double* y_face;  // [nz * nx]
+  double* z_face;  // [ny * nx]
+};
+
+/// Counts what the sweep had to repair.
+struct SweepCounters {
+  std::size_t negative_fixups = 0;
+};
+
+/// Dispatches to a kernel specialised for the dimension, the scheme and the common term
+/// counts (1 and 10 moments, isotropic source), so the innermost loop has no branch on
+/// what the scene leaves out.
+SweepCounters sweep_block(const Block& block, const OrdinateSweep& sweep, int dimension, SpatialScheme scheme);
+
+}  // namespace ordinate::sweep

@@ -1,0 +1,487 @@
+#include "solver/io/deck_reader.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <map>
+#include <set>
+#include <sstream>
+
+#include <muParser.h>
+#include <toml++/toml.h>
+
+namespace ordinate::io {
+namespace {
+
+std::size_t edit_distance(const std::string& a, const std::string& b) {
+  std::vector<std::size_t> row(b.size() + 1);
+  for (std::size_t j = 0; j <= b.size(); ++j) row[j] = j;
+  for (std::size_t i = 1; i <= a.size(); ++i) {
+    std::size_t diag = row[0];
+    row[0] = i;
+    for (std::size_t j = 1; j <= b.size(); ++j) {
+      const std::size_t up = row[j];
+      row[j] = std::min({row[j] + 1, row[j - 1] + 1, diag + (a[i - 1] == b[j - 1] ? 0 : 1)});
+      diag = up;
+    }
+  }
+  return row[b.size()];
+}
+
+/// The deck's path and the --set overrides applied to it: a node copied in from an
+/// override has no source line, so its origin is the override's text.
+struct DeckContext {
+  std::string path;
+  std::vector<std::string> overrides;
+
+  /// Where a node came from: "deck.toml:12" or "--set key=value".
+  std::string where(const toml::source_region& s, const std::string& full_key) const {
+    if (s.begin.line > 0) return (s.path ? *s.path : path) + ":" + std::to_string(s.begin.line);
+    for (const auto& o : overrides)
+      if (o.rfind(full_key + "=", 0) == 0 || full_key.rfind(o.substr(0, o.find('=')), 0) == 0) return "--set " + o;
+    return path;
+  }
+};
+
+/// Reads one table against the keys it may hold; every accessor names the key's line.
+class TableReader {
+ public:
+  TableReader(const toml::table& t, std::string prefix, const DeckContext& file)
+      : table_(t), prefix_(std::move(prefix)), file_(file) {}
+
+  [[noreturn]] void fail(const toml::node& n, const std::string& key, const std::string& msg) const {
+    throw DeckError(file_.where(n.source(), prefix_ + key) + ": key '" + prefix_ + key + "': " + msg);
+  }
+  [[noreturn]] void fail_table(const std::string& msg) const {
+    throw DeckError(file_.where(table_.source(), prefix_) + ": [" + prefix_.substr(0, prefix_.size() ? prefix_.size() - 1 : 0) + "]: " + msg);
+  }
+
+  /// Rejects any key outside `allowed`, suggesting the nearest valid one.
+  void allow_only(const std::vector<std::string>& allowed) const {
+    for (auto&& [key, node] : table_) {
+      const std::string k(key.str());
+      if (std::find(allowed.begin(), allowed.end(), k) != allowed.end()) continue;
+      std::string best;
+      std::size_t best_d = 1000;
+      for (const auto& a : allowed) {
+        const std::size_t d = edit_distance(k, a);
+        if (d < best_d) best_d = d, best = a;
+      }
+      std::string msg = "unknown key";
+      if (!best.empty()) msg += "; did you mean '" + prefix_ + best + "'?";
+      throw DeckError(file_.where(key.source().begin.line ? key.source() : node.source(), prefix_ + k) +
+                      ": key '" + prefix_ + k + "': " + msg);
+    }
+  }
+
+  const toml::node* get(const std::string& key) const { return table_.get(key); }
+  bool has(const std::string& key) const { return table_.contains(key); }
+
+  double number(const toml::node& n, const std::string& key) const {
+    if (auto v = n.as_floating_point()) return v->get();
+    if (auto v = n.as_integer()) return static_cast<double>(v->get());
+    fail(n, key, "expected a number, got " + type_name(n));
+  }
+  double number(const std::string& key, double fallback) const {
+    const toml::node* n = get(key);
+    return n ? number(*n, key) : fallback;
+  }
+  double positive(const std::string& key, double fallback) const {
+    const double v = number(key, fallback);
+    if (!(v > 0.0) || !std::isfinite(v)) fail(*get(key), key, "must be a positive finite number");
+    return v;
+  }
+  long long integer(const std::string& key, long long fallback, long long lo, long long hi) const {
+    const toml::node* n = get(key);
+    if (!n) return fallback;
+    auto v = n->as_integer();
+    if (!v) fail(*n, key, "expected an integer, got " + type_name(*n));
+    if (v->get() < lo || v->get() > hi)
+      fail(*n, key, "value " + std::to_string(v->get()) + " out of range [" + std::to_string(lo) + ", " + std::to_string(hi) + "]");
+    return v->get();
+  }
+  bool boolean(const std::string& key, bool fallback) const {
+    const toml::node* n = get(key);
+    if (!n) return fallback;
+    auto v = n->as_boolean();
+    if (!v) fail(*n, key, "expected true or false, got " + type_name(*n));
+    return v->get();
+  }
+  std::string string(const std::string& key, const std::string& fallback) const {
+    const toml::node* n = get(key);
+    if (!n) return fallback;
+    auto v = n->as_string();
+    if (!v) fail(*n, key, "expected a string, got " + type_name(*n));
+    return v->get();
+  }
+  std::string choice(const std::string& key, const std::string& fallback, const std::vector<std::string>& options) const {
+    const std::string v = string(key, fallback);
+    if (std::find(options.begin(), options.end(), v) != options.end()) return v;
+    std::string list;
+    for (const auto& o : options) list += (list.empty() ? "\"" : ", \"") + o + "\"";
+    fail(*get(key), key, "\"" + v + "\" is not one of " + list);
+  }
+  std::vector<double> numbers(const toml::node& n, const std::string& key) const {
+    auto arr = n.as_array();
+    if (!arr) fail(n, key, "expected an array of numbers, got " + type_name(n));
+    std::vector<double> out;
+    for (const auto& el : *arr) out.push_back(number(el, key));
+    return out;
+  }
+  std::vector<double> numbers(const std::string& key) const {
+    const toml::node* n = get(key);
+    if (!n) fail_table("missing key '" + key + "'");
+    return numbers(*n, key);
+  }
+  /// A point of the grid's dimension, padded with zeros to three components.
+  glm::dvec3 point(const toml::node& n, const std::string& key, int dimension) const {
+    const auto v = numbers(n, key);
+    if (static_cast<int>(v.size()) != dimension)
+      fail(n, key, "expected " + std::to_string(dimension) + " components (the grid is " + std::to_string(dimension) + "D), got " + std::to_string(v.size()));
+    glm::dvec3 p(0.0);
+    for (int a = 0; a < dimension; ++a) p[a] = v[a];
+    return p;
+  }
+  glm::dvec3 point(const std::string& key, int dimension) const {
+    const toml::node* n = get(key);
+    if (!n) fail_table("missing key '" + key + "'");
+    return point(*n, key, dimension);
+  }
+
+  static std::string type_name(const toml::node& n) {
+    std::ostringstream s;
+    s << n.type();
+    return s.str();
+  }
+  const std::string& prefix() const { return prefix_; }
+  const DeckContext& file() const { return file_; }
+  const toml::table& table() const { return table_; }
+
+ private:
+  const toml::table& table_;
+  std::string prefix_;
+  const DeckContext& file_;
+};
+
+const toml::table& subtable(const toml::table& root, const std::string& name, const DeckContext& file) {
+  static const toml::table empty;
+  const toml::node* n = root.get(name);
+  if (!n) return empty;
+  if (auto t = n->as_table()) return *t;
+  throw DeckError(file.where(n->source(), name) + ": key '" + name + "': expected a table [" + name + "]");
+}
+
+/// Checks that an expression compiles and evaluates with the variables a field may use;
+/// returns whether it depends on the direction.
+bool check_expression(const std::string& expr, const TableReader& r, const toml::node& n, const std::string& key,
+                      bool directional_allowed) {
+  try {
+    mu::Parser p;
+    double vars[9] = {0.1, 0.2, 0.3, 1.0, 0.5, 1.0, 0.4, 0.5, 0.6};
+    const char* names[9] = {"x", "y", "z", "nu", "mu", "phi", "ox", "oy", "oz"};
+    for (int i = 0; i < (directional_allowed ? 9 : 4); ++i) p.DefineVar(names[i], &vars[i]);
+    p.SetExpr(expr);
+    (void)p.Eval();
+    const auto& used = p.GetUsedVar();
+    for (const char* d : {"mu", "phi", "ox", "oy", "oz"})
+      if (used.count(d)) return true;
+    return false;
+  } catch (const mu::Parser::exception_type& e) {
+    r.fail(n, key, "bad expression \"" + expr + "\": " + e.GetMsg() +
+                       (directional_allowed ? " (variables: x, y, z, nu, mu, phi, ox, oy, oz)" : " (variables: x, y, z, nu)"));
+  }
+}
+
+FieldSpec field(const TableReader& r, const std::string& key, const std::string& origin) {
+  const toml::node& n = *r.get(key);
+  FieldSpec f;
+  f.origin = r.file().where(n.source(), r.prefix() + key) + " (" + origin + ", " + key + ")";
+  if (auto s = n.as_string()) {
+    f.expression = s->get();
+    f.directional = check_expression(f.expression, r, n, key, key == "source");
+  } else {
+    f.constant = r.number(n, key);
+    if (!std::isfinite(f.constant)) r.fail(n, key, "must be finite");
+  }
+  return f;
+}
+
+void read_problem(const toml::table& root, const DeckContext& file, Scene& s) {
+  TableReader r(subtable(root, "problem", file), "problem.", file);
+  r.allow_only({"name", "mode", "units"});
+  s.name = r.string("name", s.name);
+  if (s.name.empty() || s.name.find_first_of("/\\") != std::string::npos)
+    r.fail(*r.get("name"), "name", "must be a non-empty file stem without slashes");
+  const std::string mode = r.choice("mode", "steady", {"steady", "transient"});
+  if (mode == "transient")
+    r.fail(*r.get("mode"), "mode", "transient runs are not available in this version (only \"steady\")");
+  s.units = r.choice("units", "natural", {"natural", "si"}) == "si" ? Units::si : Units::natural;
+}
+
+void read_grid(const toml::table& root, const DeckContext& file, Scene& s) {
+  if (!root.contains("grid")) throw DeckError(file.path + ":1: missing table [grid]");
+  TableReader r(subtable(root, "grid", file), "grid.", file);
+  r.allow_only({"cells", "lower", "upper"});
+  const toml::node* cn = r.get("cells");
+  if (!cn) r.fail_table("missing key 'cells'");
+  auto arr = cn->as_array();
+  if (!arr || arr->empty() || arr->size() > 3) r.fail(*cn, "cells", "expected an array of 1, 2 or 3 integers");
+  s.dimension = static_cast<int>(arr->size());
+  for (int a = 0; a < s.dimension; ++a) {
+    auto v = (*arr)[a].as_integer();
+    if (!v || v->get() < 1 || v->get() > 100000) r.fail(*cn, "cells", "entries must be integers in [1, 100000]");
+    s.cells[a] = static_cast<std::size_t>(v->get());
+  }
+  const glm::dvec3 lo = r.point("lower", s.dimension), hi = r.point("upper", s.dimension);
+  for (int a = 0; a < s.dimension; ++a) {
+    if (!(hi[a] > lo[a])) r.fail(*r.get("upper"), "upper", "each component must exceed grid.lower's");
+    s.lower[a] = lo[a];
+    s.upper[a] = hi[a];
+  }
+}
+
+void read_angles(const toml::table& root, const DeckContext& file, Scene& s) {
+  TableReader r(subtable(root, "angles", file), "angles.", file);
+  r.allow_only({"n_mu", "n_phi", "polar_axis"});
+  s.n_mu = static_cast<int>(r.integer("n_mu", s.n_mu, 2, 512));
+  s.n_phi = static_cast<int>(r.integer("n_phi", s.n_phi, 2, 1024));
+  if (s.n_mu % 2) r.fail(*r.get("n_mu"), "n_mu", "must be even (symmetric quadrature)");
+  if (s.n_phi % 2) r.fail(*r.get("n_phi"), "n_phi", "must be even (reflection partners)");
+  s.polar_axis = r.choice("polar_axis", "z", {"z", "x"}) == "x" ? quadrature::PolarAxis::x : quadrature::PolarAxis::z;
+}
+
+void read_frequency(const toml::table& root, const DeckContext& file, Scene& s) {
+  TableReader r(subtable(root, "frequency", file), "frequency.", file);
+  r.allow_only({"edges", "min", "max", "bins", "spacing"});
+  if (r.has("edges")) {
+    for (const char* k : {"min", "max", "bins", "spacing"})
+      if (r.has(k)) r.fail(*r.get(k), k, "give either frequency.edges or min/max/bins, not both");
+    s.frequency_edges = r.numbers("edges");
+    const auto& e = s.frequency_edges;
+    if (e.size() < 2) r.fail(*r.get("edges"), "edges", "needs at least two edges");
+    for (std::size_t i = 0; i < e.size(); ++i)
+      if (!(e[i] > 0.0) || (i && !(e[i] > e[i - 1])))
+        r.fail(*r.get("edges"), "edges", "must be positive and strictly increasing");
+  } else if (r.has("min") || r.has("max") || r.has("bins")) {
+    const double lo = r.positive("min", 1.0), hi = r.positive("max", 1.0);
+    if (!(hi > lo)) r.fail(*r.get("max"), "max", "must exceed frequency.min");
+    const auto bins = r.integer("bins", 1, 1, 100000);
+    const bool log = r.choice("spacing", "linear", {"linear", "log"}) == "log";
+    s.frequency_edges.clear();
+    for (long long i = 0; i <= bins; ++i) {
+      const double t = static_cast<double>(i) / static_cast<double>(bins);
+      s.frequency_edges.push_back(log ? lo * std::pow(hi / lo, t) : lo + (hi - lo) * t);
+    }
+  }
+}
+
+ShapeSpec read_shape(const TableReader& r, int dimension) {
+  ShapeSpec sh;
+  const std::string kind = r.choice("shape", "everywhere", {"everywhere", "box", "sphere", "cylinder"});
+  auto forbid = [&](std::initializer_list<const char*> keys) {
+    for (const char* k : keys)
+      if (r.has(k)) r.fail(*r.get(k), k, "not used by shape \"" + kind + "\"");
+  };
+  if (kind == "everywhere") {
+    forbid({"lower", "upper", "center", "radius", "axis"});
+  } else if (kind == "box") {
+    forbid({"center", "radius", "axis"});
+    sh.kind = ShapeKind::box;
+    sh.lower = r.point("lower", dimension);
+    sh.upper = r.point("upper", dimension);
+  } else {
+    forbid({"lower", "upper"});
+    sh.kind = kind == "sphere" ? ShapeKind::sphere : ShapeKind::cylinder;
+    sh.center = r.point("center", dimension);
+    sh.radius = r.positive("radius", 0.0);
+    if (sh.kind == ShapeKind::cylinder) {
+      const std::string ax = r.choice("axis", "z", {"x", "y", "z"});
+      sh.axis = ax[0] - 'x';
+    } else {
+      forbid({"axis"});
+    }
+  }
+  return sh;
+}
+
+void read_regions(const toml::table& root, const DeckContext& file, Scene& s) {
+  const toml::node* n = root.get("region");
+  if (!n) return;
+  auto arr = n->as_array();
+  if (!arr) throw DeckError(file.where(n->source(), "region") + ": key 'region': expected [[region]] tables");
+  int index = 0;
+  for (const auto& el : *arr) {
+    ++index;
+    auto t = el.as_table();
+    if (!t) throw DeckError(file.where(el.source(), "region") + ": key 'region': expected [[region]] tables");
+    TableReader r(*t, "region.", file);
+    r.allow_only({"shape", "lower", "upper", "center", "radius", "axis", "sigma_a", "sigma_s", "phase", "source"});
+    RegionSpec reg;
+    reg.origin = "region " + std::to_string(index);
+    reg.shape = read_shape(r, s.dimension);
+    if (r.has("sigma_a")) reg.sigma_a = field(r, "sigma_a", reg.origin);
+    if (r.has("sigma_s")) reg.sigma_s = field(r, "sigma_s", reg.origin);
+    if (r.has("source")) reg.source = field(r, "source", reg.origin);
+    if (const toml::node* ph = r.get("phase")) {
+      if (auto str = ph->as_string()) {
+        if (str->get() != "isotropic") r.fail(*ph, "phase", "expected \"isotropic\" or { henyey_greenstein = g }");
+        reg.henyey_greenstein_g = 0.0;
+      } else if (auto pt = ph->as_table()) {
+        TableReader pr(*pt, "region.phase.", file);
+        pr.allow_only({"henyey_greenstein"});
+        if (!pr.has("henyey_greenstein")) r.fail(*ph, "phase", "expected { henyey_greenstein = g }");
+        const double g = pr.number(*pr.get("henyey_greenstein"), "henyey_greenstein");
+        if (!(g > -1.0 && g < 1.0)) pr.fail(*pr.get("henyey_greenstein"), "henyey_greenstein", "g must lie in (-1, 1)");
+        reg.henyey_greenstein_g = g;
+      } else {
+        r.fail(*ph, "phase", "expected \"isotropic\" or { henyey_greenstein = g }");
+      }
+    }
+    s.regions.push_back(std::move(reg));
+  }
+}
+
+void read_boundary(const toml::table& root, const DeckContext& file, Scene& s) {
+  TableReader r(subtable(root, "boundary", file), "boundary.", file);
+  r.allow_only({"xmin", "xmax", "ymin", "ymax", "zmin", "zmax"});
+  for (int f = 0; f < 6; ++f) {
+    const std::string key = kFaceNames[f];
+    const toml::node* n = r.get(key);
+    if (!n) continue;
+    if (f / 2 >= s.dimension) r.fail(*n, key, "the grid is " + std::to_string(s.dimension) + "D: it has no " + key + " face");
+    BoundarySpec& b = s.boundaries[f];
+    const std::string expected = "expected \"vacuum\", \"reflective\", \"periodic\", { isotropic = L } or { beam = { direction = [...], flux = F } }";
+    if (auto str = n->as_string()) {
+      const std::string v = str->get();
+      if (v == "vacuum") b.kind = FaceKind::vacuum;
+      else if (v == "reflective") b.kind = FaceKind::reflective;
+      else if (v == "periodic") b.kind = FaceKind::periodic;
+      else r.fail(*n, key, "\"" + v + "\": " + expected);
+    } else if (auto t = n->as_table()) {
+      TableReader br(*t, "boundary." + key + ".", file);
+      br.allow_only({"isotropic", "beam"});
+      if (br.has("isotropic") == br.has("beam")) r.fail(*n, key, expected);
+      if (br.has("isotropic")) {
+        b.kind = FaceKind::isotropic;
+        b.radiance = br.number(*br.get("isotropic"), "isotropic");
+        if (!(b.radiance >= 0.0)) br.fail(*br.get("isotropic"), "isotropic", "radiance must be >= 0");
+      } else {
+        auto bt = br.get("beam")->as_table();
+        if (!bt) br.fail(*br.get("beam"), "beam", "expected { direction = [...], flux = F }");
+        TableReader beam(*bt, "boundary." + key + ".beam.", file);
+        beam.allow_only({"direction", "flux"});
+        b.kind = FaceKind::beam;
+        b.normal_flux = beam.number("flux", 0.0);
+        if (!(b.normal_flux >= 0.0)) beam.fail(*beam.get("flux"), "flux", "must be >= 0");
+        const auto d = beam.numbers("direction");
+        if (d.size() != 3) beam.fail(*beam.get("direction"), "direction", "expected three components");
+        glm::dvec3 dir(d[0], d[1], d[2]);
+        const double len = std::sqrt(dir.x * dir.x + dir.y * dir.y + dir.z * dir.z);
+        if (!(len > 0.0)) beam.fail(*beam.get("direction"), "direction", "must be non-zero");
+        dir /= len;
+        const double inward = (f % 2 == 0 ? 1.0 : -1.0) * dir[f / 2];
+        if (!(inward > 0.0)) beam.fail(*beam.get("direction"), "direction", "must point into the domain through " + key);
+        b.direction = dir;
+      }
+    } else {
+      r.fail(*n, key, expected);
+    }
+  }
+  for (int axis = 0; axis < s.dimension; ++axis) {
+    const bool lo = s.boundaries[2 * axis].kind == FaceKind::periodic, hi = s.boundaries[2 * axis + 1].kind == FaceKind::periodic;
+    if (lo != hi) {
+      const std::string key = kFaceNames[lo ? 2 * axis : 2 * axis + 1];
+      r.fail(*r.get(key), key, "periodic faces come in pairs: set both " + std::string(kFaceNames[2 * axis]) + " and " + kFaceNames[2 * axis + 1]);
+    }
+  }
+}
+
+void read_solver(const toml::table& root, const DeckContext& file, Scene& s) {
+  TableReader r(subtable(root, "solver", file), "solver.", file);
+  r.allow_only({"scheme", "tolerance", "max_iterations", "scattering_order"});
+  s.scheme = r.choice("scheme", "step", {"step", "diamond"}) == "diamond" ? SpatialScheme::diamond : SpatialScheme::step;
+  s.tolerance = r.positive("tolerance", s.tolerance);
+  s.max_iterations = static_cast<int>(r.integer("max_iterations", s.max_iterations, 1, 100000000));
+  s.scattering_order = static_cast<int>(r.integer("scattering_order", s.scattering_order, 1, 32));
+}
+
+void read_output(const toml::table& root, const DeckContext& file, Scene& s) {
+  TableReader r(subtable(root, "output", file), "output.", file);
+  r.allow_only({"vtk", "per_bin", "probes", "average"});
+  s.write_vtk = r.boolean("vtk", s.write_vtk);
+  s.per_bin_moments = r.boolean("per_bin", s.per_bin_moments);
+  if (const toml::node* n = r.get("probes")) {
+    auto arr = n->as_array();
+    if (!arr) r.fail(*n, "probes", "expected an array of points");
+    for (const auto& p : *arr) s.probes.push_back(r.point(p, "probes", s.dimension));
+  }
+  if (const toml::node* n = r.get("average")) {
+    auto arr = n->as_array();
+    if (!arr) r.fail(*n, "average", "expected [[output.average]] tables");
+    for (const auto& el : *arr) {
+      auto t = el.as_table();
+      if (!t) r.fail(el, "average", "expected [[output.average]] tables");
+      TableReader a(*t, "output.average.", file);
+      a.allow_only({"name", "lower", "upper"});
+      AverageSpec spec{a.string("name", "average_" + std::to_string(s.averages.size())), a.point("lower", s.dimension), a.point("upper", s.dimension)};
+      s.averages.push_back(spec);
+    }
+  }
+}
+
+void apply_override(toml::table& root, const std::string& text) {
+  const auto eq = text.find('=');
+  if (eq == std::string::npos || eq == 0) throw DeckError("--set " + text + ": expected key.path=value");
+  const std::string path = text.substr(0, eq);
+  std::vector<std::string> keys;
+  std::stringstream ss(path);
+  for (std::string k; std::getline(ss, k, '.');) keys.push_back(k);
+  toml::table parsed;
+  const std::string value = text.substr(eq + 1);
+  try {
+    parsed = toml::parse("value = " + value, "--set " + text);
+  } catch (const toml::parse_error& e) {
+    // A bare word (scheme=diamond) is taken as a string; anything else is an error.
+    const bool bare = !value.empty() && value.find_first_of("\"'[]{}=,#") == std::string::npos;
+    if (!bare) throw DeckError("--set " + text + ": value is not valid TOML: " + std::string(e.description()));
+    parsed.insert("value", value);
+  }
+  toml::table* t = &root;
+  for (std::size_t i = 0; i + 1 < keys.size(); ++i) {
+    toml::node* n = t->get(keys[i]);
+    if (!n) {
+      t->insert(keys[i], toml::table{});
+      n = t->get(keys[i]);
+    }
+    t = n->as_table();
+    if (!t) throw DeckError("--set " + text + ": '" + keys[i] + "' is not a table");
+  }
+  t->insert_or_assign(keys.back(), *parsed.get("value"));
+}
+
+}  // namespace
+
+Scene read_deck(const std::string& path, const std::vector<std::string>& overrides) {
+  toml::table root;
+  try {
+    root = toml::parse_file(path);
+  } catch (const toml::parse_error& e) {
+    throw DeckError(path + ":" + std::to_string(e.source().begin.line) + ": " + std::string(e.description()));
+  }
+  for (const auto& o : overrides) apply_override(root, o);
+  const DeckContext context{path, overrides};
+  TableReader top(root, "", context);
+  top.allow_only({"problem", "grid", "angles", "frequency", "region", "boundary", "solver", "output"});
+  Scene s;
+  s.deck_path = path;
+  read_problem(root, context, s);
+  read_grid(root, context, s);
+  read_angles(root, context, s);
+  read_frequency(root, context, s);
+  read_regions(root, context, s);
+  read_boundary(root, context, s);
+  read_solver(root, context, s);
+  read_output(root, context, s);
+  return s;
+}
+
+}  // namespace ordinate::io

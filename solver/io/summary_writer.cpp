@@ -1,0 +1,116 @@
+#include "solver/io/summary_writer.hpp"
+
+#include <fstream>
+
+#include "solver/core/probes.hpp"
+#include "solver/io/json_writer.hpp"
+
+namespace ordinate::io {
+namespace {
+
+std::vector<double> components(const glm::dvec3& p, int dimension) {
+  std::vector<double> v;
+  for (int a = 0; a < dimension; ++a) v.push_back(p[a]);
+  return v;
+}
+
+}  // namespace
+
+double grind_time_ns(const SolveResult& result, const ProblemSize& size) {
+  if (result.sweeps == 0 || size.unknowns() == 0) return 0.0;
+  return 1e9 * result.sweep_seconds / (static_cast<double>(result.sweeps) * static_cast<double>(size.unknowns()));
+}
+
+void write_summary(const std::filesystem::path& file, const Simulation& sim, const SolveResult& result,
+                   const MomentFields& moments, const Balance& balance, const RunTimings& timings) {
+  const Scene& scene = sim.scene();
+  const ProblemSize size = sim.size();
+  const mesh::StructuredGrid& grid = sim.grid();
+  const std::filesystem::path temp = file.string() + ".tmp";
+  {
+    std::ofstream out(temp);
+    JsonWriter j(out);
+    j.begin_object();
+    j.field("ordinate_version", ORDINATE_VERSION);
+    j.field("deck", scene.deck_path);
+    j.field("name", scene.name);
+    j.field("units", scene.units == Units::si ? "si" : "natural");
+    j.key("problem_size").begin_object();
+    j.field("dimension", scene.dimension);
+    j.key("cells_per_axis").begin_array();
+    for (int a = 0; a < scene.dimension; ++a) j.value(grid.cells(a));
+    j.end_array();
+    j.field("cells", size.cells).field("ordinates", size.ordinates).field("bins", size.bins);
+    j.field("unknowns", size.unknowns()).field("memory_bytes_estimate", size.memory_bytes);
+    j.field("threads", sim.options().threads);
+    j.end_object();
+    j.key("quadrature").begin_object();
+    j.field("n_mu", scene.n_mu).field("n_phi", scene.n_phi);
+    j.field("polar_axis", scene.polar_axis == quadrature::PolarAxis::x ? "x" : "z");
+    j.end_object();
+    j.field("scheme", scene.scheme == SpatialScheme::step ? "step" : "diamond");
+    j.key("effects").begin_array();
+    for (const Effect& e : sim.effects()) j.begin_object().field("name", e.name).field("on", e.on).field("reason", e.reason).end_object();
+    j.end_array();
+
+    j.key("iteration").begin_object();
+    j.field("converged", result.converged);
+    j.field("diagnosis", result.diagnosis);
+    j.field("iterations", result.iterations).field("sweeps", result.sweeps);
+    j.field("tolerance", scene.tolerance);
+    j.field("final_change", result.change_history.empty() ? 0.0 : result.change_history.back());
+    j.field("spectral_radius", result.spectral_radius);
+    j.field("scattering_kernel", result.scattering_kernel);
+    j.field("negative_fixups_output_sweep", result.negative_fixups);
+    j.field("change_history", result.change_history);
+    j.end_object();
+
+    j.key("timing").begin_object();
+    j.field("setup_seconds", timings.setup_seconds).field("solve_seconds", timings.solve_seconds);
+    j.field("output_seconds", timings.output_seconds).field("sweep_seconds", result.sweep_seconds);
+    j.field("grind_time_ns", grind_time_ns(result, size));
+    j.end_object();
+
+    j.key("balance").begin_object();
+    j.field("emission", balance.emission).field("absorption", balance.absorption);
+    j.key("inflow").begin_object();
+    for (int f = 0; f < 2 * scene.dimension; ++f) j.field(kFaceNames[f], balance.inflow[f]);
+    j.end_object();
+    j.key("outflow").begin_object();
+    for (int f = 0; f < 2 * scene.dimension; ++f) j.field(kFaceNames[f], balance.outflow[f]);
+    j.end_object();
+    j.field("relative_imbalance", balance.relative_imbalance());
+    j.end_object();
+
+    j.field("probe_interpolation", "multilinear between cell centres; constant within half a cell of the boundary");
+    j.key("probes").begin_array();
+    for (const glm::dvec3& p : scene.probes) {
+      j.begin_object();
+      j.field("point", components(p, scene.dimension));
+      j.field("incident_radiation", interpolate(grid, moments.incident_radiation, 1, 0, p));
+      j.field("energy_density", interpolate(grid, moments.energy_density, 1, 0, p));
+      j.field("photon_density", interpolate(grid, moments.photon_density, 1, 0, p));
+      std::vector<double> f, pt;
+      for (std::size_t a = 0; a < 3; ++a) f.push_back(interpolate(grid, moments.irradiance, 3, a, p));
+      for (std::size_t a = 0; a < 9; ++a) pt.push_back(interpolate(grid, moments.pressure, 9, a, p));
+      j.field("vector_irradiance", f).field("pressure_tensor", pt);
+      j.end_object();
+    }
+    j.end_array();
+    j.key("averages").begin_array();
+    for (const AverageSpec& a : scene.averages) {
+      std::size_t used = 0;
+      const double g = box_average(grid, moments.incident_radiation, a.lower, a.upper, &used);
+      j.begin_object().field("name", a.name).field("lower", components(a.lower, scene.dimension));
+      j.field("upper", components(a.upper, scene.dimension)).field("incident_radiation", g).field("cells", used);
+      j.end_object();
+    }
+    j.end_array();
+    j.end_object();
+    out << '\n';
+    if (!out) throw std::runtime_error("cannot write " + temp.string());
+  }
+  std::filesystem::rename(temp, file);
+}
+
+}  // namespace ordinate::io

@@ -1,0 +1,33 @@
+find_package(GTest REQUIRED)
+include(GoogleTest)
+
+add_library(ordinate_test_support STATIC support/deck_runner.cpp)
+target_link_libraries(ordinate_test_support PUBLIC ordinate_io GTest::gtest)
+target_compile_definitions(ordinate_test_support PUBLIC ORDINATE_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+
+# ordinate_test(NAME LABEL SOURCES...): one gtest executable, each case a labelled ctest.
+function(ordinate_test name label)
+  add_executable(${name} ${ARGN})
+  target_link_libraries(${name} PRIVATE ordinate_test_support GTest::gtest_main ordinate_warnings)
+  gtest_discover_tests(${name} PROPERTIES LABELS ${label} DISCOVERY_TIMEOUT 60)
+endfunction()
+
+ordinate_test(quadrature_test unit unit/quadrature_test.cpp)
+ordinate_test(grid_test unit unit/grid_test.cpp)
+ordinate_test(sweep_kernel_test unit unit/sweep_kernel_test.cpp)
+ordinate_test(deck_reader_test unit unit/deck_reader_test.cpp)
+ordinate_test(vtk_output_test unit unit/vtk_output_test.cpp)
+target_link_libraries(vtk_output_test PRIVATE ${VTK_LIBRARIES})
+vtk_module_autoinit(TARGETS vtk_output_test MODULES ${VTK_LIBRARIES})
+ordinate_test(analytic_test regression regression/analytic_test.cpp)
+ordinate_test(mms_test mms mms/mms_test.cpp)
+
+# The command line, as a user runs it: errors name file and line and write nothing.
+add_test(NAME cli_errors COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/regression/cli_errors.sh $<TARGET_FILE:ordinate>
+         ${CMAKE_CURRENT_SOURCE_DIR}/regression/decks)
+set_tests_properties(cli_errors PROPERTIES LABELS cli)
+
+# Every example deck runs and matches the reference values stored beside it.
+add_test(NAME example_reed COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/examples/check_reed.py
+         $<TARGET_FILE:ordinate> ${PROJECT_SOURCE_DIR}/examples)
+set_tests_properties(example_reed PROPERTIES LABELS example)

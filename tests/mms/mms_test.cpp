@@ -1,0 +1,88 @@
+// Manufactured solutions for streaming + absorption + scattering in 1D, 2D and 3D: the
+// observed order of the step scheme is about 1 and of diamond about 2.
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <numbers>
+#include <string>
+
+#include "tests/support/deck_runner.hpp"
+
+using namespace ordinate;
+
+namespace {
+
+/// G = 4 pi A of each deck's manufactured solution at a point.
+double periodic_exact(const glm::dvec3& p, int) { return 4.0 * std::numbers::pi * (1.0 + 0.5 * std::sin(2.0 * std::numbers::pi * p.x)); }
+double bump_exact(const glm::dvec3& p, int dimension) {
+  double bump = 0.5;
+  for (int d = 0; d < dimension; ++d) bump *= std::pow(std::sin(std::numbers::pi * p[d]), 2);
+  return 4.0 * std::numbers::pi * (1.0 + bump);
+}
+
+struct MmsCase {
+  std::string deck;
+  double (*exact)(const glm::dvec3&, int);
+  int dimension;
+  std::size_t coarse;  // cells per axis of the coarsest grid; then 2x and 4x
+  std::string scheme;
+  double min_order, max_order;
+};
+
+std::string cells_override(int dimension, std::size_t n) {
+  std::string s = "grid.cells=[";
+  for (int a = 0; a < dimension; ++a) s += (a ? ", " : "") + std::to_string(n);
+  return s + "]";
+}
+
+/// Relative RMS error of G against the exact value at the cell centres.
+double relative_error(const ordinate::testing::DeckRun& run, double (*exact_g)(const glm::dvec3&, int)) {
+  const auto& grid = run.sim->grid();
+  double e2 = 0.0, n2 = 0.0;
+  for (std::size_t k = 0; k < grid.cells(2); ++k)
+    for (std::size_t j = 0; j < grid.cells(1); ++j)
+      for (std::size_t i = 0; i < grid.cells(0); ++i) {
+        const auto p = grid.cell_center(i, j, k);
+        const double exact = exact_g(p, grid.dimension());
+        const double g = run.moments.incident_radiation[grid.index(i, j, k)];
+        e2 += (g - exact) * (g - exact);
+        n2 += exact * exact;
+      }
+  return std::sqrt(e2 / n2);
+}
+
+class ManufacturedSolution : public ::testing::TestWithParam<MmsCase> {};
+
+TEST_P(ManufacturedSolution, ObservedOrderMatchesTheScheme) {
+  const MmsCase& c = GetParam();
+  double errors[3];
+  for (int level = 0; level < 3; ++level) {
+    const auto run = ordinate::testing::run_deck(ordinate::testing::source_path("tests/mms/" + c.deck),
+                                       {cells_override(c.dimension, c.coarse << level), "solver.scheme=\"" + c.scheme + "\""});
+    ASSERT_TRUE(run.result.converged) << run.result.diagnosis;
+    EXPECT_LT(std::abs(run.balance.relative_imbalance()), 1e-10);
+    errors[level] = relative_error(run, c.exact);
+  }
+  const double order = std::log2(errors[1] / errors[2]);
+  RecordProperty("observed_order", std::to_string(order));
+  std::printf("%s %s: errors %.3e %.3e %.3e, observed order %.3f\n", c.deck.c_str(), c.scheme.c_str(), errors[0],
+              errors[1], errors[2], order);
+  EXPECT_GT(order, c.min_order);
+  EXPECT_LT(order, c.max_order);
+  EXPECT_LT(errors[2], errors[1]);
+  EXPECT_LT(errors[1], errors[0]);
+}
+
+INSTANTIATE_TEST_SUITE_P(
+    StreamingAbsorptionScattering, ManufacturedSolution,
+    ::testing::Values(MmsCase{"mms_1d.toml", periodic_exact, 1, 40, "step", 0.85, 1.15},
+                      MmsCase{"mms_1d.toml", periodic_exact, 1, 40, "diamond", 1.85, 2.15},
+                      MmsCase{"mms_2d.toml", bump_exact, 2, 16, "step", 0.8, 1.2},
+                      MmsCase{"mms_2d.toml", bump_exact, 2, 16, "diamond", 1.8, 2.2},
+                      MmsCase{"mms_3d.toml", bump_exact, 3, 8, "step", 0.75, 1.25},
+                      MmsCase{"mms_3d.toml", bump_exact, 3, 8, "diamond", 1.75, 2.25}),
+    [](const auto& param_info) {
+      return param_info.param.deck.substr(0, param_info.param.deck.find(".")) + "_" + param_info.param.scheme;
+    });
+
+}  // namespace

@@ -1,0 +1,264 @@
+// Whole-solver checks against exact answers (PHYSICS.md, "Analytic checks").
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <numbers>
+
+#include "tests/support/deck_runner.hpp"
+
+using ordinate::testing::run_deck_text;
+using namespace ordinate;
+
+namespace {
+constexpr double kPi = std::numbers::pi;
+
+/// E_3(x) = int_0^1 exp(-x/u) u du, by composite Simpson (the integrand is smooth on [0, 1]).
+double exponential_integral_3(double x) {
+  const int n = 20000;
+  double sum = 0.0;
+  for (int i = 0; i <= n; ++i) {
+    const double u = static_cast<double>(i) / n;
+    const double f = u > 0.0 ? std::exp(-x / u) * u : 0.0;
+    sum += f * (i == 0 || i == n ? 1.0 : (i % 2 ? 4.0 : 2.0));
+  }
+  return sum / (3.0 * n);
+}
+
+TEST(Analytic, InfiniteMediumIsFourPiSourceOverSigmaA) {
+  // All faces reflective: G = 4 pi Q / sigma_a whatever the scattering.
+  const auto run = run_deck_text(R"(
+[grid]
+cells = [4, 4, 4]
+lower = [0, 0, 0]
+upper = [1, 1, 1]
+[angles]
+n_mu = 4
+n_phi = 8
+[[region]]
+sigma_a = 2.0
+sigma_s = 1.5
+source = 0.7
+[boundary]
+xmin = "reflective"
+xmax = "reflective"
+ymin = "reflective"
+ymax = "reflective"
+zmin = "reflective"
+zmax = "reflective"
+[solver]
+tolerance = 1e-12
+)");
+  ASSERT_TRUE(run.result.converged) << run.result.diagnosis;
+  for (double g : run.moments.incident_radiation) EXPECT_NEAR(g, 4 * kPi * 0.7 / 2.0, 1e-9);
+  EXPECT_LT(std::abs(run.balance.relative_imbalance()), 1e-10);
+}
+
+TEST(Analytic, SlabTransmissionApproachesTwoE3AsAnglesAreRefined) {
+  // Pure absorber, isotropic incidence on xmin: T = outflow(xmax) / inflow(xmin) -> 2 E_3(tau).
+  // For each quadrature the spatial solve must reproduce the discrete transmission
+  // sum w mu exp(-tau/mu) / sum w mu over mu > 0; only that converges to 2 E_3 (slowly:
+  // full-range Gauss nodes integrate the half range only algebraically).
+  const double tau = 1.0, exact = 2.0 * exponential_integral_3(tau);
+  double previous = 1.0;
+  for (int n_mu : {4, 8, 16, 32}) {
+    const auto run = run_deck_text(R"(
+[grid]
+cells = [2000]
+lower = [0]
+upper = [1]
+[angles]
+n_phi = 4
+polar_axis = "x"
+[[region]]
+sigma_a = 1.0
+[boundary]
+xmin = { isotropic = 1.0 }
+[solver]
+scheme = "diamond"
+)",
+                                   {"angles.n_mu=" + std::to_string(n_mu)});
+    double in = 0.0, out = 0.0;
+    for (const auto& o : run.sim->quadrature().ordinates())
+      if (o.omega.x > 0) in += o.weight * o.omega.x, out += o.weight * o.omega.x * std::exp(-tau / o.omega.x);
+    EXPECT_NEAR(run.balance.inflow[0], in, 1e-12);  // partial current of unit isotropic radiance
+    const double t = run.balance.outflow[1] / run.balance.inflow[0];
+    EXPECT_NEAR(t / (out / in), 1.0, 1e-6) << "n_mu = " << n_mu;
+    const double error = std::abs(t - exact);
+    EXPECT_LT(error, previous) << "n_mu = " << n_mu;
+    previous = error;
+  }
+  EXPECT_LT(previous / exact, 1e-3);
+}
+
+TEST(Analytic, BeamDecaysExponentiallyAlongItsRay) {
+  const auto run = run_deck_text(R"(
+[grid]
+cells = [400]
+lower = [0]
+upper = [1.5]
+[angles]
+n_mu = 8
+n_phi = 8
+[[region]]
+sigma_a = 1.2
+[boundary]
+xmin = { beam = { direction = [0.8, 0.0, 0.6], flux = 2.0 } }
+[solver]
+scheme = "diamond"
+)");
+  const auto& quad = run.sim->quadrature();
+  // The beam rides the incoming ordinate nearest its direction; its cosine to x sets the decay.
+  double mu_x = 0.0, best = -2.0;
+  for (const auto& d : quad.ordinates()) {
+    const double dot = 0.8 * d.omega.x + 0.6 * d.omega.z;
+    if (d.omega.x > 0 && dot > best) best = dot, mu_x = d.omega.x;
+  }
+  EXPECT_NEAR(run.balance.inflow[0], 2.0, 1e-12);
+  EXPECT_NEAR(run.balance.outflow[1] / 2.0, std::exp(-1.2 * 1.5 / mu_x), 1e-5);
+}
+
+const char* kScatteringBox = R"(
+[grid]
+cells = [6, 5, 4]
+lower = [0, 0, 0]
+upper = [3, 2.5, 2]
+[angles]
+n_mu = 4
+n_phi = 8
+[[region]]
+sigma_a = 0.3
+sigma_s = 0.9
+phase = { henyey_greenstein = 0.6 }
+[[region]]
+shape = "sphere"
+center = [1.5, 1.25, 1.0]
+radius = 0.8
+source = 2.0
+[boundary]
+xmin = "reflective"
+ymax = { isotropic = 0.1 }
+[solver]
+scheme = "diamond"
+tolerance = 1e-11
+scattering_order = 4
+)";
+
+TEST(Analytic, BalanceClosesToTheToleranceWithAnisotropicScattering) {
+  const auto run = run_deck_text(kScatteringBox);
+  ASSERT_TRUE(run.result.converged) << run.result.diagnosis;
+  EXPECT_EQ(run.result.scattering_kernel, "P4 Henyey-Greenstein");
+  EXPECT_GT(run.result.iterations, 3);
+  EXPECT_GT(run.balance.emission, 0.0);
+  EXPECT_LT(std::abs(run.balance.relative_imbalance()), 1e-9);
+  // Reflective face: what leaves returns.
+  EXPECT_NEAR(run.balance.inflow[0], run.balance.outflow[0], 1e-9 * run.balance.outflow[0]);
+}
+
+TEST(Analytic, PressureTraceEqualsEnergyDensityOnEveryCell) {
+  const auto run = run_deck_text(kScatteringBox);
+  const auto& m = run.moments;
+  for (std::size_t c = 0; c < m.cells; ++c) {
+    const double trace = m.pressure[9 * c] + m.pressure[9 * c + 4] + m.pressure[9 * c + 8];
+    EXPECT_NEAR(trace, m.energy_density[c], 1e-14 * m.energy_density[c]);
+    EXPECT_DOUBLE_EQ(m.pressure[9 * c + 1], m.pressure[9 * c + 3]);  // symmetric
+  }
+}
+
+TEST(Analytic, ScatteringConservesPhotonsInAClosedBox) {
+  // sigma_a = 0 in an all-reflective box has no steady state; instead check one
+  // conservative step: a closed box with absorption keeps emission = absorption.
+  const auto run = run_deck_text(R"(
+[grid]
+cells = [3, 3]
+lower = [0, 0]
+upper = [1, 1]
+[angles]
+n_mu = 6
+n_phi = 12
+[[region]]
+sigma_a = 0.5
+sigma_s = 4.0
+phase = { henyey_greenstein = 0.9 }
+source = "1 + x * y"
+[boundary]
+xmin = "reflective"
+xmax = "reflective"
+ymin = "reflective"
+ymax = "reflective"
+[solver]
+tolerance = 1e-12
+max_iterations = 5000
+)");
+  ASSERT_TRUE(run.result.converged) << run.result.diagnosis;
+  EXPECT_NEAR(run.balance.absorption / run.balance.emission, 1.0, 1e-10);
+}
+
+TEST(Analytic, NonScatteringSceneSweepsOnceWithoutIterating) {
+  const auto run = run_deck_text(R"(
+[grid]
+cells = [20]
+lower = [0]
+upper = [1]
+[[region]]
+sigma_a = 1.0
+source = 1.0
+[boundary]
+xmin = "reflective"
+)");
+  EXPECT_EQ(run.result.iterations, 0);
+  EXPECT_EQ(run.result.sweeps, 1);
+  EXPECT_EQ(run.result.scattering_kernel, "none");
+  EXPECT_TRUE(run.result.converged);
+  EXPECT_LT(std::abs(run.balance.relative_imbalance()), 1e-13);
+}
+
+TEST(Analytic, NoSteadyStateIsDiagnosedNotLooped) {
+  const auto run = run_deck_text(R"(
+[grid]
+cells = [4]
+lower = [0]
+upper = [1]
+[angles]
+n_mu = 2
+n_phi = 4
+[[region]]
+sigma_s = 1.0
+source = 1.0
+[boundary]
+xmin = "reflective"
+xmax = "reflective"
+[solver]
+max_iterations = 200
+)");
+  EXPECT_FALSE(run.result.converged);
+  EXPECT_NE(run.result.diagnosis.find("no steady state"), std::string::npos) << run.result.diagnosis;
+}
+
+TEST(Analytic, MultiBinProblemsAreIndependentAndAdd) {
+  // Two bins whose sigma and source depend on nu; each matches its own one-bin run.
+  const std::string deck = R"(
+[grid]
+cells = [50]
+lower = [0]
+upper = [2]
+[angles]
+n_mu = 8
+n_phi = 4
+polar_axis = "x"
+[[region]]
+sigma_a = "nu"
+sigma_s = "0.5 * nu"
+source = "1 / nu"
+[boundary]
+xmax = "reflective"
+)";
+  const auto both = run_deck_text(deck, {"frequency.edges=[1.0, 2.0, 4.0]"});
+  const auto low = run_deck_text(deck, {"frequency.edges=[1.0, 2.0]"});
+  const auto high = run_deck_text(deck, {"frequency.edges=[2.0, 4.0]"});
+  for (std::size_t c = 0; c < both.moments.cells; ++c)
+    EXPECT_NEAR(both.moments.incident_radiation[c],
+                low.moments.incident_radiation[c] + high.moments.incident_radiation[c],
+                1e-7 * both.moments.incident_radiation[c]);
+}
+
+}  // namespace

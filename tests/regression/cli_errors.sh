@@ -1,0 +1,31 @@
+#!/usr/bin/env bash
+# ordinate run on bad decks: non-zero exit, file and line in the message, nothing written.
+# Usage: cli_errors.sh ORDINATE DECK_DIR
+set -u
+exe=$1 decks=$2
+work=$(mktemp -d)
+trap 'rm -rf "$work"' EXIT
+status=0
+expect() {  # deck expected-substring
+  local deck=$decks/$1 want=$2 out rc
+  out=$(cd "$work" && "$exe" run "$deck" --out "$work/out_$1" 2>&1); rc=$?
+  if [ $rc -eq 0 ]; then echo "FAIL $1: exit 0"; status=1; fi
+  if [[ "$out" != *"$want"* ]]; then echo "FAIL $1: message lacks '$want': $out"; status=1; fi
+  if [ -e "$work/out_$1" ] || [ -e "$work/runs" ]; then echo "FAIL $1: output written"; status=1; fi
+  echo "ok $1 (exit $rc): $out"
+}
+expect unknown_key.toml "unknown_key.toml:8: key 'solver.tolerence': unknown key; did you mean 'solver.tolerance'?"
+expect type_error.toml "type_error.toml:8: key 'angles.n_mu': expected an integer, got string"
+expect bad_expression.toml "bad_expression.toml:8: key 'region.sigma_a': bad expression"
+expect negative_sigma.toml "negative_sigma.toml:8 (region 1, sigma_a): value"
+# check validates without solving and prints the size and effects.
+out=$("$exe" check "$decks/../../../examples/reed.toml" 2>&1) || { echo "FAIL check: $out"; status=1; }
+for want in "valid" "800 cells x 64 ordinates x 1 bins = 51200 unknowns" "on  scattering" "off refraction"; do
+  [[ "$out" == *"$want"* ]] || { echo "FAIL check output lacks '$want'"; status=1; }
+done
+# A run that cannot converge exits non-zero and labels its output.
+out=$("$exe" run "$decks/../../../examples/reed.toml" --set solver.max_iterations=3 --out "$work/unconverged" --quiet 2>&1); rc=$?
+[ $rc -eq 2 ] || { echo "FAIL unconverged: exit $rc"; status=1; }
+grep -q '"converged": false' "$work/unconverged/summary.json" || { echo "FAIL unconverged: summary not labelled"; status=1; }
+[[ "$out" == *"not converged after 3 iterations"* ]] || { echo "FAIL unconverged message: $out"; status=1; }
+exit $status

@@ -1,0 +1,41 @@
+#include "tests/support/deck_runner.hpp"
+
+#include <atomic>
+#include <filesystem>
+#include <fstream>
+
+#include <unistd.h>
+
+#include "solver/io/deck_reader.hpp"
+
+namespace ordinate::testing {
+
+std::string source_path(const std::string& relative) { return std::string(ORDINATE_SOURCE_DIR) + "/" + relative; }
+
+std::string write_temp_deck(const std::string& toml) {
+  static std::atomic<int> counter{0};
+  const auto path = std::filesystem::temp_directory_path() /
+                    ("ordinate_test_" + std::to_string(getpid()) + "_" + std::to_string(counter++) + ".toml");
+  std::ofstream(path) << toml;
+  return path.string();
+}
+
+DeckRun run_deck(const std::string& path, const std::vector<std::string>& overrides, int threads) {
+  DeckRun run;
+  run.sim = std::make_unique<Simulation>(io::read_deck(path, overrides), threads);
+  run.result = run.sim->solve();
+  const Scene& s = run.sim->scene();
+  run.moments = compute_moments(run.result.moments, run.sim->grid().cell_count(), run.sim->bins(),
+                                PhysicalConstants::of(s.units), s.per_bin_moments);
+  run.balance = compute_balance(run.result, run.sim->materials(), run.sim->grid(), run.sim->quadrature());
+  return run;
+}
+
+DeckRun run_deck_text(const std::string& toml, const std::vector<std::string>& overrides, int threads) {
+  const std::string path = write_temp_deck(toml);
+  DeckRun run = run_deck(path, overrides, threads);
+  std::filesystem::remove(path);
+  return run;
+}
+
+}  // namespace ordinate::testing

@@ -1,0 +1,111 @@
+// Deck validation: every error names the file, the line and the key.
+#include <gtest/gtest.h>
+
+#include <filesystem>
+
+#include "solver/io/deck_reader.hpp"
+#include "tests/support/deck_runner.hpp"
+
+using ordinate::io::DeckError;
+using ordinate::io::read_deck;
+using ordinate::testing::write_temp_deck;
+
+namespace {
+
+const char* kMinimal = R"([problem]
+name = "t"
+[grid]
+cells = [10]
+lower = [0.0]
+upper = [1.0]
+)";
+
+std::string error_of(const std::string& toml, const std::vector<std::string>& overrides = {}) {
+  const std::string path = write_temp_deck(toml);
+  try {
+    read_deck(path, overrides);
+  } catch (const DeckError& e) {
+    std::filesystem::remove(path);
+    std::string msg = e.what();
+    const auto pos = msg.find(path);
+    if (pos != std::string::npos) msg.replace(pos, path.size(), "DECK");
+    return msg;
+  }
+  std::filesystem::remove(path);
+  return "no error";
+}
+
+TEST(DeckReader, MinimalDeckHasDocumentedDefaults) {
+  const std::string path = write_temp_deck(kMinimal);
+  const auto s = read_deck(path);
+  EXPECT_EQ(s.dimension, 1);
+  EXPECT_EQ(s.cells[0], 10u);
+  ASSERT_EQ(s.frequency_edges.size(), 2u);
+  EXPECT_DOUBLE_EQ(s.frequency_edges[0], 0.5);
+  EXPECT_EQ(s.boundaries[0].kind, ordinate::FaceKind::vacuum);
+  std::filesystem::remove(path);
+}
+
+TEST(DeckReader, UnknownKeyNamesLineAndNearestKey) {
+  EXPECT_EQ(error_of(std::string(kMinimal) + "[angles]\nn_mu = 4\nn_pih = 8\n"),
+            "DECK:9: key 'angles.n_pih': unknown key; did you mean 'angles.n_phi'?");
+}
+
+TEST(DeckReader, TypeErrorNamesLine) {
+  EXPECT_EQ(error_of(std::string(kMinimal) + "[solver]\ntolerance = \"small\"\n"),
+            "DECK:8: key 'solver.tolerance': expected a number, got string");
+}
+
+TEST(DeckReader, OutOfRangeNamesLine) {
+  EXPECT_EQ(error_of(std::string(kMinimal) + "[angles]\nn_mu = 3\n"),
+            "DECK:8: key 'angles.n_mu': must be even (symmetric quadrature)");
+}
+
+TEST(DeckReader, BadExpressionNamesLine) {
+  const std::string msg = error_of(std::string(kMinimal) + "[[region]]\nsigma_a = \"2 * (x + \"\n");
+  EXPECT_EQ(msg.rfind("DECK:8: key 'region.sigma_a': bad expression \"2 * (x + \"", 0), 0u) << msg;
+}
+
+TEST(DeckReader, DirectionIsOnlyAllowedInSources) {
+  const std::string msg = error_of(std::string(kMinimal) + "[[region]]\nsigma_a = \"1 + ox\"\n");
+  EXPECT_NE(msg.find("DECK:8: key 'region.sigma_a': bad expression"), std::string::npos) << msg;
+  const std::string path = write_temp_deck(std::string(kMinimal) + "[[region]]\nsource = \"1 + 0.5 * ox\"\n");
+  EXPECT_TRUE(read_deck(path).regions[0].source->directional);
+  std::filesystem::remove(path);
+}
+
+TEST(DeckReader, SyntaxErrorNamesLine) {
+  EXPECT_EQ(error_of(std::string(kMinimal) + "[solver\n").rfind("DECK:7: ", 0), 0u);
+}
+
+TEST(DeckReader, TransientIsRejectedClearly) {
+  EXPECT_NE(error_of("[problem]\nmode = \"transient\"\n").find("key 'problem.mode': transient runs are not available"),
+            std::string::npos);
+}
+
+TEST(DeckReader, FaceOfAMissingDimensionIsAnError) {
+  EXPECT_EQ(error_of(std::string(kMinimal) + "[boundary]\nymin = \"vacuum\"\n"),
+            "DECK:8: key 'boundary.ymin': the grid is 1D: it has no ymin face");
+}
+
+TEST(DeckReader, OverridesReplaceKeysAndAreValidatedToo) {
+  const std::string path = write_temp_deck(kMinimal);
+  const auto s = read_deck(path, {"grid.cells=[40]", "solver.scheme=\"diamond\""});
+  EXPECT_EQ(s.cells[0], 40u);
+  EXPECT_EQ(s.scheme, ordinate::SpatialScheme::diamond);
+  EXPECT_THROW(read_deck(path, {"solver.shceme=\"diamond\""}), DeckError);
+  try {
+    read_deck(path, {"solver.shceme=\"diamond\""});
+  } catch (const DeckError& e) {
+    EXPECT_EQ(std::string(e.what()), "--set solver.shceme=\"diamond\": key 'solver.shceme': unknown key; did you mean 'solver.scheme'?");
+  }
+  std::filesystem::remove(path);
+}
+
+TEST(DeckReader, BeamMustEnterTheDomain) {
+  EXPECT_NE(error_of(std::string(kMinimal) + "[boundary]\nxmin = { beam = { direction = [-1, 0, 0], flux = 1 } }\n")
+                .find("must point into the domain through xmin"),
+            std::string::npos);
+}
+
+}  // namespace

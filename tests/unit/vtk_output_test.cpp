@@ -1,0 +1,87 @@
+// The .vti written is read back with VTK's own reader and matches memory.
+#include <gtest/gtest.h>
+
+#include <filesystem>
+#include <fstream>
+#include <sstream>
+
+#include <vtkCellData.h>
+#include <vtkDataArray.h>
+#include <vtkFieldData.h>
+#include <vtkImageData.h>
+#include <vtkNew.h>
+#include <vtkStringArray.h>
+#include <vtkXMLImageDataReader.h>
+
+#include "solver/io/vtk_writer.hpp"
+#include "tests/support/deck_runner.hpp"
+
+using namespace ordinate;
+
+TEST(VtkOutput, WrittenArraysReadBackIdentically) {
+  const auto run = ordinate::testing::run_deck_text(R"TOML(
+[problem]
+units = "si"
+[grid]
+cells = [5, 4, 3]
+lower = [0, 0, 0]
+upper = [1, 1, 1]
+[angles]
+n_mu = 4
+n_phi = 4
+[frequency]
+edges = [1e14, 2e14, 4e14]
+[[region]]
+sigma_a = "1 + x"
+sigma_s = 0.5
+source = "1e-10 * (1 + y)"
+[output]
+per_bin = true
+)TOML");
+  const auto dir = std::filesystem::temp_directory_path() / "ordinate_vtk_test";
+  std::filesystem::create_directories(dir);
+  const auto vti = io::write_vti(dir, "case", 0, 0.0, run.sim->grid(), run.moments, run.sim->materials(), run.sim->bins(),
+                                 Units::si);
+  io::write_pvd(dir, "case", {{0.0, vti.filename().string()}});
+
+  vtkNew<vtkXMLImageDataReader> reader;
+  reader->SetFileName(vti.string().c_str());
+  reader->Update();
+  vtkImageData* image = reader->GetOutput();
+  int dims[3];
+  image->GetDimensions(dims);
+  EXPECT_EQ(dims[0], 6);
+  EXPECT_EQ(dims[1], 5);
+  EXPECT_EQ(dims[2], 4);
+  const std::size_t n = run.sim->grid().cell_count();
+  auto check = [&](const char* name, const std::vector<double>& values, int components) {
+    vtkDataArray* a = image->GetCellData()->GetArray(name);
+    ASSERT_NE(a, nullptr) << name;
+    ASSERT_EQ(a->GetNumberOfComponents(), components) << name;
+    ASSERT_EQ(static_cast<std::size_t>(a->GetNumberOfTuples()), n) << name;
+    for (std::size_t c = 0; c < n; ++c)
+      for (int k = 0; k < components; ++k)
+        EXPECT_EQ(a->GetComponent(static_cast<vtkIdType>(c), k), values[c * components + k]) << name;
+  };
+  check("incident_radiation", run.moments.incident_radiation, 1);
+  check("energy_density", run.moments.energy_density, 1);
+  check("photon_density", run.moments.photon_density, 1);
+  check("vector_irradiance", run.moments.irradiance, 3);
+  check("pressure_tensor", run.moments.pressure, 9);
+  check("incident_radiation_bin001", std::vector<double>(run.moments.bin_incident_radiation.begin() + n,
+                                                         run.moments.bin_incident_radiation.end()), 1);
+  EXPECT_STREQ(image->GetCellData()->GetArray("pressure_tensor")->GetComponentName(5), "YZ");
+  EXPECT_NE(image->GetCellData()->GetArray("sigma_t"), nullptr);
+  EXPECT_NE(image->GetCellData()->GetArray("eta"), nullptr);
+  ASSERT_NE(image->GetFieldData()->GetArray("TimeValue"), nullptr);
+  EXPECT_EQ(image->GetFieldData()->GetArray("TimeValue")->GetComponent(0, 0), 0.0);
+  auto* units = vtkStringArray::SafeDownCast(image->GetFieldData()->GetAbstractArray("units"));
+  ASSERT_NE(units, nullptr);
+  EXPECT_EQ(units->GetValue(1), "incident_radiation: W m^-2");
+
+  std::stringstream pvd;
+  pvd << std::ifstream(dir / "case.pvd").rdbuf();
+  EXPECT_NE(pvd.str().find("timestep=\"0\" group=\"\" part=\"0\" file=\"case_0000.vti\""), std::string::npos);
+  EXPECT_FALSE(std::filesystem::exists(dir / "case.pvd.tmp"));
+  std::filesystem::remove_all(dir);
+}

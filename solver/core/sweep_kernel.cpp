@@ -81,7 +81,10 @@ SweepCounters sweep_impl(const Block& b, const OrdinateSweep& o) {
         if constexpr (Angular) q += o.angular_source[c];
         const double in_y = Dim >= 2 ? y_row[i] : 0.0;
         const double in_z = Dim >= 3 ? z_row[i] : 0.0;
-        double psi = (q + cx * psi_x + cy * in_y + cz * in_z) / (o.sigma_t[c] + leak);
+        // The reciprocal does not depend on the upwind value, so computing it apart keeps
+        // the division off the cell-to-cell dependency chain along x.
+        const double inverse = 1.0 / (o.sigma_t[c] + leak);
+        double psi = (q + cy * in_y + cz * in_z + cx * psi_x) * inverse;
         if constexpr (Scheme == SpatialScheme::step) {
           psi_x = psi;
           if constexpr (Dim >= 2) y_row[i] = psi;

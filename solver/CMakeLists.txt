@@ -5,6 +5,9 @@ add_library(ordinate_core
   core/boundary_conditions.cpp
   core/sweep_kernel.cpp
   core/transport_solver.cpp
+  core/iterations.cpp
+  core/krylov.cpp
+  core/diffusion.cpp
   core/moments.cpp
   core/balance.cpp
   core/effects.cpp

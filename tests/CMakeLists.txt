@@ -21,6 +21,7 @@ target_link_libraries(vtk_output_test PRIVATE ${VTK_LIBRARIES})
 vtk_module_autoinit(TARGETS vtk_output_test MODULES ${VTK_LIBRARIES})
 ordinate_test(analytic_test regression regression/analytic_test.cpp)
 ordinate_test(mms_test mms mms/mms_test.cpp)
+ordinate_test(stability_test stability stability/stability_test.cpp)
 
 # The command line, as a user runs it: errors name file and line and write nothing.
 add_test(NAME cli_errors COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/regression/cli_errors.sh $<TARGET_FILE:ordinate>

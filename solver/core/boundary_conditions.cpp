@@ -66,8 +66,28 @@ BoundaryConditions::BoundaryConditions(const Scene& scene, const mesh::Structure
   }
 }
 
-void BoundaryConditions::inflow(int face, std::size_t bin, std::size_t d, std::span<double> values) const {
+std::size_t BoundaryConditions::state_size() const {
+  std::size_t n = 0;
+  for (const auto& s : stored_) n += s.size();
+  return n;
+}
+void BoundaryConditions::save_state(double* out) const {
+  for (const auto& s : stored_) out = std::copy(s.begin(), s.end(), out);
+}
+void BoundaryConditions::load_state(const double* in) {
+  for (auto& s : stored_) {
+    std::copy(in, in + s.size(), s.begin());
+    in += s.size();
+  }
+}
+
+void BoundaryConditions::inflow(int face, std::size_t bin, std::size_t d, std::span<double> values,
+                                bool homogeneous) const {
   const BoundarySpec& s = specs_[face];
+  if (homogeneous && (s.kind == FaceKind::isotropic || s.kind == FaceKind::beam)) {
+    std::fill(values.begin(), values.end(), 0.0);
+    return;
+  }
   switch (s.kind) {
     case FaceKind::vacuum: std::fill(values.begin(), values.end(), 0.0); return;
     case FaceKind::isotropic: std::fill(values.begin(), values.end(), s.radiance * isotropic_scale_[bin]); return;

@@ -29,8 +29,14 @@ class BoundaryConditions {
 
   static std::size_t face_cells(const mesh::StructuredGrid& grid, int axis);
 
-  /// Fills `values` with ordinate d's inflow through `face` in bin `bin`.
-  void inflow(int face, std::size_t bin, std::size_t d, std::span<double> values) const;
+  /// Fills `values` with ordinate d's inflow through `face` in bin `bin`. Homogeneous:
+  /// isotropic and beam faces give nothing (the error equations of the iterations).
+  void inflow(int face, std::size_t bin, std::size_t d, std::span<double> values, bool homogeneous) const;
+  /// The stored outflows that lagged and reflective faces read, as one flat vector, so
+  /// that a Krylov solve can treat them as unknowns.
+  std::size_t state_size() const;
+  void save_state(double* out) const;
+  void load_state(const double* in);
   /// Stores ordinate d's outflow through `face` where a condition reads it; returns the
   /// largest change from the stored value.
   double record_outflow(int face, std::size_t bin, std::size_t d, std::span<const double> values);
@@ -44,6 +50,7 @@ class BoundaryConditions {
   bool lagged() const { return lagged_; }
   const char* lag_reason() const { return lag_reason_; }
   FaceKind kind(int face) const { return specs_[face].kind; }
+  const std::array<BoundarySpec, 6>& specs() const { return specs_; }
   /// True when no face lets photons out or in (all reflective or periodic).
   bool closed() const { return closed_; }
   /// The ordinate that carries a beam on `face` (size() when none).

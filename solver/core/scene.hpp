@@ -28,6 +28,11 @@ struct PhysicalConstants {
 
 enum class SpatialScheme { step, diamond };
 
+/// How the scattering (and lagged-boundary) fixed point is solved: plain source
+/// iteration, source iteration with a diffusion correction (DSA), or GMRES with the
+/// sweep as operator and DSA as right preconditioner.
+enum class Acceleration { none, dsa, gmres };
+
 /// A material field: a constant or a muparser expression in x, y, z, nu (and, for a
 /// source, the direction: mu, phi of the quadrature frame or components ox, oy, oz). `origin`
 /// ("deck.toml:12 (region 2, sigma_a)") names where it came from for error messages.
@@ -97,6 +102,8 @@ struct Scene {
   double tolerance = 1e-8;
   int max_iterations = 1000;
   int scattering_order = 8;  // Legendre order kept for Henyey–Greenstein phases
+  Acceleration acceleration = Acceleration::gmres;
+  int krylov_restart = 30;
 
   bool write_vtk = true;
   bool per_bin_moments = false;

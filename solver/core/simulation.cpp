@@ -14,7 +14,8 @@ Simulation::Simulation(const Scene& scene, int threads)
       materials_(evaluate_materials(scene, grid_, bins_, quadrature_)),
       boundaries_(std::make_unique<BoundaryConditions>(scene, grid_, quadrature_, bins_)),
       effects_(decide_effects(scene, materials_, *boundaries_)),
-      options_{scene.scheme, scene.tolerance, scene.max_iterations, scene.scattering_order, std::max(1, threads)} {}
+      options_{scene.scheme, scene.tolerance, scene.max_iterations, scene.scattering_order, std::max(1, threads),
+               scene.acceleration, scene.krylov_restart} {}
 
 ProblemSize Simulation::size() const {
   ProblemSize s{grid_.cell_count(), quadrature_.size(), bins_.count(), 0};

@@ -39,7 +39,7 @@ inline double diamond_fixup(double q, double sigma_t, const double (&a)[3], cons
   return psi;
 }
 
-template <int Dim, SpatialScheme Scheme, int S, int K, bool Angular>
+template <int Dim, SpatialScheme Scheme, bool Repair, int S, int K, bool Angular>
 SweepCounters sweep_impl(const Block& b, const OrdinateSweep& o) {
   SweepCounters counters;
   const int s_terms = S > 0 ? S : o.source_terms;
@@ -91,7 +91,7 @@ SweepCounters sweep_impl(const Block& b, const OrdinateSweep& o) {
           if constexpr (Dim >= 3) z_row[i] = psi;
         } else {
           double out[3] = {2.0 * psi - psi_x, Dim >= 2 ? 2.0 * psi - in_y : 0.0, Dim >= 3 ? 2.0 * psi - in_z : 0.0};
-          if (out[0] < 0.0 || out[1] < 0.0 || out[2] < 0.0) {
+          if (Repair && (out[0] < 0.0 || out[1] < 0.0 || out[2] < 0.0)) {
             const double in[3] = {psi_x, in_y, in_z};
             psi = diamond_fixup<Dim>(q, o.sigma_t[c], a, in, out, counters.negative_fixups);
           }
@@ -112,31 +112,33 @@ SweepCounters sweep_impl(const Block& b, const OrdinateSweep& o) {
   return counters;
 }
 
-template <int Dim, SpatialScheme Scheme, bool Angular>
+template <int Dim, SpatialScheme Scheme, bool Repair, bool Angular>
 SweepCounters dispatch_terms(const Block& b, const OrdinateSweep& o) {
-  if (o.source_terms == 1 && o.moment_terms == 1) return sweep_impl<Dim, Scheme, 1, 1, Angular>(b, o);
-  if (o.source_terms == 1 && o.moment_terms == 10) return sweep_impl<Dim, Scheme, 1, 10, Angular>(b, o);
-  return sweep_impl<Dim, Scheme, 0, 0, Angular>(b, o);
+  if (o.source_terms == 1 && o.moment_terms == 1) return sweep_impl<Dim, Scheme, Repair, 1, 1, Angular>(b, o);
+  if (o.source_terms == 1 && o.moment_terms == 10) return sweep_impl<Dim, Scheme, Repair, 1, 10, Angular>(b, o);
+  return sweep_impl<Dim, Scheme, Repair, 0, 0, Angular>(b, o);
 }
 
-template <int Dim, SpatialScheme Scheme>
+template <int Dim, SpatialScheme Scheme, bool Repair>
 SweepCounters dispatch_angular(const Block& b, const OrdinateSweep& o) {
-  return o.angular_source ? dispatch_terms<Dim, Scheme, true>(b, o) : dispatch_terms<Dim, Scheme, false>(b, o);
+  return o.angular_source ? dispatch_terms<Dim, Scheme, Repair, true>(b, o) : dispatch_terms<Dim, Scheme, Repair, false>(b, o);
 }
 
 template <int Dim>
-SweepCounters dispatch_scheme(const Block& b, const OrdinateSweep& o, SpatialScheme scheme) {
-  return scheme == SpatialScheme::step ? dispatch_angular<Dim, SpatialScheme::step>(b, o)
-                                       : dispatch_angular<Dim, SpatialScheme::diamond>(b, o);
+SweepCounters dispatch_scheme(const Block& b, const OrdinateSweep& o, SpatialScheme scheme, Fixup fixup) {
+  if (scheme == SpatialScheme::step) return dispatch_angular<Dim, SpatialScheme::step, false>(b, o);
+  return fixup == Fixup::on ? dispatch_angular<Dim, SpatialScheme::diamond, true>(b, o)
+                            : dispatch_angular<Dim, SpatialScheme::diamond, false>(b, o);
 }
 
 }  // namespace
 
-SweepCounters sweep_block(const Block& block, const OrdinateSweep& sweep, int dimension, SpatialScheme scheme) {
+SweepCounters sweep_block(const Block& block, const OrdinateSweep& sweep, int dimension, SpatialScheme scheme,
+                          Fixup fixup) {
   switch (dimension) {
-    case 1: return dispatch_scheme<1>(block, sweep, scheme);
-    case 2: return dispatch_scheme<2>(block, sweep, scheme);
-    default: return dispatch_scheme<3>(block, sweep, scheme);
+    case 1: return dispatch_scheme<1>(block, sweep, scheme, fixup);
+    case 2: return dispatch_scheme<2>(block, sweep, scheme, fixup);
+    default: return dispatch_scheme<3>(block, sweep, scheme, fixup);
   }
 }
 

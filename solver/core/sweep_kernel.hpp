@@ -45,9 +45,14 @@ struct SweepCounters {
   std::size_t negative_fixups = 0;
 };
 
+/// Whether diamond repairs negative outflow. The repair makes the sweep nonlinear, so
+/// the Krylov operator (applied to vectors of any sign) sweeps without it.
+enum class Fixup { on, off };
+
 /// Dispatches to a kernel specialised for the dimension, the scheme and the common term
 /// counts (1 and 10 moments, isotropic source), so the innermost loop has no branch on
 /// what the scene leaves out.
-SweepCounters sweep_block(const Block& block, const OrdinateSweep& sweep, int dimension, SpatialScheme scheme);
+SweepCounters sweep_block(const Block& block, const OrdinateSweep& sweep, int dimension, SpatialScheme scheme,
+                          Fixup fixup = Fixup::on);
 
 }  // namespace ordinate::sweep

@@ -3,8 +3,6 @@
 #include <omp.h>
 
 #include <algorithm>
-#include <chrono>
-#include <cstdio>
 #include <cmath>
 #include <numbers>
 #include <span>
@@ -13,24 +11,10 @@
 #include "solver/core/sweep_kernel.hpp"
 
 namespace ordinate {
-
-/// Basis values per ordinate: the source is expanded in `source_basis` and the sweep
-/// accumulates moments with `moment_basis` (weights folded in). Stored [ordinate][term].
-struct TransportSolver::AngularTerms {
-  int source_terms, moment_terms;
-  std::vector<double> source_basis, moment_basis;
-};
-
 namespace {
 
-using Clock = std::chrono::steady_clock;
-
-double seconds_since(Clock::time_point t0) { return std::chrono::duration<double>(Clock::now() - t0).count(); }
-
-std::string format(double v) {
-  char buf[32];
-  std::snprintf(buf, sizeof buf, "%.3g", v);
-  return buf;
+double seconds_since(std::chrono::steady_clock::time_point t0) {
+  return std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
 }
 
 }  // namespace
@@ -43,17 +27,45 @@ TransportSolver::TransportSolver(const TransportProblem& problem, const SolverOp
   scattering_ = m.any_scattering();
   scatter_order_ = scattering_ && m.any_anisotropy() ? options.scattering_order : 0;
   scatter_terms_ = quadrature::harmonic_count(scatter_order_);
+
+  // Source basis: 1 (isotropic) or the real harmonics, each l >= 1 harmonic shifted by
+  // its discrete mean so that sum_d w_d Y_lm(d) = 0 and scattering conserves exactly.
+  const auto& quad = problem.quadrature;
+  const std::size_t nd = quad.size(), S = static_cast<std::size_t>(scatter_terms_);
+  iterate_terms_ = {static_cast<int>(S), static_cast<int>(S), {}, {}};
+  output_terms_ = {static_cast<int>(S), kOutputMoments, {}, {}};
+  std::vector<double> mean(S, 0.0);
+  std::vector<std::vector<double>> harmonics(nd);
+  for (std::size_t d = 0; d < nd; ++d) {
+    harmonics[d] = S == 1 ? std::vector<double>{1.0} : quadrature::real_spherical_harmonics(scatter_order_, quad[d].mu, quad[d].phi);
+    for (std::size_t k = 1; k < S; ++k) mean[k] += quad[d].weight * harmonics[d][k] / (4.0 * std::numbers::pi);
+  }
+  for (std::size_t d = 0; d < nd; ++d) {
+    const quadrature::Ordinate& o = quad[d];
+    for (std::size_t k = 0; k < S; ++k) {
+      iterate_terms_.source_basis.push_back(harmonics[d][k] - mean[k]);
+      iterate_terms_.moment_basis.push_back(o.weight * harmonics[d][k]);
+    }
+    const glm::dvec3 w = o.omega;
+    for (double b : {1.0, w.x, w.y, w.z, w.x * w.x, w.x * w.y, w.x * w.z, w.y * w.y, w.y * w.z, w.z * w.z})
+      output_terms_.moment_basis.push_back(o.weight * b);
+  }
+  output_terms_.source_basis = iterate_terms_.source_basis;
+  if (scattering_ && options.acceleration != Acceleration::none)
+    diffusion_ = std::make_unique<DiffusionOperator>(problem.grid, m, problem.boundaries.specs());
 }
 
-void TransportSolver::build_source(const std::vector<double>& scatter_moments, std::vector<double>& source) const {
+void TransportSolver::build_source(const std::vector<double>& scatter_moments, std::vector<double>& source,
+                                   Drive drive) const {
   // q = Q + sigma_s sum_lm g^l Y_lm phi_lm; isotropic: q = Q + sigma_s G / (4 pi).
   const MaterialFields& m = problem_.materials;
   const std::size_t nc = m.cells, S = static_cast<std::size_t>(scatter_terms_);
   const double sqrt4pi = std::sqrt(4.0 * std::numbers::pi);
+  const double external = drive == Drive::full ? 1.0 : 0.0;
 #pragma omp parallel for schedule(static)
   for (std::size_t gc = 0; gc < m.bins * nc; ++gc) {
     const std::size_t c = gc % nc;
-    const double Q = m.source[gc], ss = m.sigma_s[gc];
+    const double Q = external * m.source[gc], ss = m.sigma_s[gc];
     if (S == 1) {
       source[gc] = Q + (scattering_ ? ss * scatter_moments[gc] / (4.0 * std::numbers::pi) : 0.0);
       continue;
@@ -67,8 +79,8 @@ void TransportSolver::build_source(const std::vector<double>& scatter_moments, s
   }
 }
 
-double TransportSolver::sweep(const AngularTerms& terms, const std::vector<double>& source, std::vector<double>& moments,
-                              SolveResult& result) {
+void TransportSolver::sweep(const AngularTerms& terms, const std::vector<double>& source, std::vector<double>& moments,
+                            Drive drive, SolveResult& result, Linearity linearity) {
   const auto t0 = Clock::now();
   const mesh::StructuredGrid& grid = problem_.grid;
   const auto& quad = problem_.quadrature;
@@ -82,7 +94,6 @@ double TransportSolver::sweep(const AngularTerms& terms, const std::vector<doubl
   std::vector<std::vector<double>> local(threads, std::vector<double>(nb * nc * K, 0.0));
   std::vector<std::array<std::vector<double>, 2>> currents(threads);  // [in/out][face * nb + bin]
   for (auto& c : currents) c = {std::vector<double>(6 * nb, 0.0), std::vector<double>(6 * nb, 0.0)};
-  std::vector<double> face_change(threads, 0.0);
   std::vector<std::size_t> fixups(threads, 0);
 
   for (const auto& group : problem_.boundaries.sweep_groups()) {
@@ -99,7 +110,7 @@ double TransportSolver::sweep(const AngularTerms& terms, const std::vector<doubl
         for (int a = 0; a < 3; ++a) std::fill(face[a].begin(), face[a].end(), 0.0);
         for (int a = 0; a < dim; ++a) {
           const int f = inflow_face(a, o.omega);
-          problem_.boundaries.inflow(f, g, d, face[a]);
+          problem_.boundaries.inflow(f, g, d, face[a], drive == Drive::homogeneous);
           double sum = 0.0;
           for (double v : face[a]) sum += v;
           currents[tid][0][f * nb + g] += o.weight * std::abs(o.omega[a]) * grid.face_area(a) * sum;
@@ -109,7 +120,7 @@ double TransportSolver::sweep(const AngularTerms& terms, const std::vector<doubl
                                        source.data() + g * nc * S,
                                        terms.source_basis.data() + d * S,
                                        terms.source_terms,
-                                       problem_.materials.angular_source.empty()
+                                       problem_.materials.angular_source.empty() || drive == Drive::homogeneous
                                            ? nullptr
                                            : problem_.materials.angular_source.data() + (g * quad.size() + d) * nc,
                                        local[tid].data() + g * nc * K,
@@ -118,13 +129,15 @@ double TransportSolver::sweep(const AngularTerms& terms, const std::vector<doubl
                                        face[0].data(),
                                        face[1].data(),
                                        face[2].data()};
-        fixups[tid] += sweep::sweep_block(block, job, dim, options_.scheme).negative_fixups;
+        fixups[tid] += sweep::sweep_block(block, job, dim, options_.scheme,
+                                          linearity == Linearity::linear ? sweep::Fixup::off : sweep::Fixup::on)
+                           .negative_fixups;
         for (int a = 0; a < dim; ++a) {
           const int f = outflow_face(a, o.omega);
           double sum = 0.0;
           for (double v : face[a]) sum += v;
           currents[tid][1][f * nb + g] += o.weight * std::abs(o.omega[a]) * grid.face_area(a) * sum;
-          face_change[tid] = std::max(face_change[tid], problem_.boundaries.record_outflow(f, g, d, face[a]));
+          problem_.boundaries.record_outflow(f, g, d, face[a]);
         }
       }
     }
@@ -146,107 +159,37 @@ double TransportSolver::sweep(const AngularTerms& terms, const std::vector<doubl
   for (auto n : fixups) result.negative_fixups += n;
   result.sweeps += 1;
   result.sweep_seconds += seconds_since(t0);
-  return *std::max_element(face_change.begin(), face_change.end());
 }
 
 SolveResult TransportSolver::solve(const IterationObserver& observer) {
   const auto t0 = Clock::now();
-  const auto& quad = problem_.quadrature;
-  const std::size_t nd = quad.size(), nc = problem_.grid.cell_count(), nb = problem_.bins.count();
+  const std::size_t nc = problem_.grid.cell_count(), nb = problem_.bins.count();
   const std::size_t S = static_cast<std::size_t>(scatter_terms_);
   SolveResult result;
   result.scattering_kernel = !scattering_ ? "none"
                              : scatter_order_ == 0 ? "isotropic"
                                                    : "P" + std::to_string(scatter_order_) + " Henyey-Greenstein";
-
-  // Source basis: 1 (isotropic) or the real harmonics, each l >= 1 harmonic shifted by
-  // its discrete mean so that sum_d w_d Y_lm(d) = 0 and scattering conserves exactly.
-  AngularTerms iterate{static_cast<int>(S), static_cast<int>(S), {}, {}};
-  AngularTerms output{static_cast<int>(S), kOutputMoments, {}, {}};
-  std::vector<double> mean(S, 0.0);
-  std::vector<std::vector<double>> harmonics(nd);
-  for (std::size_t d = 0; d < nd; ++d) {
-    harmonics[d] = S == 1 ? std::vector<double>{1.0} : quadrature::real_spherical_harmonics(scatter_order_, quad[d].mu, quad[d].phi);
-    for (std::size_t k = 1; k < S; ++k) mean[k] += quad[d].weight * harmonics[d][k] / (4.0 * std::numbers::pi);
-  }
-  for (std::size_t d = 0; d < nd; ++d) {
-    const quadrature::Ordinate& o = quad[d];
-    for (std::size_t k = 0; k < S; ++k) {
-      iterate.source_basis.push_back(harmonics[d][k] - mean[k]);
-      iterate.moment_basis.push_back(o.weight * harmonics[d][k]);
-    }
-    const glm::dvec3 w = o.omega;
-    for (double b : {1.0, w.x, w.y, w.z, w.x * w.x, w.x * w.y, w.x * w.z, w.y * w.y, w.y * w.z, w.z * w.z})
-      output.moment_basis.push_back(o.weight * b);
-  }
-  output.source_basis = iterate.source_basis;
-
-  std::vector<double> source(nb * nc * S, 0.0), scatter_moments(nb * nc * S, 0.0), previous_g(nb * nc, 0.0);
-  const bool iterate_needed = scattering_ || problem_.boundaries.lagged();
+  std::vector<double> source(nb * nc * S, 0.0), scatter_moments(nb * nc * S, 0.0);
+  const bool iterate = scattering_ || problem_.boundaries.lagged();
   // Photons emitted into a medium that neither absorbs nor lets them out accumulate
   // forever: there is no steady state, and iterating would only grow the answer.
   const bool closed = problem_.boundaries.closed() && !problem_.materials.any_absorption();
   if (closed && problem_.materials.any_source()) {
+    result.method = "none";
     result.diagnosis = "no steady state: sigma_a = 0 everywhere and every face is reflective or periodic, so emitted "
                        "photons can never be removed";
-    build_source(scatter_moments, source);
-    sweep(output, source, result.moments, result);
-    return result;
+  } else if (!iterate) {
+    result.method = "single sweep";
+    result.converged = true;
+  } else if (options_.acceleration == Acceleration::gmres) {
+    krylov_solve(scatter_moments, result, observer, t0);
+  } else {
+    source_iteration(scatter_moments, options_.acceleration == Acceleration::dsa && scattering_, result, observer, t0);
   }
-  const double g_scale = S == 1 ? 1.0 : std::sqrt(4.0 * std::numbers::pi);  // G = phi_00 sqrt(4 pi)
-  result.converged = !iterate_needed;
-  double last_change = 0.0;
-  for (int it = 1; iterate_needed && it <= options_.max_iterations; ++it) {
-    build_source(scatter_moments, source);
-    sweep(iterate, source, scatter_moments, result);
-    double diff = 0.0, norm = 0.0;
-    for (std::size_t gc = 0; gc < nb * nc; ++gc) {
-      const double g = scatter_moments[gc * S] * g_scale;
-      diff = std::max(diff, std::abs(g - previous_g[gc]));
-      norm = std::max(norm, std::abs(g));
-      previous_g[gc] = g;
-    }
-    const double change = norm > 0.0 ? diff / norm : diff;
-    result.iterations = it;
-    result.change_history.push_back(change);
-    if (it > 2 && last_change > 0.0) result.spectral_radius = change / last_change;
-    last_change = change;
-    if (observer) observer({it, change, result.spectral_radius, seconds_since(t0)});
-    if (!std::isfinite(change)) {
-      result.diagnosis = "the iteration produced a non-finite value (NaN or overflow) at iteration " + std::to_string(it);
-      break;
-    }
-    if (change <= options_.tolerance) {
-      result.converged = true;
-      break;
-    }
-    const std::size_t h = result.change_history.size();
-    if (h > 20 && result.change_history[h - 1] > 10.0 * result.change_history[h - 21] &&
-        result.change_history[h - 1] > 1.0) {
-      result.diagnosis = "the iteration diverges: the change grew from " + format(result.change_history[h - 21]) +
-                         " to " + format(change) + " over 20 iterations";
-      break;
-    }
-  }
-  if (iterate_needed && !result.converged && result.diagnosis.empty()) {
-    std::string more;
-    if (result.spectral_radius > 0.0 && result.spectral_radius < 1.0)
-      more = "; at the measured spectral radius " + format(result.spectral_radius) + " about " +
-             std::to_string(static_cast<long long>(std::ceil(std::log(options_.tolerance / last_change) /
-                                                            std::log(result.spectral_radius)))) +
-             " more iterations would be needed";
-    else if (result.spectral_radius >= 1.0)
-      more = "; the spectral radius is " + format(result.spectral_radius) +
-             " (>= 1): the problem may have no steady state (no absorption or leakage)";
-    result.diagnosis = "not converged after " + std::to_string(options_.max_iterations) + " iterations: change " +
-                       format(last_change) + " > tolerance " + format(options_.tolerance) + more;
-  }
-
   // Output sweep: one more transport sweep from the last source, accumulating the full
   // set of moments (G, F, P) and the face currents that the balance uses.
-  build_source(scatter_moments, source);
-  sweep(output, source, result.moments, result);
-  if (!iterate_needed) result.change_history.clear();
+  build_source(scatter_moments, source, Drive::full);
+  sweep(output_terms_, source, result.moments, Drive::full, result);
   return result;
 }
 

@@ -3,6 +3,8 @@
 // L is streaming plus total removal and S the discrete scattering operator.
 
 #include <array>
+#include <chrono>
+#include <memory>
 #include <cstddef>
 #include <functional>
 #include <string>
@@ -11,6 +13,7 @@
 #include "mesh/grid.hpp"
 #include "quadrature/product_quadrature.hpp"
 #include "solver/core/boundary_conditions.hpp"
+#include "solver/core/diffusion.hpp"
 #include "solver/core/materials.hpp"
 #include "solver/core/scene.hpp"
 
@@ -27,6 +30,8 @@ struct SolverOptions {
   int max_iterations = 1000;
   int scattering_order = 8;
   int threads = 1;
+  Acceleration acceleration = Acceleration::gmres;
+  int krylov_restart = 30;
 };
 
 /// What the problem consists of; the solver holds references, the caller owns them.
@@ -57,7 +62,9 @@ struct SolveResult {
   int iterations = 0;           // source (or boundary) iterations before the output sweep
   int sweeps = 0;               // full-phase-space sweeps, output sweep included
   std::vector<double> change_history;
-  double spectral_radius = 0.0; // estimated from successive changes; 0 when not iterated
+  double spectral_radius = 0.0; // measured convergence factor per iteration; 0 when not iterated
+  std::string method;           // how the fixed point was solved
+  int diffusion_iterations = 0; // conjugate-gradient iterations of the DSA solves
   bool converged = false;
   std::string diagnosis;        // why it stopped when not converged
   double sweep_seconds = 0.0;
@@ -71,10 +78,28 @@ class TransportSolver {
   SolveResult solve(const IterationObserver& observer = {});
 
  private:
-  struct AngularTerms;  // per-ordinate basis values for a source/moment pair
-  double sweep(const AngularTerms& terms, const std::vector<double>& source, std::vector<double>& moments,
-               SolveResult& result);
-  void build_source(const std::vector<double>& scatter_moments, std::vector<double>& source) const;
+  /// Basis values per ordinate: the source is expanded in `source_basis` and the sweep
+  /// accumulates moments with `moment_basis` (weights folded in). Stored [ordinate][term].
+  struct AngularTerms {
+    int source_terms, moment_terms;
+    std::vector<double> source_basis, moment_basis;
+  };
+  /// full: external emission and boundary sources drive the sweep; homogeneous: neither
+  /// (the operator of the error equations: scattering and lagged faces only).
+  enum class Drive { full, homogeneous };
+  /// Sweeps inside the Krylov solve are linear: diamond without its fixup.
+  enum class Linearity { repaired, linear };
+  using Clock = std::chrono::steady_clock;
+
+  void sweep(const AngularTerms& terms, const std::vector<double>& source, std::vector<double>& moments, Drive drive,
+             SolveResult& result, Linearity linearity = Linearity::repaired);
+  void build_source(const std::vector<double>& scatter_moments, std::vector<double>& source, Drive drive) const;
+  /// DSA: adds D^-1 (sigma_s r V) to the isotropic moment, r the isotropic part of `residual`.
+  void diffusion_correction(const std::vector<double>& residual, std::vector<double>& moments, SolveResult& result) const;
+  void source_iteration(std::vector<double>& scatter_moments, bool dsa, SolveResult& result,
+                        const IterationObserver& observer, Clock::time_point t0);
+  void krylov_solve(std::vector<double>& scatter_moments, SolveResult& result, const IterationObserver& observer,
+                    Clock::time_point t0);
 
   TransportProblem problem_;
   SolverOptions options_;
@@ -82,6 +107,8 @@ class TransportSolver {
   bool scattering_;
   int scatter_order_;            // 0 isotropic
   int scatter_terms_;            // (L + 1)^2
+  AngularTerms iterate_terms_, output_terms_;
+  std::unique_ptr<DiffusionOperator> diffusion_;  // only when DSA is in use
 };
 
 }  // namespace ordinate

@@ -397,11 +397,14 @@ void read_boundary(const toml::table& root, const DeckContext& file, Scene& s) {
 
 void read_solver(const toml::table& root, const DeckContext& file, Scene& s) {
   TableReader r(subtable(root, "solver", file), "solver.", file);
-  r.allow_only({"scheme", "tolerance", "max_iterations", "scattering_order"});
+  r.allow_only({"scheme", "tolerance", "max_iterations", "scattering_order", "acceleration", "krylov_restart"});
   s.scheme = r.choice("scheme", "step", {"step", "diamond"}) == "diamond" ? SpatialScheme::diamond : SpatialScheme::step;
   s.tolerance = r.positive("tolerance", s.tolerance);
   s.max_iterations = static_cast<int>(r.integer("max_iterations", s.max_iterations, 1, 100000000));
   s.scattering_order = static_cast<int>(r.integer("scattering_order", s.scattering_order, 1, 32));
+  const std::string acc = r.choice("acceleration", "gmres", {"none", "dsa", "gmres"});
+  s.acceleration = acc == "none" ? Acceleration::none : acc == "dsa" ? Acceleration::dsa : Acceleration::gmres;
+  s.krylov_restart = static_cast<int>(r.integer("krylov_restart", s.krylov_restart, 2, 500));
 }
 
 void read_output(const toml::table& root, const DeckContext& file, Scene& s) {

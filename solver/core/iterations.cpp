@@ -1,0 +1,164 @@
+// The fixed point psi = L^-1 (S psi + Q) of TransportSolver, three ways: source
+// iteration, source iteration with a diffusion synthetic correction, and GMRES on
+// (I - L^-1 S) phi = L^-1 Q with the sweep as operator and DSA as right preconditioner.
+#include <algorithm>
+#include <cmath>
+#include <cstdio>
+#include <numbers>
+
+#include "solver/core/krylov.hpp"
+#include "solver/core/transport_solver.hpp"
+
+namespace ordinate {
+namespace {
+
+std::string format(double v) {
+  char buf[32];
+  std::snprintf(buf, sizeof buf, "%.3g", v);
+  return buf;
+}
+
+double seconds_since(std::chrono::steady_clock::time_point t0) {
+  return std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+}
+
+std::string unconverged(int iterations, double last, double tolerance, double rate) {
+  std::string more;
+  if (rate > 0.0 && rate < 1.0)
+    more = "; at the measured rate " + format(rate) + " per iteration about " +
+           std::to_string(static_cast<long long>(std::ceil(std::log(tolerance / last) / std::log(rate)))) +
+           " more iterations would be needed";
+  else if (rate >= 1.0)
+    more = "; the rate is " + format(rate) + " (>= 1): the problem may have no steady state (no absorption or leakage)";
+  return "not converged after " + std::to_string(iterations) + " iterations: change " + format(last) +
+         " > tolerance " + format(tolerance) + more;
+}
+
+}  // namespace
+
+void TransportSolver::diffusion_correction(const std::vector<double>& residual, std::vector<double>& moments,
+                                           SolveResult& result) const {
+  const MaterialFields& m = problem_.materials;
+  const std::size_t nc = m.cells, S = static_cast<std::size_t>(scatter_terms_);
+  const double volume = problem_.grid.cell_volume();
+  std::vector<double> rhs(nc), e(nc);
+  for (std::size_t g = 0; g < m.bins; ++g) {
+    for (std::size_t c = 0; c < nc; ++c) rhs[c] = m.sigma_s[g * nc + c] * residual[(g * nc + c) * S] * volume;
+    result.diffusion_iterations += diffusion_->solve(g, rhs.data(), e.data(), 1e-3 * options_.tolerance);
+    for (std::size_t c = 0; c < nc; ++c) moments[(g * nc + c) * S] += e[c];
+  }
+}
+
+void TransportSolver::source_iteration(std::vector<double>& phi, bool dsa, SolveResult& result,
+                                       const IterationObserver& observer, Clock::time_point t0) {
+  const std::size_t S = static_cast<std::size_t>(scatter_terms_);
+  const std::size_t n = phi.size() / S;  // bins x cells
+  // Continues the count (and keeps the method) when it polishes a Krylov solution.
+  const int start = result.iterations;
+  if (result.method.empty()) result.method = dsa ? "source iteration + DSA" : "source iteration";
+  std::vector<double> source(phi.size()), half(phi.size()), residual(phi.size());
+  double last = 0.0;
+  for (int it = start + 1; it <= options_.max_iterations; ++it) {
+    build_source(phi, source, Drive::full);
+    sweep(iterate_terms_, source, half, Drive::full, result);
+    if (dsa) {
+      for (std::size_t i = 0; i < phi.size(); ++i) residual[i] = half[i] - phi[i];
+      diffusion_correction(residual, half, result);
+    }
+    double diff = 0.0, norm = 0.0;
+    for (std::size_t gc = 0; gc < n; ++gc) {
+      diff = std::max(diff, std::abs(half[gc * S] - phi[gc * S]));
+      norm = std::max(norm, std::abs(half[gc * S]));
+    }
+    phi.swap(half);
+    const double change = norm > 0.0 ? diff / norm : diff;
+    result.iterations = it;
+    result.change_history.push_back(change);
+    if (it > start + 2 && last > 0.0) result.spectral_radius = change / last;
+    last = change;
+    if (observer) observer({it, change, result.spectral_radius, seconds_since(t0)});
+    if (!std::isfinite(change)) {
+      result.diagnosis = "the iteration produced a non-finite value (NaN or overflow) at iteration " + std::to_string(it);
+      return;
+    }
+    if (change <= options_.tolerance) {
+      result.converged = true;
+      return;
+    }
+    // Relative changes of order one, ten times running, mean the field is growing
+    // geometrically rather than settling.
+    const std::size_t h = result.change_history.size();
+    if (h >= 15 && std::all_of(result.change_history.end() - 10, result.change_history.end(),
+                               [](double c) { return c >= 0.5; })) {
+      result.diagnosis = "the iteration diverges: the relative change stayed above 0.5 for 10 iterations (last " +
+                         format(change) + ")" +
+                         (dsa ? "; DSA is unstable with thick cells here: use solver.acceleration = \"gmres\"" : "");
+      return;
+    }
+  }
+  result.diagnosis = unconverged(options_.max_iterations, last, options_.tolerance, result.spectral_radius);
+}
+
+void TransportSolver::krylov_solve(std::vector<double>& phi, SolveResult& result, const IterationObserver& observer,
+                                   Clock::time_point t0) {
+  // Unknown x = [scattering moments; stored boundary outflows]: with the lagged faces in
+  // the vector, one homogeneous sweep is a linear map x -> A x.
+  BoundaryConditions& bc = problem_.boundaries;
+  const std::size_t np = phi.size(), nb = bc.state_size();
+  result.method = "GMRES(" + std::to_string(options_.krylov_restart) + ")" + (diffusion_ ? " + DSA" : "");
+  std::vector<double> source(np), moments(np), b(np + nb, 0.0), x(np + nb, 0.0);
+
+  auto apply_sweep = [&](const std::vector<double>& in, std::vector<double>& out, Drive drive) {
+    const std::vector<double> in_phi(in.begin(), in.begin() + static_cast<std::ptrdiff_t>(np));
+    bc.load_state(in.data() + np);
+    build_source(in_phi, source, drive);
+    sweep(iterate_terms_, source, moments, drive, result, Linearity::linear);
+    out.resize(np + nb);
+    std::copy(moments.begin(), moments.end(), out.begin());
+    bc.save_state(out.data() + np);
+  };
+  apply_sweep(x, b, Drive::full);  // b = L^-1 Q with no scattering and empty stored faces
+  const VectorMap system = [&](const std::vector<double>& in, std::vector<double>& out) {
+    apply_sweep(in, out, Drive::homogeneous);
+    for (std::size_t i = 0; i < out.size(); ++i) out[i] = in[i] - out[i];
+  };
+  VectorMap precondition;
+  if (diffusion_)
+    precondition = [&](const std::vector<double>& in, std::vector<double>& out) {
+      out = in;
+      std::vector<double> corrected(in.begin(), in.begin() + static_cast<std::ptrdiff_t>(np));
+      diffusion_correction(corrected, corrected, result);
+      std::copy(corrected.begin(), corrected.end(), out.begin());
+    };
+  auto report = [&](const GmresReport& r) {
+    result.change_history.push_back(r.relative_residual);
+    if (observer) {
+      const double rate = std::pow(r.relative_residual, 1.0 / r.iteration);
+      observer({r.iteration, r.relative_residual, rate, seconds_since(t0)});
+    }
+    return std::isfinite(r.relative_residual);
+  };
+  const GmresResult g = gmres(system, precondition, b, x, options_.tolerance, options_.max_iterations,
+                              options_.krylov_restart, report);
+  result.iterations = g.iterations;
+  result.converged = g.converged;
+  const double last = g.residual_history.empty() ? 0.0 : g.residual_history.back();
+  result.spectral_radius = g.iterations > 0 && last > 0.0 ? std::pow(last, 1.0 / g.iterations) : 0.0;
+  std::copy(x.begin(), x.begin() + static_cast<std::ptrdiff_t>(np), phi.begin());
+  bc.load_state(x.data() + np);
+  if (!std::isfinite(last)) {
+    result.diagnosis = "GMRES produced a non-finite residual at iteration " + std::to_string(g.iterations);
+  } else if (!g.converged) {
+    result.diagnosis = unconverged(g.iterations, last, options_.tolerance, result.spectral_radius);
+  } else if (options_.scheme == SpatialScheme::diamond) {
+    // GMRES solved linear diamond; source iterations with the fixup finish the repaired
+    // problem from there (one iteration when no outflow goes negative).
+    result.converged = false;
+    result.method += ", then source iteration" + std::string(diffusion_ ? " + DSA" : "") + " with fixup";
+    const double rate = result.spectral_radius;
+    source_iteration(phi, diffusion_ != nullptr, result, observer, t0);
+    result.spectral_radius = rate;
+  }
+}
+
+}  // namespace ordinate

@@ -32,3 +32,8 @@ set_tests_properties(cli_errors PROPERTIES LABELS cli)
 add_test(NAME example_reed COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/examples/check_reed.py
          $<TARGET_FILE:ordinate> ${PROJECT_SOURCE_DIR}/examples)
 set_tests_properties(example_reed PROPERTIES LABELS example)
+
+# The price of accuracy: a study runs, writes its table and plots, measures orders.
+add_test(NAME study_reed COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/examples/check_study.py
+         $<TARGET_FILE:ordinate> ${PROJECT_SOURCE_DIR}/examples)
+set_tests_properties(study_reed PROPERTIES LABELS study)

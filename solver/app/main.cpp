@@ -3,6 +3,7 @@
 #include <CLI/CLI.hpp>
 
 #include "solver/app/commands.hpp"
+#include "solver/app/study.hpp"
 
 int main(int argc, char** argv) {
   CLI::App cli{"Ordinate: phase-space radiative transfer solver"};
@@ -21,7 +22,20 @@ int main(int argc, char** argv) {
   CLI::App* check = cli.add_subcommand("check", "validate a deck and print its size and effects");
   add_common(check);
 
+  ordinate::app::StudyArguments study_args;
+  CLI::App* study = cli.add_subcommand("study", "refine axes and schemes; tables and work-precision plots");
+  study->add_option("deck", study_args.deck, "input deck (TOML)")->required()->check(CLI::ExistingFile);
+  study->add_option("--refine", study_args.axes, "axes: space,angle,frequency,time")->delimiter(',')->required();
+  study->add_option("--schemes", study_args.schemes, "schemes to compare: step,diamond")->delimiter(',');
+  study->add_option("--levels", study_args.levels, "refinement levels per axis (default 4)");
+  study->add_option("--coarsen", study_args.coarsen, "start this many halvings below the deck (default 0)");
+  study->add_option("--out", study_args.out_dir, "output directory (default: runs/<name>_study)");
+  study->add_option("--threads", study_args.threads, "OpenMP threads (default: all)");
+  study->add_option("--set", study_args.overrides, "override a deck key: key.path=value (repeatable)");
+  study->add_flag("--quiet", study_args.quiet, "no per-run progress");
+
   CLI11_PARSE(cli, argc, argv);
+  if (study->parsed()) return ordinate::app::study_command(study_args);
   if (run->parsed()) return ordinate::app::run_command(args);
   return ordinate::app::check_command(args);
 }

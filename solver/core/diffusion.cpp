@@ -89,6 +89,20 @@ void DiffusionOperator::apply(std::size_t bin, const double* x, double* y) const
 
 int DiffusionOperator::solve(std::size_t bin, const double* rhs, double* e, double tolerance) const {
   const std::size_t n = cells_, base = bin * cells_;
+  if (grid_.dimension() == 1 && !periodic_[0]) {
+    // Tridiagonal: the Thomas algorithm solves it exactly in O(n), where Jacobi-CG
+    // would need O(n) iterations.
+    std::vector<double> c_prime(n), d_prime(n);
+    const double* upper = coupling_[0].data() + base;
+    for (std::size_t i = 0; i < n; ++i) {
+      const double lower = i ? -upper[i - 1] : 0.0;
+      const double denom = diagonal_[base + i] - (i ? lower * c_prime[i - 1] : 0.0);
+      c_prime[i] = i + 1 < n ? -upper[i] / denom : 0.0;
+      d_prime[i] = (rhs[i] - (i ? lower * d_prime[i - 1] : 0.0)) / denom;
+    }
+    for (std::size_t i = n; i-- > 0;) e[i] = d_prime[i] - (i + 1 < n ? c_prime[i] * e[i + 1] : 0.0);
+    return 1;
+  }
   std::vector<double> r(rhs, rhs + n), z(n), p(n), q(n);
   std::fill(e, e + n, 0.0);
   double rhs_norm = 0.0;

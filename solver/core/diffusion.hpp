@@ -19,8 +19,9 @@ class DiffusionOperator {
   DiffusionOperator(const mesh::StructuredGrid& grid, const MaterialFields& materials,
                     const std::array<BoundarySpec, 6>& boundaries);
 
-  /// Solves the system of bin `bin` for e (preconditioned conjugate gradients); rhs and e
-  /// are per cell. Returns the CG iterations used.
+  /// Solves the system of bin `bin` for e: directly in 1D, else by Jacobi-preconditioned
+  /// conjugate gradients to `tolerance` (relative residual); rhs and e are per cell.
+  /// Returns the iterations used (1 for the direct solve).
   int solve(std::size_t bin, const double* rhs, double* e, double tolerance) const;
 
  private:

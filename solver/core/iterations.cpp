@@ -44,7 +44,9 @@ void TransportSolver::diffusion_correction(const std::vector<double>& residual, 
   std::vector<double> rhs(nc), e(nc);
   for (std::size_t g = 0; g < m.bins; ++g) {
     for (std::size_t c = 0; c < nc; ++c) rhs[c] = m.sigma_s[g * nc + c] * residual[(g * nc + c) * S] * volume;
-    result.diffusion_iterations += diffusion_->solve(g, rhs.data(), e.data(), 1e-3 * options_.tolerance);
+    // A correction need not be exact: the fixed point does not depend on it, and GMRES
+    // keeps the preconditioned directions (flexible GMRES), so 1e-6 suffices.
+    result.diffusion_iterations += diffusion_->solve(g, rhs.data(), e.data(), 1e-6);
     for (std::size_t c = 0; c < nc; ++c) moments[(g * nc + c) * S] += e[c];
   }
 }

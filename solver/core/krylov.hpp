@@ -1,6 +1,8 @@
 #pragma once
 // Restarted GMRES for the transport fixed point x = A x + b, written as (I - A) x = b,
-// with an optional right preconditioner: solves (I - A) P^-1 y = b, x = P^-1 y.
+// with an optional right preconditioner: solves (I - A) P^-1 y = b, x = P^-1 y. The
+// preconditioned directions z = P^-1 v are kept, as in flexible GMRES, so an inexact
+// (iteratively solved) preconditioner is allowed.
 
 #include <functional>
 #include <vector>

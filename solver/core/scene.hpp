@@ -79,6 +79,7 @@ struct BoundarySpec {
 struct AverageSpec {
   std::string name;
   glm::dvec3 lower{0.0}, upper{0.0};
+  std::optional<double> reference;  // exact G average, for studies
 };
 
 struct Scene {
@@ -108,6 +109,7 @@ struct Scene {
   bool write_vtk = true;
   bool per_bin_moments = false;
   std::vector<glm::dvec3> probes;
+  std::vector<double> probe_references;  // exact G at each probe (optional), for studies
   std::vector<AverageSpec> averages;
 };
 

@@ -409,13 +409,18 @@ void read_solver(const toml::table& root, const DeckContext& file, Scene& s) {
 
 void read_output(const toml::table& root, const DeckContext& file, Scene& s) {
   TableReader r(subtable(root, "output", file), "output.", file);
-  r.allow_only({"vtk", "per_bin", "probes", "average"});
+  r.allow_only({"vtk", "per_bin", "probes", "probe_references", "average"});
   s.write_vtk = r.boolean("vtk", s.write_vtk);
   s.per_bin_moments = r.boolean("per_bin", s.per_bin_moments);
   if (const toml::node* n = r.get("probes")) {
     auto arr = n->as_array();
     if (!arr) r.fail(*n, "probes", "expected an array of points");
     for (const auto& p : *arr) s.probes.push_back(r.point(p, "probes", s.dimension));
+  }
+  if (const toml::node* n = r.get("probe_references")) {
+    s.probe_references = r.numbers(*n, "probe_references");
+    if (s.probe_references.size() != s.probes.size())
+      r.fail(*n, "probe_references", "needs one value per entry of output.probes (" + std::to_string(s.probes.size()) + ")");
   }
   if (const toml::node* n = r.get("average")) {
     auto arr = n->as_array();
@@ -424,8 +429,10 @@ void read_output(const toml::table& root, const DeckContext& file, Scene& s) {
       auto t = el.as_table();
       if (!t) r.fail(el, "average", "expected [[output.average]] tables");
       TableReader a(*t, "output.average.", file);
-      a.allow_only({"name", "lower", "upper"});
-      AverageSpec spec{a.string("name", "average_" + std::to_string(s.averages.size())), a.point("lower", s.dimension), a.point("upper", s.dimension)};
+      a.allow_only({"name", "lower", "upper", "reference"});
+      AverageSpec spec{a.string("name", "average_" + std::to_string(s.averages.size())), a.point("lower", s.dimension),
+                       a.point("upper", s.dimension), std::nullopt};
+      if (a.has("reference")) spec.reference = a.number(*a.get("reference"), "reference");
       s.averages.push_back(spec);
     }
   }

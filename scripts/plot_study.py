@@ -1,0 +1,54 @@
+#!/usr/bin/python3
+"""Work-precision plots of an `ordinate study` directory.
+
+Reads DIR/study.csv and writes DIR/work_precision.png (error against wall time, one
+curve per refined axis and scheme) and DIR/convergence.png (error against resolution,
+with each curve's observed order in its label). Usage: plot_study.py DIR
+"""
+import csv
+import math
+import sys
+
+import matplotlib
+
+matplotlib.use("Agg")
+import matplotlib.pyplot as plt  # noqa: E402
+
+directory = sys.argv[1]
+with open(f"{directory}/study.csv") as f:
+    rows = list(csv.DictReader(f))
+curves = {}
+for r in rows:
+    curves.setdefault((r["axis"], r["scheme"]), []).append(r)
+
+def finite(values):
+    return [v for v in values if math.isfinite(v) and v > 0]
+
+fig, ax = plt.subplots(figsize=(6.4, 4.8))
+for (axis, scheme), rs in curves.items():
+    pts = [(float(r["wall_seconds"]), float(r["error"])) for r in rs if math.isfinite(float(r["error"])) and float(r["error"]) > 0]
+    if pts:
+        ax.loglog(*zip(*pts), "o-", label=f"{axis} ({scheme})")
+ax.set_xlabel("wall time [s]")
+ax.set_ylabel("max relative error")
+ax.set_title("Work-precision: error against wall time")
+ax.grid(True, which="both", alpha=0.3)
+ax.legend()
+fig.tight_layout()
+fig.savefig(f"{directory}/work_precision.png", dpi=120)
+
+fig, ax = plt.subplots(figsize=(6.4, 4.8))
+for (axis, scheme), rs in curves.items():
+    pts = [(float(r["spacing"]), float(r["error"])) for r in rs if math.isfinite(float(r["error"])) and float(r["error"]) > 0]
+    orders = finite([float(r["observed_order"]) for r in rs[1:]])
+    label = f"{axis} ({scheme})" + (f", order {orders[-1]:.2f}" if orders else "")
+    if pts:
+        ax.loglog(*zip(*pts), "o-", label=label)
+ax.set_xlabel("resolution: h (space), 1/ordinates (angle), 1/bins (frequency)")
+ax.set_ylabel("max relative error")
+ax.set_title("Error against resolution")
+ax.invert_xaxis()
+ax.grid(True, which="both", alpha=0.3)
+ax.legend()
+fig.tight_layout()
+fig.savefig(f"{directory}/convergence.png", dpi=120)

@@ -1,0 +1,254 @@
+#include "solver/app/study.hpp"
+
+#include <omp.h>
+
+#include <chrono>
+#include <cmath>
+#include <cstdio>
+#include <filesystem>
+#include <fstream>
+#include <memory>
+#include <optional>
+
+#include "solver/core/moments.hpp"
+#include "solver/core/probes.hpp"
+#include "solver/core/simulation.hpp"
+#include "solver/io/deck_reader.hpp"
+#include "solver/io/json_writer.hpp"
+
+namespace ordinate::app {
+namespace {
+
+struct StudyRun {
+  std::string axis, scheme, resolution;
+  int level;
+  double spacing;  // the axis's resolution as one number: h, 1/sqrt(ordinates), 1/bins
+  std::size_t unknowns, memory_bytes;
+  double wall_seconds;
+  int iterations;
+  bool converged;
+  std::vector<double> functionals;
+  double error = NAN, order = NAN;
+};
+
+std::string join(const std::vector<std::size_t>& v) {
+  std::string s;
+  for (std::size_t i = 0; i < v.size(); ++i) s += (i ? ", " : "") + std::to_string(v[i]);
+  return s;
+}
+
+std::string number(double v) {
+  char buf[32];
+  std::snprintf(buf, sizeof buf, "%.17g", v);
+  return buf;
+}
+
+/// The overrides that put `axis` at refinement level `level` (2^level times the deck).
+std::vector<std::string> refinement(const Scene& base, const std::string& axis, int level, std::string& resolution,
+                                    double& spacing) {
+  const double factor = std::pow(2.0, level);
+  auto scaled = [&](std::size_t n) { return std::max<std::size_t>(1, static_cast<std::size_t>(std::llround(n * factor))); };
+  if (axis == "space") {
+    std::vector<std::size_t> cells;
+    double h = 0.0;
+    for (int a = 0; a < base.dimension; ++a) {
+      cells.push_back(scaled(base.cells[a]));
+      h = std::max(h, (base.upper[a] - base.lower[a]) / static_cast<double>(cells.back()));
+    }
+    resolution = "cells " + join(cells);
+    spacing = h;
+    return {"grid.cells=[" + join(cells) + "]"};
+  }
+  if (axis == "angle") {
+    auto even = [](std::size_t n) { return std::max<std::size_t>(2, n + (n % 2)); };
+    const std::size_t n_mu = even(scaled(base.n_mu));
+    // A 1D slab with mu along its axis does not depend on phi: refine mu alone.
+    const bool slab = base.dimension == 1 && base.polar_axis == quadrature::PolarAxis::x;
+    const std::size_t n_phi = slab ? base.n_phi : even(scaled(base.n_phi));
+    resolution = "n_mu " + std::to_string(n_mu) + " n_phi " + std::to_string(n_phi);
+    spacing = 1.0 / static_cast<double>(slab ? n_mu : n_mu * n_phi);
+    return {"angles.n_mu=" + std::to_string(n_mu), "angles.n_phi=" + std::to_string(n_phi)};
+  }
+  // frequency: every base bin split into 2^level equal bins
+  std::string edges;
+  std::size_t bins = 0;
+  const auto& e = base.frequency_edges;
+  const std::size_t split = scaled(1);
+  for (std::size_t g = 0; g + 1 < e.size(); ++g)
+    for (std::size_t k = 0; k < split; ++k, ++bins)
+      edges += number(e[g] + (e[g + 1] - e[g]) * static_cast<double>(k) / static_cast<double>(split)) + ", ";
+  edges += number(e.back());
+  resolution = "bins " + std::to_string(bins);
+  spacing = 1.0 / static_cast<double>(bins);
+  return {"frequency.edges=[" + edges + "]"};
+}
+
+std::vector<double> functionals(const Simulation& sim, const MomentFields& m) {
+  std::vector<double> f;
+  for (const auto& p : sim.scene().probes) f.push_back(interpolate(sim.grid(), m.incident_radiation, 1, 0, p));
+  for (const auto& a : sim.scene().averages) f.push_back(box_average(sim.grid(), m.incident_radiation, a.lower, a.upper, nullptr));
+  if (f.empty()) {
+    double mean = 0.0;
+    for (double g : m.incident_radiation) mean += g;
+    f.push_back(mean / static_cast<double>(m.incident_radiation.size()));
+  }
+  return f;
+}
+
+/// Errors of one curve: against references when the deck has them for every functional,
+/// otherwise against the Richardson extrapolation of the three finest levels.
+std::string assign_errors(std::vector<StudyRun*>& curve, const std::vector<double>& references) {
+  const std::size_t nf = curve.front()->functionals.size();
+  std::vector<double> target = references;
+  std::string method = "reference";
+  if (target.size() != nf) {
+    method = "richardson";
+    target.assign(nf, NAN);
+    if (curve.size() < 3) return "richardson (needs 3 levels)";
+    const auto& q1 = curve[curve.size() - 3]->functionals;
+    const auto& q2 = curve[curve.size() - 2]->functionals;
+    const auto& q3 = curve[curve.size() - 1]->functionals;
+    for (std::size_t i = 0; i < nf; ++i) {
+      const double d1 = q2[i] - q1[i], d2 = q3[i] - q2[i];
+      const double ratio = d1 / d2;
+      target[i] = (std::isfinite(ratio) && ratio > 1.0) ? q3[i] + d2 / (ratio - 1.0) : q3[i];
+    }
+  }
+  for (StudyRun* r : curve) {
+    double e = 0.0;
+    for (std::size_t i = 0; i < nf; ++i)
+      e = std::max(e, std::abs(r->functionals[i] - target[i]) / std::max(std::abs(target[i]), 1e-300));
+    r->error = e;
+  }
+  for (std::size_t l = 1; l < curve.size(); ++l)
+    curve[l]->order = std::log(curve[l - 1]->error / curve[l]->error) / std::log(curve[l - 1]->spacing / curve[l]->spacing);
+  return method;
+}
+
+}  // namespace
+
+int study_command(const StudyArguments& args) {
+  Scene base;
+  try {
+    base = io::read_deck(args.deck, args.overrides);
+    for (const auto& axis : args.axes) {
+      if (axis != "space" && axis != "angle" && axis != "frequency" && axis != "time")
+        throw io::DeckError("--refine: unknown axis '" + axis + "' (space, angle, frequency, time)");
+      if (axis == "time")
+        throw io::DeckError("--refine time: " + args.deck + " is a steady problem (problem.mode = \"steady\"); "
+                            "time refinement needs a transient deck");
+    }
+    for (const auto& s : args.schemes)
+      if (s != "step" && s != "diamond") throw io::DeckError("--schemes: unknown scheme '" + s + "' (step, diamond)");
+    if (args.levels < 2) throw io::DeckError("--levels must be at least 2");
+  } catch (const io::DeckError& e) {
+    std::fprintf(stderr, "error: %s\n", e.what());
+    return 1;
+  }
+  const int threads = args.threads > 0 ? args.threads : omp_get_max_threads();
+  std::vector<double> references;
+  bool all_referenced = base.probe_references.size() == base.probes.size();
+  references = base.probe_references;
+  for (const auto& a : base.averages) {
+    all_referenced = all_referenced && a.reference.has_value();
+    if (a.reference) references.push_back(*a.reference);
+  }
+  if (!all_referenced || references.empty()) references.clear();
+  const std::vector<std::string> schemes =
+      args.schemes.empty() ? std::vector<std::string>{base.scheme == SpatialScheme::step ? "step" : "diamond"} : args.schemes;
+
+  std::vector<StudyRun> runs;
+  std::vector<std::pair<std::string, std::string>> curves_method;
+  bool all_converged = true;
+  try {
+    for (const auto& axis : args.axes)
+      for (const auto& scheme : schemes) {
+        for (int l = -args.coarsen; l < args.levels - args.coarsen; ++l) {
+          StudyRun r{axis, scheme, "", l, 0.0, 0, 0, 0.0, 0, false, {}};
+          auto overrides = args.overrides;
+          overrides.push_back("solver.scheme=" + scheme);
+          for (auto& o : refinement(base, axis, l, r.resolution, r.spacing)) overrides.push_back(o);
+          Simulation sim(io::read_deck(args.deck, overrides), threads);
+          const auto t0 = std::chrono::steady_clock::now();
+          const SolveResult result = sim.solve();
+          r.wall_seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+          r.unknowns = sim.size().unknowns();
+          r.memory_bytes = sim.size().memory_bytes;
+          r.iterations = result.iterations;
+          r.converged = result.converged;
+          all_converged = all_converged && r.converged;
+          const MomentFields m = compute_moments(result.moments, sim.grid().cell_count(), sim.bins(),
+                                                 PhysicalConstants::of(sim.scene().units), false);
+          r.functionals = functionals(sim, m);
+          if (!args.quiet)
+            std::fprintf(stderr, "  %-9s %-7s level %2d  %-22s %10zu unknowns  %8.3f s\n", axis.c_str(), scheme.c_str(), l,
+                         r.resolution.c_str(), r.unknowns, r.wall_seconds);
+          runs.push_back(std::move(r));
+        }
+        std::vector<StudyRun*> curve;
+        for (auto& r : runs)
+          if (r.axis == axis && r.scheme == scheme) curve.push_back(&r);
+        curves_method.push_back({axis + "/" + scheme, assign_errors(curve, references)});
+      }
+  } catch (const std::exception& e) {
+    std::fprintf(stderr, "error: %s\n", e.what());
+    return 1;
+  }
+
+  const std::filesystem::path dir = args.out_dir.empty() ? std::filesystem::path("runs") / (base.name + "_study")
+                                                         : std::filesystem::path(args.out_dir);
+  std::filesystem::create_directories(dir);
+  {
+    std::ofstream csv(dir / "study.csv");
+    csv << "axis,scheme,level,resolution,spacing,unknowns,memory_bytes,wall_seconds,iterations,converged,error,observed_order,error_against\n";
+    for (const auto& r : runs) {
+      std::string method;
+      for (const auto& [k, v] : curves_method)
+        if (k == r.axis + "/" + r.scheme) method = v;
+      csv << r.axis << ',' << r.scheme << ',' << r.level << ",\"" << r.resolution << "\"," << number(r.spacing) << ','
+          << r.unknowns << ',' << r.memory_bytes << ',' << number(r.wall_seconds) << ',' << r.iterations << ','
+          << (r.converged ? "true" : "false") << ',' << number(r.error) << ',' << number(r.order) << ',' << method << '\n';
+    }
+  }
+  {
+    std::ofstream out(dir / "study.json");
+    io::JsonWriter j(out);
+    j.begin_object().field("deck", args.deck).field("name", base.name).field("threads", threads);
+    j.field("functionals", references.empty() ? "probe and average G (or mean G), max relative error"
+                                              : "probe and average G against the deck's reference values");
+    j.key("runs").begin_array();
+    for (const auto& r : runs) {
+      j.begin_object().field("axis", r.axis).field("scheme", r.scheme).field("level", r.level);
+      j.field("resolution", r.resolution).field("spacing", r.spacing).field("unknowns", r.unknowns);
+      j.field("memory_bytes_estimate", r.memory_bytes).field("wall_seconds", r.wall_seconds);
+      j.field("iterations", r.iterations).field("converged", r.converged).field("error", r.error);
+      j.field("observed_order", r.order).field("functionals", r.functionals).end_object();
+    }
+    j.end_array();
+    j.key("error_against").begin_object();
+    for (const auto& [k, v] : curves_method) j.field(k, v);
+    j.end_object().end_object();
+    out << '\n';
+  }
+
+  std::printf("%-9s %-7s %5s  %-22s %10s %9s %11s %7s\n", "axis", "scheme", "level", "resolution", "unknowns", "wall s",
+              "error", "order");
+  for (const auto& r : runs)
+    std::printf("%-9s %-7s %5d  %-22s %10zu %9.3f %11.3e %7.2f\n", r.axis.c_str(), r.scheme.c_str(), r.level,
+                r.resolution.c_str(), r.unknowns, r.wall_seconds, r.error, r.order);
+  for (const auto& [k, v] : curves_method) std::printf("  %s: error against %s\n", k.c_str(), v.c_str());
+
+  const std::string plot = std::string("/usr/bin/python3 \"") + ORDINATE_SCRIPTS_DIR + "/plot_study.py\" \"" + dir.string() + "\"";
+  if (std::system(plot.c_str()) != 0) {
+    std::fprintf(stderr, "error: the plots failed (%s)\n", plot.c_str());
+    return 3;
+  }
+  std::printf("output: %s\n", std::filesystem::absolute(dir).string().c_str());
+  if (!all_converged) {
+    std::fprintf(stderr, "error: some runs did not converge (see study.csv)\n");
+    return 2;
+  }
+  return 0;
+}
+
+}  // namespace ordinate::app

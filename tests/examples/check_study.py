@@ -1,0 +1,34 @@
+#!/usr/bin/python3
+"""`ordinate study` on Reed's slab: files written, errors against the deck's exact
+references, and the observed angular order of diamond about 2 (Gauss-Legendre S_N on a
+smooth-enough angular flux). Usage: check_study.py ORDINATE EXAMPLES_DIR
+"""
+import csv
+import json
+import os
+import subprocess
+import sys
+import tempfile
+
+exe, examples = sys.argv[1], sys.argv[2]
+with tempfile.TemporaryDirectory() as out:
+    subprocess.run([exe, "study", f"{examples}/reed.toml", "--refine", "space,angle", "--schemes", "step,diamond",
+                    "--levels", "3", "--coarsen", "1", "--out", out, "--quiet"], check=True, stdout=subprocess.DEVNULL)
+    for name in ("study.csv", "study.json", "work_precision.png", "convergence.png"):
+        assert os.path.getsize(f"{out}/{name}") > 0, name
+    rows = list(csv.DictReader(open(f"{out}/study.csv")))
+    summary = json.load(open(f"{out}/study.json"))
+
+assert len(rows) == 2 * 2 * 3, len(rows)
+assert all(r["error_against"] == "reference" for r in rows)
+assert all(r["converged"] == "true" for r in rows)
+angle = [r for r in rows if r["axis"] == "angle" and r["scheme"] == "diamond"]
+orders = [float(r["observed_order"]) for r in angle[1:]]
+print("diamond angular orders", orders)
+assert all(1.7 < p < 2.7 for p in orders), orders
+errors = [float(r["error"]) for r in angle]
+assert errors[0] > errors[1] > errors[2], errors
+space_step = [float(r["error"]) for r in rows if r["axis"] == "space" and r["scheme"] == "step"]
+assert space_step[0] > space_step[1], space_step  # step converges in space before S16's error floor
+assert summary["runs"][0]["unknowns"] > 0
+print("ok")

@@ -12,7 +12,8 @@ add_library(ordinate_core
   core/balance.cpp
   core/effects.cpp
   core/probes.cpp
-  core/simulation.cpp)
+  core/simulation.cpp
+  core/time_stepper.cpp)
 target_include_directories(ordinate_core PUBLIC ${PROJECT_SOURCE_DIR})
 target_link_libraries(ordinate_core PUBLIC ordinate_mesh ordinate_quadrature OpenMP::OpenMP_CXX
                       PRIVATE muparser::muparser ordinate_warnings)

@@ -1,6 +1,7 @@
 #include "solver/app/commands.hpp"
 
 #include <omp.h>
+#include <unistd.h>
 
 #include <chrono>
 #include <cstdio>
@@ -11,6 +12,7 @@
 #include "solver/core/balance.hpp"
 #include "solver/core/moments.hpp"
 #include "solver/core/simulation.hpp"
+#include "solver/core/time_stepper.hpp"
 #include "solver/io/deck_reader.hpp"
 #include "solver/io/summary_writer.hpp"
 #include "solver/io/vtk_writer.hpp"
@@ -50,6 +52,113 @@ int check_command(const RunArguments& args) {
   return 1;
 }
 
+namespace {
+
+/// The run's output directory, created, without the .vti files of an earlier run of the
+/// same name (a shorter run would otherwise leave stale time levels beside its .pvd).
+std::filesystem::path output_dir(const RunArguments& args, const Scene& scene) {
+  const std::filesystem::path dir =
+      args.out_dir.empty() ? std::filesystem::path("runs") / scene.name : std::filesystem::path(args.out_dir);
+  std::filesystem::create_directories(dir);
+  for (const auto& entry : std::filesystem::directory_iterator(dir)) {
+    const std::string f = entry.path().filename().string();
+    if (f.rfind(scene.name + "_", 0) == 0 && entry.path().extension() == ".vti") std::filesystem::remove(entry.path());
+  }
+  return dir;
+}
+
+MomentFields moments_of(const Simulation& sim, const std::vector<double>& raw) {
+  return compute_moments(raw, sim.grid().cell_count(), sim.bins(), PhysicalConstants::of(sim.scene().units),
+                         sim.scene().per_bin_moments);
+}
+
+int finish(const RunArguments& args, const Simulation& sim, const SolveResult& result, const Balance& balance,
+           const std::filesystem::path& dir, int sweeps, double sweep_seconds) {
+  if (!args.quiet) {
+    SolveResult all;
+    all.sweeps = sweeps;
+    all.sweep_seconds = sweep_seconds;
+    std::printf("iterations %d, sweeps %d, grind time %.2f ns/unknown/sweep, imbalance %.2e\n", result.iterations,
+                sweeps, io::grind_time_ns(all, sim.size()), balance.relative_imbalance());
+    std::printf("output: %s\n", std::filesystem::absolute(dir).string().c_str());
+  }
+  if (!result.converged) {
+    std::fprintf(stderr, "error: %s: %s (output written, labelled unconverged)\n", args.deck.c_str(),
+                 result.diagnosis.c_str());
+    return 2;
+  }
+  return 0;
+}
+
+int run_steady(const RunArguments& args, Simulation& sim, io::RunTimings timings) {
+  const Scene& scene = sim.scene();
+  const auto t_solve = Clock::now();
+  SolveResult result;
+  {
+    ProgressLine progress(scene.tolerance, !args.quiet);
+    result = sim.solve([&progress](const IterationReport& r) { progress(r); });
+  }
+  timings.solve_seconds = since(t_solve);
+  const auto t_out = Clock::now();
+  const std::filesystem::path dir = output_dir(args, scene);
+  std::filesystem::create_directories(dir);
+  const MomentFields moments = moments_of(sim, result.moments);
+  const Balance balance = compute_balance(result, sim.materials(), sim.grid(), sim.quadrature());
+  if (scene.write_vtk) {
+    const auto vti = io::write_vti(dir, scene.name, 0, 0.0, sim.grid(), moments, sim.materials(), sim.bins(), scene.units);
+    io::write_pvd(dir, scene.name, {{0.0, vti.filename().string()}});
+  }
+  timings.output_seconds = since(t_out);
+  io::write_summary(dir / "summary.json", sim, result, moments, balance, timings);
+  return finish(args, sim, result, balance, dir, result.sweeps, result.sweep_seconds);
+}
+
+int run_transient(const RunArguments& args, Simulation& sim, io::RunTimings timings) {
+  const Scene& scene = sim.scene();
+  TimeStepper stepper(sim);
+  io::TransientRecord record{scene.time.scheme == TimeScheme::bdf2 ? "bdf2" : "backward_euler", stepper.step_length(),
+                             scene.time.start, scene.time.end, stepper.step_count(), {}, {}, 0.0, 0};
+  const std::filesystem::path dir = output_dir(args, scene);
+  std::filesystem::create_directories(dir);
+  std::vector<std::pair<double, std::string>> pvd;
+  double output_seconds = 0.0;
+  auto write = [&](double t, const std::vector<double>& raw) {
+    const auto t0 = Clock::now();
+    record.output_times.push_back(t);
+    if (scene.write_vtk) {
+      const auto vti = io::write_vti(dir, scene.name, static_cast<int>(pvd.size()), t, sim.grid(), moments_of(sim, raw),
+                                     sim.materials(), sim.bins(), scene.units);
+      pvd.push_back({t, vti.filename().string()});
+      io::write_pvd(dir, scene.name, pvd);
+    }
+    output_seconds += since(t0);
+  };
+  write(scene.time.start, stepper.initial_moments());
+  std::vector<double> last_moments;
+  Balance last_balance;
+  const auto t_solve = Clock::now();
+  const SolveResult result = stepper.run([&](const StepReport& r) {
+    record.history.push_back({r.time, r.result.iterations, r.result.converged, r.balance.relative_imbalance(),
+                              r.balance.storage});
+    record.sweeps += r.result.sweeps;
+    record.sweep_seconds += r.result.sweep_seconds;
+    last_moments = r.result.moments;
+    last_balance = r.balance;
+    if (!args.quiet && isatty(fileno(stderr)))
+      std::fprintf(stderr, "\r  step %d/%d  t = %.6g  iterations %d      ", r.step, stepper.step_count(), r.time,
+                   r.result.iterations);
+    if (r.step % scene.time.output_every == 0 || r.step == stepper.step_count() || !r.result.converged)
+      write(r.time, r.result.moments);
+  });
+  if (!args.quiet && isatty(fileno(stderr))) std::fputc('\n', stderr);
+  timings.solve_seconds = since(t_solve) - output_seconds;
+  timings.output_seconds = output_seconds;
+  io::write_summary(dir / "summary.json", sim, result, moments_of(sim, last_moments), last_balance, timings, &record);
+  return finish(args, sim, result, last_balance, dir, record.sweeps, record.sweep_seconds);
+}
+
+}  // namespace
+
 int run_command(const RunArguments& args) {
   const auto t_setup = Clock::now();
   std::unique_ptr<Simulation> sim;
@@ -67,43 +176,10 @@ int run_command(const RunArguments& args) {
     return 1;
   }
   try {
-    const Scene& scene = sim->scene();
     if (!args.quiet) print_size_and_effects(*sim);
     io::RunTimings timings;
     timings.setup_seconds = since(t_setup);
-
-    const auto t_solve = Clock::now();
-    SolveResult result;
-    {
-      ProgressLine progress(scene.tolerance, !args.quiet);
-      result = sim->solve([&progress](const IterationReport& r) { progress(r); });
-    }
-    timings.solve_seconds = since(t_solve);
-
-    const auto t_out = Clock::now();
-    const std::filesystem::path dir = args.out_dir.empty() ? std::filesystem::path("runs") / scene.name : std::filesystem::path(args.out_dir);
-    std::filesystem::create_directories(dir);
-    const MomentFields moments = compute_moments(result.moments, sim->grid().cell_count(), sim->bins(),
-                                                 PhysicalConstants::of(scene.units), scene.per_bin_moments);
-    const Balance balance = compute_balance(result, sim->materials(), sim->grid(), sim->quadrature());
-    if (scene.write_vtk) {
-      const auto vti = io::write_vti(dir, scene.name, 0, 0.0, sim->grid(), moments, sim->materials(), sim->bins(), scene.units);
-      io::write_pvd(dir, scene.name, {{0.0, vti.filename().string()}});
-    }
-    timings.output_seconds = since(t_out);
-    io::write_summary(dir / "summary.json", *sim, result, moments, balance, timings);
-
-    if (!args.quiet) {
-      std::printf("iterations %d, sweeps %d, grind time %.2f ns/unknown/sweep, imbalance %.2e\n", result.iterations,
-                  result.sweeps, io::grind_time_ns(result, sim->size()), balance.relative_imbalance());
-      std::printf("output: %s\n", std::filesystem::absolute(dir).string().c_str());
-    }
-    if (!result.converged) {
-      std::fprintf(stderr, "error: %s: %s (output written, labelled unconverged)\n", args.deck.c_str(),
-                   result.diagnosis.c_str());
-      return 2;
-    }
-    return 0;
+    return sim->scene().time.transient ? run_transient(args, *sim, timings) : run_steady(args, *sim, timings);
   } catch (const std::exception& e) {
     std::fprintf(stderr, "error: %s: %s\n", args.deck.c_str(), e.what());
     return 3;

@@ -13,6 +13,7 @@
 #include "solver/core/moments.hpp"
 #include "solver/core/probes.hpp"
 #include "solver/core/simulation.hpp"
+#include "solver/core/time_stepper.hpp"
 #include "solver/io/deck_reader.hpp"
 #include "solver/io/json_writer.hpp"
 
@@ -68,6 +69,15 @@ std::vector<std::string> refinement(const Scene& base, const std::string& axis, 
     resolution = "n_mu " + std::to_string(n_mu) + " n_phi " + std::to_string(n_phi);
     spacing = 1.0 / static_cast<double>(slab ? n_mu : n_mu * n_phi);
     return {"angles.n_mu=" + std::to_string(n_mu), "angles.n_phi=" + std::to_string(n_phi)};
+  }
+  if (axis == "time") {
+    const bool by_cfl = base.time.step == 0.0;
+    const double value = (by_cfl ? base.time.cfl : base.time.step) / factor;
+    char shown[32];
+    std::snprintf(shown, sizeof shown, "%.6g", value);
+    resolution = (by_cfl ? "cfl " : "dt ") + std::string(shown);
+    spacing = value;
+    return {(by_cfl ? "time.cfl=" : "time.step=") + number(value)};
   }
   // frequency: every base bin split into 2^level equal bins
   std::string edges;
@@ -134,7 +144,7 @@ int study_command(const StudyArguments& args) {
     for (const auto& axis : args.axes) {
       if (axis != "space" && axis != "angle" && axis != "frequency" && axis != "time")
         throw io::DeckError("--refine: unknown axis '" + axis + "' (space, angle, frequency, time)");
-      if (axis == "time")
+      if (axis == "time" && !base.time.transient)
         throw io::DeckError("--refine time: " + args.deck + " is a steady problem (problem.mode = \"steady\"); "
                             "time refinement needs a transient deck");
     }
@@ -170,7 +180,13 @@ int study_command(const StudyArguments& args) {
           for (auto& o : refinement(base, axis, l, r.resolution, r.spacing)) overrides.push_back(o);
           Simulation sim(io::read_deck(args.deck, overrides), threads);
           const auto t0 = std::chrono::steady_clock::now();
-          const SolveResult result = sim.solve();
+          SolveResult result;
+          if (sim.scene().time.transient) {  // the functionals of the final time
+            TimeStepper stepper(sim);
+            result = stepper.run([](const StepReport&) {});
+          } else {
+            result = sim.solve();
+          }
           r.wall_seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
           r.unknowns = sim.size().unknowns();
           r.memory_bytes = sim.size().memory_bytes;

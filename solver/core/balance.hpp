@@ -14,10 +14,10 @@ struct Balance {
   double emission = 0.0;    // sum 4 pi Q V (+ sum_d w_d Q_d V for directional sources)
   double absorption = 0.0;  // sum sigma_a G V
   std::array<double, 6> inflow{}, outflow{};
+  double storage = 0.0;     // rate of change of the photon content (transient steps)
   double total_inflow() const;
   double total_outflow() const;
-  /// (emission + inflow - absorption - outflow) / (emission + inflow), or over the
-  /// removal side when nothing enters.
+  /// (emission + inflow - absorption - outflow - storage) over the larger side.
   double relative_imbalance() const;
 };
 

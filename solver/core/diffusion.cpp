@@ -6,7 +6,8 @@
 namespace ordinate {
 
 DiffusionOperator::DiffusionOperator(const mesh::StructuredGrid& grid, const MaterialFields& m,
-                                     const std::array<BoundarySpec, 6>& boundaries)
+                                     const std::array<BoundarySpec, 6>& boundaries,
+                                     const std::vector<double>* extra_removal)
     : grid_(grid), cells_(grid.cell_count()) {
   const std::size_t nb = m.bins, nc = cells_;
   for (auto& c : coupling_) c.assign(nb * nc, 0.0);
@@ -19,7 +20,8 @@ DiffusionOperator::DiffusionOperator(const mesh::StructuredGrid& grid, const Mat
   for (int a = 0; a < grid.dimension(); ++a) extent = std::max(extent, grid.upper(a) - grid.lower(a));
   const double sigma_floor = 1.0 / (3.0 * extent);
   auto coefficient = [&](std::size_t g, std::size_t c) {
-    const double sigma_tr = m.sigma_a[g * nc + c] + m.sigma_s[g * nc + c] * (1.0 - m.hg_g[c]);
+    const double extra = extra_removal ? (*extra_removal)[g * nc + c] : 0.0;
+    const double sigma_tr = m.sigma_a[g * nc + c] + extra + m.sigma_s[g * nc + c] * (1.0 - m.hg_g[c]);
     return 1.0 / (3.0 * std::max(sigma_tr, sigma_floor));
   };
   for (std::size_t g = 0; g < nb; ++g)
@@ -27,7 +29,7 @@ DiffusionOperator::DiffusionOperator(const mesh::StructuredGrid& grid, const Mat
       for (std::size_t j = 0; j < n[1]; ++j)
         for (std::size_t i = 0; i < n[0]; ++i) {
           const std::size_t c = grid.index(i, j, k), gc = g * nc + c;
-          diagonal_[gc] += m.sigma_a[gc] * grid.cell_volume();
+          diagonal_[gc] += (m.sigma_a[gc] + (extra_removal ? (*extra_removal)[gc] : 0.0)) * grid.cell_volume();
           const std::size_t ijk[3] = {i, j, k};
           for (int a = 0; a < grid.dimension(); ++a) {
             const double h = grid.spacing(a), area = grid.face_area(a);

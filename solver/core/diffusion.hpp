@@ -16,8 +16,10 @@ namespace ordinate {
 
 class DiffusionOperator {
  public:
+  /// `extra_removal` ([bin][cell], may be null) adds to sigma_a, e.g. the 1/(v dt) of a
+  /// time step.
   DiffusionOperator(const mesh::StructuredGrid& grid, const MaterialFields& materials,
-                    const std::array<BoundarySpec, 6>& boundaries);
+                    const std::array<BoundarySpec, 6>& boundaries, const std::vector<double>* extra_removal = nullptr);
 
   /// Solves the system of bin `bin` for e: directly in 1D, else by Jacobi-preconditioned
   /// conjugate gradients to `tolerance` (relative residual); rhs and e are per cell.

@@ -23,7 +23,12 @@ std::vector<Effect> decide_effects(const Scene& scene, const MaterialFields& m, 
   e.push_back({"refraction", false, "index of refraction is 1 everywhere: straight rays, no angular fluxes"});
   e.push_back({"frequency_shift", false, "static index: no flux across bin edges"});
   e.push_back({"dispersion", false, "index independent of frequency: group speed c"});
-  e.push_back({"time_dependence", false, "problem.mode = \"steady\""});
+  if (scene.time.transient)
+    e.push_back({"time_dependence", true,
+                 std::string("problem.mode = \"transient\": implicit ") +
+                     (scene.time.scheme == TimeScheme::bdf2 ? "BDF2" : "backward Euler") + " steps"});
+  else
+    e.push_back({"time_dependence", false, "problem.mode = \"steady\""});
   e.push_back({"frequency_coupling", false,
                std::to_string(scene.frequency_edges.size() - 1) + " bin(s), elastic scattering: bins are independent"});
   return e;

@@ -90,6 +90,23 @@ void apply_directional(const FieldSpec& spec, const RegionSpec& region, const me
 
 }  // namespace
 
+std::vector<double> evaluate_radiance_field(const FieldSpec& spec, const mesh::StructuredGrid& grid,
+                                            const FrequencyBins& bins, const quadrature::ProductQuadrature& quad) {
+  FieldEvaluator eval(spec);
+  const std::size_t nc = grid.cell_count(), nd = quad.size();
+  std::vector<double> out(bins.count() * nd * nc);
+  RegionSpec everywhere;
+  for_region_cells(everywhere, grid, [&](std::size_t c, const glm::dvec3& p) {
+    for (std::size_t g = 0; g < bins.count(); ++g)
+      for (std::size_t d = 0; d < nd; ++d) {
+        const double v = eval(p, bins.center(g), &quad[d]);
+        check_value(v, spec, p, bins.center(g), true);
+        out[(g * nd + d) * nc + c] = v * bins.width(g);
+      }
+  });
+  return out;
+}
+
 bool MaterialFields::any_scattering() const {
   return std::any_of(sigma_s.begin(), sigma_s.end(), [](double v) { return v > 0.0; });
 }

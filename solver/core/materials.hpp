@@ -43,6 +43,11 @@ struct MaterialFields {
   bool any_source() const;
 };
 
+/// A spectral radiance field (constant or expression, possibly directional) on every
+/// [bin][ordinate][cell], times the bin width: initial conditions of transient runs.
+std::vector<double> evaluate_radiance_field(const FieldSpec& spec, const mesh::StructuredGrid& grid,
+                                            const FrequencyBins& bins, const quadrature::ProductQuadrature& quadrature);
+
 /// Applies the regions in order; throws MaterialError naming the field's deck line if
 /// an expression evaluates to a negative cross section or a non-finite value.
 MaterialFields evaluate_materials(const Scene& scene, const mesh::StructuredGrid& grid, const FrequencyBins& bins,

@@ -76,6 +76,19 @@ struct BoundarySpec {
   glm::dvec3 direction{0.0};      // beam: unit direction, pointing into the domain
 };
 
+enum class TimeScheme { backward_euler, bdf2 };
+
+/// Transient runs: implicit steps of equal length from start to end.
+struct TimeSpec {
+  bool transient = false;
+  double start = 0.0, end = 0.0;
+  double step = 0.0;  // 0: from cfl
+  double cfl = 0.0;   // step = cfl * min spacing / c
+  TimeScheme scheme = TimeScheme::backward_euler;
+  std::optional<FieldSpec> initial;  // spectral radiance at start; empty: vacuum
+  int output_every = 1;
+};
+
 struct AverageSpec {
   std::string name;
   glm::dvec3 lower{0.0}, upper{0.0};
@@ -98,6 +111,8 @@ struct Scene {
 
   std::vector<RegionSpec> regions;
   std::array<BoundarySpec, 6> boundaries{};
+
+  TimeSpec time;
 
   SpatialScheme scheme = SpatialScheme::step;
   double tolerance = 1e-8;

@@ -30,12 +30,15 @@ ProblemSize Simulation::size() const {
   for (int f = 0; f < 2 * grid_.dimension(); ++f)
     if (scene_.boundaries[f].kind == FaceKind::reflective || scene_.boundaries[f].kind == FaceKind::periodic)
       doubles += s.bins * s.ordinates * BoundaryConditions::face_cells(grid_, f / 2);
+  const std::size_t angular = s.unknowns();
+  if (!materials_.angular_source.empty()) doubles += angular;
+  if (scene_.time.transient) doubles += 4 * angular;  // psi^n, psi^{n-1}, psi^{n+1}, history source
   s.memory_bytes = doubles * sizeof(double);
   return s;
 }
 
-SolveResult Simulation::solve(const IterationObserver& observer) {
-  TransportSolver solver({grid_, quadrature_, bins_, materials_, *boundaries_}, options_);
+SolveResult Simulation::solve(const TimeTerm* time, const IterationObserver& observer) {
+  TransportSolver solver({grid_, quadrature_, bins_, materials_, *boundaries_, time}, options_);
   return solver.solve(observer);
 }
 

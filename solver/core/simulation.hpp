@@ -39,7 +39,9 @@ class Simulation {
   ProblemSize size() const;
   const SolverOptions& options() const { return options_; }
 
-  SolveResult solve(const IterationObserver& observer = {});
+  SolveResult solve(const IterationObserver& observer = {}) { return solve(nullptr, observer); }
+  /// One solve with the implicit time term of a step (null: steady).
+  SolveResult solve(const TimeTerm* time, const IterationObserver& observer);
 
  private:
   Scene scene_;

@@ -39,7 +39,7 @@ inline double diamond_fixup(double q, double sigma_t, const double (&a)[3], cons
   return psi;
 }
 
-template <int Dim, SpatialScheme Scheme, bool Repair, int S, int K, bool Angular>
+template <int Dim, SpatialScheme Scheme, bool Repair, int S, int K, bool Angular, bool Store>
 SweepCounters sweep_impl(const Block& b, const OrdinateSweep& o) {
   SweepCounters counters;
   const int s_terms = S > 0 ? S : o.source_terms;
@@ -99,6 +99,7 @@ SweepCounters sweep_impl(const Block& b, const OrdinateSweep& o) {
           if constexpr (Dim >= 2) y_row[i] = out[1];
           if constexpr (Dim >= 3) z_row[i] = out[2];
         }
+        if constexpr (Store) o.angular_flux[c] = psi;
         double* m = o.moments + c * k_terms;
         if constexpr (K > 0) {
           for (int t = 0; t < K; ++t) m[t] += mb[t] * psi;
@@ -114,9 +115,14 @@ SweepCounters sweep_impl(const Block& b, const OrdinateSweep& o) {
 
 template <int Dim, SpatialScheme Scheme, bool Repair, bool Angular>
 SweepCounters dispatch_terms(const Block& b, const OrdinateSweep& o) {
-  if (o.source_terms == 1 && o.moment_terms == 1) return sweep_impl<Dim, Scheme, Repair, 1, 1, Angular>(b, o);
-  if (o.source_terms == 1 && o.moment_terms == 10) return sweep_impl<Dim, Scheme, Repair, 1, 10, Angular>(b, o);
-  return sweep_impl<Dim, Scheme, Repair, 0, 0, Angular>(b, o);
+  // Storing psi happens in the output sweep only: there the term counts are 10 moments.
+  if (o.angular_flux) {
+    if (o.source_terms == 1) return sweep_impl<Dim, Scheme, Repair, 1, 10, Angular, true>(b, o);
+    return sweep_impl<Dim, Scheme, Repair, 0, 0, Angular, true>(b, o);
+  }
+  if (o.source_terms == 1 && o.moment_terms == 1) return sweep_impl<Dim, Scheme, Repair, 1, 1, Angular, false>(b, o);
+  if (o.source_terms == 1 && o.moment_terms == 10) return sweep_impl<Dim, Scheme, Repair, 1, 10, Angular, false>(b, o);
+  return sweep_impl<Dim, Scheme, Repair, 0, 0, Angular, false>(b, o);
 }
 
 template <int Dim, SpatialScheme Scheme, bool Repair>

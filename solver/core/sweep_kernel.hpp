@@ -33,6 +33,7 @@ struct OrdinateSweep {
   int source_terms;
   const double* angular_source;  // [cell] this ordinate's own emission, or nullptr
   double* moments;
+  double* angular_flux;  // [cell] psi of this ordinate written back, or nullptr
   const double* moment_basis;
   int moment_terms;
   double* x_face;  // [nz * ny]: inflow on entry, outflow on return

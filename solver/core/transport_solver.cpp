@@ -24,6 +24,9 @@ TransportSolver::TransportSolver(const TransportProblem& problem, const SolverOp
   const MaterialFields& m = problem.materials;
   sigma_t_.resize(m.sigma_a.size());
   for (std::size_t i = 0; i < sigma_t_.size(); ++i) sigma_t_[i] = m.sigma_a[i] + m.sigma_s[i];
+  if (problem.time)
+    for (std::size_t i = 0; i < sigma_t_.size(); ++i) sigma_t_[i] += problem.time->removal[i];
+  angular_source_ = problem.time ? &problem.time->source : m.angular_source.empty() ? nullptr : &m.angular_source;
   scattering_ = m.any_scattering();
   scatter_order_ = scattering_ && m.any_anisotropy() ? options.scattering_order : 0;
   scatter_terms_ = quadrature::harmonic_count(scatter_order_);
@@ -52,7 +55,8 @@ TransportSolver::TransportSolver(const TransportProblem& problem, const SolverOp
   }
   output_terms_.source_basis = iterate_terms_.source_basis;
   if (scattering_ && options.acceleration != Acceleration::none)
-    diffusion_ = std::make_unique<DiffusionOperator>(problem.grid, m, problem.boundaries.specs());
+    diffusion_ = std::make_unique<DiffusionOperator>(problem.grid, m, problem.boundaries.specs(),
+                                                     problem.time ? &problem.time->removal : nullptr);
 }
 
 void TransportSolver::build_source(const std::vector<double>& scatter_moments, std::vector<double>& source,
@@ -89,6 +93,7 @@ void TransportSolver::sweep(const AngularTerms& terms, const std::vector<double>
   const int threads = std::max(1, options_.threads);
   const std::size_t K = static_cast<std::size_t>(terms.moment_terms), S = static_cast<std::size_t>(terms.source_terms);
   const sweep::Block block{grid.cells(0), grid.cells(1), grid.cells(2), grid.spacing(0), grid.spacing(1), grid.spacing(2)};
+  const bool store_flux = problem_.time && problem_.time->angular_flux && K == kOutputMoments;
 
   // Each thread accumulates into its own moments so ordinates of one bin never race.
   std::vector<std::vector<double>> local(threads, std::vector<double>(nb * nc * K, 0.0));
@@ -120,10 +125,12 @@ void TransportSolver::sweep(const AngularTerms& terms, const std::vector<double>
                                        source.data() + g * nc * S,
                                        terms.source_basis.data() + d * S,
                                        terms.source_terms,
-                                       problem_.materials.angular_source.empty() || drive == Drive::homogeneous
+                                       !angular_source_ || drive == Drive::homogeneous
                                            ? nullptr
-                                           : problem_.materials.angular_source.data() + (g * quad.size() + d) * nc,
+                                           : angular_source_->data() + (g * quad.size() + d) * nc,
                                        local[tid].data() + g * nc * K,
+                                       store_flux ? problem_.time->angular_flux->data() + (g * quad.size() + d) * nc
+                                                  : nullptr,
                                        terms.moment_basis.data() + d * K,
                                        terms.moment_terms,
                                        face[0].data(),
@@ -173,7 +180,7 @@ SolveResult TransportSolver::solve(const IterationObserver& observer) {
   const bool iterate = scattering_ || problem_.boundaries.lagged();
   // Photons emitted into a medium that neither absorbs nor lets them out accumulate
   // forever: there is no steady state, and iterating would only grow the answer.
-  const bool closed = problem_.boundaries.closed() && !problem_.materials.any_absorption();
+  const bool closed = problem_.boundaries.closed() && !problem_.materials.any_absorption() && !problem_.time;
   if (closed && problem_.materials.any_source()) {
     result.method = "none";
     result.diagnosis = "no steady state: sigma_a = 0 everywhere and every face is reflective or periodic, so emitted "

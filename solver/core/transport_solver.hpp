@@ -34,6 +34,14 @@ struct SolverOptions {
   int krylov_restart = 30;
 };
 
+/// The implicit time derivative of one step, a0 psi^{n+1} / (v dt) - history, as a
+/// removal added to sigma_t and an angular source. Absent for steady problems.
+struct TimeTerm {
+  std::vector<double> removal;  // [bin][cell] a0 / (v dt)
+  std::vector<double> source;   // [bin][ordinate][cell] history / (v dt), plus directional emission
+  std::vector<double>* angular_flux = nullptr;  // [bin][ordinate][cell] psi^{n+1}, written by the output sweep
+};
+
 /// What the problem consists of; the solver holds references, the caller owns them.
 struct TransportProblem {
   const mesh::StructuredGrid& grid;
@@ -41,6 +49,7 @@ struct TransportProblem {
   const FrequencyBins& bins;
   const MaterialFields& materials;
   BoundaryConditions& boundaries;
+  const TimeTerm* time = nullptr;
 };
 
 struct IterationReport {
@@ -109,6 +118,7 @@ class TransportSolver {
   int scatter_terms_;            // (L + 1)^2
   AngularTerms iterate_terms_, output_terms_;
   std::unique_ptr<DiffusionOperator> diffusion_;  // only when DSA is in use
+  const std::vector<double>* angular_source_;     // [bin][ordinate][cell] or null
 };
 
 }  // namespace ordinate

@@ -197,7 +197,7 @@ FieldSpec field(const TableReader& r, const std::string& key, const std::string&
   f.origin = r.file().where(n.source(), r.prefix() + key) + " (" + origin + ", " + key + ")";
   if (auto s = n.as_string()) {
     f.expression = s->get();
-    f.directional = check_expression(f.expression, r, n, key, key == "source");
+    f.directional = check_expression(f.expression, r, n, key, key == "source" || key == "initial");
   } else {
     f.constant = r.number(n, key);
     if (!std::isfinite(f.constant)) r.fail(n, key, "must be finite");
@@ -211,9 +211,7 @@ void read_problem(const toml::table& root, const DeckContext& file, Scene& s) {
   s.name = r.string("name", s.name);
   if (s.name.empty() || s.name.find_first_of("/\\") != std::string::npos)
     r.fail(*r.get("name"), "name", "must be a non-empty file stem without slashes");
-  const std::string mode = r.choice("mode", "steady", {"steady", "transient"});
-  if (mode == "transient")
-    r.fail(*r.get("mode"), "mode", "transient runs are not available in this version (only \"steady\")");
+  s.time.transient = r.choice("mode", "steady", {"steady", "transient"}) == "transient";
   s.units = r.choice("units", "natural", {"natural", "si"}) == "si" ? Units::si : Units::natural;
 }
 
@@ -395,6 +393,35 @@ void read_boundary(const toml::table& root, const DeckContext& file, Scene& s) {
   }
 }
 
+void read_time(const toml::table& root, const DeckContext& file, Scene& s) {
+  if (!root.contains("time")) {
+    if (s.time.transient) throw DeckError(file.path + ":1: problem.mode = \"transient\" needs a [time] table");
+    return;
+  }
+  TableReader r(subtable(root, "time", file), "time.", file);
+  if (!s.time.transient) r.fail_table("only transient problems have a [time] table (set problem.mode = \"transient\")");
+  r.allow_only({"start", "end", "step", "cfl", "scheme", "initial", "output_every"});
+  s.time.start = r.number("start", 0.0);
+  if (!r.has("end")) r.fail_table("missing key 'end'");
+  s.time.end = r.number(*r.get("end"), "end");
+  if (!(s.time.end > s.time.start)) r.fail(*r.get("end"), "end", "must exceed time.start");
+  if (r.has("step") == r.has("cfl")) r.fail_table("give exactly one of 'step' and 'cfl'");
+  if (r.has("step")) s.time.step = r.positive("step", 0.0);
+  if (r.has("cfl")) s.time.cfl = r.positive("cfl", 0.0);
+  s.time.scheme = r.choice("scheme", "backward_euler", {"backward_euler", "bdf2"}) == "bdf2" ? TimeScheme::bdf2
+                                                                                          : TimeScheme::backward_euler;
+  s.time.output_every = static_cast<int>(r.integer("output_every", 1, 1, 1000000000));
+  if (const toml::node* n = r.get("initial")) {
+    if (auto str = n->as_string(); str && str->get() == "vacuum") {
+      s.time.initial.reset();
+    } else {
+      FieldSpec f = field(r, "initial", "time");
+      if (!f.is_expression() && f.constant < 0.0) r.fail(*n, "initial", "radiance must be >= 0");
+      s.time.initial = f;
+    }
+  }
+}
+
 void read_solver(const toml::table& root, const DeckContext& file, Scene& s) {
   TableReader r(subtable(root, "solver", file), "solver.", file);
   r.allow_only({"scheme", "tolerance", "max_iterations", "scattering_order", "acceleration", "krylov_restart"});
@@ -480,7 +507,7 @@ Scene read_deck(const std::string& path, const std::vector<std::string>& overrid
   for (const auto& o : overrides) apply_override(root, o);
   const DeckContext context{path, overrides};
   TableReader top(root, "", context);
-  top.allow_only({"problem", "grid", "angles", "frequency", "region", "boundary", "solver", "output"});
+  top.allow_only({"problem", "grid", "angles", "frequency", "region", "boundary", "time", "solver", "output"});
   Scene s;
   s.deck_path = path;
   read_problem(root, context, s);
@@ -489,6 +516,7 @@ Scene read_deck(const std::string& path, const std::vector<std::string>& overrid
   read_frequency(root, context, s);
   read_regions(root, context, s);
   read_boundary(root, context, s);
+  read_time(root, context, s);
   read_solver(root, context, s);
   read_output(root, context, s);
   return s;

@@ -22,7 +22,8 @@ double grind_time_ns(const SolveResult& result, const ProblemSize& size) {
 }
 
 void write_summary(const std::filesystem::path& file, const Simulation& sim, const SolveResult& result,
-                   const MomentFields& moments, const Balance& balance, const RunTimings& timings) {
+                   const MomentFields& moments, const Balance& balance, const RunTimings& timings,
+                   const TransientRecord* transient) {
   const Scene& scene = sim.scene();
   const ProblemSize size = sim.size();
   const mesh::StructuredGrid& grid = sim.grid();
@@ -61,6 +62,8 @@ void write_summary(const std::filesystem::path& file, const Simulation& sim, con
     j.field("final_change", result.change_history.empty() ? 0.0 : result.change_history.back());
     j.field("spectral_radius", result.spectral_radius);
     j.field("scattering_kernel", result.scattering_kernel);
+    j.field("method", result.method);
+    j.field("diffusion_iterations", result.diffusion_iterations);
     j.field("negative_fixups_output_sweep", result.negative_fixups);
     j.field("change_history", result.change_history);
     j.end_object();
@@ -68,11 +71,28 @@ void write_summary(const std::filesystem::path& file, const Simulation& sim, con
     j.key("timing").begin_object();
     j.field("setup_seconds", timings.setup_seconds).field("solve_seconds", timings.solve_seconds);
     j.field("output_seconds", timings.output_seconds).field("sweep_seconds", result.sweep_seconds);
-    j.field("grind_time_ns", grind_time_ns(result, size));
+    if (transient) {
+      SolveResult all;
+      all.sweeps = transient->sweeps;
+      all.sweep_seconds = transient->sweep_seconds;
+      j.field("grind_time_ns", grind_time_ns(all, size));
+    } else {
+      j.field("grind_time_ns", grind_time_ns(result, size));
+    }
     j.end_object();
+    if (transient) {
+      j.key("time").begin_object();
+      j.field("scheme", transient->scheme).field("step", transient->step).field("steps", transient->steps);
+      j.field("start", transient->start).field("end", transient->end).field("output_times", transient->output_times);
+      j.key("history").begin_array();
+      for (const auto& h : transient->history)
+        j.begin_object().field("time", h.time).field("iterations", h.iterations).field("converged", h.converged)
+            .field("relative_imbalance", h.relative_imbalance).field("storage", h.storage).end_object();
+      j.end_array().end_object();
+    }
 
     j.key("balance").begin_object();
-    j.field("emission", balance.emission).field("absorption", balance.absorption);
+    j.field("emission", balance.emission).field("absorption", balance.absorption).field("storage", balance.storage);
     j.key("inflow").begin_object();
     for (int f = 0; f < 2 * scene.dimension; ++f) j.field(kFaceNames[f], balance.inflow[f]);
     j.end_object();

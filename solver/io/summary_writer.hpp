@@ -2,6 +2,8 @@
 // DIR/summary.json: the machine-readable record of a run that tests and studies read.
 
 #include <filesystem>
+#include <string>
+#include <vector>
 
 #include "solver/core/balance.hpp"
 #include "solver/core/moments.hpp"
@@ -13,10 +15,32 @@ struct RunTimings {
   double setup_seconds = 0.0, solve_seconds = 0.0, output_seconds = 0.0;
 };
 
+/// One implicit step of a transient run, as the summary lists it.
+struct StepSummary {
+  double time;
+  int iterations;
+  bool converged;
+  double relative_imbalance;
+  double storage;
+};
+
+struct TransientRecord {
+  std::string scheme;
+  double step = 0.0, start = 0.0, end = 0.0;
+  int steps = 0;
+  std::vector<double> output_times;
+  std::vector<StepSummary> history;
+  double sweep_seconds = 0.0;  // over all steps
+  int sweeps = 0;
+};
+
 /// Grind time: sweep seconds per phase-space unknown per sweep, in nanoseconds.
 double grind_time_ns(const SolveResult& result, const ProblemSize& size);
 
+/// `transient` is null for steady runs; for transient runs result and balance are the
+/// last step's.
 void write_summary(const std::filesystem::path& file, const Simulation& sim, const SolveResult& result,
-                   const MomentFields& moments, const Balance& balance, const RunTimings& timings);
+                   const MomentFields& moments, const Balance& balance, const RunTimings& timings,
+                   const TransientRecord* transient = nullptr);
 
 }  // namespace ordinate::io

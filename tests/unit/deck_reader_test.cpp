@@ -78,8 +78,8 @@ TEST(DeckReader, SyntaxErrorNamesLine) {
   EXPECT_EQ(error_of(std::string(kMinimal) + "[solver\n").rfind("DECK:7: ", 0), 0u);
 }
 
-TEST(DeckReader, TransientIsRejectedClearly) {
-  EXPECT_NE(error_of("[problem]\nmode = \"transient\"\n").find("key 'problem.mode': transient runs are not available"),
+TEST(DeckReader, TransientNeedsATimeTable) {
+  EXPECT_NE(error_of("[problem]\nmode = \"transient\"\n").find("needs a [time] table"),
             std::string::npos);
 }
 

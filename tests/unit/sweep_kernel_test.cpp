@@ -20,7 +20,7 @@ struct OneDimensionalSweep {
     std::fill(moments.begin(), moments.end(), 0.0);
     const sweep::Block block{sigma_t.size(), 1, 1, dx, 1.0, 1.0};
     const sweep::OrdinateSweep job{{omega_x, 0.0, std::sqrt(1 - omega_x * omega_x)},
-                                   sigma_t.data(), source.data(), &basis, 1, nullptr, moments.data(), &weight, 1,
+                                   sigma_t.data(), source.data(), &basis, 1, nullptr, moments.data(), nullptr, &weight, 1,
                                    x_face.data(), y_face.data(), z_face.data()};
     return sweep::sweep_block(block, job, 1, scheme);
   }
@@ -76,7 +76,7 @@ TEST(SweepKernel, ThreeDimensionalUniformSolutionIsQOverSigma) {
   double basis = 1.0, w = 1.0;
   for (auto scheme : {SpatialScheme::step, SpatialScheme::diamond}) {
     std::fill(m.begin(), m.end(), 0.0);
-    const sweep::OrdinateSweep job{{-0.48, 0.6, -0.64}, sigma.data(), q.data(), &basis, 1, nullptr, m.data(), &w, 1,
+    const sweep::OrdinateSweep job{{-0.48, 0.6, -0.64}, sigma.data(), q.data(), &basis, 1, nullptr, m.data(), nullptr, &w, 1,
                                    xf.data(), yf.data(), zf.data()};
     sweep::sweep_block({n, n, n, 0.1, 0.2, 0.3}, job, 3, scheme);
     for (double v : m) EXPECT_NEAR(v, 1.5, 1e-14);

@@ -1,0 +1,43 @@
+#pragma once
+// Implicit time stepping of the transient balance equation. Each step solves
+//   (a0 / (v dt) + L) psi^{n+1} = S psi^{n+1} + Q + (h1 psi^n + h2 psi^{n-1}) / (v dt)
+// with backward Euler (a0, h1, h2) = (1, 1, 0) or BDF2 (3/2, 2, -1/2; its first step is
+// backward Euler), as a steady solve with extra removal and an angular source.
+
+#include <functional>
+#include <vector>
+
+#include "solver/core/balance.hpp"
+#include "solver/core/simulation.hpp"
+
+namespace ordinate {
+
+struct StepReport {
+  int step;     // 1-based
+  double time;  // at the end of the step
+  const SolveResult& result;
+  const Balance& balance;  // storage = d(photon content)/dt of the step included
+};
+
+class TimeStepper {
+ public:
+  explicit TimeStepper(Simulation& sim);
+
+  double step_length() const { return dt_; }
+  int step_count() const { return steps_; }
+  /// Raw output moments of the initial condition (as a sweep would accumulate them).
+  std::vector<double> initial_moments() const;
+
+  /// Runs every step, reporting each; stops at the first step that does not converge
+  /// and returns its result (converged = false), else the last step's.
+  SolveResult run(const std::function<void(const StepReport&)>& on_step, const IterationObserver& observer = {});
+
+ private:
+  Simulation& sim_;
+  double dt_;
+  int steps_;
+  double speed_;  // group speed c / eta (eta = 1 until refraction arrives)
+  std::vector<double> psi_, psi_previous_;  // [bin][ordinate][cell]
+};
+
+}  // namespace ordinate

@@ -79,7 +79,8 @@ TEST(DeckReader, SyntaxErrorNamesLine) {
 }
 
 TEST(DeckReader, TransientNeedsATimeTable) {
-  EXPECT_NE(error_of("[problem]\nmode = \"transient\"\n").find("needs a [time] table"),
+  EXPECT_NE(error_of("[problem]\nmode = \"transient\"\n[grid]\ncells = [4]\nlower = [0.0]\nupper = [1.0]\n")
+                .find("needs a [time] table"),
             std::string::npos);
 }
 

@@ -2,6 +2,7 @@
 add_library(ordinate_core
   core/scene.cpp
   core/materials.cpp
+  core/planck.cpp
   core/boundary_conditions.cpp
   core/sweep_kernel.cpp
   core/transport_solver.cpp

@@ -21,6 +21,8 @@ target_link_libraries(vtk_output_test PRIVATE ${VTK_LIBRARIES})
 vtk_module_autoinit(TARGETS vtk_output_test MODULES ${VTK_LIBRARIES})
 ordinate_test(analytic_test regression regression/analytic_test.cpp)
 ordinate_test(transient_test regression regression/transient_test.cpp)
+ordinate_test(thermal_test regression regression/thermal_test.cpp)
+ordinate_test(planck_test unit unit/planck_test.cpp)
 ordinate_test(mms_test mms mms/mms_test.cpp)
 ordinate_test(stability_test stability stability/stability_test.cpp)
 

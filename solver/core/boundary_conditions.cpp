@@ -3,6 +3,8 @@
 #include <algorithm>
 #include <cmath>
 
+#include "solver/core/planck.hpp"
+
 namespace ordinate {
 
 std::size_t BoundaryConditions::face_cells(const mesh::StructuredGrid& grid, int axis) {
@@ -17,7 +19,11 @@ BoundaryConditions::BoundaryConditions(const Scene& scene, const mesh::Structure
     face_cells_[f] = face_cells(grid, f / 2);
     beam_ordinate_[f] = ordinates_;
   }
-  for (std::size_t g = 0; g < bins.count(); ++g) isotropic_scale_.push_back(bins.width(g));
+  for (int f = 0; f < 6; ++f)
+    for (std::size_t g = 0; g < bins.count(); ++g)
+      isotropic_[f].push_back(specs_[f].temperature
+                                  ? planck_bin(bins.edges[g], bins.edges[g + 1], *specs_[f].temperature, scene.units)
+                                  : specs_[f].radiance * bins.width(g));
 
   // Outflow storage only where a condition reads it.
   for (int f = 0; f < 2 * dim; ++f) {
@@ -90,7 +96,7 @@ void BoundaryConditions::inflow(int face, std::size_t bin, std::size_t d, std::s
   }
   switch (s.kind) {
     case FaceKind::vacuum: std::fill(values.begin(), values.end(), 0.0); return;
-    case FaceKind::isotropic: std::fill(values.begin(), values.end(), s.radiance * isotropic_scale_[bin]); return;
+    case FaceKind::isotropic: std::fill(values.begin(), values.end(), isotropic_[face][bin]); return;
     case FaceKind::beam:
       std::fill(values.begin(), values.end(), d == beam_ordinate_[face] ? beam_radiance_[face][bin] : 0.0);
       return;

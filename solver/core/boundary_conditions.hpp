@@ -64,7 +64,7 @@ class BoundaryConditions {
   std::array<std::size_t, 6> beam_ordinate_{};
   std::array<std::vector<double>, 6> beam_radiance_;  // [bin]
   std::array<std::vector<double>, 6> stored_;         // [bin][ordinate][face cell], empty when unread
-  std::vector<double> isotropic_scale_;               // bin widths
+  std::array<std::vector<double>, 6> isotropic_;      // [bin] incoming radiance of isotropic faces
   const quadrature::ProductQuadrature& quadrature_;
   std::size_t ordinates_;
   std::vector<std::vector<std::size_t>> groups_;

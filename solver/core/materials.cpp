@@ -6,6 +6,8 @@
 
 #include <muParser.h>
 
+#include "solver/core/planck.hpp"
+
 namespace ordinate {
 namespace {
 
@@ -156,7 +158,25 @@ MaterialFields evaluate_materials(const Scene& scene, const mesh::StructuredGrid
     }
     if (r.henyey_greenstein_g)
       for_region_cells(r, grid, [&](std::size_t c, const glm::dvec3&) { m.hg_g[c] = *r.henyey_greenstein_g; });
+    if (r.temperature) {
+      if (!m.thermal) m.temperature.assign(m.cells, std::nan(""));
+      m.thermal = true;
+      FieldEvaluator eval(*r.temperature);
+      for_region_cells(r, grid, [&](std::size_t c, const glm::dvec3& p) {
+        const double t = eval(p, bins.center(0));
+        check_value(t, *r.temperature, p, bins.center(0), true);
+        m.temperature[c] = t;
+      });
+    }
   }
+  // Thermal emission Q = sigma_a B_bin(T) (index 1), once the coefficients are final.
+  if (m.thermal)
+    for (std::size_t c = 0; c < m.cells; ++c) {
+      if (std::isnan(m.temperature[c])) continue;
+      for (std::size_t g = 0; g < m.bins; ++g)
+        m.source[g * m.cells + c] +=
+            m.sigma_a[g * m.cells + c] * planck_bin(bins.edges[g], bins.edges[g + 1], m.temperature[c], scene.units);
+    }
   return m;
 }
 

@@ -35,6 +35,10 @@ struct MaterialFields {
   /// direction; where it is set, `source` is zero (and vice versa).
   std::vector<double> angular_source;
   std::size_t ordinates = 0;
+  /// [cell] temperature of thermally emitting cells (NaN elsewhere); its emission
+  /// sigma_a B_bin(T) is already part of `source`.
+  std::vector<double> temperature;
+  bool thermal = false;
 
   double at(const std::vector<double>& f, std::size_t bin, std::size_t cell) const { return f[bin * cells + cell]; }
   bool any_scattering() const;

@@ -60,6 +60,7 @@ struct ShapeSpec {
 struct RegionSpec {
   ShapeSpec shape;
   std::optional<FieldSpec> sigma_a, sigma_s, source;
+  std::optional<FieldSpec> temperature;  // thermal emission sigma_a B_nu(T)
   std::optional<double> henyey_greenstein_g;  // set: phase named; 0 = isotropic
   std::string origin;
 };
@@ -72,6 +73,7 @@ inline constexpr std::array<const char*, 6> kFaceNames{"xmin", "xmax", "ymin", "
 struct BoundarySpec {
   FaceKind kind = FaceKind::vacuum;
   double radiance = 0.0;          // isotropic: incoming spectral radiance L_in
+  std::optional<double> temperature;  // isotropic: a black wall at T instead of L_in
   double normal_flux = 0.0;       // beam: spectral flux F through the face
   glm::dvec3 direction{0.0};      // beam: unit direction, pointing into the domain
 };

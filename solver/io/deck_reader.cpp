@@ -312,13 +312,15 @@ void read_regions(const toml::table& root, const DeckContext& file, Scene& s) {
     auto t = el.as_table();
     if (!t) throw DeckError(file.where(el.source(), "region") + ": key 'region': expected [[region]] tables");
     TableReader r(*t, "region.", file);
-    r.allow_only({"shape", "lower", "upper", "center", "radius", "axis", "sigma_a", "sigma_s", "phase", "source"});
+    r.allow_only({"shape", "lower", "upper", "center", "radius", "axis", "sigma_a", "sigma_s", "phase", "source",
+                  "temperature"});
     RegionSpec reg;
     reg.origin = "region " + std::to_string(index);
     reg.shape = read_shape(r, s.dimension);
     if (r.has("sigma_a")) reg.sigma_a = field(r, "sigma_a", reg.origin);
     if (r.has("sigma_s")) reg.sigma_s = field(r, "sigma_s", reg.origin);
     if (r.has("source")) reg.source = field(r, "source", reg.origin);
+    if (r.has("temperature")) reg.temperature = field(r, "temperature", reg.origin);
     if (const toml::node* ph = r.get("phase")) {
       if (auto str = ph->as_string()) {
         if (str->get() != "isotropic") r.fail(*ph, "phase", "expected \"isotropic\" or { henyey_greenstein = g }");
@@ -347,7 +349,7 @@ void read_boundary(const toml::table& root, const DeckContext& file, Scene& s) {
     if (!n) continue;
     if (f / 2 >= s.dimension) r.fail(*n, key, "the grid is " + std::to_string(s.dimension) + "D: it has no " + key + " face");
     BoundarySpec& b = s.boundaries[f];
-    const std::string expected = "expected \"vacuum\", \"reflective\", \"periodic\", { isotropic = L } or { beam = { direction = [...], flux = F } }";
+    const std::string expected = "expected \"vacuum\", \"reflective\", \"periodic\", { isotropic = L }, { temperature = T } or { beam = { direction = [...], flux = F } }";
     if (auto str = n->as_string()) {
       const std::string v = str->get();
       if (v == "vacuum") b.kind = FaceKind::vacuum;
@@ -356,9 +358,13 @@ void read_boundary(const toml::table& root, const DeckContext& file, Scene& s) {
       else r.fail(*n, key, "\"" + v + "\": " + expected);
     } else if (auto t = n->as_table()) {
       TableReader br(*t, "boundary." + key + ".", file);
-      br.allow_only({"isotropic", "beam"});
-      if (br.has("isotropic") == br.has("beam")) r.fail(*n, key, expected);
-      if (br.has("isotropic")) {
+      br.allow_only({"isotropic", "beam", "temperature"});
+      if (static_cast<int>(br.has("isotropic")) + br.has("beam") + br.has("temperature") != 1) r.fail(*n, key, expected);
+      if (br.has("temperature")) {
+        b.kind = FaceKind::isotropic;
+        b.temperature = br.number(*br.get("temperature"), "temperature");
+        if (!(*b.temperature >= 0.0)) br.fail(*br.get("temperature"), "temperature", "must be >= 0");
+      } else if (br.has("isotropic")) {
         b.kind = FaceKind::isotropic;
         b.radiance = br.number(*br.get("isotropic"), "isotropic");
         if (!(b.radiance >= 0.0)) br.fail(*br.get("isotropic"), "isotropic", "radiance must be >= 0");

@@ -1,0 +1,92 @@
+// Thermal emission: an isothermal enclosure with black walls holds L = B_nu(T) exactly,
+// whatever the absorption, scattering and geometry (PHYSICS.md; eta = 1 here).
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <numbers>
+
+#include "solver/core/planck.hpp"
+#include "tests/support/deck_runner.hpp"
+
+using namespace ordinate;
+
+namespace {
+
+TEST(Thermal, IsothermalEnclosureHoldsPlanckInEveryBinToRoundOff) {
+  for (const char* dims : {"1", "2", "3"}) {
+    const int d = dims[0] - '0';
+    std::string cells = "[", lower = "[", upper = "[", walls;
+    for (int a = 0; a < d; ++a) {
+      cells += std::string(a ? ", " : "") + "5";
+      lower += std::string(a ? ", " : "") + "0.0";
+      upper += std::string(a ? ", " : "") + "2.0";
+      walls += std::string("xyz").substr(a, 1) + "min = { temperature = 1.3 }\n" + std::string("xyz").substr(a, 1) +
+               "max = { temperature = 1.3 }\n";
+    }
+    const auto run = ordinate::testing::run_deck_text(
+        "[grid]\ncells = " + cells + "]\nlower = " + lower + "]\nupper = " + upper + "]\n" + R"(
+[angles]
+n_mu = 4
+n_phi = 8
+[frequency]
+min = 0.1
+max = 20.0
+bins = 6
+spacing = "log"
+[[region]]
+sigma_a = "0.2 + x * nu"
+sigma_s = 0.7
+phase = { henyey_greenstein = 0.5 }
+temperature = 1.3
+[boundary]
+)" + walls + R"(
+[solver]
+scheme = "diamond"
+tolerance = 1e-13
+scattering_order = 3
+[output]
+per_bin = true
+)");
+    ASSERT_TRUE(run.result.converged) << run.result.diagnosis;
+    const auto& bins = run.sim->bins();
+    for (std::size_t g = 0; g < bins.count(); ++g) {
+      const double b = planck_bin(bins.edges[g], bins.edges[g + 1], 1.3, Units::natural);
+      for (std::size_t c = 0; c < run.moments.cells; ++c)
+        ASSERT_NEAR(run.moments.bin_incident_radiation[g * run.moments.cells + c] / (4.0 * std::numbers::pi * b), 1.0,
+                    1e-11)
+            << d << "D bin " << g << " cell " << c;
+    }
+    for (double f : run.moments.irradiance) EXPECT_NEAR(f, 0.0, 1e-11);
+    EXPECT_LT(std::abs(run.balance.relative_imbalance()), 1e-11);
+  }
+}
+
+TEST(Thermal, HotWallHeatsAColdSlabTowardItsTemperature) {
+  // Thick grey slab, one black wall at T, the other vacuum: G falls from ~ 4 pi B / 2 at
+  // the hot wall and stays positive and below the wall's equilibrium value.
+  const auto run = ordinate::testing::run_deck_text(R"(
+[grid]
+cells = [50]
+lower = [0.0]
+upper = [5.0]
+[angles]
+n_mu = 8
+n_phi = 4
+polar_axis = "x"
+[[region]]
+sigma_a = 1.0
+[boundary]
+xmin = { temperature = 2.0 }
+)");
+  const double b = planck_bin(0.5, 1.5, 2.0, Units::natural);
+  const auto& g = run.moments.incident_radiation;
+  for (std::size_t c = 1; c < g.size(); ++c) EXPECT_LT(g[c], g[c - 1]);
+  EXPECT_LT(g[0], 4.0 * std::numbers::pi * b);
+  EXPECT_GT(g.back(), 0.0);
+  double current = 0.0;  // the quadrature's half-range current of unit radiance (about pi)
+  for (const auto& o : run.sim->quadrature().ordinates())
+    if (o.omega.x > 0) current += o.weight * o.omega.x;
+  EXPECT_NEAR(run.balance.inflow[0], current * b, 1e-12 * current * b);
+}
+
+}  // namespace

@@ -5,6 +5,8 @@ add_library(ordinate_core
   core/planck.cpp
   core/boundary_conditions.cpp
   core/sweep_kernel.cpp
+  core/sweep_kernel_refraction.cpp
+  core/refraction.cpp
   core/transport_solver.cpp
   core/iterations.cpp
   core/krylov.cpp

@@ -68,8 +68,7 @@ std::filesystem::path output_dir(const RunArguments& args, const Scene& scene) {
 }
 
 MomentFields moments_of(const Simulation& sim, const std::vector<double>& raw) {
-  return compute_moments(raw, sim.grid().cell_count(), sim.bins(), PhysicalConstants::of(sim.scene().units),
-                         sim.scene().per_bin_moments);
+  return sim.moments(raw);
 }
 
 int finish(const RunArguments& args, const Simulation& sim, const SolveResult& result, const Balance& balance,

@@ -193,8 +193,7 @@ int study_command(const StudyArguments& args) {
           r.iterations = result.iterations;
           r.converged = result.converged;
           all_converged = all_converged && r.converged;
-          const MomentFields m = compute_moments(result.moments, sim.grid().cell_count(), sim.bins(),
-                                                 PhysicalConstants::of(sim.scene().units), false);
+          const MomentFields m = sim.moments(result.moments);
           r.functionals = functionals(sim, m);
           if (!args.quiet)
             std::fprintf(stderr, "  %-9s %-7s level %2d  %-22s %10zu unknowns  %8.3f s\n", axis.c_str(), scheme.c_str(), l,

@@ -12,7 +12,8 @@ std::size_t BoundaryConditions::face_cells(const mesh::StructuredGrid& grid, int
 }
 
 BoundaryConditions::BoundaryConditions(const Scene& scene, const mesh::StructuredGrid& grid,
-                                       const quadrature::ProductQuadrature& quadrature, const FrequencyBins& bins)
+                                       const quadrature::ProductQuadrature& quadrature, const FrequencyBins& bins,
+                                       const std::vector<double>& eta)
     : specs_(scene.boundaries), quadrature_(quadrature), ordinates_(quadrature.size()) {
   const int dim = grid.dimension();
   for (int f = 0; f < 6; ++f) {
@@ -24,6 +25,24 @@ BoundaryConditions::BoundaryConditions(const Scene& scene, const mesh::Structure
       isotropic_[f].push_back(specs_[f].temperature
                                   ? planck_bin(bins.edges[g], bins.edges[g + 1], *specs_[f].temperature, scene.units)
                                   : specs_[f].radiance * bins.width(g));
+
+  // Black walls next to a medium of index eta emit eta^2 B (face cells in the kernel's
+  // order: x faces [k][j], y faces [k][i], z faces [j][i]).
+  const bool unit_index = std::all_of(eta.begin(), eta.end(), [](double e) { return e == 1.0; });
+  const auto n = grid.cell_counts();
+  for (int f = 0; f < 2 * dim && !unit_index; ++f) {
+    if (!specs_[f].temperature) continue;
+    const int axis = f / 2;
+    const std::size_t layer = f % 2 ? n[axis] - 1 : 0;
+    for (std::size_t k = 0; k < n[2]; ++k)
+      for (std::size_t j = 0; j < n[1]; ++j)
+        for (std::size_t i = 0; i < n[0]; ++i) {
+          const std::size_t ijk[3] = {i, j, k};
+          if (ijk[axis] != layer) continue;
+          const double e = eta[grid.index(i, j, k)];
+          wall_eta2_[f].push_back(e * e);
+        }
+  }
 
   // Outflow storage only where a condition reads it.
   for (int f = 0; f < 2 * dim; ++f) {
@@ -96,7 +115,11 @@ void BoundaryConditions::inflow(int face, std::size_t bin, std::size_t d, std::s
   }
   switch (s.kind) {
     case FaceKind::vacuum: std::fill(values.begin(), values.end(), 0.0); return;
-    case FaceKind::isotropic: std::fill(values.begin(), values.end(), isotropic_[face][bin]); return;
+    case FaceKind::isotropic:
+      std::fill(values.begin(), values.end(), isotropic_[face][bin]);
+      if (!wall_eta2_[face].empty())
+        for (std::size_t i = 0; i < values.size(); ++i) values[i] *= wall_eta2_[face][i];
+      return;
     case FaceKind::beam:
       std::fill(values.begin(), values.end(), d == beam_ordinate_[face] ? beam_radiance_[face][bin] : 0.0);
       return;

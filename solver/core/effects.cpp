@@ -1,5 +1,7 @@
 #include "solver/core/effects.hpp"
 
+#include <algorithm>
+
 namespace ordinate {
 
 std::vector<Effect> decide_effects(const Scene& scene, const MaterialFields& m, const BoundaryConditions& bc) {
@@ -22,9 +24,19 @@ std::vector<Effect> decide_effects(const Scene& scene, const MaterialFields& m, 
   e.push_back({"boundary_iteration", bc.lagged(),
                bc.lagged() ? std::string(bc.lag_reason()) + ": inflow lagged between passes"
                            : "every inflow is known or resolved within one pass"});
-  e.push_back({"refraction", false, "index of refraction is 1 everywhere: straight rays, no angular fluxes"});
+  if (m.graded_index()) {
+    const auto [lo, hi] = std::minmax_element(m.eta.begin(), m.eta.end());
+    const std::string range = "eta varies in space (" + std::to_string(*lo) + " to " + std::to_string(*hi) + ")";
+    if (scene.refraction_forced_off)
+      e.push_back({"refraction", false, "forced off by [effects] refraction = \"off\" although " + range});
+    else
+      e.push_back({"refraction", true, range + ": angular redistribution, well balanced in L / eta^2"});
+  } else {
+    e.push_back({"refraction", false, "eta is constant (" + std::to_string(m.eta.empty() ? 1.0 : m.eta[0]) +
+                                          "): straight rays, no angular fluxes"});
+  }
   e.push_back({"frequency_shift", false, "static index: no flux across bin edges"});
-  e.push_back({"dispersion", false, "index independent of frequency: group speed c"});
+  e.push_back({"dispersion", false, "index independent of frequency: group speed c / eta"});
   if (scene.time.transient)
     e.push_back({"time_dependence", true,
                  std::string("problem.mode = \"transient\": implicit ") +

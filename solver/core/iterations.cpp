@@ -106,18 +106,21 @@ void TransportSolver::krylov_solve(std::vector<double>& phi, SolveResult& result
   // Unknown x = [scattering moments; stored boundary outflows]: with the lagged faces in
   // the vector, one homogeneous sweep is a linear map x -> A x.
   BoundaryConditions& bc = problem_.boundaries;
-  const std::size_t np = phi.size(), nb = bc.state_size();
+  const std::size_t np = phi.size(), nb = bc.state_size() + angular_state_.size();
+  const std::size_t nf = bc.state_size();  // stored faces; the angular flux follows them
   result.method = "GMRES(" + std::to_string(options_.krylov_restart) + ")" + (diffusion_ ? " + DSA" : "");
   std::vector<double> source(np), moments(np), b(np + nb, 0.0), x(np + nb, 0.0);
 
   auto apply_sweep = [&](const std::vector<double>& in, std::vector<double>& out, Drive drive) {
     const std::vector<double> in_phi(in.begin(), in.begin() + static_cast<std::ptrdiff_t>(np));
     bc.load_state(in.data() + np);
+    std::copy(in.begin() + static_cast<std::ptrdiff_t>(np + nf), in.end(), angular_state_.begin());
     build_source(in_phi, source, drive);
     sweep(iterate_terms_, source, moments, drive, result, Linearity::linear);
     out.resize(np + nb);
     std::copy(moments.begin(), moments.end(), out.begin());
     bc.save_state(out.data() + np);
+    std::copy(angular_state_.begin(), angular_state_.end(), out.begin() + static_cast<std::ptrdiff_t>(np + nf));
   };
   apply_sweep(x, b, Drive::full);  // b = L^-1 Q with no scattering and empty stored faces
   const VectorMap system = [&](const std::vector<double>& in, std::vector<double>& out) {
@@ -148,6 +151,7 @@ void TransportSolver::krylov_solve(std::vector<double>& phi, SolveResult& result
   result.spectral_radius = g.iterations > 0 && last > 0.0 ? std::pow(last, 1.0 / g.iterations) : 0.0;
   std::copy(x.begin(), x.begin() + static_cast<std::ptrdiff_t>(np), phi.begin());
   bc.load_state(x.data() + np);
+  std::copy(x.begin() + static_cast<std::ptrdiff_t>(np + nf), x.end(), angular_state_.begin());
   if (!std::isfinite(last)) {
     result.diagnosis = "GMRES produced a non-finite residual at iteration " + std::to_string(g.iterations);
   } else if (!g.converged) {

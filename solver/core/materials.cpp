@@ -109,6 +109,11 @@ std::vector<double> evaluate_radiance_field(const FieldSpec& spec, const mesh::S
   return out;
 }
 
+bool MaterialFields::graded_index() const {
+  const auto [lo, hi] = std::minmax_element(eta.begin(), eta.end());
+  return *hi - *lo > 1e-14 * *hi;
+}
+
 bool MaterialFields::any_scattering() const {
   return std::any_of(sigma_s.begin(), sigma_s.end(), [](double v) { return v > 0.0; });
 }
@@ -138,6 +143,7 @@ MaterialFields evaluate_materials(const Scene& scene, const mesh::StructuredGrid
   m.sigma_s.assign(m.cells * m.bins, 0.0);
   m.source.assign(m.cells * m.bins, 0.0);
   m.hg_g.assign(m.cells, 0.0);
+  m.eta.assign(m.cells, 1.0);
   const bool directional = std::any_of(scene.regions.begin(), scene.regions.end(),
                                        [](const RegionSpec& r) { return r.source && r.source->directional; });
   if (directional) {
@@ -158,6 +164,16 @@ MaterialFields evaluate_materials(const Scene& scene, const mesh::StructuredGrid
     }
     if (r.henyey_greenstein_g)
       for_region_cells(r, grid, [&](std::size_t c, const glm::dvec3&) { m.hg_g[c] = *r.henyey_greenstein_g; });
+    if (r.eta) {
+      FieldEvaluator eval(*r.eta);
+      for_region_cells(r, grid, [&](std::size_t c, const glm::dvec3& p) {
+        const double e = eval(p, bins.center(0));
+        if (!(e > 0.0) || !std::isfinite(e))
+          throw MaterialError(r.eta->origin + ": index " + std::to_string(e) + " at (" + std::to_string(p.x) + ", " +
+                              std::to_string(p.y) + ", " + std::to_string(p.z) + ") must be finite and > 0");
+        m.eta[c] = e;
+      });
+    }
     if (r.temperature) {
       if (!m.thermal) m.temperature.assign(m.cells, std::nan(""));
       m.thermal = true;
@@ -169,13 +185,14 @@ MaterialFields evaluate_materials(const Scene& scene, const mesh::StructuredGrid
       });
     }
   }
-  // Thermal emission Q = sigma_a B_bin(T) (index 1), once the coefficients are final.
+  // Thermal emission Q = sigma_a eta^2 B_bin(T), once the coefficients are final.
   if (m.thermal)
     for (std::size_t c = 0; c < m.cells; ++c) {
       if (std::isnan(m.temperature[c])) continue;
       for (std::size_t g = 0; g < m.bins; ++g)
         m.source[g * m.cells + c] +=
-            m.sigma_a[g * m.cells + c] * planck_bin(bins.edges[g], bins.edges[g + 1], m.temperature[c], scene.units);
+            m.sigma_a[g * m.cells + c] * m.eta[c] * m.eta[c] *
+            planck_bin(bins.edges[g], bins.edges[g + 1], m.temperature[c], scene.units);
     }
   return m;
 }

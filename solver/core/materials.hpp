@@ -39,6 +39,8 @@ struct MaterialFields {
   /// sigma_a B_bin(T) is already part of `source`.
   std::vector<double> temperature;
   bool thermal = false;
+  std::vector<double> eta;  // [cell] index of refraction, 1 by default
+  bool graded_index() const;  // eta varies in space
 
   double at(const std::vector<double>& f, std::size_t bin, std::size_t cell) const { return f[bin * cells + cell]; }
   bool any_scattering() const;

@@ -2,8 +2,9 @@
 
 namespace ordinate {
 
-MomentFields compute_moments(const std::vector<double>& raw, std::size_t cells, const FrequencyBins& bins,
+MomentFields compute_moments(const std::vector<double>& raw, const std::vector<double>& eta, const FrequencyBins& bins,
                              const PhysicalConstants& constants, bool per_bin) {
+  const std::size_t cells = eta.size();
   MomentFields m;
   m.cells = cells;
   m.incident_radiation.assign(cells, 0.0);
@@ -15,16 +16,17 @@ MomentFields compute_moments(const std::vector<double>& raw, std::size_t cells, 
     m.bin_incident_radiation.assign(bins.count() * cells, 0.0);
     m.bin_energy_density.assign(bins.count() * cells, 0.0);
   }
-  const double inv_c = 1.0 / constants.c;
+  const double inv_c_base = 1.0 / constants.c;
   // Symmetric storage order of the raw moments -> row-major 3x3.
   constexpr int kTensor[9] = {kPxx, kPxy, kPxz, kPxy, kPyy, kPyz, kPxz, kPyz, kPzz};
   for (std::size_t g = 0; g < bins.count(); ++g) {
     const double photon = 1.0 / (constants.h * bins.center(g) * constants.c);
     for (std::size_t c = 0; c < cells; ++c) {
+      const double inv_c = inv_c_base * eta[c];  // 1 / v
       const double* r = raw.data() + (g * cells + c) * kOutputMoments;
       m.incident_radiation[c] += r[kG];
       m.energy_density[c] += r[kG] * inv_c;
-      m.photon_density[c] += r[kG] * photon;
+      m.photon_density[c] += r[kG] * photon * eta[c];
       for (int a = 0; a < 3; ++a) m.irradiance[3 * c + a] += r[kFx + a];
       for (int t = 0; t < 9; ++t) m.pressure[9 * c + t] += r[kTensor[t]] * inv_c;
       if (per_bin) {

@@ -1,7 +1,7 @@
 #pragma once
 // Physical moments from the accumulated angular moments of the output sweep.
-//   G = sum_g sum_d w_d psi,  u = G / c,  n = sum_g G_g / (h nu_g c),
-//   F = sum w omega psi,  P = sum w omega omega psi / c   (so tr P = u exactly).
+//   G = sum_g sum_d w_d psi,  u = G / v,  n = sum_g G_g / (h nu_g v),
+//   F = sum w omega psi,  P = sum w omega omega psi / v   (so tr P = u exactly), v = c / eta.
 
 #include <cstddef>
 #include <vector>
@@ -23,7 +23,8 @@ struct MomentFields {
   std::vector<double> bin_energy_density;      // [bin][cell], filled on request
 };
 
-MomentFields compute_moments(const std::vector<double>& raw, std::size_t cells, const FrequencyBins& bins,
+/// `eta` per cell: the group speed is c / eta, so u = eta G / c and n, P likewise.
+MomentFields compute_moments(const std::vector<double>& raw, const std::vector<double>& eta, const FrequencyBins& bins,
                              const PhysicalConstants& constants, bool per_bin);
 
 }  // namespace ordinate

@@ -60,7 +60,8 @@ struct ShapeSpec {
 struct RegionSpec {
   ShapeSpec shape;
   std::optional<FieldSpec> sigma_a, sigma_s, source;
-  std::optional<FieldSpec> temperature;  // thermal emission sigma_a B_nu(T)
+  std::optional<FieldSpec> temperature;  // thermal emission sigma_a eta^2 B_nu(T)
+  std::optional<FieldSpec> eta;          // index of refraction (x, y, z)
   std::optional<double> henyey_greenstein_g;  // set: phase named; 0 = isotropic
   std::string origin;
 };
@@ -115,6 +116,7 @@ struct Scene {
   std::array<BoundarySpec, 6> boundaries{};
 
   TimeSpec time;
+  bool refraction_forced_off = false;  // [effects] refraction = "off"
 
   SpatialScheme scheme = SpatialScheme::step;
   double tolerance = 1e-8;

@@ -12,10 +12,17 @@ Simulation::Simulation(const Scene& scene, int threads)
       quadrature_(scene.n_mu, scene.n_phi, scene.polar_axis),
       bins_{scene.frequency_edges},
       materials_(evaluate_materials(scene, grid_, bins_, quadrature_)),
-      boundaries_(std::make_unique<BoundaryConditions>(scene, grid_, quadrature_, bins_)),
+      boundaries_(std::make_unique<BoundaryConditions>(scene, grid_, quadrature_, bins_, materials_.eta)),
+      refraction_(materials_.graded_index() && !scene.refraction_forced_off
+                      ? std::make_unique<Refraction>(grid_, quadrature_, materials_.eta)
+                      : nullptr),
       effects_(decide_effects(scene, materials_, *boundaries_)),
       options_{scene.scheme, scene.tolerance, scene.max_iterations, scene.scattering_order, std::max(1, threads),
                scene.acceleration, scene.krylov_restart} {}
+
+MomentFields Simulation::moments(const std::vector<double>& raw) const {
+  return compute_moments(raw, materials_.eta, bins_, PhysicalConstants::of(scene_.units), scene_.per_bin_moments);
+}
 
 ProblemSize Simulation::size() const {
   ProblemSize s{grid_.cell_count(), quadrature_.size(), bins_.count(), 0};
@@ -33,12 +40,13 @@ ProblemSize Simulation::size() const {
   const std::size_t angular = s.unknowns();
   if (!materials_.angular_source.empty()) doubles += angular;
   if (scene_.time.transient) doubles += 4 * angular;  // psi^n, psi^{n-1}, psi^{n+1}, history source
+  if (refraction_) doubles += 3 * angular + s.ordinates * s.cells;  // psi, inflow, source; removal
   s.memory_bytes = doubles * sizeof(double);
   return s;
 }
 
 SolveResult Simulation::solve(const TimeTerm* time, const IterationObserver& observer) {
-  TransportSolver solver({grid_, quadrature_, bins_, materials_, *boundaries_, time}, options_);
+  TransportSolver solver({grid_, quadrature_, bins_, materials_, *boundaries_, time, refraction_.get()}, options_);
   return solver.solve(observer);
 }
 

@@ -12,6 +12,8 @@
 #include "solver/core/boundary_conditions.hpp"
 #include "solver/core/effects.hpp"
 #include "solver/core/materials.hpp"
+#include "solver/core/moments.hpp"
+#include "solver/core/refraction.hpp"
 #include "solver/core/scene.hpp"
 #include "solver/core/transport_solver.hpp"
 
@@ -40,6 +42,9 @@ class Simulation {
   const SolverOptions& options() const { return options_; }
 
   SolveResult solve(const IterationObserver& observer = {}) { return solve(nullptr, observer); }
+  /// Physical moments (G, u, n, F, P) of a solve's raw output moments.
+  MomentFields moments(const std::vector<double>& raw) const;
+  const Refraction* refraction() const { return refraction_.get(); }
   /// One solve with the implicit time term of a step (null: steady).
   SolveResult solve(const TimeTerm* time, const IterationObserver& observer);
 
@@ -50,6 +55,7 @@ class Simulation {
   FrequencyBins bins_;
   MaterialFields materials_;
   std::unique_ptr<BoundaryConditions> boundaries_;
+  std::unique_ptr<Refraction> refraction_;  // only for a graded index
   std::vector<Effect> effects_;
   SolverOptions options_;
 };

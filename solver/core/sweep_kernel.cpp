@@ -141,6 +141,7 @@ SweepCounters dispatch_scheme(const Block& b, const OrdinateSweep& o, SpatialSch
 
 SweepCounters sweep_block(const Block& block, const OrdinateSweep& sweep, int dimension, SpatialScheme scheme,
                           Fixup fixup) {
+  if (sweep.refraction) return sweep_block_refractive(block, sweep, dimension, scheme, fixup);
   switch (dimension) {
     case 1: return dispatch_scheme<1>(block, sweep, scheme, fixup);
     case 2: return dispatch_scheme<2>(block, sweep, scheme, fixup);

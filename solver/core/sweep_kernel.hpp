@@ -22,6 +22,17 @@ struct Block {
   double dx, dy, dz;
 };
 
+/// A graded index seen by one ordinate's sweep. Face values of the radiance are
+/// reconstructed in the basic radiance L / eta^2 (eta^2 at the face times the upwind
+/// cell's L / eta^2), and the angular redistribution out of this ordinate is a removal;
+/// its inflow from neighbouring directions arrives in `angular_source`. With the
+/// angular fluxes built from the same eta^2 face values, L = eta^2 B is kept exactly.
+struct RefractiveCells {
+  const double* eta2_cell;     // [cell]
+  const double* eta2_face[3];  // per axis, faces x-fastest: x [nz][ny][nx+1], y [nz][ny+1][nx], z [nz+1][ny][nx]
+  const double* angular_removal;  // [cell] outflow of this ordinate through its (mu, phi) faces
+};
+
 /// Everything one ordinate's sweep reads and writes. The source at a cell is
 /// sum_s source[cell * source_terms + s] * source_basis[s] (angular moments of the
 /// emission plus scattering); moments[cell * moment_terms + k] += moment_basis[k] * psi.
@@ -39,6 +50,7 @@ struct OrdinateSweep {
   double* x_face;  // [nz * ny]: inflow on entry, outflow on return
   double* y_face;  // [nz * nx]
   double* z_face;  // [ny * nx]
+  const RefractiveCells* refraction = nullptr;  // null: straight rays (the plain kernel)
 };
 
 /// Counts what the sweep had to repair.
@@ -55,5 +67,9 @@ enum class Fixup { on, off };
 /// what the scene leaves out.
 SweepCounters sweep_block(const Block& block, const OrdinateSweep& sweep, int dimension, SpatialScheme scheme,
                           Fixup fixup = Fixup::on);
+
+/// The graded-index kernel (sweep.refraction set, angular_source required).
+SweepCounters sweep_block_refractive(const Block& block, const OrdinateSweep& sweep, int dimension,
+                                     SpatialScheme scheme, Fixup fixup = Fixup::on);
 
 }  // namespace ordinate::sweep

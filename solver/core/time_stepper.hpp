@@ -36,7 +36,7 @@ class TimeStepper {
   Simulation& sim_;
   double dt_;
   int steps_;
-  double speed_;  // group speed c / eta (eta = 1 until refraction arrives)
+  double speed_;  // speed of light; the group speed of a cell is c / eta
   std::vector<double> psi_, psi_previous_;  // [bin][ordinate][cell]
 };
 

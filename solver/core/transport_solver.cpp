@@ -54,6 +54,10 @@ TransportSolver::TransportSolver(const TransportProblem& problem, const SolverOp
       output_terms_.moment_basis.push_back(o.weight * b);
   }
   output_terms_.source_basis = iterate_terms_.source_basis;
+  if (problem.refraction) {
+    angular_state_.assign(m.bins * quad.size() * m.cells, 0.0);
+    angular_inflow_.assign(angular_state_.size(), 0.0);
+  }
   if (scattering_ && options.acceleration != Acceleration::none)
     diffusion_ = std::make_unique<DiffusionOperator>(problem.grid, m, problem.boundaries.specs(),
                                                      problem.time ? &problem.time->removal : nullptr);
@@ -94,6 +98,14 @@ void TransportSolver::sweep(const AngularTerms& terms, const std::vector<double>
   const std::size_t K = static_cast<std::size_t>(terms.moment_terms), S = static_cast<std::size_t>(terms.source_terms);
   const sweep::Block block{grid.cells(0), grid.cells(1), grid.cells(2), grid.spacing(0), grid.spacing(1), grid.spacing(2)};
   const bool store_flux = problem_.time && problem_.time->angular_flux && K == kOutputMoments;
+  const Refraction* refraction = problem_.refraction;
+  const std::size_t nd = quad.size();
+  if (refraction) {  // inflow from neighbouring directions, from the previous sweep's psi
+    for (std::size_t g = 0; g < nb; ++g)
+      refraction->angular_inflow(angular_state_.data() + g * nd * nc, angular_inflow_.data() + g * nd * nc);
+    if (angular_source_ && drive == Drive::full)
+      for (std::size_t i = 0; i < angular_inflow_.size(); ++i) angular_inflow_[i] += (*angular_source_)[i];
+  }
 
   // Each thread accumulates into its own moments so ordinates of one bin never race.
   std::vector<std::vector<double>> local(threads, std::vector<double>(nb * nc * K, 0.0));
@@ -120,7 +132,8 @@ void TransportSolver::sweep(const AngularTerms& terms, const std::vector<double>
           for (double v : face[a]) sum += v;
           currents[tid][0][f * nb + g] += o.weight * std::abs(o.omega[a]) * grid.face_area(a) * sum;
         }
-        const sweep::OrdinateSweep job{o.omega,
+        const sweep::RefractiveCells cells = refraction ? refraction->cells_for(d) : sweep::RefractiveCells{};
+        sweep::OrdinateSweep job{o.omega,
                                        sigma_t_.data() + g * nc,
                                        source.data() + g * nc * S,
                                        terms.source_basis.data() + d * S,
@@ -136,6 +149,11 @@ void TransportSolver::sweep(const AngularTerms& terms, const std::vector<double>
                                        face[0].data(),
                                        face[1].data(),
                                        face[2].data()};
+        if (refraction) {
+          job.refraction = &cells;
+          job.angular_source = angular_inflow_.data() + (g * nd + d) * nc;
+          job.angular_flux = angular_state_.data() + (g * nd + d) * nc;
+        }
         fixups[tid] += sweep::sweep_block(block, job, dim, options_.scheme,
                                           linearity == Linearity::linear ? sweep::Fixup::off : sweep::Fixup::on)
                            .negative_fixups;
@@ -177,7 +195,7 @@ SolveResult TransportSolver::solve(const IterationObserver& observer) {
                              : scatter_order_ == 0 ? "isotropic"
                                                    : "P" + std::to_string(scatter_order_) + " Henyey-Greenstein";
   std::vector<double> source(nb * nc * S, 0.0), scatter_moments(nb * nc * S, 0.0);
-  const bool iterate = scattering_ || problem_.boundaries.lagged();
+  const bool iterate = scattering_ || problem_.boundaries.lagged() || problem_.refraction;
   // Photons emitted into a medium that neither absorbs nor lets them out accumulate
   // forever: there is no steady state, and iterating would only grow the answer.
   const bool closed = problem_.boundaries.closed() && !problem_.materials.any_absorption() && !problem_.time;
@@ -197,6 +215,7 @@ SolveResult TransportSolver::solve(const IterationObserver& observer) {
   // set of moments (G, F, P) and the face currents that the balance uses.
   build_source(scatter_moments, source, Drive::full);
   sweep(output_terms_, source, result.moments, Drive::full, result);
+  if (problem_.refraction && problem_.time && problem_.time->angular_flux) *problem_.time->angular_flux = angular_state_;
   return result;
 }
 

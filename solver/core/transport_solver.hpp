@@ -14,6 +14,7 @@
 #include "quadrature/product_quadrature.hpp"
 #include "solver/core/boundary_conditions.hpp"
 #include "solver/core/diffusion.hpp"
+#include "solver/core/refraction.hpp"
 #include "solver/core/materials.hpp"
 #include "solver/core/scene.hpp"
 
@@ -50,6 +51,7 @@ struct TransportProblem {
   const MaterialFields& materials;
   BoundaryConditions& boundaries;
   const TimeTerm* time = nullptr;
+  const Refraction* refraction = nullptr;  // graded index: angular redistribution
 };
 
 struct IterationReport {
@@ -119,6 +121,9 @@ class TransportSolver {
   AngularTerms iterate_terms_, output_terms_;
   std::unique_ptr<DiffusionOperator> diffusion_;  // only when DSA is in use
   const std::vector<double>* angular_source_;     // [bin][ordinate][cell] or null
+  // Graded index: the current angular flux (whose redistribution into neighbouring
+  // directions is lagged by one sweep) and the per-sweep angular source it feeds.
+  std::vector<double> angular_state_, angular_inflow_;
 };
 
 }  // namespace ordinate

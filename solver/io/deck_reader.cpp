@@ -313,7 +313,7 @@ void read_regions(const toml::table& root, const DeckContext& file, Scene& s) {
     if (!t) throw DeckError(file.where(el.source(), "region") + ": key 'region': expected [[region]] tables");
     TableReader r(*t, "region.", file);
     r.allow_only({"shape", "lower", "upper", "center", "radius", "axis", "sigma_a", "sigma_s", "phase", "source",
-                  "temperature"});
+                  "temperature", "eta"});
     RegionSpec reg;
     reg.origin = "region " + std::to_string(index);
     reg.shape = read_shape(r, s.dimension);
@@ -321,6 +321,12 @@ void read_regions(const toml::table& root, const DeckContext& file, Scene& s) {
     if (r.has("sigma_s")) reg.sigma_s = field(r, "sigma_s", reg.origin);
     if (r.has("source")) reg.source = field(r, "source", reg.origin);
     if (r.has("temperature")) reg.temperature = field(r, "temperature", reg.origin);
+    if (r.has("eta")) {
+      reg.eta = field(r, "eta", reg.origin);
+      if (reg.eta->expression.find("nu") != std::string::npos)
+        r.fail(*r.get("eta"), "eta", "a frequency-dependent index (dispersion) is not available in this version: eta may use x, y, z only");
+      if (!reg.eta->is_expression() && !(reg.eta->constant > 0.0)) r.fail(*r.get("eta"), "eta", "must be > 0");
+    }
     if (const toml::node* ph = r.get("phase")) {
       if (auto str = ph->as_string()) {
         if (str->get() != "isotropic") r.fail(*ph, "phase", "expected \"isotropic\" or { henyey_greenstein = g }");
@@ -513,7 +519,7 @@ Scene read_deck(const std::string& path, const std::vector<std::string>& overrid
   for (const auto& o : overrides) apply_override(root, o);
   const DeckContext context{path, overrides};
   TableReader top(root, "", context);
-  top.allow_only({"problem", "grid", "angles", "frequency", "region", "boundary", "time", "solver", "output"});
+  top.allow_only({"problem", "grid", "angles", "frequency", "region", "boundary", "time", "solver", "output", "effects"});
   Scene s;
   s.deck_path = path;
   read_problem(root, context, s);
@@ -523,6 +529,11 @@ Scene read_deck(const std::string& path, const std::vector<std::string>& overrid
   read_regions(root, context, s);
   read_boundary(root, context, s);
   read_time(root, context, s);
+  {
+    TableReader r(subtable(root, "effects", context), "effects.", context);
+    r.allow_only({"refraction"});
+    s.refraction_forced_off = r.choice("refraction", "auto", {"auto", "off"}) == "off";
+  }
   read_solver(root, context, s);
   read_output(root, context, s);
   return s;

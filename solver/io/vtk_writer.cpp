@@ -50,12 +50,12 @@ std::filesystem::path write_vti(const std::filesystem::path& dir, const std::str
   add_array(image, "photon_density", m.photon_density.data(), n, 1);
   add_array(image, "vector_irradiance", m.irradiance.data(), n, 3, kVector);
   add_array(image, "pressure_tensor", m.pressure.data(), n, 9, kTensor);
-  // Material fields of the first bin: sigma_t, sigma_s, and the index (1: no refraction yet).
-  std::vector<double> sigma_t(n), eta(n, 1.0);
+  // Material fields of the first bin: sigma_t, sigma_s, and the index of refraction.
+  std::vector<double> sigma_t(n);
   for (std::size_t c = 0; c < n; ++c) sigma_t[c] = materials.sigma_a[c] + materials.sigma_s[c];
   add_array(image, "sigma_t", sigma_t.data(), n, 1);
   add_array(image, "sigma_s", materials.sigma_s.data(), n, 1);
-  add_array(image, "eta", eta.data(), n, 1);
+  add_array(image, "eta", materials.eta.data(), n, 1);
   for (std::size_t g = 0; g < bins.count() && !m.bin_incident_radiation.empty(); ++g) {
     char label[64];
     std::snprintf(label, sizeof label, "incident_radiation_bin%03zu", g);

@@ -25,8 +25,7 @@ DeckRun run_deck(const std::string& path, const std::vector<std::string>& overri
   run.sim = std::make_unique<Simulation>(io::read_deck(path, overrides), threads);
   run.result = run.sim->solve();
   const Scene& s = run.sim->scene();
-  run.moments = compute_moments(run.result.moments, run.sim->grid().cell_count(), run.sim->bins(),
-                                PhysicalConstants::of(s.units), s.per_bin_moments);
+  run.moments = run.sim->moments(run.result.moments);
   run.balance = compute_balance(run.result, run.sim->materials(), run.sim->grid(), run.sim->quadrature());
   return run;
 }

@@ -1,0 +1,172 @@
+#include "solver/core/refraction.hpp"
+
+#include <cmath>
+#include <stdexcept>
+
+namespace ordinate {
+namespace {
+
+/// A component vector in the quadrature's frame (mu measured from its polar axis).
+std::array<double, 3> to_frame(const glm::dvec3& v, quadrature::PolarAxis axis) {
+  return axis == quadrature::PolarAxis::z ? std::array<double, 3>{v.x, v.y, v.z} : std::array<double, 3>{v.y, v.z, v.x};
+}
+
+}  // namespace
+
+Refraction::Refraction(const mesh::StructuredGrid& grid, const quadrature::ProductQuadrature& quad, std::vector<double> eta)
+    : grid_(grid), quadrature_(quad), eta_(std::move(eta)) {
+  const std::size_t nc = grid.cell_count(), nd = quad.size();
+  const auto n = grid.cell_counts();
+  eta2_.resize(nc);
+  for (std::size_t c = 0; c < nc; ++c) eta2_[c] = eta_[c] * eta_[c];
+  // eta^2 on faces: the mean of the two cells; a boundary face takes its cell's value.
+  for (int a = 0; a < 3; ++a) {
+    std::array<std::size_t, 3> m = n;
+    m[a] += 1;
+    eta2_face_[a].assign(m[0] * m[1] * m[2], 1.0);
+    for (std::size_t k = 0; k < m[2]; ++k)
+      for (std::size_t j = 0; j < m[1]; ++j)
+        for (std::size_t i = 0; i < m[0]; ++i) {
+          std::size_t lo[3] = {i, j, k}, hi[3] = {i, j, k};
+          const std::size_t f = (k * m[1] + j) * m[0] + i;
+          const std::size_t idx[3] = {i, j, k};
+          const bool first = idx[a] == 0, last = idx[a] == n[a];
+          if (!first) lo[a] -= 1;
+          if (last) hi[a] -= 1;
+          const double e_lo = eta2_[grid.index(lo[0], lo[1], lo[2])], e_hi = eta2_[grid.index(hi[0], hi[1], hi[2])];
+          eta2_face_[a][f] = first ? e_hi : last ? e_lo : 0.5 * (e_lo + e_hi);
+        }
+  }
+  // g = D(eta^2) / (2 eta^2) per cell, from the same face values.
+  g_frame_.resize(nc);
+  for (std::size_t k = 0; k < n[2]; ++k)
+    for (std::size_t j = 0; j < n[1]; ++j)
+      for (std::size_t i = 0; i < n[0]; ++i) {
+        const std::size_t c = grid.index(i, j, k);
+        glm::dvec3 g(0.0);
+        const std::size_t fx = (k * n[1] + j) * (n[0] + 1) + i, fy = (k * (n[1] + 1) + j) * n[0] + i,
+                          fz = (k * n[1] + j) * n[0] + i;
+        g.x = (eta2_face_[0][fx + 1] - eta2_face_[0][fx]) / grid.spacing(0);
+        if (grid.dimension() >= 2) g.y = (eta2_face_[1][fy + n[0]] - eta2_face_[1][fy]) / grid.spacing(1);
+        if (grid.dimension() >= 3) g.z = (eta2_face_[2][fz + n[0] * n[1]] - eta2_face_[2][fz]) / grid.spacing(2);
+        g_frame_[c] = to_frame(g / (2.0 * eta2_[c]), quad.polar_axis());
+      }
+
+  // Direction faces with their exact flux integrals per unit component of g'.
+  const int nm = quad.n_mu(), np = quad.n_phi();
+  faces_of_.assign(nd, {});
+  for (int a = 0; a < nm; ++a)
+    for (int b = 0; b < np; ++b) {
+      const std::size_t d = static_cast<std::size_t>(a * np + b);
+      const quadrature::Ordinate& o = quad[d];
+      // phi face at phi_hi toward (a, b+1): F = (cos phi g'_y - sin phi g'_x)(asin mu_hi - asin mu_lo).
+      const double span = std::asin(o.mu_hi) - std::asin(o.mu_lo);
+      faces_.push_back({d, static_cast<std::size_t>(a * np + (b + 1) % np),
+                        {-std::sin(o.phi_hi) * span, std::cos(o.phi_hi) * span, 0.0}});
+      if (a + 1 < nm) {
+        // mu face at mu_hi toward (a+1, b): F = g'_z (1 - mu^2) dphi - mu s [g'_x dsin - g'_y dcos].
+        const double mu = o.mu_hi, s = std::sqrt(std::max(0.0, 1.0 - mu * mu));
+        const double dsin = std::sin(o.phi_hi) - std::sin(o.phi_lo), dcos = std::cos(o.phi_hi) - std::cos(o.phi_lo);
+        faces_.push_back({d, static_cast<std::size_t>((a + 1) * np + b),
+                          {-mu * s * dsin, mu * s * dcos, (1.0 - mu * mu) * (o.phi_hi - o.phi_lo)}});
+      }
+    }
+  for (std::size_t f = 0; f < faces_.size(); ++f) {
+    faces_of_[faces_[f].from].push_back(f);
+    faces_of_[faces_[f].to].push_back(f);
+  }
+
+  // Conservative correction: for each component k, potentials p with
+  // sum over faces (p_d - p_neighbour) = R_d = -2 w_d (w'_d,k - wbar'_d,k), where
+  // wbar is what the exact integrals imply (their divergence is -2 w_d wbar . g').
+  for (int comp = 0; comp < 3; ++comp) {
+    std::vector<double> residual(nd, 0.0);
+    for (std::size_t d = 0; d < nd; ++d) {
+      double exact = 0.0;  // outward sum of the exact fluxes for g' = e_comp
+      for (std::size_t f : faces_of_[d]) exact += (faces_[f].from == d ? 1.0 : -1.0) * faces_[f].k[comp];
+      residual[d] = -2.0 * quad[d].weight * to_frame(quad[d].omega, quad.polar_axis())[comp] - exact;
+    }
+    // Graph Laplacian (L p)_d = sum_faces (p_d - p_nbr): conjugate gradients on the
+    // mean-free subspace (the residual sums to zero by the quadrature's symmetry).
+    auto apply = [&](const std::vector<double>& p, std::vector<double>& out) {
+      std::fill(out.begin(), out.end(), 0.0);
+      for (const Face& f : faces_) {
+        const double diff = p[f.from] - p[f.to];
+        out[f.from] += diff;
+        out[f.to] -= diff;
+      }
+    };
+    double mean = 0.0;
+    for (double v : residual) mean += v;
+    mean /= static_cast<double>(nd);
+    for (double& v : residual) v -= mean;
+    std::vector<double> p(nd, 0.0), r = residual, z = r, q(nd);
+    double rr = 0.0, norm0 = 0.0;
+    for (double v : r) rr += v * v;
+    norm0 = std::sqrt(rr);
+    for (int it = 0; it < 20 * static_cast<int>(nd) && std::sqrt(rr) > 1e-15 * std::max(norm0, 1e-300); ++it) {
+      apply(z, q);
+      double zq = 0.0;
+      for (std::size_t i = 0; i < nd; ++i) zq += z[i] * q[i];
+      const double alpha = rr / zq;
+      double rr_new = 0.0;
+      for (std::size_t i = 0; i < nd; ++i) {
+        p[i] += alpha * z[i];
+        r[i] -= alpha * q[i];
+        rr_new += r[i] * r[i];
+      }
+      for (std::size_t i = 0; i < nd; ++i) z[i] = r[i] + rr_new / rr * z[i];
+      rr = rr_new;
+    }
+    for (Face& f : faces_) f.k[comp] += p[f.from] - p[f.to];
+  }
+
+  // Outflow of each ordinate through its direction faces is a removal.
+  removal_.assign(nd * nc, 0.0);
+  for (std::size_t c = 0; c < nc; ++c)
+    for (std::size_t fi = 0; fi < faces_.size(); ++fi) {
+      const double F = flux(faces_[fi], c);
+      const std::size_t leaving = F > 0.0 ? faces_[fi].from : faces_[fi].to;
+      removal_[leaving * nc + c] += std::abs(F) / quad[leaving].weight;
+    }
+}
+
+double Refraction::flux(const Face& f, std::size_t c) const {
+  const auto& g = g_frame_[c];
+  return f.k[0] * g[0] + f.k[1] * g[1] + f.k[2] * g[2];
+}
+
+sweep::RefractiveCells Refraction::cells_for(std::size_t d) const {
+  return {eta2_.data(), {eta2_face_[0].data(), eta2_face_[1].data(), eta2_face_[2].data()},
+          removal_.data() + d * grid_.cell_count()};
+}
+
+void Refraction::angular_inflow(const double* L, double* out) const {
+  const std::size_t nc = grid_.cell_count(), nd = quadrature_.size();
+  std::fill(out, out + nd * nc, 0.0);
+#pragma omp parallel for schedule(static)
+  for (std::size_t c = 0; c < nc; ++c)
+    for (const Face& f : faces_) {
+      const double F = flux(f, c);
+      const std::size_t from = F > 0.0 ? f.from : f.to, to = F > 0.0 ? f.to : f.from;
+      out[to * nc + c] += std::abs(F) / quadrature_[to].weight * L[from * nc + c];
+    }
+}
+
+double Refraction::conservation_defect() const {
+  const std::size_t nc = grid_.cell_count();
+  double worst = 0.0;
+  for (std::size_t c = 0; c < nc; ++c) {
+    double net = 0.0, scale = 0.0;  // sum_d w_d (removal - inflow) for L = 1
+    for (std::size_t d = 0; d < quadrature_.size(); ++d) net += quadrature_[d].weight * removal_[d * nc + c];
+    for (const Face& f : faces_) {
+      const double F = std::abs(flux(f, c));
+      net -= F;
+      scale += F;
+    }
+    worst = std::max(worst, scale > 0.0 ? std::abs(net) / scale : 0.0);
+  }
+  return worst;
+}
+
+}  // namespace ordinate

@@ -1,0 +1,54 @@
+#pragma once
+// Angular redistribution by a graded index: finite-volume fluxes through the faces of
+// each (mu, phi) cell of every ordinate,
+//   F_face = integral over the face of (g - w (w . g)) . n,   g = grad ln eta,
+// done exactly (mu faces: an integral over phi; phi faces: over mu, where
+// int dmu / sqrt(1 - mu^2) keeps the poles finite), upwinded by the sign of F. One discrete
+// gradient per cell, g = D(eta^2) / (2 eta^2) with D the difference of the face values of
+// eta^2 that the spatial fluxes use, makes L = eta^2 B an exact discrete solution once a
+// small conservative correction (a graph Poisson solve on the direction grid, done once)
+// replaces the cell-average direction of the exact integrals by the ordinate's own.
+// The fluxes only move photons between directions: their sum over a cell's directions
+// vanishes to round-off.
+
+#include <array>
+#include <vector>
+
+#include "mesh/grid.hpp"
+#include "quadrature/product_quadrature.hpp"
+#include "solver/core/sweep_kernel.hpp"
+
+namespace ordinate {
+
+class Refraction {
+ public:
+  /// `eta` per cell, > 0.
+  Refraction(const mesh::StructuredGrid& grid, const quadrature::ProductQuadrature& quadrature, std::vector<double> eta);
+
+  /// The kernel's view for ordinate d.
+  sweep::RefractiveCells cells_for(std::size_t d) const;
+  /// out[d][c] = inflow into ordinate d from its neighbouring directions, per unit solid
+  /// angle: sum over inflow faces |F| / w_d L[d'][c], for one bin.
+  void angular_inflow(const double* L, double* out) const;
+  /// Largest |sum over directions of the angular fluxes| over cells (round-off check).
+  double conservation_defect() const;
+  const std::vector<double>& eta() const { return eta_; }
+
+ private:
+  struct Face {
+    std::size_t from, to;    // ordinates: positive flux goes from -> to
+    std::array<double, 3> k; // flux = k . g' (quadrature frame), exact integral + correction
+  };
+  double flux(const Face& f, std::size_t c) const;
+
+  const mesh::StructuredGrid& grid_;
+  const quadrature::ProductQuadrature& quadrature_;
+  std::vector<double> eta_, eta2_;
+  std::array<std::vector<double>, 3> eta2_face_;
+  std::vector<std::array<double, 3>> g_frame_;  // [cell] grad ln eta in the quadrature's frame
+  std::vector<Face> faces_;
+  std::vector<std::vector<std::size_t>> faces_of_;  // [ordinate] -> face indices
+  std::vector<double> removal_;                     // [ordinate][cell]
+};
+
+}  // namespace ordinate

@@ -1,0 +1,161 @@
+// Refraction by a graded index: the well-balanced equilibrium L = eta^2 B, photon
+// conservation of the angular fluxes, the hot-wall slab's critical angle, and constant
+// eta costing nothing.
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <numbers>
+
+#include "solver/core/planck.hpp"
+#include "tests/support/deck_runner.hpp"
+
+using namespace ordinate;
+using ordinate::testing::run_deck_text;
+
+namespace {
+constexpr double kPi = std::numbers::pi;
+
+std::string box(int d, const std::string& walls_value, double size = 1.0) {
+  std::string cells = "[", lower = "[", upper = "[", walls;
+  const int n[3] = {24, 10, 6};
+  for (int a = 0; a < d; ++a) {
+    cells += std::string(a ? ", " : "") + std::to_string(n[d - 1]);
+    lower += std::string(a ? ", " : "") + "0.0";
+    upper += std::string(a ? ", " : "") + std::to_string(size);
+    const std::string axis(1, "xyz"[a]);
+    walls += axis + "min = " + walls_value + "\n" + axis + "max = " + walls_value + "\n";
+  }
+  return "[grid]\ncells = " + cells + "]\nlower = " + lower + "]\nupper = " + upper + "]\n[boundary]\n" + walls;
+}
+
+struct Profile {
+  const char* name;
+  const char* eta;
+};
+
+class IsothermalGradedIndex : public ::testing::TestWithParam<std::tuple<int, Profile>> {};
+
+TEST_P(IsothermalGradedIndex, KeepsEtaSquaredPlanckToRoundOff) {
+  const auto [d, profile] = GetParam();
+  const auto run = run_deck_text(box(d, "{ temperature = 1.0 }") + R"(
+[angles]
+n_mu = 4
+n_phi = 8
+[[region]]
+sigma_a = "0.3 + x"
+sigma_s = 0.4
+temperature = 1.0
+eta = ")" + std::string(profile.eta) + R"("
+[solver]
+scheme = "diamond"
+tolerance = 1e-13
+max_iterations = 400
+)");
+  ASSERT_TRUE(run.result.converged) << run.result.diagnosis;
+  ASSERT_NE(run.sim->refraction(), nullptr);
+  EXPECT_LT(run.sim->refraction()->conservation_defect(), 1e-12);
+  const double b = planck_bin(0.5, 1.5, 1.0, Units::natural);
+  const auto& eta = run.sim->materials().eta;
+  for (std::size_t c = 0; c < run.moments.cells; ++c)
+    ASSERT_NEAR(run.moments.incident_radiation[c] / (4 * kPi * eta[c] * eta[c] * b), 1.0, 1e-10) << profile.name << " cell " << c;
+  EXPECT_LT(std::abs(run.balance.relative_imbalance()), 1e-10);
+}
+
+INSTANTIATE_TEST_SUITE_P(Profiles, IsothermalGradedIndex,
+                         ::testing::Combine(::testing::Values(1, 2, 3),
+                                            ::testing::Values(Profile{"linear", "1 + 2 * x"},
+                                                              Profile{"sinusoidal", "1.5 + 0.4 * sin(6.28 * x) * cos(3 * y)"},
+                                                              Profile{"jump", "x < 0.5 ? 1 : 3"})),
+                         [](const auto& param_info) {
+                           return std::to_string(std::get<0>(param_info.param)) + "D_" + std::get<1>(param_info.param).name;
+                         });
+
+TEST(Refraction, HotWallSlabHasNoReturningPhotonsAndGApproachesTheCriticalAngleLaw) {
+  // Transparent slab, eta = 1 + x, black wall at T on x = 0, cold far side: L = eta^2 B
+  // for mu > mu_c = sqrt(1 - (eta0/eta)^2), zero below; net flux pi eta0^2 B everywhere.
+  const double b = planck_bin(0.5, 1.5, 1.0, Units::natural);
+  double previous = 1.0;
+  for (int n_mu : {16, 32, 64}) {
+    const auto run = run_deck_text(R"(
+[grid]
+cells = [100]
+lower = [0.0]
+upper = [1.0]
+[angles]
+n_phi = 4
+polar_axis = "x"
+[[region]]
+eta = "1 + x"
+[boundary]
+xmin = { temperature = 1.0 }
+[solver]
+tolerance = 1e-12
+max_iterations = 500
+[output]
+probes = [[0.505]]
+)",
+                                   {"angles.n_mu=" + std::to_string(n_mu)});
+    ASSERT_TRUE(run.result.converged) << run.result.diagnosis;
+    double current = 0.0;  // sum over mu > 0 of w mu B: the discrete pi eta0^2 B
+    for (const auto& o : run.sim->quadrature().ordinates())
+      if (o.omega.x > 0) current += o.weight * o.omega.x * b;
+    current *= run.sim->materials().eta[0] * run.sim->materials().eta[0];  // the wall sees the first cell's index
+    EXPECT_NEAR(run.balance.inflow[0], current, 1e-13 * current);
+    EXPECT_LT(run.balance.outflow[0], 1e-14 * current);                     // nothing comes back
+    EXPECT_NEAR(run.balance.outflow[1], current, 1e-12 * current);          // all of it crosses the slab
+    const double eta = 1.505, mu_c = std::sqrt(1.0 - 1.0 / (eta * eta));
+    const auto& grid = run.sim->grid();
+    const std::size_t c = grid.locate({0.505, 0, 0}).value()[0];
+    const double g_exact = 2 * kPi * eta * eta * b * (1 - mu_c);
+    const double error = std::abs(run.moments.incident_radiation[c] / g_exact - 1.0);
+    EXPECT_LT(error, previous) << n_mu;
+    previous = error;
+  }
+  EXPECT_LT(previous, 0.03);  // first order in angle across the critical-angle jump
+}
+
+TEST(Refraction, ConstantIndexRunsTheStraightRayKernelAndScalesTheEnergyDensity) {
+  const std::string deck = R"(
+[grid]
+cells = [30]
+lower = [0.0]
+upper = [1.0]
+[[region]]
+sigma_a = 1.0
+source = 1.0
+)";
+  const auto plain = run_deck_text(deck);
+  const auto dense = run_deck_text(deck + "eta = 2.0\n");
+  EXPECT_EQ(dense.sim->refraction(), nullptr);
+  EXPECT_EQ(dense.result.sweeps, plain.result.sweeps);
+  EXPECT_EQ(dense.result.iterations, 0);
+  for (std::size_t c = 0; c < plain.moments.cells; ++c) {
+    EXPECT_DOUBLE_EQ(dense.moments.incident_radiation[c], plain.moments.incident_radiation[c]);
+    EXPECT_DOUBLE_EQ(dense.moments.energy_density[c], 2.0 * plain.moments.energy_density[c]);
+  }
+}
+
+TEST(Refraction, CanBeForcedOffAndSaysSo) {
+  const auto run = run_deck_text(R"(
+[grid]
+cells = [10]
+lower = [0.0]
+upper = [1.0]
+[[region]]
+sigma_a = 1.0
+eta = "1 + x"
+[effects]
+refraction = "off"
+)");
+  EXPECT_EQ(run.sim->refraction(), nullptr);
+  bool found = false;
+  for (const auto& e : run.sim->effects()) {
+    if (e.name != "refraction") continue;
+    found = true;
+    EXPECT_FALSE(e.on);
+    EXPECT_NE(e.reason.find("forced off"), std::string::npos);
+  }
+  EXPECT_TRUE(found);
+}
+
+}  // namespace

@@ -65,6 +65,21 @@ BoundaryConditions::BoundaryConditions(const Scene& scene, const mesh::Structure
       const double dot = w.x * specs_[f].direction.x + w.y * specs_[f].direction.y + w.z * specs_[f].direction.z;
       if (dot > best) best = dot, beam_ordinate_[f] = d;
     }
+    if (specs_[f].window) {  // face cells whose centres lie in the window (other axes)
+      const auto& [lo, hi] = *specs_[f].window;
+      const auto n = grid.cell_counts();
+      for (std::size_t k = 0; k < n[2]; ++k)
+        for (std::size_t j = 0; j < n[1]; ++j)
+          for (std::size_t i = 0; i < n[0]; ++i) {
+            const std::size_t ijk[3] = {i, j, k};
+            if (ijk[axis] != (f % 2 ? n[axis] - 1 : 0)) continue;
+            const glm::dvec3 p = grid.cell_center(i, j, k);
+            bool inside = true;
+            for (int a = 0; a < dim; ++a)
+              if (a != axis) inside = inside && p[a] >= lo[a] && p[a] <= hi[a];
+            beam_lit_[f].push_back(inside ? 1 : 0);
+          }
+    }
     const quadrature::Ordinate& o = quadrature[beam_ordinate_[f]];
     for (std::size_t g = 0; g < bins.count(); ++g)
       beam_radiance_[f].push_back(specs_[f].normal_flux * bins.width(g) / (o.weight * std::abs(o.omega[axis])));
@@ -122,6 +137,8 @@ void BoundaryConditions::inflow(int face, std::size_t bin, std::size_t d, std::s
       return;
     case FaceKind::beam:
       std::fill(values.begin(), values.end(), d == beam_ordinate_[face] ? beam_radiance_[face][bin] : 0.0);
+      if (!beam_lit_[face].empty())
+        for (std::size_t i = 0; i < values.size(); ++i) values[i] *= beam_lit_[face][i];
       return;
     case FaceKind::reflective: {
       const std::size_t partner = quadrature_.reflected(face / 2, d);

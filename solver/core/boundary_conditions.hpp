@@ -69,6 +69,7 @@ class BoundaryConditions {
   std::array<std::vector<double>, 6> stored_;         // [bin][ordinate][face cell], empty when unread
   std::array<std::vector<double>, 6> isotropic_;      // [bin] incoming radiance of isotropic faces
   std::array<std::vector<double>, 6> wall_eta2_;      // [face cell] eta^2 of black walls, empty when 1
+  std::array<std::vector<char>, 6> beam_lit_;         // [face cell] inside a beam's window, empty: all
   const quadrature::ProductQuadrature& quadrature_;
   std::size_t ordinates_;
   std::vector<std::vector<std::size_t>> groups_;

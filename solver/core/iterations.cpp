@@ -98,7 +98,8 @@ void TransportSolver::source_iteration(std::vector<double>& phi, bool dsa, Solve
       return;
     }
   }
-  result.diagnosis = unconverged(options_.max_iterations, last, options_.tolerance, result.spectral_radius);
+  result.diagnosis = unconverged(options_.max_iterations, last, options_.tolerance, result.spectral_radius) +
+                     (result.method == "source iteration" ? " (solver.acceleration = \"gmres\" may converge faster)" : "");
 }
 
 void TransportSolver::krylov_solve(std::vector<double>& phi, SolveResult& result, const IterationObserver& observer,

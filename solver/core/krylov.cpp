@@ -51,13 +51,12 @@ GmresResult gmres(const VectorMap& system, const VectorMap& preconditioner, cons
     int k = 0;
     bool stopped = false;
     for (; k < m; ++k) {
+      // Without a preconditioner z = v: keep no second copy of the basis.
       if (preconditioner) {
         preconditioner(v[k], z);
-      } else {
-        z = v[k];
+        zs.push_back(z);
       }
-      zs.push_back(z);
-      system(z, w);
+      system(preconditioner ? z : v[k], w);
       for (int i = 0; i <= k; ++i) {  // modified Gram-Schmidt
         h[i][k] = dot(w, v[i]);
         axpy(-h[i][k], v[i], w);
@@ -95,7 +94,7 @@ GmresResult gmres(const VectorMap& system, const VectorMap& preconditioner, cons
       for (int j = i + 1; j < k; ++j) s -= h[i][j] * y[j];
       y[i] = s / h[i][i];
     }
-    for (int i = 0; i < k; ++i) axpy(y[i], zs[i], x);
+    for (int i = 0; i < k; ++i) axpy(y[i], preconditioner ? zs[i] : v[i], x);
     const double last = result.residual_history.empty() ? 1.0 : result.residual_history.back();
     if (!std::isfinite(last) || stopped) return result;
     if (last <= tolerance) {

@@ -142,15 +142,25 @@ sweep::RefractiveCells Refraction::cells_for(std::size_t d) const {
 }
 
 void Refraction::angular_inflow(const double* L, double* out) const {
+  // Each target direction owns its row of `out`; rows are contiguous in cells, so the
+  // inner loop streams through memory.
   const std::size_t nc = grid_.cell_count(), nd = quadrature_.size();
-  std::fill(out, out + nd * nc, 0.0);
-#pragma omp parallel for schedule(static)
-  for (std::size_t c = 0; c < nc; ++c)
-    for (const Face& f : faces_) {
-      const double F = flux(f, c);
-      const std::size_t from = F > 0.0 ? f.from : f.to, to = F > 0.0 ? f.to : f.from;
-      out[to * nc + c] += std::abs(F) / quadrature_[to].weight * L[from * nc + c];
+#pragma omp parallel for schedule(dynamic, 4)
+  for (std::size_t to = 0; to < nd; ++to) {
+    double* row = out + to * nc;
+    std::fill(row, row + nc, 0.0);
+    const double inv_w = 1.0 / quadrature_[to].weight;
+    for (std::size_t fi : faces_of_[to]) {
+      const Face& f = faces_[fi];
+      // Flux toward `to` is positive F on a face it receives (to == f.to), negative else.
+      const double sign = f.to == to ? 1.0 : -1.0;
+      const double* from = L + (f.to == to ? f.from : f.to) * nc;
+      for (std::size_t c = 0; c < nc; ++c) {
+        const double toward = sign * flux(f, c);
+        row[c] += toward > 0.0 ? toward * inv_w * from[c] : 0.0;
+      }
     }
+  }
 }
 
 double Refraction::conservation_defect() const {

@@ -29,9 +29,11 @@ struct PhysicalConstants {
 enum class SpatialScheme { step, diamond };
 
 /// How the scattering (and lagged-boundary) fixed point is solved: plain source
-/// iteration, source iteration with a diffusion correction (DSA), or GMRES with the
-/// sweep as operator and DSA as right preconditioner.
-enum class Acceleration { none, dsa, gmres };
+/// iteration, source iteration with a diffusion correction (DSA), GMRES with the sweep
+/// as operator and DSA as right preconditioner, or automatic: GMRES when there is
+/// scattering, plain sweeps otherwise (a graded index or lagged faces alone usually
+/// converge in a few sweeps, and a Krylov basis of whole angular fluxes is costly).
+enum class Acceleration { none, dsa, gmres, automatic };
 
 /// A material field: a constant or a muparser expression in x, y, z, nu (and, for a
 /// source, the direction: mu, phi of the quadrature frame or components ox, oy, oz). `origin`
@@ -77,6 +79,7 @@ struct BoundarySpec {
   std::optional<double> temperature;  // isotropic: a black wall at T instead of L_in
   double normal_flux = 0.0;       // beam: spectral flux F through the face
   glm::dvec3 direction{0.0};      // beam: unit direction, pointing into the domain
+  std::optional<std::pair<glm::dvec3, glm::dvec3>> window;  // beam: lit part of the face (box corners)
 };
 
 enum class TimeScheme { backward_euler, bdf2 };
@@ -122,7 +125,7 @@ struct Scene {
   double tolerance = 1e-8;
   int max_iterations = 1000;
   int scattering_order = 8;  // Legendre order kept for Henyey–Greenstein phases
-  Acceleration acceleration = Acceleration::gmres;
+  Acceleration acceleration = Acceleration::automatic;
   int krylov_restart = 30;
 
   bool write_vtk = true;

@@ -206,7 +206,8 @@ SolveResult TransportSolver::solve(const IterationObserver& observer) {
   } else if (!iterate) {
     result.method = "single sweep";
     result.converged = true;
-  } else if (options_.acceleration == Acceleration::gmres) {
+  } else if (options_.acceleration == Acceleration::gmres ||
+             (options_.acceleration == Acceleration::automatic && scattering_)) {
     krylov_solve(scatter_moments, result, observer, t0);
   } else {
     source_iteration(scatter_moments, options_.acceleration == Acceleration::dsa && scattering_, result, observer, t0);

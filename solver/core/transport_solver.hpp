@@ -31,7 +31,7 @@ struct SolverOptions {
   int max_iterations = 1000;
   int scattering_order = 8;
   int threads = 1;
-  Acceleration acceleration = Acceleration::gmres;
+  Acceleration acceleration = Acceleration::automatic;
   int krylov_restart = 30;
 };
 

@@ -378,7 +378,9 @@ void read_boundary(const toml::table& root, const DeckContext& file, Scene& s) {
         auto bt = br.get("beam")->as_table();
         if (!bt) br.fail(*br.get("beam"), "beam", "expected { direction = [...], flux = F }");
         TableReader beam(*bt, "boundary." + key + ".beam.", file);
-        beam.allow_only({"direction", "flux"});
+        beam.allow_only({"direction", "flux", "lower", "upper"});
+        if (beam.has("lower") != beam.has("upper")) beam.fail_table("give both 'lower' and 'upper' of the lit window, or neither");
+        if (beam.has("lower")) b.window = std::make_pair(beam.point("lower", s.dimension), beam.point("upper", s.dimension));
         b.kind = FaceKind::beam;
         b.normal_flux = beam.number("flux", 0.0);
         if (!(b.normal_flux >= 0.0)) beam.fail(*beam.get("flux"), "flux", "must be >= 0");
@@ -441,8 +443,11 @@ void read_solver(const toml::table& root, const DeckContext& file, Scene& s) {
   s.tolerance = r.positive("tolerance", s.tolerance);
   s.max_iterations = static_cast<int>(r.integer("max_iterations", s.max_iterations, 1, 100000000));
   s.scattering_order = static_cast<int>(r.integer("scattering_order", s.scattering_order, 1, 32));
-  const std::string acc = r.choice("acceleration", "gmres", {"none", "dsa", "gmres"});
-  s.acceleration = acc == "none" ? Acceleration::none : acc == "dsa" ? Acceleration::dsa : Acceleration::gmres;
+  const std::string acc = r.choice("acceleration", "auto", {"auto", "none", "dsa", "gmres"});
+  s.acceleration = acc == "none"    ? Acceleration::none
+                   : acc == "dsa"   ? Acceleration::dsa
+                   : acc == "gmres" ? Acceleration::gmres
+                                    : Acceleration::automatic;
   s.krylov_restart = static_cast<int>(r.integer("krylov_restart", s.krylov_restart, 2, 500));
 }
 

@@ -86,3 +86,32 @@ INSTANTIATE_TEST_SUITE_P(
     });
 
 }  // namespace
+
+namespace {
+
+// The angular redistribution term alone in angle: a fine diamond mesh keeps the spatial
+// error far below the angular one, so refining n_mu measures the first-order upwind
+// fluxes between (mu, phi) cells.
+TEST(ManufacturedRefraction, AngularTermIsFirstOrderInAngle) {
+  double errors[3];
+  const int n_mu[3] = {8, 16, 32};
+  for (int level = 0; level < 3; ++level) {
+    const auto run = ordinate::testing::run_deck(ordinate::testing::source_path("tests/mms/mms_refraction_1d.toml"),
+                                                 {"angles.n_mu=" + std::to_string(n_mu[level]), "grid.cells=[2000]"});
+    ASSERT_TRUE(run.result.converged) << run.result.diagnosis;
+    ASSERT_NE(run.sim->refraction(), nullptr);
+    const auto& grid = run.sim->grid();
+    double e = 0.0;
+    for (std::size_t i = grid.cells(0) / 10; i < grid.cells(0) - grid.cells(0) / 10; ++i) {
+      const double x = grid.cell_center(i, 0, 0).x, exact = 4.0 * std::numbers::pi * std::sin(std::numbers::pi * x);
+      e = std::max(e, std::abs(run.moments.incident_radiation[i] / exact - 1.0));
+    }
+    errors[level] = e;
+  }
+  const double order = std::log2(errors[1] / errors[2]);
+  std::printf("refraction angular term: errors %.3e %.3e %.3e, order %.3f\n", errors[0], errors[1], errors[2], order);
+  EXPECT_GT(order, 0.85);
+  EXPECT_LT(order, 1.15);
+}
+
+}  // namespace

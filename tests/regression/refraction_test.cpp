@@ -159,3 +159,37 @@ refraction = "off"
 }
 
 }  // namespace
+
+namespace {
+
+TEST(Refraction, BeamCentroidFollowsTheRayEquationParabola) {
+  // eta^2 = 1 + G y: the beam's in-plane path is y = y0 + x tan(a0) + G x^2 / (4 p^2), with
+  // p = eta_eff(y0) cos(a0) and eta_eff^2 = eta^2 - (eta w_z)^2 for the ordinate carrying it.
+  const auto run = ordinate::testing::run_deck(ordinate::testing::source_path("examples/bending_beam.toml"),
+                                               {"grid.cells=[80, 80]", "angles.n_phi=32"});
+  ASSERT_TRUE(run.result.converged) << run.result.diagnosis;
+  const double gradient = 0.3, y0 = 1.0;
+  double best = -2.0;
+  glm::dvec3 w(0.0);
+  for (const auto& o : run.sim->quadrature().ordinates())
+    if (o.omega.x > 0 && o.omega.x > best) best = o.omega.x, w = o.omega;
+  const double eta2 = 1.0 + gradient * y0, eff2 = eta2 * (1.0 - w.z * w.z);
+  const double a0 = std::atan2(w.y, w.x), p2 = eff2 * std::cos(a0) * std::cos(a0);
+  const auto& grid = run.sim->grid();
+  for (double x : {1.0, 2.0, 3.0}) {
+    const std::size_t i = grid.locate({x, 0.5, 0}).value()[0];
+    double sum = 0.0, moment = 0.0;
+    for (std::size_t j = 0; j < grid.cells(1); ++j) {
+      const double g = run.moments.incident_radiation[grid.index(i, j, 0)];
+      sum += g;
+      moment += g * grid.cell_center(i, j, 0).y;
+    }
+    const double xc = grid.cell_center(i, 0, 0).x;
+    const double expected = y0 + xc * std::tan(a0) + gradient * xc * xc / (4.0 * p2);
+    std::printf("x = %.3f: centroid %.4f, ray %.4f\n", xc, moment / sum, expected);
+    EXPECT_NEAR(moment / sum, expected, 2.0 * grid.spacing(1)) << "x = " << xc;
+    EXPECT_GT(moment / sum - (y0 + xc * std::tan(a0)), 0.5 * (expected - y0 - xc * std::tan(a0)));  // it bends
+  }
+}
+
+}  // namespace

@@ -41,3 +41,11 @@ set_tests_properties(example_reed PROPERTIES LABELS example)
 add_test(NAME study_reed COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/examples/check_study.py
          $<TARGET_FILE:ordinate> ${PROJECT_SOURCE_DIR}/examples)
 set_tests_properties(study_reed PROPERTIES LABELS study)
+
+# Example decks that carry their own reference values (bending_beam and luneburg_lens
+# run inside refraction_test, reed in example_reed).
+foreach(deck graded_index_box)
+  add_test(NAME example_${deck} COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/examples/check_example.py
+           $<TARGET_FILE:ordinate> ${PROJECT_SOURCE_DIR}/examples/${deck}.toml)
+  set_tests_properties(example_${deck} PROPERTIES LABELS example)
+endforeach()

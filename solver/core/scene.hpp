@@ -132,6 +132,7 @@ struct Scene {
   bool per_bin_moments = false;
   std::vector<glm::dvec3> probes;
   std::vector<double> probe_references;  // exact G at each probe (optional), for studies
+  double reference_tolerance = 1e-3;     // relative; what the deck's own check accepts
   std::vector<AverageSpec> averages;
 };
 

@@ -453,7 +453,8 @@ void read_solver(const toml::table& root, const DeckContext& file, Scene& s) {
 
 void read_output(const toml::table& root, const DeckContext& file, Scene& s) {
   TableReader r(subtable(root, "output", file), "output.", file);
-  r.allow_only({"vtk", "per_bin", "probes", "probe_references", "average"});
+  r.allow_only({"vtk", "per_bin", "probes", "probe_references", "average", "reference_tolerance"});
+  s.reference_tolerance = r.positive("reference_tolerance", s.reference_tolerance);
   s.write_vtk = r.boolean("vtk", s.write_vtk);
   s.per_bin_moments = r.boolean("per_bin", s.per_bin_moments);
   if (const toml::node* n = r.get("probes")) {

@@ -102,6 +102,7 @@ void write_summary(const std::filesystem::path& file, const Simulation& sim, con
     j.field("relative_imbalance", balance.relative_imbalance());
     j.end_object();
 
+    j.field("reference_tolerance", scene.reference_tolerance);
     j.field("probe_interpolation", "multilinear between cell centres; constant within half a cell of the boundary");
     j.key("probes").begin_array();
     for (const glm::dvec3& p : scene.probes) {
@@ -114,6 +115,8 @@ void write_summary(const std::filesystem::path& file, const Simulation& sim, con
       for (std::size_t a = 0; a < 3; ++a) f.push_back(interpolate(grid, moments.irradiance, 3, a, p));
       for (std::size_t a = 0; a < 9; ++a) pt.push_back(interpolate(grid, moments.pressure, 9, a, p));
       j.field("vector_irradiance", f).field("pressure_tensor", pt);
+      const std::size_t index = static_cast<std::size_t>(&p - scene.probes.data());
+      if (index < scene.probe_references.size()) j.field("reference", scene.probe_references[index]);
       j.end_object();
     }
     j.end_array();
@@ -123,6 +126,7 @@ void write_summary(const std::filesystem::path& file, const Simulation& sim, con
       const double g = box_average(grid, moments.incident_radiation, a.lower, a.upper, &used);
       j.begin_object().field("name", a.name).field("lower", components(a.lower, scene.dimension));
       j.field("upper", components(a.upper, scene.dimension)).field("incident_radiation", g).field("cells", used);
+      if (a.reference) j.field("reference", *a.reference);
       j.end_object();
     }
     j.end_array();

@@ -193,3 +193,53 @@ TEST(Refraction, BeamCentroidFollowsTheRayEquationParabola) {
 }
 
 }  // namespace
+
+namespace {
+
+struct Spot {
+  double peak_y, half_width, peak_value, expected_y;
+};
+
+/// The focal spot on the column through x = 1 (the rim opposite the beam's entry): the
+/// peak, and the half width at half maximum around it. A Luneburg lens brings a beam
+/// travelling at angle a to the rim point (cos a, sin a): a is the in-plane angle of
+/// the ordinate that carries the beam.
+Spot focal_spot(const ordinate::testing::DeckRun& run) {
+  const auto& grid = run.sim->grid();
+  const std::size_t i = grid.locate({1.0, 0.0, 0}).value()[0];
+  std::vector<double> g(grid.cells(1));
+  std::size_t top = 0;
+  for (std::size_t j = 0; j < g.size(); ++j) {
+    g[j] = run.moments.incident_radiation[grid.index(i, j, 0)];
+    if (g[j] > g[top]) top = j;
+  }
+  std::size_t lo = top, hi = top;
+  while (lo > 0 && g[lo - 1] > 0.5 * g[top]) --lo;
+  while (hi + 1 < g.size() && g[hi + 1] > 0.5 * g[top]) ++hi;
+  double best = -2.0, angle = 0.0;
+  for (const auto& o : run.sim->quadrature().ordinates())
+    if (o.omega.x > best) best = o.omega.x, angle = std::atan2(o.omega.y, o.omega.x);
+  return {grid.cell_center(i, top, 0).y, 0.5 * static_cast<double>(hi - lo + 1) * grid.spacing(1), g[top],
+          std::sin(angle)};
+}
+
+TEST(Refraction, LuneburgLensFocusesTheBeamOnTheFarRim) {
+  const std::string deck = ordinate::testing::source_path("examples/luneburg_lens.toml");
+  const auto coarse = ordinate::testing::run_deck(deck, {"grid.cells=[40, 40]", "angles.n_phi=24"});
+  const auto fine = ordinate::testing::run_deck(deck);
+  ASSERT_TRUE(coarse.result.converged && fine.result.converged);
+  const Spot a = focal_spot(coarse), b = focal_spot(fine);
+  std::printf("focus: coarse peak y %.3f (rim point %.3f) half width %.3f G %.3f; fine %.3f (%.3f) %.3f G %.3f\n",
+              a.peak_y, a.expected_y, a.half_width, a.peak_value, b.peak_y, b.expected_y, b.half_width, b.peak_value);
+  for (const auto* run : {&coarse, &fine}) {
+    const Spot s = focal_spot(*run);
+    EXPECT_LT(std::abs(s.peak_y - s.expected_y), 1.5 * run->sim->grid().spacing(1));
+    EXPECT_LT(s.half_width, 0.4);  // narrower than the incoming beam's half width
+  }
+  EXPECT_GT(b.peak_value, a.peak_value);  // refinement sharpens the focus
+  EXPECT_GT(b.peak_value, 1.3);           // concentrated above the incoming beam's G of about 1
+  // Slow lagged convergence (rate ~0.98): the balance closes to ~tolerance / (1 - rate).
+  EXPECT_LT(std::abs(fine.balance.relative_imbalance()), 1e-6);
+}
+
+}  // namespace

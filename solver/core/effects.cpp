@@ -43,8 +43,11 @@ std::vector<Effect> decide_effects(const Scene& scene, const MaterialFields& m, 
                      (scene.time.scheme == TimeScheme::bdf2 ? "BDF2" : "backward Euler") + " steps"});
   else
     e.push_back({"time_dependence", false, "problem.mode = \"steady\""});
-  e.push_back({"frequency_coupling", false,
-               std::to_string(scene.frequency_edges.size() - 1) + " bin(s), elastic scattering: bins are independent"});
+  if (!scene.redistribution.empty())
+    e.push_back({"frequency_coupling", true, "frequency.redistribution: inelastic scattering moves photons between bins"});
+  else
+    e.push_back({"frequency_coupling", false,
+                 std::to_string(scene.frequency_edges.size() - 1) + " bin(s), elastic scattering: bins are independent"});
   return e;
 }
 

@@ -65,7 +65,8 @@ struct RegionSpec {
   std::optional<FieldSpec> temperature;  // thermal emission sigma_a eta^2 B_nu(T)
   std::optional<FieldSpec> eta;          // index of refraction (x, y, z)
   std::optional<double> henyey_greenstein_g;  // set: phase named; 0 = isotropic
-  std::string origin;
+  std::string origin;       // "region 2"
+  std::string origin_line;  // "deck.toml:14"
 };
 
 enum class FaceKind { vacuum, reflective, periodic, isotropic, beam };
@@ -114,6 +115,9 @@ struct Scene {
   quadrature::PolarAxis polar_axis = quadrature::PolarAxis::z;
 
   std::vector<double> frequency_edges{0.5, 1.5};
+  /// Inelastic scattering: photons scattered in bin g' land in bin g with probability
+  /// redistribution[g' * bins + g] (rows sum to 1). Empty: elastic.
+  std::vector<double> redistribution;
 
   std::vector<RegionSpec> regions;
   std::array<BoundarySpec, 6> boundaries{};

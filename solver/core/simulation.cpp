@@ -18,7 +18,7 @@ Simulation::Simulation(const Scene& scene, int threads)
                       : nullptr),
       effects_(decide_effects(scene, materials_, *boundaries_)),
       options_{scene.scheme, scene.tolerance, scene.max_iterations, scene.scattering_order, std::max(1, threads),
-               scene.acceleration, scene.krylov_restart} {}
+               scene.acceleration, scene.krylov_restart, scene.redistribution} {}
 
 MomentFields Simulation::moments(const std::vector<double>& raw) const {
   return compute_moments(raw, materials_.eta, bins_, PhysicalConstants::of(scene_.units), scene_.per_bin_moments);

@@ -6,6 +6,7 @@
 #include <cmath>
 #include <numbers>
 #include <span>
+#include <stdexcept>
 
 #include "quadrature/spherical_harmonics.hpp"
 #include "solver/core/sweep_kernel.hpp"
@@ -30,6 +31,10 @@ TransportSolver::TransportSolver(const TransportProblem& problem, const SolverOp
   scattering_ = m.any_scattering();
   scatter_order_ = scattering_ && m.any_anisotropy() ? options.scattering_order : 0;
   scatter_terms_ = quadrature::harmonic_count(scatter_order_);
+  redistribution_ = options.redistribution;
+  if (!redistribution_.empty() && scatter_order_ > 0)
+    throw std::invalid_argument("inelastic redistribution with a Henyey-Greenstein phase is not available in this "
+                                "version: use an isotropic phase");
 
   // Source basis: 1 (isotropic) or the real harmonics, each l >= 1 harmonic shifted by
   // its discrete mean so that sum_d w_d Y_lm(d) = 0 and scattering conserves exactly.
@@ -74,6 +79,17 @@ void TransportSolver::build_source(const std::vector<double>& scatter_moments, s
   for (std::size_t gc = 0; gc < m.bins * nc; ++gc) {
     const std::size_t c = gc % nc;
     const double Q = external * m.source[gc], ss = m.sigma_s[gc];
+    if (S == 1 && !redistribution_.empty()) {
+      // Inelastic: sum_g' (nu_g / nu_g') P[g'][g] sigma_s,g' G_g' / (4 pi); photons are
+      // conserved, the radiance (energy) picks up nu_g / nu_g'.
+      const std::size_t g = gc / nc;
+      double in = 0.0;
+      for (std::size_t from = 0; from < m.bins; ++from)
+        in += redistribution_[from * m.bins + g] * problem_.bins.center(g) / problem_.bins.center(from) *
+              m.sigma_s[from * nc + c] * scatter_moments[from * nc + c];
+      source[gc] = Q + in / (4.0 * std::numbers::pi);
+      continue;
+    }
     if (S == 1) {
       source[gc] = Q + (scattering_ ? ss * scatter_moments[gc] / (4.0 * std::numbers::pi) : 0.0);
       continue;

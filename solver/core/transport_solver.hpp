@@ -33,6 +33,7 @@ struct SolverOptions {
   int threads = 1;
   Acceleration acceleration = Acceleration::automatic;
   int krylov_restart = 30;
+  std::vector<double> redistribution;  // [from bin][to bin], empty: elastic
 };
 
 /// The implicit time derivative of one step, a0 psi^{n+1} / (v dt) - history, as a
@@ -118,6 +119,7 @@ class TransportSolver {
   bool scattering_;
   int scatter_order_;            // 0 isotropic
   int scatter_terms_;            // (L + 1)^2
+  std::vector<double> redistribution_;
   AngularTerms iterate_terms_, output_terms_;
   std::unique_ptr<DiffusionOperator> diffusion_;  // only when DSA is in use
   const std::vector<double>* angular_source_;     // [bin][ordinate][cell] or null

@@ -249,7 +249,7 @@ void read_angles(const toml::table& root, const DeckContext& file, Scene& s) {
 
 void read_frequency(const toml::table& root, const DeckContext& file, Scene& s) {
   TableReader r(subtable(root, "frequency", file), "frequency.", file);
-  r.allow_only({"edges", "min", "max", "bins", "spacing"});
+  r.allow_only({"edges", "min", "max", "bins", "spacing", "redistribution"});
   if (r.has("edges")) {
     for (const char* k : {"min", "max", "bins", "spacing"})
       if (r.has(k)) r.fail(*r.get(k), k, "give either frequency.edges or min/max/bins, not both");
@@ -268,6 +268,24 @@ void read_frequency(const toml::table& root, const DeckContext& file, Scene& s) 
     for (long long i = 0; i <= bins; ++i) {
       const double t = static_cast<double>(i) / static_cast<double>(bins);
       s.frequency_edges.push_back(log ? lo * std::pow(hi / lo, t) : lo + (hi - lo) * t);
+    }
+  }
+  if (const toml::node* n = r.get("redistribution")) {
+    const std::size_t bins = s.frequency_edges.size() - 1;
+    auto rows = n->as_array();
+    if (!rows || rows->size() != bins)
+      r.fail(*n, "redistribution", "expected " + std::to_string(bins) + " rows (one per bin) of " + std::to_string(bins) + " numbers");
+    for (const auto& row : *rows) {
+      const auto values = r.numbers(row, "redistribution");
+      if (values.size() != bins) r.fail(row, "redistribution", "each row needs " + std::to_string(bins) + " numbers");
+      double sum = 0.0;
+      for (double v : values) {
+        if (!(v >= 0.0)) r.fail(row, "redistribution", "probabilities must be >= 0");
+        sum += v;
+      }
+      if (std::abs(sum - 1.0) > 1e-12)
+        r.fail(row, "redistribution", "each row must sum to 1 (photons are conserved); this one sums to " + std::to_string(sum));
+      s.redistribution.insert(s.redistribution.end(), values.begin(), values.end());
     }
   }
 }
@@ -316,6 +334,7 @@ void read_regions(const toml::table& root, const DeckContext& file, Scene& s) {
                   "temperature", "eta"});
     RegionSpec reg;
     reg.origin = "region " + std::to_string(index);
+    reg.origin_line = file.where(t->source(), "region");
     reg.shape = read_shape(r, s.dimension);
     if (r.has("sigma_a")) reg.sigma_a = field(r, "sigma_a", reg.origin);
     if (r.has("sigma_s")) reg.sigma_s = field(r, "sigma_s", reg.origin);
@@ -542,6 +561,11 @@ Scene read_deck(const std::string& path, const std::vector<std::string>& overrid
   }
   read_solver(root, context, s);
   read_output(root, context, s);
+  if (!s.redistribution.empty())
+    for (const RegionSpec& reg : s.regions)
+      if (reg.henyey_greenstein_g && *reg.henyey_greenstein_g != 0.0)
+        throw DeckError(reg.origin_line + ": key 'region.phase': inelastic redistribution (frequency.redistribution) "
+                        "with a Henyey-Greenstein phase is not available in this version");
   return s;
 }
 

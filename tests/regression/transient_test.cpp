@@ -131,3 +131,55 @@ TEST(Transient, DeckRulesForTime) {
 }
 
 }  // namespace
+
+namespace {
+
+TEST(Transient, InelasticScatteringConservesPhotonsAndMovesEnergyAsTheMatrixSays) {
+  // Closed reflective box, no absorption, photons start in bin 0 (nu = 1) and scatter
+  // into bin 1 (nu = 3) with probability 0.3. Backward Euler on the uniform photon
+  // densities n: (n1 - n0)/dt = -s n1 + s P^T n1 (c = 1, s = sigma_s).
+  const std::string deck = R"(
+[problem]
+mode = "transient"
+[grid]
+cells = [3]
+lower = [0.0]
+upper = [1.0]
+[angles]
+n_mu = 4
+n_phi = 4
+[frequency]
+edges = [0.5, 1.5, 2.5, 3.5]
+redistribution = [[0.7, 0.0, 0.3], [0.0, 1.0, 0.0], [0.2, 0.0, 0.8]]
+[[region]]
+sigma_s = 2.0
+[boundary]
+xmin = "reflective"
+xmax = "reflective"
+[time]
+end = 0.25
+step = 0.25
+initial = "nu < 1.5 ? 1 : 0"
+[solver]
+tolerance = 1e-13
+)";
+  const std::string path = ordinate::testing::write_temp_deck(deck);
+  Simulation sim(io::read_deck(path), 2);
+  const double n0 = 4.0 * std::numbers::pi * 1.0 / 1.0;  // G / nu of bin 0 at t = 0
+  // Solve [(1 + s dt) I - s dt P^T] n1 = n0 for bins 0 and 2 (bin 1 stays empty).
+  const double s = 2.0, dt = 0.25, a = 1 + s * dt;
+  const double m00 = a - s * dt * 0.7, m02 = -s * dt * 0.2, m20 = -s * dt * 0.3, m22 = a - s * dt * 0.8;
+  const double det = m00 * m22 - m02 * m20;
+  const double x0 = m22 * n0 / det, x2 = -m20 * n0 / det;
+  TimeStepper stepper(sim);
+  stepper.run([&](const StepReport& r) {
+    ASSERT_TRUE(r.result.converged) << r.result.diagnosis;
+    const MomentFields m = sim.moments(r.result.moments);
+    for (std::size_t c = 0; c < m.cells; ++c) {
+      EXPECT_NEAR(m.photon_density[c], n0, 1e-11 * n0);  // photons conserved (h = c = 1)
+      EXPECT_NEAR(m.energy_density[c], x0 * 1.0 + x2 * 3.0, 1e-10 * n0);  // energy moved up
+    }
+  });
+}
+
+}  // namespace

@@ -34,14 +34,15 @@ BoundaryConditions::BoundaryConditions(const Scene& scene, const mesh::Structure
     if (!specs_[f].temperature) continue;
     const int axis = f / 2;
     const std::size_t layer = f % 2 ? n[axis] - 1 : 0;
-    for (std::size_t k = 0; k < n[2]; ++k)
-      for (std::size_t j = 0; j < n[1]; ++j)
-        for (std::size_t i = 0; i < n[0]; ++i) {
-          const std::size_t ijk[3] = {i, j, k};
-          if (ijk[axis] != layer) continue;
-          const double e = eta[grid.index(i, j, k)];
-          wall_eta2_[f].push_back(e * e);
-        }
+    for (std::size_t g = 0; g < bins.count(); ++g)
+      for (std::size_t k = 0; k < n[2]; ++k)
+        for (std::size_t j = 0; j < n[1]; ++j)
+          for (std::size_t i = 0; i < n[0]; ++i) {
+            const std::size_t ijk[3] = {i, j, k};
+            if (ijk[axis] != layer) continue;
+            const double e = eta[g * grid.cell_count() + grid.index(i, j, k)];
+            wall_eta2_[f].push_back(e * e);
+          }
   }
 
   // Outflow storage only where a condition reads it.
@@ -133,7 +134,7 @@ void BoundaryConditions::inflow(int face, std::size_t bin, std::size_t d, std::s
     case FaceKind::isotropic:
       std::fill(values.begin(), values.end(), isotropic_[face][bin]);
       if (!wall_eta2_[face].empty())
-        for (std::size_t i = 0; i < values.size(); ++i) values[i] *= wall_eta2_[face][i];
+        for (std::size_t i = 0; i < values.size(); ++i) values[i] *= wall_eta2_[face][bin * values.size() + i];
       return;
     case FaceKind::beam:
       std::fill(values.begin(), values.end(), d == beam_ordinate_[face] ? beam_radiance_[face][bin] : 0.0);

@@ -24,8 +24,8 @@ inline int outflow_face(int axis, const glm::dvec3& omega) { return 2 * axis + (
 /// face. Those outflows are stored per [face][bin][ordinate][face cell].
 class BoundaryConditions {
  public:
-  /// `eta` per cell: a black wall emits eta_w^2 B into the medium, eta_w of the cell
-  /// next to it.
+  /// `eta` per [bin][cell]: a black wall emits eta_w^2 B into the medium, eta_w of the
+  /// cell next to it.
   BoundaryConditions(const Scene& scene, const mesh::StructuredGrid& grid,
                      const quadrature::ProductQuadrature& quadrature, const FrequencyBins& bins,
                      const std::vector<double>& eta);
@@ -68,7 +68,7 @@ class BoundaryConditions {
   std::array<std::vector<double>, 6> beam_radiance_;  // [bin]
   std::array<std::vector<double>, 6> stored_;         // [bin][ordinate][face cell], empty when unread
   std::array<std::vector<double>, 6> isotropic_;      // [bin] incoming radiance of isotropic faces
-  std::array<std::vector<double>, 6> wall_eta2_;      // [face cell] eta^2 of black walls, empty when 1
+  std::array<std::vector<double>, 6> wall_eta2_;      // [bin][face cell] eta^2 of black walls, empty when 1
   std::array<std::vector<char>, 6> beam_lit_;         // [face cell] inside a beam's window, empty: all
   const quadrature::ProductQuadrature& quadrature_;
   std::size_t ordinates_;

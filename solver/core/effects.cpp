@@ -36,7 +36,10 @@ std::vector<Effect> decide_effects(const Scene& scene, const MaterialFields& m, 
                                           "): straight rays, no angular fluxes"});
   }
   e.push_back({"frequency_shift", false, "static index: no flux across bin edges"});
-  e.push_back({"dispersion", false, "index independent of frequency: group speed c / eta"});
+  if (m.dispersive())
+    e.push_back({"dispersion", true, "eta depends on nu: group speed c / (eta + nu d eta/d nu) per bin"});
+  else
+    e.push_back({"dispersion", false, "index independent of frequency: group speed c / eta"});
   if (scene.time.transient)
     e.push_back({"time_dependence", true,
                  std::string("problem.mode = \"transient\": implicit ") +

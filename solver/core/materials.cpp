@@ -110,8 +110,17 @@ std::vector<double> evaluate_radiance_field(const FieldSpec& spec, const mesh::S
 }
 
 bool MaterialFields::graded_index() const {
-  const auto [lo, hi] = std::minmax_element(eta.begin(), eta.end());
-  return *hi - *lo > 1e-14 * *hi;
+  for (std::size_t g = 0; g < bins; ++g) {
+    const auto [lo, hi] = std::minmax_element(eta.begin() + g * cells, eta.begin() + (g + 1) * cells);
+    if (*hi - *lo > 1e-14 * *hi) return true;
+  }
+  return false;
+}
+
+bool MaterialFields::dispersive() const {
+  for (std::size_t i = 0; i < eta.size(); ++i)
+    if (std::abs(group_index[i] - eta[i]) > 1e-12 * eta[i]) return true;
+  return false;
 }
 
 bool MaterialFields::any_scattering() const {
@@ -143,7 +152,8 @@ MaterialFields evaluate_materials(const Scene& scene, const mesh::StructuredGrid
   m.sigma_s.assign(m.cells * m.bins, 0.0);
   m.source.assign(m.cells * m.bins, 0.0);
   m.hg_g.assign(m.cells, 0.0);
-  m.eta.assign(m.cells, 1.0);
+  m.eta.assign(m.cells * m.bins, 1.0);
+  m.group_index.assign(m.cells * m.bins, 1.0);
   const bool directional = std::any_of(scene.regions.begin(), scene.regions.end(),
                                        [](const RegionSpec& r) { return r.source && r.source->directional; });
   if (directional) {
@@ -167,11 +177,19 @@ MaterialFields evaluate_materials(const Scene& scene, const mesh::StructuredGrid
     if (r.eta) {
       FieldEvaluator eval(*r.eta);
       for_region_cells(r, grid, [&](std::size_t c, const glm::dvec3& p) {
-        const double e = eval(p, bins.center(0));
-        if (!(e > 0.0) || !std::isfinite(e))
-          throw MaterialError(r.eta->origin + ": index " + std::to_string(e) + " at (" + std::to_string(p.x) + ", " +
-                              std::to_string(p.y) + ", " + std::to_string(p.z) + ") must be finite and > 0");
-        m.eta[c] = e;
+        for (std::size_t g = 0; g < m.bins; ++g) {
+          const double nu = bins.center(g), e = eval(p, nu);
+          // Group index eta + nu d(eta)/d(nu), the derivative by central differences.
+          const double h = 1e-5 * nu, slope = (eval(p, nu + h) - eval(p, nu - h)) / (2.0 * h);
+          const double ng = e + nu * slope;
+          if (!(e > 0.0) || !std::isfinite(e) || !(ng > 0.0) || !std::isfinite(ng))
+            throw MaterialError(r.eta->origin + ": index " + std::to_string(e) + " (group index " + std::to_string(ng) +
+                                ") at (" + std::to_string(p.x) + ", " + std::to_string(p.y) + ", " +
+                                std::to_string(p.z) + "), nu = " + std::to_string(nu) + " must be finite and > 0");
+          m.eta[g * m.cells + c] = e;
+          // A constant or frequency-free expression has no dispersion: keep it exact.
+          m.group_index[g * m.cells + c] = std::abs(slope) < 1e-9 * e ? e : ng;
+        }
       });
     }
     if (r.temperature) {
@@ -191,7 +209,7 @@ MaterialFields evaluate_materials(const Scene& scene, const mesh::StructuredGrid
       if (std::isnan(m.temperature[c])) continue;
       for (std::size_t g = 0; g < m.bins; ++g)
         m.source[g * m.cells + c] +=
-            m.sigma_a[g * m.cells + c] * m.eta[c] * m.eta[c] *
+            m.sigma_a[g * m.cells + c] * m.eta[g * m.cells + c] * m.eta[g * m.cells + c] *
             planck_bin(bins.edges[g], bins.edges[g + 1], m.temperature[c], scene.units);
     }
   return m;

@@ -39,8 +39,10 @@ struct MaterialFields {
   /// sigma_a B_bin(T) is already part of `source`.
   std::vector<double> temperature;
   bool thermal = false;
-  std::vector<double> eta;  // [cell] index of refraction, 1 by default
-  bool graded_index() const;  // eta varies in space
+  std::vector<double> eta;          // [bin][cell] phase index of refraction, 1 by default
+  std::vector<double> group_index;  // [bin][cell] eta + nu d(eta)/d(nu): group speed c / group_index
+  bool graded_index() const;  // eta varies in space (in some bin)
+  bool dispersive() const;    // eta varies with frequency
 
   double at(const std::vector<double>& f, std::size_t bin, std::size_t cell) const { return f[bin * cells + cell]; }
   bool any_scattering() const;

@@ -2,9 +2,9 @@
 
 namespace ordinate {
 
-MomentFields compute_moments(const std::vector<double>& raw, const std::vector<double>& eta, const FrequencyBins& bins,
-                             const PhysicalConstants& constants, bool per_bin) {
-  const std::size_t cells = eta.size();
+MomentFields compute_moments(const std::vector<double>& raw, const std::vector<double>& group_index,
+                             const FrequencyBins& bins, const PhysicalConstants& constants, bool per_bin) {
+  const std::size_t cells = group_index.size() / bins.count();
   MomentFields m;
   m.cells = cells;
   m.incident_radiation.assign(cells, 0.0);
@@ -22,11 +22,12 @@ MomentFields compute_moments(const std::vector<double>& raw, const std::vector<d
   for (std::size_t g = 0; g < bins.count(); ++g) {
     const double photon = 1.0 / (constants.h * bins.center(g) * constants.c);
     for (std::size_t c = 0; c < cells; ++c) {
-      const double inv_c = inv_c_base * eta[c];  // 1 / v
+      const double ng = group_index[g * cells + c];
+      const double inv_c = inv_c_base * ng;  // 1 / v
       const double* r = raw.data() + (g * cells + c) * kOutputMoments;
       m.incident_radiation[c] += r[kG];
       m.energy_density[c] += r[kG] * inv_c;
-      m.photon_density[c] += r[kG] * photon * eta[c];
+      m.photon_density[c] += r[kG] * photon * ng;
       for (int a = 0; a < 3; ++a) m.irradiance[3 * c + a] += r[kFx + a];
       for (int t = 0; t < 9; ++t) m.pressure[9 * c + t] += r[kTensor[t]] * inv_c;
       if (per_bin) {

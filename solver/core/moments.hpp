@@ -23,8 +23,9 @@ struct MomentFields {
   std::vector<double> bin_energy_density;      // [bin][cell], filled on request
 };
 
-/// `eta` per cell: the group speed is c / eta, so u = eta G / c and n, P likewise.
-MomentFields compute_moments(const std::vector<double>& raw, const std::vector<double>& eta, const FrequencyBins& bins,
-                             const PhysicalConstants& constants, bool per_bin);
+/// `group_index` per [bin][cell]: the group speed is c / n_g, so u = n_g G / c and n, P
+/// likewise.
+MomentFields compute_moments(const std::vector<double>& raw, const std::vector<double>& group_index,
+                             const FrequencyBins& bins, const PhysicalConstants& constants, bool per_bin);
 
 }  // namespace ordinate

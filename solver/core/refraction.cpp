@@ -13,45 +13,10 @@ std::array<double, 3> to_frame(const glm::dvec3& v, quadrature::PolarAxis axis) 
 
 }  // namespace
 
-Refraction::Refraction(const mesh::StructuredGrid& grid, const quadrature::ProductQuadrature& quad, std::vector<double> eta)
-    : grid_(grid), quadrature_(quad), eta_(std::move(eta)) {
-  const std::size_t nc = grid.cell_count(), nd = quad.size();
-  const auto n = grid.cell_counts();
-  eta2_.resize(nc);
-  for (std::size_t c = 0; c < nc; ++c) eta2_[c] = eta_[c] * eta_[c];
-  // eta^2 on faces: the mean of the two cells; a boundary face takes its cell's value.
-  for (int a = 0; a < 3; ++a) {
-    std::array<std::size_t, 3> m = n;
-    m[a] += 1;
-    eta2_face_[a].assign(m[0] * m[1] * m[2], 1.0);
-    for (std::size_t k = 0; k < m[2]; ++k)
-      for (std::size_t j = 0; j < m[1]; ++j)
-        for (std::size_t i = 0; i < m[0]; ++i) {
-          std::size_t lo[3] = {i, j, k}, hi[3] = {i, j, k};
-          const std::size_t f = (k * m[1] + j) * m[0] + i;
-          const std::size_t idx[3] = {i, j, k};
-          const bool first = idx[a] == 0, last = idx[a] == n[a];
-          if (!first) lo[a] -= 1;
-          if (last) hi[a] -= 1;
-          const double e_lo = eta2_[grid.index(lo[0], lo[1], lo[2])], e_hi = eta2_[grid.index(hi[0], hi[1], hi[2])];
-          eta2_face_[a][f] = first ? e_hi : last ? e_lo : 0.5 * (e_lo + e_hi);
-        }
-  }
-  // g = D(eta^2) / (2 eta^2) per cell, from the same face values.
-  g_frame_.resize(nc);
-  for (std::size_t k = 0; k < n[2]; ++k)
-    for (std::size_t j = 0; j < n[1]; ++j)
-      for (std::size_t i = 0; i < n[0]; ++i) {
-        const std::size_t c = grid.index(i, j, k);
-        glm::dvec3 g(0.0);
-        const std::size_t fx = (k * n[1] + j) * (n[0] + 1) + i, fy = (k * (n[1] + 1) + j) * n[0] + i,
-                          fz = (k * n[1] + j) * n[0] + i;
-        g.x = (eta2_face_[0][fx + 1] - eta2_face_[0][fx]) / grid.spacing(0);
-        if (grid.dimension() >= 2) g.y = (eta2_face_[1][fy + n[0]] - eta2_face_[1][fy]) / grid.spacing(1);
-        if (grid.dimension() >= 3) g.z = (eta2_face_[2][fz + n[0] * n[1]] - eta2_face_[2][fz]) / grid.spacing(2);
-        g_frame_[c] = to_frame(g / (2.0 * eta2_[c]), quad.polar_axis());
-      }
-
+Refraction::Refraction(const mesh::StructuredGrid& grid, const quadrature::ProductQuadrature& quad,
+                       const std::vector<double>& eta, std::size_t bins)
+    : grid_(grid), quadrature_(quad) {
+  const std::size_t nd = quad.size();
   // Direction faces with their exact flux integrals per unit component of g'.
   const int nm = quad.n_mu(), np = quad.n_phi();
   faces_of_.assign(nd, {});
@@ -121,27 +86,72 @@ Refraction::Refraction(const mesh::StructuredGrid& grid, const quadrature::Produ
     for (Face& f : faces_) f.k[comp] += p[f.from] - p[f.to];
   }
 
+  fields_.resize(bins);
+  for (std::size_t g = 0; g < bins; ++g) build_field(fields_[g], eta.data() + g * grid.cell_count());
+}
+
+void Refraction::build_field(IndexField& field, const double* eta) {
+  const std::size_t nc = grid_.cell_count();
+  const auto n = grid_.cell_counts();
+  field.eta2.resize(nc);
+  for (std::size_t c = 0; c < nc; ++c) field.eta2[c] = eta[c] * eta[c];
+  // eta^2 on faces: the mean of the two cells; a boundary face takes its cell's value.
+  for (int a = 0; a < 3; ++a) {
+    std::array<std::size_t, 3> m = n;
+    m[a] += 1;
+    field.eta2_face[a].assign(m[0] * m[1] * m[2], 1.0);
+    for (std::size_t k = 0; k < m[2]; ++k)
+      for (std::size_t j = 0; j < m[1]; ++j)
+        for (std::size_t i = 0; i < m[0]; ++i) {
+          std::size_t lo[3] = {i, j, k}, hi[3] = {i, j, k};
+          const std::size_t f = (k * m[1] + j) * m[0] + i;
+          const std::size_t idx[3] = {i, j, k};
+          const bool first = idx[a] == 0, last = idx[a] == n[a];
+          if (!first) lo[a] -= 1;
+          if (last) hi[a] -= 1;
+          const double e_lo = field.eta2[grid_.index(lo[0], lo[1], lo[2])], e_hi = field.eta2[grid_.index(hi[0], hi[1], hi[2])];
+          field.eta2_face[a][f] = first ? e_hi : last ? e_lo : 0.5 * (e_lo + e_hi);
+        }
+  }
+  // g = D(eta^2) / (2 eta^2) per cell, from the same face values.
+  field.g_frame.resize(nc);
+  for (std::size_t k = 0; k < n[2]; ++k)
+    for (std::size_t j = 0; j < n[1]; ++j)
+      for (std::size_t i = 0; i < n[0]; ++i) {
+        const std::size_t c = grid_.index(i, j, k);
+        glm::dvec3 g(0.0);
+        const std::size_t fx = (k * n[1] + j) * (n[0] + 1) + i, fy = (k * (n[1] + 1) + j) * n[0] + i,
+                          fz = (k * n[1] + j) * n[0] + i;
+        g.x = (field.eta2_face[0][fx + 1] - field.eta2_face[0][fx]) / grid_.spacing(0);
+        if (grid_.dimension() >= 2) g.y = (field.eta2_face[1][fy + n[0]] - field.eta2_face[1][fy]) / grid_.spacing(1);
+        if (grid_.dimension() >= 3) g.z = (field.eta2_face[2][fz + n[0] * n[1]] - field.eta2_face[2][fz]) / grid_.spacing(2);
+        field.g_frame[c] = to_frame(g / (2.0 * field.eta2[c]), quadrature_.polar_axis());
+      }
+
+  const std::size_t nd = quadrature_.size();
   // Outflow of each ordinate through its direction faces is a removal.
-  removal_.assign(nd * nc, 0.0);
+  field.removal.assign(nd * nc, 0.0);
   for (std::size_t c = 0; c < nc; ++c)
     for (std::size_t fi = 0; fi < faces_.size(); ++fi) {
-      const double F = flux(faces_[fi], c);
+      const double F = flux(field, faces_[fi], c);
       const std::size_t leaving = F > 0.0 ? faces_[fi].from : faces_[fi].to;
-      removal_[leaving * nc + c] += std::abs(F) / quad[leaving].weight;
+      field.removal[leaving * nc + c] += std::abs(F) / quadrature_[leaving].weight;
     }
 }
 
-double Refraction::flux(const Face& f, std::size_t c) const {
-  const auto& g = g_frame_[c];
+double Refraction::flux(const IndexField& field, const Face& f, std::size_t c) const {
+  const auto& g = field.g_frame[c];
   return f.k[0] * g[0] + f.k[1] * g[1] + f.k[2] * g[2];
 }
 
-sweep::RefractiveCells Refraction::cells_for(std::size_t d) const {
-  return {eta2_.data(), {eta2_face_[0].data(), eta2_face_[1].data(), eta2_face_[2].data()},
-          removal_.data() + d * grid_.cell_count()};
+sweep::RefractiveCells Refraction::cells_for(std::size_t bin, std::size_t d) const {
+  const IndexField& f = fields_[bin];
+  return {f.eta2.data(), {f.eta2_face[0].data(), f.eta2_face[1].data(), f.eta2_face[2].data()},
+          f.removal.data() + d * grid_.cell_count()};
 }
 
-void Refraction::angular_inflow(const double* L, double* out) const {
+void Refraction::angular_inflow(std::size_t bin, const double* L, double* out) const {
+  const IndexField& field = fields_[bin];
   // Each target direction owns its row of `out`; rows are contiguous in cells, so the
   // inner loop streams through memory.
   const std::size_t nc = grid_.cell_count(), nd = quadrature_.size();
@@ -156,7 +166,7 @@ void Refraction::angular_inflow(const double* L, double* out) const {
       const double sign = f.to == to ? 1.0 : -1.0;
       const double* from = L + (f.to == to ? f.from : f.to) * nc;
       for (std::size_t c = 0; c < nc; ++c) {
-        const double toward = sign * flux(f, c);
+        const double toward = sign * flux(field, f, c);
         row[c] += toward > 0.0 ? toward * inv_w * from[c] : 0.0;
       }
     }
@@ -166,11 +176,12 @@ void Refraction::angular_inflow(const double* L, double* out) const {
 double Refraction::conservation_defect() const {
   const std::size_t nc = grid_.cell_count();
   double worst = 0.0;
+  for (const IndexField& field : fields_)
   for (std::size_t c = 0; c < nc; ++c) {
     double net = 0.0, scale = 0.0;  // sum_d w_d (removal - inflow) for L = 1
-    for (std::size_t d = 0; d < quadrature_.size(); ++d) net += quadrature_[d].weight * removal_[d * nc + c];
+    for (std::size_t d = 0; d < quadrature_.size(); ++d) net += quadrature_[d].weight * field.removal[d * nc + c];
     for (const Face& f : faces_) {
-      const double F = std::abs(flux(f, c));
+      const double F = std::abs(flux(field, f, c));
       net -= F;
       scale += F;
     }

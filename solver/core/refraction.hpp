@@ -22,33 +22,39 @@ namespace ordinate {
 
 class Refraction {
  public:
-  /// `eta` per cell, > 0.
-  Refraction(const mesh::StructuredGrid& grid, const quadrature::ProductQuadrature& quadrature, std::vector<double> eta);
+  /// `eta` per [bin][cell], > 0 (a dispersive index bends each bin differently).
+  Refraction(const mesh::StructuredGrid& grid, const quadrature::ProductQuadrature& quadrature,
+             const std::vector<double>& eta, std::size_t bins);
 
-  /// The kernel's view for ordinate d.
-  sweep::RefractiveCells cells_for(std::size_t d) const;
+  /// The kernel's view for ordinate d in bin `bin`.
+  sweep::RefractiveCells cells_for(std::size_t bin, std::size_t d) const;
   /// out[d][c] = inflow into ordinate d from its neighbouring directions, per unit solid
   /// angle: sum over inflow faces |F| / w_d L[d'][c], for one bin.
-  void angular_inflow(const double* L, double* out) const;
+  void angular_inflow(std::size_t bin, const double* L, double* out) const;
   /// Largest |sum over directions of the angular fluxes| over cells (round-off check).
   double conservation_defect() const;
-  const std::vector<double>& eta() const { return eta_; }
+
 
  private:
   struct Face {
     std::size_t from, to;    // ordinates: positive flux goes from -> to
     std::array<double, 3> k; // flux = k . g' (quadrature frame), exact integral + correction
   };
-  double flux(const Face& f, std::size_t c) const;
+  /// What one bin's index implies (all bins share the direction faces).
+  struct IndexField {
+    std::vector<double> eta2;
+    std::array<std::vector<double>, 3> eta2_face;
+    std::vector<std::array<double, 3>> g_frame;  // [cell] grad ln eta in the quadrature's frame
+    std::vector<double> removal;                 // [ordinate][cell]
+  };
+  double flux(const IndexField& field, const Face& f, std::size_t c) const;
+  void build_field(IndexField& field, const double* eta);
 
   const mesh::StructuredGrid& grid_;
   const quadrature::ProductQuadrature& quadrature_;
-  std::vector<double> eta_, eta2_;
-  std::array<std::vector<double>, 3> eta2_face_;
-  std::vector<std::array<double, 3>> g_frame_;  // [cell] grad ln eta in the quadrature's frame
   std::vector<Face> faces_;
   std::vector<std::vector<std::size_t>> faces_of_;  // [ordinate] -> face indices
-  std::vector<double> removal_;                     // [ordinate][cell]
+  std::vector<IndexField> fields_;                  // [bin]
 };
 
 }  // namespace ordinate

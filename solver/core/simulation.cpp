@@ -14,14 +14,15 @@ Simulation::Simulation(const Scene& scene, int threads)
       materials_(evaluate_materials(scene, grid_, bins_, quadrature_)),
       boundaries_(std::make_unique<BoundaryConditions>(scene, grid_, quadrature_, bins_, materials_.eta)),
       refraction_(materials_.graded_index() && !scene.refraction_forced_off
-                      ? std::make_unique<Refraction>(grid_, quadrature_, materials_.eta)
+                      ? std::make_unique<Refraction>(grid_, quadrature_, materials_.eta, bins_.count())
                       : nullptr),
       effects_(decide_effects(scene, materials_, *boundaries_)),
       options_{scene.scheme, scene.tolerance, scene.max_iterations, scene.scattering_order, std::max(1, threads),
                scene.acceleration, scene.krylov_restart, scene.redistribution} {}
 
 MomentFields Simulation::moments(const std::vector<double>& raw) const {
-  return compute_moments(raw, materials_.eta, bins_, PhysicalConstants::of(scene_.units), scene_.per_bin_moments);
+  return compute_moments(raw, materials_.group_index, bins_, PhysicalConstants::of(scene_.units),
+                         scene_.per_bin_moments);
 }
 
 ProblemSize Simulation::size() const {

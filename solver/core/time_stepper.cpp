@@ -10,7 +10,8 @@ TimeStepper::TimeStepper(Simulation& sim) : sim_(sim) {
   speed_ = PhysicalConstants::of(s.units).c;  // c; each cell's group speed is c / eta
   double h = sim.grid().spacing(0);
   for (int a = 1; a < sim.grid().dimension(); ++a) h = std::min(h, sim.grid().spacing(a));
-  const double eta_min = *std::min_element(sim.materials().eta.begin(), sim.materials().eta.end());
+  const auto& ng = sim.materials().group_index;
+  const double eta_min = *std::min_element(ng.begin(), ng.end());
   const double wanted = s.time.step > 0.0 ? s.time.step : s.time.cfl * h * eta_min / speed_;
   steps_ = std::max(1, static_cast<int>(std::ceil((s.time.end - s.time.start) / wanted - 1e-9)));
   dt_ = (s.time.end - s.time.start) / steps_;
@@ -50,11 +51,12 @@ SolveResult TimeStepper::run(const std::function<void(const StepReport&)>& on_st
   for (int step = 1; step <= steps_; ++step) {
     const bool bdf2 = s.time.scheme == TimeScheme::bdf2 && step > 1;
     const double a0 = bdf2 ? 1.5 : 1.0, h1 = bdf2 ? 2.0 : 1.0, h2 = bdf2 ? -0.5 : 0.0;
-    // 1 / (v dt) per cell with the group speed v = c / eta.
+    // 1 / (v dt) per bin and cell with the group speed v = c / (eta + nu d(eta)/d(nu)).
     const double inv = 1.0 / (speed_ * dt_);
-    for (std::size_t gc = 0; gc < nb * nc; ++gc) term.removal[gc] = a0 * inv * m.eta[gc % nc];
+    for (std::size_t gc = 0; gc < nb * nc; ++gc) term.removal[gc] = a0 * inv * m.group_index[gc];
     for (std::size_t i = 0; i < psi_.size(); ++i) {
-      term.source[i] = (h1 * psi_[i] + (bdf2 ? h2 * psi_previous_[i] : 0.0)) * inv * m.eta[i % nc];
+      const std::size_t g = i / (nd * nc), c = i % nc;
+      term.source[i] = (h1 * psi_[i] + (bdf2 ? h2 * psi_previous_[i] : 0.0)) * inv * m.group_index[g * nc + c];
       if (!m.angular_source.empty()) term.source[i] += m.angular_source[i];
     }
     result = sim_.solve(&term, observer);
@@ -65,7 +67,8 @@ SolveResult TimeStepper::run(const std::function<void(const StepReport&)>& on_st
         const std::size_t base = (g * nd + d) * nc;
         double sum = 0.0;
         for (std::size_t c = 0; c < nc; ++c)
-          sum += m.eta[c] * (a0 * next[base + c] - h1 * psi_[base + c] - (bdf2 ? h2 * psi_previous_[base + c] : 0.0));
+          sum += m.group_index[g * nc + c] *
+                 (a0 * next[base + c] - h1 * psi_[base + c] - (bdf2 ? h2 * psi_previous_[base + c] : 0.0));
         storage += quad[d].weight * sum * volume * inv;
       }
     balance.storage = storage;

@@ -118,7 +118,7 @@ void TransportSolver::sweep(const AngularTerms& terms, const std::vector<double>
   const std::size_t nd = quad.size();
   if (refraction) {  // inflow from neighbouring directions, from the previous sweep's psi
     for (std::size_t g = 0; g < nb; ++g)
-      refraction->angular_inflow(angular_state_.data() + g * nd * nc, angular_inflow_.data() + g * nd * nc);
+      refraction->angular_inflow(g, angular_state_.data() + g * nd * nc, angular_inflow_.data() + g * nd * nc);
     if (angular_source_ && drive == Drive::full)
       for (std::size_t i = 0; i < angular_inflow_.size(); ++i) angular_inflow_[i] += (*angular_source_)[i];
   }
@@ -148,7 +148,7 @@ void TransportSolver::sweep(const AngularTerms& terms, const std::vector<double>
           for (double v : face[a]) sum += v;
           currents[tid][0][f * nb + g] += o.weight * std::abs(o.omega[a]) * grid.face_area(a) * sum;
         }
-        const sweep::RefractiveCells cells = refraction ? refraction->cells_for(d) : sweep::RefractiveCells{};
+        const sweep::RefractiveCells cells = refraction ? refraction->cells_for(g, d) : sweep::RefractiveCells{};
         sweep::OrdinateSweep job{o.omega,
                                        sigma_t_.data() + g * nc,
                                        source.data() + g * nc * S,

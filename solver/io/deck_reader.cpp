@@ -342,8 +342,6 @@ void read_regions(const toml::table& root, const DeckContext& file, Scene& s) {
     if (r.has("temperature")) reg.temperature = field(r, "temperature", reg.origin);
     if (r.has("eta")) {
       reg.eta = field(r, "eta", reg.origin);
-      if (reg.eta->expression.find("nu") != std::string::npos)
-        r.fail(*r.get("eta"), "eta", "a frequency-dependent index (dispersion) is not available in this version: eta may use x, y, z only");
       if (!reg.eta->is_expression() && !(reg.eta->constant > 0.0)) r.fail(*r.get("eta"), "eta", "must be > 0");
     }
     if (const toml::node* ph = r.get("phase")) {

@@ -183,3 +183,48 @@ tolerance = 1e-13
 }
 
 }  // namespace
+
+namespace {
+
+TEST(Transient, DispersivePulseBinsTravelAtTheirGroupSpeedsExactly) {
+  Simulation sim(io::read_deck(ordinate::testing::source_path("examples/dispersive_pulse.toml")), 2);
+  const auto& m = sim.materials();
+  ASSERT_TRUE(m.dispersive());
+  const auto& quad = sim.quadrature();
+  double w = 0.0, wmu = 0.0;  // the lit directions: mu > 0.5
+  for (const auto& o : quad.ordinates())
+    if (o.mu > 0.5) w += o.weight, wmu += o.weight * o.mu;
+  const auto& grid = sim.grid();
+  const std::size_t nc = grid.cell_count(), nb = sim.bins().count();
+  auto centroids = [&](const std::vector<double>& raw) {
+    std::vector<double> x(nb);
+    for (std::size_t g = 0; g < nb; ++g) {
+      double sum = 0.0, first = 0.0;
+      for (std::size_t c = 0; c < nc; ++c) {
+        const double gval = raw[(g * nc + c) * kOutputMoments + kG];
+        sum += gval;
+        first += gval * grid.cell_center(c, 0, 0).x;
+      }
+      x[g] = first / sum;
+    }
+    return x;
+  };
+  TimeStepper stepper(sim);
+  const std::vector<double> x0 = centroids(stepper.initial_moments());
+  double t_end = 0.0;
+  std::vector<double> x1;
+  stepper.run([&](const StepReport& r) {
+    t_end = r.time;
+    x1 = centroids(r.result.moments);
+  });
+  for (std::size_t g = 0; g < nb; ++g) {
+    const double nu = sim.bins().center(g), n_group = 1.0 + 0.2 * nu;
+    EXPECT_NEAR(m.group_index[g * nc], n_group, 1e-8);
+    const double expected = x0[g] + t_end / n_group * wmu / w;
+    std::printf("bin %zu: n_g %.4f, centroid %.12f, expected %.12f\n", g, m.group_index[g * nc], x1[g], expected);
+    EXPECT_NEAR(x1[g], x0[g] + t_end / m.group_index[g * nc] * wmu / w, 1e-10);
+    EXPECT_NEAR(x1[g], expected, 1e-6);  // the numerical group index is a central difference
+  }
+}
+
+}  // namespace

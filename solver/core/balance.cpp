@@ -17,7 +17,8 @@ double Balance::total_outflow() const {
   return s;
 }
 double Balance::relative_imbalance() const {
-  const double gain = emission + total_inflow(), loss = absorption + total_outflow() + storage;
+  const double gain = emission + total_inflow() + frequency_gain;
+  const double loss = absorption + total_outflow() + storage + frequency_loss;
   const double scale = std::max(std::abs(gain), std::abs(loss));
   return scale > 0.0 ? (gain - loss) / scale : 0.0;
 }

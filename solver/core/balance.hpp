@@ -15,6 +15,8 @@ struct Balance {
   double absorption = 0.0;  // sum sigma_a G V
   std::array<double, 6> inflow{}, outflow{};
   double storage = 0.0;     // rate of change of the photon content (transient steps)
+  double frequency_gain = 0.0, frequency_loss = 0.0;  // frequency shift into and out of bins
+  double frequency_leakage = 0.0;  // part of the loss shifted past the first or last edge
   double total_inflow() const;
   double total_outflow() const;
   /// (emission + inflow - absorption - outflow - storage) over the larger side.

@@ -35,7 +35,12 @@ std::vector<Effect> decide_effects(const Scene& scene, const MaterialFields& m, 
     e.push_back({"refraction", false, "eta is constant (" + std::to_string(m.eta.empty() ? 1.0 : m.eta[0]) +
                                           "): straight rays, no angular fluxes"});
   }
-  e.push_back({"frequency_shift", false, "static index: no flux across bin edges"});
+  const bool shifting = scene.time.transient && std::any_of(scene.regions.begin(), scene.regions.end(), [](const RegionSpec& r) {
+                          return r.eta && r.eta->time_dependent;
+                        });
+  e.push_back({"frequency_shift", shifting,
+               shifting ? "eta depends on t: nu-dot = -(nu v / c) d(eta)/dt, upwind fluxes across bin edges"
+                        : "static index: no flux across bin edges"});
   if (m.dispersive())
     e.push_back({"dispersion", true, "eta depends on nu: group speed c / (eta + nu d eta/d nu) per bin"});
   else

@@ -15,10 +15,12 @@ namespace {
 /// ordinate directions; one parser per field.
 class FieldEvaluator {
  public:
-  explicit FieldEvaluator(const FieldSpec& spec) : spec_(spec) {
+  explicit FieldEvaluator(const FieldSpec& spec, double time = 0.0) : spec_(spec) {
     if (!spec.is_expression()) return;
     const char* names[9] = {"x", "y", "z", "nu", "mu", "phi", "ox", "oy", "oz"};
     for (int i = 0; i < (spec.directional ? 9 : 4); ++i) parser_.DefineVar(names[i], &vars_[i]);
+    time_ = time;
+    if (spec.time_dependent) parser_.DefineVar("t", &time_);
     parser_.SetExpr(spec.expression);
   }
   double operator()(const glm::dvec3& p, double nu, const quadrature::Ordinate* o = nullptr) {
@@ -36,6 +38,7 @@ class FieldEvaluator {
   const FieldSpec& spec_;
   mu::Parser parser_;
   double vars_[9] = {};
+  double time_ = 0.0;
 };
 
 struct FieldTarget {
@@ -144,7 +147,7 @@ bool MaterialFields::any_anisotropy() const {
 }
 
 MaterialFields evaluate_materials(const Scene& scene, const mesh::StructuredGrid& grid, const FrequencyBins& bins,
-                                  const quadrature::ProductQuadrature& quadrature) {
+                                  const quadrature::ProductQuadrature& quadrature, double time) {
   MaterialFields m;
   m.cells = grid.cell_count();
   m.bins = bins.count();
@@ -175,7 +178,7 @@ MaterialFields evaluate_materials(const Scene& scene, const mesh::StructuredGrid
     if (r.henyey_greenstein_g)
       for_region_cells(r, grid, [&](std::size_t c, const glm::dvec3&) { m.hg_g[c] = *r.henyey_greenstein_g; });
     if (r.eta) {
-      FieldEvaluator eval(*r.eta);
+      FieldEvaluator eval(*r.eta, time);
       for_region_cells(r, grid, [&](std::size_t c, const glm::dvec3& p) {
         for (std::size_t g = 0; g < m.bins; ++g) {
           const double nu = bins.center(g), e = eval(p, nu);

@@ -58,7 +58,8 @@ std::vector<double> evaluate_radiance_field(const FieldSpec& spec, const mesh::S
 
 /// Applies the regions in order; throws MaterialError naming the field's deck line if
 /// an expression evaluates to a negative cross section or a non-finite value.
+/// `time`: where the index depends on t (transient problems), its value at that time.
 MaterialFields evaluate_materials(const Scene& scene, const mesh::StructuredGrid& grid, const FrequencyBins& bins,
-                                  const quadrature::ProductQuadrature& quadrature);
+                                  const quadrature::ProductQuadrature& quadrature, double time = 0.0);
 
 }  // namespace ordinate

@@ -36,13 +36,15 @@ enum class SpatialScheme { step, diamond };
 enum class Acceleration { none, dsa, gmres, automatic };
 
 /// A material field: a constant or a muparser expression in x, y, z, nu (and, for a
-/// source, the direction: mu, phi of the quadrature frame or components ox, oy, oz). `origin`
+/// source, the direction: mu, phi of the quadrature frame or components ox, oy, oz; for
+/// the index of a transient problem, the time t). `origin`
 /// ("deck.toml:12 (region 2, sigma_a)") names where it came from for error messages.
 struct FieldSpec {
   double constant = 0.0;
   std::string expression;  // empty: the constant applies
   std::string origin;
-  bool directional = false;  // uses mu, phi, ox, oy or oz (only `source` may)
+  bool directional = false;     // uses mu, phi, ox, oy or oz (only `source` and `initial` may)
+  bool time_dependent = false;  // uses t (only `eta` of transient problems may)
   bool is_expression() const { return !expression.empty(); }
 };
 

@@ -20,6 +20,19 @@ Simulation::Simulation(const Scene& scene, int threads)
       options_{scene.scheme, scene.tolerance, scene.max_iterations, scene.scattering_order, std::max(1, threads),
                scene.acceleration, scene.krylov_restart, scene.redistribution} {}
 
+bool Simulation::time_dependent_index() const {
+  return std::any_of(scene_.regions.begin(), scene_.regions.end(),
+                     [](const RegionSpec& r) { return r.eta && r.eta->time_dependent; });
+}
+
+void Simulation::set_time(double t) {
+  materials_ = evaluate_materials(scene_, grid_, bins_, quadrature_, t);
+  boundaries_ = std::make_unique<BoundaryConditions>(scene_, grid_, quadrature_, bins_, materials_.eta);
+  refraction_ = materials_.graded_index() && !scene_.refraction_forced_off
+                    ? std::make_unique<Refraction>(grid_, quadrature_, materials_.eta, bins_.count())
+                    : nullptr;
+}
+
 MomentFields Simulation::moments(const std::vector<double>& raw) const {
   return compute_moments(raw, materials_.group_index, bins_, PhysicalConstants::of(scene_.units),
                          scene_.per_bin_moments);

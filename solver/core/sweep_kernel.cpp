@@ -115,9 +115,11 @@ SweepCounters sweep_impl(const Block& b, const OrdinateSweep& o) {
 
 template <int Dim, SpatialScheme Scheme, bool Repair, bool Angular>
 SweepCounters dispatch_terms(const Block& b, const OrdinateSweep& o) {
-  // Storing psi happens in the output sweep only: there the term counts are 10 moments.
+  // psi is stored by the output sweep of transient steps and by every sweep whose
+  // angular flux feeds a coupling (frequency shift).
   if (o.angular_flux) {
-    if (o.source_terms == 1) return sweep_impl<Dim, Scheme, Repair, 1, 10, Angular, true>(b, o);
+    if (o.source_terms == 1 && o.moment_terms == 1) return sweep_impl<Dim, Scheme, Repair, 1, 1, Angular, true>(b, o);
+    if (o.source_terms == 1 && o.moment_terms == 10) return sweep_impl<Dim, Scheme, Repair, 1, 10, Angular, true>(b, o);
     return sweep_impl<Dim, Scheme, Repair, 0, 0, Angular, true>(b, o);
   }
   if (o.source_terms == 1 && o.moment_terms == 1) return sweep_impl<Dim, Scheme, Repair, 1, 1, Angular, false>(b, o);

@@ -36,44 +36,97 @@ std::vector<double> TimeStepper::initial_moments() const {
   return raw;
 }
 
+void TimeStepper::frequency_shift(const std::vector<double>& eta_old, const std::vector<double>& eta_new,
+                                  TimeTerm& term, std::vector<double>& loss) const {
+  // nu-dot = -(nu v / c) d(eta)/dt, upwind: photons leave bin a for its downwind neighbour
+  // b at the rate nu_a |nu-dot / nu| / |nu_a - nu_b|, so that the mean photon energy
+  // drifts at exactly nu-dot (nu eta constant; exact in rate for any bins). In the
+  // radiance equation bin a loses nu_a |d(eta_a)/dt| / (c |nu_a - nu_b|) L_a and b gains
+  // nu_b / nu_a of it: photons are conserved, energy changes. Past the first or last
+  // edge (no neighbour) the rate uses the edge, nu_e / dnu_a: frequency leakage.
+  const FrequencyBins& bins = sim_.bins();
+  const std::size_t nb = bins.count(), nc = sim_.grid().cell_count();
+  std::fill(term.gain_from_above.begin(), term.gain_from_above.end(), 0.0);
+  std::fill(term.gain_from_below.begin(), term.gain_from_below.end(), 0.0);
+  std::fill(loss.begin(), loss.end(), 0.0);
+  leaking_.assign(nb * nc, 0);
+  for (std::size_t g = 0; g < nb; ++g)
+    for (std::size_t c = 0; c < nc; ++c) {
+      const double rate = (eta_new[g * nc + c] - eta_old[g * nc + c]) / (dt_ * speed_);  // d(eta)/dt / c
+      if (rate == 0.0) continue;
+      const bool red = rate > 0.0;  // rising index: photons move down in frequency
+      const bool last = red ? g == 0 : g + 1 == nb;
+      const double out =
+          last ? (red ? bins.edges[g] : bins.edges[g + 1]) * std::abs(rate) / bins.width(g)
+               : bins.center(g) * std::abs(rate) / std::abs(bins.center(g) - bins.center(red ? g - 1 : g + 1));
+      loss[g * nc + c] = out;
+      leaking_[g * nc + c] = (red && g == 0) || (!red && g + 1 == nb);
+      if (red && g > 0) term.gain_from_above[(g - 1) * nc + c] = bins.center(g - 1) / bins.center(g) * out;
+      if (!red && g + 1 < nb) term.gain_from_below[(g + 1) * nc + c] = bins.center(g + 1) / bins.center(g) * out;
+    }
+}
+
 SolveResult TimeStepper::run(const std::function<void(const StepReport&)>& on_step, const IterationObserver& observer) {
   const Scene& s = sim_.scene();
   const auto& quad = sim_.quadrature();
-  const MaterialFields& m = sim_.materials();
+  const MaterialFields& m = sim_.materials();  // follows set_time
   const std::size_t nc = sim_.grid().cell_count(), nd = quad.size(), nb = sim_.bins().count();
   const double volume = sim_.grid().cell_volume();
-  std::vector<double> next(psi_.size(), 0.0);
+  const bool shifting = sim_.time_dependent_index();
+  if (shifting) sim_.set_time(s.time.start);
+  std::vector<double> next(psi_.size(), 0.0), shift_loss(nb * nc, 0.0);
+  std::vector<double> ng_now = m.group_index, ng_before = m.group_index, eta_now = m.eta;
   TimeTerm term;
   term.removal.resize(nb * nc);
   term.source.resize(psi_.size());
   term.angular_flux = &next;
+  if (shifting) {
+    term.gain_from_above.assign(nb * nc, 0.0);
+    term.gain_from_below.assign(nb * nc, 0.0);
+  }
   SolveResult result;
   for (int step = 1; step <= steps_; ++step) {
     const bool bdf2 = s.time.scheme == TimeScheme::bdf2 && step > 1;
     const double a0 = bdf2 ? 1.5 : 1.0, h1 = bdf2 ? 2.0 : 1.0, h2 = bdf2 ? -0.5 : 0.0;
-    // 1 / (v dt) per bin and cell with the group speed v = c / (eta + nu d(eta)/d(nu)).
+    if (shifting) {
+      sim_.set_time(s.time.start + step * dt_);
+      frequency_shift(eta_now, m.eta, term, shift_loss);
+    }
+    // d(L / v)/dt with v = c / n_g at each time level: removal a0 n_g^{n+1} / (c dt),
+    // history (h1 n_g^n L^n + h2 n_g^{n-1} L^{n-1}) / (c dt).
     const double inv = 1.0 / (speed_ * dt_);
-    for (std::size_t gc = 0; gc < nb * nc; ++gc) term.removal[gc] = a0 * inv * m.group_index[gc];
+    for (std::size_t gc = 0; gc < nb * nc; ++gc) term.removal[gc] = a0 * inv * m.group_index[gc] + shift_loss[gc];
     for (std::size_t i = 0; i < psi_.size(); ++i) {
-      const std::size_t g = i / (nd * nc), c = i % nc;
-      term.source[i] = (h1 * psi_[i] + (bdf2 ? h2 * psi_previous_[i] : 0.0)) * inv * m.group_index[g * nc + c];
+      const std::size_t gc = (i / (nd * nc)) * nc + i % nc;
+      term.source[i] = (h1 * ng_now[gc] * psi_[i] + (bdf2 ? h2 * ng_before[gc] * psi_previous_[i] : 0.0)) * inv;
       if (!m.angular_source.empty()) term.source[i] += m.angular_source[i];
     }
     result = sim_.solve(&term, observer);
     Balance balance = compute_balance(result, m, sim_.grid(), quad);
-    double storage = 0.0;  // sum V w (a0 psi^{n+1} - h1 psi^n - h2 psi^{n-1}) / (v dt)
     for (std::size_t g = 0; g < nb; ++g)
       for (std::size_t d = 0; d < nd; ++d) {
         const std::size_t base = (g * nd + d) * nc;
-        double sum = 0.0;
-        for (std::size_t c = 0; c < nc; ++c)
-          sum += m.group_index[g * nc + c] *
-                 (a0 * next[base + c] - h1 * psi_[base + c] - (bdf2 ? h2 * psi_previous_[base + c] : 0.0));
-        storage += quad[d].weight * sum * volume * inv;
+        double storage = 0.0, loss = 0.0, gain = 0.0, leakage = 0.0;
+        for (std::size_t c = 0; c < nc; ++c) {
+          const std::size_t gc = g * nc + c;
+          storage += a0 * m.group_index[gc] * next[base + c] - h1 * ng_now[gc] * psi_[base + c] -
+                     (bdf2 ? h2 * ng_before[gc] * psi_previous_[base + c] : 0.0);
+          if (!shifting) continue;
+          loss += shift_loss[gc] * next[base + c];
+          if (leaking_[gc]) leakage += shift_loss[gc] * next[base + c];
+          if (g + 1 < nb) gain += term.gain_from_above[gc] * next[base + nd * nc + c];
+          if (g > 0) gain += term.gain_from_below[gc] * next[base - nd * nc + c];
+        }
+        balance.storage += quad[d].weight * storage * volume * inv;
+        balance.frequency_gain += quad[d].weight * gain * volume;
+        balance.frequency_loss += quad[d].weight * loss * volume;
+        balance.frequency_leakage += quad[d].weight * leakage * volume;
       }
-    balance.storage = storage;
     psi_previous_ = psi_;
     psi_ = next;
+    ng_before = ng_now;
+    ng_now = m.group_index;
+    eta_now = m.eta;
     on_step({step, s.time.start + step * dt_, result, balance});
     if (!result.converged) break;
   }

@@ -33,11 +33,17 @@ class TimeStepper {
   SolveResult run(const std::function<void(const StepReport&)>& on_step, const IterationObserver& observer = {});
 
  private:
+  /// The frequency-shift couplings of a step from the index at its two ends; `loss`
+  /// ([bin][cell]) is added to the removal.
+  void frequency_shift(const std::vector<double>& eta_old, const std::vector<double>& eta_new, TimeTerm& term,
+                       std::vector<double>& loss) const;
+
   Simulation& sim_;
   double dt_;
   int steps_;
   double speed_;  // speed of light; the group speed of a cell is c / eta
   std::vector<double> psi_, psi_previous_;  // [bin][ordinate][cell]
+  mutable std::vector<char> leaking_;       // [bin][cell] shifting past the first or last edge
 };
 
 }  // namespace ordinate

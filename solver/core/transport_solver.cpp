@@ -59,7 +59,7 @@ TransportSolver::TransportSolver(const TransportProblem& problem, const SolverOp
       output_terms_.moment_basis.push_back(o.weight * b);
   }
   output_terms_.source_basis = iterate_terms_.source_basis;
-  if (problem.refraction) {
+  if (problem.refraction || (problem.time && problem.time->shifts())) {
     angular_state_.assign(m.bins * quad.size() * m.cells, 0.0);
     angular_inflow_.assign(angular_state_.size(), 0.0);
   }
@@ -116,9 +116,33 @@ void TransportSolver::sweep(const AngularTerms& terms, const std::vector<double>
   const bool store_flux = problem_.time && problem_.time->angular_flux && K == kOutputMoments;
   const Refraction* refraction = problem_.refraction;
   const std::size_t nd = quad.size();
-  if (refraction) {  // inflow from neighbouring directions, from the previous sweep's psi
-    for (std::size_t g = 0; g < nb; ++g)
-      refraction->angular_inflow(g, angular_state_.data() + g * nd * nc, angular_inflow_.data() + g * nd * nc);
+  const bool coupled = !angular_state_.empty();
+  if (coupled) {
+    // Inflow from neighbouring directions (refraction) and bins (frequency shift), from
+    // the previous sweep's psi.
+    if (refraction) {
+      for (std::size_t g = 0; g < nb; ++g)
+        refraction->angular_inflow(g, angular_state_.data() + g * nd * nc, angular_inflow_.data() + g * nd * nc);
+    } else {
+      std::fill(angular_inflow_.begin(), angular_inflow_.end(), 0.0);
+    }
+    if (problem_.time && problem_.time->shifts()) {
+      const auto& above = problem_.time->gain_from_above;
+      const auto& below = problem_.time->gain_from_below;
+#pragma omp parallel for schedule(static)
+      for (std::size_t gd = 0; gd < nb * nd; ++gd) {
+        const std::size_t g = gd / nd;
+        double* out = angular_inflow_.data() + gd * nc;
+        if (g + 1 < nb) {
+          const double* from = angular_state_.data() + (gd + nd) * nc;
+          for (std::size_t c = 0; c < nc; ++c) out[c] += above[g * nc + c] * from[c];
+        }
+        if (g > 0) {
+          const double* from = angular_state_.data() + (gd - nd) * nc;
+          for (std::size_t c = 0; c < nc; ++c) out[c] += below[g * nc + c] * from[c];
+        }
+      }
+    }
     if (angular_source_ && drive == Drive::full)
       for (std::size_t i = 0; i < angular_inflow_.size(); ++i) angular_inflow_[i] += (*angular_source_)[i];
   }
@@ -165,8 +189,8 @@ void TransportSolver::sweep(const AngularTerms& terms, const std::vector<double>
                                        face[0].data(),
                                        face[1].data(),
                                        face[2].data()};
-        if (refraction) {
-          job.refraction = &cells;
+        if (coupled) {
+          if (refraction) job.refraction = &cells;
           job.angular_source = angular_inflow_.data() + (g * nd + d) * nc;
           job.angular_flux = angular_state_.data() + (g * nd + d) * nc;
         }
@@ -211,7 +235,7 @@ SolveResult TransportSolver::solve(const IterationObserver& observer) {
                              : scatter_order_ == 0 ? "isotropic"
                                                    : "P" + std::to_string(scatter_order_) + " Henyey-Greenstein";
   std::vector<double> source(nb * nc * S, 0.0), scatter_moments(nb * nc * S, 0.0);
-  const bool iterate = scattering_ || problem_.boundaries.lagged() || problem_.refraction;
+  const bool iterate = scattering_ || problem_.boundaries.lagged() || !angular_state_.empty();
   // Photons emitted into a medium that neither absorbs nor lets them out accumulate
   // forever: there is no steady state, and iterating would only grow the answer.
   const bool closed = problem_.boundaries.closed() && !problem_.materials.any_absorption() && !problem_.time;
@@ -232,7 +256,7 @@ SolveResult TransportSolver::solve(const IterationObserver& observer) {
   // set of moments (G, F, P) and the face currents that the balance uses.
   build_source(scatter_moments, source, Drive::full);
   sweep(output_terms_, source, result.moments, Drive::full, result);
-  if (problem_.refraction && problem_.time && problem_.time->angular_flux) *problem_.time->angular_flux = angular_state_;
+  if (!angular_state_.empty() && problem_.time && problem_.time->angular_flux) *problem_.time->angular_flux = angular_state_;
   return result;
 }
 

@@ -42,6 +42,11 @@ struct TimeTerm {
   std::vector<double> removal;  // [bin][cell] a0 / (v dt)
   std::vector<double> source;   // [bin][ordinate][cell] history / (v dt), plus directional emission
   std::vector<double>* angular_flux = nullptr;  // [bin][ordinate][cell] psi^{n+1}, written by the output sweep
+  /// Frequency shift (a time-dependent index): bin g gains gain_from_above[g][c] psi of
+  /// bin g+1 and gain_from_below[g][c] psi of bin g-1 (same direction and cell); the
+  /// matching losses are part of `removal`. Empty: no shift.
+  std::vector<double> gain_from_above, gain_from_below;
+  bool shifts() const { return !gain_from_above.empty(); }
 };
 
 /// What the problem consists of; the solver holds references, the caller owns them.

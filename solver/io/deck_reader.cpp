@@ -170,34 +170,40 @@ const toml::table& subtable(const toml::table& root, const std::string& name, co
   throw DeckError(file.where(n->source(), name) + ": key '" + name + "': expected a table [" + name + "]");
 }
 
-/// Checks that an expression compiles and evaluates with the variables a field may use;
-/// returns whether it depends on the direction.
-bool check_expression(const std::string& expr, const TableReader& r, const toml::node& n, const std::string& key,
-                      bool directional_allowed) {
+/// Checks that an expression compiles and evaluates with the variables a field may use
+/// (x, y, z, nu and `extra`); returns the variables it uses.
+std::set<std::string> check_expression(const std::string& expr, const TableReader& r, const toml::node& n,
+                                       const std::string& key, const std::vector<std::string>& extra) {
+  std::vector<std::string> names{"x", "y", "z", "nu"};
+  names.insert(names.end(), extra.begin(), extra.end());
   try {
     mu::Parser p;
-    double vars[9] = {0.1, 0.2, 0.3, 1.0, 0.5, 1.0, 0.4, 0.5, 0.6};
-    const char* names[9] = {"x", "y", "z", "nu", "mu", "phi", "ox", "oy", "oz"};
-    for (int i = 0; i < (directional_allowed ? 9 : 4); ++i) p.DefineVar(names[i], &vars[i]);
+    std::vector<double> vars(names.size(), 0.3);
+    for (std::size_t i = 0; i < names.size(); ++i) p.DefineVar(names[i], &vars[i]);
     p.SetExpr(expr);
     (void)p.Eval();
-    const auto& used = p.GetUsedVar();
-    for (const char* d : {"mu", "phi", "ox", "oy", "oz"})
-      if (used.count(d)) return true;
-    return false;
+    std::set<std::string> used;
+    for (const auto& [name, ptr] : p.GetUsedVar()) used.insert(name);
+    return used;
   } catch (const mu::Parser::exception_type& e) {
-    r.fail(n, key, "bad expression \"" + expr + "\": " + e.GetMsg() +
-                       (directional_allowed ? " (variables: x, y, z, nu, mu, phi, ox, oy, oz)" : " (variables: x, y, z, nu)"));
+    std::string list;
+    for (const auto& v : names) list += (list.empty() ? "" : ", ") + v;
+    r.fail(n, key, "bad expression \"" + expr + "\": " + e.GetMsg() + " (variables: " + list + ")");
   }
 }
 
-FieldSpec field(const TableReader& r, const std::string& key, const std::string& origin) {
+const std::vector<std::string> kDirection{"mu", "phi", "ox", "oy", "oz"};
+
+FieldSpec field(const TableReader& r, const std::string& key, const std::string& origin,
+                const std::vector<std::string>& extra = {}) {
   const toml::node& n = *r.get(key);
   FieldSpec f;
   f.origin = r.file().where(n.source(), r.prefix() + key) + " (" + origin + ", " + key + ")";
   if (auto s = n.as_string()) {
     f.expression = s->get();
-    f.directional = check_expression(f.expression, r, n, key, key == "source" || key == "initial");
+    const auto used = check_expression(f.expression, r, n, key, extra);
+    f.directional = std::any_of(kDirection.begin(), kDirection.end(), [&](const std::string& v) { return used.count(v); });
+    f.time_dependent = used.count("t") > 0;
   } else {
     f.constant = r.number(n, key);
     if (!std::isfinite(f.constant)) r.fail(n, key, "must be finite");
@@ -338,10 +344,11 @@ void read_regions(const toml::table& root, const DeckContext& file, Scene& s) {
     reg.shape = read_shape(r, s.dimension);
     if (r.has("sigma_a")) reg.sigma_a = field(r, "sigma_a", reg.origin);
     if (r.has("sigma_s")) reg.sigma_s = field(r, "sigma_s", reg.origin);
-    if (r.has("source")) reg.source = field(r, "source", reg.origin);
+    if (r.has("source")) reg.source = field(r, "source", reg.origin, kDirection);
     if (r.has("temperature")) reg.temperature = field(r, "temperature", reg.origin);
     if (r.has("eta")) {
-      reg.eta = field(r, "eta", reg.origin);
+      // A time-dependent index (frequency shift) only in transient problems.
+      reg.eta = field(r, "eta", reg.origin, s.time.transient ? std::vector<std::string>{"t"} : std::vector<std::string>{});
       if (!reg.eta->is_expression() && !(reg.eta->constant > 0.0)) r.fail(*r.get("eta"), "eta", "must be > 0");
     }
     if (const toml::node* ph = r.get("phase")) {
@@ -446,7 +453,7 @@ void read_time(const toml::table& root, const DeckContext& file, Scene& s) {
     if (auto str = n->as_string(); str && str->get() == "vacuum") {
       s.time.initial.reset();
     } else {
-      FieldSpec f = field(r, "initial", "time");
+      FieldSpec f = field(r, "initial", "time", kDirection);
       if (!f.is_expression() && f.constant < 0.0) r.fail(*n, "initial", "radiance must be >= 0");
       s.time.initial = f;
     }

@@ -93,6 +93,8 @@ void write_summary(const std::filesystem::path& file, const Simulation& sim, con
 
     j.key("balance").begin_object();
     j.field("emission", balance.emission).field("absorption", balance.absorption).field("storage", balance.storage);
+    j.field("frequency_shift_gain", balance.frequency_gain).field("frequency_shift_loss", balance.frequency_loss);
+    j.field("frequency_leakage", balance.frequency_leakage);
     j.key("inflow").begin_object();
     for (int f = 0; f < 2 * scene.dimension; ++f) j.field(kFaceNames[f], balance.inflow[f]);
     j.end_object();

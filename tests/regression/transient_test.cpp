@@ -228,3 +228,41 @@ TEST(Transient, DispersivePulseBinsTravelAtTheirGroupSpeedsExactly) {
 }
 
 }  // namespace
+
+namespace {
+
+TEST(Transient, TimeRefractionConservesPhotonsAndScalesEnergyAsOneOverEta) {
+  Simulation sim(io::read_deck(ordinate::testing::source_path("examples/time_refraction.toml")), 2);
+  TimeStepper stepper(sim);
+  const auto photons = [&](const std::vector<double>& raw) { return sim.moments(raw).photon_density[0]; };
+  const auto energy = [&](const std::vector<double>& raw) { return sim.moments(raw).energy_density[0]; };
+  const auto mean_nu = [&](const std::vector<double>& raw) {
+    const MomentFields m = sim.moments(raw);
+    return m.energy_density[0] / m.photon_density[0];  // h = 1
+  };
+  const std::vector<double> initial = stepper.initial_moments();
+  const double n0 = photons(initial), e0 = energy(initial), nu0 = mean_nu(initial);
+  double n_previous = n0, leaked = 0.0, t_last = 0.0;
+  std::vector<double> last;
+  stepper.run([&](const StepReport& r) {
+    ASSERT_TRUE(r.result.converged) << r.result.diagnosis;
+    EXPECT_LT(std::abs(r.balance.relative_imbalance()), 1e-10);
+    // Photons: only what shifts past the lowest edge (bin 0's photons, h nu_0) leaves.
+    const double n = photons(r.result.moments);
+    const double leak = stepper.step_length() * r.balance.frequency_leakage / sim.bins().center(0);
+    EXPECT_NEAR(n, n_previous - leak, 1e-11 * n0);
+    leaked += leak;
+    n_previous = n;
+    last = r.result.moments;
+    t_last = r.time;
+  });
+  const double eta = 1.0 + t_last;
+  std::printf("photons %.15g -> %.15g (leaked %.3e), energy ratio %.5f, mean nu ratio %.5f, 1/eta %.5f\n", n0,
+              photons(last), leaked, energy(last) / e0, mean_nu(last) / nu0, 1.0 / eta);
+  EXPECT_LT(leaked, 1e-3 * n0);
+  // Backward Euler's first-order time error on nu' = -nu d ln(eta)/dt, 40 steps: ~1%.
+  EXPECT_NEAR(energy(last) / e0, 1.0 / eta, 0.02 / eta);
+  EXPECT_NEAR(mean_nu(last) / nu0, 1.0 / eta, 0.02 / eta);
+}
+
+}  // namespace

@@ -65,8 +65,8 @@ void for_region_cells(const RegionSpec& region, const mesh::StructuredGrid& grid
 }
 
 void apply(const FieldSpec& spec, const RegionSpec& region, const mesh::StructuredGrid& grid,
-           const FrequencyBins& bins, FieldTarget target) {
-  FieldEvaluator eval(spec);
+           const FrequencyBins& bins, FieldTarget target, double time) {
+  FieldEvaluator eval(spec, time);
   const std::size_t nc = grid.cell_count();
   for_region_cells(region, grid, [&](std::size_t c, const glm::dvec3& p) {
     for (std::size_t g = 0; g < bins.count(); ++g) {
@@ -78,8 +78,9 @@ void apply(const FieldSpec& spec, const RegionSpec& region, const mesh::Structur
 }
 
 void apply_directional(const FieldSpec& spec, const RegionSpec& region, const mesh::StructuredGrid& grid,
-                       const FrequencyBins& bins, const quadrature::ProductQuadrature& quad, MaterialFields& m) {
-  FieldEvaluator eval(spec);
+                       const FrequencyBins& bins, const quadrature::ProductQuadrature& quad, MaterialFields& m,
+                       double time) {
+  FieldEvaluator eval(spec, time);
   const std::size_t nc = grid.cell_count(), nd = quad.size();
   for_region_cells(region, grid, [&](std::size_t c, const glm::dvec3& p) {
     for (std::size_t g = 0; g < bins.count(); ++g) {
@@ -164,12 +165,12 @@ MaterialFields evaluate_materials(const Scene& scene, const mesh::StructuredGrid
     m.angular_source.assign(m.bins * m.ordinates * m.cells, 0.0);
   }
   for (const RegionSpec& r : scene.regions) {
-    if (r.sigma_a) apply(*r.sigma_a, r, grid, bins, {m.sigma_a, true, false});
-    if (r.sigma_s) apply(*r.sigma_s, r, grid, bins, {m.sigma_s, true, false});
+    if (r.sigma_a) apply(*r.sigma_a, r, grid, bins, {m.sigma_a, true, false}, time);
+    if (r.sigma_s) apply(*r.sigma_s, r, grid, bins, {m.sigma_s, true, false}, time);
     if (r.source && r.source->directional) {
-      apply_directional(*r.source, r, grid, bins, quadrature, m);
+      apply_directional(*r.source, r, grid, bins, quadrature, m, time);
     } else if (r.source) {
-      apply(*r.source, r, grid, bins, {m.source, false, true});
+      apply(*r.source, r, grid, bins, {m.source, false, true}, time);
       if (directional)  // an isotropic region overrides an earlier directional one
         for_region_cells(r, grid, [&](std::size_t c, const glm::dvec3&) {
           for (std::size_t gd = 0; gd < m.bins * m.ordinates; ++gd) m.angular_source[gd * m.cells + c] = 0.0;
@@ -198,7 +199,7 @@ MaterialFields evaluate_materials(const Scene& scene, const mesh::StructuredGrid
     if (r.temperature) {
       if (!m.thermal) m.temperature.assign(m.cells, std::nan(""));
       m.thermal = true;
-      FieldEvaluator eval(*r.temperature);
+      FieldEvaluator eval(*r.temperature, time);
       for_region_cells(r, grid, [&](std::size_t c, const glm::dvec3& p) {
         const double t = eval(p, bins.center(0));
         check_value(t, *r.temperature, p, bins.center(0), true);

@@ -20,9 +20,11 @@ Simulation::Simulation(const Scene& scene, int threads)
       options_{scene.scheme, scene.tolerance, scene.max_iterations, scene.scattering_order, std::max(1, threads),
                scene.acceleration, scene.krylov_restart, scene.redistribution} {}
 
-bool Simulation::time_dependent_index() const {
-  return std::any_of(scene_.regions.begin(), scene_.regions.end(),
-                     [](const RegionSpec& r) { return r.eta && r.eta->time_dependent; });
+bool Simulation::time_dependent_fields() const {
+  auto timed = [](const std::optional<FieldSpec>& f) { return f && f->time_dependent; };
+  return std::any_of(scene_.regions.begin(), scene_.regions.end(), [&](const RegionSpec& r) {
+    return timed(r.eta) || timed(r.sigma_a) || timed(r.sigma_s) || timed(r.source) || timed(r.temperature);
+  });
 }
 
 void Simulation::set_time(double t) {

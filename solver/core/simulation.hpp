@@ -45,8 +45,8 @@ class Simulation {
   /// Physical moments (G, u, n, F, P) of a solve's raw output moments.
   MomentFields moments(const std::vector<double>& raw) const;
   const Refraction* refraction() const { return refraction_.get(); }
-  /// True when the index depends on t: materials then follow the time levels.
-  bool time_dependent_index() const;
+  /// True when a field depends on t: materials then follow the time levels.
+  bool time_dependent_fields() const;
   /// Re-evaluates the materials (and what depends on the index) at time t.
   void set_time(double t);
   /// One solve with the implicit time term of a step (null: steady).

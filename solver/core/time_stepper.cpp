@@ -72,8 +72,10 @@ SolveResult TimeStepper::run(const std::function<void(const StepReport&)>& on_st
   const MaterialFields& m = sim_.materials();  // follows set_time
   const std::size_t nc = sim_.grid().cell_count(), nd = quad.size(), nb = sim_.bins().count();
   const double volume = sim_.grid().cell_volume();
-  const bool shifting = sim_.time_dependent_index();
-  if (shifting) sim_.set_time(s.time.start);
+  const bool refresh = sim_.time_dependent_fields();
+  const bool shifting = std::any_of(s.regions.begin(), s.regions.end(),
+                                    [](const RegionSpec& r) { return r.eta && r.eta->time_dependent; });
+  if (refresh) sim_.set_time(s.time.start);
   std::vector<double> next(psi_.size(), 0.0), shift_loss(nb * nc, 0.0);
   std::vector<double> ng_now = m.group_index, ng_before = m.group_index, eta_now = m.eta;
   TimeTerm term;
@@ -88,10 +90,8 @@ SolveResult TimeStepper::run(const std::function<void(const StepReport&)>& on_st
   for (int step = 1; step <= steps_; ++step) {
     const bool bdf2 = s.time.scheme == TimeScheme::bdf2 && step > 1;
     const double a0 = bdf2 ? 1.5 : 1.0, h1 = bdf2 ? 2.0 : 1.0, h2 = bdf2 ? -0.5 : 0.0;
-    if (shifting) {
-      sim_.set_time(s.time.start + step * dt_);
-      frequency_shift(eta_now, m.eta, term, shift_loss);
-    }
+    if (refresh) sim_.set_time(s.time.start + step * dt_);
+    if (shifting) frequency_shift(eta_now, m.eta, term, shift_loss);
     // d(L / v)/dt with v = c / n_g at each time level: removal a0 n_g^{n+1} / (c dt),
     // history (h1 n_g^n L^n + h2 n_g^{n-1} L^{n-1}) / (c dt).
     const double inv = 1.0 / (speed_ * dt_);

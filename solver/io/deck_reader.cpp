@@ -342,13 +342,17 @@ void read_regions(const toml::table& root, const DeckContext& file, Scene& s) {
     reg.origin = "region " + std::to_string(index);
     reg.origin_line = file.where(t->source(), "region");
     reg.shape = read_shape(r, s.dimension);
-    if (r.has("sigma_a")) reg.sigma_a = field(r, "sigma_a", reg.origin);
-    if (r.has("sigma_s")) reg.sigma_s = field(r, "sigma_s", reg.origin);
-    if (r.has("source")) reg.source = field(r, "source", reg.origin, kDirection);
-    if (r.has("temperature")) reg.temperature = field(r, "temperature", reg.origin);
+    // Transient problems may make any field depend on t.
+    const std::vector<std::string> time = s.time.transient ? std::vector<std::string>{"t"} : std::vector<std::string>{};
+    std::vector<std::string> source_vars = kDirection;
+    source_vars.insert(source_vars.end(), time.begin(), time.end());
+    if (r.has("sigma_a")) reg.sigma_a = field(r, "sigma_a", reg.origin, time);
+    if (r.has("sigma_s")) reg.sigma_s = field(r, "sigma_s", reg.origin, time);
+    if (r.has("source")) reg.source = field(r, "source", reg.origin, source_vars);
+    if (r.has("temperature")) reg.temperature = field(r, "temperature", reg.origin, time);
     if (r.has("eta")) {
       // A time-dependent index (frequency shift) only in transient problems.
-      reg.eta = field(r, "eta", reg.origin, s.time.transient ? std::vector<std::string>{"t"} : std::vector<std::string>{});
+      reg.eta = field(r, "eta", reg.origin, time);
       if (!reg.eta->is_expression() && !(reg.eta->constant > 0.0)) r.fail(*r.get("eta"), "eta", "must be > 0");
     }
     if (const toml::node* ph = r.get("phase")) {

@@ -266,3 +266,40 @@ TEST(Transient, TimeRefractionConservesPhotonsAndScalesEnergyAsOneOverEta) {
 }
 
 }  // namespace
+
+namespace {
+
+TEST(Transient, TimeDependentSourceFollowsTheBackwardEulerRecurrence) {
+  // Infinite medium, sigma_a = 1, source t: G^{n+1} (1 + dt) = G^n + 4 pi dt t_{n+1}.
+  const std::string path = ordinate::testing::write_temp_deck(R"(
+[problem]
+mode = "transient"
+[grid]
+cells = [2]
+lower = [0.0]
+upper = [1.0]
+[angles]
+n_mu = 2
+n_phi = 4
+[[region]]
+sigma_a = 1.0
+source = "t"
+[boundary]
+xmin = "reflective"
+xmax = "reflective"
+[time]
+end = 1.0
+step = 0.1
+[solver]
+tolerance = 1e-14
+)");
+  Simulation sim(io::read_deck(path), 1);
+  TimeStepper stepper(sim);
+  double g = 0.0;
+  stepper.run([&](const StepReport& r) {
+    g = (g + 4.0 * std::numbers::pi * 0.1 * r.time) / 1.1;
+    EXPECT_NEAR(r.result.moments[kG], g, 1e-12 * g) << "t = " << r.time;
+  });
+}
+
+}  // namespace

@@ -24,6 +24,7 @@ class FieldEvaluator {
     parser_.SetExpr(spec.expression);
   }
   double operator()(const glm::dvec3& p, double nu, const quadrature::Ordinate* o = nullptr) {
+    if (spec_.sampled) return spec_.sampled->at(p);
     if (!spec_.is_expression()) return spec_.constant;
     vars_[0] = p.x, vars_[1] = p.y, vars_[2] = p.z, vars_[3] = nu;
     if (o) vars_[4] = o->mu, vars_[5] = o->phi, vars_[6] = o->omega.x, vars_[7] = o->omega.y, vars_[8] = o->omega.z;

@@ -3,6 +3,7 @@
 // everything downstream reads it.
 
 #include <array>
+#include <memory>
 #include <cstddef>
 #include <optional>
 #include <string>
@@ -35,6 +36,16 @@ enum class SpatialScheme { step, diamond };
 /// converge in a few sweeps, and a Krylov basis of whole angular fluxes is costly).
 enum class Acceleration { none, dsa, gmres, automatic };
 
+/// Values on a uniform image (a .vti file's cell or point data), sampled at points by the
+/// nearest sample or trilinearly (clamped at the image's edge).
+struct SampledField {
+  std::array<std::size_t, 3> count{1, 1, 1};
+  glm::dvec3 first{0.0}, spacing{1.0};  // position of sample (0, 0, 0) and the step
+  std::vector<double> values;           // x fastest
+  bool trilinear = false;
+  double at(const glm::dvec3& p) const;
+};
+
 /// A material field: a constant or a muparser expression in x, y, z, nu (and, for a
 /// source, the direction: mu, phi of the quadrature frame or components ox, oy, oz; for
 /// the index of a transient problem, the time t). `origin`
@@ -44,7 +55,8 @@ struct FieldSpec {
   std::string expression;  // empty: the constant applies
   std::string origin;
   bool directional = false;     // uses mu, phi, ox, oy or oz (only `source` and `initial` may)
-  bool time_dependent = false;  // uses t (only `eta` of transient problems may)
+  bool time_dependent = false;  // uses t (transient problems)
+  std::shared_ptr<const SampledField> sampled;  // set: values from an image file
   bool is_expression() const { return !expression.empty(); }
 };
 

@@ -2,12 +2,19 @@
 
 #include <algorithm>
 #include <cmath>
+#include <filesystem>
 #include <map>
 #include <set>
 #include <sstream>
 
 #include <muParser.h>
 #include <toml++/toml.h>
+#include <vtkCellData.h>
+#include <vtkDataArray.h>
+#include <vtkImageData.h>
+#include <vtkNew.h>
+#include <vtkPointData.h>
+#include <vtkXMLImageDataReader.h>
 
 namespace ordinate::io {
 namespace {
@@ -194,11 +201,53 @@ std::set<std::string> check_expression(const std::string& expr, const TableReade
 
 const std::vector<std::string> kDirection{"mu", "phi", "ox", "oy", "oz"};
 
+/// { vti = "file.vti", array = "name", sampling = "nearest" | "trilinear" }: an image's
+/// cell data (sampled at cell centres) or point data, the path relative to the deck.
+std::shared_ptr<const SampledField> sampled_field(const TableReader& r, const toml::table& t, const std::string& key) {
+  TableReader s(t, r.prefix() + key + ".", r.file());
+  s.allow_only({"vti", "array", "sampling"});
+  const std::string file = s.string("vti", "");
+  if (file.empty()) s.fail_table("missing key 'vti' (the image file)");
+  const std::string name = s.string("array", "eta");
+  const bool trilinear = s.choice("sampling", "trilinear", {"nearest", "trilinear"}) == "trilinear";
+  const std::filesystem::path path = std::filesystem::path(r.file().path).parent_path() / file;
+  if (!std::filesystem::exists(path)) s.fail(*s.get("vti"), "vti", "no such file: " + path.string());
+  vtkNew<vtkXMLImageDataReader> reader;
+  reader->SetFileName(path.string().c_str());
+  reader->Update();
+  vtkImageData* image = reader->GetOutput();
+  if (!image || image->GetNumberOfPoints() == 0) s.fail(*s.get("vti"), "vti", "cannot read " + path.string() + " as image data");
+  vtkDataArray* cells = image->GetCellData()->GetArray(name.c_str());
+  vtkDataArray* points = cells ? nullptr : image->GetPointData()->GetArray(name.c_str());
+  vtkDataArray* array = cells ? cells : points;
+  if (!array || array->GetNumberOfComponents() != 1)
+    s.fail(s.get("array") ? *s.get("array") : *s.get("vti"), "array", "no scalar array '" + name + "' in " + path.string());
+  auto out = std::make_shared<SampledField>();
+  int dims[3];
+  double origin[3], spacing[3];
+  image->GetDimensions(dims);
+  image->GetOrigin(origin);
+  image->GetSpacing(spacing);
+  for (int a = 0; a < 3; ++a) {
+    const int n = cells ? std::max(dims[a] - 1, 1) : dims[a];
+    out->count[a] = static_cast<std::size_t>(n);
+    out->spacing[a] = spacing[a];
+    out->first[a] = origin[a] + (cells && dims[a] > 1 ? 0.5 * spacing[a] : 0.0);
+  }
+  out->trilinear = trilinear;
+  for (vtkIdType i = 0; i < array->GetNumberOfTuples(); ++i) out->values.push_back(array->GetComponent(i, 0));
+  return out;
+}
+
 FieldSpec field(const TableReader& r, const std::string& key, const std::string& origin,
                 const std::vector<std::string>& extra = {}) {
   const toml::node& n = *r.get(key);
   FieldSpec f;
   f.origin = r.file().where(n.source(), r.prefix() + key) + " (" + origin + ", " + key + ")";
+  if (auto t = n.as_table()) {
+    f.sampled = sampled_field(r, *t, key);
+    return f;
+  }
   if (auto s = n.as_string()) {
     f.expression = s->get();
     const auto used = check_expression(f.expression, r, n, key, extra);
@@ -353,7 +402,8 @@ void read_regions(const toml::table& root, const DeckContext& file, Scene& s) {
     if (r.has("eta")) {
       // A time-dependent index (frequency shift) only in transient problems.
       reg.eta = field(r, "eta", reg.origin, time);
-      if (!reg.eta->is_expression() && !(reg.eta->constant > 0.0)) r.fail(*r.get("eta"), "eta", "must be > 0");
+      if (!reg.eta->is_expression() && !reg.eta->sampled && !(reg.eta->constant > 0.0))
+        r.fail(*r.get("eta"), "eta", "must be > 0");
     }
     if (const toml::node* ph = r.get("phase")) {
       if (auto str = ph->as_string()) {

@@ -243,3 +243,61 @@ TEST(Refraction, LuneburgLensFocusesTheBeamOnTheFarRim) {
 }
 
 }  // namespace
+
+#include <filesystem>
+
+#include "solver/io/vtk_writer.hpp"
+
+namespace {
+
+TEST(Refraction, IndexFieldFromAVtiFileIsSampledNearestOrTrilinear) {
+  // Write an index field with the solver's own writer, then read it back as a deck's eta.
+  const auto source = run_deck_text(R"(
+[grid]
+cells = [16, 8]
+lower = [0.0, 0.0]
+upper = [2.0, 1.0]
+[[region]]
+sigma_a = 1.0
+eta = "1 + 0.5 * x + 0.25 * y"
+)");
+  const auto dir = std::filesystem::temp_directory_path() / "ordinate_eta_vti";
+  std::filesystem::create_directories(dir);
+  io::write_vti(dir, "index", 0, 0.0, source.sim->grid(), source.moments, source.sim->materials(), source.sim->bins(),
+                Units::natural);
+  for (const char* sampling : {"nearest", "trilinear"}) {
+    const std::string deck = std::string(R"(
+[grid]
+cells = [16, 8]
+lower = [0.0, 0.0]
+upper = [2.0, 1.0]
+[[region]]
+sigma_a = 1.0
+eta = { vti = ")") + (dir / "index_0000.vti").string() + R"(", array = "eta", sampling = ")" + sampling + R"(" }
+)";
+    const auto run = run_deck_text(deck);
+    const auto& a = source.sim->materials().eta;
+    const auto& b = run.sim->materials().eta;
+    for (std::size_t c = 0; c < a.size(); ++c) ASSERT_NEAR(b[c], a[c], 1e-12) << sampling << " cell " << c;
+    EXPECT_NE(run.sim->refraction(), nullptr);
+  }
+  // A finer grid samples between the image's cell centres: trilinear follows the linear
+  // profile exactly away from the clamped edge cells.
+  const auto fine = run_deck_text(std::string(R"(
+[grid]
+cells = [32, 16]
+lower = [0.0, 0.0]
+upper = [2.0, 1.0]
+[[region]]
+eta = { vti = ")") + (dir / "index_0000.vti").string() + R"(" }
+)");
+  const auto& grid = fine.sim->grid();
+  for (std::size_t j = 2; j + 2 < grid.cells(1); ++j)
+    for (std::size_t i = 2; i + 2 < grid.cells(0); ++i) {
+      const auto p = grid.cell_center(i, j, 0);
+      EXPECT_NEAR(fine.sim->materials().eta[grid.index(i, j, 0)], 1 + 0.5 * p.x + 0.25 * p.y, 1e-12);
+    }
+  std::filesystem::remove_all(dir);
+}
+
+}  // namespace

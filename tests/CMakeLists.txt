@@ -34,12 +34,12 @@ set_tests_properties(cli_errors PROPERTIES LABELS cli)
 
 # Every example deck runs and matches the reference values stored beside it.
 add_test(NAME example_reed COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/examples/check_reed.py
-         $<TARGET_FILE:ordinate> ${PROJECT_SOURCE_DIR}/examples)
+         $<TARGET_FILE:ordinate> ${PROJECT_SOURCE_DIR}/examples/benchmarks)
 set_tests_properties(example_reed PROPERTIES LABELS example)
 
 # The price of accuracy: a study runs, writes its table and plots, measures orders.
 add_test(NAME study_reed COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/examples/check_study.py
-         $<TARGET_FILE:ordinate> ${PROJECT_SOURCE_DIR}/examples)
+         $<TARGET_FILE:ordinate> ${PROJECT_SOURCE_DIR}/examples/benchmarks)
 set_tests_properties(study_reed PROPERTIES LABELS study)
 
 # Example decks that carry their own reference values (bending_beam and luneburg_lens
@@ -48,4 +48,12 @@ foreach(deck graded_index_box)
   add_test(NAME example_${deck} COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/examples/check_example.py
            $<TARGET_FILE:ordinate> ${PROJECT_SOURCE_DIR}/examples/${deck}.toml)
   set_tests_properties(example_${deck} PROPERTIES LABELS example)
+endforeach()
+
+# The benchmark suite, quick form: one test per benchmark, failing outside tolerance.
+foreach(bench reed kobayashi1_i kobayashi1_ii graded_index_box)
+  add_test(NAME benchmark_${bench}
+           COMMAND /usr/bin/python3 ${PROJECT_SOURCE_DIR}/scripts/benchmarks --quick --only ${bench}
+                   --exe $<TARGET_FILE:ordinate> --out ${CMAKE_CURRENT_BINARY_DIR}/benchmark_${bench})
+  set_tests_properties(benchmark_${bench} PROPERTIES LABELS benchmark)
 endforeach()

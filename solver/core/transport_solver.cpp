@@ -160,7 +160,9 @@ void TransportSolver::sweep(const AngularTerms& terms, const std::vector<double>
       const int tid = omp_get_thread_num();
       std::array<std::vector<double>, 3> face;
       for (int a = 0; a < 3; ++a) face[a].resize(BoundaryConditions::face_cells(grid, a));
-#pragma omp for schedule(dynamic, 1)
+// Static: every (bin, ordinate) costs the same, and a fixed assignment makes the
+      // per-thread sums, hence the results, reproducible run to run.
+#pragma omp for schedule(static)
       for (std::size_t item = 0; item < items; ++item) {
         const std::size_t g = item / group.size(), d = group[item % group.size()];
         const quadrature::Ordinate& o = quad[d];

@@ -1,5 +1,5 @@
 #!/usr/bin/python3
-"""Runs examples/reed.toml and compares with examples/reed.reference.json.
+"""Runs examples/benchmarks/reed.toml and compares with reed.reference.json beside it.
 
 Region averages are compared with the Gauss-Legendre S16 column (the deck's quadrature
 is GL S16 in the slab cosine), spatially converged: tolerance 2e-5 relative, set by the

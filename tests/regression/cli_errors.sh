@@ -19,12 +19,12 @@ expect type_error.toml "type_error.toml:8: key 'angles.n_mu': expected an intege
 expect bad_expression.toml "bad_expression.toml:8: key 'region.sigma_a': bad expression"
 expect negative_sigma.toml "negative_sigma.toml:8 (region 1, sigma_a): value"
 # check validates without solving and prints the size and effects.
-out=$("$exe" check "$decks/../../../examples/reed.toml" 2>&1) || { echo "FAIL check: $out"; status=1; }
+out=$("$exe" check "$decks/../../../examples/benchmarks/reed.toml" 2>&1) || { echo "FAIL check: $out"; status=1; }
 for want in "valid" "800 cells x 64 ordinates x 1 bins = 51200 unknowns" "on  scattering" "off refraction"; do
   [[ "$out" == *"$want"* ]] || { echo "FAIL check output lacks '$want'"; status=1; }
 done
 # A run that cannot converge exits non-zero and labels its output.
-out=$("$exe" run "$decks/../../../examples/reed.toml" --set solver.max_iterations=3 --out "$work/unconverged" --quiet 2>&1); rc=$?
+out=$("$exe" run "$decks/../../../examples/benchmarks/reed.toml" --set solver.max_iterations=3 --out "$work/unconverged" --quiet 2>&1); rc=$?
 [ $rc -eq 2 ] || { echo "FAIL unconverged: exit $rc"; status=1; }
 grep -q '"converged": false' "$work/unconverged/summary.json" || { echo "FAIL unconverged: summary not labelled"; status=1; }
 [[ "$out" == *"not converged after 3 iterations"* ]] || { echo "FAIL unconverged message: $out"; status=1; }

@@ -59,7 +59,7 @@ TEST(Stability, DsaWithThickDiamondCellsIsDiagnosedAsDiverging) {
 }
 
 TEST(Stability, AllMethodsAgreeWhereEachConverges) {
-  const std::string reed = ordinate::testing::source_path("examples/reed.toml");
+  const std::string reed = ordinate::testing::source_path("examples/benchmarks/reed.toml");
   const auto si = run_deck(reed, {"solver.acceleration=none"});
   for (const char* acc : {"dsa", "gmres"}) {
     const auto run = run_deck(reed, {std::string("solver.acceleration=") + acc});

@@ -39,6 +39,7 @@ Balance compute_balance(const SolveResult& result, const MaterialFields& materia
     const double w = weights[gd % materials.ordinates];
     for (std::size_t c = 0; c < materials.cells; ++c) b.emission += w * materials.angular_source[gd * materials.cells + c] * volume;
   }
+  if (result.absorption) b.absorption = *result.absorption;
   for (int f = 0; f < 6; ++f) {
     for (double v : result.faces[f].inflow) b.inflow[f] += v;
     for (double v : result.faces[f].outflow) b.outflow[f] += v;

@@ -8,7 +8,10 @@ std::vector<Effect> decide_effects(const Scene& scene, const MaterialFields& m, 
   std::vector<Effect> e;
   const std::string dims = std::to_string(scene.dimension) + "D";
   e.push_back({"streaming", true, "always: upwind sweep on a " + dims + " grid"});
-  e.push_back({"absorption", m.any_absorption(), m.any_absorption() ? "sigma_a > 0 in some cell" : "sigma_a = 0 everywhere"});
+  e.push_back({"absorption", m.any_absorption(),
+               !m.any_absorption()            ? "sigma_a = 0 everywhere"
+               : m.sigma_a_angular.empty() ? "sigma_a > 0 in some cell"
+                                              : "sigma_a > 0 and direction-dependent: extinction per ordinate"});
   e.push_back({"thermal_emission", m.thermal,
                m.thermal ? "temperature set in a region: sigma_a B_nu(T) integrated over each bin" : "no region temperature"});
   e.push_back({"emission", m.any_source(),

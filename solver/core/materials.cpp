@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <numbers>
 #include <string>
 
 #include <muParser.h>
@@ -165,8 +166,38 @@ MaterialFields evaluate_materials(const Scene& scene, const mesh::StructuredGrid
     m.ordinates = quadrature.size();
     m.angular_source.assign(m.bins * m.ordinates * m.cells, 0.0);
   }
+  const bool directional_absorption = std::any_of(scene.regions.begin(), scene.regions.end(),
+                                                  [](const RegionSpec& r) { return r.sigma_a && r.sigma_a->directional; });
+  if (directional_absorption) {
+    m.ordinates = quadrature.size();
+    m.sigma_a_angular.assign(m.bins * m.ordinates * m.cells, 0.0);
+    if (m.angular_source.empty()) m.angular_source.assign(m.bins * m.ordinates * m.cells, 0.0);
+  }
   for (const RegionSpec& r : scene.regions) {
-    if (r.sigma_a) apply(*r.sigma_a, r, grid, bins, {m.sigma_a, true, false}, time);
+    if (r.sigma_a && directional_absorption) {
+      FieldEvaluator eval(*r.sigma_a, time);
+      const std::size_t nd = quadrature.size();
+      for_region_cells(r, grid, [&](std::size_t c, const glm::dvec3& p) {
+        for (std::size_t g = 0; g < m.bins; ++g) {
+          double mean = 0.0;
+          for (std::size_t d = 0; d < nd; ++d) {
+            const double v = eval(p, bins.center(g), &quadrature[d]);
+            check_value(v, *r.sigma_a, p, bins.center(g), true);
+            m.sigma_a_angular[(g * nd + d) * m.cells + c] = v;
+            mean += quadrature[d].weight * v / (4.0 * std::numbers::pi);
+          }
+          m.sigma_a[g * m.cells + c] = mean;
+        }
+      });
+    } else if (r.sigma_a) {
+      apply(*r.sigma_a, r, grid, bins, {m.sigma_a, true, false}, time);
+      for (std::size_t gd = 0; gd < m.bins * m.ordinates && directional_absorption; ++gd) {
+        const std::size_t g = gd / m.ordinates;
+        for_region_cells(r, grid, [&](std::size_t c, const glm::dvec3&) {
+          m.sigma_a_angular[gd * m.cells + c] = m.sigma_a[g * m.cells + c];
+        });
+      }
+    }
     if (r.sigma_s) apply(*r.sigma_s, r, grid, bins, {m.sigma_s, true, false}, time);
     if (r.source && r.source->directional) {
       apply_directional(*r.source, r, grid, bins, quadrature, m, time);
@@ -208,14 +239,23 @@ MaterialFields evaluate_materials(const Scene& scene, const mesh::StructuredGrid
       });
     }
   }
-  // Thermal emission Q = sigma_a eta^2 B_bin(T), once the coefficients are final.
+  // Thermal emission Q = sigma_a eta^2 B_bin(T), once the coefficients are final; with a
+  // direction-dependent sigma_a it is emitted per direction (Kirchhoff's law).
   if (m.thermal)
     for (std::size_t c = 0; c < m.cells; ++c) {
       if (std::isnan(m.temperature[c])) continue;
-      for (std::size_t g = 0; g < m.bins; ++g)
-        m.source[g * m.cells + c] +=
-            m.sigma_a[g * m.cells + c] * m.eta[g * m.cells + c] * m.eta[g * m.cells + c] *
-            planck_bin(bins.edges[g], bins.edges[g + 1], m.temperature[c], scene.units);
+      for (std::size_t g = 0; g < m.bins; ++g) {
+        const double e2b = m.eta[g * m.cells + c] * m.eta[g * m.cells + c] *
+                           planck_bin(bins.edges[g], bins.edges[g + 1], m.temperature[c], scene.units);
+        if (!directional_absorption) {
+          m.source[g * m.cells + c] += m.sigma_a[g * m.cells + c] * e2b;
+          continue;
+        }
+        for (std::size_t d = 0; d < m.ordinates; ++d) {
+          const std::size_t i = (g * m.ordinates + d) * m.cells + c;
+          m.angular_source[i] += m.sigma_a_angular[i] * e2b;
+        }
+      }
     }
   return m;
 }

@@ -39,6 +39,11 @@ struct MaterialFields {
   /// sigma_a B_bin(T) is already part of `source`.
   std::vector<double> temperature;
   bool thermal = false;
+  /// Direction-dependent absorption sigma_a(omega) [bin][ordinate][cell], empty unless a
+  /// region's sigma_a uses the direction; `sigma_a` then holds its average over the
+  /// sphere (for DSA and reports) and thermal emission sigma_a(omega) eta^2 B goes into
+  /// `angular_source`, so that an isothermal medium still holds L = eta^2 B.
+  std::vector<double> sigma_a_angular;
   std::vector<double> eta;          // [bin][cell] phase index of refraction, 1 by default
   std::vector<double> group_index;  // [bin][cell] eta + nu d(eta)/d(nu): group speed c / group_index
   bool graded_index() const;  // eta varies in space (in some bin)

@@ -23,10 +23,15 @@ double seconds_since(std::chrono::steady_clock::time_point t0) {
 TransportSolver::TransportSolver(const TransportProblem& problem, const SolverOptions& options)
     : problem_(problem), options_(options) {
   const MaterialFields& m = problem.materials;
-  sigma_t_.resize(m.sigma_a.size());
-  for (std::size_t i = 0; i < sigma_t_.size(); ++i) sigma_t_[i] = m.sigma_a[i] + m.sigma_s[i];
-  if (problem.time)
-    for (std::size_t i = 0; i < sigma_t_.size(); ++i) sigma_t_[i] += problem.time->removal[i];
+  // sigma_t per [bin][cell], or per [bin][ordinate][cell] with direction-dependent absorption.
+  const std::size_t nc = m.cells, nd_all = problem.quadrature.size();
+  sigma_t_stride_ = m.sigma_a_angular.empty() ? 0 : nc;
+  sigma_t_.resize(m.sigma_a_angular.empty() ? m.sigma_a.size() : m.sigma_a_angular.size());
+  for (std::size_t i = 0; i < sigma_t_.size(); ++i) {
+    const std::size_t gc = sigma_t_stride_ ? (i / (nd_all * nc)) * nc + i % nc : i;
+    sigma_t_[i] = (sigma_t_stride_ ? m.sigma_a_angular[i] : m.sigma_a[gc]) + m.sigma_s[gc] +
+                  (problem.time ? problem.time->removal[gc] : 0.0);
+  }
   angular_source_ = problem.time ? &problem.time->source : m.angular_source.empty() ? nullptr : &m.angular_source;
   scattering_ = m.any_scattering();
   scatter_order_ = scattering_ && m.any_anisotropy() ? options.scattering_order : 0;
@@ -59,7 +64,9 @@ TransportSolver::TransportSolver(const TransportProblem& problem, const SolverOp
       output_terms_.moment_basis.push_back(o.weight * b);
   }
   output_terms_.source_basis = iterate_terms_.source_basis;
-  if (problem.refraction || (problem.time && problem.time->shifts())) {
+  // The whole angular flux is kept where directions or bins couple, and where absorption
+  // depends on the direction (its balance needs psi itself).
+  if (problem.refraction || (problem.time && problem.time->shifts()) || sigma_t_stride_) {
     angular_state_.assign(m.bins * quad.size() * m.cells, 0.0);
     angular_inflow_.assign(angular_state_.size(), 0.0);
   }
@@ -176,7 +183,7 @@ void TransportSolver::sweep(const AngularTerms& terms, const std::vector<double>
         }
         const sweep::RefractiveCells cells = refraction ? refraction->cells_for(g, d) : sweep::RefractiveCells{};
         sweep::OrdinateSweep job{o.omega,
-                                       sigma_t_.data() + g * nc,
+                                       sigma_t_.data() + (sigma_t_stride_ ? (g * nd + d) * nc : g * nc),
                                        source.data() + g * nc * S,
                                        terms.source_basis.data() + d * S,
                                        terms.source_terms,
@@ -259,6 +266,14 @@ SolveResult TransportSolver::solve(const IterationObserver& observer) {
   build_source(scatter_moments, source, Drive::full);
   sweep(output_terms_, source, result.moments, Drive::full, result);
   if (!angular_state_.empty() && problem_.time && problem_.time->angular_flux) *problem_.time->angular_flux = angular_state_;
+  if (sigma_t_stride_) {  // absorption = sum V w_d sigma_a(d) psi_d
+    const MaterialFields& m = problem_.materials;
+    const auto& quad = problem_.quadrature;
+    double absorbed = 0.0;
+    for (std::size_t i = 0; i < angular_state_.size(); ++i)
+      absorbed += quad[(i / nc) % quad.size()].weight * m.sigma_a_angular[i] * angular_state_[i];
+    result.absorption = absorbed * problem_.grid.cell_volume();
+  }
   return result;
 }
 

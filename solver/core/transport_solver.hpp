@@ -5,6 +5,7 @@
 #include <array>
 #include <chrono>
 #include <memory>
+#include <optional>
 #include <cstddef>
 #include <functional>
 #include <string>
@@ -87,6 +88,7 @@ struct SolveResult {
   double sweep_seconds = 0.0;
   std::size_t negative_fixups = 0;  // diamond cells repaired in the output sweep
   std::string scattering_kernel;    // "none", "isotropic" or "P<L> Henyey-Greenstein"
+  std::optional<double> absorption; // set when absorption depends on the direction
 };
 
 class TransportSolver {
@@ -120,7 +122,8 @@ class TransportSolver {
 
   TransportProblem problem_;
   SolverOptions options_;
-  std::vector<double> sigma_t_;  // [bin][cell]
+  std::vector<double> sigma_t_;  // [bin][cell], or [bin][ordinate][cell]
+  std::size_t sigma_t_stride_ = 0;  // cells when sigma_t is per ordinate
   bool scattering_;
   int scatter_order_;            // 0 isotropic
   int scatter_terms_;            // (L + 1)^2

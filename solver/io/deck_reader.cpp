@@ -395,7 +395,8 @@ void read_regions(const toml::table& root, const DeckContext& file, Scene& s) {
     const std::vector<std::string> time = s.time.transient ? std::vector<std::string>{"t"} : std::vector<std::string>{};
     std::vector<std::string> source_vars = kDirection;
     source_vars.insert(source_vars.end(), time.begin(), time.end());
-    if (r.has("sigma_a")) reg.sigma_a = field(r, "sigma_a", reg.origin, time);
+    // Direction-dependent absorption (anisotropic media); scattering stays isotropic in it.
+    if (r.has("sigma_a")) reg.sigma_a = field(r, "sigma_a", reg.origin, source_vars);
     if (r.has("sigma_s")) reg.sigma_s = field(r, "sigma_s", reg.origin, time);
     if (r.has("source")) reg.source = field(r, "source", reg.origin, source_vars);
     if (r.has("temperature")) reg.temperature = field(r, "temperature", reg.origin, time);

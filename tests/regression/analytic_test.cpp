@@ -4,6 +4,7 @@
 #include <cmath>
 #include <numbers>
 
+#include "solver/core/planck.hpp"
 #include "tests/support/deck_runner.hpp"
 
 using ordinate::testing::run_deck_text;
@@ -259,6 +260,65 @@ xmax = "reflective"
     EXPECT_NEAR(both.moments.incident_radiation[c],
                 low.moments.incident_radiation[c] + high.moments.incident_radiation[c],
                 1e-7 * both.moments.incident_radiation[c]);
+}
+
+}  // namespace
+
+namespace {
+
+TEST(Analytic, DirectionDependentAbsorptionDecaysEachRayAtItsOwnRate) {
+  // sigma_a = 1 + 0.5 ox: the beam's ordinate decays as exp(-(1 + 0.5 w_x) L / w_x).
+  const auto run = run_deck_text(R"(
+[grid]
+cells = [400]
+lower = [0]
+upper = [1.5]
+[angles]
+n_mu = 8
+n_phi = 8
+[[region]]
+sigma_a = "1 + 0.5 * ox"
+[boundary]
+xmin = { beam = { direction = [0.8, 0.0, 0.6], flux = 2.0 } }
+[solver]
+scheme = "diamond"
+)");
+  double best = -2.0;
+  glm::dvec3 w(0.0);
+  for (const auto& d : run.sim->quadrature().ordinates()) {
+    const double dot = 0.8 * d.omega.x + 0.6 * d.omega.z;
+    if (d.omega.x > 0 && dot > best) best = dot, w = d.omega;
+  }
+  EXPECT_NEAR(run.balance.outflow[1] / 2.0, std::exp(-(1.0 + 0.5 * w.x) * 1.5 / w.x), 1e-5);
+  EXPECT_LT(std::abs(run.balance.relative_imbalance()), 1e-12);
+}
+
+TEST(Analytic, DirectionDependentAbsorptionKeepsThermalEquilibrium) {
+  // Kirchhoff per direction: emission sigma_a(w) B balances absorption in every direction.
+  const auto run = run_deck_text(R"(
+[grid]
+cells = [6, 5]
+lower = [0, 0]
+upper = [1, 1]
+[angles]
+n_mu = 4
+n_phi = 8
+[[region]]
+sigma_a = "0.5 + 0.4 * ox * oy + 0.3 * oz^2"
+sigma_s = 0.7
+temperature = 1.0
+[boundary]
+xmin = { temperature = 1.0 }
+xmax = { temperature = 1.0 }
+ymin = { temperature = 1.0 }
+ymax = { temperature = 1.0 }
+[solver]
+tolerance = 1e-13
+)");
+  ASSERT_TRUE(run.result.converged) << run.result.diagnosis;
+  const double b = planck_bin(0.5, 1.5, 1.0, Units::natural);
+  for (double g : run.moments.incident_radiation) EXPECT_NEAR(g / (4 * kPi * b), 1.0, 1e-11);
+  EXPECT_LT(std::abs(run.balance.relative_imbalance()), 1e-11);
 }
 
 }  // namespace

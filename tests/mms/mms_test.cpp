@@ -115,3 +115,49 @@ TEST(ManufacturedRefraction, AngularTermIsFirstOrderInAngle) {
 }
 
 }  // namespace
+
+#include "solver/core/time_stepper.hpp"
+#include "solver/io/deck_reader.hpp"
+
+namespace {
+
+// The frequency-shift term alone (tests/mms/mms_frequency_shift.toml): refining the log
+// bins at a small BDF2 step measures the first-order upwind fluxes across bin edges.
+double frequency_shift_error(std::size_t bins) {
+  ordinate::Simulation sim(ordinate::io::read_deck(ordinate::testing::source_path("tests/mms/mms_frequency_shift.toml"),
+                                                   {"frequency.bins=" + std::to_string(bins)}),
+                           2);
+  ordinate::TimeStepper stepper(sim);
+  std::vector<double> raw;
+  double t = 0.0;
+  stepper.run([&](const ordinate::StepReport& r) {
+    EXPECT_TRUE(r.result.converged) << r.result.diagnosis;
+    raw = r.result.moments;
+    t = r.time;
+  });
+  const ordinate::MomentFields m = sim.moments(raw);
+  const auto& b = sim.bins();
+  const double s = std::exp(0.5 * t), sigma = 0.3;
+  auto cumulative = [&](double u) { return sigma * std::sqrt(std::numbers::pi / 2.0) * std::erf(std::log(u) / (sigma * std::sqrt(2.0))); };
+  double error = 0.0, total = 0.0;
+  for (std::size_t g = 0; g < b.count(); ++g) {
+    // Photons per unit solid angle in bin g: G_g / (4 pi h nu_g v), v = c / eta.
+    const double photons = m.bin_incident_radiation[g] * sim.materials().eta[g] / (4.0 * std::numbers::pi * b.center(g));
+    const double exact = cumulative(b.edges[g + 1] * s) - cumulative(b.edges[g] * s);
+    error += std::abs(photons - exact);
+    total += exact;
+  }
+  return error / total;
+}
+
+TEST(ManufacturedFrequencyShift, FrequencyTermIsFirstOrderInBins) {
+  const double e1 = frequency_shift_error(40), e2 = frequency_shift_error(80), e3 = frequency_shift_error(160);
+  const double order = std::log2(e2 / e3);
+  std::printf("frequency shift: errors %.3e %.3e %.3e, order %.3f\n", e1, e2, e3, order);
+  EXPECT_LT(e3, e2);
+  EXPECT_LT(e2, e1);
+  EXPECT_GT(order, 0.8);
+  EXPECT_LT(order, 1.3);
+}
+
+}  // namespace

@@ -263,6 +263,16 @@ TEST(Transient, TimeRefractionConservesPhotonsAndScalesEnergyAsOneOverEta) {
   // Backward Euler's first-order time error on nu' = -nu d ln(eta)/dt, 40 steps: ~1%.
   EXPECT_NEAR(energy(last) / e0, 1.0 / eta, 0.02 / eta);
   EXPECT_NEAR(mean_nu(last) / nu0, 1.0 / eta, 0.02 / eta);
+  // The spectrum stays Planck at T0 / eta: the spectral radiance peaks at 2.821 T0 / eta
+  // (the initial peak at 2.821 T0 moves down by the factor eta), within a bin.
+  const MomentFields m = sim.moments(last);
+  const auto& bins = sim.bins();
+  std::size_t peak = 0;
+  for (std::size_t g = 0; g < bins.count(); ++g)
+    if (m.bin_incident_radiation[g] / bins.width(g) > m.bin_incident_radiation[peak] / bins.width(peak)) peak = g;
+  const double ratio = bins.edges[1] / bins.edges[0];
+  EXPECT_GT(bins.edges[peak + 1] * ratio, 2.821 / eta);
+  EXPECT_LT(bins.edges[peak] / ratio, 2.821 / eta);
 }
 
 }  // namespace

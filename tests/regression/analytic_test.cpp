@@ -213,28 +213,6 @@ xmin = "reflective"
   EXPECT_LT(std::abs(run.balance.relative_imbalance()), 1e-13);
 }
 
-TEST(Analytic, NoSteadyStateIsDiagnosedNotLooped) {
-  const auto run = run_deck_text(R"(
-[grid]
-cells = [4]
-lower = [0]
-upper = [1]
-[angles]
-n_mu = 2
-n_phi = 4
-[[region]]
-sigma_s = 1.0
-source = 1.0
-[boundary]
-xmin = "reflective"
-xmax = "reflective"
-[solver]
-max_iterations = 200
-)");
-  EXPECT_FALSE(run.result.converged);
-  EXPECT_NE(run.result.diagnosis.find("no steady state"), std::string::npos) << run.result.diagnosis;
-}
-
 TEST(Analytic, MultiBinProblemsAreIndependentAndAdd) {
   // Two bins whose sigma and source depend on nu; each matches its own one-bin run.
   const std::string deck = R"(

@@ -237,3 +237,176 @@ source = 1.0
 }
 
 }  // namespace
+
+#include "solver/core/time_stepper.hpp"
+#include "solver/io/deck_reader.hpp"
+
+namespace {
+
+TEST(Stability, ConservativeScatteringInAClosedBoxHasNoSteadyStateAndSaysSo) {
+  // Scattering ratio exactly 1, reflective walls, a source: photons can never leave.
+  const auto run = run_deck_text(R"(
+[grid]
+cells = [4, 4]
+lower = [0, 0]
+upper = [1, 1]
+[angles]
+n_mu = 2
+n_phi = 4
+[[region]]
+sigma_s = 1.0
+source = 1.0
+[boundary]
+xmin = "reflective"
+xmax = "reflective"
+ymin = "reflective"
+ymax = "reflective"
+)");
+  EXPECT_FALSE(run.result.converged);
+  EXPECT_EQ(run.result.iterations, 0);  // detected from the scene, not by looping
+  EXPECT_NE(run.result.diagnosis.find("no steady state"), std::string::npos);
+}
+
+struct RefractiveCase {
+  const char* name;
+  const char* eta;
+  const char* beam;
+};
+
+class RefractiveStability : public ::testing::TestWithParam<RefractiveCase> {};
+
+TEST_P(RefractiveStability, BeamsThroughSharpAndSteepIndexChangesStayPositiveAndBalanced) {
+  const auto c = GetParam();
+  for (const char* scheme : {"step", "diamond"}) {
+    const auto run = run_deck_text(std::string(R"(
+[grid]
+cells = [40, 40]
+lower = [0, 0]
+upper = [1, 1]
+[angles]
+n_mu = 8
+n_phi = 16
+[[region]]
+sigma_a = 0.2
+sigma_s = 0.3
+eta = ")") + c.eta + R"("
+[boundary]
+xmin = { beam = { direction = )" + c.beam + R"(, flux = 1.0 } }
+[solver]
+tolerance = 1e-10
+max_iterations = 2000
+)",
+                                   {std::string("solver.scheme=") + scheme});
+    ASSERT_TRUE(run.result.converged) << c.name << " " << scheme << ": " << run.result.diagnosis;
+    expect_finite_and_non_negative(run);
+    EXPECT_LT(std::abs(run.balance.relative_imbalance()), 1e-8) << c.name << " " << scheme;
+    EXPECT_LT(run.sim->refraction()->conservation_defect(), 1e-12);
+  }
+}
+
+INSTANTIATE_TEST_SUITE_P(
+    Cases, RefractiveStability,
+    ::testing::Values(RefractiveCase{"jump_by_3_across_one_face", "x < 0.5 ? 1 : 3", "[1.0, 0.3, 0.1]"},
+                      RefractiveCase{"steep_smooth_gradient", "2 + tanh(40 * (x - 0.5))", "[1.0, 0.3, 0.1]"},
+                      // A beam near the polar axis z, where phi-dot ~ 1 / sin(theta) is stiffest.
+                      RefractiveCase{"polar_cap_stiffness", "1 + 2 * y", "[0.1, 0.0, 0.995]"}),
+    [](const auto& param_info) { return std::string(param_info.param.name); });
+
+TEST(Stability, FastTimeRefractionAcrossManyBinsPerStepAndOutOfRange) {
+  // eta rises 1 -> 21 in ten steps: photons shift across many bins per step and out of
+  // the lowest edge. Everything stays finite and positive; photons are conserved up to
+  // the tallied leakage.
+  Simulation sim(io::read_deck(ordinate::testing::write_temp_deck(R"TOML(
+[problem]
+mode = "transient"
+[grid]
+cells = [1]
+lower = [0.0]
+upper = [1.0]
+[angles]
+n_mu = 2
+n_phi = 4
+[frequency]
+min = 0.1
+max = 10.0
+bins = 30
+spacing = "log"
+[[region]]
+eta = "1 + 20 * t"
+[boundary]
+xmin = "reflective"
+xmax = "reflective"
+[time]
+end = 1.0
+step = 0.1
+initial = "2 * nu^3 / (exp(nu) - 1)"
+[solver]
+tolerance = 1e-12
+max_iterations = 5000
+
+)TOML")),
+                 2);
+  TimeStepper stepper(sim);
+  double photons = sim.moments(stepper.initial_moments()).photon_density[0];
+  stepper.run([&](const StepReport& r) {
+    ASSERT_TRUE(r.result.converged) << r.result.diagnosis;
+    const MomentFields m = sim.moments(r.result.moments);
+    for (double g : m.bin_incident_radiation) {
+      ASSERT_TRUE(std::isfinite(g));
+      ASSERT_GE(g, 0.0);
+    }
+    const double leak = stepper.step_length() * r.balance.frequency_leakage / sim.bins().center(0);
+    EXPECT_NEAR(m.photon_density[0], photons - leak, 1e-10 * photons);
+    photons = m.photon_density[0];
+    EXPECT_LT(std::abs(r.balance.relative_imbalance()), 1e-10);
+  });
+  EXPECT_GT(photons, 0.0);
+}
+
+TEST(Stability, ImplicitStepsOneHundredTimesTheCourantLimit) {
+  // Scattering slab, dt = 100 h / c, a source switched on at t = 0: positive at every
+  // step, balanced, converging to the steady answer 4 pi Q / sigma_a in the interior.
+  Simulation sim(io::read_deck(ordinate::testing::write_temp_deck(R"TOML(
+[problem]
+mode = "transient"
+[grid]
+cells = [40]
+lower = [0.0]
+upper = [4.0]
+[angles]
+n_mu = 8
+n_phi = 4
+polar_axis = "x"
+[[region]]
+sigma_a = 1.0
+sigma_s = 5.0
+source = 1.0
+[boundary]
+xmin = "reflective"
+xmax = "reflective"
+[time]
+end = 200.0
+cfl = 100.0
+scheme = "backward_euler"
+[solver]
+scheme = "diamond"
+tolerance = 1e-11
+
+)TOML")),
+                 2);
+  TimeStepper stepper(sim);
+  EXPECT_EQ(stepper.step_count(), 20);
+  std::vector<double> last;
+  stepper.run([&](const StepReport& r) {
+    ASSERT_TRUE(r.result.converged) << r.result.diagnosis;
+    for (std::size_t c = 0; c < sim.grid().cell_count(); ++c) {
+      ASSERT_TRUE(std::isfinite(r.result.moments[c * kOutputMoments]));
+      ASSERT_GE(r.result.moments[c * kOutputMoments], 0.0);
+    }
+    EXPECT_LT(std::abs(r.balance.relative_imbalance()), 1e-9);
+    last = r.result.moments;
+  });
+  EXPECT_NEAR(last[20 * kOutputMoments] / (4 * kPi), 1.0, 1e-8);
+}
+
+}  // namespace

@@ -21,8 +21,9 @@ find_package(VTK 9.1 REQUIRED COMPONENTS CommonCore CommonDataModel IOXML)
 
 # Warnings apply to Ordinate's own targets only.
 add_library(ordinate_warnings INTERFACE)
+# -Wno-restrict: GCC 12 reports a false positive inside std::string's operator+.
 target_compile_options(ordinate_warnings INTERFACE -Wall -Wextra -Wpedantic -Wshadow -Wconversion
-                       -Wno-sign-conversion)
+                       -Wno-sign-conversion -Wno-restrict)
 
 add_subdirectory(mesh)
 add_subdirectory(quadrature)

@@ -48,7 +48,7 @@ std::string number(double v) {
 std::vector<std::string> refinement(const Scene& base, const std::string& axis, int level, std::string& resolution,
                                     double& spacing) {
   const double factor = std::pow(2.0, level);
-  auto scaled = [&](std::size_t n) { return std::max<std::size_t>(1, static_cast<std::size_t>(std::llround(n * factor))); };
+  auto scaled = [&](std::size_t n) { return std::max<std::size_t>(1, static_cast<std::size_t>(std::llround(static_cast<double>(n) * factor))); };
   if (axis == "space") {
     std::vector<std::size_t> cells;
     double h = 0.0;

@@ -68,7 +68,6 @@ BoundaryConditions::BoundaryConditions(const Scene& scene, const mesh::Structure
     }
     if (specs_[f].window) {  // face cells whose centres lie in the window (other axes)
       const auto& [lo, hi] = *specs_[f].window;
-      const auto n = grid.cell_counts();
       for (std::size_t k = 0; k < n[2]; ++k)
         for (std::size_t j = 0; j < n[1]; ++j)
           for (std::size_t i = 0; i < n[0]; ++i) {

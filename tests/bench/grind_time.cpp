@@ -18,7 +18,12 @@ void GrindTime(benchmark::State& state, const char* scheme, double eta) {
   const int threads = static_cast<int>(state.range(0));
   ordinate::Scene scene = ordinate::io::read_deck(std::string(ORDINATE_SOURCE_DIR) + "/tests/bench/grind_3d.toml",
                                                   {std::string("solver.scheme=") + scheme});
-  if (eta > 0.0) scene.regions[0].eta = ordinate::FieldSpec{eta, "", "ordinate-bench", false, false};
+  if (eta > 0.0) {
+    ordinate::FieldSpec index;
+    index.constant = eta;
+    index.origin = "ordinate-bench";
+    scene.regions[0].eta = index;
+  }
   ordinate::Simulation sim(scene, threads);
   double sweep_seconds = 0.0;
   long long sweeps = 0;

@@ -99,7 +99,9 @@ xmin = { beam = { direction = [1, 0, 0], flux = 1e6 } }
     // ten cells from the beam it still shows at the 1e-5 level; step has no such mode.
     const double tolerance = std::string(scheme) == "step" ? 1e-9 : 1e-4;
     EXPECT_NEAR(run.moments.incident_radiation[10] / (4 * kPi * 1.0 / 1e5), 1.0, tolerance) << scheme;
-    if (std::string(scheme) == "diamond") EXPECT_GT(run.result.negative_fixups, 0u);
+    if (std::string(scheme) == "diamond") {
+      EXPECT_GT(run.result.negative_fixups, 0u);
+    }
   }
 }
 

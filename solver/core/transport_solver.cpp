@@ -35,7 +35,15 @@ TransportSolver::TransportSolver(const TransportProblem& problem, const SolverOp
   angular_source_ = problem.time ? &problem.time->source : m.angular_source.empty() ? nullptr : &m.angular_source;
   scattering_ = m.any_scattering();
   scatter_order_ = scattering_ && m.any_anisotropy() ? options.scattering_order : 0;
-  scatter_terms_ = quadrature::harmonic_count(scatter_order_);
+  // Keep the harmonics the quadrature resolves: |m| < n_phi / 2 (higher azimuthal orders
+  // alias on n_phi points) and l < n_mu (Gauss-Legendre integrates Y_l Y_l' exactly up
+  // to degree 2 n_mu - 1). A slab with mu along its axis keeps only m = 0.
+  const auto& q = problem.quadrature;
+  for (int k = 0; k < quadrature::harmonic_count(scatter_order_); ++k) {
+    const int l = quadrature::harmonic_degree(k), order = std::abs(k - l * l - l);
+    if (k == 0 || (order < q.n_phi() / 2 && l < q.n_mu())) kept_harmonics_.push_back(k);
+  }
+  scatter_terms_ = static_cast<int>(kept_harmonics_.size());
   redistribution_ = options.redistribution;
   if (!redistribution_.empty() && scatter_order_ > 0)
     throw std::invalid_argument("inelastic redistribution with a Henyey-Greenstein phase is not available in this "
@@ -50,7 +58,12 @@ TransportSolver::TransportSolver(const TransportProblem& problem, const SolverOp
   std::vector<double> mean(S, 0.0);
   std::vector<std::vector<double>> harmonics(nd);
   for (std::size_t d = 0; d < nd; ++d) {
-    harmonics[d] = S == 1 ? std::vector<double>{1.0} : quadrature::real_spherical_harmonics(scatter_order_, quad[d].mu, quad[d].phi);
+    if (S == 1) {
+      harmonics[d] = {1.0};
+    } else {
+      const auto all = quadrature::real_spherical_harmonics(scatter_order_, quad[d].mu, quad[d].phi);
+      for (int k : kept_harmonics_) harmonics[d].push_back(all[k]);
+    }
     for (std::size_t k = 1; k < S; ++k) mean[k] += quad[d].weight * harmonics[d][k] / (4.0 * std::numbers::pi);
   }
   for (std::size_t d = 0; d < nd; ++d) {
@@ -103,9 +116,8 @@ void TransportSolver::build_source(const std::vector<double>& scatter_moments, s
     }
     double* out = source.data() + gc * S;
     const double* phi = scatter_moments.data() + gc * S;
-    double gl = 1.0;
-    for (int l = 0; l <= scatter_order_; ++l, gl *= m.hg_g[c])
-      for (int k = l * l; k < (l + 1) * (l + 1); ++k) out[k] = ss * gl * phi[k];
+    for (std::size_t k = 0; k < S; ++k)
+      out[k] = ss * std::pow(m.hg_g[c], quadrature::harmonic_degree(kept_harmonics_[k])) * phi[k];
     out[0] += Q * sqrt4pi;
   }
 }

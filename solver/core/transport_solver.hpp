@@ -126,7 +126,8 @@ class TransportSolver {
   std::size_t sigma_t_stride_ = 0;  // cells when sigma_t is per ordinate
   bool scattering_;
   int scatter_order_;            // 0 isotropic
-  int scatter_terms_;            // (L + 1)^2
+  int scatter_terms_;            // harmonics kept of the (L + 1)^2
+  std::vector<int> kept_harmonics_;  // their indices l*l + l + m
   std::vector<double> redistribution_;
   AngularTerms iterate_terms_, output_terms_;
   std::unique_ptr<DiffusionOperator> diffusion_;  // only when DSA is in use

@@ -19,7 +19,9 @@ double Balance::total_outflow() const {
 double Balance::relative_imbalance() const {
   const double gain = emission + total_inflow() + frequency_gain;
   const double loss = absorption + total_outflow() + storage + frequency_loss;
-  const double scale = std::max(std::abs(gain), std::abs(loss));
+  // A transient step without sources or leaks has both sides ~0: measure against the
+  // size of the storage terms instead.
+  const double scale = std::max({std::abs(gain), std::abs(loss), storage_scale});
   return scale > 0.0 ? (gain - loss) / scale : 0.0;
 }
 

@@ -17,6 +17,7 @@ struct Balance {
   double storage = 0.0;     // rate of change of the photon content (transient steps)
   double frequency_gain = 0.0, frequency_loss = 0.0;  // frequency shift into and out of bins
   double frequency_leakage = 0.0;  // part of the loss shifted past the first or last edge
+  double storage_scale = 0.0;      // |a0 content / dt|: the size of the storage terms, for the relative measure
   double total_inflow() const;
   double total_outflow() const;
   /// (emission + inflow - absorption - outflow - storage) over the larger side.

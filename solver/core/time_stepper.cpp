@@ -106,11 +106,12 @@ SolveResult TimeStepper::run(const std::function<void(const StepReport&)>& on_st
     for (std::size_t g = 0; g < nb; ++g)
       for (std::size_t d = 0; d < nd; ++d) {
         const std::size_t base = (g * nd + d) * nc;
-        double storage = 0.0, loss = 0.0, gain = 0.0, leakage = 0.0;
+        double storage = 0.0, loss = 0.0, gain = 0.0, leakage = 0.0, content = 0.0;
         for (std::size_t c = 0; c < nc; ++c) {
           const std::size_t gc = g * nc + c;
           storage += a0 * m.group_index[gc] * next[base + c] - h1 * ng_now[gc] * psi_[base + c] -
                      (bdf2 ? h2 * ng_before[gc] * psi_previous_[base + c] : 0.0);
+          content += std::abs(a0 * m.group_index[gc] * next[base + c]);
           if (!shifting) continue;
           loss += shift_loss[gc] * next[base + c];
           if (leaking_[gc]) leakage += shift_loss[gc] * next[base + c];
@@ -118,6 +119,7 @@ SolveResult TimeStepper::run(const std::function<void(const StepReport&)>& on_st
           if (g > 0) gain += term.gain_from_below[gc] * next[base - nd * nc + c];
         }
         balance.storage += quad[d].weight * storage * volume * inv;
+        balance.storage_scale += quad[d].weight * content * volume * inv;
         balance.frequency_gain += quad[d].weight * gain * volume;
         balance.frequency_loss += quad[d].weight * loss * volume;
         balance.frequency_leakage += quad[d].weight * leakage * volume;

@@ -17,7 +17,11 @@ find_package(glm REQUIRED)
 find_package(tomlplusplus REQUIRED)
 find_package(CLI11 REQUIRED)
 find_package(muparser REQUIRED)
-find_package(VTK 9.1 REQUIRED COMPONENTS CommonCore CommonDataModel IOXML)
+# VTK from ParaView's own packaging (paraview-dev): Debian's python3-paraview, which the
+# real-ParaView test needs, conflicts with python3-vtk9 and hence with libvtk9-dev, so the
+# project builds its writers against the VTK 9.2 that ParaView bundles. One coherent set.
+find_package(VTK REQUIRED COMPONENTS CommonCore CommonDataModel IOXML
+             PATHS /usr/lib/${CMAKE_LIBRARY_ARCHITECTURE}/cmake/paraview-5.11/vtk NO_DEFAULT_PATH)
 
 # Warnings apply to Ordinate's own targets only.
 add_library(ordinate_warnings INTERFACE)

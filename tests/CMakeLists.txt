@@ -57,3 +57,8 @@ foreach(bench reed kobayashi1_i kobayashi1_ii line_source slab_iso slab_hg slab_
                    --exe $<TARGET_FILE:ordinate> --out ${CMAKE_CURRENT_BINARY_DIR}/benchmark_${bench})
   set_tests_properties(benchmark_${bench} PROPERTIES LABELS benchmark)
 endforeach()
+
+# The output as a real ParaView sees it (pvbatch under xvfb-run).
+add_test(NAME paraview_headless COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/paraview/check_paraview.sh
+         $<TARGET_FILE:ordinate> ${PROJECT_SOURCE_DIR})
+set_tests_properties(paraview_headless PROPERTIES LABELS paraview)

@@ -1,0 +1,28 @@
+#!/usr/bin/env bash
+# The real ParaView, headless: runs a 3D steady and a 2D transient deck, then pvbatch
+# (under xvfb-run) checks the arrays, components, times and tr(P) = u that ParaView
+# sees and that the rendered picture is not blank. Usage: check_paraview.sh ORDINATE ROOT
+set -u
+exe=$1 root=$2
+work=$(mktemp -d)
+trap 'rm -rf "$work"' EXIT
+status=0
+render() {  # run-dir: retry once on the rare X-server start failure (rc 134)
+  local out rc
+  for attempt in 1 2; do
+    out=$(xvfb-run -a -s "-screen 0 1280x1024x24" pvbatch "$root/scripts/paraview/render.py" "$1" --out "$1/picture.png" --check 2>&1)
+    rc=$?
+    if [ $rc -eq 134 ] && [ $attempt -eq 1 ] && [[ "$out" == *"bad X server connection"* ]]; then continue; fi
+    break
+  done
+  echo "$out" | tail -5
+  [ $rc -eq 0 ] || { echo "FAIL render $1 (rc $rc)"; status=1; }
+}
+"$exe" run "$root/examples/benchmarks/kobayashi1_ii.toml" --set 'grid.cells=[20, 20, 20]' --set angles.n_mu=8 \
+  --set angles.n_phi=16 --out "$work/kobayashi" --quiet || status=1
+render "$work/kobayashi"
+"$exe" run "$root/examples/benchmarks/line_source.toml" --set 'grid.cells=[48, 48]' --set angles.n_phi=16 \
+  --set time.step=0.05 --set time.output_every=10 --out "$work/line" --quiet || status=1
+grep -c "<DataSet" "$work/line/line_source.pvd" | grep -q '^3$' || { echo "FAIL: expected 3 time levels"; status=1; }
+render "$work/line"
+exit $status

@@ -37,7 +37,7 @@ Balance compute_balance(const SolveResult& result, const MaterialFields& materia
       b.emission += 4.0 * std::numbers::pi * materials.source[gc] * volume;
       b.absorption += materials.sigma_a[gc] * result.moments[gc * kOutputMoments + kG] * volume;
     }
-  for (std::size_t gd = 0; gd < materials.bins * materials.ordinates; ++gd) {
+  for (std::size_t gd = 0; !materials.angular_source.empty() && gd < materials.bins * materials.ordinates; ++gd) {
     const double w = weights[gd % materials.ordinates];
     for (std::size_t c = 0; c < materials.cells; ++c) b.emission += w * materials.angular_source[gd * materials.cells + c] * volume;
   }

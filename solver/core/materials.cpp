@@ -96,6 +96,27 @@ void apply_directional(const FieldSpec& spec, const RegionSpec& region, const me
   });
 }
 
+/// A coefficient per [bin][ordinate][cell] where the region holds, and its average over
+/// the sphere per [bin][cell].
+void apply_per_direction(const FieldSpec& spec, const RegionSpec& region, const mesh::StructuredGrid& grid,
+                         const FrequencyBins& bins, const quadrature::ProductQuadrature& quad, double time,
+                         std::vector<double>& per_direction, std::vector<double>& mean_out) {
+  FieldEvaluator eval(spec, time);
+  const std::size_t nd = quad.size(), nc = grid.cell_count();
+  for_region_cells(region, grid, [&](std::size_t c, const glm::dvec3& p) {
+    for (std::size_t g = 0; g < bins.count(); ++g) {
+      double mean = 0.0;
+      for (std::size_t d = 0; d < nd; ++d) {
+        const double v = eval(p, bins.center(g), &quad[d]);
+        check_value(v, spec, p, bins.center(g), true);
+        per_direction[(g * nd + d) * nc + c] = v;
+        mean += quad[d].weight * v / (4.0 * std::numbers::pi);
+      }
+      mean_out[g * nc + c] = mean;
+    }
+  });
+}
+
 }  // namespace
 
 std::vector<double> evaluate_radiance_field(const FieldSpec& spec, const mesh::StructuredGrid& grid,
@@ -173,22 +194,17 @@ MaterialFields evaluate_materials(const Scene& scene, const mesh::StructuredGrid
     m.sigma_a_angular.assign(m.bins * m.ordinates * m.cells, 0.0);
     if (m.angular_source.empty()) m.angular_source.assign(m.bins * m.ordinates * m.cells, 0.0);
   }
+  const bool directional_scattering = std::any_of(scene.regions.begin(), scene.regions.end(),
+                                                  [](const RegionSpec& r) { return r.sigma_s && r.sigma_s->directional; });
+  if (directional_scattering) {
+    m.ordinates = quadrature.size();
+    m.sigma_s_angular.assign(m.bins * m.ordinates * m.cells, 0.0);
+  }
   for (const RegionSpec& r : scene.regions) {
+    if (r.sigma_s && directional_scattering)
+      apply_per_direction(*r.sigma_s, r, grid, bins, quadrature, time, m.sigma_s_angular, m.sigma_s);
     if (r.sigma_a && directional_absorption) {
-      FieldEvaluator eval(*r.sigma_a, time);
-      const std::size_t nd = quadrature.size();
-      for_region_cells(r, grid, [&](std::size_t c, const glm::dvec3& p) {
-        for (std::size_t g = 0; g < m.bins; ++g) {
-          double mean = 0.0;
-          for (std::size_t d = 0; d < nd; ++d) {
-            const double v = eval(p, bins.center(g), &quadrature[d]);
-            check_value(v, *r.sigma_a, p, bins.center(g), true);
-            m.sigma_a_angular[(g * nd + d) * m.cells + c] = v;
-            mean += quadrature[d].weight * v / (4.0 * std::numbers::pi);
-          }
-          m.sigma_a[g * m.cells + c] = mean;
-        }
-      });
+      apply_per_direction(*r.sigma_a, r, grid, bins, quadrature, time, m.sigma_a_angular, m.sigma_a);
     } else if (r.sigma_a) {
       apply(*r.sigma_a, r, grid, bins, {m.sigma_a, true, false}, time);
       for (std::size_t gd = 0; gd < m.bins * m.ordinates && directional_absorption; ++gd) {
@@ -198,7 +214,7 @@ MaterialFields evaluate_materials(const Scene& scene, const mesh::StructuredGrid
         });
       }
     }
-    if (r.sigma_s) apply(*r.sigma_s, r, grid, bins, {m.sigma_s, true, false}, time);
+    if (r.sigma_s && !directional_scattering) apply(*r.sigma_s, r, grid, bins, {m.sigma_s, true, false}, time);
     if (r.source && r.source->directional) {
       apply_directional(*r.source, r, grid, bins, quadrature, m, time);
     } else if (r.source) {

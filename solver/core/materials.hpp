@@ -44,6 +44,10 @@ struct MaterialFields {
   /// sphere (for DSA and reports) and thermal emission sigma_a(omega) eta^2 B goes into
   /// `angular_source`, so that an isothermal medium still holds L = eta^2 B.
   std::vector<double> sigma_a_angular;
+  /// Direction-dependent scattering coefficient sigma_s(omega) [bin][ordinate][cell]: the
+  /// out-scattering of each direction; in-scattering is (1/4 pi) sum_d' w sigma_s(d') psi_d'
+  /// (isotropic phase), so photons are conserved. `sigma_s` holds the sphere average.
+  std::vector<double> sigma_s_angular;
   std::vector<double> eta;          // [bin][cell] phase index of refraction, 1 by default
   std::vector<double> group_index;  // [bin][cell] eta + nu d(eta)/d(nu): group speed c / group_index
   bool graded_index() const;  // eta varies in space (in some bin)

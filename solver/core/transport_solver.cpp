@@ -25,12 +25,14 @@ TransportSolver::TransportSolver(const TransportProblem& problem, const SolverOp
   const MaterialFields& m = problem.materials;
   // sigma_t per [bin][cell], or per [bin][ordinate][cell] with direction-dependent absorption.
   const std::size_t nc = m.cells, nd_all = problem.quadrature.size();
-  sigma_t_stride_ = m.sigma_a_angular.empty() ? 0 : nc;
-  sigma_t_.resize(m.sigma_a_angular.empty() ? m.sigma_a.size() : m.sigma_a_angular.size());
+  const bool per_ordinate = !m.sigma_a_angular.empty() || !m.sigma_s_angular.empty();
+  sigma_t_stride_ = per_ordinate ? nc : 0;
+  sigma_t_.resize(per_ordinate ? m.bins * nd_all * nc : m.sigma_a.size());
   for (std::size_t i = 0; i < sigma_t_.size(); ++i) {
-    const std::size_t gc = sigma_t_stride_ ? (i / (nd_all * nc)) * nc + i % nc : i;
-    sigma_t_[i] = (sigma_t_stride_ ? m.sigma_a_angular[i] : m.sigma_a[gc]) + m.sigma_s[gc] +
-                  (problem.time ? problem.time->removal[gc] : 0.0);
+    const std::size_t gc = per_ordinate ? (i / (nd_all * nc)) * nc + i % nc : i;
+    const double a = m.sigma_a_angular.empty() ? m.sigma_a[gc] : m.sigma_a_angular[i];
+    const double s = m.sigma_s_angular.empty() ? m.sigma_s[gc] : m.sigma_s_angular[i];
+    sigma_t_[i] = a + s + (problem.time ? problem.time->removal[gc] : 0.0);
   }
   angular_source_ = problem.time ? &problem.time->source : m.angular_source.empty() ? nullptr : &m.angular_source;
   scattering_ = m.any_scattering();
@@ -243,6 +245,18 @@ void TransportSolver::sweep(const AngularTerms& terms, const std::vector<double>
   }
   result.negative_fixups = 0;
   for (auto n : fixups) result.negative_fixups += n;
+  // Direction-dependent scattering: the isotropic in-scatter needs sum_d w sigma_s(d) psi_d,
+  // which the iterate's moment G cannot give; replace it by that sum / mean sigma_s, so the
+  // source sigma_s G / 4 pi of build_source is the in-scatter exactly.
+  const MaterialFields& mats = problem_.materials;
+  if (!mats.sigma_s_angular.empty() && K == S && S == 1) {
+    for (std::size_t gc = 0; gc < nb * nc; ++gc) moments[gc] = 0.0;
+    for (std::size_t i = 0; i < angular_state_.size(); ++i) {
+      const std::size_t g = i / (nd * nc), d = (i / nc) % nd, c = i % nc;
+      moments[g * nc + c] += quad[d].weight * mats.sigma_s_angular[i] * angular_state_[i];
+    }
+    for (std::size_t gc = 0; gc < nb * nc; ++gc) moments[gc] = mats.sigma_s[gc] > 0.0 ? moments[gc] / mats.sigma_s[gc] : 0.0;
+  }
   result.sweeps += 1;
   result.sweep_seconds += seconds_since(t0);
 }
@@ -278,8 +292,8 @@ SolveResult TransportSolver::solve(const IterationObserver& observer) {
   build_source(scatter_moments, source, Drive::full);
   sweep(output_terms_, source, result.moments, Drive::full, result);
   if (!angular_state_.empty() && problem_.time && problem_.time->angular_flux) *problem_.time->angular_flux = angular_state_;
-  if (sigma_t_stride_) {  // absorption = sum V w_d sigma_a(d) psi_d
-    const MaterialFields& m = problem_.materials;
+  const MaterialFields& m = problem_.materials;
+  if (!m.sigma_a_angular.empty()) {  // absorption = sum V w_d sigma_a(d) psi_d
     const auto& quad = problem_.quadrature;
     double absorbed = 0.0;
     for (std::size_t i = 0; i < angular_state_.size(); ++i)

@@ -397,7 +397,7 @@ void read_regions(const toml::table& root, const DeckContext& file, Scene& s) {
     source_vars.insert(source_vars.end(), time.begin(), time.end());
     // Direction-dependent absorption (anisotropic media); scattering stays isotropic in it.
     if (r.has("sigma_a")) reg.sigma_a = field(r, "sigma_a", reg.origin, source_vars);
-    if (r.has("sigma_s")) reg.sigma_s = field(r, "sigma_s", reg.origin, time);
+    if (r.has("sigma_s")) reg.sigma_s = field(r, "sigma_s", reg.origin, source_vars);
     if (r.has("source")) reg.source = field(r, "source", reg.origin, source_vars);
     if (r.has("temperature")) reg.temperature = field(r, "temperature", reg.origin, time);
     if (r.has("eta")) {
@@ -621,6 +621,13 @@ Scene read_deck(const std::string& path, const std::vector<std::string>& overrid
   }
   read_solver(root, context, s);
   read_output(root, context, s);
+  const bool directional_scattering = std::any_of(s.regions.begin(), s.regions.end(), [](const RegionSpec& reg) {
+    return reg.sigma_s && reg.sigma_s->directional;
+  });
+  for (const RegionSpec& reg : s.regions)
+    if (directional_scattering && ((reg.henyey_greenstein_g && *reg.henyey_greenstein_g != 0.0) || !s.redistribution.empty()))
+      throw DeckError(reg.origin_line + ": key 'region.sigma_s': a direction-dependent sigma_s is available with an "
+                      "isotropic, elastic phase only (no Henyey-Greenstein, no frequency.redistribution)");
   if (!s.redistribution.empty())
     for (const RegionSpec& reg : s.regions)
       if (reg.henyey_greenstein_g && *reg.henyey_greenstein_g != 0.0)

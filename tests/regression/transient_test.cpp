@@ -313,3 +313,69 @@ tolerance = 1e-14
 }
 
 }  // namespace
+
+namespace {
+
+TEST(Transient, DirectionDependentScatteringConservesPhotonsInAClosedBox) {
+  // sigma_s(omega) = 1 + 0.8 ox^2, no absorption, reflective walls: photons only change
+  // direction, so the count stays fixed while the radiance turns anisotropic.
+  const std::string path = ordinate::testing::write_temp_deck(R"(
+[problem]
+mode = "transient"
+[grid]
+cells = [3, 3]
+lower = [0.0, 0.0]
+upper = [1.0, 1.0]
+[angles]
+n_mu = 4
+n_phi = 8
+[[region]]
+sigma_s = "1 + 0.8 * ox^2"
+[boundary]
+xmin = "reflective"
+xmax = "reflective"
+ymin = "reflective"
+ymax = "reflective"
+[time]
+end = 1.0
+step = 0.1
+initial = "1 + 0.5 * oy"
+[solver]
+tolerance = 1e-13
+)");
+  Simulation sim(io::read_deck(path), 2);
+  ASSERT_FALSE(sim.materials().sigma_s_angular.empty());
+  TimeStepper stepper(sim);
+  // The initial net flux in +y moves photons toward ymax: only the total is conserved.
+  auto total = [&](const std::vector<double>& raw) {
+    double sum = 0.0;
+    for (double n : sim.moments(raw).photon_density) sum += n;
+    return sum;
+  };
+  const double n0 = total(stepper.initial_moments());
+  stepper.run([&](const StepReport& r) {
+    ASSERT_TRUE(r.result.converged) << r.result.diagnosis;
+    EXPECT_NEAR(total(r.result.moments), n0, 1e-11 * n0);
+    EXPECT_LT(std::abs(r.balance.relative_imbalance()), 1e-10);
+  });
+}
+
+TEST(Transient, DirectionDependentScatteringIsRefusedWithAnAnisotropicPhase) {
+  const std::string path = ordinate::testing::write_temp_deck(R"(
+[grid]
+cells = [3]
+lower = [0.0]
+upper = [1.0]
+[[region]]
+sigma_s = "1 + ox"
+phase = { henyey_greenstein = 0.3 }
+)");
+  try {
+    io::read_deck(path);
+    FAIL() << "accepted";
+  } catch (const io::DeckError& e) {
+    EXPECT_NE(std::string(e.what()).find("isotropic, elastic phase only"), std::string::npos) << e.what();
+  }
+}
+
+}  // namespace

@@ -66,9 +66,9 @@ TEST(DeckReader, BadExpressionNamesLine) {
   EXPECT_EQ(msg.rfind("DECK:8: key 'region.sigma_a': bad expression \"2 * (x + \"", 0), 0u) << msg;
 }
 
-TEST(DeckReader, DirectionIsAllowedInSourcesAndAbsorptionOnly) {
-  const std::string msg = error_of(std::string(kMinimal) + "[[region]]\nsigma_s = \"1 + ox\"\n");
-  EXPECT_NE(msg.find("DECK:8: key 'region.sigma_s': bad expression"), std::string::npos) << msg;
+TEST(DeckReader, DirectionIsAllowedInSourcesAndCoefficientsOnly) {
+  const std::string msg = error_of(std::string(kMinimal) + "[[region]]\ntemperature = \"1 + ox\"\n");
+  EXPECT_NE(msg.find("DECK:8: key 'region.temperature': bad expression"), std::string::npos) << msg;
   const std::string path = write_temp_deck(std::string(kMinimal) + "[[region]]\nsource = \"1 + 0.5 * ox\"\n");
   EXPECT_TRUE(read_deck(path).regions[0].source->directional);
   std::filesystem::remove(path);

@@ -46,12 +46,12 @@ set_tests_properties(study_reed PROPERTIES LABELS study)
 # run inside refraction_test, reed in example_reed).
 foreach(deck graded_index_box hot_wall_slab)
   add_test(NAME example_${deck} COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/examples/check_example.py
-           $<TARGET_FILE:ordinate> ${PROJECT_SOURCE_DIR}/examples/${deck}.toml)
+           $<TARGET_FILE:ordinate> ${PROJECT_SOURCE_DIR}/examples/benchmarks/${deck}.toml)
   set_tests_properties(example_${deck} PROPERTIES LABELS example)
 endforeach()
 
 # The benchmark suite, quick form: one test per benchmark, failing outside tolerance.
-foreach(bench reed kobayashi1_i kobayashi1_ii line_source slab_iso slab_hg slab_thick_iso time_refraction hot_wall_slab graded_index_box)
+foreach(bench reed kobayashi1_i kobayashi1_ii line_source slab_iso slab_hg slab_thick_iso time_refraction dispersive_pulse luneburg_lens hot_wall_slab graded_index_box)
   add_test(NAME benchmark_${bench}
            COMMAND /usr/bin/python3 ${PROJECT_SOURCE_DIR}/scripts/benchmarks --quick --only ${bench}
                    --exe $<TARGET_FILE:ordinate> --out ${CMAKE_CURRENT_BINARY_DIR}/benchmark_${bench})

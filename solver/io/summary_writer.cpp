@@ -122,6 +122,23 @@ void write_summary(const std::filesystem::path& file, const Simulation& sim, con
       j.end_object();
     }
     j.end_array();
+    if (!moments.bin_incident_radiation.empty()) {  // per-bin centroid of G: where each bin's light is
+      j.key("bin_centroids").begin_array();
+      const std::size_t nc = moments.cells;
+      for (std::size_t g = 0; g < sim.bins().count(); ++g) {
+        double sum = 0.0;
+        glm::dvec3 first(0.0);
+        for (std::size_t k = 0; k < grid.cells(2); ++k)
+          for (std::size_t jj = 0; jj < grid.cells(1); ++jj)
+            for (std::size_t i = 0; i < grid.cells(0); ++i) {
+              const double v = moments.bin_incident_radiation[g * nc + grid.index(i, jj, k)];
+              sum += v;
+              first += v * grid.cell_center(i, jj, k);
+            }
+        j.value(components(sum > 0.0 ? first / sum : first, scene.dimension));
+      }
+      j.end_array();
+    }
     j.key("averages").begin_array();
     for (const AverageSpec& a : scene.averages) {
       std::size_t used = 0;

@@ -224,7 +224,7 @@ Spot focal_spot(const ordinate::testing::DeckRun& run) {
 }
 
 TEST(Refraction, LuneburgLensFocusesTheBeamOnTheFarRim) {
-  const std::string deck = ordinate::testing::source_path("examples/luneburg_lens.toml");
+  const std::string deck = ordinate::testing::source_path("examples/benchmarks/luneburg_lens.toml");
   const auto coarse = ordinate::testing::run_deck(deck, {"grid.cells=[40, 40]", "angles.n_phi=24"});
   const auto fine = ordinate::testing::run_deck(deck);
   ASSERT_TRUE(coarse.result.converged && fine.result.converged);

@@ -187,7 +187,7 @@ tolerance = 1e-13
 namespace {
 
 TEST(Transient, DispersivePulseBinsTravelAtTheirGroupSpeedsExactly) {
-  Simulation sim(io::read_deck(ordinate::testing::source_path("examples/dispersive_pulse.toml")), 2);
+  Simulation sim(io::read_deck(ordinate::testing::source_path("examples/benchmarks/dispersive_pulse.toml")), 2);
   const auto& m = sim.materials();
   ASSERT_TRUE(m.dispersive());
   const auto& quad = sim.quadrature();
@@ -232,7 +232,7 @@ TEST(Transient, DispersivePulseBinsTravelAtTheirGroupSpeedsExactly) {
 namespace {
 
 TEST(Transient, TimeRefractionConservesPhotonsAndScalesEnergyAsOneOverEta) {
-  Simulation sim(io::read_deck(ordinate::testing::source_path("examples/time_refraction.toml")), 2);
+  Simulation sim(io::read_deck(ordinate::testing::source_path("examples/benchmarks/time_refraction.toml")), 2);
   TimeStepper stepper(sim);
   const auto photons = [&](const std::vector<double>& raw) { return sim.moments(raw).photon_density[0]; };
   const auto energy = [&](const std::vector<double>& raw) { return sim.moments(raw).energy_density[0]; };

@@ -29,6 +29,11 @@ bool Simulation::time_dependent_fields() const {
 
 void Simulation::set_time(double t) {
   materials_ = evaluate_materials(scene_, grid_, bins_, quadrature_, t);
+  // Walls (eta_w^2 B) and the angular fluxes depend on the index alone: rebuild them only
+  // when it moves, not when just a coefficient or source follows t.
+  const bool index_moves = std::any_of(scene_.regions.begin(), scene_.regions.end(),
+                                       [](const RegionSpec& r) { return r.eta && r.eta->time_dependent; });
+  if (!index_moves) return;
   boundaries_ = std::make_unique<BoundaryConditions>(scene_, grid_, quadrature_, bins_, materials_.eta);
   refraction_ = materials_.graded_index() && !scene_.refraction_forced_off
                     ? std::make_unique<Refraction>(grid_, quadrature_, materials_.eta, bins_.count())

@@ -109,11 +109,7 @@ scheme = "diamond"
 )");
   const auto& quad = run.sim->quadrature();
   // The beam rides the incoming ordinate nearest its direction; its cosine to x sets the decay.
-  double mu_x = 0.0, best = -2.0;
-  for (const auto& d : quad.ordinates()) {
-    const double dot = 0.8 * d.omega.x + 0.6 * d.omega.z;
-    if (d.omega.x > 0 && dot > best) best = dot, mu_x = d.omega.x;
-  }
+  const double mu_x = ordinate::testing::beam_ordinate(quad, {0.8, 0.0, 0.6}).x;
   EXPECT_NEAR(run.balance.inflow[0], 2.0, 1e-12);
   EXPECT_NEAR(run.balance.outflow[1] / 2.0, std::exp(-1.2 * 1.5 / mu_x), 1e-5);
 }
@@ -261,12 +257,7 @@ xmin = { beam = { direction = [0.8, 0.0, 0.6], flux = 2.0 } }
 [solver]
 scheme = "diamond"
 )");
-  double best = -2.0;
-  glm::dvec3 w(0.0);
-  for (const auto& d : run.sim->quadrature().ordinates()) {
-    const double dot = 0.8 * d.omega.x + 0.6 * d.omega.z;
-    if (d.omega.x > 0 && dot > best) best = dot, w = d.omega;
-  }
+  const glm::dvec3 w = ordinate::testing::beam_ordinate(run.sim->quadrature(), {0.8, 0.0, 0.6});
   EXPECT_NEAR(run.balance.outflow[1] / 2.0, std::exp(-(1.0 + 0.5 * w.x) * 1.5 / w.x), 1e-5);
   EXPECT_LT(std::abs(run.balance.relative_imbalance()), 1e-12);
 }

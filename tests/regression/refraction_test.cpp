@@ -169,10 +169,7 @@ TEST(Refraction, BeamCentroidFollowsTheRayEquationParabola) {
                                                {"grid.cells=[80, 80]", "angles.n_phi=32"});
   ASSERT_TRUE(run.result.converged) << run.result.diagnosis;
   const double gradient = 0.3, y0 = 1.0;
-  double best = -2.0;
-  glm::dvec3 w(0.0);
-  for (const auto& o : run.sim->quadrature().ordinates())
-    if (o.omega.x > 0 && o.omega.x > best) best = o.omega.x, w = o.omega;
+  const glm::dvec3 w = ordinate::testing::beam_ordinate(run.sim->quadrature(), {1.0, 0.0, 0.0});
   const double eta2 = 1.0 + gradient * y0, eff2 = eta2 * (1.0 - w.z * w.z);
   const double a0 = std::atan2(w.y, w.x), p2 = eff2 * std::cos(a0) * std::cos(a0);
   const auto& grid = run.sim->grid();
@@ -216,9 +213,8 @@ Spot focal_spot(const ordinate::testing::DeckRun& run) {
   std::size_t lo = top, hi = top;
   while (lo > 0 && g[lo - 1] > 0.5 * g[top]) --lo;
   while (hi + 1 < g.size() && g[hi + 1] > 0.5 * g[top]) ++hi;
-  double best = -2.0, angle = 0.0;
-  for (const auto& o : run.sim->quadrature().ordinates())
-    if (o.omega.x > best) best = o.omega.x, angle = std::atan2(o.omega.y, o.omega.x);
+  const glm::dvec3 beam = ordinate::testing::beam_ordinate(run.sim->quadrature(), {1.0, 0.0, 0.0});
+  const double angle = std::atan2(beam.y, beam.x);
   return {grid.cell_center(i, top, 0).y, 0.5 * static_cast<double>(hi - lo + 1) * grid.spacing(1), g[top],
           std::sin(angle)};
 }

@@ -183,11 +183,7 @@ xmin = { beam = { direction = [0.02, 0.0, 0.9998], flux = 1.0 } }
 [solver]
 scheme = "diamond"
 )");
-  double mu_x = 0.0, best = -2.0;
-  for (const auto& d : run.sim->quadrature().ordinates()) {
-    const double dot = 0.02 * d.omega.x + 0.9998 * d.omega.z;
-    if (d.omega.x > 0 && dot > best) best = dot, mu_x = d.omega.x;
-  }
+  const double mu_x = ordinate::testing::beam_ordinate(run.sim->quadrature(), {0.02, 0.0, 0.9998}).x;
   EXPECT_LT(mu_x, 0.15);
   expect_finite_and_non_negative(run);
   EXPECT_NEAR(run.balance.inflow[0], 1.0, 1e-12);

@@ -10,6 +10,16 @@
 
 namespace ordinate::testing {
 
+glm::dvec3 beam_ordinate(const quadrature::ProductQuadrature& quadrature, const glm::dvec3& direction) {
+  double best = -2.0;
+  glm::dvec3 chosen(0.0);
+  for (const auto& o : quadrature.ordinates()) {
+    const double dot = o.omega.x * direction.x + o.omega.y * direction.y + o.omega.z * direction.z;
+    if (o.omega.x > 0 && dot > best) best = dot, chosen = o.omega;
+  }
+  return chosen;
+}
+
 std::string source_path(const std::string& relative) { return std::string(ORDINATE_SOURCE_DIR) + "/" + relative; }
 
 std::string write_temp_deck(const std::string& toml) {

@@ -18,6 +18,10 @@ struct DeckRun {
   Balance balance;
 };
 
+/// The incoming ordinate (omega_x > 0) nearest `direction`: the one a beam on xmin rides
+/// (the rule of BoundaryConditions, restated independently for the checks).
+glm::dvec3 beam_ordinate(const quadrature::ProductQuadrature& quadrature, const glm::dvec3& direction);
+
 /// Path of a file under the source tree.
 std::string source_path(const std::string& relative);
 

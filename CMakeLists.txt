@@ -23,6 +23,17 @@ find_package(muparser REQUIRED)
 find_package(VTK REQUIRED COMPONENTS CommonCore CommonDataModel IOXML
              PATHS /usr/lib/${CMAKE_LIBRARY_ARCHITECTURE}/cmake/paraview-5.11/vtk NO_DEFAULT_PATH)
 
+# The sweep runs one SIMD lane per ordinate (solver/core/sweep_kernel.hpp): a local build
+# uses the host's full vector width; ORDINATE_PORTABLE=ON builds a binary for any x86-64.
+option(ORDINATE_PORTABLE "Build for a generic CPU instead of the host's vector width" OFF)
+if(NOT ORDINATE_PORTABLE)
+  include(CheckCXXCompilerFlag)
+  check_cxx_compiler_flag(-march=native ORDINATE_HAS_MARCH_NATIVE)
+  if(ORDINATE_HAS_MARCH_NATIVE)
+    add_compile_options(-march=native)
+  endif()
+endif()
+
 # Warnings apply to Ordinate's own targets only.
 add_library(ordinate_warnings INTERFACE)
 # -Wno-restrict: GCC 12 reports a false positive inside std::string's operator+.

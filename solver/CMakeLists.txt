@@ -4,6 +4,7 @@ add_library(ordinate_core
   core/materials.cpp
   core/planck.cpp
   core/boundary_conditions.cpp
+  core/sweep_layout.cpp
   core/sweep_kernel.cpp
   core/sweep_kernel_refraction.cpp
   core/refraction.cpp

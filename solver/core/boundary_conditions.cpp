@@ -1,6 +1,7 @@
 #include "solver/core/boundary_conditions.hpp"
 
 #include <algorithm>
+#include <bit>
 #include <cmath>
 
 #include "solver/core/planck.hpp"
@@ -104,6 +105,17 @@ BoundaryConditions::BoundaryConditions(const Scene& scene, const mesh::Structure
       if (quadrature[d].omega[axis] * first_sign[axis] < 0.0) key |= std::size_t{1} << axis;
     groups_[key].push_back(d);
   }
+  // Stages: a group whose ordinates travel away from a reflective face reads the
+  // outflow of its partners (one sign flipped along that axis), so it runs in a later
+  // stage than they; groups of one stage are independent. Stage = how many reflective
+  // axes the group travels away from the first sign along.
+  std::size_t reflective_axes = 0;
+  for (int axis = 0; axis < dim; ++axis)
+    if (specs_[2 * axis].kind == FaceKind::reflective || specs_[2 * axis + 1].kind == FaceKind::reflective)
+      reflective_axes |= std::size_t{1} << axis;
+  stages_.assign(static_cast<std::size_t>(std::popcount(reflective_axes)) + 1, {});
+  for (std::size_t key = 0; key < groups_.size(); ++key)
+    stages_[static_cast<std::size_t>(std::popcount(key & reflective_axes))].push_back(key);
 }
 
 std::size_t BoundaryConditions::state_size() const {

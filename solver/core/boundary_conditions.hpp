@@ -48,6 +48,9 @@ class BoundaryConditions {
   /// independent. Groups are ordered so that a face reflective on one side only is
   /// resolved within a pass.
   const std::vector<std::vector<std::size_t>>& sweep_groups() const { return groups_; }
+  /// Group indices in stages: the groups of a stage are independent of each other and
+  /// may sweep concurrently; stages run in order.
+  const std::vector<std::vector<std::size_t>>& sweep_stages() const { return stages_; }
   /// True when some inflow must be lagged from the previous pass (reflective on both
   /// sides of an axis, or periodic), so that even without scattering the sweep iterates.
   bool lagged() const { return lagged_; }
@@ -73,6 +76,7 @@ class BoundaryConditions {
   const quadrature::ProductQuadrature& quadrature_;
   std::size_t ordinates_;
   std::vector<std::vector<std::size_t>> groups_;
+  std::vector<std::vector<std::size_t>> stages_;
   bool lagged_ = false;
   bool closed_ = true;
   const char* lag_reason_ = "";

@@ -6,11 +6,11 @@
 namespace ordinate::sweep {
 namespace {
 
-/// Diamond outflow repair: faces whose outflow would be negative get zero outflow and
-/// the cell value is recomputed from the balance; repeats until no face is negative.
+/// Diamond outflow repair of one lane: faces whose outflow would be negative get zero
+/// outflow and the cell value is recomputed from the balance; repeats until no face is
+/// negative.
 template <int Dim>
-inline double diamond_fixup(double q, double sigma_t, const double (&a)[3], const double (&in)[3], double (&out)[3],
-                            std::size_t& fixups) {
+inline double diamond_fixup(double q, double sigma_t, const double (&a)[3], const double (&in)[3], double (&out)[3]) {
   bool zeroed[3] = {false, false, false};
   double psi = 0.0;
   for (int pass = 0; pass < Dim + 1; ++pass) {
@@ -35,119 +35,163 @@ inline double diamond_fixup(double q, double sigma_t, const double (&a)[3], cons
     }
     if (!changed) break;
   }
-  ++fixups;
   return psi;
 }
 
-template <int Dim, SpatialScheme Scheme, bool Repair, int S, int K, bool Angular, bool Store>
-SweepCounters sweep_impl(const Block& b, const OrdinateSweep& o) {
+/// S, K: source and moment term counts known at compile time (0: read from the batch).
+/// Directional: per-lane sigma_t and angular source rows. Store: psi written back.
+template <int Dim, SpatialScheme Scheme, bool Repair, int S, int K, bool Directional, bool Store>
+SweepCounters batch_impl(const Block& b, const BatchSweep& o) {
   SweepCounters counters;
+  const std::ptrdiff_t L = o.lanes;
   const int s_terms = S > 0 ? S : o.source_terms;
   const int k_terms = K > 0 ? K : o.moment_terms;
   constexpr double kClosure = Scheme == SpatialScheme::diamond ? 2.0 : 1.0;
-  const double a[3] = {std::abs(o.omega.x) / b.dx, Dim >= 2 ? std::abs(o.omega.y) / b.dy : 0.0,
-                       Dim >= 3 ? std::abs(o.omega.z) / b.dz : 0.0};
-  const double cx = kClosure * a[0], cy = kClosure * a[1], cz = kClosure * a[2];
-  const double leak = cx + cy + cz;
+  double* const cx = o.scratch;
+  double* const cy = cx + L;
+  double* const cz = cy + L;
+  double* const leak = cz + L;
+  double* const q = leak + L;
+  double* const psi = q + L;
+  double* const ox = psi + L;
+  double* const oy = ox + L;
+  double* const oz = oy + L;
+  for (std::ptrdiff_t l = 0; l < L; ++l) {
+    cx[l] = kClosure * o.coefficient[0][l];
+    cy[l] = Dim >= 2 ? kClosure * o.coefficient[1][l] : 0.0;
+    cz[l] = Dim >= 3 ? kClosure * o.coefficient[2][l] : 0.0;
+    leak[l] = cx[l] + cy[l] + cz[l];
+  }
   const auto nx = static_cast<std::ptrdiff_t>(b.nx), ny = static_cast<std::ptrdiff_t>(b.ny),
              nz = static_cast<std::ptrdiff_t>(b.nz);
-  const std::ptrdiff_t i0 = o.omega.x > 0 ? 0 : nx - 1, di = o.omega.x > 0 ? 1 : -1;
-  const std::ptrdiff_t j0 = (Dim < 2 || o.omega.y > 0) ? 0 : ny - 1, dj = (Dim < 2 || o.omega.y > 0) ? 1 : -1;
-  const std::ptrdiff_t k0 = (Dim < 3 || o.omega.z > 0) ? 0 : nz - 1, dk = (Dim < 3 || o.omega.z > 0) ? 1 : -1;
-  double basis0 = o.source_basis[0];
-  double mb[K > 0 ? K : 1];
-  if constexpr (K > 0)
-    for (int k = 0; k < K; ++k) mb[k] = o.moment_basis[k];
+  const std::ptrdiff_t i0 = o.positive[0] ? 0 : nx - 1, di = o.positive[0] ? 1 : -1;
+  const std::ptrdiff_t j0 = (Dim < 2 || o.positive[1]) ? 0 : ny - 1, dj = (Dim < 2 || o.positive[1]) ? 1 : -1;
+  const std::ptrdiff_t k0 = (Dim < 3 || o.positive[2]) ? 0 : nz - 1, dk = (Dim < 3 || o.positive[2]) ? 1 : -1;
 
   for (std::ptrdiff_t kk = 0; kk < nz; ++kk) {
     const std::ptrdiff_t k = k0 + kk * dk;
     for (std::ptrdiff_t jj = 0; jj < ny; ++jj) {
       const std::ptrdiff_t j = j0 + jj * dj;
-      double psi_x = o.x_face[k * ny + j];
-      double* y_row = o.y_face + k * nx;
-      double* z_row = o.z_face + j * nx;
+      double* const xr = o.x_face + (k * ny + j) * L;
       const std::ptrdiff_t row = (k * ny + j) * nx;
       for (std::ptrdiff_t ii = 0; ii < nx; ++ii) {
         const std::ptrdiff_t i = i0 + ii * di;
         const std::ptrdiff_t c = row + i;
-        double q;
+        double* const yr = o.y_face + (k * nx + i) * L;
+        double* const zr = o.z_face + (j * nx + i) * L;
+        // The emission and scattering source of each lane: a small matrix-vector
+        // product of the cell's moments with the lanes' basis values.
         if constexpr (S == 1) {
-          q = o.source[c] * basis0;
+          const double src = o.source[c];
+#pragma omp simd
+          for (std::ptrdiff_t l = 0; l < L; ++l) q[l] = src * o.source_basis[l];
         } else {
-          q = 0.0;
           const double* src = o.source + c * s_terms;
-          for (int s = 0; s < s_terms; ++s) q += src[s] * o.source_basis[s];
-        }
-        if constexpr (Angular) q += o.angular_source[c];
-        const double in_y = Dim >= 2 ? y_row[i] : 0.0;
-        const double in_z = Dim >= 3 ? z_row[i] : 0.0;
-        // The reciprocal does not depend on the upwind value, so computing it apart keeps
-        // the division off the cell-to-cell dependency chain along x.
-        const double inverse = 1.0 / (o.sigma_t[c] + leak);
-        double psi = (q + cy * in_y + cz * in_z + cx * psi_x) * inverse;
-        if constexpr (Scheme == SpatialScheme::step) {
-          psi_x = psi;
-          if constexpr (Dim >= 2) y_row[i] = psi;
-          if constexpr (Dim >= 3) z_row[i] = psi;
-        } else {
-          double out[3] = {2.0 * psi - psi_x, Dim >= 2 ? 2.0 * psi - in_y : 0.0, Dim >= 3 ? 2.0 * psi - in_z : 0.0};
-          if (Repair && (out[0] < 0.0 || out[1] < 0.0 || out[2] < 0.0)) {
-            const double in[3] = {psi_x, in_y, in_z};
-            psi = diamond_fixup<Dim>(q, o.sigma_t[c], a, in, out, counters.negative_fixups);
+#pragma omp simd
+          for (std::ptrdiff_t l = 0; l < L; ++l) q[l] = src[0] * o.source_basis[l];
+          for (int s = 1; s < s_terms; ++s) {
+            const double v = src[s];
+            const double* basis = o.source_basis + s * L;
+#pragma omp simd
+            for (std::ptrdiff_t l = 0; l < L; ++l) q[l] += v * basis[l];
           }
-          psi_x = out[0];
-          if constexpr (Dim >= 2) y_row[i] = out[1];
-          if constexpr (Dim >= 3) z_row[i] = out[2];
         }
-        if constexpr (Store) o.angular_flux[c] = psi;
+        if constexpr (Directional)
+          for (std::ptrdiff_t l = 0; l < L; ++l) q[l] += o.angular_source[l][c];
+        const double shared_sigma = Directional ? 0.0 : o.sigma_t[c];
+        bool negative = false;
+#pragma omp simd reduction(|| : negative)
+        for (std::ptrdiff_t l = 0; l < L; ++l) {
+          const double sigma = Directional ? o.sigma_t_of[l][c] : shared_sigma;
+          const double in_x = xr[l];
+          const double in_y = Dim >= 2 ? yr[l] : 0.0;
+          const double in_z = Dim >= 3 ? zr[l] : 0.0;
+          // The reciprocal does not depend on the upwind value, so computing it apart
+          // keeps the division off the cell-to-cell dependency chain along x.
+          const double inverse = 1.0 / (sigma + leak[l]);
+          const double p = (q[l] + cy[l] * in_y + cz[l] * in_z + cx[l] * in_x) * inverse;
+          psi[l] = p;
+          if constexpr (Scheme == SpatialScheme::step) {
+            xr[l] = p;
+            if constexpr (Dim >= 2) yr[l] = p;
+            if constexpr (Dim >= 3) zr[l] = p;
+          } else {
+            ox[l] = 2.0 * p - in_x;
+            oy[l] = Dim >= 2 ? 2.0 * p - in_y : 0.0;
+            oz[l] = Dim >= 3 ? 2.0 * p - in_z : 0.0;
+            negative = negative || ox[l] < 0.0 || oy[l] < 0.0 || oz[l] < 0.0;
+          }
+        }
+        if constexpr (Scheme == SpatialScheme::diamond) {
+          if (Repair && negative) {
+            for (std::ptrdiff_t l = 0; l < L; ++l) {
+              if (!(ox[l] < 0.0 || oy[l] < 0.0 || oz[l] < 0.0)) continue;
+              const double a[3] = {o.coefficient[0][l], Dim >= 2 ? o.coefficient[1][l] : 0.0,
+                                   Dim >= 3 ? o.coefficient[2][l] : 0.0};
+              const double in[3] = {xr[l], Dim >= 2 ? yr[l] : 0.0, Dim >= 3 ? zr[l] : 0.0};
+              double out[3] = {0.0, 0.0, 0.0};
+              psi[l] = diamond_fixup<Dim>(q[l], Directional ? o.sigma_t_of[l][c] : shared_sigma, a, in, out);
+              ox[l] = out[0], oy[l] = out[1], oz[l] = out[2];
+              ++counters.negative_fixups;
+            }
+          }
+#pragma omp simd
+          for (std::ptrdiff_t l = 0; l < L; ++l) {
+            xr[l] = ox[l];
+            if constexpr (Dim >= 2) yr[l] = oy[l];
+            if constexpr (Dim >= 3) zr[l] = oz[l];
+          }
+        }
+        if constexpr (Store)
+          for (std::ptrdiff_t l = 0; l < L; ++l) o.angular_flux[l][c] = psi[l];
         double* m = o.moments + c * k_terms;
-        if constexpr (K > 0) {
-          for (int t = 0; t < K; ++t) m[t] += mb[t] * psi;
-        } else {
-          for (int t = 0; t < k_terms; ++t) m[t] += o.moment_basis[t] * psi;
+        for (int t = 0; t < k_terms; ++t) {
+          const double* basis = o.moment_basis + t * L;
+          double sum = 0.0;
+#pragma omp simd reduction(+ : sum)
+          for (std::ptrdiff_t l = 0; l < L; ++l) sum += basis[l] * psi[l];
+          m[t] += sum;
         }
       }
-      o.x_face[k * ny + j] = psi_x;
     }
   }
   return counters;
 }
 
-template <int Dim, SpatialScheme Scheme, bool Repair, bool Angular>
-SweepCounters dispatch_terms(const Block& b, const OrdinateSweep& o) {
-  // psi is stored by the output sweep of transient steps and by every sweep whose
-  // angular flux feeds a coupling (frequency shift).
-  if (o.angular_flux) {
-    if (o.source_terms == 1 && o.moment_terms == 1) return sweep_impl<Dim, Scheme, Repair, 1, 1, Angular, true>(b, o);
-    if (o.source_terms == 1 && o.moment_terms == 10) return sweep_impl<Dim, Scheme, Repair, 1, 10, Angular, true>(b, o);
-    return sweep_impl<Dim, Scheme, Repair, 0, 0, Angular, true>(b, o);
-  }
-  if (o.source_terms == 1 && o.moment_terms == 1) return sweep_impl<Dim, Scheme, Repair, 1, 1, Angular, false>(b, o);
-  if (o.source_terms == 1 && o.moment_terms == 10) return sweep_impl<Dim, Scheme, Repair, 1, 10, Angular, false>(b, o);
-  return sweep_impl<Dim, Scheme, Repair, 0, 0, Angular, false>(b, o);
+template <int Dim, SpatialScheme Scheme, bool Repair, bool Directional, bool Store>
+SweepCounters dispatch_terms(const Block& b, const BatchSweep& o) {
+  if (o.source_terms == 1 && o.moment_terms == 1) return batch_impl<Dim, Scheme, Repair, 1, 1, Directional, Store>(b, o);
+  if (o.source_terms == 1 && o.moment_terms == 10) return batch_impl<Dim, Scheme, Repair, 1, 10, Directional, Store>(b, o);
+  return batch_impl<Dim, Scheme, Repair, 0, 0, Directional, Store>(b, o);
 }
 
 template <int Dim, SpatialScheme Scheme, bool Repair>
-SweepCounters dispatch_angular(const Block& b, const OrdinateSweep& o) {
-  return o.angular_source ? dispatch_terms<Dim, Scheme, Repair, true>(b, o) : dispatch_terms<Dim, Scheme, Repair, false>(b, o);
+SweepCounters dispatch_rows(const Block& b, const BatchSweep& o) {
+  // Per-ordinate rows (sigma_a(omega), directional emission, the time history) are read
+  // lane by lane; a scene without them runs the kernel that never touches them.
+  const bool directional = o.sigma_t_of != nullptr;
+  if (o.angular_flux)
+    return directional ? dispatch_terms<Dim, Scheme, Repair, true, true>(b, o)
+                       : dispatch_terms<Dim, Scheme, Repair, false, true>(b, o);
+  return directional ? dispatch_terms<Dim, Scheme, Repair, true, false>(b, o)
+                     : dispatch_terms<Dim, Scheme, Repair, false, false>(b, o);
 }
 
 template <int Dim>
-SweepCounters dispatch_scheme(const Block& b, const OrdinateSweep& o, SpatialScheme scheme, Fixup fixup) {
-  if (scheme == SpatialScheme::step) return dispatch_angular<Dim, SpatialScheme::step, false>(b, o);
-  return fixup == Fixup::on ? dispatch_angular<Dim, SpatialScheme::diamond, true>(b, o)
-                            : dispatch_angular<Dim, SpatialScheme::diamond, false>(b, o);
+SweepCounters dispatch_scheme(const Block& b, const BatchSweep& o, SpatialScheme scheme, Fixup fixup) {
+  if (scheme == SpatialScheme::step) return dispatch_rows<Dim, SpatialScheme::step, false>(b, o);
+  return fixup == Fixup::on ? dispatch_rows<Dim, SpatialScheme::diamond, true>(b, o)
+                            : dispatch_rows<Dim, SpatialScheme::diamond, false>(b, o);
 }
 
 }  // namespace
 
-SweepCounters sweep_block(const Block& block, const OrdinateSweep& sweep, int dimension, SpatialScheme scheme,
+SweepCounters sweep_batch(const Block& block, const BatchSweep& batch, int dimension, SpatialScheme scheme,
                           Fixup fixup) {
-  if (sweep.refraction) return sweep_block_refractive(block, sweep, dimension, scheme, fixup);
   switch (dimension) {
-    case 1: return dispatch_scheme<1>(block, sweep, scheme, fixup);
-    case 2: return dispatch_scheme<2>(block, sweep, scheme, fixup);
-    default: return dispatch_scheme<3>(block, sweep, scheme, fixup);
+    case 1: return dispatch_scheme<1>(block, batch, scheme, fixup);
+    case 2: return dispatch_scheme<2>(block, batch, scheme, fixup);
+    default: return dispatch_scheme<3>(block, batch, scheme, fixup);
   }
 }
 

@@ -1,5 +1,6 @@
 #pragma once
-// Upwind sweep of one ordinate through one block of cells.
+// Upwind sweep of one batch of ordinates that share a sweep direction (an octant in 3D,
+// a quadrant in 2D, a half-range in 1D) through one block of cells.
 //
 // Discrete relation (per cell, per ordinate, bin-integrated radiance psi):
 //   sum_a |omega_a| / d_a (psi_out,a - psi_in,a) + sigma_t psi = q
@@ -7,10 +8,15 @@
 // set-to-zero fixup for negative outflow). The block knows nothing global: it takes its
 // inflow faces and returns its outflow faces in the same arrays, so that a domain
 // decomposition (KBA pipelining) can hand faces between blocks.
+//
+// Layout, and why it is fastest: the ordinates of a batch are the innermost index of
+// every face array, coefficient and basis the kernel reads ([face cell][lane],
+// [term][lane]). All lanes visit the cells in the same order, so the cell-to-cell
+// recurrence along x runs on independent SIMD lanes instead of one latency-bound chain,
+// the per-cell data (sigma_t, the moment source) is loaded once for the whole batch,
+// and each cell's moments are one short reduction over lanes.
 
 #include <cstddef>
-
-#include <glm/vec3.hpp>
 
 #include "solver/core/scene.hpp"
 
@@ -33,24 +39,28 @@ struct RefractiveCells {
   const double* angular_removal;  // [cell] outflow of this ordinate through its (mu, phi) faces
 };
 
-/// Everything one ordinate's sweep reads and writes. The source at a cell is
-/// sum_s source[cell * source_terms + s] * source_basis[s] (angular moments of the
-/// emission plus scattering); moments[cell * moment_terms + k] += moment_basis[k] * psi.
-struct OrdinateSweep {
-  glm::dvec3 omega;
-  const double* sigma_t;
-  const double* source;
-  const double* source_basis;
-  int source_terms;
-  const double* angular_source;  // [cell] this ordinate's own emission, or nullptr
-  double* moments;
-  double* angular_flux;  // [cell] psi of this ordinate written back, or nullptr
-  const double* moment_basis;
-  int moment_terms;
-  double* x_face;  // [nz * ny]: inflow on entry, outflow on return
-  double* y_face;  // [nz * nx]
-  double* z_face;  // [ny * nx]
-  const RefractiveCells* refraction = nullptr;  // null: straight rays (the plain kernel)
+/// Everything one batch's sweep reads and writes; `lanes` ordinates, all travelling in
+/// the direction `positive` (per axis). The source of lane l at a cell is
+/// sum_s source[cell * source_terms + s] * source_basis[s * lanes + l];
+/// moments[cell * moment_terms + k] += sum_l moment_basis[k * lanes + l] psi_l.
+struct BatchSweep {
+  int lanes = 0;
+  bool positive[3] = {true, true, true};
+  const double* coefficient[3] = {nullptr, nullptr, nullptr};  // [lane] |omega_a| / d_a
+  const double* sigma_t = nullptr;                // [cell], shared by the lanes
+  const double* const* sigma_t_of = nullptr;      // [lane] -> [cell]: per-ordinate sigma_t, or null
+  const double* source = nullptr;                 // [cell][source_terms]
+  const double* source_basis = nullptr;           // [source_terms][lane]
+  int source_terms = 1;
+  const double* const* angular_source = nullptr;  // [lane] -> [cell] the ordinate's own source, or null
+  double* moments = nullptr;                      // [cell][moment_terms]
+  const double* moment_basis = nullptr;           // [moment_terms][lane]
+  int moment_terms = 1;
+  double* const* angular_flux = nullptr;          // [lane] -> [cell] psi written back, or null
+  double* x_face = nullptr;  // [nz * ny][lanes]: inflow on entry, outflow on return
+  double* y_face = nullptr;  // [nz * nx][lanes]
+  double* z_face = nullptr;  // [ny * nx][lanes]
+  double* scratch = nullptr; // 8 * lanes doubles, owned by the calling thread
 };
 
 /// Counts what the sweep had to repair.
@@ -63,12 +73,30 @@ struct SweepCounters {
 enum class Fixup { on, off };
 
 /// Dispatches to a kernel specialised for the dimension, the scheme and the common term
-/// counts (1 and 10 moments, isotropic source), so the innermost loop has no branch on
-/// what the scene leaves out.
-SweepCounters sweep_block(const Block& block, const OrdinateSweep& sweep, int dimension, SpatialScheme scheme,
+/// counts (1 and 10 moments, isotropic source), so the lane loop has no branch on what
+/// the scene leaves out.
+SweepCounters sweep_batch(const Block& block, const BatchSweep& batch, int dimension, SpatialScheme scheme,
                           Fixup fixup = Fixup::on);
 
-/// The graded-index kernel (sweep.refraction set, angular_source required).
+/// The graded-index sweep of one ordinate (refraction set, angular_source required):
+/// the relation above in L / eta^2 with the angular outflow as removal.
+struct OrdinateSweep {
+  double coefficient[3];  // |omega_a| / d_a
+  bool positive[3];
+  const double* sigma_t;
+  const double* source;
+  const double* source_basis;  // [source_terms] of this ordinate
+  int source_terms;
+  const double* angular_source;  // [cell]
+  double* moments;
+  double* angular_flux;  // [cell] or null
+  const double* moment_basis;  // [moment_terms] of this ordinate
+  int moment_terms;
+  double* x_face;  // [nz * ny]
+  double* y_face;  // [nz * nx]
+  double* z_face;  // [ny * nx]
+  const RefractiveCells* refraction;
+};
 SweepCounters sweep_block_refractive(const Block& block, const OrdinateSweep& sweep, int dimension,
                                      SpatialScheme scheme, Fixup fixup = Fixup::on);
 

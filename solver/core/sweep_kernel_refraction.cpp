@@ -15,11 +15,10 @@ template <int Dim, SpatialScheme Scheme, bool Repair>
 SweepCounters refractive_impl(const Block& b, const OrdinateSweep& o) {
   SweepCounters counters;
   const RefractiveCells& r = *o.refraction;
-  const double a[3] = {std::abs(o.omega.x) / b.dx, Dim >= 2 ? std::abs(o.omega.y) / b.dy : 0.0,
-                       Dim >= 3 ? std::abs(o.omega.z) / b.dz : 0.0};
+  const double a[3] = {o.coefficient[0], Dim >= 2 ? o.coefficient[1] : 0.0, Dim >= 3 ? o.coefficient[2] : 0.0};
   const auto nx = static_cast<std::ptrdiff_t>(b.nx), ny = static_cast<std::ptrdiff_t>(b.ny),
              nz = static_cast<std::ptrdiff_t>(b.nz);
-  const bool px = o.omega.x > 0, py = Dim < 2 || o.omega.y > 0, pz = Dim < 3 || o.omega.z > 0;
+  const bool px = o.positive[0], py = Dim < 2 || o.positive[1], pz = Dim < 3 || o.positive[2];
   const std::ptrdiff_t i0 = px ? 0 : nx - 1, di = px ? 1 : -1;
   const std::ptrdiff_t j0 = py ? 0 : ny - 1, dj = py ? 1 : -1;
   const std::ptrdiff_t k0 = pz ? 0 : nz - 1, dk = pz ? 1 : -1;

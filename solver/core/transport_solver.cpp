@@ -85,6 +85,36 @@ TransportSolver::TransportSolver(const TransportProblem& problem, const SolverOp
     angular_state_.assign(m.bins * quad.size() * m.cells, 0.0);
     angular_inflow_.assign(angular_state_.size(), 0.0);
   }
+  // Batches: split each direction group so that every thread has a (bin, batch) item
+  // even in the smallest stage.
+  threads_ = std::max(1, options.threads);
+  const auto& stages = problem.boundaries.sweep_stages();
+  std::size_t smallest = quad.size();
+  for (const auto& stage : stages) smallest = std::min(smallest, stage.size());
+  const std::size_t per_stage = std::max<std::size_t>(1, smallest * m.bins);
+  const int chunks = static_cast<int>((static_cast<std::size_t>(threads_) + per_stage - 1) / per_stage);
+  layout_ = std::make_unique<SweepLayout>(problem.grid, quad, problem.boundaries.sweep_groups(), stages, chunks);
+  for (const SweepBatch& batch : layout_->batches())
+    batch_bases_.push_back({batch.by_lane(iterate_terms_.source_basis, iterate_terms_.source_terms),
+                            batch.by_lane(iterate_terms_.moment_basis, iterate_terms_.moment_terms),
+                            batch.by_lane(output_terms_.moment_basis, output_terms_.moment_terms)});
+  const std::size_t lanes = static_cast<std::size_t>(layout_->max_lanes());
+  std::size_t widest_face = 0;
+  thread_buffers_.resize(static_cast<std::size_t>(threads_));
+  for (ThreadBuffers& t : thread_buffers_) {
+    t.moments.assign(m.bins * nc * std::max<std::size_t>(S, kOutputMoments), 0.0);
+    for (int a = 0; a < 3; ++a) {
+      const std::size_t n = BoundaryConditions::face_cells(problem.grid, a);
+      widest_face = std::max(widest_face, n);
+      t.faces[a].assign(n * lanes, 0.0);
+    }
+    t.face_values.assign(widest_face, 0.0);
+    t.scratch.assign(10 * lanes, 0.0);
+    t.sigma_rows.assign(lanes, nullptr);
+    t.source_rows.assign(lanes, nullptr);
+    t.flux_rows.assign(lanes, nullptr);
+    t.currents = {std::vector<double>(6 * m.bins, 0.0), std::vector<double>(6 * m.bins, 0.0)};
+  }
   if (scattering_ && options.acceleration != Acceleration::none)
     diffusion_ = std::make_unique<DiffusionOperator>(problem.grid, m, problem.boundaries.specs(),
                                                      problem.time ? &problem.time->removal : nullptr);
@@ -129,14 +159,13 @@ void TransportSolver::sweep(const AngularTerms& terms, const std::vector<double>
   const auto t0 = Clock::now();
   const mesh::StructuredGrid& grid = problem_.grid;
   const auto& quad = problem_.quadrature;
-  const std::size_t nc = grid.cell_count(), nb = problem_.bins.count();
+  const std::size_t nc = grid.cell_count(), nb = problem_.bins.count(), nd = quad.size();
   const int dim = grid.dimension();
-  const int threads = std::max(1, options_.threads);
   const std::size_t K = static_cast<std::size_t>(terms.moment_terms), S = static_cast<std::size_t>(terms.source_terms);
+  const bool output = &terms == &output_terms_;
   const sweep::Block block{grid.cells(0), grid.cells(1), grid.cells(2), grid.spacing(0), grid.spacing(1), grid.spacing(2)};
-  const bool store_flux = problem_.time && problem_.time->angular_flux && K == kOutputMoments;
+  const bool store_flux = problem_.time && problem_.time->angular_flux && output;
   const Refraction* refraction = problem_.refraction;
-  const std::size_t nd = quad.size();
   const bool coupled = !angular_state_.empty();
   if (coupled) {
     // Inflow from neighbouring directions (refraction) and bins (frequency shift), from
@@ -150,7 +179,7 @@ void TransportSolver::sweep(const AngularTerms& terms, const std::vector<double>
     if (problem_.time && problem_.time->shifts()) {
       const auto& above = problem_.time->gain_from_above;
       const auto& below = problem_.time->gain_from_below;
-#pragma omp parallel for schedule(static)
+#pragma omp parallel for schedule(static) num_threads(threads_)
       for (std::size_t gd = 0; gd < nb * nd; ++gd) {
         const std::size_t g = gd / nd;
         double* out = angular_inflow_.data() + gd * nc;
@@ -167,84 +196,118 @@ void TransportSolver::sweep(const AngularTerms& terms, const std::vector<double>
     if (angular_source_ && drive == Drive::full)
       for (std::size_t i = 0; i < angular_inflow_.size(); ++i) angular_inflow_[i] += (*angular_source_)[i];
   }
+  // The per-ordinate rows a lane reads: its own source (the couplings' inflow, or the
+  // emission and time history) and its sigma_t where absorption depends on direction.
+  const double* own_source = coupled ? angular_inflow_.data()
+                             : angular_source_ && drive == Drive::full ? angular_source_->data()
+                                                                       : nullptr;
+  double* flux_out = coupled ? angular_state_.data() : store_flux ? problem_.time->angular_flux->data() : nullptr;
+  // sigma_t per ordinate implies a stored psi, hence coupled and an own source row.
+  const bool directional = own_source != nullptr;
 
-  // Each thread accumulates into its own moments so ordinates of one bin never race.
-  std::vector<std::vector<double>> local(threads, std::vector<double>(nb * nc * K, 0.0));
-  std::vector<std::array<std::vector<double>, 2>> currents(threads);  // [in/out][face * nb + bin]
-  for (auto& c : currents) c = {std::vector<double>(6 * nb, 0.0), std::vector<double>(6 * nb, 0.0)};
-  std::vector<std::size_t> fixups(threads, 0);
-
-  for (const auto& group : problem_.boundaries.sweep_groups()) {
-    const std::size_t items = group.size() * nb;
-#pragma omp parallel num_threads(threads)
+  for (auto& t : thread_buffers_) {
+    std::fill(t.moments.begin(), t.moments.begin() + static_cast<std::ptrdiff_t>(nb * nc * K), 0.0);
+    for (auto& c : t.currents) std::fill(c.begin(), c.end(), 0.0);
+    t.fixups = 0;
+  }
+  const auto& batches = layout_->batches();
+  for (const auto& stage : layout_->stages()) {
+    const std::size_t items = stage.size() * nb;
+#pragma omp parallel num_threads(threads_)
     {
-      const int tid = omp_get_thread_num();
-      std::array<std::vector<double>, 3> face;
-      for (int a = 0; a < 3; ++a) face[a].resize(BoundaryConditions::face_cells(grid, a));
-// Static: every (bin, ordinate) costs the same, and a fixed assignment makes the
+      ThreadBuffers& tb = thread_buffers_[static_cast<std::size_t>(omp_get_thread_num())];
+      // Static: every (bin, batch) costs about the same, and a fixed assignment makes the
       // per-thread sums, hence the results, reproducible run to run.
 #pragma omp for schedule(static)
       for (std::size_t item = 0; item < items; ++item) {
-        const std::size_t g = item / group.size(), d = group[item % group.size()];
-        const quadrature::Ordinate& o = quad[d];
-        for (int a = 0; a < 3; ++a) std::fill(face[a].begin(), face[a].end(), 0.0);
+        const std::size_t g = item / stage.size(), b = stage[item % stage.size()];
+        const SweepBatch& batch = batches[b];
+        const int L = batch.lanes();
         for (int a = 0; a < dim; ++a) {
-          const int f = inflow_face(a, o.omega);
-          problem_.boundaries.inflow(f, g, d, face[a], drive == Drive::homogeneous);
-          double sum = 0.0;
-          for (double v : face[a]) sum += v;
-          currents[tid][0][f * nb + g] += o.weight * std::abs(o.omega[a]) * grid.face_area(a) * sum;
+          const int f = 2 * a + (batch.positive[a] ? 0 : 1);
+          const std::size_t n = BoundaryConditions::face_cells(grid, a);
+          const std::span<double> values(tb.face_values.data(), n);
+          for (int l = 0; l < L; ++l) {
+            const std::size_t d = batch.ordinates[l];
+            problem_.boundaries.inflow(f, g, d, values, drive == Drive::homogeneous);
+            double sum = 0.0;
+            for (std::size_t i = 0; i < n; ++i) {
+              tb.faces[a][SweepLayout::face_index(i, l, L)] = values[i];
+              sum += values[i];
+            }
+            tb.currents[0][f * nb + g] += quad[d].weight * std::abs(quad[d].omega[a]) * grid.face_area(a) * sum;
+          }
         }
-        const sweep::RefractiveCells cells = refraction ? refraction->cells_for(g, d) : sweep::RefractiveCells{};
-        sweep::OrdinateSweep job{o.omega,
-                                       sigma_t_.data() + (sigma_t_stride_ ? (g * nd + d) * nc : g * nc),
-                                       source.data() + g * nc * S,
-                                       terms.source_basis.data() + d * S,
-                                       terms.source_terms,
-                                       !angular_source_ || drive == Drive::homogeneous
-                                           ? nullptr
-                                           : angular_source_->data() + (g * quad.size() + d) * nc,
-                                       local[tid].data() + g * nc * K,
-                                       store_flux ? problem_.time->angular_flux->data() + (g * quad.size() + d) * nc
-                                                  : nullptr,
-                                       terms.moment_basis.data() + d * K,
-                                       terms.moment_terms,
-                                       face[0].data(),
-                                       face[1].data(),
-                                       face[2].data()};
-        if (coupled) {
-          if (refraction) job.refraction = &cells;
-          job.angular_source = angular_inflow_.data() + (g * nd + d) * nc;
-          job.angular_flux = angular_state_.data() + (g * nd + d) * nc;
-        }
-        fixups[tid] += sweep::sweep_block(block, job, dim, options_.scheme,
+        if (refraction) {
+          sweep_refractive(batch, g, terms, source, tb, linearity);
+        } else {
+          sweep::BatchSweep job;
+          job.lanes = L;
+          for (int a = 0; a < 3; ++a) {
+            job.positive[a] = batch.positive[a];
+            job.coefficient[a] = batch.coefficient[a].data();
+          }
+          job.sigma_t = sigma_t_.data() + g * nc;
+          job.source = source.data() + g * nc * S;
+          job.source_basis = batch_bases_[b].source.data();
+          job.source_terms = static_cast<int>(S);
+          job.moments = tb.moments.data() + g * nc * K;
+          job.moment_basis = output ? batch_bases_[b].output_moments.data() : batch_bases_[b].iterate_moments.data();
+          job.moment_terms = static_cast<int>(K);
+          job.x_face = tb.faces[0].data();
+          job.y_face = tb.faces[1].data();
+          job.z_face = tb.faces[2].data();
+          job.scratch = tb.scratch.data();
+          if (directional) {
+            for (int l = 0; l < L; ++l) {
+              const std::size_t row = phase_index(g, batch.ordinates[l], 0, nd, nc);
+              tb.sigma_rows[l] = sigma_t_stride_ ? sigma_t_.data() + row : sigma_t_.data() + g * nc;
+              tb.source_rows[l] = own_source + row;
+            }
+            job.sigma_t_of = tb.sigma_rows.data();
+            job.angular_source = tb.source_rows.data();
+          }
+          if (flux_out) {
+            for (int l = 0; l < L; ++l) tb.flux_rows[l] = flux_out + phase_index(g, batch.ordinates[l], 0, nd, nc);
+            job.angular_flux = tb.flux_rows.data();
+          }
+          tb.fixups += sweep::sweep_batch(block, job, dim, options_.scheme,
                                           linearity == Linearity::linear ? sweep::Fixup::off : sweep::Fixup::on)
                            .negative_fixups;
+        }
         for (int a = 0; a < dim; ++a) {
-          const int f = outflow_face(a, o.omega);
-          double sum = 0.0;
-          for (double v : face[a]) sum += v;
-          currents[tid][1][f * nb + g] += o.weight * std::abs(o.omega[a]) * grid.face_area(a) * sum;
-          problem_.boundaries.record_outflow(f, g, d, face[a]);
+          const int f = 2 * a + (batch.positive[a] ? 1 : 0);
+          const std::size_t n = BoundaryConditions::face_cells(grid, a);
+          const std::span<double> values(tb.face_values.data(), n);
+          for (int l = 0; l < L; ++l) {
+            const std::size_t d = batch.ordinates[l];
+            double sum = 0.0;
+            for (std::size_t i = 0; i < n; ++i) {
+              values[i] = tb.faces[a][SweepLayout::face_index(i, l, L)];
+              sum += values[i];
+            }
+            tb.currents[1][f * nb + g] += quad[d].weight * std::abs(quad[d].omega[a]) * grid.face_area(a) * sum;
+            problem_.boundaries.record_outflow(f, g, d, values);
+          }
         }
       }
     }
   }
 
   moments.assign(nb * nc * K, 0.0);
-  for (const auto& l : local)
-    for (std::size_t i = 0; i < moments.size(); ++i) moments[i] += l[i];
+  for (const auto& t : thread_buffers_)
+    for (std::size_t i = 0; i < moments.size(); ++i) moments[i] += t.moments[i];
   for (int f = 0; f < 6; ++f) {
     result.faces[f].inflow.assign(nb, 0.0);
     result.faces[f].outflow.assign(nb, 0.0);
-    for (const auto& c : currents)
+    for (const auto& t : thread_buffers_)
       for (std::size_t g = 0; g < nb; ++g) {
-        result.faces[f].inflow[g] += c[0][f * nb + g];
-        result.faces[f].outflow[g] += c[1][f * nb + g];
+        result.faces[f].inflow[g] += t.currents[0][f * nb + g];
+        result.faces[f].outflow[g] += t.currents[1][f * nb + g];
       }
   }
   result.negative_fixups = 0;
-  for (auto n : fixups) result.negative_fixups += n;
+  for (const auto& t : thread_buffers_) result.negative_fixups += t.fixups;
   // Direction-dependent scattering: the isotropic in-scatter needs sum_d w sigma_s(d) psi_d,
   // which the iterate's moment G cannot give; replace it by that sum / mean sigma_s, so the
   // source sigma_s G / 4 pi of build_source is the in-scatter exactly.
@@ -259,6 +322,44 @@ void TransportSolver::sweep(const AngularTerms& terms, const std::vector<double>
   }
   result.sweeps += 1;
   result.sweep_seconds += seconds_since(t0);
+}
+
+void TransportSolver::sweep_refractive(const SweepBatch& batch, std::size_t g, const AngularTerms& terms,
+                                       const std::vector<double>& source, ThreadBuffers& tb, Linearity linearity) {
+  const mesh::StructuredGrid& grid = problem_.grid;
+  const std::size_t nc = grid.cell_count(), nd = problem_.quadrature.size();
+  const std::size_t K = static_cast<std::size_t>(terms.moment_terms), S = static_cast<std::size_t>(terms.source_terms);
+  const sweep::Block block{grid.cells(0), grid.cells(1), grid.cells(2), grid.spacing(0), grid.spacing(1), grid.spacing(2)};
+  const int L = batch.lanes();
+  std::array<std::vector<double>, 3> face;
+  for (int a = 0; a < 3; ++a) face[a].resize(BoundaryConditions::face_cells(grid, a));
+  for (int l = 0; l < L; ++l) {
+    const std::size_t d = batch.ordinates[l];
+    for (int a = 0; a < grid.dimension(); ++a)
+      for (std::size_t i = 0; i < face[a].size(); ++i) face[a][i] = tb.faces[a][SweepLayout::face_index(i, l, L)];
+    const sweep::RefractiveCells cells = problem_.refraction->cells_for(g, d);
+    const std::size_t row = phase_index(g, d, 0, nd, nc);
+    const sweep::OrdinateSweep job{{batch.coefficient[0][l], batch.coefficient[1][l], batch.coefficient[2][l]},
+                                   {batch.positive[0], batch.positive[1], batch.positive[2]},
+                                   sigma_t_.data() + (sigma_t_stride_ ? row : g * nc),
+                                   source.data() + g * nc * S,
+                                   terms.source_basis.data() + d * S,
+                                   terms.source_terms,
+                                   angular_inflow_.data() + row,
+                                   tb.moments.data() + g * nc * K,
+                                   angular_state_.data() + row,
+                                   terms.moment_basis.data() + d * K,
+                                   terms.moment_terms,
+                                   face[0].data(),
+                                   face[1].data(),
+                                   face[2].data(),
+                                   &cells};
+    tb.fixups += sweep::sweep_block_refractive(block, job, grid.dimension(), options_.scheme,
+                                               linearity == Linearity::linear ? sweep::Fixup::off : sweep::Fixup::on)
+                     .negative_fixups;
+    for (int a = 0; a < grid.dimension(); ++a)
+      for (std::size_t i = 0; i < face[a].size(); ++i) tb.faces[a][SweepLayout::face_index(i, l, L)] = face[a][i];
+  }
 }
 
 SolveResult TransportSolver::solve(const IterationObserver& observer) {

@@ -18,6 +18,7 @@
 #include "solver/core/refraction.hpp"
 #include "solver/core/materials.hpp"
 #include "solver/core/scene.hpp"
+#include "solver/core/sweep_layout.hpp"
 
 namespace ordinate {
 
@@ -110,6 +111,24 @@ class TransportSolver {
   enum class Linearity { repaired, linear };
   using Clock = std::chrono::steady_clock;
 
+  /// What one thread sweeps with, allocated once per solver.
+  struct ThreadBuffers {
+    std::vector<double> moments;                // [bin][cell][term] this thread's share
+    std::array<std::vector<double>, 3> faces;   // per axis [face cell][lane]
+    std::vector<double> face_values;            // one ordinate's face, [face cell]
+    std::vector<double> scratch;                // the kernel's lane temporaries
+    std::vector<const double*> sigma_rows, source_rows;
+    std::vector<double*> flux_rows;
+    std::array<std::vector<double>, 2> currents;  // [in/out][face * bins + bin]
+    std::size_t fixups = 0;
+  };
+  /// Per batch: the bases of AngularTerms transposed to [term][lane].
+  struct BatchBases {
+    std::vector<double> source, iterate_moments, output_moments;
+  };
+
+  void sweep_refractive(const SweepBatch& batch, std::size_t bin, const AngularTerms& terms,
+                        const std::vector<double>& source, ThreadBuffers& buffers, Linearity linearity);
   void sweep(const AngularTerms& terms, const std::vector<double>& source, std::vector<double>& moments, Drive drive,
              SolveResult& result, Linearity linearity = Linearity::repaired);
   void build_source(const std::vector<double>& scatter_moments, std::vector<double>& source, Drive drive) const;
@@ -130,6 +149,10 @@ class TransportSolver {
   std::vector<int> kept_harmonics_;  // their indices l*l + l + m
   std::vector<double> redistribution_;
   AngularTerms iterate_terms_, output_terms_;
+  int threads_ = 1;
+  std::unique_ptr<SweepLayout> layout_;
+  std::vector<BatchBases> batch_bases_;           // [batch]
+  std::vector<ThreadBuffers> thread_buffers_;     // [thread]
   std::unique_ptr<DiffusionOperator> diffusion_;  // only when DSA is in use
   const std::vector<double>* angular_source_;     // [bin][ordinate][cell] or null
   // Graded index: the current angular flux (whose redistribution into neighbouring

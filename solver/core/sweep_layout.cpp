@@ -1,0 +1,43 @@
+#include "solver/core/sweep_layout.hpp"
+
+#include <algorithm>
+#include <cmath>
+
+namespace ordinate {
+
+std::vector<double> SweepBatch::by_lane(const std::vector<double>& per_ordinate, int terms) const {
+  const std::size_t L = ordinates.size(), T = static_cast<std::size_t>(terms);
+  std::vector<double> out(T * L);
+  for (std::size_t t = 0; t < T; ++t)
+    for (std::size_t l = 0; l < L; ++l) out[t * L + l] = per_ordinate[ordinates[l] * T + t];
+  return out;
+}
+
+SweepLayout::SweepLayout(const mesh::StructuredGrid& grid, const quadrature::ProductQuadrature& quadrature,
+                         const std::vector<std::vector<std::size_t>>& groups,
+                         const std::vector<std::vector<std::size_t>>& stages, int chunks) {
+  for (const auto& stage : stages) {
+    stages_.emplace_back();
+    for (std::size_t group : stage) {
+      const auto& members = groups[group];
+      if (members.empty()) continue;
+      const std::size_t n = members.size(), parts = std::min<std::size_t>(n, static_cast<std::size_t>(std::max(1, chunks)));
+      for (std::size_t p = 0; p < parts; ++p) {
+        SweepBatch batch;
+        batch.ordinates.assign(members.begin() + static_cast<std::ptrdiff_t>(p * n / parts),
+                               members.begin() + static_cast<std::ptrdiff_t>((p + 1) * n / parts));
+        const glm::dvec3& first = quadrature[batch.ordinates.front()].omega;
+        for (int a = 0; a < 3; ++a) {
+          batch.positive[a] = first[a] > 0.0;
+          for (std::size_t d : batch.ordinates)
+            batch.coefficient[a].push_back(a < grid.dimension() ? std::abs(quadrature[d].omega[a]) / grid.spacing(a) : 0.0);
+        }
+        max_lanes_ = std::max(max_lanes_, batch.lanes());
+        stages_.back().push_back(batches_.size());
+        batches_.push_back(std::move(batch));
+      }
+    }
+  }
+}
+
+}  // namespace ordinate

@@ -1,5 +1,7 @@
 #include "solver/core/simulation.hpp"
 
+#include <omp.h>
+
 #include <algorithm>
 
 #include "quadrature/spherical_harmonics.hpp"
@@ -18,7 +20,11 @@ Simulation::Simulation(const Scene& scene, int threads)
                       : nullptr),
       effects_(decide_effects(scene, materials_, *boundaries_)),
       options_{scene.scheme, scene.tolerance, scene.max_iterations, scene.scattering_order, std::max(1, threads),
-               scene.acceleration, scene.krylov_restart, scene.redistribution} {}
+               scene.acceleration, scene.krylov_restart, scene.redistribution} {
+  // --threads governs every parallel loop (sweep, sources, couplings, Krylov vectors),
+  // not only the sweep: idle OpenMP threads spinning on other cores would skew timings.
+  omp_set_num_threads(options_.threads);
+}
 
 bool Simulation::time_dependent_fields() const {
   auto timed = [](const std::optional<FieldSpec>& f) { return f && f->time_dependent; };

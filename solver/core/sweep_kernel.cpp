@@ -43,6 +43,7 @@ inline double diamond_fixup(double q, double sigma_t, const double (&a)[3], cons
 template <int Dim, SpatialScheme Scheme, bool Repair, int S, int K, bool Directional, bool Store>
 SweepCounters batch_impl(const Block& b, const BatchSweep& o) {
   SweepCounters counters;
+  constexpr std::ptrdiff_t W = kLaneWidth;
   const std::ptrdiff_t L = o.lanes;
   const int s_terms = S > 0 ? S : o.source_terms;
   const int k_terms = K > 0 ? K : o.moment_terms;
@@ -53,9 +54,6 @@ SweepCounters batch_impl(const Block& b, const BatchSweep& o) {
   double* const leak = cz + L;
   double* const q = leak + L;
   double* const psi = q + L;
-  double* const ox = psi + L;
-  double* const oy = ox + L;
-  double* const oz = oy + L;
   for (std::ptrdiff_t l = 0; l < L; ++l) {
     cx[l] = kClosure * o.coefficient[0][l];
     cy[l] = Dim >= 2 ? kClosure * o.coefficient[1][l] : 0.0;
@@ -80,12 +78,10 @@ SweepCounters batch_impl(const Block& b, const BatchSweep& o) {
         double* const yr = o.y_face + (k * nx + i) * L;
         double* const zr = o.z_face + (j * nx + i) * L;
         // The emission and scattering source of each lane: a small matrix-vector
-        // product of the cell's moments with the lanes' basis values.
-        if constexpr (S == 1) {
-          const double src = o.source[c];
-#pragma omp simd
-          for (std::ptrdiff_t l = 0; l < L; ++l) q[l] = src * o.source_basis[l];
-        } else {
+        // product of the cell's moments with the lanes' basis values (isotropic: one
+        // broadcast value, folded into the lane loop below).
+        const double src0 = o.source[c * s_terms];
+        if constexpr (S != 1) {
           const double* src = o.source + c * s_terms;
 #pragma omp simd
           for (std::ptrdiff_t l = 0; l < L; ++l) q[l] = src[0] * o.source_basis[l];
@@ -96,61 +92,89 @@ SweepCounters batch_impl(const Block& b, const BatchSweep& o) {
             for (std::ptrdiff_t l = 0; l < L; ++l) q[l] += v * basis[l];
           }
         }
-        if constexpr (Directional)
-          for (std::ptrdiff_t l = 0; l < L; ++l) q[l] += o.angular_source[l][c];
+        auto lane_source = [&](std::ptrdiff_t l) {
+          double v = S == 1 ? src0 * o.source_basis[l] : q[l];
+          if constexpr (Directional) v += o.angular_source[l][c];
+          return v;
+        };
         const double shared_sigma = Directional ? 0.0 : o.sigma_t[c];
-        bool negative = false;
-#pragma omp simd reduction(|| : negative)
-        for (std::ptrdiff_t l = 0; l < L; ++l) {
-          const double sigma = Directional ? o.sigma_t_of[l][c] : shared_sigma;
-          const double in_x = xr[l];
-          const double in_y = Dim >= 2 ? yr[l] : 0.0;
-          const double in_z = Dim >= 3 ? zr[l] : 0.0;
-          // The reciprocal does not depend on the upwind value, so computing it apart
-          // keeps the division off the cell-to-cell dependency chain along x.
-          const double inverse = 1.0 / (sigma + leak[l]);
-          const double p = (q[l] + cy[l] * in_y + cz[l] * in_z + cx[l] * in_x) * inverse;
-          psi[l] = p;
-          if constexpr (Scheme == SpatialScheme::step) {
-            xr[l] = p;
-            if constexpr (Dim >= 2) yr[l] = p;
-            if constexpr (Dim >= 3) zr[l] = p;
-          } else {
-            ox[l] = 2.0 * p - in_x;
-            oy[l] = Dim >= 2 ? 2.0 * p - in_y : 0.0;
-            oz[l] = Dim >= 3 ? 2.0 * p - in_z : 0.0;
-            negative = negative || ox[l] < 0.0 || oy[l] < 0.0 || oz[l] < 0.0;
+        // One pass over the lanes, a register at a time: solve, write the outflow,
+        // accumulate the moment. A diamond lane whose outflow would be negative keeps
+        // its inflow in the face arrays for the repair below, which is rare and runs
+        // lane by lane.
+        int negative[W] = {};
+        double part[W] = {};
+        const double* const mb0 = o.moment_basis;
+        for (std::ptrdiff_t v = 0; v < L; v += W) {
+#pragma omp simd
+          for (std::ptrdiff_t w = 0; w < W; ++w) {
+            const std::ptrdiff_t l = v + w;
+            const double sigma = Directional ? o.sigma_t_of[l][c] : shared_sigma;
+            const double in_x = xr[l];
+            const double in_y = Dim >= 2 ? yr[l] : 0.0;
+            const double in_z = Dim >= 3 ? zr[l] : 0.0;
+            // The reciprocal does not depend on the upwind value, so computing it apart
+            // keeps the division off the cell-to-cell dependency chain along x.
+            const double inverse = 1.0 / (sigma + leak[l]);
+            const double p = (lane_source(l) + cy[l] * in_y + cz[l] * in_z + cx[l] * in_x) * inverse;
+            psi[l] = p;
+            if constexpr (K == 1) part[w] += mb0[l] * p;
+            if constexpr (Scheme == SpatialScheme::step) {
+              xr[l] = p;
+              if constexpr (Dim >= 2) yr[l] = p;
+              if constexpr (Dim >= 3) zr[l] = p;
+            } else {
+              const double out_x = 2.0 * p - in_x, out_y = 2.0 * p - in_y, out_z = 2.0 * p - in_z;
+              // Bitwise, not short-circuit, so that the lane loop stays one vector body.
+              int bad = 0;
+              if constexpr (Repair) {
+                bad = static_cast<int>(out_x < 0.0);
+                if constexpr (Dim >= 2) bad |= static_cast<int>(out_y < 0.0);
+                if constexpr (Dim >= 3) bad |= static_cast<int>(out_z < 0.0);
+              }
+              xr[l] = bad ? in_x : out_x;
+              if constexpr (Dim >= 2) yr[l] = bad ? in_y : out_y;
+              if constexpr (Dim >= 3) zr[l] = bad ? in_z : out_z;
+              negative[w] |= bad;
+            }
           }
         }
-        if constexpr (Scheme == SpatialScheme::diamond) {
-          if (Repair && negative) {
+        double sum = 0.0;
+        [[maybe_unused]] int any_negative = 0;
+        for (int w = 0; w < W; ++w) sum += part[w], any_negative |= negative[w];
+        if constexpr (Scheme == SpatialScheme::diamond && Repair) {
+          if (any_negative) {
             for (std::ptrdiff_t l = 0; l < L; ++l) {
-              if (!(ox[l] < 0.0 || oy[l] < 0.0 || oz[l] < 0.0)) continue;
+              const double p = psi[l];
+              const bool bad = 2.0 * p - xr[l] < 0.0 || (Dim >= 2 && 2.0 * p - yr[l] < 0.0) ||
+                               (Dim >= 3 && 2.0 * p - zr[l] < 0.0);
+              if (!bad) continue;
               const double a[3] = {o.coefficient[0][l], Dim >= 2 ? o.coefficient[1][l] : 0.0,
                                    Dim >= 3 ? o.coefficient[2][l] : 0.0};
               const double in[3] = {xr[l], Dim >= 2 ? yr[l] : 0.0, Dim >= 3 ? zr[l] : 0.0};
               double out[3] = {0.0, 0.0, 0.0};
-              psi[l] = diamond_fixup<Dim>(q[l], Directional ? o.sigma_t_of[l][c] : shared_sigma, a, in, out);
-              ox[l] = out[0], oy[l] = out[1], oz[l] = out[2];
+              psi[l] = diamond_fixup<Dim>(lane_source(l), Directional ? o.sigma_t_of[l][c] : shared_sigma, a, in, out);
+              if constexpr (K == 1) sum += mb0[l] * (psi[l] - p);
+              xr[l] = out[0];
+              if constexpr (Dim >= 2) yr[l] = out[1];
+              if constexpr (Dim >= 3) zr[l] = out[2];
               ++counters.negative_fixups;
             }
-          }
-#pragma omp simd
-          for (std::ptrdiff_t l = 0; l < L; ++l) {
-            xr[l] = ox[l];
-            if constexpr (Dim >= 2) yr[l] = oy[l];
-            if constexpr (Dim >= 3) zr[l] = oz[l];
           }
         }
         if constexpr (Store)
           for (std::ptrdiff_t l = 0; l < L; ++l) o.angular_flux[l][c] = psi[l];
         double* m = o.moments + c * k_terms;
-        for (int t = 0; t < k_terms; ++t) {
-          const double* basis = o.moment_basis + t * L;
-          double sum = 0.0;
-#pragma omp simd reduction(+ : sum)
-          for (std::ptrdiff_t l = 0; l < L; ++l) sum += basis[l] * psi[l];
-          m[t] += sum;
+        if constexpr (K == 1) {
+          m[0] += sum;
+        } else {
+          for (int t = 0; t < k_terms; ++t) {
+            const double* basis = o.moment_basis + t * L;
+            double moment = 0.0;
+#pragma omp simd reduction(+ : moment)
+            for (std::ptrdiff_t l = 0; l < L; ++l) moment += basis[l] * psi[l];
+            m[t] += moment;
+          }
         }
       }
     }

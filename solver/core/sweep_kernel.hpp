@@ -22,6 +22,20 @@
 
 namespace ordinate::sweep {
 
+/// Lanes of one SIMD register of doubles on the target the build is for: a batch's lane
+/// count is a multiple of it, so the lane loops have no remainder. ORDINATE_LANE_WIDTH
+/// overrides it (a measurement: 4 lanes on the 2-core AMD machines run as fast as 8).
+#if defined(ORDINATE_LANE_WIDTH)
+inline constexpr int kLaneWidth = ORDINATE_LANE_WIDTH;
+#elif defined(__AVX512F__)
+inline constexpr int kLaneWidth = 8;
+#elif defined(__AVX__)
+inline constexpr int kLaneWidth = 4;
+#else
+inline constexpr int kLaneWidth = 2;
+#endif
+
+
 /// A block of nx x ny x nz cells, x fastest, with uniform spacing.
 struct Block {
   std::size_t nx, ny, nz;
@@ -44,7 +58,7 @@ struct RefractiveCells {
 /// sum_s source[cell * source_terms + s] * source_basis[s * lanes + l];
 /// moments[cell * moment_terms + k] += sum_l moment_basis[k * lanes + l] psi_l.
 struct BatchSweep {
-  int lanes = 0;
+  int lanes = 0;  // a multiple of kLaneWidth
   bool positive[3] = {true, true, true};
   const double* coefficient[3] = {nullptr, nullptr, nullptr};  // [lane] |omega_a| / d_a
   const double* sigma_t = nullptr;                // [cell], shared by the lanes

@@ -19,6 +19,7 @@
 
 #include "mesh/grid.hpp"
 #include "quadrature/product_quadrature.hpp"
+#include "solver/core/sweep_kernel.hpp"
 
 namespace ordinate {
 
@@ -29,18 +30,21 @@ inline std::size_t phase_index(std::size_t bin, std::size_t ordinate, std::size_
 }
 
 struct SweepBatch {
-  std::vector<std::size_t> ordinates;  // [lane]
+  std::vector<std::size_t> ordinates;  // [lane] the real ordinates; lanes past them are padding
+  int padded_lanes = 0;                // a multiple of sweep::kLaneWidth
   bool positive[3] = {true, true, true};
-  std::vector<double> coefficient[3];  // [lane] |omega_a| / d_a
-  int lanes() const { return static_cast<int>(ordinates.size()); }
-  /// A per-ordinate table [ordinate][terms] transposed to [terms][lane].
+  std::vector<double> coefficient[3];  // [padded lane] |omega_a| / d_a; padding copies lane 0
+  int lanes() const { return padded_lanes; }
+  int real_lanes() const { return static_cast<int>(ordinates.size()); }
+  /// A per-ordinate table [ordinate][terms] transposed to [terms][padded lane], zero
+  /// in the padding (which therefore carries no source and counts in no moment).
   std::vector<double> by_lane(const std::vector<double>& per_ordinate, int terms) const;
 };
 
 class SweepLayout {
  public:
   /// `groups`: ordinates sharing a sweep direction, in `stages` (indices into groups).
-  /// Each group is split into `chunks` batches of about equal lane count.
+  /// Each group is split into up to `chunks` batches of whole SIMD registers.
   SweepLayout(const mesh::StructuredGrid& grid, const quadrature::ProductQuadrature& quadrature,
               const std::vector<std::vector<std::size_t>>& groups, const std::vector<std::vector<std::size_t>>& stages,
               int chunks);

@@ -113,6 +113,7 @@ TransportSolver::TransportSolver(const TransportProblem& problem, const SolverOp
     t.sigma_rows.assign(lanes, nullptr);
     t.source_rows.assign(lanes, nullptr);
     t.flux_rows.assign(lanes, nullptr);
+    t.padding_row.assign(nc, 0.0);
     t.currents = {std::vector<double>(6 * m.bins, 0.0), std::vector<double>(6 * m.bins, 0.0)};
   }
   if (scattering_ && options.acceleration != Acceleration::none)
@@ -222,12 +223,14 @@ void TransportSolver::sweep(const AngularTerms& terms, const std::vector<double>
       for (std::size_t item = 0; item < items; ++item) {
         const std::size_t g = item / stage.size(), b = stage[item % stage.size()];
         const SweepBatch& batch = batches[b];
-        const int L = batch.lanes();
+        const int L = batch.lanes(), real = batch.real_lanes();
         for (int a = 0; a < dim; ++a) {
           const int f = 2 * a + (batch.positive[a] ? 0 : 1);
           const std::size_t n = BoundaryConditions::face_cells(grid, a);
           const std::span<double> values(tb.face_values.data(), n);
-          for (int l = 0; l < L; ++l) {
+          for (int l = real; l < L; ++l)  // padding lanes enter empty and stay so
+            for (std::size_t i = 0; i < n; ++i) tb.faces[a][SweepLayout::face_index(i, l, L)] = 0.0;
+          for (int l = 0; l < real; ++l) {
             const std::size_t d = batch.ordinates[l];
             problem_.boundaries.inflow(f, g, d, values, drive == Drive::homogeneous);
             double sum = 0.0;
@@ -259,8 +262,8 @@ void TransportSolver::sweep(const AngularTerms& terms, const std::vector<double>
           job.z_face = tb.faces[2].data();
           job.scratch = tb.scratch.data();
           if (directional) {
-            for (int l = 0; l < L; ++l) {
-              const std::size_t row = phase_index(g, batch.ordinates[l], 0, nd, nc);
+            for (int l = 0; l < L; ++l) {  // padding reads lane 0's rows
+              const std::size_t row = phase_index(g, batch.ordinates[l < real ? l : 0], 0, nd, nc);
               tb.sigma_rows[l] = sigma_t_stride_ ? sigma_t_.data() + row : sigma_t_.data() + g * nc;
               tb.source_rows[l] = own_source + row;
             }
@@ -268,7 +271,8 @@ void TransportSolver::sweep(const AngularTerms& terms, const std::vector<double>
             job.angular_source = tb.source_rows.data();
           }
           if (flux_out) {
-            for (int l = 0; l < L; ++l) tb.flux_rows[l] = flux_out + phase_index(g, batch.ordinates[l], 0, nd, nc);
+            for (int l = 0; l < L; ++l)  // padding writes to a row of its own
+              tb.flux_rows[l] = l < real ? flux_out + phase_index(g, batch.ordinates[l], 0, nd, nc) : tb.padding_row.data();
             job.angular_flux = tb.flux_rows.data();
           }
           tb.fixups += sweep::sweep_batch(block, job, dim, options_.scheme,
@@ -279,7 +283,7 @@ void TransportSolver::sweep(const AngularTerms& terms, const std::vector<double>
           const int f = 2 * a + (batch.positive[a] ? 1 : 0);
           const std::size_t n = BoundaryConditions::face_cells(grid, a);
           const std::span<double> values(tb.face_values.data(), n);
-          for (int l = 0; l < L; ++l) {
+          for (int l = 0; l < real; ++l) {
             const std::size_t d = batch.ordinates[l];
             double sum = 0.0;
             for (std::size_t i = 0; i < n; ++i) {
@@ -333,7 +337,7 @@ void TransportSolver::sweep_refractive(const SweepBatch& batch, std::size_t g, c
   const int L = batch.lanes();
   std::array<std::vector<double>, 3> face;
   for (int a = 0; a < 3; ++a) face[a].resize(BoundaryConditions::face_cells(grid, a));
-  for (int l = 0; l < L; ++l) {
+  for (int l = 0; l < batch.real_lanes(); ++l) {
     const std::size_t d = batch.ordinates[l];
     for (int a = 0; a < grid.dimension(); ++a)
       for (std::size_t i = 0; i < face[a].size(); ++i) face[a][i] = tb.faces[a][SweepLayout::face_index(i, l, L)];

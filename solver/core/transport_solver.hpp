@@ -119,6 +119,7 @@ class TransportSolver {
     std::vector<double> scratch;                // the kernel's lane temporaries
     std::vector<const double*> sigma_rows, source_rows;
     std::vector<double*> flux_rows;
+    std::vector<double> padding_row;            // [cell] where padding lanes store psi
     std::array<std::vector<double>, 2> currents;  // [in/out][face * bins + bin]
     std::size_t fixups = 0;
   };

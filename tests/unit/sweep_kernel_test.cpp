@@ -1,6 +1,7 @@
 // The sweep kernel alone: values computable by hand, and exponential attenuation.
 #include <gtest/gtest.h>
 
+#include <array>
 #include <cmath>
 #include <vector>
 
@@ -10,33 +11,59 @@ using namespace ordinate;
 
 namespace {
 
-/// One batch of `lanes` ordinates through a slab of cells (all lanes see the same cells).
+/// A batch of real lanes padded to whole registers as the solver pads them: padding
+/// copies lane 0's coefficients and has zero source and moment weight.
+struct PaddedBatch {
+  int lanes;
+  std::vector<double> coefficient[3], source_basis, moment_basis, x_face, y_face, z_face, scratch;
+  PaddedBatch(const std::vector<std::array<double, 3>>& a, const std::vector<double>& weights, std::size_t x_cells,
+              std::size_t y_cells, std::size_t z_cells)
+      : lanes(static_cast<int>((a.size() + sweep::kLaneWidth - 1) / sweep::kLaneWidth * sweep::kLaneWidth)) {
+    for (int l = 0; l < lanes; ++l) {
+      const bool real = static_cast<std::size_t>(l) < a.size();
+      for (int k = 0; k < 3; ++k) coefficient[k].push_back(a[real ? l : 0][k]);
+      source_basis.push_back(real ? 1.0 : 0.0);
+      moment_basis.push_back(real ? weights[l] : 0.0);
+    }
+    x_face.assign(x_cells * lanes, 0.0);
+    y_face.assign(y_cells * lanes, 0.0);
+    z_face.assign(z_cells * lanes, 0.0);
+    scratch.assign(10 * static_cast<std::size_t>(lanes), 0.0);
+  }
+  /// Sets face cell i of lane l on every face array of `face`.
+  void set_faces(std::vector<double>& face, std::size_t cells, int real, double value) {
+    for (std::size_t i = 0; i < cells; ++i)
+      for (int l = 0; l < real; ++l) face[i * lanes + l] = value;
+  }
+  sweep::BatchSweep job(const double* sigma_t, const double* source, double* moments, const bool (&positive)[3]) {
+    sweep::BatchSweep j;
+    j.lanes = lanes;
+    for (int k = 0; k < 3; ++k) j.positive[k] = positive[k], j.coefficient[k] = coefficient[k].data();
+    j.sigma_t = sigma_t;
+    j.source = source;
+    j.source_basis = source_basis.data();
+    j.moments = moments;
+    j.moment_basis = moment_basis.data();
+    j.x_face = x_face.data(), j.y_face = y_face.data(), j.z_face = z_face.data();
+    j.scratch = scratch.data();
+    return j;
+  }
+};
+
+/// One ordinate through a slab of cells.
 struct OneDimensionalSweep {
-  std::vector<double> sigma_t, source, moments, x_face, y_face, z_face, scratch;
-  double basis = 1.0, weight = 1.0;
-  OneDimensionalSweep(std::size_t n, double sigma, double q)
-      : sigma_t(n, sigma), source(n, q), moments(n, 0.0), x_face(1, 0.0), y_face(n, 0.0), z_face(n, 0.0),
-        scratch(10, 0.0) {}
+  std::vector<double> sigma_t, source, moments;
+  double x_out = 0.0;
+  OneDimensionalSweep(std::size_t n, double sigma, double q) : sigma_t(n, sigma), source(n, q), moments(n, 0.0) {}
   sweep::SweepCounters run(double omega_x, double inflow, double dx, SpatialScheme scheme) {
-    x_face[0] = inflow;
     std::fill(moments.begin(), moments.end(), 0.0);
-    const sweep::Block block{sigma_t.size(), 1, 1, dx, 1.0, 1.0};
-    const double a = std::abs(omega_x) / dx, zero = 0.0;
-    sweep::BatchSweep job;
-    job.lanes = 1;
-    job.positive[0] = omega_x > 0.0;
-    job.coefficient[0] = &a;
-    job.coefficient[1] = job.coefficient[2] = &zero;
-    job.sigma_t = sigma_t.data();
-    job.source = source.data();
-    job.source_basis = &basis;
-    job.moments = moments.data();
-    job.moment_basis = &weight;
-    job.x_face = x_face.data();
-    job.y_face = y_face.data();
-    job.z_face = z_face.data();
-    job.scratch = scratch.data();
-    return sweep::sweep_batch(block, job, 1, scheme);
+    PaddedBatch batch({{std::abs(omega_x) / dx, 0.0, 0.0}}, {1.0}, 1, sigma_t.size(), sigma_t.size());
+    batch.x_face[0] = inflow;
+    const bool positive[3] = {omega_x > 0.0, true, true};
+    const auto counters = sweep::sweep_batch({sigma_t.size(), 1, 1, dx, 1.0, 1.0},
+                                             batch.job(sigma_t.data(), source.data(), moments.data(), positive), 1, scheme);
+    x_out = batch.x_face[0];
+    return counters;
   }
 };
 
@@ -47,7 +74,7 @@ TEST(SweepKernel, StepMatchesHandComputedCells) {
   s.run(0.5, 2.0, 1.0, SpatialScheme::step);
   EXPECT_NEAR(s.moments[0], 4.0 / 3.0, 1e-15);
   EXPECT_NEAR(s.moments[1], 10.0 / 9.0, 1e-15);
-  EXPECT_NEAR(s.x_face[0], 10.0 / 9.0, 1e-15);
+  EXPECT_NEAR(s.x_out, 10.0 / 9.0, 1e-15);
 }
 
 TEST(SweepKernel, DiamondMatchesHandComputedCellsAndSweepsBackward) {
@@ -57,7 +84,7 @@ TEST(SweepKernel, DiamondMatchesHandComputedCellsAndSweepsBackward) {
   const auto counters = s.run(-0.5, 2.0, 1.0, SpatialScheme::diamond);
   EXPECT_NEAR(s.moments[1], 1.5, 1e-15);
   EXPECT_NEAR(s.moments[0], 1.0, 1e-15);
-  EXPECT_NEAR(s.x_face[0], 1.0, 1e-15);
+  EXPECT_NEAR(s.x_out, 1.0, 1e-15);
   EXPECT_EQ(counters.negative_fixups, 0u);
 }
 
@@ -66,9 +93,9 @@ TEST(SweepKernel, DiamondFixupKeepsOutflowNonNegativeAndBalance) {
   OneDimensionalSweep s(1, 100.0, 0.0);
   const auto counters = s.run(1.0, 1.0, 1.0, SpatialScheme::diamond);
   EXPECT_EQ(counters.negative_fixups, 1u);
-  EXPECT_GE(s.x_face[0], 0.0);
+  EXPECT_GE(s.x_out, 0.0);
   // Balance: mu (out - in) / dx + sigma psi = q.
-  EXPECT_NEAR(1.0 * (s.x_face[0] - 1.0) + 100.0 * s.moments[0], 0.0, 1e-14);
+  EXPECT_NEAR(1.0 * (s.x_out - 1.0) + 100.0 * s.moments[0], 0.0, 1e-14);
 }
 
 TEST(SweepKernel, PureAbsorberReproducesExponentialForEachDirection) {
@@ -78,7 +105,7 @@ TEST(SweepKernel, PureAbsorberReproducesExponentialForEachDirection) {
     OneDimensionalSweep s(n, sigma, 0.0);
     s.run(mu, 1.0, length / n, SpatialScheme::diamond);
     const double exact = std::exp(-sigma * length / std::abs(mu));
-    EXPECT_NEAR(s.x_face[0] / exact, 1.0, 2e-4) << "mu = " << mu;
+    EXPECT_NEAR(s.x_out / exact, 1.0, 2e-4) << "mu = " << mu;
   }
 }
 
@@ -86,51 +113,41 @@ TEST(SweepKernel, ThreeDimensionalUniformSolutionIsQOverSigma) {
   // With inflow q/sigma on all faces, the exact and discrete solutions are q/sigma, for
   // every lane of a batch whatever its direction cosines.
   const std::size_t n = 4;
-  const int lanes = 3;
-  std::vector<double> sigma(n * n * n, 2.0), q(n * n * n, 3.0), m(n * n * n, 0.0), scratch(10 * lanes);
-  const double basis[lanes] = {1.0, 1.0, 1.0}, w[lanes] = {0.2, 0.3, 0.5};
-  const double ax[lanes] = {0.48 / 0.1, 0.3 / 0.1, 0.9 / 0.1}, ay[lanes] = {0.6 / 0.2, 0.8 / 0.2, 0.1 / 0.2},
-               az[lanes] = {0.64 / 0.3, 0.52 / 0.3, 0.42 / 0.3};
+  std::vector<double> sigma(n * n * n, 2.0), q(n * n * n, 3.0), m(n * n * n, 0.0);
+  const std::vector<std::array<double, 3>> a = {
+      {0.48 / 0.1, 0.6 / 0.2, 0.64 / 0.3}, {0.3 / 0.1, 0.8 / 0.2, 0.52 / 0.3}, {0.9 / 0.1, 0.1 / 0.2, 0.42 / 0.3}};
   for (auto scheme : {SpatialScheme::step, SpatialScheme::diamond}) {
     std::fill(m.begin(), m.end(), 0.0);
-    std::vector<double> xf(n * n * lanes, 1.5), yf(n * n * lanes, 1.5), zf(n * n * lanes, 1.5);
-    sweep::BatchSweep job;
-    job.lanes = lanes;
-    job.positive[0] = false, job.positive[1] = true, job.positive[2] = false;
-    job.coefficient[0] = ax, job.coefficient[1] = ay, job.coefficient[2] = az;
-    job.sigma_t = sigma.data();
-    job.source = q.data();
-    job.source_basis = basis;
-    job.moments = m.data();
-    job.moment_basis = w;
-    job.x_face = xf.data(), job.y_face = yf.data(), job.z_face = zf.data();
-    job.scratch = scratch.data();
-    sweep::sweep_batch({n, n, n, 0.1, 0.2, 0.3}, job, 3, scheme);
+    PaddedBatch batch(a, {0.2, 0.3, 0.5}, n * n, n * n, n * n);
+    batch.set_faces(batch.x_face, n * n, 3, 1.5);
+    batch.set_faces(batch.y_face, n * n, 3, 1.5);
+    batch.set_faces(batch.z_face, n * n, 3, 1.5);
+    const bool positive[3] = {false, true, false};
+    sweep::sweep_batch({n, n, n, 0.1, 0.2, 0.3}, batch.job(sigma.data(), q.data(), m.data(), positive), 3, scheme);
     for (double v : m) EXPECT_NEAR(v, 1.5, 1e-14);
-    for (double v : xf) EXPECT_NEAR(v, 1.5, 1e-14);
+    for (std::size_t i = 0; i < n * n; ++i)
+      for (int l = 0; l < 3; ++l) EXPECT_NEAR(batch.x_face[i * batch.lanes + l], 1.5, 1e-14);
   }
 }
 
 TEST(SweepKernel, LanesOfABatchEqualTheirOwnSingleOrdinateSweeps) {
   // Lanes are independent: a batch of two directions gives each the moments it gives alone.
   const std::size_t n = 5;
-  std::vector<double> sigma(n * n, 1.0), q(n * n), scratch(20);
+  std::vector<double> sigma(n * n, 1.0), q(n * n);
   for (std::size_t c = 0; c < n * n; ++c) q[c] = 1.0 + 0.1 * static_cast<double>(c);
-  const double ax[2] = {3.0, 1.0}, ay[2] = {1.0, 4.0}, zero[2] = {0.0, 0.0}, basis[2] = {1.0, 1.0};
-  auto run = [&](int lanes, const double* a_x, const double* a_y, const double* w) {
-    std::vector<double> m(n * n, 0.0), xf(n * lanes, 0.7), yf(n * lanes, 0.2), zf(n * lanes, 0.0);
-    sweep::BatchSweep job;
-    job.lanes = lanes;
-    job.coefficient[0] = a_x, job.coefficient[1] = a_y, job.coefficient[2] = zero;
-    job.sigma_t = sigma.data(), job.source = q.data(), job.source_basis = basis;
-    job.moments = m.data(), job.moment_basis = w;
-    job.x_face = xf.data(), job.y_face = yf.data(), job.z_face = zf.data(), job.scratch = scratch.data();
-    sweep::sweep_batch({n, n, 1, 0.1, 0.1, 1.0}, job, 2, SpatialScheme::diamond);
+  auto run = [&](const std::vector<std::array<double, 3>>& a) {
+    std::vector<double> m(n * n, 0.0);
+    PaddedBatch batch(a, std::vector<double>(a.size(), 1.0), n, n, 1);
+    const int real = static_cast<int>(a.size());
+    batch.set_faces(batch.x_face, n, real, 0.7);
+    batch.set_faces(batch.y_face, n, real, 0.2);
+    const bool positive[3] = {true, true, true};
+    sweep::sweep_batch({n, n, 1, 0.1, 0.1, 1.0}, batch.job(sigma.data(), q.data(), m.data(), positive), 2,
+                       SpatialScheme::diamond);
     return m;
   };
-  const double both[2] = {1.0, 1.0}, first[1] = {1.0};
-  const auto together = run(2, ax, ay, both);
-  const auto a = run(1, ax, ay, first), b = run(1, ax + 1, ay + 1, first);
+  const auto together = run({{3.0, 1.0, 0.0}, {1.0, 4.0, 0.0}});
+  const auto a = run({{3.0, 1.0, 0.0}}), b = run({{1.0, 4.0, 0.0}});
   for (std::size_t c = 0; c < n * n; ++c) EXPECT_NEAR(together[c], a[c] + b[c], 1e-13);
 }
 

@@ -1,5 +1,6 @@
 #include "solver/core/refraction.hpp"
 
+#include <algorithm>
 #include <cmath>
 #include <stdexcept>
 
@@ -114,7 +115,7 @@ void Refraction::build_field(IndexField& field, const double* eta) {
         }
   }
   // g = D(eta^2) / (2 eta^2) per cell, from the same face values.
-  field.g_frame.resize(nc);
+  field.g_frame.resize(3 * nc);
   for (std::size_t k = 0; k < n[2]; ++k)
     for (std::size_t j = 0; j < n[1]; ++j)
       for (std::size_t i = 0; i < n[0]; ++i) {
@@ -125,7 +126,8 @@ void Refraction::build_field(IndexField& field, const double* eta) {
         g.x = (field.eta2_face[0][fx + 1] - field.eta2_face[0][fx]) / grid_.spacing(0);
         if (grid_.dimension() >= 2) g.y = (field.eta2_face[1][fy + n[0]] - field.eta2_face[1][fy]) / grid_.spacing(1);
         if (grid_.dimension() >= 3) g.z = (field.eta2_face[2][fz + n[0] * n[1]] - field.eta2_face[2][fz]) / grid_.spacing(2);
-        field.g_frame[c] = to_frame(g / (2.0 * field.eta2[c]), quadrature_.polar_axis());
+        const auto frame = to_frame(g / (2.0 * field.eta2[c]), quadrature_.polar_axis());
+        for (int a = 0; a < 3; ++a) field.g_frame[3 * c + a] = frame[a];
       }
 
   const std::size_t nd = quadrature_.size();
@@ -140,17 +142,38 @@ void Refraction::build_field(IndexField& field, const double* eta) {
 }
 
 double Refraction::flux(const IndexField& field, const Face& f, std::size_t c) const {
-  const auto& g = field.g_frame[c];
+  const double* g = field.g_frame.data() + 3 * c;
   return f.k[0] * g[0] + f.k[1] * g[1] + f.k[2] * g[2];
 }
 
-sweep::RefractiveCells Refraction::cells_for(std::size_t bin, std::size_t d) const {
-  const IndexField& f = fields_[bin];
-  return {f.eta2.data(), {f.eta2_face[0].data(), f.eta2_face[1].data(), f.eta2_face[2].data()},
-          f.removal.data() + d * grid_.cell_count()};
+Refraction::BatchCoupling Refraction::couple_within(const std::vector<std::size_t>& lanes) const {
+  BatchCoupling out;
+  std::vector<int> lane_of(quadrature_.size(), -1);
+  for (std::size_t l = 0; l < lanes.size(); ++l) lane_of[lanes[l]] = static_cast<int>(l);
+  out.begin.push_back(0);
+  for (std::size_t l = 0; l < lanes.size(); ++l) {
+    const std::size_t to = lanes[l];
+    for (std::size_t fi : faces_of_[to]) {
+      const Face& f = faces_[fi];
+      const std::size_t other = f.to == to ? f.from : f.to;
+      if (lane_of[other] < 0) continue;
+      out.into.push_back({lane_of[other], {f.k[0], f.k[1], f.k[2]}, f.to == to ? 1.0 : -1.0, 1.0 / quadrature_[to].weight});
+    }
+    out.begin.push_back(static_cast<int>(out.into.size()));
+    const auto w = to_frame(quadrature_[to].omega, quadrature_.polar_axis());
+    out.direction.insert(out.direction.end(), w.begin(), w.end());
+  }
+  return out;
 }
 
-void Refraction::angular_inflow(std::size_t bin, const double* L, double* out) const {
+void Refraction::describe(std::size_t bin, sweep::RefractiveBatch& batch) const {
+  const IndexField& f = fields_[bin];
+  batch.eta2_cell = f.eta2.data();
+  for (int a = 0; a < 3; ++a) batch.eta2_face[a] = f.eta2_face[a].data();
+  batch.gradient = f.g_frame.data();
+}
+
+void Refraction::angular_inflow(std::size_t bin, const double* L, double* out, const std::vector<int>* batch_of) const {
   const IndexField& field = fields_[bin];
   // Each target direction owns its row of `out`; rows are contiguous in cells, so the
   // inner loop streams through memory.
@@ -162,9 +185,11 @@ void Refraction::angular_inflow(std::size_t bin, const double* L, double* out) c
     const double inv_w = 1.0 / quadrature_[to].weight;
     for (std::size_t fi : faces_of_[to]) {
       const Face& f = faces_[fi];
+      const std::size_t other = f.to == to ? f.from : f.to;
+      if (batch_of && (*batch_of)[other] == (*batch_of)[to]) continue;
       // Flux toward `to` is positive F on a face it receives (to == f.to), negative else.
       const double sign = f.to == to ? 1.0 : -1.0;
-      const double* from = L + (f.to == to ? f.from : f.to) * nc;
+      const double* from = L + other * nc;
       for (std::size_t c = 0; c < nc; ++c) {
         const double toward = sign * flux(field, f, c);
         row[c] += toward > 0.0 ? toward * inv_w * from[c] : 0.0;

@@ -26,11 +26,24 @@ class Refraction {
   Refraction(const mesh::StructuredGrid& grid, const quadrature::ProductQuadrature& quadrature,
              const std::vector<double>& eta, std::size_t bins);
 
-  /// The kernel's view for ordinate d in bin `bin`.
-  sweep::RefractiveCells cells_for(std::size_t bin, std::size_t d) const;
+  /// The faces whose both ends are among `lanes` (ordinates), per receiving lane (CSR:
+  /// begin has lanes + 1 entries), and the lanes' directions in the quadrature's frame.
+  struct BatchCoupling {
+    std::vector<int> begin;
+    std::vector<sweep::LaneCoupling> into;
+    std::vector<double> direction;  // [lane][3]
+  };
+  BatchCoupling couple_within(const std::vector<std::size_t>& lanes) const;
+  /// What the batch kernel reads of bin `bin`'s index (the rows are set by the caller).
+  void describe(std::size_t bin, sweep::RefractiveBatch& batch) const;
+  /// Angular outflow rate of ordinate d in bin `bin`, [cell].
+  const double* removal(std::size_t bin, std::size_t d) const {
+    return fields_[bin].removal.data() + d * grid_.cell_count();
+  }
   /// out[d][c] = inflow into ordinate d from its neighbouring directions, per unit solid
-  /// angle: sum over inflow faces |F| / w_d L[d'][c], for one bin.
-  void angular_inflow(std::size_t bin, const double* L, double* out) const;
+  /// angle: sum over inflow faces |F| / w_d L[d'][c], for one bin. With `batch_of`
+  /// (ordinate -> batch), faces inside one batch are left out: the sweep solves them.
+  void angular_inflow(std::size_t bin, const double* L, double* out, const std::vector<int>* batch_of = nullptr) const;
   /// Largest |sum over directions of the angular fluxes| over cells (round-off check).
   double conservation_defect() const;
 
@@ -44,7 +57,7 @@ class Refraction {
   struct IndexField {
     std::vector<double> eta2;
     std::array<std::vector<double>, 3> eta2_face;
-    std::vector<std::array<double, 3>> g_frame;  // [cell] grad ln eta in the quadrature's frame
+    std::vector<double> g_frame;                 // [cell][3] grad ln eta in the quadrature's frame
     std::vector<double> removal;                 // [ordinate][cell]
   };
   double flux(const IndexField& field, const Face& f, std::size_t c) const;

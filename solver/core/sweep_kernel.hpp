@@ -42,17 +42,6 @@ struct Block {
   double dx, dy, dz;
 };
 
-/// A graded index seen by one ordinate's sweep. Face values of the radiance are
-/// reconstructed in the basic radiance L / eta^2 (eta^2 at the face times the upwind
-/// cell's L / eta^2), and the angular redistribution out of this ordinate is a removal;
-/// its inflow from neighbouring directions arrives in `angular_source`. With the
-/// angular fluxes built from the same eta^2 face values, L = eta^2 B is kept exactly.
-struct RefractiveCells {
-  const double* eta2_cell;     // [cell]
-  const double* eta2_face[3];  // per axis, faces x-fastest: x [nz][ny][nx+1], y [nz][ny+1][nx], z [nz+1][ny][nx]
-  const double* angular_removal;  // [cell] outflow of this ordinate through its (mu, phi) faces
-};
-
 /// Everything one batch's sweep reads and writes; `lanes` ordinates, all travelling in
 /// the direction `positive` (per axis). The source of lane l at a cell is
 /// sum_s source[cell * source_terms + s] * source_basis[s * lanes + l];
@@ -92,26 +81,52 @@ enum class Fixup { on, off };
 SweepCounters sweep_batch(const Block& block, const BatchSweep& batch, int dimension, SpatialScheme scheme,
                           Fixup fixup = Fixup::on);
 
-/// The graded-index sweep of one ordinate (refraction set, angular_source required):
-/// the relation above in L / eta^2 with the angular outflow as removal.
-struct OrdinateSweep {
-  double coefficient[3];  // |omega_a| / d_a
-  bool positive[3];
-  const double* sigma_t;
-  const double* source;
-  const double* source_basis;  // [source_terms] of this ordinate
-  int source_terms;
-  const double* angular_source;  // [cell]
-  double* moments;
-  double* angular_flux;  // [cell] or null
-  const double* moment_basis;  // [moment_terms] of this ordinate
-  int moment_terms;
-  double* x_face;  // [nz * ny]
-  double* y_face;  // [nz * nx]
-  double* z_face;  // [ny * nx]
-  const RefractiveCells* refraction;
+/// One direction face between two lanes of a batch, seen from the receiving lane: the
+/// photons it brings per unit solid angle are max(0, toward k . g) inv_weight psi_from,
+/// g = grad ln eta of the cell in the quadrature's frame.
+struct LaneCoupling {
+  int from;
+  double k[3];
+  double toward;      // +1 or -1: the sign of k . g that flows into this lane
+  double inv_weight;  // 1 / w of the receiving lane
 };
-SweepCounters sweep_block_refractive(const Block& block, const OrdinateSweep& sweep, int dimension,
+
+/// A batch through a graded index. The relation of the plain sweep in L / eta^2 with
+/// the angular outflow as a removal,
+///   sum_a |w_a|/h_a (eta2_out,a Lt_out,a - L_in,a) + (sigma_t + r_ang) L = q + inflow,
+/// closed by Lt_out = L / eta2_c (step) or Lt_out = 2 L / eta2_c - L_in / eta2_in
+/// (diamond). Each cell solves its lanes in increasing omega . g: the angular velocity
+/// is the tangential part of g, so directions flow toward g and that order is upwind;
+/// inflow from lanes already solved in this cell is taken fresh (Gauss-Seidel), the rest
+/// (faces leaving the batch, or against the order) from the previous sweep, in `inflow`.
+struct RefractiveBatch {
+  int lanes = 0;  // real lanes only: this kernel runs lane by lane
+  bool positive[3] = {true, true, true};
+  const double* coefficient[3] = {nullptr, nullptr, nullptr};  // [lane] |omega_a| / d_a
+  const double* const* sigma_t_of = nullptr;  // [lane] -> [cell]
+  const double* source = nullptr;             // [cell][source_terms]
+  const double* source_basis = nullptr;       // [source_terms][stride]
+  int source_terms = 1;
+  int stride = 0;                             // lane stride of the bases and faces
+  const double* const* inflow = nullptr;      // [lane] -> [cell] lagged angular inflow + own source
+  const double* const* removal = nullptr;     // [lane] -> [cell] angular outflow rate
+  double* const* psi = nullptr;               // [lane] -> [cell] previous sweep in, this sweep out
+  double* moments = nullptr;                  // [cell][moment_terms]
+  const double* moment_basis = nullptr;       // [moment_terms][stride]
+  int moment_terms = 1;
+  double* x_face = nullptr;  // [nz * ny][stride]
+  double* y_face = nullptr;  // [nz * nx][stride]
+  double* z_face = nullptr;  // [ny * nx][stride]
+  const double* eta2_cell = nullptr;          // [cell]
+  const double* eta2_face[3] = {nullptr, nullptr, nullptr};  // x [nz][ny][nx+1], y [nz][ny+1][nx], z [nz+1][ny][nx]
+  const double* gradient = nullptr;           // [cell][3] grad ln eta, quadrature frame
+  const double* direction = nullptr;          // [lane][3] omega, quadrature frame
+  const int* coupling_begin = nullptr;        // [lane + 1] into `coupling`
+  const LaneCoupling* coupling = nullptr;
+  int* order = nullptr;                       // [lane] scratch, kept cell to cell
+  double* key = nullptr;                      // [lane] scratch
+};
+SweepCounters sweep_batch_refractive(const Block& block, const RefractiveBatch& batch, int dimension,
                                      SpatialScheme scheme, Fixup fixup = Fixup::on);
 
 }  // namespace ordinate::sweep

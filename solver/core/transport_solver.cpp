@@ -92,12 +92,21 @@ TransportSolver::TransportSolver(const TransportProblem& problem, const SolverOp
   std::size_t smallest = quad.size();
   for (const auto& stage : stages) smallest = std::min(smallest, stage.size());
   const std::size_t per_stage = std::max<std::size_t>(1, smallest * m.bins);
-  const int chunks = static_cast<int>((static_cast<std::size_t>(threads_) + per_stage - 1) / per_stage);
+  // A refracting batch solves the angular coupling between its lanes cell by cell, so
+  // it is kept whole: splitting it would lag that coupling by a sweep.
+  const int chunks = problem.refraction ? 1 : static_cast<int>((static_cast<std::size_t>(threads_) + per_stage - 1) / per_stage);
   layout_ = std::make_unique<SweepLayout>(problem.grid, quad, problem.boundaries.sweep_groups(), stages, chunks);
   for (const SweepBatch& batch : layout_->batches())
     batch_bases_.push_back({batch.by_lane(iterate_terms_.source_basis, iterate_terms_.source_terms),
                             batch.by_lane(iterate_terms_.moment_basis, iterate_terms_.moment_terms),
                             batch.by_lane(output_terms_.moment_basis, output_terms_.moment_terms)});
+  if (problem.refraction) {
+    batch_of_.assign(quad.size(), -1);
+    for (std::size_t b = 0; b < layout_->batches().size(); ++b) {
+      couplings_.push_back(problem.refraction->couple_within(layout_->batches()[b].ordinates));
+      for (std::size_t d : layout_->batches()[b].ordinates) batch_of_[d] = static_cast<int>(b);
+    }
+  }
   const std::size_t lanes = static_cast<std::size_t>(layout_->max_lanes());
   std::size_t widest_face = 0;
   thread_buffers_.resize(static_cast<std::size_t>(threads_));
@@ -114,6 +123,8 @@ TransportSolver::TransportSolver(const TransportProblem& problem, const SolverOp
     t.source_rows.assign(lanes, nullptr);
     t.flux_rows.assign(lanes, nullptr);
     t.padding_row.assign(nc, 0.0);
+    t.removal_rows.assign(lanes, nullptr);
+    t.order.assign(lanes, 0);
     t.currents = {std::vector<double>(6 * m.bins, 0.0), std::vector<double>(6 * m.bins, 0.0)};
   }
   if (scattering_ && options.acceleration != Acceleration::none)
@@ -169,11 +180,13 @@ void TransportSolver::sweep(const AngularTerms& terms, const std::vector<double>
   const Refraction* refraction = problem_.refraction;
   const bool coupled = !angular_state_.empty();
   if (coupled) {
-    // Inflow from neighbouring directions (refraction) and bins (frequency shift), from
+    // Inflow from neighbouring directions in other batches (refraction; the batch kernel
+    // solves the faces inside a batch) and from neighbouring bins (frequency shift), from
     // the previous sweep's psi.
     if (refraction) {
       for (std::size_t g = 0; g < nb; ++g)
-        refraction->angular_inflow(g, angular_state_.data() + g * nd * nc, angular_inflow_.data() + g * nd * nc);
+        refraction->angular_inflow(g, angular_state_.data() + g * nd * nc, angular_inflow_.data() + g * nd * nc,
+                                   &batch_of_);
     } else {
       std::fill(angular_inflow_.begin(), angular_inflow_.end(), 0.0);
     }
@@ -242,7 +255,7 @@ void TransportSolver::sweep(const AngularTerms& terms, const std::vector<double>
           }
         }
         if (refraction) {
-          sweep_refractive(batch, g, terms, source, tb, linearity);
+          sweep_refractive(b, g, output, source, tb, linearity);
         } else {
           sweep::BatchSweep job;
           job.lanes = L;
@@ -328,42 +341,52 @@ void TransportSolver::sweep(const AngularTerms& terms, const std::vector<double>
   result.sweep_seconds += seconds_since(t0);
 }
 
-void TransportSolver::sweep_refractive(const SweepBatch& batch, std::size_t g, const AngularTerms& terms,
-                                       const std::vector<double>& source, ThreadBuffers& tb, Linearity linearity) {
+void TransportSolver::sweep_refractive(std::size_t b, std::size_t g, bool output, const std::vector<double>& source,
+                                       ThreadBuffers& tb, Linearity linearity) {
   const mesh::StructuredGrid& grid = problem_.grid;
   const std::size_t nc = grid.cell_count(), nd = problem_.quadrature.size();
-  const std::size_t K = static_cast<std::size_t>(terms.moment_terms), S = static_cast<std::size_t>(terms.source_terms);
-  const sweep::Block block{grid.cells(0), grid.cells(1), grid.cells(2), grid.spacing(0), grid.spacing(1), grid.spacing(2)};
-  const int L = batch.lanes();
-  std::array<std::vector<double>, 3> face;
-  for (int a = 0; a < 3; ++a) face[a].resize(BoundaryConditions::face_cells(grid, a));
-  for (int l = 0; l < batch.real_lanes(); ++l) {
-    const std::size_t d = batch.ordinates[l];
-    for (int a = 0; a < grid.dimension(); ++a)
-      for (std::size_t i = 0; i < face[a].size(); ++i) face[a][i] = tb.faces[a][SweepLayout::face_index(i, l, L)];
-    const sweep::RefractiveCells cells = problem_.refraction->cells_for(g, d);
-    const std::size_t row = phase_index(g, d, 0, nd, nc);
-    const sweep::OrdinateSweep job{{batch.coefficient[0][l], batch.coefficient[1][l], batch.coefficient[2][l]},
-                                   {batch.positive[0], batch.positive[1], batch.positive[2]},
-                                   sigma_t_.data() + (sigma_t_stride_ ? row : g * nc),
-                                   source.data() + g * nc * S,
-                                   terms.source_basis.data() + d * S,
-                                   terms.source_terms,
-                                   angular_inflow_.data() + row,
-                                   tb.moments.data() + g * nc * K,
-                                   angular_state_.data() + row,
-                                   terms.moment_basis.data() + d * K,
-                                   terms.moment_terms,
-                                   face[0].data(),
-                                   face[1].data(),
-                                   face[2].data(),
-                                   &cells};
-    tb.fixups += sweep::sweep_block_refractive(block, job, grid.dimension(), options_.scheme,
-                                               linearity == Linearity::linear ? sweep::Fixup::off : sweep::Fixup::on)
-                     .negative_fixups;
-    for (int a = 0; a < grid.dimension(); ++a)
-      for (std::size_t i = 0; i < face[a].size(); ++i) tb.faces[a][SweepLayout::face_index(i, l, L)] = face[a][i];
+  const SweepBatch& batch = layout_->batches()[b];
+  const Refraction::BatchCoupling& coupling = couplings_[b];
+  const int L = batch.lanes(), real = batch.real_lanes();
+  const int S = iterate_terms_.source_terms, K = output ? output_terms_.moment_terms : iterate_terms_.moment_terms;
+  for (int l = 0; l < real; ++l) {
+    const std::size_t row = phase_index(g, batch.ordinates[l], 0, nd, nc);
+    tb.sigma_rows[l] = sigma_t_.data() + (sigma_t_stride_ ? row : g * nc);
+    tb.source_rows[l] = angular_inflow_.data() + row;
+    tb.removal_rows[l] = problem_.refraction->removal(g, batch.ordinates[l]);
+    tb.flux_rows[l] = angular_state_.data() + row;
   }
+  sweep::RefractiveBatch job;
+  job.lanes = real;
+  job.stride = L;
+  for (int a = 0; a < 3; ++a) {
+    job.positive[a] = batch.positive[a];
+    job.coefficient[a] = batch.coefficient[a].data();
+  }
+  job.sigma_t_of = tb.sigma_rows.data();
+  job.source = source.data() + g * nc * static_cast<std::size_t>(S);
+  job.source_basis = batch_bases_[b].source.data();
+  job.source_terms = S;
+  job.inflow = tb.source_rows.data();
+  job.removal = tb.removal_rows.data();
+  job.psi = tb.flux_rows.data();
+  job.moments = tb.moments.data() + g * nc * static_cast<std::size_t>(K);
+  job.moment_basis = output ? batch_bases_[b].output_moments.data() : batch_bases_[b].iterate_moments.data();
+  job.moment_terms = K;
+  job.x_face = tb.faces[0].data();
+  job.y_face = tb.faces[1].data();
+  job.z_face = tb.faces[2].data();
+  problem_.refraction->describe(g, job);
+  job.direction = coupling.direction.data();
+  job.coupling_begin = coupling.begin.data();
+  job.coupling = coupling.into.data();
+  job.order = tb.order.data();
+  job.key = tb.scratch.data();
+  tb.fixups += sweep::sweep_batch_refractive({grid.cells(0), grid.cells(1), grid.cells(2), grid.spacing(0),
+                                              grid.spacing(1), grid.spacing(2)},
+                                             job, grid.dimension(), options_.scheme,
+                                             linearity == Linearity::linear ? sweep::Fixup::off : sweep::Fixup::on)
+                   .negative_fixups;
 }
 
 SolveResult TransportSolver::solve(const IterationObserver& observer) {

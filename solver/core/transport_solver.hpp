@@ -117,7 +117,8 @@ class TransportSolver {
     std::array<std::vector<double>, 3> faces;   // per axis [face cell][lane]
     std::vector<double> face_values;            // one ordinate's face, [face cell]
     std::vector<double> scratch;                // the kernel's lane temporaries
-    std::vector<const double*> sigma_rows, source_rows;
+    std::vector<const double*> sigma_rows, source_rows, removal_rows;
+    std::vector<int> order;                     // the refracting kernel's lane order
     std::vector<double*> flux_rows;
     std::vector<double> padding_row;            // [cell] where padding lanes store psi
     std::array<std::vector<double>, 2> currents;  // [in/out][face * bins + bin]
@@ -128,8 +129,9 @@ class TransportSolver {
     std::vector<double> source, iterate_moments, output_moments;
   };
 
-  void sweep_refractive(const SweepBatch& batch, std::size_t bin, const AngularTerms& terms,
-                        const std::vector<double>& source, ThreadBuffers& buffers, Linearity linearity);
+  /// Batch `batch` of bin `bin` through the graded index (output: accumulate the output moments).
+  void sweep_refractive(std::size_t batch, std::size_t bin, bool output, const std::vector<double>& source,
+                        ThreadBuffers& buffers, Linearity linearity);
   void sweep(const AngularTerms& terms, const std::vector<double>& source, std::vector<double>& moments, Drive drive,
              SolveResult& result, Linearity linearity = Linearity::repaired);
   void build_source(const std::vector<double>& scatter_moments, std::vector<double>& source, Drive drive) const;
@@ -154,6 +156,8 @@ class TransportSolver {
   std::unique_ptr<SweepLayout> layout_;
   std::vector<BatchBases> batch_bases_;           // [batch]
   std::vector<ThreadBuffers> thread_buffers_;     // [thread]
+  std::vector<Refraction::BatchCoupling> couplings_;  // [batch], graded index only
+  std::vector<int> batch_of_;                     // [ordinate] its batch, graded index only
   std::unique_ptr<DiffusionOperator> diffusion_;  // only when DSA is in use
   const std::vector<double>* angular_source_;     // [bin][ordinate][cell] or null
   // Graded index: the current angular flux (whose redistribution into neighbouring

@@ -51,8 +51,8 @@ void TransportSolver::diffusion_correction(const std::vector<double>& residual, 
   }
 }
 
-void TransportSolver::source_iteration(std::vector<double>& phi, bool dsa, SolveResult& result,
-                                       const IterationObserver& observer, Clock::time_point t0) {
+bool TransportSolver::source_iteration(std::vector<double>& phi, bool dsa, SolveResult& result,
+                                       const IterationObserver& observer, Clock::time_point t0, bool may_switch) {
   const std::size_t S = static_cast<std::size_t>(scatter_terms_);
   const std::size_t n = phi.size() / S;  // bins x cells
   // Continues the count (and keeps the method) when it polishes a Krylov solution.
@@ -81,12 +81,15 @@ void TransportSolver::source_iteration(std::vector<double>& phi, bool dsa, Solve
     if (observer) observer({it, change, result.spectral_radius, seconds_since(t0)});
     if (!std::isfinite(change)) {
       result.diagnosis = "the iteration produced a non-finite value (NaN or overflow) at iteration " + std::to_string(it);
-      return;
+      return false;
     }
     if (change <= options_.tolerance) {
       result.converged = true;
-      return;
+      return false;
     }
+    if (may_switch && it >= start + 4 && result.spectral_radius > 0.0 && result.spectral_radius < 1.0 &&
+        std::log(options_.tolerance / change) / std::log(result.spectral_radius) > kSwitchSweeps)
+      return true;
     // Relative changes of order one, ten times running, mean the field is growing
     // geometrically rather than settling.
     const std::size_t h = result.change_history.size();
@@ -95,22 +98,31 @@ void TransportSolver::source_iteration(std::vector<double>& phi, bool dsa, Solve
       result.diagnosis = "the iteration diverges: the relative change stayed above 0.5 for 10 iterations (last " +
                          format(change) + ")" +
                          (dsa ? "; DSA is unstable with thick cells here: use solver.acceleration = \"gmres\"" : "");
-      return;
+      return false;
     }
   }
   result.diagnosis = unconverged(options_.max_iterations, last, options_.tolerance, result.spectral_radius) +
                      (result.method == "source iteration" ? " (solver.acceleration = \"gmres\" may converge faster)" : "");
+  return false;
 }
 
 void TransportSolver::krylov_solve(std::vector<double>& phi, SolveResult& result, const IterationObserver& observer,
-                                   Clock::time_point t0) {
+                                   Clock::time_point t0, bool warm) {
   // Unknown x = [scattering moments; stored boundary outflows]: with the lagged faces in
   // the vector, one homogeneous sweep is a linear map x -> A x.
   BoundaryConditions& bc = problem_.boundaries;
   const std::size_t np = phi.size(), nb = bc.state_size() + angular_state_.size();
   const std::size_t nf = bc.state_size();  // stored faces; the angular flux follows them
-  result.method = "GMRES(" + std::to_string(options_.krylov_restart) + ")" + (diffusion_ ? " + DSA" : "");
-  std::vector<double> source(np), moments(np), b(np + nb, 0.0), x(np + nb, 0.0);
+  const std::string gmres_name = "GMRES(" + std::to_string(options_.krylov_restart) + ")" + (diffusion_ ? " + DSA" : "");
+  result.method = warm ? result.method + ", then " + gmres_name : gmres_name;
+  const int iterations_before = result.iterations;
+  std::vector<double> source(np), moments(np), b(np + nb, 0.0), x(np + nb, 0.0), guess;
+  if (warm) {
+    guess = phi;
+    guess.resize(np + nb);
+    bc.save_state(guess.data() + np);
+    std::copy(angular_state_.begin(), angular_state_.end(), guess.begin() + static_cast<std::ptrdiff_t>(np + nf));
+  }
 
   auto apply_sweep = [&](const std::vector<double>& in, std::vector<double>& out, Drive drive) {
     const std::vector<double> in_phi(in.begin(), in.begin() + static_cast<std::ptrdiff_t>(np));
@@ -124,6 +136,7 @@ void TransportSolver::krylov_solve(std::vector<double>& phi, SolveResult& result
     std::copy(angular_state_.begin(), angular_state_.end(), out.begin() + static_cast<std::ptrdiff_t>(np + nf));
   };
   apply_sweep(x, b, Drive::full);  // b = L^-1 Q with no scattering and empty stored faces
+  if (warm) x = guess;
   const VectorMap system = [&](const std::vector<double>& in, std::vector<double>& out) {
     apply_sweep(in, out, Drive::homogeneous);
     for (std::size_t i = 0; i < out.size(); ++i) out[i] = in[i] - out[i];
@@ -146,7 +159,7 @@ void TransportSolver::krylov_solve(std::vector<double>& phi, SolveResult& result
   };
   const GmresResult g = gmres(system, precondition, b, x, options_.tolerance, options_.max_iterations,
                               options_.krylov_restart, report);
-  result.iterations = g.iterations;
+  result.iterations = iterations_before + g.iterations;
   result.converged = g.converged;
   const double last = g.residual_history.empty() ? 0.0 : g.residual_history.back();
   result.spectral_radius = g.iterations > 0 && last > 0.0 ? std::pow(last, 1.0 / g.iterations) : 0.0;

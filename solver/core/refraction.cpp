@@ -173,20 +173,18 @@ void Refraction::describe(std::size_t bin, sweep::RefractiveBatch& batch) const 
   batch.gradient = f.g_frame.data();
 }
 
-void Refraction::angular_inflow(std::size_t bin, const double* L, double* out, const std::vector<int>* batch_of) const {
+void Refraction::batch_inflow(std::size_t bin, const double* L, const std::vector<std::size_t>& lanes,
+                              const std::vector<int>& batch_of, double* const* out) const {
   const IndexField& field = fields_[bin];
-  // Each target direction owns its row of `out`; rows are contiguous in cells, so the
-  // inner loop streams through memory.
-  const std::size_t nc = grid_.cell_count(), nd = quadrature_.size();
-#pragma omp parallel for schedule(dynamic, 4)
-  for (std::size_t to = 0; to < nd; ++to) {
-    double* row = out + to * nc;
-    std::fill(row, row + nc, 0.0);
+  const std::size_t nc = grid_.cell_count();
+  for (std::size_t l = 0; l < lanes.size(); ++l) {
+    const std::size_t to = lanes[l];
+    double* row = out[l];
     const double inv_w = 1.0 / quadrature_[to].weight;
     for (std::size_t fi : faces_of_[to]) {
       const Face& f = faces_[fi];
       const std::size_t other = f.to == to ? f.from : f.to;
-      if (batch_of && (*batch_of)[other] == (*batch_of)[to]) continue;
+      if (batch_of[other] == batch_of[to]) continue;
       // Flux toward `to` is positive F on a face it receives (to == f.to), negative else.
       const double sign = f.to == to ? 1.0 : -1.0;
       const double* from = L + other * nc;
@@ -196,6 +194,13 @@ void Refraction::angular_inflow(std::size_t bin, const double* L, double* out, c
       }
     }
   }
+}
+
+bool Refraction::couples(const std::vector<int>& batch_of, int a, int b) const {
+  return std::any_of(faces_.begin(), faces_.end(), [&](const Face& f) {
+    const int x = batch_of[f.from], y = batch_of[f.to];
+    return (x == a && y == b) || (x == b && y == a);
+  });
 }
 
 double Refraction::conservation_defect() const {

@@ -40,10 +40,13 @@ class Refraction {
   const double* removal(std::size_t bin, std::size_t d) const {
     return fields_[bin].removal.data() + d * grid_.cell_count();
   }
-  /// out[d][c] = inflow into ordinate d from its neighbouring directions, per unit solid
-  /// angle: sum over inflow faces |F| / w_d L[d'][c], for one bin. With `batch_of`
-  /// (ordinate -> batch), faces inside one batch are left out: the sweep solves them.
-  void angular_inflow(std::size_t bin, const double* L, double* out, const std::vector<int>* batch_of = nullptr) const;
+  /// out[l][c] += inflow into ordinate lanes[l] from neighbouring directions outside its
+  /// batch, per unit solid angle: sum over inflow faces |F| / w_d L[d'][c] (bin `bin`,
+  /// L [ordinate][cell] of that bin). Faces inside the batch are the sweep's own.
+  void batch_inflow(std::size_t bin, const double* L, const std::vector<std::size_t>& lanes,
+                    const std::vector<int>& batch_of, double* const* out) const;
+  /// Whether a direction face joins an ordinate of batch a to one of batch b.
+  bool couples(const std::vector<int>& batch_of, int a, int b) const;
   /// Largest |sum over directions of the angular fluxes| over cells (round-off check).
   double conservation_defect() const;
 

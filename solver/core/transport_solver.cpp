@@ -107,6 +107,27 @@ TransportSolver::TransportSolver(const TransportProblem& problem, const SolverOp
       for (std::size_t d : layout_->batches()[b].ordinates) batch_of_[d] = static_cast<int>(b);
     }
   }
+  // Sweep order: the layout's stages; with refraction each stage is split further into
+  // colours of batches that share no direction face, swept one colour after another so
+  // that a batch reads this sweep's psi from the colours before it (Gauss-Seidel across
+  // batches), while the batches of one colour run concurrently without a race.
+  for (const auto& stage : layout_->stages()) {
+    if (!problem.refraction) {
+      stages_.push_back(stage);
+      continue;
+    }
+    std::vector<std::vector<std::size_t>> colours;
+    for (std::size_t b : stage) {
+      std::size_t c = 0;
+      while (c < colours.size() && std::any_of(colours[c].begin(), colours[c].end(), [&](std::size_t other) {
+               return problem.refraction->couples(batch_of_, static_cast<int>(b), static_cast<int>(other));
+             }))
+        ++c;
+      if (c == colours.size()) colours.emplace_back();
+      colours[c].push_back(b);
+    }
+    stages_.insert(stages_.end(), colours.begin(), colours.end());
+  }
   const std::size_t lanes = static_cast<std::size_t>(layout_->max_lanes());
   std::size_t widest_face = 0;
   thread_buffers_.resize(static_cast<std::size_t>(threads_));
@@ -125,6 +146,10 @@ TransportSolver::TransportSolver(const TransportProblem& problem, const SolverOp
     t.padding_row.assign(nc, 0.0);
     t.removal_rows.assign(lanes, nullptr);
     t.order.assign(lanes, 0);
+    if (problem.refraction) {
+      t.inflow.assign(lanes * nc, 0.0);
+      t.inflow_rows.assign(lanes, nullptr);
+    }
     t.currents = {std::vector<double>(6 * m.bins, 0.0), std::vector<double>(6 * m.bins, 0.0)};
   }
   if (scattering_ && options.acceleration != Acceleration::none)
@@ -180,16 +205,9 @@ void TransportSolver::sweep(const AngularTerms& terms, const std::vector<double>
   const Refraction* refraction = problem_.refraction;
   const bool coupled = !angular_state_.empty();
   if (coupled) {
-    // Inflow from neighbouring directions in other batches (refraction; the batch kernel
-    // solves the faces inside a batch) and from neighbouring bins (frequency shift), from
-    // the previous sweep's psi.
-    if (refraction) {
-      for (std::size_t g = 0; g < nb; ++g)
-        refraction->angular_inflow(g, angular_state_.data() + g * nd * nc, angular_inflow_.data() + g * nd * nc,
-                                   &batch_of_);
-    } else {
-      std::fill(angular_inflow_.begin(), angular_inflow_.end(), 0.0);
-    }
+    // Inflow from neighbouring bins (frequency shift), from the previous sweep's psi.
+    // Refraction's inflow from other batches is gathered batch by batch in the sweep.
+    std::fill(angular_inflow_.begin(), angular_inflow_.end(), 0.0);
     if (problem_.time && problem_.time->shifts()) {
       const auto& above = problem_.time->gain_from_above;
       const auto& below = problem_.time->gain_from_below;
@@ -225,7 +243,7 @@ void TransportSolver::sweep(const AngularTerms& terms, const std::vector<double>
     t.fixups = 0;
   }
   const auto& batches = layout_->batches();
-  for (const auto& stage : layout_->stages()) {
+  for (const auto& stage : stages_) {
     const std::size_t items = stage.size() * nb;
 #pragma omp parallel num_threads(threads_)
     {
@@ -349,10 +367,20 @@ void TransportSolver::sweep_refractive(std::size_t b, std::size_t g, bool output
   const Refraction::BatchCoupling& coupling = couplings_[b];
   const int L = batch.lanes(), real = batch.real_lanes();
   const int S = iterate_terms_.source_terms, K = output ? output_terms_.moment_terms : iterate_terms_.moment_terms;
+  // Inflow from other batches, read from the freshest psi: batches of an earlier colour
+  // (or stage) were swept in this sweep already, the others in the previous one.
+  for (int l = 0; l < real; ++l) {
+    const std::size_t row = phase_index(g, batch.ordinates[l], 0, nd, nc);
+    double* inflow = tb.inflow.data() + static_cast<std::size_t>(l) * nc;
+    std::copy_n(angular_inflow_.data() + row, nc, inflow);
+    tb.inflow_rows[l] = inflow;
+  }
+  problem_.refraction->batch_inflow(g, angular_state_.data() + g * nd * nc, batch.ordinates, batch_of_,
+                                    tb.inflow_rows.data());
   for (int l = 0; l < real; ++l) {
     const std::size_t row = phase_index(g, batch.ordinates[l], 0, nd, nc);
     tb.sigma_rows[l] = sigma_t_.data() + (sigma_t_stride_ ? row : g * nc);
-    tb.source_rows[l] = angular_inflow_.data() + row;
+    tb.source_rows[l] = tb.inflow_rows[l];
     tb.removal_rows[l] = problem_.refraction->removal(g, batch.ordinates[l]);
     tb.flux_rows[l] = angular_state_.data() + row;
   }
@@ -398,7 +426,11 @@ SolveResult TransportSolver::solve(const IterationObserver& observer) {
                              : scatter_order_ == 0 ? "isotropic"
                                                    : "P" + std::to_string(scatter_order_) + " Henyey-Greenstein";
   std::vector<double> source(nb * nc * S, 0.0), scatter_moments(nb * nc * S, 0.0);
-  const bool iterate = scattering_ || problem_.boundaries.lagged() || !angular_state_.empty();
+  // Iterate only where something couples the unknowns: scattering, lagged faces,
+  // directions (refraction) or bins (frequency shift). A direction-dependent sigma_a
+  // stores psi for its balance but couples nothing: one sweep is exact.
+  const bool shifts = problem_.time && problem_.time->shifts();
+  const bool iterate = scattering_ || problem_.boundaries.lagged() || problem_.refraction || shifts;
   // Photons emitted into a medium that neither absorbs nor lets them out accumulate
   // forever: there is no steady state, and iterating would only grow the answer.
   const bool closed = problem_.boundaries.closed() && !problem_.materials.any_absorption() && !problem_.time;
@@ -413,7 +445,12 @@ SolveResult TransportSolver::solve(const IterationObserver& observer) {
              (options_.acceleration == Acceleration::automatic && scattering_)) {
     krylov_solve(scatter_moments, result, observer, t0);
   } else {
-    source_iteration(scatter_moments, options_.acceleration == Acceleration::dsa && scattering_, result, observer, t0);
+    // Without scattering, "auto" starts with Gauss-Seidel sweeps (often a handful) and
+    // hands over to GMRES, warm, when the measured rate says they would need many more.
+    const bool may_switch = options_.acceleration == Acceleration::automatic && !scattering_;
+    const bool switched = source_iteration(scatter_moments, options_.acceleration == Acceleration::dsa && scattering_,
+                                           result, observer, t0, may_switch);
+    if (switched) krylov_solve(scatter_moments, result, observer, t0, true);
   }
   // Output sweep: one more transport sweep from the last source, accumulating the full
   // set of moments (G, F, P) and the face currents that the balance uses.

@@ -119,6 +119,8 @@ class TransportSolver {
     std::vector<double> scratch;                // the kernel's lane temporaries
     std::vector<const double*> sigma_rows, source_rows, removal_rows;
     std::vector<int> order;                     // the refracting kernel's lane order
+    std::vector<double> inflow;                 // [lane][cell] a refracting batch's inflow
+    std::vector<double*> inflow_rows;
     std::vector<double*> flux_rows;
     std::vector<double> padding_row;            // [cell] where padding lanes store psi
     std::array<std::vector<double>, 2> currents;  // [in/out][face * bins + bin]
@@ -137,10 +139,14 @@ class TransportSolver {
   void build_source(const std::vector<double>& scatter_moments, std::vector<double>& source, Drive drive) const;
   /// DSA: adds D^-1 (sigma_s r V) to the isotropic moment, r the isotropic part of `residual`.
   void diffusion_correction(const std::vector<double>& residual, std::vector<double>& moments, SolveResult& result) const;
-  void source_iteration(std::vector<double>& scatter_moments, bool dsa, SolveResult& result,
-                        const IterationObserver& observer, Clock::time_point t0);
+  /// Returns true when it stopped early to hand over to GMRES (may_switch: the rate
+  /// predicts more than kSwitchSweeps further sweeps).
+  bool source_iteration(std::vector<double>& scatter_moments, bool dsa, SolveResult& result,
+                        const IterationObserver& observer, Clock::time_point t0, bool may_switch = false);
+  /// warm: start from the current moments, stored faces and angular flux.
   void krylov_solve(std::vector<double>& scatter_moments, SolveResult& result, const IterationObserver& observer,
-                    Clock::time_point t0);
+                    Clock::time_point t0, bool warm = false);
+  static constexpr int kSwitchSweeps = 10;
 
   TransportProblem problem_;
   SolverOptions options_;
@@ -155,6 +161,7 @@ class TransportSolver {
   int threads_ = 1;
   std::unique_ptr<SweepLayout> layout_;
   std::vector<BatchBases> batch_bases_;           // [batch]
+  std::vector<std::vector<std::size_t>> stages_;  // batches swept concurrently, stage after stage
   std::vector<ThreadBuffers> thread_buffers_;     // [thread]
   std::vector<Refraction::BatchCoupling> couplings_;  // [batch], graded index only
   std::vector<int> batch_of_;                     // [ordinate] its batch, graded index only

@@ -124,7 +124,12 @@ struct RefractiveBatch {
   const int* coupling_begin = nullptr;        // [lane + 1] into `coupling`
   const LaneCoupling* coupling = nullptr;
   int* order = nullptr;                       // [lane] scratch, kept cell to cell
-  double* key = nullptr;                      // [lane] scratch
+  double* key = nullptr;                      // [lane] scratch: omega . g
+  double* numerator = nullptr;                // [lane] scratch
+  double* denominator = nullptr;              // [lane] scratch
+  double* source_of = nullptr;                // [lane] scratch
+  double* cell_psi = nullptr;                 // [lane] scratch
+  int* repaired = nullptr;                    // [lane] scratch
 };
 SweepCounters sweep_batch_refractive(const Block& block, const RefractiveBatch& batch, int dimension,
                                      SpatialScheme scheme, Fixup fixup = Fixup::on);

@@ -55,63 +55,115 @@ SweepCounters refractive_impl(const Block& b, const RefractiveBatch& o) {
         const double e_out[3] = {o.eta2_face[0][fx + (px ? 1 : 0)],
                                  Dim >= 2 ? o.eta2_face[1][fy + (py ? nx : 0)] : 1.0,
                                  Dim >= 3 ? o.eta2_face[2][fz + (pz ? nx * ny : 0)] : 1.0};
+        // Face ratios of the reconstruction, shared by the lanes: step out = r_out L,
+        // diamond out = 2 r_out L - r_io L_in.
+        double r_out[3] = {0.0, 0.0, 0.0}, r_io[3] = {0.0, 0.0, 0.0};
+        for (int d = 0; d < Dim; ++d) r_out[d] = e_out[d] / e2, r_io[d] = e_out[d] / e_in[d];
         const double* g = o.gradient + 3 * c;
+        // Pass 1, all lanes at once: everything but the inflow from the batch's own
+        // directions, which must wait for the upwind lanes of this cell.
+#pragma omp simd
         for (int l = 0; l < L; ++l) {
           const double* w = o.direction + 3 * l;
           o.key[l] = w[0] * g[0] + w[1] * g[1] + w[2] * g[2];
-        }
-        sort_by_key(o.order, o.key, L);
-        double* m = o.moments + c * K;
-        for (int n = 0; n < L; ++n) {
-          const int l = o.order[n];
           double q = o.inflow[l][c];
           for (int s = 0; s < S; ++s) q += o.source[c * S + s] * o.source_basis[s * stride + l];
+          double num = q, den = o.sigma_t_of[l][c] + o.removal[l][c];
+          const double in_x = xr[l], in_y = Dim >= 2 ? yr[l] : 0.0, in_z = Dim >= 3 ? zr[l] : 0.0;
+          const double ax = o.coefficient[0][l], ay = Dim >= 2 ? o.coefficient[1][l] : 0.0,
+                       az = Dim >= 3 ? o.coefficient[2][l] : 0.0;
+          if constexpr (Scheme == SpatialScheme::step) {
+            num += ax * in_x + ay * in_y + az * in_z;
+            den += ax * r_out[0] + ay * r_out[1] + az * r_out[2];
+          } else {
+            num += ax * in_x * (1.0 + r_io[0]) + ay * in_y * (1.0 + r_io[1]) + az * in_z * (1.0 + r_io[2]);
+            den += 2.0 * (ax * r_out[0] + ay * r_out[1] + az * r_out[2]);
+          }
+          o.numerator[l] = num;
+          o.denominator[l] = den;
+          o.source_of[l] = q;
+        }
+        sort_by_key(o.order, o.key, L);
+        // Pass 2, lane by lane in upwind order: the angular inflow, fresh from the lanes
+        // solved before in this cell, then the cell value.
+        for (int n = 0; n < L; ++n) {
+          const int l = o.order[n];
+          double angular = 0.0;
           for (int e = o.coupling_begin[l]; e < o.coupling_begin[l + 1]; ++e) {
             const LaneCoupling& f = o.coupling[e];
             const double toward = f.toward * (f.k[0] * g[0] + f.k[1] * g[1] + f.k[2] * g[2]);
-            if (toward > 0.0) q += toward * f.inv_weight * o.psi[f.from][c];
+            if (toward > 0.0) angular += toward * f.inv_weight * o.psi[f.from][c];
           }
-          const double a[3] = {o.coefficient[0][l], Dim >= 2 ? o.coefficient[1][l] : 0.0,
-                               Dim >= 3 ? o.coefficient[2][l] : 0.0};
-          const double in[3] = {xr[l], Dim >= 2 ? yr[l] : 0.0, Dim >= 3 ? zr[l] : 0.0};
-          double out[3] = {0.0, 0.0, 0.0};
-          double psi;
-          const double removal = o.sigma_t_of[l][c] + o.removal[l][c];
-          if constexpr (Scheme == SpatialScheme::step) {
-            double num = q, den = removal;
-            for (int d = 0; d < Dim; ++d) {
-              num += a[d] * in[d];
-              den += a[d] * e_out[d] / e2;
-            }
-            psi = num / den;
-            for (int d = 0; d < Dim; ++d) out[d] = e_out[d] * psi / e2;
-          } else {
-            bool zeroed[3] = {false, false, false};
-            for (int pass = 0; pass <= Dim; ++pass) {
-              double num = q, den = removal;
-              for (int d = 0; d < Dim; ++d) {
-                if (zeroed[d]) {
-                  num += a[d] * in[d];
-                } else {
-                  num += a[d] * (in[d] + e_out[d] * in[d] / e_in[d]);
-                  den += 2.0 * a[d] * e_out[d] / e2;
+          double psi = (o.numerator[l] + angular) / o.denominator[l];
+          o.repaired[l] = 0;
+          if constexpr (Scheme == SpatialScheme::diamond && Repair) {
+            const double in[3] = {xr[l], Dim >= 2 ? yr[l] : 0.0, Dim >= 3 ? zr[l] : 0.0};
+            bool negative = false;
+            for (int d = 0; d < Dim; ++d) negative = negative || 2.0 * r_out[d] * psi - r_io[d] * in[d] < 0.0;
+            if (negative) {
+              // Zero the negative outflows and rebalance, until none is negative.
+              const double a[3] = {o.coefficient[0][l], Dim >= 2 ? o.coefficient[1][l] : 0.0,
+                                   Dim >= 3 ? o.coefficient[2][l] : 0.0};
+              const double q = o.source_of[l] + angular, removal = o.sigma_t_of[l][c] + o.removal[l][c];
+              bool zeroed[3] = {false, false, false};
+              double out[3] = {0.0, 0.0, 0.0};
+              for (int pass = 0; pass <= Dim; ++pass) {
+                double num = q, den = removal;
+                for (int d = 0; d < Dim; ++d) {
+                  if (zeroed[d]) {
+                    num += a[d] * in[d];
+                  } else {
+                    num += a[d] * (in[d] + e_out[d] * in[d] / e_in[d]);
+                    den += 2.0 * a[d] * e_out[d] / e2;
+                  }
                 }
+                psi = num / den;
+                bool changed = false;
+                for (int d = 0; d < Dim; ++d) {
+                  out[d] = zeroed[d] ? 0.0 : e_out[d] * (2.0 * psi / e2 - in[d] / e_in[d]);
+                  if (out[d] < 0.0) zeroed[d] = changed = true, out[d] = 0.0;
+                }
+                if (!changed) break;
+                ++counters.negative_fixups;
               }
-              psi = num / den;
-              bool changed = false;
-              for (int d = 0; d < Dim; ++d) {
-                out[d] = zeroed[d] ? 0.0 : e_out[d] * (2.0 * psi / e2 - in[d] / e_in[d]);
-                if (Repair && out[d] < 0.0) zeroed[d] = changed = true, out[d] = 0.0;
-              }
-              if (!changed) break;
-              ++counters.negative_fixups;
+              xr[l] = out[0];
+              if constexpr (Dim >= 2) yr[l] = out[1];
+              if constexpr (Dim >= 3) zr[l] = out[2];
+              o.repaired[l] = 1;
             }
           }
-          xr[l] = out[0];
-          if constexpr (Dim >= 2) yr[l] = out[1];
-          if constexpr (Dim >= 3) zr[l] = out[2];
           o.psi[l][c] = psi;
-          for (int t = 0; t < K; ++t) m[t] += o.moment_basis[t * stride + l] * psi;
+          o.cell_psi[l] = psi;
+        }
+        // Pass 3, all lanes at once: outflow faces and moments.
+#pragma omp simd
+        for (int l = 0; l < L; ++l) {
+          const double p = o.cell_psi[l];
+          const bool keep = o.repaired[l] != 0;
+          if constexpr (Scheme == SpatialScheme::step) {
+            xr[l] = r_out[0] * p;
+            if constexpr (Dim >= 2) yr[l] = r_out[1] * p;
+            if constexpr (Dim >= 3) zr[l] = r_out[2] * p;
+          } else {
+            const double ox = 2.0 * r_out[0] * p - r_io[0] * xr[l];
+            xr[l] = keep ? xr[l] : ox;
+            if constexpr (Dim >= 2) {
+              const double oy = 2.0 * r_out[1] * p - r_io[1] * yr[l];
+              yr[l] = keep ? yr[l] : oy;
+            }
+            if constexpr (Dim >= 3) {
+              const double oz = 2.0 * r_out[2] * p - r_io[2] * zr[l];
+              zr[l] = keep ? zr[l] : oz;
+            }
+          }
+        }
+        double* m = o.moments + c * K;
+        for (int t = 0; t < K; ++t) {
+          const double* basis = o.moment_basis + t * stride;
+          double sum = 0.0;
+#pragma omp simd reduction(+ : sum)
+          for (int l = 0; l < L; ++l) sum += basis[l] * o.cell_psi[l];
+          m[t] += sum;
         }
       }
     }

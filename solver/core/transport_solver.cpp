@@ -145,7 +145,7 @@ TransportSolver::TransportSolver(const TransportProblem& problem, const SolverOp
     t.flux_rows.assign(lanes, nullptr);
     t.padding_row.assign(nc, 0.0);
     t.removal_rows.assign(lanes, nullptr);
-    t.order.assign(lanes, 0);
+    t.order.assign(2 * lanes, 0);
     if (problem.refraction) {
       t.inflow.assign(lanes * nc, 0.0);
       t.inflow_rows.assign(lanes, nullptr);
@@ -409,7 +409,12 @@ void TransportSolver::sweep_refractive(std::size_t b, std::size_t g, bool output
   job.coupling_begin = coupling.begin.data();
   job.coupling = coupling.into.data();
   job.order = tb.order.data();
+  job.repaired = tb.order.data() + L;
   job.key = tb.scratch.data();
+  job.numerator = job.key + L;
+  job.denominator = job.numerator + L;
+  job.source_of = job.denominator + L;
+  job.cell_psi = job.source_of + L;
   tb.fixups += sweep::sweep_batch_refractive({grid.cells(0), grid.cells(1), grid.cells(2), grid.spacing(0),
                                               grid.spacing(1), grid.spacing(2)},
                                              job, grid.dimension(), options_.scheme,

@@ -41,14 +41,20 @@ void TransportSolver::diffusion_correction(const std::vector<double>& residual, 
   const MaterialFields& m = problem_.materials;
   const std::size_t nc = m.cells, S = static_cast<std::size_t>(scatter_terms_);
   const double volume = problem_.grid.cell_volume();
-  std::vector<double> rhs(nc), e(nc);
-  for (std::size_t g = 0; g < m.bins; ++g) {
+  // Bins are independent diffusion problems: solved concurrently, one per thread.
+  int iterations = 0;
+  const auto bins = static_cast<std::ptrdiff_t>(m.bins);
+#pragma omp parallel for schedule(dynamic, 1) reduction(+ : iterations) num_threads(threads_)
+  for (std::ptrdiff_t bin = 0; bin < bins; ++bin) {
+    const auto g = static_cast<std::size_t>(bin);
+    std::vector<double> rhs(nc), e(nc);
     for (std::size_t c = 0; c < nc; ++c) rhs[c] = m.sigma_s[g * nc + c] * residual[(g * nc + c) * S] * volume;
     // A correction need not be exact: the fixed point does not depend on it, and GMRES
     // keeps the preconditioned directions (flexible GMRES), so 1e-6 suffices.
-    result.diffusion_iterations += diffusion_->solve(g, rhs.data(), e.data(), 1e-6);
+    iterations += diffusion_->solve(g, rhs.data(), e.data(), 1e-6);
     for (std::size_t c = 0; c < nc; ++c) moments[(g * nc + c) * S] += e[c];
   }
+  result.diffusion_iterations += iterations;
 }
 
 bool TransportSolver::source_iteration(std::vector<double>& phi, bool dsa, SolveResult& result,
@@ -61,7 +67,7 @@ bool TransportSolver::source_iteration(std::vector<double>& phi, bool dsa, Solve
   std::vector<double> source(phi.size()), half(phi.size()), residual(phi.size());
   double last = 0.0;
   for (int it = start + 1; it <= options_.max_iterations; ++it) {
-    build_source(phi, source, Drive::full);
+    build_source(phi.data(), source, Drive::full);
     sweep(iterate_terms_, source, half, Drive::full, result);
     if (dsa) {
       for (std::size_t i = 0; i < phi.size(); ++i) residual[i] = half[i] - phi[i];
@@ -125,10 +131,9 @@ void TransportSolver::krylov_solve(std::vector<double>& phi, SolveResult& result
   }
 
   auto apply_sweep = [&](const std::vector<double>& in, std::vector<double>& out, Drive drive) {
-    const std::vector<double> in_phi(in.begin(), in.begin() + static_cast<std::ptrdiff_t>(np));
     bc.load_state(in.data() + np);
     std::copy(in.begin() + static_cast<std::ptrdiff_t>(np + nf), in.end(), angular_state_.begin());
-    build_source(in_phi, source, drive);
+    build_source(in.data(), source, drive);
     sweep(iterate_terms_, source, moments, drive, result, Linearity::linear);
     out.resize(np + nb);
     std::copy(moments.begin(), moments.end(), out.begin());

@@ -38,6 +38,18 @@ inline double diamond_fixup(double q, double sigma_t, const double (&a)[3], cons
   return psi;
 }
 
+/// The sum of a register's lanes, pairwise: three dependent adds instead of W - 1.
+template <std::ptrdiff_t W>
+inline double lane_sum(const double (&v)[W]) {
+  if constexpr (W == 1) {
+    return v[0];
+  } else {
+    double half[W / 2];
+    for (std::ptrdiff_t w = 0; w < W / 2; ++w) half[w] = v[w] + v[w + W / 2];
+    return lane_sum<W / 2>(half);
+  }
+}
+
 /// S, K: source and moment term counts known at compile time (0: read from the batch).
 /// Directional: per-lane sigma_t and angular source rows. Store: psi written back.
 template <int Dim, SpatialScheme Scheme, bool Repair, int S, int K, bool Directional, bool Store>
@@ -82,14 +94,27 @@ SweepCounters batch_impl(const Block& b, const BatchSweep& o) {
         // broadcast value, folded into the lane loop below).
         const double src0 = o.source[c * s_terms];
         if constexpr (S != 1) {
+          // A register of lanes at a time, summing over the terms in the register.
           const double* src = o.source + c * s_terms;
+          // Four partial sums, so that consecutive multiply-adds do not wait on each other.
+          for (std::ptrdiff_t v = 0; v < L; v += W) {
+            double acc[4][W] = {};
+            int s = 0;
+            for (; s + 4 <= s_terms; s += 4)
+              for (int u = 0; u < 4; ++u) {
+                const double value = src[s + u];
+                const double* basis = o.source_basis + (s + u) * L + v;
 #pragma omp simd
-          for (std::ptrdiff_t l = 0; l < L; ++l) q[l] = src[0] * o.source_basis[l];
-          for (int s = 1; s < s_terms; ++s) {
-            const double v = src[s];
-            const double* basis = o.source_basis + s * L;
+                for (std::ptrdiff_t w = 0; w < W; ++w) acc[u][w] += value * basis[w];
+              }
+            for (; s < s_terms; ++s) {
+              const double value = src[s];
+              const double* basis = o.source_basis + s * L + v;
 #pragma omp simd
-            for (std::ptrdiff_t l = 0; l < L; ++l) q[l] += v * basis[l];
+              for (std::ptrdiff_t w = 0; w < W; ++w) acc[0][w] += value * basis[w];
+            }
+#pragma omp simd
+            for (std::ptrdiff_t w = 0; w < W; ++w) q[v + w] = (acc[0][w] + acc[1][w]) + (acc[2][w] + acc[3][w]);
           }
         }
         auto lane_source = [&](std::ptrdiff_t l) {
@@ -139,9 +164,9 @@ SweepCounters batch_impl(const Block& b, const BatchSweep& o) {
             }
           }
         }
-        double sum = 0.0;
+        double sum = lane_sum<W>(part);
         [[maybe_unused]] int any_negative = 0;
-        for (int w = 0; w < W; ++w) sum += part[w], any_negative |= negative[w];
+        for (int w = 0; w < W; ++w) any_negative |= negative[w];
         if constexpr (Scheme == SpatialScheme::diamond && Repair) {
           if (any_negative) {
             for (std::ptrdiff_t l = 0; l < L; ++l) {
@@ -170,10 +195,12 @@ SweepCounters batch_impl(const Block& b, const BatchSweep& o) {
         } else {
           for (int t = 0; t < k_terms; ++t) {
             const double* basis = o.moment_basis + t * L;
-            double moment = 0.0;
-#pragma omp simd reduction(+ : moment)
-            for (std::ptrdiff_t l = 0; l < L; ++l) moment += basis[l] * psi[l];
-            m[t] += moment;
+            double acc[W] = {};
+            for (std::ptrdiff_t v = 0; v < L; v += W) {
+#pragma omp simd
+              for (std::ptrdiff_t w = 0; w < W; ++w) acc[w] += basis[v + w] * psi[v + w];
+            }
+            m[t] += lane_sum<W>(acc);
           }
         }
       }

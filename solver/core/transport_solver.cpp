@@ -46,6 +46,9 @@ TransportSolver::TransportSolver(const TransportProblem& problem, const SolverOp
     if (k == 0 || (order < q.n_phi() / 2 && l < q.n_mu())) kept_harmonics_.push_back(k);
   }
   scatter_terms_ = static_cast<int>(kept_harmonics_.size());
+  if (scatter_order_ > kMaxScatteringOrder)
+    throw std::invalid_argument("scattering_order above " + std::to_string(kMaxScatteringOrder) + " is not available");
+  for (int k : kept_harmonics_) harmonic_degrees_.push_back(quadrature::harmonic_degree(k));
   redistribution_ = options.redistribution;
   if (!redistribution_.empty() && scatter_order_ > 0)
     throw std::invalid_argument("inelastic redistribution with a Henyey-Greenstein phase is not available in this "
@@ -157,7 +160,7 @@ TransportSolver::TransportSolver(const TransportProblem& problem, const SolverOp
                                                      problem.time ? &problem.time->removal : nullptr);
 }
 
-void TransportSolver::build_source(const std::vector<double>& scatter_moments, std::vector<double>& source,
+void TransportSolver::build_source(const double* scatter_moments, std::vector<double>& source,
                                    Drive drive) const {
   // q = Q + sigma_s sum_lm g^l Y_lm phi_lm; isotropic: q = Q + sigma_s G / (4 pi).
   const MaterialFields& m = problem_.materials;
@@ -183,10 +186,13 @@ void TransportSolver::build_source(const std::vector<double>& scatter_moments, s
       source[gc] = Q + (scattering_ ? ss * scatter_moments[gc] / (4.0 * std::numbers::pi) : 0.0);
       continue;
     }
+    // Henyey-Greenstein: the degree-l harmonics scatter with g^l.
+    double power[kMaxScatteringOrder + 1];
+    power[0] = 1.0;
+    for (int l = 1; l <= scatter_order_; ++l) power[l] = power[l - 1] * m.hg_g[c];
     double* out = source.data() + gc * S;
-    const double* phi = scatter_moments.data() + gc * S;
-    for (std::size_t k = 0; k < S; ++k)
-      out[k] = ss * std::pow(m.hg_g[c], quadrature::harmonic_degree(kept_harmonics_[k])) * phi[k];
+    const double* phi = scatter_moments + gc * S;
+    for (std::size_t k = 0; k < S; ++k) out[k] = ss * power[harmonic_degrees_[k]] * phi[k];
     out[0] += Q * sqrt4pi;
   }
 }
@@ -459,7 +465,7 @@ SolveResult TransportSolver::solve(const IterationObserver& observer) {
   }
   // Output sweep: one more transport sweep from the last source, accumulating the full
   // set of moments (G, F, P) and the face currents that the balance uses.
-  build_source(scatter_moments, source, Drive::full);
+  build_source(scatter_moments.data(), source, Drive::full);
   sweep(output_terms_, source, result.moments, Drive::full, result);
   if (!angular_state_.empty() && problem_.time && problem_.time->angular_flux) *problem_.time->angular_flux = angular_state_;
   const MaterialFields& m = problem_.materials;

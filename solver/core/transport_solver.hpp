@@ -136,7 +136,7 @@ class TransportSolver {
                         ThreadBuffers& buffers, Linearity linearity);
   void sweep(const AngularTerms& terms, const std::vector<double>& source, std::vector<double>& moments, Drive drive,
              SolveResult& result, Linearity linearity = Linearity::repaired);
-  void build_source(const std::vector<double>& scatter_moments, std::vector<double>& source, Drive drive) const;
+  void build_source(const double* scatter_moments, std::vector<double>& source, Drive drive) const;
   /// DSA: adds D^-1 (sigma_s r V) to the isotropic moment, r the isotropic part of `residual`.
   void diffusion_correction(const std::vector<double>& residual, std::vector<double>& moments, SolveResult& result) const;
   /// Returns true when it stopped early to hand over to GMRES (may_switch: the rate
@@ -156,6 +156,8 @@ class TransportSolver {
   int scatter_order_;            // 0 isotropic
   int scatter_terms_;            // harmonics kept of the (L + 1)^2
   std::vector<int> kept_harmonics_;  // their indices l*l + l + m
+  std::vector<int> harmonic_degrees_;  // their degrees l
+  static constexpr int kMaxScatteringOrder = 32;
   std::vector<double> redistribution_;
   AngularTerms iterate_terms_, output_terms_;
   int threads_ = 1;

@@ -7,7 +7,13 @@ add_library(ordinate_core
   core/sweep_layout.cpp
   core/sweep_kernel.cpp
   core/sweep_kernel_refraction.cpp
-  core/refraction.cpp
+  terms/refraction.cpp
+  terms/absorption.cpp
+  terms/scattering.cpp
+  terms/emission.cpp
+  terms/time_derivative.cpp
+  terms/frequency_shift.cpp
+  terms/term_set.cpp
   core/transport_solver.cpp
   core/iterations.cpp
   core/krylov.cpp

@@ -77,8 +77,9 @@ int finish(const RunArguments& args, const Simulation& sim, const SolveResult& r
     SolveResult all;
     all.sweeps = sweeps;
     all.sweep_seconds = sweep_seconds;
-    std::printf("iterations %d, sweeps %d, grind time %.2f ns/unknown/sweep, imbalance %.2e\n", result.iterations,
-                sweeps, io::grind_time_ns(all, sim.size()), balance.relative_imbalance());
+    std::printf("method %s: iterations %d, sweeps %d, grind time %.2f ns/unknown/sweep, imbalance %.2e\n",
+                result.method.c_str(), result.iterations, sweeps, io::grind_time_ns(all, sim.size()),
+                balance.relative_imbalance());
     std::printf("output: %s\n", std::filesystem::absolute(dir).string().c_str());
   }
   if (!result.converged) {

@@ -2,45 +2,50 @@
 
 #include <algorithm>
 
+#include "solver/terms/frequency_shift.hpp"
+
 namespace ordinate {
 
-std::vector<Effect> decide_effects(const Scene& scene, const MaterialFields& m, const BoundaryConditions& bc) {
+namespace {
+
+/// The built term's own report, or `off` with the reason it was not built.
+Effect from_terms(const TermSet& terms, const std::string& name, const std::string& off_reason) {
+  for (const Term* t : terms.terms())
+    if (t->name() == name) return {name, true, t->reason()};
+  return {name, false, off_reason};
+}
+
+}  // namespace
+
+std::vector<Effect> decide_effects(const Scene& scene, const MaterialFields& m, const BoundaryConditions& bc,
+                                   const TermSet& terms) {
   std::vector<Effect> e;
   const std::string dims = std::to_string(scene.dimension) + "D";
   e.push_back({"streaming", true, "always: upwind sweep on a " + dims + " grid"});
-  e.push_back({"absorption", m.any_absorption(),
-               !m.any_absorption()            ? "sigma_a = 0 everywhere"
-               : m.sigma_a_angular.empty() ? "sigma_a > 0 in some cell"
-                                              : "sigma_a > 0 and direction-dependent: extinction per ordinate"});
+  e.push_back(from_terms(terms, "absorption", "sigma_a = 0 everywhere"));
   e.push_back({"thermal_emission", m.thermal,
                m.thermal ? "temperature set in a region: sigma_a B_nu(T) integrated over each bin" : "no region temperature"});
-  e.push_back({"emission", m.any_source(),
-               !m.any_source() ? "no volume source"
-               : m.angular_source.empty() ? "source != 0 in some cell (isotropic)"
-                                          : "source != 0 in some cell, direction-dependent"});
-  const bool scat = m.any_scattering();
-  e.push_back({"scattering", scat, scat ? "sigma_s > 0 in some cell: source iteration" : "sigma_s = 0 everywhere: no iteration, no scattering source"});
-  const bool aniso = scat && m.any_anisotropy();
+  e.push_back(from_terms(terms, "emission", "no volume source"));
+  e.push_back(from_terms(terms, "scattering", "sigma_s = 0 everywhere: no iteration, no scattering source"));
+  const Scattering* scattering = terms.scattering();
+  const bool aniso = scattering && scattering->order() > 0;
   e.push_back({"anisotropic_scattering", aniso,
-               aniso ? "Henyey-Greenstein phase in a scattering cell: P" + std::to_string(scene.scattering_order) + " expansion"
+               aniso ? "Henyey-Greenstein phase in a scattering cell: P" + std::to_string(scattering->order()) + " expansion"
                      : "isotropic phase wherever sigma_s > 0"});
   e.push_back({"boundary_iteration", bc.lagged(),
                bc.lagged() ? std::string(bc.lag_reason()) + ": inflow lagged between passes"
                            : "every inflow is known or resolved within one pass"});
-  if (m.graded_index()) {
+  if (m.graded_index() && scene.refraction_forced_off) {
     const auto [lo, hi] = std::minmax_element(m.eta.begin(), m.eta.end());
-    const std::string range = "eta varies in space (" + std::to_string(*lo) + " to " + std::to_string(*hi) + ")";
-    if (scene.refraction_forced_off)
-      e.push_back({"refraction", false, "forced off by [effects] refraction = \"off\" although " + range});
-    else
-      e.push_back({"refraction", true, range + ": angular redistribution, well balanced in L / eta^2"});
+    e.push_back({"refraction", false, "forced off by [effects] refraction = \"off\" although eta varies in space (" +
+                                          std::to_string(*lo) + " to " + std::to_string(*hi) + ")"});
   } else {
-    e.push_back({"refraction", false, "eta is constant (" + std::to_string(m.eta.empty() ? 1.0 : m.eta[0]) +
-                                          "): straight rays, no angular fluxes"});
+    e.push_back(from_terms(terms, "refraction",
+                           "eta is constant (" + std::to_string(m.eta.empty() ? 1.0 : m.eta[0]) +
+                               "): straight rays, no angular fluxes"));
   }
-  const bool shifting = scene.time.transient && std::any_of(scene.regions.begin(), scene.regions.end(), [](const RegionSpec& r) {
-                          return r.eta && r.eta->time_dependent;
-                        });
+  // Built per time step (its rates follow the index), decided here once for the run.
+  const bool shifting = FrequencyShift::needed(scene);
   e.push_back({"frequency_shift", shifting,
                shifting ? "eta depends on t: nu-dot = -(nu v / c) d(eta)/dt, upwind fluxes across bin edges"
                         : "static index: no flux across bin edges"});

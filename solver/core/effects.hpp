@@ -7,6 +7,7 @@
 #include "solver/core/boundary_conditions.hpp"
 #include "solver/core/materials.hpp"
 #include "solver/core/scene.hpp"
+#include "solver/terms/term_set.hpp"
 
 namespace ordinate {
 
@@ -16,6 +17,9 @@ struct Effect {
   std::string reason;
 };
 
-std::vector<Effect> decide_effects(const Scene& scene, const MaterialFields& materials, const BoundaryConditions& bc);
+/// The report of every effect, on or off with the reason: the operator terms' own
+/// (built for the scene's steady problem), and the scene-level choices beside them.
+std::vector<Effect> decide_effects(const Scene& scene, const MaterialFields& materials, const BoundaryConditions& bc,
+                                   const TermSet& terms);
 
 }  // namespace ordinate

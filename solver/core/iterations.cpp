@@ -39,7 +39,7 @@ std::string unconverged(int iterations, double last, double tolerance, double ra
 void TransportSolver::diffusion_correction(const std::vector<double>& residual, std::vector<double>& moments,
                                            SolveResult& result) const {
   const MaterialFields& m = problem_.materials;
-  const std::size_t nc = m.cells, S = static_cast<std::size_t>(scatter_terms_);
+  const std::size_t nc = m.cells, S = static_cast<std::size_t>(source_terms_);
   const double volume = problem_.grid.cell_volume();
   // Bins are independent diffusion problems: solved concurrently, one per thread.
   int iterations = 0;
@@ -59,7 +59,7 @@ void TransportSolver::diffusion_correction(const std::vector<double>& residual, 
 
 bool TransportSolver::source_iteration(std::vector<double>& phi, bool dsa, SolveResult& result,
                                        const IterationObserver& observer, Clock::time_point t0, bool may_switch) {
-  const std::size_t S = static_cast<std::size_t>(scatter_terms_);
+  const std::size_t S = static_cast<std::size_t>(source_terms_);
   const std::size_t n = phi.size() / S;  // bins x cells
   // Continues the count (and keeps the method) when it polishes a Krylov solution.
   const int start = result.iterations;
@@ -68,7 +68,7 @@ bool TransportSolver::source_iteration(std::vector<double>& phi, bool dsa, Solve
   double last = 0.0;
   for (int it = start + 1; it <= options_.max_iterations; ++it) {
     build_source(phi.data(), source, Drive::full);
-    sweep(iterate_terms_, source, half, Drive::full, result);
+    sweep(iterate_basis_, source, half, Drive::full, result);
     if (dsa) {
       for (std::size_t i = 0; i < phi.size(); ++i) residual[i] = half[i] - phi[i];
       diffusion_correction(residual, half, result);
@@ -134,7 +134,7 @@ void TransportSolver::krylov_solve(std::vector<double>& phi, SolveResult& result
     bc.load_state(in.data() + np);
     std::copy(in.begin() + static_cast<std::ptrdiff_t>(np + nf), in.end(), angular_state_.begin());
     build_source(in.data(), source, drive);
-    sweep(iterate_terms_, source, moments, drive, result, Linearity::linear);
+    sweep(iterate_basis_, source, moments, drive, result, Linearity::linear);
     out.resize(np + nb);
     std::copy(moments.begin(), moments.end(), out.begin());
     bc.save_state(out.data() + np);

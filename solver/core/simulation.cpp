@@ -5,6 +5,7 @@
 #include <algorithm>
 
 #include "quadrature/spherical_harmonics.hpp"
+#include "solver/terms/frequency_shift.hpp"
 
 namespace ordinate {
 
@@ -15,12 +16,14 @@ Simulation::Simulation(const Scene& scene, int threads)
       bins_{scene.frequency_edges},
       materials_(evaluate_materials(scene, grid_, bins_, quadrature_)),
       boundaries_(std::make_unique<BoundaryConditions>(scene, grid_, quadrature_, bins_, materials_.eta)),
-      refraction_(materials_.graded_index() && !scene.refraction_forced_off
+      refraction_(Refraction::needed(materials_, scene)
                       ? std::make_unique<Refraction>(grid_, quadrature_, materials_.eta, bins_.count())
                       : nullptr),
-      effects_(decide_effects(scene, materials_, *boundaries_)),
       options_{scene.scheme, scene.tolerance, scene.max_iterations, scene.scattering_order, std::max(1, threads),
                scene.acceleration, scene.krylov_restart, scene.redistribution} {
+  // The effects report comes from the terms a steady solve of this scene builds.
+  const TermSet terms({grid_, quadrature_, bins_, materials_, *boundaries_, nullptr, refraction_.get()}, options_);
+  effects_ = decide_effects(scene, materials_, *boundaries_, terms);
   // --threads governs every parallel loop (sweep, sources, couplings, Krylov vectors),
   // not only the sweep: idle OpenMP threads spinning on other cores would skew timings.
   omp_set_num_threads(options_.threads);
@@ -37,11 +40,9 @@ void Simulation::set_time(double t) {
   materials_ = evaluate_materials(scene_, grid_, bins_, quadrature_, t);
   // Walls (eta_w^2 B) and the angular fluxes depend on the index alone: rebuild them only
   // when it moves, not when just a coefficient or source follows t.
-  const bool index_moves = std::any_of(scene_.regions.begin(), scene_.regions.end(),
-                                       [](const RegionSpec& r) { return r.eta && r.eta->time_dependent; });
-  if (!index_moves) return;
+  if (!FrequencyShift::needed(scene_)) return;  // the index is static
   boundaries_ = std::make_unique<BoundaryConditions>(scene_, grid_, quadrature_, bins_, materials_.eta);
-  refraction_ = materials_.graded_index() && !scene_.refraction_forced_off
+  refraction_ = Refraction::needed(materials_, scene_)
                     ? std::make_unique<Refraction>(grid_, quadrature_, materials_.eta, bins_.count())
                     : nullptr;
 }
@@ -66,8 +67,11 @@ ProblemSize Simulation::size() const {
       doubles += s.bins * s.ordinates * BoundaryConditions::face_cells(grid_, f / 2);
   const std::size_t angular = s.unknowns();
   if (!materials_.angular_source.empty()) doubles += angular;
-  if (scene_.time.transient) doubles += 4 * angular;  // psi^n, psi^{n-1}, psi^{n+1}, history source
-  if (refraction_) doubles += 3 * angular + s.ordinates * s.cells;  // psi, inflow, source; removal
+  // psi^n, psi^{n-1}, psi^{n+1}, the history source and the solver's external inflow.
+  if (scene_.time.transient) doubles += 5 * angular;
+  // psi and its inflow, the removal of every ordinate, and each thread's batch inflow.
+  if (refraction_) doubles += 2 * angular + s.ordinates * s.cells * s.bins +
+                              static_cast<std::size_t>(options_.threads) * (s.ordinates >> grid_.dimension()) * s.cells;
   s.memory_bytes = doubles * sizeof(double);
   return s;
 }

@@ -13,7 +13,7 @@
 #include "solver/core/effects.hpp"
 #include "solver/core/materials.hpp"
 #include "solver/core/moments.hpp"
-#include "solver/core/refraction.hpp"
+#include "solver/terms/refraction.hpp"
 #include "solver/core/scene.hpp"
 #include "solver/core/transport_solver.hpp"
 

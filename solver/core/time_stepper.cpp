@@ -1,5 +1,7 @@
 #include "solver/core/time_stepper.hpp"
 
+#include "solver/terms/frequency_shift.hpp"
+
 #include <algorithm>
 #include <cmath>
 
@@ -73,8 +75,7 @@ SolveResult TimeStepper::run(const std::function<void(const StepReport&)>& on_st
   const std::size_t nc = sim_.grid().cell_count(), nd = quad.size(), nb = sim_.bins().count();
   const double volume = sim_.grid().cell_volume();
   const bool refresh = sim_.time_dependent_fields();
-  const bool shifting = std::any_of(s.regions.begin(), s.regions.end(),
-                                    [](const RegionSpec& r) { return r.eta && r.eta->time_dependent; });
+  const bool shifting = FrequencyShift::needed(s);
   if (refresh) sim_.set_time(s.time.start);
   std::vector<double> next(psi_.size(), 0.0), shift_loss(nb * nc, 0.0);
   std::vector<double> ng_now = m.group_index, ng_before = m.group_index, eta_now = m.eta;
@@ -99,7 +100,6 @@ SolveResult TimeStepper::run(const std::function<void(const StepReport&)>& on_st
     for (std::size_t i = 0; i < psi_.size(); ++i) {
       const std::size_t gc = (i / (nd * nc)) * nc + i % nc;
       term.source[i] = (h1 * ng_now[gc] * psi_[i] + (bdf2 ? h2 * ng_before[gc] * psi_previous_[i] : 0.0)) * inv;
-      if (!m.angular_source.empty()) term.source[i] += m.angular_source[i];
     }
     result = sim_.solve(&term, observer);
     Balance balance = compute_balance(result, m, sim_.grid(), quad);

@@ -21,73 +21,48 @@ double seconds_since(std::chrono::steady_clock::time_point t0) {
 }  // namespace
 
 TransportSolver::TransportSolver(const TransportProblem& problem, const SolverOptions& options)
-    : problem_(problem), options_(options) {
+    : problem_(problem), options_(options), terms_(problem, options) {
   const MaterialFields& m = problem.materials;
-  // sigma_t per [bin][cell], or per [bin][ordinate][cell] with direction-dependent absorption.
-  const std::size_t nc = m.cells, nd_all = problem.quadrature.size();
-  const bool per_ordinate = !m.sigma_a_angular.empty() || !m.sigma_s_angular.empty();
-  sigma_t_stride_ = per_ordinate ? nc : 0;
-  sigma_t_.resize(per_ordinate ? m.bins * nd_all * nc : m.sigma_a.size());
-  for (std::size_t i = 0; i < sigma_t_.size(); ++i) {
-    const std::size_t gc = per_ordinate ? (i / (nd_all * nc)) * nc + i % nc : i;
-    const double a = m.sigma_a_angular.empty() ? m.sigma_a[gc] : m.sigma_a_angular[i];
-    const double s = m.sigma_s_angular.empty() ? m.sigma_s[gc] : m.sigma_s_angular[i];
-    sigma_t_[i] = a + s + (problem.time ? problem.time->removal[gc] : 0.0);
+  const auto& quad = problem.quadrature;
+  const std::size_t nc = m.cells, nd = quad.size();
+  shape_ = {m.bins, nd, nc};
+  const TermNeeds needs = terms_.needs();
+  // sigma_t per [bin][cell], or per [bin][ordinate][cell] where a removal depends on direction.
+  sigma_t_stride_ = needs.removal_per_ordinate ? nc : 0;
+  sigma_t_.assign(needs.removal_per_ordinate ? m.bins * nd * nc : m.bins * nc, 0.0);
+  terms_.add_removal(shape_, needs.removal_per_ordinate, sigma_t_);
+  if (terms_.has_inflow(false)) {
+    external_inflow_.assign(m.bins * nd * nc, 0.0);
+    terms_.add_external_inflow(shape_, external_inflow_);
   }
-  angular_source_ = problem.time ? &problem.time->source : m.angular_source.empty() ? nullptr : &m.angular_source;
-  scattering_ = m.any_scattering();
-  scatter_order_ = scattering_ && m.any_anisotropy() ? options.scattering_order : 0;
-  // Keep the harmonics the quadrature resolves: |m| < n_phi / 2 (higher azimuthal orders
-  // alias on n_phi points) and l < n_mu (Gauss-Legendre integrates Y_l Y_l' exactly up
-  // to degree 2 n_mu - 1). A slab with mu along its axis keeps only m = 0.
-  const auto& q = problem.quadrature;
-  for (int k = 0; k < quadrature::harmonic_count(scatter_order_); ++k) {
-    const int l = quadrature::harmonic_degree(k), order = std::abs(k - l * l - l);
-    if (k == 0 || (order < q.n_phi() / 2 && l < q.n_mu())) kept_harmonics_.push_back(k);
-  }
-  scatter_terms_ = static_cast<int>(kept_harmonics_.size());
-  if (scatter_order_ > kMaxScatteringOrder)
-    throw std::invalid_argument("scattering_order above " + std::to_string(kMaxScatteringOrder) + " is not available");
-  for (int k : kept_harmonics_) harmonic_degrees_.push_back(quadrature::harmonic_degree(k));
-  redistribution_ = options.redistribution;
-  if (!redistribution_.empty() && scatter_order_ > 0)
-    throw std::invalid_argument("inelastic redistribution with a Henyey-Greenstein phase is not available in this "
-                                "version: use an isotropic phase");
 
   // Source basis: 1 (isotropic) or the real harmonics, each l >= 1 harmonic shifted by
   // its discrete mean so that sum_d w_d Y_lm(d) = 0 and scattering conserves exactly.
-  const auto& quad = problem.quadrature;
-  const std::size_t nd = quad.size(), S = static_cast<std::size_t>(scatter_terms_);
-  iterate_terms_ = {static_cast<int>(S), static_cast<int>(S), {}, {}};
-  output_terms_ = {static_cast<int>(S), kOutputMoments, {}, {}};
+  const Scattering* scattering = terms_.scattering();
+  source_terms_ = scattering ? scattering->harmonic_count() : 1;
+  const std::size_t S = static_cast<std::size_t>(source_terms_);
+  const std::vector<double> harmonics = scattering ? scattering->harmonics() : std::vector<double>(nd, 1.0);
+  iterate_basis_ = {static_cast<int>(S), static_cast<int>(S), {}, {}};
+  output_basis_ = {static_cast<int>(S), kOutputMoments, {}, {}};
   std::vector<double> mean(S, 0.0);
-  std::vector<std::vector<double>> harmonics(nd);
-  for (std::size_t d = 0; d < nd; ++d) {
-    if (S == 1) {
-      harmonics[d] = {1.0};
-    } else {
-      const auto all = quadrature::real_spherical_harmonics(scatter_order_, quad[d].mu, quad[d].phi);
-      for (int k : kept_harmonics_) harmonics[d].push_back(all[k]);
-    }
-    for (std::size_t k = 1; k < S; ++k) mean[k] += quad[d].weight * harmonics[d][k] / (4.0 * std::numbers::pi);
-  }
+  for (std::size_t d = 0; d < nd; ++d)
+    for (std::size_t k = 1; k < S; ++k) mean[k] += quad[d].weight * harmonics[d * S + k] / (4.0 * std::numbers::pi);
   for (std::size_t d = 0; d < nd; ++d) {
     const quadrature::Ordinate& o = quad[d];
     for (std::size_t k = 0; k < S; ++k) {
-      iterate_terms_.source_basis.push_back(harmonics[d][k] - mean[k]);
-      iterate_terms_.moment_basis.push_back(o.weight * harmonics[d][k]);
+      iterate_basis_.source_basis.push_back(harmonics[d * S + k] - mean[k]);
+      iterate_basis_.moment_basis.push_back(o.weight * harmonics[d * S + k]);
     }
     const glm::dvec3 w = o.omega;
     for (double b : {1.0, w.x, w.y, w.z, w.x * w.x, w.x * w.y, w.x * w.z, w.y * w.y, w.y * w.z, w.z * w.z})
-      output_terms_.moment_basis.push_back(o.weight * b);
+      output_basis_.moment_basis.push_back(o.weight * b);
   }
-  output_terms_.source_basis = iterate_terms_.source_basis;
-  // The whole angular flux is kept where directions or bins couple, and where absorption
-  // depends on the direction (its balance needs psi itself).
-  if (problem.refraction || (problem.time && problem.time->shifts()) || sigma_t_stride_) {
-    angular_state_.assign(m.bins * quad.size() * m.cells, 0.0);
+  output_basis_.source_basis = iterate_basis_.source_basis;
+  if (needs.stores_flux) {
+    angular_state_.assign(m.bins * nd * nc, 0.0);
     angular_inflow_.assign(angular_state_.size(), 0.0);
   }
+
   // Batches: split each direction group so that every thread has a (bin, batch) item
   // even in the smallest stage.
   threads_ = std::max(1, options.threads);
@@ -100,9 +75,9 @@ TransportSolver::TransportSolver(const TransportProblem& problem, const SolverOp
   const int chunks = problem.refraction ? 1 : static_cast<int>((static_cast<std::size_t>(threads_) + per_stage - 1) / per_stage);
   layout_ = std::make_unique<SweepLayout>(problem.grid, quad, problem.boundaries.sweep_groups(), stages, chunks);
   for (const SweepBatch& batch : layout_->batches())
-    batch_bases_.push_back({batch.by_lane(iterate_terms_.source_basis, iterate_terms_.source_terms),
-                            batch.by_lane(iterate_terms_.moment_basis, iterate_terms_.moment_terms),
-                            batch.by_lane(output_terms_.moment_basis, output_terms_.moment_terms)});
+    batch_bases_.push_back({batch.by_lane(iterate_basis_.source_basis, iterate_basis_.source_terms),
+                            batch.by_lane(iterate_basis_.moment_basis, iterate_basis_.moment_terms),
+                            batch.by_lane(output_basis_.moment_basis, output_basis_.moment_terms)});
   if (problem.refraction) {
     batch_of_.assign(quad.size(), -1);
     for (std::size_t b = 0; b < layout_->batches().size(); ++b) {
@@ -155,49 +130,22 @@ TransportSolver::TransportSolver(const TransportProblem& problem, const SolverOp
     }
     t.currents = {std::vector<double>(6 * m.bins, 0.0), std::vector<double>(6 * m.bins, 0.0)};
   }
-  if (scattering_ && options.acceleration != Acceleration::none)
+  if (scattering && options.acceleration != Acceleration::none)
     diffusion_ = std::make_unique<DiffusionOperator>(problem.grid, m, problem.boundaries.specs(),
                                                      problem.time ? &problem.time->removal : nullptr);
 }
 
-void TransportSolver::build_source(const double* scatter_moments, std::vector<double>& source,
-                                   Drive drive) const {
-  // q = Q + sigma_s sum_lm g^l Y_lm phi_lm; isotropic: q = Q + sigma_s G / (4 pi).
-  const MaterialFields& m = problem_.materials;
-  const std::size_t nc = m.cells, S = static_cast<std::size_t>(scatter_terms_);
-  const double sqrt4pi = std::sqrt(4.0 * std::numbers::pi);
-  const double external = drive == Drive::full ? 1.0 : 0.0;
-#pragma omp parallel for schedule(static)
-  for (std::size_t gc = 0; gc < m.bins * nc; ++gc) {
-    const std::size_t c = gc % nc;
-    const double Q = external * m.source[gc], ss = m.sigma_s[gc];
-    if (S == 1 && !redistribution_.empty()) {
-      // Inelastic: sum_g' (nu_g / nu_g') P[g'][g] sigma_s,g' G_g' / (4 pi); photons are
-      // conserved, the radiance (energy) picks up nu_g / nu_g'.
-      const std::size_t g = gc / nc;
-      double in = 0.0;
-      for (std::size_t from = 0; from < m.bins; ++from)
-        in += redistribution_[from * m.bins + g] * problem_.bins.center(g) / problem_.bins.center(from) *
-              m.sigma_s[from * nc + c] * scatter_moments[from * nc + c];
-      source[gc] = Q + in / (4.0 * std::numbers::pi);
-      continue;
-    }
-    if (S == 1) {
-      source[gc] = Q + (scattering_ ? ss * scatter_moments[gc] / (4.0 * std::numbers::pi) : 0.0);
-      continue;
-    }
-    // Henyey-Greenstein: the degree-l harmonics scatter with g^l.
-    double power[kMaxScatteringOrder + 1];
-    power[0] = 1.0;
-    for (int l = 1; l <= scatter_order_; ++l) power[l] = power[l - 1] * m.hg_g[c];
-    double* out = source.data() + gc * S;
-    const double* phi = scatter_moments + gc * S;
-    for (std::size_t k = 0; k < S; ++k) out[k] = ss * power[harmonic_degrees_[k]] * phi[k];
-    out[0] += Q * sqrt4pi;
-  }
+void TransportSolver::build_source(const double* scatter_moments, std::vector<double>& source, Drive drive) const {
+  // q = in-scatter + Q (isotropic emission in term 0; sqrt(4 pi) Q with harmonics).
+  if (const Scattering* scattering = terms_.scattering())
+    scattering->in_scatter(scatter_moments, source);
+  else
+    std::fill(source.begin(), source.end(), 0.0);
+  if (drive == Drive::full)
+    terms_.add_moment_source(shape_, source_terms_, source_terms_ == 1 ? 1.0 : std::sqrt(4.0 * std::numbers::pi), source);
 }
 
-void TransportSolver::sweep(const AngularTerms& terms, const std::vector<double>& source, std::vector<double>& moments,
+void TransportSolver::sweep(const AngularBasis& terms, const std::vector<double>& source, std::vector<double>& moments,
                             Drive drive, SolveResult& result, Linearity linearity) {
   const auto t0 = Clock::now();
   const mesh::StructuredGrid& grid = problem_.grid;
@@ -205,40 +153,26 @@ void TransportSolver::sweep(const AngularTerms& terms, const std::vector<double>
   const std::size_t nc = grid.cell_count(), nb = problem_.bins.count(), nd = quad.size();
   const int dim = grid.dimension();
   const std::size_t K = static_cast<std::size_t>(terms.moment_terms), S = static_cast<std::size_t>(terms.source_terms);
-  const bool output = &terms == &output_terms_;
+  const bool output = &terms == &output_basis_;
   const sweep::Block block{grid.cells(0), grid.cells(1), grid.cells(2), grid.spacing(0), grid.spacing(1), grid.spacing(2)};
   const bool store_flux = problem_.time && problem_.time->angular_flux && output;
   const Refraction* refraction = problem_.refraction;
   const bool coupled = !angular_state_.empty();
+  const bool full = drive == Drive::full;
   if (coupled) {
-    // Inflow from neighbouring bins (frequency shift), from the previous sweep's psi.
-    // Refraction's inflow from other batches is gathered batch by batch in the sweep.
-    std::fill(angular_inflow_.begin(), angular_inflow_.end(), 0.0);
-    if (problem_.time && problem_.time->shifts()) {
-      const auto& above = problem_.time->gain_from_above;
-      const auto& below = problem_.time->gain_from_below;
-#pragma omp parallel for schedule(static) num_threads(threads_)
-      for (std::size_t gd = 0; gd < nb * nd; ++gd) {
-        const std::size_t g = gd / nd;
-        double* out = angular_inflow_.data() + gd * nc;
-        if (g + 1 < nb) {
-          const double* from = angular_state_.data() + (gd + nd) * nc;
-          for (std::size_t c = 0; c < nc; ++c) out[c] += above[g * nc + c] * from[c];
-        }
-        if (g > 0) {
-          const double* from = angular_state_.data() + (gd - nd) * nc;
-          for (std::size_t c = 0; c < nc; ++c) out[c] += below[g * nc + c] * from[c];
-        }
-      }
-    }
-    if (angular_source_ && drive == Drive::full)
-      for (std::size_t i = 0; i < angular_inflow_.size(); ++i) angular_inflow_[i] += (*angular_source_)[i];
+    // The coupling terms' inflow from the previous sweep's psi (other bins), on top of the
+    // external one; refraction gathers its inflow from other batches batch by batch.
+    if (full && !external_inflow_.empty())
+      std::copy(external_inflow_.begin(), external_inflow_.end(), angular_inflow_.begin());
+    else
+      std::fill(angular_inflow_.begin(), angular_inflow_.end(), 0.0);
+    terms_.add_coupled_inflow(shape_, angular_state_, angular_inflow_);
   }
   // The per-ordinate rows a lane reads: its own source (the couplings' inflow, or the
   // emission and time history) and its sigma_t where absorption depends on direction.
   const double* own_source = coupled ? angular_inflow_.data()
-                             : angular_source_ && drive == Drive::full ? angular_source_->data()
-                                                                       : nullptr;
+                             : full && !external_inflow_.empty() ? external_inflow_.data()
+                                                                  : nullptr;
   double* flux_out = coupled ? angular_state_.data() : store_flux ? problem_.time->angular_flux->data() : nullptr;
   // sigma_t per ordinate implies a stored psi, hence coupled and an own source row.
   const bool directional = own_source != nullptr;
@@ -349,18 +283,8 @@ void TransportSolver::sweep(const AngularTerms& terms, const std::vector<double>
   }
   result.negative_fixups = 0;
   for (const auto& t : thread_buffers_) result.negative_fixups += t.fixups;
-  // Direction-dependent scattering: the isotropic in-scatter needs sum_d w sigma_s(d) psi_d,
-  // which the iterate's moment G cannot give; replace it by that sum / mean sigma_s, so the
-  // source sigma_s G / 4 pi of build_source is the in-scatter exactly.
-  const MaterialFields& mats = problem_.materials;
-  if (!mats.sigma_s_angular.empty() && K == S && S == 1) {
-    for (std::size_t gc = 0; gc < nb * nc; ++gc) moments[gc] = 0.0;
-    for (std::size_t i = 0; i < angular_state_.size(); ++i) {
-      const std::size_t g = i / (nd * nc), d = (i / nc) % nd, c = i % nc;
-      moments[g * nc + c] += quad[d].weight * mats.sigma_s_angular[i] * angular_state_[i];
-    }
-    for (std::size_t gc = 0; gc < nb * nc; ++gc) moments[gc] = mats.sigma_s[gc] > 0.0 ? moments[gc] / mats.sigma_s[gc] : 0.0;
-  }
+  // Direction-dependent scattering: the in-scatter needs psi itself.
+  if (K == S && S == 1 && terms_.scattering()) terms_.scattering()->correct_moments(angular_state_, moments);
   result.sweeps += 1;
   result.sweep_seconds += seconds_since(t0);
 }
@@ -372,7 +296,7 @@ void TransportSolver::sweep_refractive(std::size_t b, std::size_t g, bool output
   const SweepBatch& batch = layout_->batches()[b];
   const Refraction::BatchCoupling& coupling = couplings_[b];
   const int L = batch.lanes(), real = batch.real_lanes();
-  const int S = iterate_terms_.source_terms, K = output ? output_terms_.moment_terms : iterate_terms_.moment_terms;
+  const int S = iterate_basis_.source_terms, K = output ? output_basis_.moment_terms : iterate_basis_.moment_terms;
   // Inflow from other batches, read from the freshest psi: batches of an earlier colour
   // (or stage) were swept in this sweep already, the others in the previous one.
   for (int l = 0; l < real; ++l) {
@@ -431,17 +355,16 @@ void TransportSolver::sweep_refractive(std::size_t b, std::size_t g, bool output
 SolveResult TransportSolver::solve(const IterationObserver& observer) {
   const auto t0 = Clock::now();
   const std::size_t nc = problem_.grid.cell_count(), nb = problem_.bins.count();
-  const std::size_t S = static_cast<std::size_t>(scatter_terms_);
+  const std::size_t S = static_cast<std::size_t>(source_terms_);
   SolveResult result;
-  result.scattering_kernel = !scattering_ ? "none"
-                             : scatter_order_ == 0 ? "isotropic"
-                                                   : "P" + std::to_string(scatter_order_) + " Henyey-Greenstein";
+  const Scattering* scattering = terms_.scattering();
+  result.scattering_kernel = scattering ? scattering->kernel() : "none";
+  result.terms = terms_.describe();
   std::vector<double> source(nb * nc * S, 0.0), scatter_moments(nb * nc * S, 0.0);
-  // Iterate only where something couples the unknowns: scattering, lagged faces,
-  // directions (refraction) or bins (frequency shift). A direction-dependent sigma_a
-  // stores psi for its balance but couples nothing: one sweep is exact.
-  const bool shifts = problem_.time && problem_.time->shifts();
-  const bool iterate = scattering_ || problem_.boundaries.lagged() || problem_.refraction || shifts;
+  // Iterate only where a term says one sweep is not exact (scattering, refraction, the
+  // frequency shift) or faces are lagged. A direction-dependent sigma_a stores psi for
+  // its balance but couples nothing: one sweep is exact.
+  const bool iterate = terms_.needs().iterates || problem_.boundaries.lagged();
   // Photons emitted into a medium that neither absorbs nor lets them out accumulate
   // forever: there is no steady state, and iterating would only grow the answer.
   const bool closed = problem_.boundaries.closed() && !problem_.materials.any_absorption() && !problem_.time;
@@ -453,29 +376,23 @@ SolveResult TransportSolver::solve(const IterationObserver& observer) {
     result.method = "single sweep";
     result.converged = true;
   } else if (options_.acceleration == Acceleration::gmres ||
-             (options_.acceleration == Acceleration::automatic && scattering_)) {
+             (options_.acceleration == Acceleration::automatic && scattering)) {
     krylov_solve(scatter_moments, result, observer, t0);
   } else {
     // Without scattering, "auto" starts with Gauss-Seidel sweeps (often a handful) and
     // hands over to GMRES, warm, when the measured rate says they would need many more.
-    const bool may_switch = options_.acceleration == Acceleration::automatic && !scattering_;
-    const bool switched = source_iteration(scatter_moments, options_.acceleration == Acceleration::dsa && scattering_,
+    const bool may_switch = options_.acceleration == Acceleration::automatic && !scattering;
+    const bool switched = source_iteration(scatter_moments, options_.acceleration == Acceleration::dsa && scattering,
                                            result, observer, t0, may_switch);
     if (switched) krylov_solve(scatter_moments, result, observer, t0, true);
   }
   // Output sweep: one more transport sweep from the last source, accumulating the full
   // set of moments (G, F, P) and the face currents that the balance uses.
   build_source(scatter_moments.data(), source, Drive::full);
-  sweep(output_terms_, source, result.moments, Drive::full, result);
+  sweep(output_basis_, source, result.moments, Drive::full, result);
   if (!angular_state_.empty() && problem_.time && problem_.time->angular_flux) *problem_.time->angular_flux = angular_state_;
-  const MaterialFields& m = problem_.materials;
-  if (!m.sigma_a_angular.empty()) {  // absorption = sum V w_d sigma_a(d) psi_d
-    const auto& quad = problem_.quadrature;
-    double absorbed = 0.0;
-    for (std::size_t i = 0; i < angular_state_.size(); ++i)
-      absorbed += quad[(i / nc) % quad.size()].weight * m.sigma_a_angular[i] * angular_state_[i];
-    result.absorption = absorbed * problem_.grid.cell_volume();
-  }
+  if (const Absorption* absorption = terms_.absorption())
+    result.absorption = absorption->absorbed(angular_state_, problem_.quadrature, problem_.grid.cell_volume());
   return result;
 }
 

@@ -15,10 +15,11 @@
 #include "quadrature/product_quadrature.hpp"
 #include "solver/core/boundary_conditions.hpp"
 #include "solver/core/diffusion.hpp"
-#include "solver/core/refraction.hpp"
 #include "solver/core/materials.hpp"
 #include "solver/core/scene.hpp"
 #include "solver/core/sweep_layout.hpp"
+#include "solver/core/transport_problem.hpp"
+#include "solver/terms/term_set.hpp"
 
 namespace ordinate {
 
@@ -26,41 +27,6 @@ namespace ordinate {
 /// integral of psi times {1, wx, wy, wz, wx wx, wx wy, wx wz, wy wy, wy wz, wz wz}.
 inline constexpr int kOutputMoments = 10;
 enum OutputMoment { kG = 0, kFx, kFy, kFz, kPxx, kPxy, kPxz, kPyy, kPyz, kPzz };
-
-struct SolverOptions {
-  SpatialScheme scheme = SpatialScheme::step;
-  double tolerance = 1e-8;
-  int max_iterations = 1000;
-  int scattering_order = 8;
-  int threads = 1;
-  Acceleration acceleration = Acceleration::automatic;
-  int krylov_restart = 30;
-  std::vector<double> redistribution;  // [from bin][to bin], empty: elastic
-};
-
-/// The implicit time derivative of one step, a0 psi^{n+1} / (v dt) - history, as a
-/// removal added to sigma_t and an angular source. Absent for steady problems.
-struct TimeTerm {
-  std::vector<double> removal;  // [bin][cell] a0 / (v dt)
-  std::vector<double> source;   // [bin][ordinate][cell] history / (v dt), plus directional emission
-  std::vector<double>* angular_flux = nullptr;  // [bin][ordinate][cell] psi^{n+1}, written by the output sweep
-  /// Frequency shift (a time-dependent index): bin g gains gain_from_above[g][c] psi of
-  /// bin g+1 and gain_from_below[g][c] psi of bin g-1 (same direction and cell); the
-  /// matching losses are part of `removal`. Empty: no shift.
-  std::vector<double> gain_from_above, gain_from_below;
-  bool shifts() const { return !gain_from_above.empty(); }
-};
-
-/// What the problem consists of; the solver holds references, the caller owns them.
-struct TransportProblem {
-  const mesh::StructuredGrid& grid;
-  const quadrature::ProductQuadrature& quadrature;
-  const FrequencyBins& bins;
-  const MaterialFields& materials;
-  BoundaryConditions& boundaries;
-  const TimeTerm* time = nullptr;
-  const Refraction* refraction = nullptr;  // graded index: angular redistribution
-};
 
 struct IterationReport {
   int iteration;
@@ -89,6 +55,7 @@ struct SolveResult {
   double sweep_seconds = 0.0;
   std::size_t negative_fixups = 0;  // diamond cells repaired in the output sweep
   std::string scattering_kernel;    // "none", "isotropic" or "P<L> Henyey-Greenstein"
+  std::vector<std::string> terms;   // "name: reason" of each operator term the solve built
   std::optional<double> absorption; // set when absorption depends on the direction
 };
 
@@ -100,7 +67,7 @@ class TransportSolver {
  private:
   /// Basis values per ordinate: the source is expanded in `source_basis` and the sweep
   /// accumulates moments with `moment_basis` (weights folded in). Stored [ordinate][term].
-  struct AngularTerms {
+  struct AngularBasis {
     int source_terms, moment_terms;
     std::vector<double> source_basis, moment_basis;
   };
@@ -126,7 +93,7 @@ class TransportSolver {
     std::array<std::vector<double>, 2> currents;  // [in/out][face * bins + bin]
     std::size_t fixups = 0;
   };
-  /// Per batch: the bases of AngularTerms transposed to [term][lane].
+  /// Per batch: the bases of AngularBasis transposed to [term][lane].
   struct BatchBases {
     std::vector<double> source, iterate_moments, output_moments;
   };
@@ -134,7 +101,7 @@ class TransportSolver {
   /// Batch `batch` of bin `bin` through the graded index (output: accumulate the output moments).
   void sweep_refractive(std::size_t batch, std::size_t bin, bool output, const std::vector<double>& source,
                         ThreadBuffers& buffers, Linearity linearity);
-  void sweep(const AngularTerms& terms, const std::vector<double>& source, std::vector<double>& moments, Drive drive,
+  void sweep(const AngularBasis& terms, const std::vector<double>& source, std::vector<double>& moments, Drive drive,
              SolveResult& result, Linearity linearity = Linearity::repaired);
   void build_source(const double* scatter_moments, std::vector<double>& source, Drive drive) const;
   /// DSA: adds D^-1 (sigma_s r V) to the isotropic moment, r the isotropic part of `residual`.
@@ -150,16 +117,13 @@ class TransportSolver {
 
   TransportProblem problem_;
   SolverOptions options_;
+  TermSet terms_;
+  PhaseShape shape_;
+  int source_terms_ = 1;         // moments of the scattering source: 1, or the harmonics kept
   std::vector<double> sigma_t_;  // [bin][cell], or [bin][ordinate][cell]
   std::size_t sigma_t_stride_ = 0;  // cells when sigma_t is per ordinate
-  bool scattering_;
-  int scatter_order_;            // 0 isotropic
-  int scatter_terms_;            // harmonics kept of the (L + 1)^2
-  std::vector<int> kept_harmonics_;  // their indices l*l + l + m
-  std::vector<int> harmonic_degrees_;  // their degrees l
-  static constexpr int kMaxScatteringOrder = 32;
-  std::vector<double> redistribution_;
-  AngularTerms iterate_terms_, output_terms_;
+  AngularBasis iterate_basis_, output_basis_;
+  std::vector<double> external_inflow_;  // [bin][ordinate][cell] emission and history, when a term has them
   int threads_ = 1;
   std::unique_ptr<SweepLayout> layout_;
   std::vector<BatchBases> batch_bases_;           // [batch]
@@ -169,8 +133,8 @@ class TransportSolver {
   std::vector<int> batch_of_;                     // [ordinate] its batch, graded index only
   std::unique_ptr<DiffusionOperator> diffusion_;  // only when DSA is in use
   const std::vector<double>* angular_source_;     // [bin][ordinate][cell] or null
-  // Graded index: the current angular flux (whose redistribution into neighbouring
-  // directions is lagged by one sweep) and the per-sweep angular source it feeds.
+  // Where a term stores psi: the current angular flux, and the per-sweep inflow of the
+  // coupling terms (other bins; refraction adds its own batch by batch) plus the external one.
   std::vector<double> angular_state_, angular_inflow_;
 };
 

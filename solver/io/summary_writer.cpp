@@ -63,6 +63,9 @@ void write_summary(const std::filesystem::path& file, const Simulation& sim, con
     j.field("spectral_radius", result.spectral_radius);
     j.field("scattering_kernel", result.scattering_kernel);
     j.field("method", result.method);
+    j.key("terms").begin_array();  // the operator terms the solve was built from
+    for (const std::string& t : result.terms) j.value(t);
+    j.end_array();
     j.field("diffusion_iterations", result.diffusion_iterations);
     j.field("negative_fixups_output_sweep", result.negative_fixups);
     j.field("change_history", result.change_history);

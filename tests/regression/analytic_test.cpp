@@ -260,6 +260,9 @@ scheme = "diamond"
   const glm::dvec3 w = ordinate::testing::beam_ordinate(run.sim->quadrature(), {0.8, 0.0, 0.6});
   EXPECT_NEAR(run.balance.outflow[1] / 2.0, std::exp(-(1.0 + 0.5 * w.x) * 1.5 / w.x), 1e-5);
   EXPECT_LT(std::abs(run.balance.relative_imbalance()), 1e-12);
+  // Nothing couples the ordinates: one sweep is the exact discrete answer.
+  EXPECT_EQ(run.result.sweeps, 1);
+  EXPECT_EQ(run.result.method, "single sweep");
 }
 
 TEST(Analytic, DirectionDependentAbsorptionKeepsThermalEquilibrium) {

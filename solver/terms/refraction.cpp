@@ -1,4 +1,4 @@
-#include "solver/core/refraction.hpp"
+#include "solver/terms/refraction.hpp"
 
 #include <algorithm>
 #include <cmath>
@@ -87,6 +87,9 @@ Refraction::Refraction(const mesh::StructuredGrid& grid, const quadrature::Produ
     for (Face& f : faces_) f.k[comp] += p[f.from] - p[f.to];
   }
 
+  const auto [lo, hi] = std::minmax_element(eta.begin(), eta.end());
+  reason_ = "eta varies in space (" + std::to_string(*lo) + " to " + std::to_string(*hi) +
+            "): angular redistribution, well balanced in L / eta^2, solved upwind in each cell";
   fields_.resize(bins);
   for (std::size_t g = 0; g < bins; ++g) build_field(fields_[g], eta.data() + g * grid.cell_count());
 }

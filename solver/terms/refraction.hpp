@@ -12,16 +12,25 @@
 // vanishes to round-off.
 
 #include <array>
+#include <string>
 #include <vector>
+
+#include "solver/core/materials.hpp"
+#include "solver/core/scene.hpp"
 
 #include "mesh/grid.hpp"
 #include "quadrature/product_quadrature.hpp"
 #include "solver/core/sweep_kernel.hpp"
+#include "solver/terms/term.hpp"
 
 namespace ordinate {
 
-class Refraction {
+class Refraction : public Term {
  public:
+  /// The one decision: rays bend where the index varies in space, unless the deck turns
+  /// refraction off.
+  static bool needed(const MaterialFields& m, const Scene& scene) { return m.graded_index() && !scene.refraction_forced_off; }
+
   /// `eta` per [bin][cell], > 0 (a dispersive index bends each bin differently).
   Refraction(const mesh::StructuredGrid& grid, const quadrature::ProductQuadrature& quadrature,
              const std::vector<double>& eta, std::size_t bins);
@@ -47,6 +56,14 @@ class Refraction {
                     const std::vector<int>& batch_of, double* const* out) const;
   /// Whether a direction face joins an ordinate of batch a to one of batch b.
   bool couples(const std::vector<int>& batch_of, int a, int b) const;
+  std::string name() const override { return "refraction"; }
+  std::string reason() const override { return reason_; }
+  TermNeeds needs() const override {
+    TermNeeds n;
+    n.stores_flux = n.couples_ordinates = n.iterates = true;
+    return n;
+  }
+
   /// Largest |sum over directions of the angular fluxes| over cells (round-off check).
   double conservation_defect() const;
 
@@ -71,6 +88,7 @@ class Refraction {
   std::vector<Face> faces_;
   std::vector<std::vector<std::size_t>> faces_of_;  // [ordinate] -> face indices
   std::vector<IndexField> fields_;                  // [bin]
+  std::string reason_;
 };
 
 }  // namespace ordinate

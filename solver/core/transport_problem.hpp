@@ -1,0 +1,51 @@
+#pragma once
+// What one transport solve is given: the problem's pieces and the solver's options.
+
+#include <vector>
+
+#include "mesh/grid.hpp"
+#include "quadrature/product_quadrature.hpp"
+#include "solver/core/boundary_conditions.hpp"
+#include "solver/core/materials.hpp"
+#include "solver/core/scene.hpp"
+
+namespace ordinate {
+
+class Refraction;
+
+struct SolverOptions {
+  SpatialScheme scheme = SpatialScheme::step;
+  double tolerance = 1e-8;
+  int max_iterations = 1000;
+  int scattering_order = 8;
+  int threads = 1;
+  Acceleration acceleration = Acceleration::automatic;
+  int krylov_restart = 30;
+  std::vector<double> redistribution;  // [from bin][to bin], empty: elastic
+};
+
+/// The implicit time derivative of one step, a0 psi^{n+1} / (v dt) - history, as a
+/// removal added to sigma_t and an angular source. Absent for steady problems.
+struct TimeTerm {
+  std::vector<double> removal;  // [bin][cell] a0 / (v dt), plus the frequency-shift loss
+  std::vector<double> source;   // [bin][ordinate][cell] history / (v dt), plus directional emission
+  std::vector<double>* angular_flux = nullptr;  // [bin][ordinate][cell] psi^{n+1}, written by the output sweep
+  /// Frequency shift (a time-dependent index): bin g gains gain_from_above[g][c] psi of
+  /// bin g+1 and gain_from_below[g][c] psi of bin g-1 (same direction and cell); the
+  /// matching losses are part of `removal`. Empty: no shift.
+  std::vector<double> gain_from_above, gain_from_below;
+  bool shifts() const { return !gain_from_above.empty(); }
+};
+
+/// What the problem consists of; the solver holds references, the caller owns them.
+struct TransportProblem {
+  const mesh::StructuredGrid& grid;
+  const quadrature::ProductQuadrature& quadrature;
+  const FrequencyBins& bins;
+  const MaterialFields& materials;
+  BoundaryConditions& boundaries;
+  const TimeTerm* time = nullptr;
+  const Refraction* refraction = nullptr;  // graded index: angular redistribution
+};
+
+}  // namespace ordinate

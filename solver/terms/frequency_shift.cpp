@@ -1,0 +1,41 @@
+#include "solver/terms/frequency_shift.hpp"
+
+#include <algorithm>
+
+namespace ordinate {
+
+bool FrequencyShift::needed(const Scene& scene) {
+  return scene.time.transient && std::any_of(scene.regions.begin(), scene.regions.end(), [](const RegionSpec& r) {
+           return r.eta && r.eta->time_dependent;
+         });
+}
+
+TermNeeds FrequencyShift::needs() const {
+  TermNeeds n;
+  n.stores_flux = n.couples_bins = n.iterates = true;
+  return n;
+}
+
+void FrequencyShift::add_inflow(const PhaseShape& shape, const std::vector<double>& psi, bool,
+                                std::vector<double>& inflow) const {
+  const std::size_t nb = shape.bins, nd = shape.ordinates, nc = shape.cells;
+  const auto& above = step_.gain_from_above;
+  const auto& below = step_.gain_from_below;
+  const auto rows = static_cast<std::ptrdiff_t>(nb * nd);
+#pragma omp parallel for schedule(static)
+  for (std::ptrdiff_t row = 0; row < rows; ++row) {
+    const auto gd = static_cast<std::size_t>(row);
+    const std::size_t g = gd / nd;
+    double* out = inflow.data() + gd * nc;
+    if (g + 1 < nb) {
+      const double* from = psi.data() + (gd + nd) * nc;
+      for (std::size_t c = 0; c < nc; ++c) out[c] += above[g * nc + c] * from[c];
+    }
+    if (g > 0) {
+      const double* from = psi.data() + (gd - nd) * nc;
+      for (std::size_t c = 0; c < nc; ++c) out[c] += below[g * nc + c] * from[c];
+    }
+  }
+}
+
+}  // namespace ordinate

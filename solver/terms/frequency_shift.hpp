@@ -1,0 +1,34 @@
+#pragma once
+// Frequency shift by a time-dependent index (time refraction): nu-dot = -(nu v / c) d eta/dt.
+//   Upwind fluxes across bin edges: bin a loses nu_a |d eta_a/dt| / (c |nu_a - nu_b|) psi_a
+//   to its downwind neighbour b (a removal, part of the step's removal), and b gains
+//   nu_b / nu_a of it: photons are conserved. The gain is each ordinate's inflow from the
+//   neighbouring bins' psi of the previous sweep. The TimeStepper builds the rates.
+//   Test: tests/regression/transient_test.cpp (photons conserved, energy halved), the
+//   manufactured solution of the shift (first order in bins).
+
+#include "solver/core/transport_problem.hpp"
+#include "solver/terms/term.hpp"
+
+namespace ordinate {
+
+class FrequencyShift : public Term {
+ public:
+  explicit FrequencyShift(const TimeTerm& step) : step_(step) {}
+  /// The one decision: a transient scene whose index depends on t shifts frequencies.
+  static bool needed(const Scene& scene);
+
+  std::string name() const override { return "frequency_shift"; }
+  std::string reason() const override {
+    return "eta depends on t: nu-dot = -(nu v / c) d(eta)/dt, upwind fluxes across bin edges";
+  }
+  TermNeeds needs() const override;
+  bool has_inflow(bool) const override { return true; }
+  void add_inflow(const PhaseShape& shape, const std::vector<double>& psi, bool homogeneous,
+                  std::vector<double>& inflow) const override;
+
+ private:
+  const TimeTerm& step_;
+};
+
+}  // namespace ordinate

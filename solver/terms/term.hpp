@@ -1,0 +1,57 @@
+#pragma once
+// What an operator term of the discrete balance equation is to the solver.
+//
+// The sweep inverts streaming plus removal, cell by cell:
+//   omega . grad psi + sigma_t psi = q,
+// and every other effect enters as a term: a removal added to sigma_t, a per-ordinate
+// inflow added to q (from the previous sweep's psi where it couples ordinates or bins),
+// or a moment source. A scene builds only the terms it has (term_set.hpp); a term that
+// is not built allocates nothing and runs nothing, and the sweep kernel never knows
+// which terms exist. Adding one (say a Doppler shift): write a class here with its
+// equation, declare its needs, implement the hooks it uses, and build it in
+// term_set.cpp when the scene calls for it.
+
+#include <cstddef>
+#include <string>
+#include <vector>
+
+namespace ordinate {
+
+/// What a term asks of the solver.
+struct TermNeeds {
+  bool stores_flux = false;            // psi of every ordinate is kept between sweeps
+  bool couples_ordinates = false;      // its inflow reads other directions' psi
+  bool couples_bins = false;           // its inflow reads other bins' psi
+  bool iterates = false;               // the solve must iterate (one sweep is not exact)
+  bool removal_per_ordinate = false;   // its removal depends on the direction
+};
+
+/// The phase space a term writes into: arrays are [bin][ordinate][cell] or [bin][cell].
+struct PhaseShape {
+  std::size_t bins, ordinates, cells;
+};
+
+class Term {
+ public:
+  virtual ~Term() = default;
+  /// The effect's name in the report ("scattering", "refraction", ...).
+  virtual std::string name() const = 0;
+  /// Why it is on, in words a user can check against the deck.
+  virtual std::string reason() const = 0;
+  virtual TermNeeds needs() const { return {}; }
+  /// sigma_t += this term's removal: [bin][cell], or [bin][ordinate][cell] when per_ordinate.
+  virtual void add_removal(const PhaseShape&, bool /*per_ordinate*/, std::vector<double>& /*sigma_t*/) const {}
+  /// inflow[bin][ordinate][cell] += this term's source of each ordinate; `psi` is the
+  /// previous sweep's angular flux (empty unless some term stores it). Homogeneous: the
+  /// error equations of the iterations, where external sources vanish.
+  virtual void add_inflow(const PhaseShape&, const std::vector<double>& /*psi*/, bool /*homogeneous*/,
+                          std::vector<double>& /*inflow*/) const {}
+  /// Whether add_inflow writes anything (external sources only: false when homogeneous).
+  virtual bool has_inflow(bool /*homogeneous*/) const { return false; }
+  /// source[bin][cell][source_terms] += this term's moment source (isotropic part in
+  /// term 0, scaled by `isotropic_scale`); external sources only, skipped when homogeneous.
+  virtual void add_moment_source(const PhaseShape&, int /*source_terms*/, double /*isotropic_scale*/,
+                                 std::vector<double>& /*source*/) const {}
+};
+
+}  // namespace ordinate

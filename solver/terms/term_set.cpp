@@ -1,0 +1,77 @@
+#include "solver/terms/term_set.hpp"
+
+#include "solver/terms/emission.hpp"
+#include "solver/terms/frequency_shift.hpp"
+#include "solver/terms/time_derivative.hpp"
+
+namespace ordinate {
+
+TermSet::TermSet(const TransportProblem& problem, const SolverOptions& options) {
+  const MaterialFields& m = problem.materials;
+  if (Absorption::needed(m)) absorption_ = std::make_unique<Absorption>(m);
+  if (Scattering::needed(m)) scattering_ = std::make_unique<Scattering>(problem, options);
+  if (Emission::needed(m)) owned_.push_back(std::make_unique<Emission>(m));
+  if (problem.time) {
+    owned_.push_back(std::make_unique<TimeDerivative>(*problem.time));
+    if (problem.time->shifts()) owned_.push_back(std::make_unique<FrequencyShift>(*problem.time));
+  }
+  refraction_ = problem.refraction;
+  if (absorption_) terms_.push_back(absorption_.get());
+  if (scattering_) terms_.push_back(scattering_.get());
+  for (const auto& t : owned_) terms_.push_back(t.get());
+  if (refraction_) terms_.push_back(refraction_);
+}
+
+TermNeeds TermSet::needs() const {
+  TermNeeds all;
+  for (const Term* t : terms_) {
+    const TermNeeds n = t->needs();
+    all.stores_flux = all.stores_flux || n.stores_flux;
+    all.couples_ordinates = all.couples_ordinates || n.couples_ordinates;
+    all.couples_bins = all.couples_bins || n.couples_bins;
+    all.iterates = all.iterates || n.iterates;
+    all.removal_per_ordinate = all.removal_per_ordinate || n.removal_per_ordinate;
+  }
+  return all;
+}
+
+std::vector<std::string> TermSet::describe() const {
+  std::vector<std::string> out;
+  for (const Term* t : terms_) out.push_back(t->name() + ": " + t->reason());
+  return out;
+}
+
+namespace {
+bool couples(const Term& t) {
+  const TermNeeds n = t.needs();
+  return n.couples_bins || n.couples_ordinates;
+}
+}  // namespace
+
+bool TermSet::has_inflow(bool homogeneous) const {
+  for (const Term* t : terms_)
+    if (!couples(*t) && t->has_inflow(homogeneous)) return true;
+  return false;
+}
+
+void TermSet::add_removal(const PhaseShape& shape, bool per_ordinate, std::vector<double>& sigma_t) const {
+  for (const Term* t : terms_) t->add_removal(shape, per_ordinate, sigma_t);
+}
+
+void TermSet::add_external_inflow(const PhaseShape& shape, std::vector<double>& inflow) const {
+  for (const Term* t : terms_)
+    if (!couples(*t)) t->add_inflow(shape, {}, false, inflow);
+}
+
+void TermSet::add_coupled_inflow(const PhaseShape& shape, const std::vector<double>& psi,
+                                 std::vector<double>& inflow) const {
+  for (const Term* t : terms_)
+    if (couples(*t)) t->add_inflow(shape, psi, false, inflow);
+}
+
+void TermSet::add_moment_source(const PhaseShape& shape, int source_terms, double isotropic_scale,
+                                std::vector<double>& source) const {
+  for (const Term* t : terms_) t->add_moment_source(shape, source_terms, isotropic_scale, source);
+}
+
+}  // namespace ordinate

@@ -10,7 +10,8 @@ namespace {
 /// outflow and the cell value is recomputed from the balance; repeats until no face is
 /// negative.
 template <int Dim>
-inline double diamond_fixup(double q, double sigma_t, const double (&a)[3], const double (&in)[3], double (&out)[3]) {
+inline double diamond_fixup(double q, double sigma_t, const double (&a)[3], const double (&in)[3],
+                            double (&out)[3]) {
   bool zeroed[3] = {false, false, false};
   double psi = 0.0;
   for (int pass = 0; pass < Dim + 1; ++pass) {
@@ -75,8 +76,10 @@ SweepCounters batch_impl(const Block& b, const BatchSweep& o) {
   const auto nx = static_cast<std::ptrdiff_t>(b.nx), ny = static_cast<std::ptrdiff_t>(b.ny),
              nz = static_cast<std::ptrdiff_t>(b.nz);
   const std::ptrdiff_t i0 = o.positive[0] ? 0 : nx - 1, di = o.positive[0] ? 1 : -1;
-  const std::ptrdiff_t j0 = (Dim < 2 || o.positive[1]) ? 0 : ny - 1, dj = (Dim < 2 || o.positive[1]) ? 1 : -1;
-  const std::ptrdiff_t k0 = (Dim < 3 || o.positive[2]) ? 0 : nz - 1, dk = (Dim < 3 || o.positive[2]) ? 1 : -1;
+  const std::ptrdiff_t j0 = (Dim < 2 || o.positive[1]) ? 0 : ny - 1,
+                       dj = (Dim < 2 || o.positive[1]) ? 1 : -1;
+  const std::ptrdiff_t k0 = (Dim < 3 || o.positive[2]) ? 0 : nz - 1,
+                       dk = (Dim < 3 || o.positive[2]) ? 1 : -1;
 
   for (std::ptrdiff_t kk = 0; kk < nz; ++kk) {
     const std::ptrdiff_t k = k0 + kk * dk;
@@ -114,7 +117,8 @@ SweepCounters batch_impl(const Block& b, const BatchSweep& o) {
               for (std::ptrdiff_t w = 0; w < W; ++w) acc[0][w] += value * basis[w];
             }
 #pragma omp simd
-            for (std::ptrdiff_t w = 0; w < W; ++w) q[v + w] = (acc[0][w] + acc[1][w]) + (acc[2][w] + acc[3][w]);
+            for (std::ptrdiff_t w = 0; w < W; ++w)
+              q[v + w] = (acc[0][w] + acc[1][w]) + (acc[2][w] + acc[3][w]);
           }
         }
         auto lane_source = [&](std::ptrdiff_t l) {
@@ -141,7 +145,8 @@ SweepCounters batch_impl(const Block& b, const BatchSweep& o) {
             // The reciprocal does not depend on the upwind value, so computing it apart
             // keeps the division off the cell-to-cell dependency chain along x.
             const double inverse = 1.0 / (sigma + leak[l]);
-            const double p = (lane_source(l) + cy[l] * in_y + cz[l] * in_z + cx[l] * in_x) * inverse;
+            const double p =
+                (lane_source(l) + cy[l] * in_y + cz[l] * in_z + cx[l] * in_x) * inverse;
             psi[l] = p;
             if constexpr (K == 1) part[w] += mb0[l] * p;
             if constexpr (Scheme == SpatialScheme::step) {
@@ -178,7 +183,8 @@ SweepCounters batch_impl(const Block& b, const BatchSweep& o) {
                                    Dim >= 3 ? o.coefficient[2][l] : 0.0};
               const double in[3] = {xr[l], Dim >= 2 ? yr[l] : 0.0, Dim >= 3 ? zr[l] : 0.0};
               double out[3] = {0.0, 0.0, 0.0};
-              psi[l] = diamond_fixup<Dim>(lane_source(l), Directional ? o.sigma_t_of[l][c] : shared_sigma, a, in, out);
+              psi[l] = diamond_fixup<Dim>(
+                  lane_source(l), Directional ? o.sigma_t_of[l][c] : shared_sigma, a, in, out);
               if constexpr (K == 1) sum += mb0[l] * (psi[l] - p);
               xr[l] = out[0];
               if constexpr (Dim >= 2) yr[l] = out[1];
@@ -211,8 +217,10 @@ SweepCounters batch_impl(const Block& b, const BatchSweep& o) {
 
 template <int Dim, SpatialScheme Scheme, bool Repair, bool Directional, bool Store>
 SweepCounters dispatch_terms(const Block& b, const BatchSweep& o) {
-  if (o.source_terms == 1 && o.moment_terms == 1) return batch_impl<Dim, Scheme, Repair, 1, 1, Directional, Store>(b, o);
-  if (o.source_terms == 1 && o.moment_terms == 10) return batch_impl<Dim, Scheme, Repair, 1, 10, Directional, Store>(b, o);
+  if (o.source_terms == 1 && o.moment_terms == 1)
+    return batch_impl<Dim, Scheme, Repair, 1, 1, Directional, Store>(b, o);
+  if (o.source_terms == 1 && o.moment_terms == 10)
+    return batch_impl<Dim, Scheme, Repair, 1, 10, Directional, Store>(b, o);
   return batch_impl<Dim, Scheme, Repair, 0, 0, Directional, Store>(b, o);
 }
 
@@ -229,7 +237,8 @@ SweepCounters dispatch_rows(const Block& b, const BatchSweep& o) {
 }
 
 template <int Dim>
-SweepCounters dispatch_scheme(const Block& b, const BatchSweep& o, SpatialScheme scheme, Fixup fixup) {
+SweepCounters dispatch_scheme(const Block& b, const BatchSweep& o, SpatialScheme scheme,
+                              Fixup fixup) {
   if (scheme == SpatialScheme::step) return dispatch_rows<Dim, SpatialScheme::step, false>(b, o);
   return fixup == Fixup::on ? dispatch_rows<Dim, SpatialScheme::diamond, true>(b, o)
                             : dispatch_rows<Dim, SpatialScheme::diamond, false>(b, o);
@@ -237,12 +246,15 @@ SweepCounters dispatch_scheme(const Block& b, const BatchSweep& o, SpatialScheme
 
 }  // namespace
 
-SweepCounters sweep_batch(const Block& block, const BatchSweep& batch, int dimension, SpatialScheme scheme,
-                          Fixup fixup) {
+SweepCounters sweep_batch(const Block& block, const BatchSweep& batch, int dimension,
+                          SpatialScheme scheme, Fixup fixup) {
   switch (dimension) {
-    case 1: return dispatch_scheme<1>(block, batch, scheme, fixup);
-    case 2: return dispatch_scheme<2>(block, batch, scheme, fixup);
-    default: return dispatch_scheme<3>(block, batch, scheme, fixup);
+    case 1:
+      return dispatch_scheme<1>(block, batch, scheme, fixup);
+    case 2:
+      return dispatch_scheme<2>(block, batch, scheme, fixup);
+    default:
+      return dispatch_scheme<3>(block, batch, scheme, fixup);
   }
 }
 

@@ -50,7 +50,8 @@ SweepCounters refractive_impl(const Block& b, const RefractiveBatch& o) {
         // eta^2 on the inflow and outflow face of each axis (shared by the lanes).
         const std::ptrdiff_t fx = (k * ny + j) * (nx + 1) + i, fy = (k * (ny + 1) + j) * nx + i,
                              fz = (k * ny + j) * nx + i;
-        const double e_in[3] = {o.eta2_face[0][fx + (px ? 0 : 1)], Dim >= 2 ? o.eta2_face[1][fy + (py ? 0 : nx)] : 1.0,
+        const double e_in[3] = {o.eta2_face[0][fx + (px ? 0 : 1)],
+                                Dim >= 2 ? o.eta2_face[1][fy + (py ? 0 : nx)] : 1.0,
                                 Dim >= 3 ? o.eta2_face[2][fz + (pz ? 0 : nx * ny)] : 1.0};
         const double e_out[3] = {o.eta2_face[0][fx + (px ? 1 : 0)],
                                  Dim >= 2 ? o.eta2_face[1][fy + (py ? nx : 0)] : 1.0,
@@ -76,7 +77,8 @@ SweepCounters refractive_impl(const Block& b, const RefractiveBatch& o) {
             num += ax * in_x + ay * in_y + az * in_z;
             den += ax * r_out[0] + ay * r_out[1] + az * r_out[2];
           } else {
-            num += ax * in_x * (1.0 + r_io[0]) + ay * in_y * (1.0 + r_io[1]) + az * in_z * (1.0 + r_io[2]);
+            num += ax * in_x * (1.0 + r_io[0]) + ay * in_y * (1.0 + r_io[1]) +
+                   az * in_z * (1.0 + r_io[2]);
             den += 2.0 * (ax * r_out[0] + ay * r_out[1] + az * r_out[2]);
           }
           o.numerator[l] = num;
@@ -99,12 +101,14 @@ SweepCounters refractive_impl(const Block& b, const RefractiveBatch& o) {
           if constexpr (Scheme == SpatialScheme::diamond && Repair) {
             const double in[3] = {xr[l], Dim >= 2 ? yr[l] : 0.0, Dim >= 3 ? zr[l] : 0.0};
             bool negative = false;
-            for (int d = 0; d < Dim; ++d) negative = negative || 2.0 * r_out[d] * psi - r_io[d] * in[d] < 0.0;
+            for (int d = 0; d < Dim; ++d)
+              negative = negative || 2.0 * r_out[d] * psi - r_io[d] * in[d] < 0.0;
             if (negative) {
               // Zero the negative outflows and rebalance, until none is negative.
               const double a[3] = {o.coefficient[0][l], Dim >= 2 ? o.coefficient[1][l] : 0.0,
                                    Dim >= 3 ? o.coefficient[2][l] : 0.0};
-              const double q = o.source_of[l] + angular, removal = o.sigma_t_of[l][c] + o.removal[l][c];
+              const double q = o.source_of[l] + angular,
+                           removal = o.sigma_t_of[l][c] + o.removal[l][c];
               bool zeroed[3] = {false, false, false};
               double out[3] = {0.0, 0.0, 0.0};
               for (int pass = 0; pass <= Dim; ++pass) {
@@ -172,7 +176,8 @@ SweepCounters refractive_impl(const Block& b, const RefractiveBatch& o) {
 }
 
 template <int Dim>
-SweepCounters refractive_scheme(const Block& b, const RefractiveBatch& o, SpatialScheme scheme, Fixup fixup) {
+SweepCounters refractive_scheme(const Block& b, const RefractiveBatch& o, SpatialScheme scheme,
+                                Fixup fixup) {
   if (scheme == SpatialScheme::step) return refractive_impl<Dim, SpatialScheme::step, false>(b, o);
   return fixup == Fixup::on ? refractive_impl<Dim, SpatialScheme::diamond, true>(b, o)
                             : refractive_impl<Dim, SpatialScheme::diamond, false>(b, o);
@@ -180,12 +185,15 @@ SweepCounters refractive_scheme(const Block& b, const RefractiveBatch& o, Spatia
 
 }  // namespace
 
-SweepCounters sweep_batch_refractive(const Block& block, const RefractiveBatch& batch, int dimension,
-                                     SpatialScheme scheme, Fixup fixup) {
+SweepCounters sweep_batch_refractive(const Block& block, const RefractiveBatch& batch,
+                                     int dimension, SpatialScheme scheme, Fixup fixup) {
   switch (dimension) {
-    case 1: return refractive_scheme<1>(block, batch, scheme, fixup);
-    case 2: return refractive_scheme<2>(block, batch, scheme, fixup);
-    default: return refractive_scheme<3>(block, batch, scheme, fixup);
+    case 1:
+      return refractive_scheme<1>(block, batch, scheme, fixup);
+    case 2:
+      return refractive_scheme<2>(block, batch, scheme, fixup);
+    default:
+      return refractive_scheme<3>(block, batch, scheme, fixup);
   }
 }
 

@@ -24,8 +24,8 @@
 namespace ordinate {
 
 /// [bin][ordinate][cell]: the order of every phase-space array.
-inline std::size_t phase_index(std::size_t bin, std::size_t ordinate, std::size_t cell, std::size_t ordinates,
-                               std::size_t cells) {
+inline std::size_t phase_index(std::size_t bin, std::size_t ordinate, std::size_t cell,
+                               std::size_t ordinates, std::size_t cells) {
   return (bin * ordinates + ordinate) * cells + cell;
 }
 
@@ -46,8 +46,8 @@ class SweepLayout {
   /// `groups`: ordinates sharing a sweep direction, in `stages` (indices into groups).
   /// Each group is split into up to `chunks` batches of whole SIMD registers.
   SweepLayout(const mesh::StructuredGrid& grid, const quadrature::ProductQuadrature& quadrature,
-              const std::vector<std::vector<std::size_t>>& groups, const std::vector<std::vector<std::size_t>>& stages,
-              int chunks);
+              const std::vector<std::vector<std::size_t>>& groups,
+              const std::vector<std::vector<std::size_t>>& stages, int chunks);
 
   const std::vector<SweepBatch>& batches() const { return batches_; }
   /// Batch indices per stage.

@@ -31,7 +31,7 @@ TransportSolver::TransportSolver(const TransportProblem& problem, const SolverOp
   sigma_t_stride_ = needs.removal_per_ordinate ? nc : 0;
   sigma_t_.assign(needs.removal_per_ordinate ? m.bins * nd * nc : m.bins * nc, 0.0);
   terms_.add_removal(shape_, needs.removal_per_ordinate, sigma_t_);
-  if (terms_.has_inflow(false)) {
+  if (terms_.has_inflow()) {
     external_inflow_.assign(m.bins * nd * nc, 0.0);
     terms_.add_external_inflow(shape_, external_inflow_);
   }
@@ -41,12 +41,14 @@ TransportSolver::TransportSolver(const TransportProblem& problem, const SolverOp
   const Scattering* scattering = terms_.scattering();
   source_terms_ = scattering ? scattering->harmonic_count() : 1;
   const std::size_t S = static_cast<std::size_t>(source_terms_);
-  const std::vector<double> harmonics = scattering ? scattering->harmonics() : std::vector<double>(nd, 1.0);
+  const std::vector<double> harmonics =
+      scattering ? scattering->harmonics() : std::vector<double>(nd, 1.0);
   iterate_basis_ = {static_cast<int>(S), static_cast<int>(S), {}, {}};
   output_basis_ = {static_cast<int>(S), kOutputMoments, {}, {}};
   std::vector<double> mean(S, 0.0);
   for (std::size_t d = 0; d < nd; ++d)
-    for (std::size_t k = 1; k < S; ++k) mean[k] += quad[d].weight * harmonics[d * S + k] / (4.0 * std::numbers::pi);
+    for (std::size_t k = 1; k < S; ++k)
+      mean[k] += quad[d].weight * harmonics[d * S + k] / (4.0 * std::numbers::pi);
   for (std::size_t d = 0; d < nd; ++d) {
     const quadrature::Ordinate& o = quad[d];
     for (std::size_t k = 0; k < S; ++k) {
@@ -54,7 +56,8 @@ TransportSolver::TransportSolver(const TransportProblem& problem, const SolverOp
       iterate_basis_.moment_basis.push_back(o.weight * harmonics[d * S + k]);
     }
     const glm::dvec3 w = o.omega;
-    for (double b : {1.0, w.x, w.y, w.z, w.x * w.x, w.x * w.y, w.x * w.z, w.y * w.y, w.y * w.z, w.z * w.z})
+    for (double b :
+         {1.0, w.x, w.y, w.z, w.x * w.x, w.x * w.y, w.x * w.z, w.y * w.y, w.y * w.z, w.z * w.z})
       output_basis_.moment_basis.push_back(o.weight * b);
   }
   output_basis_.source_basis = iterate_basis_.source_basis;
@@ -69,11 +72,17 @@ TransportSolver::TransportSolver(const TransportProblem& problem, const SolverOp
   const auto& stages = problem.boundaries.sweep_stages();
   std::size_t smallest = quad.size();
   for (const auto& stage : stages) smallest = std::min(smallest, stage.size());
-  const std::size_t per_stage = std::max<std::size_t>(1, smallest * m.bins);
+  // Bins coupled through psi sweep one at a time (see sweep), so only batches share out.
+  const std::size_t per_stage =
+      std::max<std::size_t>(1, smallest * (needs.couples_bins ? 1 : m.bins));
   // A refracting batch solves the angular coupling between its lanes cell by cell, so
   // it is kept whole: splitting it would lag that coupling by a sweep.
-  const int chunks = problem.refraction ? 1 : static_cast<int>((static_cast<std::size_t>(threads_) + per_stage - 1) / per_stage);
-  layout_ = std::make_unique<SweepLayout>(problem.grid, quad, problem.boundaries.sweep_groups(), stages, chunks);
+  const int chunks =
+      problem.refraction
+          ? 1
+          : static_cast<int>((static_cast<std::size_t>(threads_) + per_stage - 1) / per_stage);
+  layout_ = std::make_unique<SweepLayout>(problem.grid, quad, problem.boundaries.sweep_groups(),
+                                          stages, chunks);
   for (const SweepBatch& batch : layout_->batches())
     batch_bases_.push_back({batch.by_lane(iterate_basis_.source_basis, iterate_basis_.source_terms),
                             batch.by_lane(iterate_basis_.moment_basis, iterate_basis_.moment_terms),
@@ -97,8 +106,10 @@ TransportSolver::TransportSolver(const TransportProblem& problem, const SolverOp
     std::vector<std::vector<std::size_t>> colours;
     for (std::size_t b : stage) {
       std::size_t c = 0;
-      while (c < colours.size() && std::any_of(colours[c].begin(), colours[c].end(), [&](std::size_t other) {
-               return problem.refraction->couples(batch_of_, static_cast<int>(b), static_cast<int>(other));
+      while (c < colours.size() &&
+             std::any_of(colours[c].begin(), colours[c].end(), [&](std::size_t other) {
+               return problem.refraction->couples(batch_of_, static_cast<int>(b),
+                                                  static_cast<int>(other));
              }))
         ++c;
       if (c == colours.size()) colours.emplace_back();
@@ -131,49 +142,68 @@ TransportSolver::TransportSolver(const TransportProblem& problem, const SolverOp
     t.currents = {std::vector<double>(6 * m.bins, 0.0), std::vector<double>(6 * m.bins, 0.0)};
   }
   if (scattering && options.acceleration != Acceleration::none)
-    diffusion_ = std::make_unique<DiffusionOperator>(problem.grid, m, problem.boundaries.specs(),
-                                                     problem.time ? &problem.time->removal : nullptr);
+    diffusion_ =
+        std::make_unique<DiffusionOperator>(problem.grid, m, problem.boundaries.specs(),
+                                            problem.time ? &problem.time->removal : nullptr);
 }
 
-void TransportSolver::build_source(const double* scatter_moments, std::vector<double>& source, Drive drive) const {
+void TransportSolver::build_source(const double* scatter_moments, std::vector<double>& source,
+                                   Drive drive) const {
   // q = in-scatter + Q (isotropic emission in term 0; sqrt(4 pi) Q with harmonics).
   if (const Scattering* scattering = terms_.scattering())
     scattering->in_scatter(scatter_moments, source);
   else
     std::fill(source.begin(), source.end(), 0.0);
   if (drive == Drive::full)
-    terms_.add_moment_source(shape_, source_terms_, source_terms_ == 1 ? 1.0 : std::sqrt(4.0 * std::numbers::pi), source);
+    terms_.add_moment_source(shape_, source_terms_,
+                             source_terms_ == 1 ? 1.0 : std::sqrt(4.0 * std::numbers::pi), source);
 }
 
-void TransportSolver::sweep(const AngularBasis& terms, const std::vector<double>& source, std::vector<double>& moments,
-                            Drive drive, SolveResult& result, Linearity linearity) {
+void TransportSolver::sweep(const AngularBasis& terms, const std::vector<double>& source,
+                            std::vector<double>& moments, Drive drive, SolveResult& result,
+                            Linearity linearity) {
   const auto t0 = Clock::now();
   const mesh::StructuredGrid& grid = problem_.grid;
   const auto& quad = problem_.quadrature;
   const std::size_t nc = grid.cell_count(), nb = problem_.bins.count(), nd = quad.size();
   const int dim = grid.dimension();
-  const std::size_t K = static_cast<std::size_t>(terms.moment_terms), S = static_cast<std::size_t>(terms.source_terms);
+  const std::size_t K = static_cast<std::size_t>(terms.moment_terms),
+                    S = static_cast<std::size_t>(terms.source_terms);
   const bool output = &terms == &output_basis_;
-  const sweep::Block block{grid.cells(0), grid.cells(1), grid.cells(2), grid.spacing(0), grid.spacing(1), grid.spacing(2)};
+  const sweep::Block block{grid.cells(0),   grid.cells(1),   grid.cells(2),
+                           grid.spacing(0), grid.spacing(1), grid.spacing(2)};
   const bool store_flux = problem_.time && problem_.time->angular_flux && output;
   const Refraction* refraction = problem_.refraction;
   const bool coupled = !angular_state_.empty();
   const bool full = drive == Drive::full;
-  if (coupled) {
-    // The coupling terms' inflow from the previous sweep's psi (other bins), on top of the
-    // external one; refraction gathers its inflow from other batches batch by batch.
+  // Bins coupled through psi (the frequency shift) are swept one after another in the
+  // direction photons move, each taking its upwind neighbour's psi of this sweep
+  // (Gauss-Seidel); otherwise all bins at once, the coupling from the last sweep. A bin
+  // too small to share between threads costs more in turn than its saved sweeps.
+  const bool bins_in_turn = terms_.needs().couples_bins && nd * nc >= kParallelUnknowns;
+  const int bin_direction = terms_.bin_direction();
+  // A bin's inflow: the external one plus the coupling terms' from the current psi;
+  // refraction gathers its inflow from other batches batch by batch.
+  auto prepare_inflow = [&](std::size_t g_begin, std::size_t g_end) {
+    const auto first = static_cast<std::ptrdiff_t>(g_begin * nd * nc),
+               last = static_cast<std::ptrdiff_t>(g_end * nd * nc);
     if (full && !external_inflow_.empty())
-      std::copy(external_inflow_.begin(), external_inflow_.end(), angular_inflow_.begin());
+      std::copy(external_inflow_.begin() + first, external_inflow_.begin() + last,
+                angular_inflow_.begin() + first);
     else
-      std::fill(angular_inflow_.begin(), angular_inflow_.end(), 0.0);
-    terms_.add_coupled_inflow(shape_, angular_state_, angular_inflow_);
-  }
+      std::fill(angular_inflow_.begin() + first, angular_inflow_.begin() + last, 0.0);
+    for (std::size_t g = g_begin; g < g_end && terms_.needs().couples_bins; ++g)
+      terms_.add_coupled_inflow(shape_, angular_state_, g, angular_inflow_);
+  };
+  if (coupled && !bins_in_turn) prepare_inflow(0, nb);
   // The per-ordinate rows a lane reads: its own source (the couplings' inflow, or the
   // emission and time history) and its sigma_t where absorption depends on direction.
-  const double* own_source = coupled ? angular_inflow_.data()
+  const double* own_source = coupled                             ? angular_inflow_.data()
                              : full && !external_inflow_.empty() ? external_inflow_.data()
-                                                                  : nullptr;
-  double* flux_out = coupled ? angular_state_.data() : store_flux ? problem_.time->angular_flux->data() : nullptr;
+                                                                 : nullptr;
+  double* flux_out = coupled      ? angular_state_.data()
+                     : store_flux ? problem_.time->angular_flux->data()
+                                  : nullptr;
   // sigma_t per ordinate implies a stored psi, hence coupled and an own source row.
   const bool directional = own_source != nullptr;
 
@@ -183,86 +213,104 @@ void TransportSolver::sweep(const AngularBasis& terms, const std::vector<double>
     t.fixups = 0;
   }
   const auto& batches = layout_->batches();
-  for (const auto& stage : stages_) {
-    const std::size_t items = stage.size() * nb;
-#pragma omp parallel num_threads(threads_)
-    {
-      ThreadBuffers& tb = thread_buffers_[static_cast<std::size_t>(omp_get_thread_num())];
-      // Static: every (bin, batch) costs about the same, and a fixed assignment makes the
-      // per-thread sums, hence the results, reproducible run to run.
+  for (std::size_t turn = 0; turn < (bins_in_turn ? nb : 1); ++turn) {
+    const std::size_t g_begin = !bins_in_turn ? 0 : bin_direction < 0 ? nb - 1 - turn : turn;
+    const std::size_t g_end = bins_in_turn ? g_begin + 1 : nb;
+    if (bins_in_turn) prepare_inflow(g_begin, g_end);
+    for (const auto& stage : stages_) {
+      const std::size_t items = stage.size() * (g_end - g_begin);
+    // Waking threads costs microseconds: a stage of a few thousand unknowns runs alone.
+    std::size_t lanes = 0;
+    for (std::size_t b : stage) lanes += static_cast<std::size_t>(batches[b].real_lanes());
+    const bool worth_threads = lanes * (g_end - g_begin) * nc >= kParallelUnknowns;
+#pragma omp parallel num_threads(threads_) if (worth_threads)
+      {
+        ThreadBuffers& tb = thread_buffers_[static_cast<std::size_t>(omp_get_thread_num())];
+        // Static: every (bin, batch) costs about the same, and a fixed assignment makes the
+        // per-thread sums, hence the results, reproducible run to run.
 #pragma omp for schedule(static)
-      for (std::size_t item = 0; item < items; ++item) {
-        const std::size_t g = item / stage.size(), b = stage[item % stage.size()];
-        const SweepBatch& batch = batches[b];
-        const int L = batch.lanes(), real = batch.real_lanes();
-        for (int a = 0; a < dim; ++a) {
-          const int f = 2 * a + (batch.positive[a] ? 0 : 1);
-          const std::size_t n = BoundaryConditions::face_cells(grid, a);
-          const std::span<double> values(tb.face_values.data(), n);
-          for (int l = real; l < L; ++l)  // padding lanes enter empty and stay so
-            for (std::size_t i = 0; i < n; ++i) tb.faces[a][SweepLayout::face_index(i, l, L)] = 0.0;
-          for (int l = 0; l < real; ++l) {
-            const std::size_t d = batch.ordinates[l];
-            problem_.boundaries.inflow(f, g, d, values, drive == Drive::homogeneous);
-            double sum = 0.0;
-            for (std::size_t i = 0; i < n; ++i) {
-              tb.faces[a][SweepLayout::face_index(i, l, L)] = values[i];
-              sum += values[i];
+        for (std::size_t item = 0; item < items; ++item) {
+          const std::size_t g = g_begin + item / stage.size(), b = stage[item % stage.size()];
+          const SweepBatch& batch = batches[b];
+          const int L = batch.lanes(), real = batch.real_lanes();
+          for (int a = 0; a < dim; ++a) {
+            const int f = 2 * a + (batch.positive[a] ? 0 : 1);
+            const std::size_t n = BoundaryConditions::face_cells(grid, a);
+            const std::span<double> values(tb.face_values.data(), n);
+            for (int l = real; l < L; ++l)  // padding lanes enter empty and stay so
+              for (std::size_t i = 0; i < n; ++i)
+                tb.faces[a][SweepLayout::face_index(i, l, L)] = 0.0;
+            for (int l = 0; l < real; ++l) {
+              const std::size_t d = batch.ordinates[l];
+              problem_.boundaries.inflow(f, g, d, values, drive == Drive::homogeneous);
+              double sum = 0.0;
+              for (std::size_t i = 0; i < n; ++i) {
+                tb.faces[a][SweepLayout::face_index(i, l, L)] = values[i];
+                sum += values[i];
+              }
+              tb.currents[0][f * nb + g] +=
+                  quad[d].weight * std::abs(quad[d].omega[a]) * grid.face_area(a) * sum;
             }
-            tb.currents[0][f * nb + g] += quad[d].weight * std::abs(quad[d].omega[a]) * grid.face_area(a) * sum;
           }
-        }
-        if (refraction) {
-          sweep_refractive(b, g, output, source, tb, linearity);
-        } else {
-          sweep::BatchSweep job;
-          job.lanes = L;
-          for (int a = 0; a < 3; ++a) {
-            job.positive[a] = batch.positive[a];
-            job.coefficient[a] = batch.coefficient[a].data();
-          }
-          job.sigma_t = sigma_t_.data() + g * nc;
-          job.source = source.data() + g * nc * S;
-          job.source_basis = batch_bases_[b].source.data();
-          job.source_terms = static_cast<int>(S);
-          job.moments = tb.moments.data() + g * nc * K;
-          job.moment_basis = output ? batch_bases_[b].output_moments.data() : batch_bases_[b].iterate_moments.data();
-          job.moment_terms = static_cast<int>(K);
-          job.x_face = tb.faces[0].data();
-          job.y_face = tb.faces[1].data();
-          job.z_face = tb.faces[2].data();
-          job.scratch = tb.scratch.data();
-          if (directional) {
-            for (int l = 0; l < L; ++l) {  // padding reads lane 0's rows
-              const std::size_t row = phase_index(g, batch.ordinates[l < real ? l : 0], 0, nd, nc);
-              tb.sigma_rows[l] = sigma_t_stride_ ? sigma_t_.data() + row : sigma_t_.data() + g * nc;
-              tb.source_rows[l] = own_source + row;
+          if (refraction) {
+            sweep_refractive(b, g, output, source, tb, linearity);
+          } else {
+            sweep::BatchSweep job;
+            job.lanes = L;
+            for (int a = 0; a < 3; ++a) {
+              job.positive[a] = batch.positive[a];
+              job.coefficient[a] = batch.coefficient[a].data();
             }
-            job.sigma_t_of = tb.sigma_rows.data();
-            job.angular_source = tb.source_rows.data();
-          }
-          if (flux_out) {
-            for (int l = 0; l < L; ++l)  // padding writes to a row of its own
-              tb.flux_rows[l] = l < real ? flux_out + phase_index(g, batch.ordinates[l], 0, nd, nc) : tb.padding_row.data();
-            job.angular_flux = tb.flux_rows.data();
-          }
-          tb.fixups += sweep::sweep_batch(block, job, dim, options_.scheme,
-                                          linearity == Linearity::linear ? sweep::Fixup::off : sweep::Fixup::on)
-                           .negative_fixups;
-        }
-        for (int a = 0; a < dim; ++a) {
-          const int f = 2 * a + (batch.positive[a] ? 1 : 0);
-          const std::size_t n = BoundaryConditions::face_cells(grid, a);
-          const std::span<double> values(tb.face_values.data(), n);
-          for (int l = 0; l < real; ++l) {
-            const std::size_t d = batch.ordinates[l];
-            double sum = 0.0;
-            for (std::size_t i = 0; i < n; ++i) {
-              values[i] = tb.faces[a][SweepLayout::face_index(i, l, L)];
-              sum += values[i];
+            job.sigma_t = sigma_t_.data() + g * nc;
+            job.source = source.data() + g * nc * S;
+            job.source_basis = batch_bases_[b].source.data();
+            job.source_terms = static_cast<int>(S);
+            job.moments = tb.moments.data() + g * nc * K;
+            job.moment_basis = output ? batch_bases_[b].output_moments.data()
+                                      : batch_bases_[b].iterate_moments.data();
+            job.moment_terms = static_cast<int>(K);
+            job.x_face = tb.faces[0].data();
+            job.y_face = tb.faces[1].data();
+            job.z_face = tb.faces[2].data();
+            job.scratch = tb.scratch.data();
+            if (directional) {
+              for (int l = 0; l < L; ++l) {  // padding reads lane 0's rows
+                const std::size_t row =
+                    phase_index(g, batch.ordinates[l < real ? l : 0], 0, nd, nc);
+                tb.sigma_rows[l] =
+                    sigma_t_stride_ ? sigma_t_.data() + row : sigma_t_.data() + g * nc;
+                tb.source_rows[l] = own_source + row;
+              }
+              job.sigma_t_of = tb.sigma_rows.data();
+              job.angular_source = tb.source_rows.data();
             }
-            tb.currents[1][f * nb + g] += quad[d].weight * std::abs(quad[d].omega[a]) * grid.face_area(a) * sum;
-            problem_.boundaries.record_outflow(f, g, d, values);
+            if (flux_out) {
+              for (int l = 0; l < L; ++l)  // padding writes to a row of its own
+                tb.flux_rows[l] = l < real
+                                      ? flux_out + phase_index(g, batch.ordinates[l], 0, nd, nc)
+                                      : tb.padding_row.data();
+              job.angular_flux = tb.flux_rows.data();
+            }
+            tb.fixups += sweep::sweep_batch(
+                             block, job, dim, options_.scheme,
+                             linearity == Linearity::linear ? sweep::Fixup::off : sweep::Fixup::on)
+                             .negative_fixups;
+          }
+          for (int a = 0; a < dim; ++a) {
+            const int f = 2 * a + (batch.positive[a] ? 1 : 0);
+            const std::size_t n = BoundaryConditions::face_cells(grid, a);
+            const std::span<double> values(tb.face_values.data(), n);
+            for (int l = 0; l < real; ++l) {
+              const std::size_t d = batch.ordinates[l];
+              double sum = 0.0;
+              for (std::size_t i = 0; i < n; ++i) {
+                values[i] = tb.faces[a][SweepLayout::face_index(i, l, L)];
+                sum += values[i];
+              }
+              tb.currents[1][f * nb + g] +=
+                  quad[d].weight * std::abs(quad[d].omega[a]) * grid.face_area(a) * sum;
+              problem_.boundaries.record_outflow(f, g, d, values);
+            }
           }
         }
       }
@@ -284,19 +332,22 @@ void TransportSolver::sweep(const AngularBasis& terms, const std::vector<double>
   result.negative_fixups = 0;
   for (const auto& t : thread_buffers_) result.negative_fixups += t.fixups;
   // Direction-dependent scattering: the in-scatter needs psi itself.
-  if (K == S && S == 1 && terms_.scattering()) terms_.scattering()->correct_moments(angular_state_, moments);
+  if (K == S && S == 1 && terms_.scattering())
+    terms_.scattering()->correct_moments(angular_state_, moments);
   result.sweeps += 1;
   result.sweep_seconds += seconds_since(t0);
 }
 
-void TransportSolver::sweep_refractive(std::size_t b, std::size_t g, bool output, const std::vector<double>& source,
-                                       ThreadBuffers& tb, Linearity linearity) {
+void TransportSolver::sweep_refractive(std::size_t b, std::size_t g, bool output,
+                                       const std::vector<double>& source, ThreadBuffers& tb,
+                                       Linearity linearity) {
   const mesh::StructuredGrid& grid = problem_.grid;
   const std::size_t nc = grid.cell_count(), nd = problem_.quadrature.size();
   const SweepBatch& batch = layout_->batches()[b];
   const Refraction::BatchCoupling& coupling = couplings_[b];
   const int L = batch.lanes(), real = batch.real_lanes();
-  const int S = iterate_basis_.source_terms, K = output ? output_basis_.moment_terms : iterate_basis_.moment_terms;
+  const int S = iterate_basis_.source_terms,
+            K = output ? output_basis_.moment_terms : iterate_basis_.moment_terms;
   // Inflow from other batches, read from the freshest psi: batches of an earlier colour
   // (or stage) were swept in this sweep already, the others in the previous one.
   for (int l = 0; l < real; ++l) {
@@ -305,8 +356,8 @@ void TransportSolver::sweep_refractive(std::size_t b, std::size_t g, bool output
     std::copy_n(angular_inflow_.data() + row, nc, inflow);
     tb.inflow_rows[l] = inflow;
   }
-  problem_.refraction->batch_inflow(g, angular_state_.data() + g * nd * nc, batch.ordinates, batch_of_,
-                                    tb.inflow_rows.data());
+  problem_.refraction->batch_inflow(g, angular_state_.data() + g * nd * nc, batch.ordinates,
+                                    batch_of_, tb.inflow_rows.data());
   for (int l = 0; l < real; ++l) {
     const std::size_t row = phase_index(g, batch.ordinates[l], 0, nd, nc);
     tb.sigma_rows[l] = sigma_t_.data() + (sigma_t_stride_ ? row : g * nc);
@@ -329,7 +380,8 @@ void TransportSolver::sweep_refractive(std::size_t b, std::size_t g, bool output
   job.removal = tb.removal_rows.data();
   job.psi = tb.flux_rows.data();
   job.moments = tb.moments.data() + g * nc * static_cast<std::size_t>(K);
-  job.moment_basis = output ? batch_bases_[b].output_moments.data() : batch_bases_[b].iterate_moments.data();
+  job.moment_basis =
+      output ? batch_bases_[b].output_moments.data() : batch_bases_[b].iterate_moments.data();
   job.moment_terms = K;
   job.x_face = tb.faces[0].data();
   job.y_face = tb.faces[1].data();
@@ -345,10 +397,11 @@ void TransportSolver::sweep_refractive(std::size_t b, std::size_t g, bool output
   job.denominator = job.numerator + L;
   job.source_of = job.denominator + L;
   job.cell_psi = job.source_of + L;
-  tb.fixups += sweep::sweep_batch_refractive({grid.cells(0), grid.cells(1), grid.cells(2), grid.spacing(0),
-                                              grid.spacing(1), grid.spacing(2)},
-                                             job, grid.dimension(), options_.scheme,
-                                             linearity == Linearity::linear ? sweep::Fixup::off : sweep::Fixup::on)
+  tb.fixups += sweep::sweep_batch_refractive(
+                   {grid.cells(0), grid.cells(1), grid.cells(2), grid.spacing(0), grid.spacing(1),
+                    grid.spacing(2)},
+                   job, grid.dimension(), options_.scheme,
+                   linearity == Linearity::linear ? sweep::Fixup::off : sweep::Fixup::on)
                    .negative_fixups;
 }
 
@@ -367,11 +420,14 @@ SolveResult TransportSolver::solve(const IterationObserver& observer) {
   const bool iterate = terms_.needs().iterates || problem_.boundaries.lagged();
   // Photons emitted into a medium that neither absorbs nor lets them out accumulate
   // forever: there is no steady state, and iterating would only grow the answer.
-  const bool closed = problem_.boundaries.closed() && !problem_.materials.any_absorption() && !problem_.time;
+  const bool closed =
+      problem_.boundaries.closed() && !problem_.materials.any_absorption() && !problem_.time;
   if (closed && problem_.materials.any_source()) {
     result.method = "none";
-    result.diagnosis = "no steady state: sigma_a = 0 everywhere and every face is reflective or periodic, so emitted "
-                       "photons can never be removed";
+    result.diagnosis =
+        "no steady state: sigma_a = 0 everywhere and every face is reflective or periodic, so "
+        "emitted "
+        "photons can never be removed";
   } else if (!iterate) {
     result.method = "single sweep";
     result.converged = true;
@@ -382,17 +438,20 @@ SolveResult TransportSolver::solve(const IterationObserver& observer) {
     // Without scattering, "auto" starts with Gauss-Seidel sweeps (often a handful) and
     // hands over to GMRES, warm, when the measured rate says they would need many more.
     const bool may_switch = options_.acceleration == Acceleration::automatic && !scattering;
-    const bool switched = source_iteration(scatter_moments, options_.acceleration == Acceleration::dsa && scattering,
-                                           result, observer, t0, may_switch);
+    const bool switched =
+        source_iteration(scatter_moments, options_.acceleration == Acceleration::dsa && scattering,
+                         result, observer, t0, may_switch);
     if (switched) krylov_solve(scatter_moments, result, observer, t0, true);
   }
   // Output sweep: one more transport sweep from the last source, accumulating the full
   // set of moments (G, F, P) and the face currents that the balance uses.
   build_source(scatter_moments.data(), source, Drive::full);
   sweep(output_basis_, source, result.moments, Drive::full, result);
-  if (!angular_state_.empty() && problem_.time && problem_.time->angular_flux) *problem_.time->angular_flux = angular_state_;
+  if (!angular_state_.empty() && problem_.time && problem_.time->angular_flux)
+    *problem_.time->angular_flux = angular_state_;
   if (const Absorption* absorption = terms_.absorption())
-    result.absorption = absorption->absorbed(angular_state_, problem_.quadrature, problem_.grid.cell_volume());
+    result.absorption =
+        absorption->absorbed(angular_state_, problem_.quadrature, problem_.grid.cell_volume());
   return result;
 }
 

@@ -125,6 +125,7 @@ class TransportSolver {
   AngularBasis iterate_basis_, output_basis_;
   std::vector<double> external_inflow_;  // [bin][ordinate][cell] emission and history, when a term has them
   int threads_ = 1;
+  static constexpr std::size_t kParallelUnknowns = 1 << 15;  // fewer run on one thread
   std::unique_ptr<SweepLayout> layout_;
   std::vector<BatchBases> batch_bases_;           // [batch]
   std::vector<std::vector<std::size_t>> stages_;  // batches swept concurrently, stage after stage

@@ -3,7 +3,8 @@
 namespace ordinate {
 
 std::string Absorption::reason() const {
-  return directional() ? "sigma_a > 0 and direction-dependent: extinction per ordinate" : "sigma_a > 0 in some cell";
+  return directional() ? "sigma_a > 0 and direction-dependent: extinction per ordinate"
+                       : "sigma_a > 0 in some cell";
 }
 
 TermNeeds Absorption::needs() const {
@@ -12,7 +13,8 @@ TermNeeds Absorption::needs() const {
   return n;
 }
 
-void Absorption::add_removal(const PhaseShape& shape, bool per_ordinate, std::vector<double>& sigma_t) const {
+void Absorption::add_removal(const PhaseShape& shape, bool per_ordinate,
+                             std::vector<double>& sigma_t) const {
   const std::size_t nc = shape.cells, nd = shape.ordinates;
   if (!per_ordinate) {
     for (std::size_t i = 0; i < sigma_t.size(); ++i) sigma_t[i] += m_.sigma_a[i];
@@ -23,7 +25,8 @@ void Absorption::add_removal(const PhaseShape& shape, bool per_ordinate, std::ve
 }
 
 std::optional<double> Absorption::absorbed(const std::vector<double>& psi,
-                                           const quadrature::ProductQuadrature& quadrature, double volume) const {
+                                           const quadrature::ProductQuadrature& quadrature,
+                                           double volume) const {
   if (!directional()) return std::nullopt;
   const std::size_t nc = m_.cells;
   double total = 0.0;

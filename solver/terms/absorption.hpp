@@ -20,10 +20,12 @@ class Absorption : public Term {
   std::string name() const override { return "absorption"; }
   std::string reason() const override;
   TermNeeds needs() const override;
-  void add_removal(const PhaseShape& shape, bool per_ordinate, std::vector<double>& sigma_t) const override;
+  void add_removal(const PhaseShape& shape, bool per_ordinate,
+                   std::vector<double>& sigma_t) const override;
   /// Photons absorbed, sum V w_d sigma_a(d) psi_d, where sigma_a depends on the direction
   /// (its balance needs psi itself); empty otherwise.
-  std::optional<double> absorbed(const std::vector<double>& psi, const quadrature::ProductQuadrature& quadrature,
+  std::optional<double> absorbed(const std::vector<double>& psi,
+                                 const quadrature::ProductQuadrature& quadrature,
                                  double volume) const;
 
  private:

@@ -19,9 +19,8 @@ class Emission : public Term {
 
   std::string name() const override { return "emission"; }
   std::string reason() const override;
-  bool has_inflow(bool homogeneous) const override { return !homogeneous && !m_.angular_source.empty(); }
-  void add_inflow(const PhaseShape& shape, const std::vector<double>& psi, bool homogeneous,
-                  std::vector<double>& inflow) const override;
+  bool has_inflow() const override { return !m_.angular_source.empty(); }
+  void add_inflow(const PhaseShape& shape, std::vector<double>& inflow) const override;
   void add_moment_source(const PhaseShape& shape, int source_terms, double isotropic_scale,
                          std::vector<double>& source) const override;
 

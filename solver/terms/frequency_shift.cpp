@@ -5,9 +5,9 @@
 namespace ordinate {
 
 bool FrequencyShift::needed(const Scene& scene) {
-  return scene.time.transient && std::any_of(scene.regions.begin(), scene.regions.end(), [](const RegionSpec& r) {
-           return r.eta && r.eta->time_dependent;
-         });
+  return scene.time.transient &&
+         std::any_of(scene.regions.begin(), scene.regions.end(),
+                     [](const RegionSpec& r) { return r.eta && r.eta->time_dependent; });
 }
 
 TermNeeds FrequencyShift::needs() const {
@@ -16,16 +16,15 @@ TermNeeds FrequencyShift::needs() const {
   return n;
 }
 
-void FrequencyShift::add_inflow(const PhaseShape& shape, const std::vector<double>& psi, bool,
-                                std::vector<double>& inflow) const {
+void FrequencyShift::add_coupled_inflow(const PhaseShape& shape, const std::vector<double>& psi,
+                                        std::size_t g, std::vector<double>& inflow) const {
   const std::size_t nb = shape.bins, nd = shape.ordinates, nc = shape.cells;
   const auto& above = step_.gain_from_above;
   const auto& below = step_.gain_from_below;
-  const auto rows = static_cast<std::ptrdiff_t>(nb * nd);
-#pragma omp parallel for schedule(static)
-  for (std::ptrdiff_t row = 0; row < rows; ++row) {
-    const auto gd = static_cast<std::size_t>(row);
-    const std::size_t g = gd / nd;
+  const auto rows = static_cast<std::ptrdiff_t>(nd);
+#pragma omp parallel for schedule(static) if (nd * nc >= 32768)
+  for (std::ptrdiff_t d = 0; d < rows; ++d) {
+    const std::size_t gd = g * nd + static_cast<std::size_t>(d);
     double* out = inflow.data() + gd * nc;
     if (g + 1 < nb) {
       const double* from = psi.data() + (gd + nd) * nc;
@@ -36,6 +35,14 @@ void FrequencyShift::add_inflow(const PhaseShape& shape, const std::vector<doubl
       for (std::size_t c = 0; c < nc; ++c) out[c] += below[g * nc + c] * from[c];
     }
   }
+}
+
+int FrequencyShift::bin_direction() const {
+  const auto nonzero = [](const std::vector<double>& v) {
+    return std::any_of(v.begin(), v.end(), [](double x) { return x != 0.0; });
+  };
+  const bool down = nonzero(step_.gain_from_above), up = nonzero(step_.gain_from_below);
+  return down && !up ? -1 : up && !down ? 1 : 0;
 }
 
 }  // namespace ordinate

@@ -23,9 +23,11 @@ class FrequencyShift : public Term {
     return "eta depends on t: nu-dot = -(nu v / c) d(eta)/dt, upwind fluxes across bin edges";
   }
   TermNeeds needs() const override;
-  bool has_inflow(bool) const override { return true; }
-  void add_inflow(const PhaseShape& shape, const std::vector<double>& psi, bool homogeneous,
-                  std::vector<double>& inflow) const override;
+  void add_coupled_inflow(const PhaseShape& shape, const std::vector<double>& psi, std::size_t bin,
+                          std::vector<double>& inflow) const override;
+  /// Photons move down in frequency where the index rises, up where it falls: where it
+  /// moves one way only, sweeping the bins that way makes the shift upwind (-1 or +1).
+  int bin_direction() const override;
 
  private:
   const TimeTerm& step_;

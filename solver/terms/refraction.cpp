@@ -9,7 +9,8 @@ namespace {
 
 /// A component vector in the quadrature's frame (mu measured from its polar axis).
 std::array<double, 3> to_frame(const glm::dvec3& v, quadrature::PolarAxis axis) {
-  return axis == quadrature::PolarAxis::z ? std::array<double, 3>{v.x, v.y, v.z} : std::array<double, 3>{v.y, v.z, v.x};
+  return axis == quadrature::PolarAxis::z ? std::array<double, 3>{v.x, v.y, v.z}
+                                          : std::array<double, 3>{v.y, v.z, v.x};
 }
 
 }  // namespace
@@ -25,16 +26,22 @@ Refraction::Refraction(const mesh::StructuredGrid& grid, const quadrature::Produ
     for (int b = 0; b < np; ++b) {
       const std::size_t d = static_cast<std::size_t>(a * np + b);
       const quadrature::Ordinate& o = quad[d];
-      // phi face at phi_hi toward (a, b+1): F = (cos phi g'_y - sin phi g'_x)(asin mu_hi - asin mu_lo).
+      // phi face at phi_hi toward (a, b+1): F = (cos phi g'_y - sin phi g'_x)(asin mu_hi - asin
+      // mu_lo).
       const double span = std::asin(o.mu_hi) - std::asin(o.mu_lo);
-      faces_.push_back({d, static_cast<std::size_t>(a * np + (b + 1) % np),
+      faces_.push_back({d,
+                        static_cast<std::size_t>(a * np + (b + 1) % np),
                         {-std::sin(o.phi_hi) * span, std::cos(o.phi_hi) * span, 0.0}});
       if (a + 1 < nm) {
-        // mu face at mu_hi toward (a+1, b): F = g'_z (1 - mu^2) dphi - mu s [g'_x dsin - g'_y dcos].
+        // mu face at mu_hi toward (a+1, b): F = g'_z (1 - mu^2) dphi - mu s [g'_x dsin - g'_y
+        // dcos].
         const double mu = o.mu_hi, s = std::sqrt(std::max(0.0, 1.0 - mu * mu));
-        const double dsin = std::sin(o.phi_hi) - std::sin(o.phi_lo), dcos = std::cos(o.phi_hi) - std::cos(o.phi_lo);
-        faces_.push_back({d, static_cast<std::size_t>((a + 1) * np + b),
-                          {-mu * s * dsin, mu * s * dcos, (1.0 - mu * mu) * (o.phi_hi - o.phi_lo)}});
+        const double dsin = std::sin(o.phi_hi) - std::sin(o.phi_lo),
+                     dcos = std::cos(o.phi_hi) - std::cos(o.phi_lo);
+        faces_.push_back(
+            {d,
+             static_cast<std::size_t>((a + 1) * np + b),
+             {-mu * s * dsin, mu * s * dcos, (1.0 - mu * mu) * (o.phi_hi - o.phi_lo)}});
       }
     }
   for (std::size_t f = 0; f < faces_.size(); ++f) {
@@ -49,8 +56,10 @@ Refraction::Refraction(const mesh::StructuredGrid& grid, const quadrature::Produ
     std::vector<double> residual(nd, 0.0);
     for (std::size_t d = 0; d < nd; ++d) {
       double exact = 0.0;  // outward sum of the exact fluxes for g' = e_comp
-      for (std::size_t f : faces_of_[d]) exact += (faces_[f].from == d ? 1.0 : -1.0) * faces_[f].k[comp];
-      residual[d] = -2.0 * quad[d].weight * to_frame(quad[d].omega, quad.polar_axis())[comp] - exact;
+      for (std::size_t f : faces_of_[d])
+        exact += (faces_[f].from == d ? 1.0 : -1.0) * faces_[f].k[comp];
+      residual[d] =
+          -2.0 * quad[d].weight * to_frame(quad[d].omega, quad.polar_axis())[comp] - exact;
     }
     // Graph Laplacian (L p)_d = sum_faces (p_d - p_nbr): conjugate gradients on the
     // mean-free subspace (the residual sums to zero by the quadrature's symmetry).
@@ -70,7 +79,8 @@ Refraction::Refraction(const mesh::StructuredGrid& grid, const quadrature::Produ
     double rr = 0.0, norm0 = 0.0;
     for (double v : r) rr += v * v;
     norm0 = std::sqrt(rr);
-    for (int it = 0; it < 20 * static_cast<int>(nd) && std::sqrt(rr) > 1e-15 * std::max(norm0, 1e-300); ++it) {
+    for (int it = 0;
+         it < 20 * static_cast<int>(nd) && std::sqrt(rr) > 1e-15 * std::max(norm0, 1e-300); ++it) {
       apply(z, q);
       double zq = 0.0;
       for (std::size_t i = 0; i < nd; ++i) zq += z[i] * q[i];
@@ -91,7 +101,8 @@ Refraction::Refraction(const mesh::StructuredGrid& grid, const quadrature::Produ
   reason_ = "eta varies in space (" + std::to_string(*lo) + " to " + std::to_string(*hi) +
             "): angular redistribution, well balanced in L / eta^2, solved upwind in each cell";
   fields_.resize(bins);
-  for (std::size_t g = 0; g < bins; ++g) build_field(fields_[g], eta.data() + g * grid.cell_count());
+  for (std::size_t g = 0; g < bins; ++g)
+    build_field(fields_[g], eta.data() + g * grid.cell_count());
 }
 
 void Refraction::build_field(IndexField& field, const double* eta) {
@@ -113,7 +124,8 @@ void Refraction::build_field(IndexField& field, const double* eta) {
           const bool first = idx[a] == 0, last = idx[a] == n[a];
           if (!first) lo[a] -= 1;
           if (last) hi[a] -= 1;
-          const double e_lo = field.eta2[grid_.index(lo[0], lo[1], lo[2])], e_hi = field.eta2[grid_.index(hi[0], hi[1], hi[2])];
+          const double e_lo = field.eta2[grid_.index(lo[0], lo[1], lo[2])],
+                       e_hi = field.eta2[grid_.index(hi[0], hi[1], hi[2])];
           field.eta2_face[a][f] = first ? e_hi : last ? e_lo : 0.5 * (e_lo + e_hi);
         }
   }
@@ -124,11 +136,13 @@ void Refraction::build_field(IndexField& field, const double* eta) {
       for (std::size_t i = 0; i < n[0]; ++i) {
         const std::size_t c = grid_.index(i, j, k);
         glm::dvec3 g(0.0);
-        const std::size_t fx = (k * n[1] + j) * (n[0] + 1) + i, fy = (k * (n[1] + 1) + j) * n[0] + i,
-                          fz = (k * n[1] + j) * n[0] + i;
+        const std::size_t fx = (k * n[1] + j) * (n[0] + 1) + i,
+                          fy = (k * (n[1] + 1) + j) * n[0] + i, fz = (k * n[1] + j) * n[0] + i;
         g.x = (field.eta2_face[0][fx + 1] - field.eta2_face[0][fx]) / grid_.spacing(0);
-        if (grid_.dimension() >= 2) g.y = (field.eta2_face[1][fy + n[0]] - field.eta2_face[1][fy]) / grid_.spacing(1);
-        if (grid_.dimension() >= 3) g.z = (field.eta2_face[2][fz + n[0] * n[1]] - field.eta2_face[2][fz]) / grid_.spacing(2);
+        if (grid_.dimension() >= 2)
+          g.y = (field.eta2_face[1][fy + n[0]] - field.eta2_face[1][fy]) / grid_.spacing(1);
+        if (grid_.dimension() >= 3)
+          g.z = (field.eta2_face[2][fz + n[0] * n[1]] - field.eta2_face[2][fz]) / grid_.spacing(2);
         const auto frame = to_frame(g / (2.0 * field.eta2[c]), quadrature_.polar_axis());
         for (int a = 0; a < 3; ++a) field.g_frame[3 * c + a] = frame[a];
       }
@@ -160,7 +174,10 @@ Refraction::BatchCoupling Refraction::couple_within(const std::vector<std::size_
       const Face& f = faces_[fi];
       const std::size_t other = f.to == to ? f.from : f.to;
       if (lane_of[other] < 0) continue;
-      out.into.push_back({lane_of[other], {f.k[0], f.k[1], f.k[2]}, f.to == to ? 1.0 : -1.0, 1.0 / quadrature_[to].weight});
+      out.into.push_back({lane_of[other],
+                          {f.k[0], f.k[1], f.k[2]},
+                          f.to == to ? 1.0 : -1.0,
+                          1.0 / quadrature_[to].weight});
     }
     out.begin.push_back(static_cast<int>(out.into.size()));
     const auto w = to_frame(quadrature_[to].omega, quadrature_.polar_axis());
@@ -176,7 +193,8 @@ void Refraction::describe(std::size_t bin, sweep::RefractiveBatch& batch) const 
   batch.gradient = f.g_frame.data();
 }
 
-void Refraction::batch_inflow(std::size_t bin, const double* L, const std::vector<std::size_t>& lanes,
+void Refraction::batch_inflow(std::size_t bin, const double* L,
+                              const std::vector<std::size_t>& lanes,
                               const std::vector<int>& batch_of, double* const* out) const {
   const IndexField& field = fields_[bin];
   const std::size_t nc = grid_.cell_count();
@@ -210,16 +228,17 @@ double Refraction::conservation_defect() const {
   const std::size_t nc = grid_.cell_count();
   double worst = 0.0;
   for (const IndexField& field : fields_)
-  for (std::size_t c = 0; c < nc; ++c) {
-    double net = 0.0, scale = 0.0;  // sum_d w_d (removal - inflow) for L = 1
-    for (std::size_t d = 0; d < quadrature_.size(); ++d) net += quadrature_[d].weight * field.removal[d * nc + c];
-    for (const Face& f : faces_) {
-      const double F = std::abs(flux(field, f, c));
-      net -= F;
-      scale += F;
+    for (std::size_t c = 0; c < nc; ++c) {
+      double net = 0.0, scale = 0.0;  // sum_d w_d (removal - inflow) for L = 1
+      for (std::size_t d = 0; d < quadrature_.size(); ++d)
+        net += quadrature_[d].weight * field.removal[d * nc + c];
+      for (const Face& f : faces_) {
+        const double F = std::abs(flux(field, f, c));
+        net -= F;
+        scale += F;
+      }
+      worst = std::max(worst, scale > 0.0 ? std::abs(net) / scale : 0.0);
     }
-    worst = std::max(worst, scale > 0.0 ? std::abs(net) / scale : 0.0);
-  }
   return worst;
 }
 

@@ -15,11 +15,10 @@
 #include <string>
 #include <vector>
 
-#include "solver/core/materials.hpp"
-#include "solver/core/scene.hpp"
-
 #include "mesh/grid.hpp"
 #include "quadrature/product_quadrature.hpp"
+#include "solver/core/materials.hpp"
+#include "solver/core/scene.hpp"
 #include "solver/core/sweep_kernel.hpp"
 #include "solver/terms/term.hpp"
 
@@ -29,7 +28,9 @@ class Refraction : public Term {
  public:
   /// The one decision: rays bend where the index varies in space, unless the deck turns
   /// refraction off.
-  static bool needed(const MaterialFields& m, const Scene& scene) { return m.graded_index() && !scene.refraction_forced_off; }
+  static bool needed(const MaterialFields& m, const Scene& scene) {
+    return m.graded_index() && !scene.refraction_forced_off;
+  }
 
   /// `eta` per [bin][cell], > 0 (a dispersive index bends each bin differently).
   Refraction(const mesh::StructuredGrid& grid, const quadrature::ProductQuadrature& quadrature,
@@ -67,18 +68,17 @@ class Refraction : public Term {
   /// Largest |sum over directions of the angular fluxes| over cells (round-off check).
   double conservation_defect() const;
 
-
  private:
   struct Face {
-    std::size_t from, to;    // ordinates: positive flux goes from -> to
-    std::array<double, 3> k; // flux = k . g' (quadrature frame), exact integral + correction
+    std::size_t from, to;     // ordinates: positive flux goes from -> to
+    std::array<double, 3> k;  // flux = k . g' (quadrature frame), exact integral + correction
   };
   /// What one bin's index implies (all bins share the direction faces).
   struct IndexField {
     std::vector<double> eta2;
     std::array<std::vector<double>, 3> eta2_face;
-    std::vector<double> g_frame;                 // [cell][3] grad ln eta in the quadrature's frame
-    std::vector<double> removal;                 // [ordinate][cell]
+    std::vector<double> g_frame;  // [cell][3] grad ln eta in the quadrature's frame
+    std::vector<double> removal;  // [ordinate][cell]
   };
   double flux(const IndexField& field, const Face& f, std::size_t c) const;
   void build_field(IndexField& field, const double* eta);

@@ -11,10 +11,13 @@ namespace ordinate {
 Scattering::Scattering(const TransportProblem& problem, const SolverOptions& options)
     : problem_(problem), m_(problem.materials), redistribution_(options.redistribution) {
   order_ = m_.any_anisotropy() ? options.scattering_order : 0;
-  if (order_ > kMaxOrder) throw std::invalid_argument("scattering_order above " + std::to_string(kMaxOrder) + " is not available");
+  if (order_ > kMaxOrder)
+    throw std::invalid_argument("scattering_order above " + std::to_string(kMaxOrder) +
+                                " is not available");
   if (!redistribution_.empty() && order_ > 0)
-    throw std::invalid_argument("inelastic redistribution with a Henyey-Greenstein phase is not available in this "
-                                "version: use an isotropic phase");
+    throw std::invalid_argument(
+        "inelastic redistribution with a Henyey-Greenstein phase is not available in this "
+        "version: use an isotropic phase");
   // Keep the harmonics the quadrature resolves: |m| < n_phi / 2 (higher azimuthal orders
   // alias on n_phi points) and l < n_mu (Gauss-Legendre integrates Y_l Y_l' exactly up
   // to degree 2 n_mu - 1). A slab with mu along its axis keeps only m = 0.
@@ -35,7 +38,9 @@ Scattering::Scattering(const TransportProblem& problem, const SolverOptions& opt
   }
 }
 
-std::string Scattering::reason() const { return "sigma_s > 0 in some cell: " + kernel() + " in-scatter, iterated"; }
+std::string Scattering::reason() const {
+  return "sigma_s > 0 in some cell: " + kernel() + " in-scatter, iterated";
+}
 
 std::string Scattering::kernel() const {
   return order_ == 0 ? "isotropic" : "P" + std::to_string(order_) + " Henyey-Greenstein";
@@ -43,13 +48,13 @@ std::string Scattering::kernel() const {
 
 TermNeeds Scattering::needs() const {
   TermNeeds n;
-  n.iterates = true;
-  n.couples_bins = !redistribution_.empty();
+  n.iterates = true;  // an inelastic matrix couples bins through the moments, not psi
   n.removal_per_ordinate = n.stores_flux = directional();
   return n;
 }
 
-void Scattering::add_removal(const PhaseShape& shape, bool per_ordinate, std::vector<double>& sigma_t) const {
+void Scattering::add_removal(const PhaseShape& shape, bool per_ordinate,
+                             std::vector<double>& sigma_t) const {
   const std::size_t nc = shape.cells, nd = shape.ordinates;
   if (!per_ordinate) {
     for (std::size_t i = 0; i < sigma_t.size(); ++i) sigma_t[i] += m_.sigma_s[i];
@@ -71,8 +76,8 @@ void Scattering::in_scatter(const double* phi, std::vector<double>& source) cons
       // Photons are conserved; the radiance (energy) picks up nu_g / nu_g'.
       double in = 0.0;
       for (std::size_t from = 0; from < nb; ++from)
-        in += redistribution_[from * nb + g] * problem_.bins.center(g) / problem_.bins.center(from) *
-              m_.sigma_s[from * nc + c] * phi[from * nc + c];
+        in += redistribution_[from * nb + g] * problem_.bins.center(g) /
+              problem_.bins.center(from) * m_.sigma_s[from * nc + c] * phi[from * nc + c];
       source[gc] = in * inv4pi;
     } else if (S == 1) {
       source[gc] = m_.sigma_s[gc] * phi[gc] * inv4pi;
@@ -81,12 +86,14 @@ void Scattering::in_scatter(const double* phi, std::vector<double>& source) cons
       double power[kMaxOrder + 1];
       power[0] = 1.0;
       for (int l = 1; l <= order_; ++l) power[l] = power[l - 1] * m_.hg_g[c];
-      for (std::size_t k = 0; k < S; ++k) source[gc * S + k] = m_.sigma_s[gc] * power[degrees_[k]] * phi[gc * S + k];
+      for (std::size_t k = 0; k < S; ++k)
+        source[gc * S + k] = m_.sigma_s[gc] * power[degrees_[k]] * phi[gc * S + k];
     }
   }
 }
 
-void Scattering::correct_moments(const std::vector<double>& psi, std::vector<double>& moments) const {
+void Scattering::correct_moments(const std::vector<double>& psi,
+                                 std::vector<double>& moments) const {
   if (!directional()) return;
   const std::size_t nc = m_.cells, nb = m_.bins, nd = problem_.quadrature.size();
   for (std::size_t gc = 0; gc < nb * nc; ++gc) moments[gc] = 0.0;
@@ -94,7 +101,8 @@ void Scattering::correct_moments(const std::vector<double>& psi, std::vector<dou
     const std::size_t g = i / (nd * nc), d = (i / nc) % nd, c = i % nc;
     moments[g * nc + c] += problem_.quadrature[d].weight * m_.sigma_s_angular[i] * psi[i];
   }
-  for (std::size_t gc = 0; gc < nb * nc; ++gc) moments[gc] = m_.sigma_s[gc] > 0.0 ? moments[gc] / m_.sigma_s[gc] : 0.0;
+  for (std::size_t gc = 0; gc < nb * nc; ++gc)
+    moments[gc] = m_.sigma_s[gc] > 0.0 ? moments[gc] / m_.sigma_s[gc] : 0.0;
 }
 
 }  // namespace ordinate

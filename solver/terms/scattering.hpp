@@ -27,7 +27,8 @@ class Scattering : public Term {
   std::string name() const override { return "scattering"; }
   std::string reason() const override;
   TermNeeds needs() const override;
-  void add_removal(const PhaseShape& shape, bool per_ordinate, std::vector<double>& sigma_t) const override;
+  void add_removal(const PhaseShape& shape, bool per_ordinate,
+                   std::vector<double>& sigma_t) const override;
 
   /// Legendre order of the expansion, 0 for an isotropic phase.
   int order() const { return order_; }

@@ -19,11 +19,11 @@ namespace ordinate {
 
 /// What a term asks of the solver.
 struct TermNeeds {
-  bool stores_flux = false;            // psi of every ordinate is kept between sweeps
-  bool couples_ordinates = false;      // its inflow reads other directions' psi
-  bool couples_bins = false;           // its inflow reads other bins' psi
-  bool iterates = false;               // the solve must iterate (one sweep is not exact)
-  bool removal_per_ordinate = false;   // its removal depends on the direction
+  bool stores_flux = false;           // psi of every ordinate is kept between sweeps
+  bool couples_ordinates = false;     // its inflow reads other directions' psi
+  bool couples_bins = false;          // its inflow reads other bins' psi
+  bool iterates = false;              // the solve must iterate (one sweep is not exact)
+  bool removal_per_ordinate = false;  // its removal depends on the direction
 };
 
 /// The phase space a term writes into: arrays are [bin][ordinate][cell] or [bin][cell].
@@ -40,17 +40,24 @@ class Term {
   virtual std::string reason() const = 0;
   virtual TermNeeds needs() const { return {}; }
   /// sigma_t += this term's removal: [bin][cell], or [bin][ordinate][cell] when per_ordinate.
-  virtual void add_removal(const PhaseShape&, bool /*per_ordinate*/, std::vector<double>& /*sigma_t*/) const {}
-  /// inflow[bin][ordinate][cell] += this term's source of each ordinate; `psi` is the
-  /// previous sweep's angular flux (empty unless some term stores it). Homogeneous: the
-  /// error equations of the iterations, where external sources vanish.
-  virtual void add_inflow(const PhaseShape&, const std::vector<double>& /*psi*/, bool /*homogeneous*/,
-                          std::vector<double>& /*inflow*/) const {}
-  /// Whether add_inflow writes anything (external sources only: false when homogeneous).
-  virtual bool has_inflow(bool /*homogeneous*/) const { return false; }
+  virtual void add_removal(const PhaseShape&, bool /*per_ordinate*/,
+                           std::vector<double>& /*sigma_t*/) const {}
+  /// inflow[bin][ordinate][cell] += this term's external source of each ordinate (fixed
+  /// during a solve; absent from the homogeneous error equations of the iterations).
+  virtual void add_inflow(const PhaseShape&, std::vector<double>& /*inflow*/) const {}
+  /// Whether add_inflow writes anything.
+  virtual bool has_inflow() const { return false; }
+  /// A coupling term's inflow into every ordinate of bin `bin` from the current angular
+  /// flux psi [bin][ordinate][cell] (of this sweep where already swept, else the last).
+  virtual void add_coupled_inflow(const PhaseShape&, const std::vector<double>& /*psi*/,
+                                  std::size_t /*bin*/, std::vector<double>& /*inflow*/) const {}
+  /// The order in which a term that couples bins wants them swept: -1 from the highest
+  /// bin down (photons move down in frequency), +1 up, 0 none (lagged both ways).
+  virtual int bin_direction() const { return 0; }
   /// source[bin][cell][source_terms] += this term's moment source (isotropic part in
   /// term 0, scaled by `isotropic_scale`); external sources only, skipped when homogeneous.
-  virtual void add_moment_source(const PhaseShape&, int /*source_terms*/, double /*isotropic_scale*/,
+  virtual void add_moment_source(const PhaseShape&, int /*source_terms*/,
+                                 double /*isotropic_scale*/,
                                  std::vector<double>& /*source*/) const {}
 };
 

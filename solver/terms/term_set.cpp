@@ -1,5 +1,7 @@
 #include "solver/terms/term_set.hpp"
 
+#include <algorithm>
+
 #include "solver/terms/emission.hpp"
 #include "solver/terms/frequency_shift.hpp"
 #include "solver/terms/time_derivative.hpp"
@@ -41,32 +43,34 @@ std::vector<std::string> TermSet::describe() const {
   return out;
 }
 
-namespace {
-bool couples(const Term& t) {
-  const TermNeeds n = t.needs();
-  return n.couples_bins || n.couples_ordinates;
-}
-}  // namespace
-
-bool TermSet::has_inflow(bool homogeneous) const {
-  for (const Term* t : terms_)
-    if (!couples(*t) && t->has_inflow(homogeneous)) return true;
-  return false;
+bool TermSet::has_inflow() const {
+  return std::any_of(terms_.begin(), terms_.end(), [](const Term* t) { return t->has_inflow(); });
 }
 
-void TermSet::add_removal(const PhaseShape& shape, bool per_ordinate, std::vector<double>& sigma_t) const {
+int TermSet::bin_direction() const {
+  int direction = 0;
+  bool first = true;
+  for (const Term* t : terms_) {
+    if (!t->needs().couples_bins) continue;
+    const int d = t->bin_direction();
+    if (!first && d != direction) return 0;
+    direction = d, first = false;
+  }
+  return direction;
+}
+
+void TermSet::add_removal(const PhaseShape& shape, bool per_ordinate,
+                          std::vector<double>& sigma_t) const {
   for (const Term* t : terms_) t->add_removal(shape, per_ordinate, sigma_t);
 }
 
 void TermSet::add_external_inflow(const PhaseShape& shape, std::vector<double>& inflow) const {
-  for (const Term* t : terms_)
-    if (!couples(*t)) t->add_inflow(shape, {}, false, inflow);
+  for (const Term* t : terms_) t->add_inflow(shape, inflow);
 }
 
 void TermSet::add_coupled_inflow(const PhaseShape& shape, const std::vector<double>& psi,
-                                 std::vector<double>& inflow) const {
-  for (const Term* t : terms_)
-    if (couples(*t)) t->add_inflow(shape, psi, false, inflow);
+                                 std::size_t bin, std::vector<double>& inflow) const {
+  for (const Term* t : terms_) t->add_coupled_inflow(shape, psi, bin, inflow);
 }
 
 void TermSet::add_moment_source(const PhaseShape& shape, int source_terms, double isotropic_scale,

@@ -30,12 +30,15 @@ class TermSet {
   std::vector<std::string> describe() const;
 
   /// Whether a term gives ordinates an external inflow (emission, a step's history).
-  bool has_inflow(bool homogeneous) const;
+  bool has_inflow() const;
+  /// The order the bins are swept in: -1 down, +1 up (the coupling terms agree), 0 any.
+  int bin_direction() const;
   void add_removal(const PhaseShape& shape, bool per_ordinate, std::vector<double>& sigma_t) const;
   /// The external inflow, which does not change during a solve.
   void add_external_inflow(const PhaseShape& shape, std::vector<double>& inflow) const;
-  /// The inflow of the terms that couple bins, from the previous sweep's psi.
-  void add_coupled_inflow(const PhaseShape& shape, const std::vector<double>& psi, std::vector<double>& inflow) const;
+  /// The inflow of the terms that couple bins into bin `bin`, from the current psi.
+  void add_coupled_inflow(const PhaseShape& shape, const std::vector<double>& psi, std::size_t bin,
+                          std::vector<double>& inflow) const;
   void add_moment_source(const PhaseShape& shape, int source_terms, double isotropic_scale,
                          std::vector<double>& source) const;
 

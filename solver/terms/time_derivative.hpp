@@ -16,11 +16,13 @@ class TimeDerivative : public Term {
   explicit TimeDerivative(const TimeTerm& step) : step_(step) {}
 
   std::string name() const override { return "time_dependence"; }
-  std::string reason() const override { return "transient step: implicit removal a0 / (v dt) and the history source"; }
-  void add_removal(const PhaseShape& shape, bool per_ordinate, std::vector<double>& sigma_t) const override;
-  bool has_inflow(bool homogeneous) const override { return !homogeneous; }
-  void add_inflow(const PhaseShape& shape, const std::vector<double>& psi, bool homogeneous,
-                  std::vector<double>& inflow) const override;
+  std::string reason() const override {
+    return "transient step: implicit removal a0 / (v dt) and the history source";
+  }
+  void add_removal(const PhaseShape& shape, bool per_ordinate,
+                   std::vector<double>& sigma_t) const override;
+  bool has_inflow() const override { return true; }
+  void add_inflow(const PhaseShape& shape, std::vector<double>& inflow) const override;
 
  private:
   const TimeTerm& step_;

@@ -4,6 +4,9 @@
 
 #include <cmath>
 #include <numbers>
+#include <string>
+#include <utility>
+#include <vector>
 
 #include "solver/core/time_stepper.hpp"
 #include "solver/io/deck_reader.hpp"
@@ -273,6 +276,38 @@ TEST(Transient, TimeRefractionConservesPhotonsAndScalesEnergyAsOneOverEta) {
   const double ratio = bins.edges[1] / bins.edges[0];
   EXPECT_GT(bins.edges[peak + 1] * ratio, 2.821 / eta);
   EXPECT_LT(bins.edges[peak] / ratio, 2.821 / eta);
+}
+
+TEST(Transient, BinsSweptInTurnGiveTheSameShiftAsLaggedBins) {
+  // An infinite medium two ways: one cell (bins small enough to sweep together, the
+  // shift's inflow from the last sweep) and a 2D reflective box of 64^2 cells (bins swept
+  // from the top down, each taking this sweep's psi of the bin above). Same spectrum,
+  // fewer sweeps in turn.
+  const std::vector<std::string> common = {"time.end=0.25", "frequency.bins=24", "solver.tolerance=1e-12"};
+  auto last_step = [&](std::vector<std::string> set) {
+    set.insert(set.end(), common.begin(), common.end());
+    Simulation sim(io::read_deck(ordinate::testing::source_path("examples/benchmarks/time_refraction.toml"), set), 2);
+    TimeStepper stepper(sim);
+    std::vector<double> spectrum;
+    int sweeps = 0;
+    stepper.run([&](const StepReport& r) {
+      EXPECT_TRUE(r.result.converged) << r.result.diagnosis;
+      EXPECT_LT(std::abs(r.balance.relative_imbalance()), 1e-10);
+      const std::vector<double> g = sim.moments(r.result.moments).bin_incident_radiation;  // [bin][cell]
+      const std::size_t nc = sim.grid().cell_count();
+      spectrum.clear();
+      for (std::size_t bin = 0; bin < sim.bins().count(); ++bin) spectrum.push_back(g[bin * nc]);
+      sweeps = r.result.sweeps;
+    });
+    return std::pair{spectrum, sweeps};
+  };
+  const auto [lagged, lagged_sweeps] = last_step({});
+  const auto [in_turn, turn_sweeps] =
+      last_step({"grid.cells=[64,64]", "grid.lower=[0,0]", "grid.upper=[1,1]", "boundary.ymin=\"reflective\"",
+                 "boundary.ymax=\"reflective\"", "output.probes=[[0.5,0.5]]", "output.vtk=false"});
+  for (std::size_t g = 0; g < lagged.size(); ++g) EXPECT_NEAR(in_turn[g], lagged[g], 1e-9 * lagged[g] + 1e-300);
+  std::printf("sweeps in the last step: lagged bins %d, bins in turn %d\n", lagged_sweeps, turn_sweeps);
+  EXPECT_LT(turn_sweeps, lagged_sweeps);
 }
 
 }  // namespace

@@ -4,9 +4,9 @@ add_library(ordinate_core
   core/materials.cpp
   core/planck.cpp
   core/boundary_conditions.cpp
-  core/sweep_layout.cpp
-  core/sweep_kernel.cpp
-  core/sweep_kernel_refraction.cpp
+  sweep/sweep_layout.cpp
+  sweep/sweep_kernel.cpp
+  sweep/sweep_kernel_refraction.cpp
   terms/refraction.cpp
   terms/absorption.cpp
   terms/scattering.cpp

@@ -9,7 +9,7 @@
 #include <stdexcept>
 
 #include "quadrature/spherical_harmonics.hpp"
-#include "solver/core/sweep_kernel.hpp"
+#include "solver/sweep/sweep_kernel.hpp"
 
 namespace ordinate {
 namespace {

@@ -17,7 +17,7 @@
 #include "solver/core/diffusion.hpp"
 #include "solver/core/materials.hpp"
 #include "solver/core/scene.hpp"
-#include "solver/core/sweep_layout.hpp"
+#include "solver/sweep/sweep_layout.hpp"
 #include "solver/core/transport_problem.hpp"
 #include "solver/terms/term_set.hpp"
 

@@ -19,7 +19,7 @@
 #include "quadrature/product_quadrature.hpp"
 #include "solver/core/materials.hpp"
 #include "solver/core/scene.hpp"
-#include "solver/core/sweep_kernel.hpp"
+#include "solver/sweep/sweep_kernel.hpp"
 #include "solver/terms/term.hpp"
 
 namespace ordinate {

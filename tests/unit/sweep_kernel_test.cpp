@@ -5,7 +5,7 @@
 #include <cmath>
 #include <vector>
 
-#include "solver/core/sweep_kernel.hpp"
+#include "solver/sweep/sweep_kernel.hpp"
 
 using namespace ordinate;
 

@@ -4,7 +4,7 @@
 #include <cmath>
 #include <cstdint>
 
-#include "solver/core/sweep_kernel.hpp"
+#include "solver/sweep/sweep_kernel.hpp"
 
 namespace ordinate::sweep {
 

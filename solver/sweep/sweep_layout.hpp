@@ -19,7 +19,7 @@
 
 #include "mesh/grid.hpp"
 #include "quadrature/product_quadrature.hpp"
-#include "solver/core/sweep_kernel.hpp"
+#include "solver/sweep/sweep_kernel.hpp"
 
 namespace ordinate {
 

@@ -1,4 +1,4 @@
-#include "solver/core/sweep_kernel.hpp"
+#include "solver/sweep/sweep_kernel.hpp"
 
 #include <cmath>
 #include <cstdint>

@@ -1,4 +1,4 @@
-#include "solver/core/sweep_layout.hpp"
+#include "solver/sweep/sweep_layout.hpp"
 
 #include <algorithm>
 #include <cmath>

@@ -15,13 +15,7 @@ TermNeeds Absorption::needs() const {
 
 void Absorption::add_removal(const PhaseShape& shape, bool per_ordinate,
                              std::vector<double>& sigma_t) const {
-  const std::size_t nc = shape.cells, nd = shape.ordinates;
-  if (!per_ordinate) {
-    for (std::size_t i = 0; i < sigma_t.size(); ++i) sigma_t[i] += m_.sigma_a[i];
-    return;
-  }
-  for (std::size_t i = 0; i < sigma_t.size(); ++i)
-    sigma_t[i] += directional() ? m_.sigma_a_angular[i] : m_.sigma_a[(i / (nd * nc)) * nc + i % nc];
+  add_coefficient(shape, per_ordinate, m_.sigma_a, m_.sigma_a_angular, sigma_t);
 }
 
 std::optional<double> Absorption::absorbed(const std::vector<double>& psi,

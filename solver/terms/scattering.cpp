@@ -55,13 +55,7 @@ TermNeeds Scattering::needs() const {
 
 void Scattering::add_removal(const PhaseShape& shape, bool per_ordinate,
                              std::vector<double>& sigma_t) const {
-  const std::size_t nc = shape.cells, nd = shape.ordinates;
-  if (!per_ordinate) {
-    for (std::size_t i = 0; i < sigma_t.size(); ++i) sigma_t[i] += m_.sigma_s[i];
-    return;
-  }
-  for (std::size_t i = 0; i < sigma_t.size(); ++i)
-    sigma_t[i] += directional() ? m_.sigma_s_angular[i] : m_.sigma_s[(i / (nd * nc)) * nc + i % nc];
+  add_coefficient(shape, per_ordinate, m_.sigma_s, m_.sigma_s_angular, sigma_t);
 }
 
 void Scattering::in_scatter(const double* phi, std::vector<double>& source) const {

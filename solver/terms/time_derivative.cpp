@@ -4,9 +4,7 @@ namespace ordinate {
 
 void TimeDerivative::add_removal(const PhaseShape& shape, bool per_ordinate,
                                  std::vector<double>& sigma_t) const {
-  const std::size_t nc = shape.cells, nd = shape.ordinates;
-  for (std::size_t i = 0; i < sigma_t.size(); ++i)
-    sigma_t[i] += step_.removal[per_ordinate ? (i / (nd * nc)) * nc + i % nc : i];
+  add_coefficient(shape, per_ordinate, step_.removal, {}, sigma_t);
 }
 
 void TimeDerivative::add_inflow(const PhaseShape&, std::vector<double>& inflow) const {

@@ -26,6 +26,7 @@ ordinate_test(refraction_test regression regression/refraction_test.cpp)
 ordinate_test(planck_test unit unit/planck_test.cpp)
 ordinate_test(mms_test mms mms/mms_test.cpp)
 ordinate_test(stability_test stability stability/stability_test.cpp)
+ordinate_test(reliability_test reliability reliability/reliability_test.cpp)
 
 # The command line, as a user runs it: errors name file and line and write nothing.
 add_test(NAME cli_errors COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/regression/cli_errors.sh $<TARGET_FILE:ordinate>

@@ -24,7 +24,7 @@ double seconds_since(std::chrono::steady_clock::time_point t0) {
 
 std::string unconverged(int iterations, double last, double tolerance, double rate) {
   std::string more;
-  if (rate > 0.0 && rate < 1.0)
+  if (rate > 0.0 && rate < 1.0 && last > tolerance && std::isfinite(last))
     more = "; at the measured rate " + format(rate) + " per iteration about " +
            std::to_string(static_cast<long long>(std::ceil(std::log(tolerance / last) / std::log(rate)))) +
            " more iterations would be needed";
@@ -35,6 +35,26 @@ std::string unconverged(int iterations, double last, double tolerance, double ra
 }
 
 }  // namespace
+
+std::string TransportSolver::non_finite(const std::vector<double>& moments, std::size_t stride) const {
+  const std::size_t nc = problem_.grid.cell_count();
+  for (std::size_t i = 0; i < moments.size(); i += stride) {
+    if (std::isfinite(moments[i])) continue;
+    const std::size_t g = i / stride / nc, c = i / stride % nc;
+    const std::size_t nx = problem_.grid.cells(0), ny = problem_.grid.cells(1);
+    std::string where = "cell (" + std::to_string(c % nx) + ", " + std::to_string(c / nx % ny) + ", " +
+                        std::to_string(c / (nx * ny)) + "), bin " + std::to_string(g);
+    // The first ordinate whose radiance is not finite there, where psi is kept.
+    const std::size_t nd = problem_.quadrature.size();
+    for (std::size_t d = 0; d < nd && !angular_state_.empty(); ++d)
+      if (!std::isfinite(angular_state_[phase_index(g, d, c, nd, nc)])) {
+        where += ", ordinate " + std::to_string(d);
+        break;
+      }
+    return where;
+  }
+  return {};
+}
 
 void TransportSolver::diffusion_correction(const std::vector<double>& residual, std::vector<double>& moments,
                                            SolveResult& result) const {
@@ -72,6 +92,14 @@ bool TransportSolver::source_iteration(std::vector<double>& phi, bool dsa, Solve
     if (dsa) {
       for (std::size_t i = 0; i < phi.size(); ++i) residual[i] = half[i] - phi[i];
       diffusion_correction(residual, half, result);
+    }
+    // std::max drops a NaN: a field that is not finite must stop the run, not pass as
+    // converged with change 0.
+    if (const std::string where = non_finite(half, S); !where.empty()) {
+      result.iterations = it;
+      result.diagnosis = "the solution is not finite (NaN or overflow) at " + where + " after iteration " +
+                         std::to_string(it) + "; check the deck's sources, coefficients and time step for extreme values";
+      return false;
     }
     double diff = 0.0, norm = 0.0;
     for (std::size_t gc = 0; gc < n; ++gc) {

@@ -99,6 +99,9 @@ struct BoundarySpec {
 
 enum class TimeScheme { backward_euler, bdf2 };
 
+/// The most time steps a run may take (they are counted in an int).
+inline constexpr double kMaxTimeSteps = 1e9;
+
 /// Transient runs: implicit steps of equal length from start to end.
 struct TimeSpec {
   bool transient = false;

@@ -15,7 +15,11 @@ TimeStepper::TimeStepper(Simulation& sim) : sim_(sim) {
   const auto& ng = sim.materials().group_index;
   const double eta_min = *std::min_element(ng.begin(), ng.end());
   const double wanted = s.time.step > 0.0 ? s.time.step : s.time.cfl * h * eta_min / speed_;
-  steps_ = std::max(1, static_cast<int>(std::ceil((s.time.end - s.time.start) / wanted - 1e-9)));
+  const double steps = std::ceil((s.time.end - s.time.start) / wanted - 1e-9);
+  if (!(steps <= kMaxTimeSteps))  // also catches a step that is not finite
+    throw MaterialError("time.cfl gives " + std::to_string(steps) + " steps, more than the limit of " +
+                        std::to_string(static_cast<long long>(kMaxTimeSteps)) + ": raise cfl or shorten the run");
+  steps_ = std::max(1, static_cast<int>(steps));
   dt_ = (s.time.end - s.time.start) / steps_;
   const std::size_t n = sim.bins().count() * sim.quadrature().size() * sim.grid().cell_count();
   psi_ = s.time.initial ? evaluate_radiance_field(*s.time.initial, sim.grid(), sim.bins(), sim.quadrature())

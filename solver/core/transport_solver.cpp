@@ -449,6 +449,13 @@ SolveResult TransportSolver::solve(const IterationObserver& observer) {
   sweep(output_basis_, source, result.moments, Drive::full, result);
   if (!angular_state_.empty() && problem_.time && problem_.time->angular_flux)
     *problem_.time->angular_flux = angular_state_;
+  const std::string where = non_finite(result.moments, kOutputMoments);
+  if (!where.empty() && (result.converged || result.diagnosis.empty())) {
+    result.converged = false;
+    result.diagnosis = "the solution is not finite (NaN or overflow) at " + where + " (method " + result.method +
+                       ", " + std::to_string(result.iterations) +
+                       " iterations); check the deck's sources, coefficients and time step for extreme values";
+  }
   if (const Absorption* absorption = terms_.absorption())
     result.absorption =
         absorption->absorbed(angular_state_, problem_.quadrature, problem_.grid.cell_volume());

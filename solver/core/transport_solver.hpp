@@ -110,6 +110,9 @@ class TransportSolver {
   /// predicts more than kSwitchSweeps further sweeps).
   bool source_iteration(std::vector<double>& scatter_moments, bool dsa, SolveResult& result,
                         const IterationObserver& observer, Clock::time_point t0, bool may_switch = false);
+  /// Where the first non-finite value of moments [bin][cell][stride] sits ("cell (i, j,
+  /// k), bin g[, ordinate d]"), or empty when all are finite.
+  std::string non_finite(const std::vector<double>& moments, std::size_t stride) const;
   /// warm: start from the current moments, stored faces and angular flux.
   void krylov_solve(std::vector<double>& scatter_moments, SolveResult& result, const IterationObserver& observer,
                     Clock::time_point t0, bool warm = false);

@@ -83,8 +83,13 @@ class TableReader {
   const toml::node* get(const std::string& key) const { return table_.get(key); }
   bool has(const std::string& key) const { return table_.contains(key); }
 
+  /// Every number of a deck goes through here: inf and nan are refused where they are
+  /// written, never carried into a run.
   double number(const toml::node& n, const std::string& key) const {
-    if (auto v = n.as_floating_point()) return v->get();
+    if (auto v = n.as_floating_point()) {
+      if (!std::isfinite(v->get())) fail(n, key, "must be a finite number, got " + std::to_string(v->get()));
+      return v->get();
+    }
     if (auto v = n.as_integer()) return static_cast<double>(v->get());
     fail(n, key, "expected a number, got " + type_name(n));
   }
@@ -499,7 +504,14 @@ void read_time(const toml::table& root, const DeckContext& file, Scene& s) {
   s.time.end = r.number(*r.get("end"), "end");
   if (!(s.time.end > s.time.start)) r.fail(*r.get("end"), "end", "must exceed time.start");
   if (r.has("step") == r.has("cfl")) r.fail_table("give exactly one of 'step' and 'cfl'");
-  if (r.has("step")) s.time.step = r.positive("step", 0.0);
+  if (r.has("step")) {
+    s.time.step = r.positive("step", 0.0);
+    const double steps = (s.time.end - s.time.start) / s.time.step;
+    if (!(steps <= kMaxTimeSteps))
+      r.fail(*r.get("step"), "step",
+             "gives " + std::to_string(steps) + " steps over [start, end], more than the limit of " +
+                 std::to_string(static_cast<long long>(kMaxTimeSteps)));
+  }
   if (r.has("cfl")) s.time.cfl = r.positive("cfl", 0.0);
   s.time.scheme = r.choice("scheme", "backward_euler", {"backward_euler", "bdf2"}) == "bdf2" ? TimeScheme::bdf2
                                                                                           : TimeScheme::backward_euler;

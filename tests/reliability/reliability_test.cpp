@@ -1,0 +1,85 @@
+// Runs that cannot give a trustworthy answer say so: a deck with a non-finite number is
+// refused where it is written, a solution that stops being finite is never reported as
+// converged, and a step count beyond what a run can count is refused.
+#include <gtest/gtest.h>
+
+#include <string>
+
+#include "solver/core/time_stepper.hpp"
+#include "solver/io/deck_reader.hpp"
+#include "tests/support/deck_runner.hpp"
+
+using namespace ordinate;
+
+namespace {
+
+const std::string kSlab = R"(
+[grid]
+cells = [4]
+lower = [0.0]
+upper = [1.0]
+[angles]
+n_mu = 4
+n_phi = 4
+)";
+
+/// The DeckError's message for a deck, or "" when it is accepted.
+std::string refusal(const std::string& toml) {
+  try {
+    io::read_deck(ordinate::testing::write_temp_deck(toml));
+  } catch (const io::DeckError& e) {
+    return e.what();
+  }
+  return "";
+}
+
+TEST(Reliability, NonFiniteNumbersAreRefusedWhereTheyAreWritten) {
+  const std::string boundary = refusal(kSlab + "[[region]]\nsigma_a = 1.0\n[boundary]\nxmin = { isotropic = inf }\n");
+  EXPECT_NE(boundary.find("boundary.xmin.isotropic"), std::string::npos) << boundary;
+  EXPECT_NE(boundary.find("finite"), std::string::npos) << boundary;
+  const std::string edges = refusal(kSlab + "[frequency]\nedges = [1.0, inf]\n[[region]]\nsigma_a = 1.0\n");
+  EXPECT_NE(edges.find("frequency.edges"), std::string::npos) << edges;
+  const std::string probe = refusal(kSlab + "[[region]]\nsigma_a = 1.0\n[output]\nprobes = [[nan]]\n");
+  EXPECT_NE(probe.find("finite"), std::string::npos) << probe;
+  const std::string bound = refusal(R"(
+[grid]
+cells = [4]
+lower = [0.0]
+upper = [inf]
+[[region]]
+sigma_a = 1.0
+)");
+  EXPECT_NE(bound.find("grid.upper"), std::string::npos) << bound;
+}
+
+TEST(Reliability, ASolutionThatIsNotFiniteIsNeverConverged) {
+  // Extreme but finite inputs whose radiance overflows or turns NaN: each run must stop
+  // unconverged and say where the first non-finite value sits.
+  for (const std::string& region : {std::string("sigma_a = 1.0\nsource = 1e308\n"),
+                                    std::string("sigma_a = 1.0\ntemperature = 1e-300\n")}) {
+    const auto run = ordinate::testing::run_deck_text(kSlab + "[[region]]\n" + region);
+    EXPECT_FALSE(run.result.converged) << region;
+    EXPECT_NE(run.result.diagnosis.find("not finite"), std::string::npos) << run.result.diagnosis;
+    EXPECT_NE(run.result.diagnosis.find("cell ("), std::string::npos) << run.result.diagnosis;
+  }
+}
+
+TEST(Reliability, ADenormalTimeStepStopsTheRunUnconverged) {
+  Simulation sim(io::read_deck(ordinate::testing::write_temp_deck("[problem]\nmode = \"transient\"\n" + kSlab +
+                                                        "[[region]]\nsigma_a = 1.0\nsource = 1.0\n"
+                                                        "[time]\nend = 1e-320\nstep = 1e-320\n")),
+                 2);
+  TimeStepper stepper(sim);
+  const SolveResult last = stepper.run([](const StepReport&) {});
+  EXPECT_FALSE(last.converged);
+  EXPECT_NE(last.diagnosis.find("not finite"), std::string::npos) << last.diagnosis;
+}
+
+TEST(Reliability, StepCountsBeyondTheLimitAreRefused) {
+  const std::string steps =
+      refusal("[problem]\nmode = \"transient\"\n" + kSlab + "[[region]]\nsigma_a = 1.0\n[time]\nend = 1e10\nstep = 1\n");
+  EXPECT_NE(steps.find("time.step"), std::string::npos) << steps;
+  EXPECT_NE(steps.find("limit"), std::string::npos) << steps;
+}
+
+}  // namespace

@@ -3,10 +3,16 @@
 #include <omp.h>
 #include <unistd.h>
 
+#include <algorithm>
 #include <chrono>
 #include <cstdio>
 #include <filesystem>
+#include <fstream>
 #include <iostream>
+#include <iterator>
+#include <stdexcept>
+#include <string>
+#include <vector>
 
 #include "solver/app/progress.hpp"
 #include "solver/core/balance.hpp"
@@ -54,15 +60,50 @@ int check_command(const RunArguments& args) {
 
 namespace {
 
-/// The run's output directory, created, without the .vti files of an earlier run of the
-/// same name (a shorter run would otherwise leave stale time levels beside its .pvd).
+/// A run that would write over files it did not create: refused before it starts.
+class OutputRefused : public std::runtime_error {
+ public:
+  using std::runtime_error::runtime_error;
+};
+
+/// NAME_NNNN.vti: the only file names a run writes for its time levels.
+bool is_time_level(const std::string& file, const std::string& name) {
+  if (file.size() != name.size() + 9 || file.rfind(name + "_", 0) != 0 || !file.ends_with(".vti")) return false;
+  return std::all_of(file.begin() + static_cast<std::ptrdiff_t>(name.size() + 1), file.end() - 4,
+                     [](char c) { return c >= '0' && c <= '9'; });
+}
+
+/// The run's output directory, created and made ready. A run removes only what the
+/// previous run of this deck wrote: the time levels its NAME.pvd lists (a shorter run
+/// would otherwise leave stale ones) and its summary.json (so that a run that stops
+/// early never leaves the old summary beside new files). It refuses to start where a
+/// NAME_NNNN.vti that no run listed would be overwritten: that file may be the user's.
 std::filesystem::path output_dir(const RunArguments& args, const Scene& scene) {
-  const std::filesystem::path dir =
-      args.out_dir.empty() ? std::filesystem::path("runs") / scene.name : std::filesystem::path(args.out_dir);
-  std::filesystem::create_directories(dir);
-  for (const auto& entry : std::filesystem::directory_iterator(dir)) {
+  namespace fs = std::filesystem;
+  const fs::path dir = args.out_dir.empty() ? fs::path("runs") / scene.name : fs::path(args.out_dir);
+  fs::create_directories(dir);
+  std::vector<std::string> listed;
+  if (std::ifstream pvd(dir / (scene.name + ".pvd")); pvd) {
+    const std::string text((std::istreambuf_iterator<char>(pvd)), std::istreambuf_iterator<char>());
+    for (std::size_t at = text.find("file=\""); at != std::string::npos; at = text.find("file=\"", at + 1)) {
+      const std::size_t begin = at + 6, end = text.find('"', begin);
+      if (end == std::string::npos) break;
+      const std::string f = text.substr(begin, end - begin);
+      if (is_time_level(f, scene.name)) listed.push_back(f);
+    }
+  }
+  for (const auto& f : listed) fs::remove(dir / f);
+  if (std::ifstream old(dir / "summary.json"); old) {
+    std::string head(256, '\0');
+    old.read(head.data(), static_cast<std::streamsize>(head.size()));
+    old.close();
+    if (head.find("\"ordinate_version\"") != std::string::npos) fs::remove(dir / "summary.json");
+  }
+  for (const auto& entry : fs::directory_iterator(dir)) {
     const std::string f = entry.path().filename().string();
-    if (f.rfind(scene.name + "_", 0) == 0 && entry.path().extension() == ".vti") std::filesystem::remove(entry.path());
+    if (is_time_level(f, scene.name))
+      throw OutputRefused((dir / f).string() + " exists and no earlier run of this deck listed it in " + scene.name +
+                          ".pvd: a run would overwrite it; move it or choose another --out");
   }
   return dir;
 }
@@ -92,6 +133,7 @@ int finish(const RunArguments& args, const Simulation& sim, const SolveResult& r
 
 int run_steady(const RunArguments& args, Simulation& sim, io::RunTimings timings) {
   const Scene& scene = sim.scene();
+  const std::filesystem::path dir = output_dir(args, scene);
   const auto t_solve = Clock::now();
   SolveResult result;
   {
@@ -100,8 +142,6 @@ int run_steady(const RunArguments& args, Simulation& sim, io::RunTimings timings
   }
   timings.solve_seconds = since(t_solve);
   const auto t_out = Clock::now();
-  const std::filesystem::path dir = output_dir(args, scene);
-  std::filesystem::create_directories(dir);
   const MomentFields moments = moments_of(sim, result.moments);
   const Balance balance = compute_balance(result, sim.materials(), sim.grid(), sim.quadrature());
   if (scene.write_vtk) {
@@ -180,6 +220,9 @@ int run_command(const RunArguments& args) {
     io::RunTimings timings;
     timings.setup_seconds = since(t_setup);
     return sim->scene().time.transient ? run_transient(args, *sim, timings) : run_steady(args, *sim, timings);
+  } catch (const OutputRefused& e) {
+    std::fprintf(stderr, "error: %s\n", e.what());
+    return 1;
   } catch (const std::exception& e) {
     std::fprintf(stderr, "error: %s: %s\n", args.deck.c_str(), e.what());
     return 3;

@@ -28,4 +28,22 @@ out=$("$exe" run "$decks/../../../examples/benchmarks/reed.toml" --set solver.ma
 [ $rc -eq 2 ] || { echo "FAIL unconverged: exit $rc"; status=1; }
 grep -q '"converged": false' "$work/unconverged/summary.json" || { echo "FAIL unconverged: summary not labelled"; status=1; }
 [[ "$out" == *"not converged after 3 iterations"* ]] || { echo "FAIL unconverged message: $out"; status=1; }
+# The output step removes only what an earlier run of the deck wrote, and refuses to
+# write over a NAME_NNNN.vti that no run listed.
+reed="$decks/../../../examples/benchmarks/reed.toml"
+mkdir -p "$work/mine"
+echo user > "$work/mine/reed_0000.vti"
+out=$("$exe" run "$reed" --out "$work/mine" --quiet 2>&1); rc=$?
+[ $rc -eq 1 ] || { echo "FAIL foreign vti: exit $rc"; status=1; }
+[[ "$out" == *"reed_0000.vti exists and no earlier run of this deck listed it"* ]] || { echo "FAIL foreign vti message: $out"; status=1; }
+[ "$(cat "$work/mine/reed_0000.vti")" = user ] || { echo "FAIL foreign vti: the user's file changed"; status=1; }
+mkdir -p "$work/again"
+echo user > "$work/again/reed_input.vti"
+echo user > "$work/again/other_0000.vti"
+for run in 1 2; do
+  "$exe" run "$reed" --out "$work/again" --quiet >/dev/null 2>&1 || { echo "FAIL rerun $run: exit $?"; status=1; }
+done
+[ -e "$work/again/reed_0000.vti" ] && [ -e "$work/again/summary.json" ] || { echo "FAIL rerun: output missing"; status=1; }
+[ "$(cat "$work/again/reed_input.vti")" = user ] && [ "$(cat "$work/again/other_0000.vti")" = user ] ||
+  { echo "FAIL rerun: a file the run did not write was touched"; status=1; }
 exit $status

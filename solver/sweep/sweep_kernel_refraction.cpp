@@ -1,6 +1,7 @@
 // The sweep of a batch through a graded index (sweep_kernel.hpp, RefractiveBatch): face
 // values reconstructed in L / eta^2, the angular outflow as an extra removal, and the
 // angular inflow between the batch's lanes solved within each cell in upwind order.
+#include <algorithm>
 #include <cmath>
 #include <cstdint>
 
@@ -84,6 +85,7 @@ SweepCounters refractive_impl(const Block& b, const RefractiveBatch& o) {
           o.numerator[l] = num;
           o.denominator[l] = den;
           o.source_of[l] = q;
+          o.cell_psi[l] = o.psi[l][c];  // the previous sweep's, until this cell solves the lane
         }
         sort_by_key(o.order, o.key, L);
         // Pass 2, lane by lane in upwind order: the angular inflow, fresh from the lanes
@@ -94,7 +96,7 @@ SweepCounters refractive_impl(const Block& b, const RefractiveBatch& o) {
           for (int e = o.coupling_begin[l]; e < o.coupling_begin[l + 1]; ++e) {
             const LaneCoupling& f = o.coupling[e];
             const double toward = f.toward * (f.k[0] * g[0] + f.k[1] * g[1] + f.k[2] * g[2]);
-            if (toward > 0.0) angular += toward * f.inv_weight * o.psi[f.from][c];
+            angular += std::max(toward, 0.0) * f.inv_weight * o.cell_psi[f.from];
           }
           double psi = (o.numerator[l] + angular) / o.denominator[l];
           o.repaired[l] = 0;
@@ -136,13 +138,13 @@ SweepCounters refractive_impl(const Block& b, const RefractiveBatch& o) {
               o.repaired[l] = 1;
             }
           }
-          o.psi[l][c] = psi;
           o.cell_psi[l] = psi;
         }
         // Pass 3, all lanes at once: outflow faces and moments.
 #pragma omp simd
         for (int l = 0; l < L; ++l) {
           const double p = o.cell_psi[l];
+          o.psi[l][c] = p;
           const bool keep = o.repaired[l] != 0;
           if constexpr (Scheme == SpatialScheme::step) {
             xr[l] = r_out[0] * p;

@@ -24,12 +24,24 @@
 #include "solver/io/vtk_writer.hpp"
 
 namespace ordinate::app {
+
+/// --threads N, at most the hardware threads: more would only oversubscribe the cores
+/// (and make every OpenMP barrier slow), so it is clamped with a warning.
+int thread_count(int requested) {
+  const int hardware = omp_get_num_procs();
+  if (requested > hardware) {
+    std::fprintf(stderr, "warning: --threads %d exceeds the %d hardware threads; using %d\n", requested, hardware,
+                 hardware);
+    return hardware;
+  }
+  return requested > 0 ? requested : omp_get_max_threads();
+}
+
 namespace {
 
 using Clock = std::chrono::steady_clock;
 double since(Clock::time_point t) { return std::chrono::duration<double>(Clock::now() - t).count(); }
 
-int thread_count(int requested) { return requested > 0 ? requested : omp_get_max_threads(); }
 
 void print_size_and_effects(const Simulation& sim) {
   const ProblemSize s = sim.size();

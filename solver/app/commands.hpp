@@ -19,4 +19,7 @@ struct RunArguments {
 int run_command(const RunArguments& args);
 int check_command(const RunArguments& args);
 
+/// The threads a run uses for --threads N (0: all), at most the hardware threads.
+int thread_count(int requested);
+
 }  // namespace ordinate::app

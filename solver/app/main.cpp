@@ -34,7 +34,13 @@ int main(int argc, char** argv) {
   study->add_option("--set", study_args.overrides, "override a deck key: key.path=value (repeatable)");
   study->add_flag("--quiet", study_args.quiet, "no per-run progress");
 
-  CLI11_PARSE(cli, argc, argv);
+  // Command-line errors exit 1 like deck errors (CLI11's own codes are 105-114); --help 0.
+  try {
+    cli.parse(argc, argv);
+  } catch (const CLI::ParseError& e) {
+    const int code = cli.exit(e);
+    return code == 0 ? 0 : 1;
+  }
   if (study->parsed()) return ordinate::app::study_command(study_args);
   if (run->parsed()) return ordinate::app::run_command(args);
   return ordinate::app::check_command(args);

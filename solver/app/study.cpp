@@ -1,5 +1,7 @@
 #include "solver/app/study.hpp"
 
+#include "solver/app/commands.hpp"
+
 #include <omp.h>
 
 #include <chrono>
@@ -155,7 +157,7 @@ int study_command(const StudyArguments& args) {
     std::fprintf(stderr, "error: %s\n", e.what());
     return 1;
   }
-  const int threads = args.threads > 0 ? args.threads : omp_get_max_threads();
+  const int threads = thread_count(args.threads);
   std::vector<double> references;
   bool all_referenced = base.probe_references.size() == base.probes.size();
   references = base.probe_references;

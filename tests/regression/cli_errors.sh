@@ -28,6 +28,13 @@ out=$("$exe" run "$decks/../../../examples/benchmarks/reed.toml" --set solver.ma
 [ $rc -eq 2 ] || { echo "FAIL unconverged: exit $rc"; status=1; }
 grep -q '"converged": false' "$work/unconverged/summary.json" || { echo "FAIL unconverged: summary not labelled"; status=1; }
 [[ "$out" == *"not converged after 3 iterations"* ]] || { echo "FAIL unconverged message: $out"; status=1; }
+# Command-line errors exit 1 with a message; too many threads are clamped with a warning.
+for bad in "run" "run --bogus $decks/../../../examples/benchmarks/reed.toml" "run $work/no_such_deck.toml" "frobnicate"; do
+  "$exe" $bad >/dev/null 2>&1; rc=$?
+  [ $rc -eq 1 ] || { echo "FAIL command line '$bad': exit $rc"; status=1; }
+done
+out=$("$exe" check "$decks/../../../examples/benchmarks/reed.toml" --threads 100000 2>&1) || { echo "FAIL threads: exit $?"; status=1; }
+[[ "$out" == *"exceeds the"*"hardware threads"* ]] || { echo "FAIL threads: no warning: $out"; status=1; }
 # The output step removes only what an earlier run of the deck wrote, and refuses to
 # write over a NAME_NNNN.vti that no run listed.
 reed="$decks/../../../examples/benchmarks/reed.toml"

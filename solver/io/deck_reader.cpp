@@ -1,6 +1,7 @@
 #include "solver/io/deck_reader.hpp"
 
 #include <algorithm>
+#include <cctype>
 #include <cmath>
 #include <filesystem>
 #include <map>
@@ -268,7 +269,17 @@ FieldSpec field(const TableReader& r, const std::string& key, const std::string&
 void read_problem(const toml::table& root, const DeckContext& file, Scene& s) {
   TableReader r(subtable(root, "problem", file), "problem.", file);
   r.allow_only({"name", "mode", "units"});
+  // The name becomes file names (NAME.pvd, NAME_0000.vti) and XML attributes: a name
+  // taken from the deck's file name keeps only plain characters, a given one must be plain.
+  auto plain_char = [](char c) { return std::isalnum(static_cast<unsigned char>(c)) || c == '_' || c == '-' || c == '.'; };
+  for (char& c : s.name)
+    if (!plain_char(c)) c = '_';
   s.name = r.string("name", s.name);
+  const bool plain = !s.name.empty() && s.name.size() <= 100 && s.name != "." && s.name != ".." &&
+                     std::all_of(s.name.begin(), s.name.end(), plain_char);
+  if (!plain && r.has("name"))
+    r.fail(*r.get("name"), "name",
+           "\"" + s.name.substr(0, 100) + "\" is not a plain file name: use 1 to 100 letters, digits, '_', '-' or '.'");
   if (s.name.empty() || s.name.find_first_of("/\\") != std::string::npos)
     r.fail(*r.get("name"), "name", "must be a non-empty file stem without slashes");
   s.time.transient = r.choice("mode", "steady", {"steady", "transient"}) == "transient";

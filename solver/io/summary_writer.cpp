@@ -1,8 +1,9 @@
 #include "solver/io/summary_writer.hpp"
 
-#include <fstream>
+#include <sstream>
 
 #include "solver/core/probes.hpp"
+#include "solver/io/atomic_file.hpp"
 #include "solver/io/json_writer.hpp"
 
 namespace ordinate::io {
@@ -27,9 +28,8 @@ void write_summary(const std::filesystem::path& file, const Simulation& sim, con
   const Scene& scene = sim.scene();
   const ProblemSize size = sim.size();
   const mesh::StructuredGrid& grid = sim.grid();
-  const std::filesystem::path temp = file.string() + ".tmp";
+  std::ostringstream out;
   {
-    std::ofstream out(temp);
     JsonWriter j(out);
     j.begin_object();
     j.field("ordinate_version", ORDINATE_VERSION);
@@ -154,9 +154,8 @@ void write_summary(const std::filesystem::path& file, const Simulation& sim, con
     j.end_array();
     j.end_object();
     out << '\n';
-    if (!out) throw std::runtime_error("cannot write " + temp.string());
   }
-  std::filesystem::rename(temp, file);
+  write_file_atomically(file, out.str());
 }
 
 }  // namespace ordinate::io

@@ -1,7 +1,9 @@
 #include "solver/io/vtk_writer.hpp"
 
+#include "solver/io/atomic_file.hpp"
+
 #include <cstdio>
-#include <fstream>
+#include <sstream>
 
 #include <vtkCellData.h>
 #include <vtkDoubleArray.h>
@@ -85,21 +87,20 @@ std::filesystem::path write_vti(const std::filesystem::path& dir, const std::str
 
   char file[512];
   std::snprintf(file, sizeof file, "%s_%04d.vti", name.c_str(), step);
-  const std::filesystem::path final_path = dir / file, temp = dir / (std::string(file) + ".tmp");
+  const std::filesystem::path final_path = dir / file;
   vtkNew<vtkXMLImageDataWriter> writer;
-  writer->SetFileName(temp.string().c_str());
+  writer->WriteToOutputStringOn();
   writer->SetInputData(image);
   writer->SetDataModeToBinary();
-  if (writer->Write() != 1) throw std::runtime_error("cannot write " + temp.string());
-  std::filesystem::rename(temp, final_path);
+  if (writer->Write() != 1) throw std::runtime_error("cannot write " + final_path.string() + ": VTK could not encode it");
+  write_file_atomically(final_path, writer->GetOutputString());
   return final_path;
 }
 
 void write_pvd(const std::filesystem::path& dir, const std::string& name,
                const std::vector<std::pair<double, std::string>>& steps) {
-  const std::filesystem::path final_path = dir / (name + ".pvd"), temp = dir / (name + ".pvd.tmp");
+  std::ostringstream out;
   {
-    std::ofstream out(temp);
     out << "<?xml version=\"1.0\"?>\n<VTKFile type=\"Collection\" version=\"0.1\" byte_order=\"LittleEndian\">\n"
            "  <Collection>\n";
     for (const auto& [t, f] : steps) {
@@ -108,9 +109,8 @@ void write_pvd(const std::filesystem::path& dir, const std::string& name,
       out << "    <DataSet timestep=\"" << buf << "\" group=\"\" part=\"0\" file=\"" << f << "\"/>\n";
     }
     out << "  </Collection>\n</VTKFile>\n";
-    if (!out) throw std::runtime_error("cannot write " + temp.string());
   }
-  std::filesystem::rename(temp, final_path);
+  write_file_atomically(dir / (name + ".pvd"), out.str());
 }
 
 }  // namespace ordinate::io

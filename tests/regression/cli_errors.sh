@@ -35,6 +35,12 @@ for bad in "run" "run --bogus $decks/../../../examples/benchmarks/reed.toml" "ru
 done
 out=$("$exe" check "$decks/../../../examples/benchmarks/reed.toml" --threads 100000 2>&1) || { echo "FAIL threads: exit $?"; status=1; }
 [[ "$out" == *"exceeds the"*"hardware threads"* ]] || { echo "FAIL threads: no warning: $out"; status=1; }
+# A write that fails (here a file-size limit, as on a full disk) exits 3 naming the file
+# and leaves neither a truncated file under the final name nor a temporary behind.
+out=$( (ulimit -f 16; trap '' XFSZ; "$exe" run "$decks/../../../examples/benchmarks/reed.toml" --out "$work/full" --quiet) 2>&1); rc=$?
+[ $rc -eq 3 ] || { echo "FAIL full disk: exit $rc"; status=1; }
+[[ "$out" == *"cannot write"*"reed_0000.vti"* ]] || { echo "FAIL full disk message: $out"; status=1; }
+[ -z "$(ls "$work/full")" ] || { echo "FAIL full disk: left $(ls "$work/full")"; status=1; }
 # The output step removes only what an earlier run of the deck wrote, and refuses to
 # write over a NAME_NNNN.vti that no run listed.
 reed="$decks/../../../examples/benchmarks/reed.toml"

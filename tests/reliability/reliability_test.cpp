@@ -75,6 +75,14 @@ TEST(Reliability, ADenormalTimeStepStopsTheRunUnconverged) {
   EXPECT_NE(last.diagnosis.find("not finite"), std::string::npos) << last.diagnosis;
 }
 
+TEST(Reliability, ProblemNamesMustBePlainFileNames) {
+  for (const std::string& name : {std::string("../escape"), std::string("a/b"), std::string("x<y>"), std::string(101, 'n')}) {
+    const std::string message = refusal("[problem]\nname = \"" + name + "\"\n" + kSlab + "[[region]]\nsigma_a = 1.0\n");
+    EXPECT_NE(message.find("problem.name"), std::string::npos) << name << ": " << message;
+  }
+  EXPECT_EQ(refusal("[problem]\nname = \"furnace-2.v1_a\"\n" + kSlab + "[[region]]\nsigma_a = 1.0\n"), "");
+}
+
 TEST(Reliability, StepCountsBeyondTheLimitAreRefused) {
   const std::string steps =
       refusal("[problem]\nmode = \"transient\"\n" + kSlab + "[[region]]\nsigma_a = 1.0\n[time]\nend = 1e10\nstep = 1\n");

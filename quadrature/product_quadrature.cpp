@@ -29,19 +29,28 @@ ProductQuadrature::ProductQuadrature(int n_mu, int n_phi, PolarAxis polar_axis)
     }
     mu_lo = mu_hi;
   }
+  // Reflection partners by construction, O(N): negating the polar component maps mu cell
+  // a to n_mu - 1 - a (Gauss nodes are symmetric); negating sin(theta) cos(phi) maps phi
+  // to pi - phi, cell b to n_phi / 2 - 1 - b; negating sin(theta) sin(phi) maps phi to
+  // -phi, cell b to n_phi - 1 - b. Each partner is checked against the negated direction.
+  auto index = [n_phi](int a, int b) { return static_cast<std::size_t>(a * n_phi + ((b % n_phi) + n_phi) % n_phi); };
   for (int axis = 0; axis < 3; ++axis) {
+    // Which component of the polar frame (mu, cos part, sin part) this Cartesian axis is.
+    const int component = polar_axis == PolarAxis::z ? (axis == 2 ? 0 : axis + 1) : (axis == 0 ? 0 : axis);
     reflection_[axis].resize(size());
-    for (std::size_t d = 0; d < size(); ++d) {
-      glm::dvec3 target = ordinates_[d].omega;
-      target[axis] = -target[axis];
-      std::size_t best = size();
-      for (std::size_t e = 0; e < size(); ++e) {
+    for (int a = 0; a < n_mu; ++a)
+      for (int b = 0; b < n_phi; ++b) {
+        const std::size_t d = index(a, b);
+        const std::size_t e = component == 0   ? index(n_mu - 1 - a, b)
+                              : component == 1 ? index(a, n_phi / 2 - 1 - b)
+                                               : index(a, n_phi - 1 - b);
+        glm::dvec3 target = ordinates_[d].omega;
+        target[axis] = -target[axis];
         const glm::dvec3 diff = ordinates_[e].omega - target;
-        if (std::abs(diff.x) + std::abs(diff.y) + std::abs(diff.z) < 1e-12) best = e;
+        if (std::abs(diff.x) + std::abs(diff.y) + std::abs(diff.z) > 1e-12)
+          throw std::logic_error("quadrature lacks a reflection partner on axis " + std::to_string(axis));
+        reflection_[axis][d] = e;
       }
-      if (best == size()) throw std::logic_error("quadrature lacks a reflection partner on axis " + std::to_string(axis));
-      reflection_[axis][d] = best;
-    }
   }
 }
 

@@ -2,10 +2,26 @@
 
 #include <CLI/CLI.hpp>
 
+#include <csignal>
+
 #include "solver/app/commands.hpp"
 #include "solver/app/study.hpp"
+#include "solver/core/interruption.hpp"
+
+namespace {
+
+/// The first SIGINT or SIGTERM asks the run to stop at its next iteration and write what
+/// it has (labelled interrupted); a second one ends the process at once.
+extern "C" void stop_on_signal(int signal) {
+  ordinate::request_stop();
+  std::signal(signal, SIG_DFL);
+}
+
+}  // namespace
 
 int main(int argc, char** argv) {
+  std::signal(SIGINT, stop_on_signal);
+  std::signal(SIGTERM, stop_on_signal);
   CLI::App cli{"Ordinate: phase-space radiative transfer solver"};
   cli.require_subcommand(1);
   ordinate::app::RunArguments args;

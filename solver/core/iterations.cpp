@@ -6,6 +6,7 @@
 #include <cstdio>
 #include <numbers>
 
+#include "solver/core/interruption.hpp"
 #include "solver/core/krylov.hpp"
 #include "solver/core/transport_solver.hpp"
 
@@ -92,6 +93,12 @@ bool TransportSolver::source_iteration(std::vector<double>& phi, bool dsa, Solve
     if (dsa) {
       for (std::size_t i = 0; i < phi.size(); ++i) residual[i] = half[i] - phi[i];
       diffusion_correction(residual, half, result);
+    }
+    if (stop_requested()) {
+      result.iterations = it;
+      result.interrupted = true;
+      result.diagnosis = "interrupted (SIGINT or SIGTERM) after iteration " + std::to_string(it) + ", not converged";
+      return false;
     }
     // std::max drops a NaN: a field that is not finite must stop the run, not pass as
     // converged with change 0.
@@ -188,7 +195,7 @@ void TransportSolver::krylov_solve(std::vector<double>& phi, SolveResult& result
       const double rate = std::pow(r.relative_residual, 1.0 / r.iteration);
       observer({r.iteration, r.relative_residual, rate, seconds_since(t0)});
     }
-    return std::isfinite(r.relative_residual);
+    return std::isfinite(r.relative_residual) && !stop_requested();
   };
   const GmresResult g = gmres(system, precondition, b, x, options_.tolerance, options_.max_iterations,
                               options_.krylov_restart, report);
@@ -199,7 +206,11 @@ void TransportSolver::krylov_solve(std::vector<double>& phi, SolveResult& result
   std::copy(x.begin(), x.begin() + static_cast<std::ptrdiff_t>(np), phi.begin());
   bc.load_state(x.data() + np);
   std::copy(x.begin() + static_cast<std::ptrdiff_t>(np + nf), x.end(), angular_state_.begin());
-  if (!std::isfinite(last)) {
+  if (stop_requested() && !g.converged) {
+    result.interrupted = true;
+    result.diagnosis = "interrupted (SIGINT or SIGTERM) after GMRES iteration " + std::to_string(g.iterations) +
+                       ", not converged";
+  } else if (!std::isfinite(last)) {
     result.diagnosis = "GMRES produced a non-finite residual at iteration " + std::to_string(g.iterations);
   } else if (!g.converged) {
     result.diagnosis = unconverged(g.iterations, last, options_.tolerance, result.spectral_radius);

@@ -159,7 +159,7 @@ void TransportSolver::build_source(const double* scatter_moments, std::vector<do
                              source_terms_ == 1 ? 1.0 : std::sqrt(4.0 * std::numbers::pi), source);
 }
 
-void TransportSolver::sweep(const AngularBasis& terms, const std::vector<double>& source,
+void TransportSolver::sweep(const AngularBasis& basis, const std::vector<double>& source,
                             std::vector<double>& moments, Drive drive, SolveResult& result,
                             Linearity linearity) {
   const auto t0 = Clock::now();
@@ -167,9 +167,9 @@ void TransportSolver::sweep(const AngularBasis& terms, const std::vector<double>
   const auto& quad = problem_.quadrature;
   const std::size_t nc = grid.cell_count(), nb = problem_.bins.count(), nd = quad.size();
   const int dim = grid.dimension();
-  const std::size_t K = static_cast<std::size_t>(terms.moment_terms),
-                    S = static_cast<std::size_t>(terms.source_terms);
-  const bool output = &terms == &output_basis_;
+  const std::size_t K = static_cast<std::size_t>(basis.moment_terms),
+                    S = static_cast<std::size_t>(basis.source_terms);
+  const bool output = &basis == &output_basis_;
   const sweep::Block block{grid.cells(0),   grid.cells(1),   grid.cells(2),
                            grid.spacing(0), grid.spacing(1), grid.spacing(2)};
   const bool store_flux = problem_.time && problem_.time->angular_flux && output;

@@ -52,6 +52,7 @@ struct SolveResult {
   int diffusion_iterations = 0; // conjugate-gradient iterations of the DSA solves
   bool converged = false;
   std::string diagnosis;        // why it stopped when not converged
+  bool interrupted = false;     // stopped early on request (SIGINT, SIGTERM)
   double sweep_seconds = 0.0;
   std::size_t negative_fixups = 0;  // diamond cells repaired in the output sweep
   std::string scattering_kernel;    // "none", "isotropic" or "P<L> Henyey-Greenstein"
@@ -101,7 +102,7 @@ class TransportSolver {
   /// Batch `batch` of bin `bin` through the graded index (output: accumulate the output moments).
   void sweep_refractive(std::size_t batch, std::size_t bin, bool output, const std::vector<double>& source,
                         ThreadBuffers& buffers, Linearity linearity);
-  void sweep(const AngularBasis& terms, const std::vector<double>& source, std::vector<double>& moments, Drive drive,
+  void sweep(const AngularBasis& basis, const std::vector<double>& source, std::vector<double>& moments, Drive drive,
              SolveResult& result, Linearity linearity = Linearity::repaired);
   void build_source(const double* scatter_moments, std::vector<double>& source, Drive drive) const;
   /// DSA: adds D^-1 (sigma_s r V) to the isotropic moment, r the isotropic part of `residual`.

@@ -57,6 +57,7 @@ void write_summary(const std::filesystem::path& file, const Simulation& sim, con
     j.key("iteration").begin_object();
     j.field("converged", result.converged);
     j.field("diagnosis", result.diagnosis);
+    j.field("interrupted", result.interrupted);
     j.field("iterations", result.iterations).field("sweeps", result.sweeps);
     j.field("tolerance", scene.tolerance);
     j.field("final_change", result.change_history.empty() ? 0.0 : result.change_history.back());

@@ -41,6 +41,15 @@ out=$( (ulimit -f 16; trap '' XFSZ; "$exe" run "$decks/../../../examples/benchma
 [ $rc -eq 3 ] || { echo "FAIL full disk: exit $rc"; status=1; }
 [[ "$out" == *"cannot write"*"reed_0000.vti"* ]] || { echo "FAIL full disk message: $out"; status=1; }
 [ -z "$(ls "$work/full")" ] || { echo "FAIL full disk: left $(ls "$work/full")"; status=1; }
+# SIGINT stops a run at its next iteration: output written, labelled interrupted, exit 2.
+"$exe" run "$decks/../../bench/refraction_bump_2d.toml" --set angles.n_mu=32 --set angles.n_phi=64 \
+  --set solver.max_iterations=100000 --out "$work/interrupted" --quiet >/dev/null 2>&1 &
+pid=$!
+sleep 3
+kill -INT $pid
+wait $pid; rc=$?
+[ $rc -eq 2 ] || { echo "FAIL interrupt: exit $rc"; status=1; }
+grep -q '"interrupted": true' "$work/interrupted/summary.json" || { echo "FAIL interrupt: summary not labelled"; status=1; }
 # The output step removes only what an earlier run of the deck wrote, and refuses to
 # write over a NAME_NNNN.vti that no run listed.
 reed="$decks/../../../examples/benchmarks/reed.toml"

@@ -51,6 +51,29 @@ void print_size_and_effects(const Simulation& sim) {
   for (const Effect& e : sim.effects()) std::printf("  %-3s %-22s %s\n", e.on ? "on" : "off", e.name.c_str(), e.reason.c_str());
 }
 
+/// MemAvailable of /proc/meminfo in bytes (0 where it cannot be read).
+std::size_t available_memory() {
+  std::ifstream meminfo("/proc/meminfo");
+  std::string key;
+  std::size_t kib = 0;
+  std::string unit;
+  while (meminfo >> key >> kib >> unit)
+    if (key == "MemAvailable:") return kib * 1024;
+  return 0;
+}
+
+/// A run whose working set would not fit in memory is refused before it allocates it.
+void check_memory(const Simulation& sim) {
+  const std::size_t needed = sim.size().memory_bytes, available = available_memory();
+  if (available == 0 || needed <= available) return;
+  char buf[320];
+  std::snprintf(buf, sizeof buf,
+                "needs about %.2f GiB (the estimate printed by check, Krylov basis included) but %.2f GiB are "
+                "available: coarsen the grid, angles or bins, or lower solver.krylov_restart",
+                static_cast<double>(needed) / (1 << 30), static_cast<double>(available) / (1 << 30));
+  throw MaterialError(sim.scene().deck_path + ": " + buf);
+}
+
 }  // namespace
 
 int check_command(const RunArguments& args) {
@@ -59,6 +82,7 @@ int check_command(const RunArguments& args) {
     const Simulation sim(scene, thread_count(args.threads));
     std::printf("%s: valid\n", args.deck.c_str());
     print_size_and_effects(sim);
+    check_memory(sim);
     return 0;
   } catch (const io::DeckError& e) {
     std::fprintf(stderr, "error: %s\n", e.what());
@@ -217,6 +241,7 @@ int run_command(const RunArguments& args) {
   try {
     const Scene scene = io::read_deck(args.deck, args.overrides);
     sim = std::make_unique<Simulation>(scene, thread_count(args.threads));
+    check_memory(*sim);
   } catch (const io::DeckError& e) {
     std::fprintf(stderr, "error: %s\n", e.what());
     return 1;

@@ -62,10 +62,27 @@ ProblemSize Simulation::size() const {
   // per-thread moment buffers of the widest sweep + stored boundary faces.
   std::size_t doubles = cb * 5 + cb * terms * 2 + cb + cb * kOutputMoments +
                         static_cast<std::size_t>(options_.threads) * cb * std::max<std::size_t>(terms, kOutputMoments);
+  std::size_t faces = 0;
   for (int f = 0; f < 2 * grid_.dimension(); ++f)
     if (scene_.boundaries[f].kind == FaceKind::reflective || scene_.boundaries[f].kind == FaceKind::periodic)
-      doubles += s.bins * s.ordinates * BoundaryConditions::face_cells(grid_, f / 2);
+      faces += s.bins * s.ordinates * BoundaryConditions::face_cells(grid_, f / 2);
+  doubles += faces;
   const std::size_t angular = s.unknowns();
+  // GMRES: its basis, the preconditioned copies when DSA preconditions, and a few work
+  // vectors, each as long as the unknowns it iterates on (the scattering moments, the
+  // stored faces, and the whole angular flux where a term stores it). "auto" may hand a
+  // solve without scattering over to GMRES too.
+  const bool scattering = materials_.any_scattering();
+  const bool stores_flux = refraction_ || FrequencyShift::needed(scene_) || !materials_.sigma_a_angular.empty() ||
+                           !materials_.sigma_s_angular.empty();
+  const bool krylov = options_.acceleration == Acceleration::gmres ||
+                      (options_.acceleration == Acceleration::automatic &&
+                       (scattering || refraction_ || boundaries_->lagged() || FrequencyShift::needed(scene_)));
+  if (krylov) {
+    const std::size_t restart = static_cast<std::size_t>(options_.krylov_restart);
+    const std::size_t basis = restart + 1 + (scattering ? restart : 0) + 6;
+    doubles += basis * (cb * terms + faces + (stores_flux ? angular : 0));
+  }
   if (!materials_.angular_source.empty()) doubles += angular;
   // psi^n, psi^{n-1}, psi^{n+1}, the history source and the solver's external inflow.
   if (scene_.time.transient) doubles += 5 * angular;

@@ -41,6 +41,17 @@ out=$( (ulimit -f 16; trap '' XFSZ; "$exe" run "$decks/../../../examples/benchma
 [ $rc -eq 3 ] || { echo "FAIL full disk: exit $rc"; status=1; }
 [[ "$out" == *"cannot write"*"reed_0000.vti"* ]] || { echo "FAIL full disk message: $out"; status=1; }
 [ -z "$(ls "$work/full")" ] || { echo "FAIL full disk: left $(ls "$work/full")"; status=1; }
+# A run whose memory estimate (Krylov basis included) exceeds the memory available is
+# refused with the numbers, by check and by run, before it solves.
+big="$decks/../../bench/grind_3d.toml"
+for cmd in check run; do
+  where=(); [ $cmd = run ] && where=(--out "$work/big_$cmd")
+  out=$("$exe" $cmd "$big" --set 'grid.cells=[64,64,64]' --set frequency.bins=64 --set solver.krylov_restart=500 \
+    "${where[@]}" 2>&1); rc=$?
+  [ $rc -eq 1 ] || { echo "FAIL memory $cmd: exit $rc"; status=1; }
+  [[ "$out" == *"GiB are available"* ]] || { echo "FAIL memory $cmd message: $out"; status=1; }
+  [ ! -e "$work/big_$cmd" ] || { echo "FAIL memory $cmd: output written"; status=1; }
+done
 # SIGINT stops a run at its next iteration: output written, labelled interrupted, exit 2.
 "$exe" run "$decks/../../bench/refraction_bump_2d.toml" --set angles.n_mu=32 --set angles.n_phi=64 \
   --set solver.max_iterations=100000 --out "$work/interrupted" --quiet >/dev/null 2>&1 &

@@ -4,6 +4,7 @@
 #include <cctype>
 #include <cmath>
 #include <filesystem>
+#include <fstream>
 #include <map>
 #include <set>
 #include <sstream>
@@ -207,6 +208,33 @@ std::set<std::string> check_expression(const std::string& expr, const TableReade
 
 const std::vector<std::string> kDirection{"mu", "phi", "ox", "oy", "oz"};
 
+/// The most points a field image may have: VTK allocates what the header claims before
+/// it reads the data, so a tiny file claiming 10^12 points would exhaust the machine.
+constexpr double kMaxImagePoints = 1e8;
+
+/// Reads the image's WholeExtent from its XML header and refuses one that is malformed
+/// or larger than kMaxImagePoints, before VTK sees the file.
+template <class Fail>
+void check_image_header(const std::filesystem::path& path, Fail&& fail) {
+  std::ifstream in(path, std::ios::binary);
+  std::string head(65536, '\0');
+  in.read(head.data(), static_cast<std::streamsize>(head.size()));
+  head.resize(static_cast<std::size_t>(in.gcount()));
+  const std::size_t at = head.find("WholeExtent=\"");
+  if (head.find("ImageData") == std::string::npos || at == std::string::npos)
+    fail(path.string() + " is not a VTK ImageData (.vti) file: no WholeExtent in its header");
+  std::istringstream extent(head.substr(at + 13, head.find('"', at + 13) - at - 13));
+  double points = 1.0;
+  for (int a = 0; a < 3; ++a) {
+    long long lo = 0, hi = 0;
+    if (!(extent >> lo >> hi) || hi < lo) fail(path.string() + ": malformed WholeExtent in its header");
+    points *= static_cast<double>(hi - lo) + 1.0;
+  }
+  if (points > kMaxImagePoints)
+    fail(path.string() + ": its header claims " + std::to_string(points) + " points, more than the limit of " +
+         std::to_string(static_cast<long long>(kMaxImagePoints)));
+}
+
 /// { vti = "file.vti", array = "name", sampling = "nearest" | "trilinear" }: an image's
 /// cell data (sampled at cell centres) or point data, the path relative to the deck.
 std::shared_ptr<const SampledField> sampled_field(const TableReader& r, const toml::table& t, const std::string& key) {
@@ -218,6 +246,9 @@ std::shared_ptr<const SampledField> sampled_field(const TableReader& r, const to
   const bool trilinear = s.choice("sampling", "trilinear", {"nearest", "trilinear"}) == "trilinear";
   const std::filesystem::path path = std::filesystem::path(r.file().path).parent_path() / file;
   if (!std::filesystem::exists(path)) s.fail(*s.get("vti"), "vti", "no such file: " + path.string());
+  if (!std::filesystem::is_regular_file(path))
+    s.fail(*s.get("vti"), "vti", path.string() + " is not a regular file (a FIFO, device or directory is refused)");
+  check_image_header(path, [&](const std::string& why) { s.fail(*s.get("vti"), "vti", why); });
   vtkNew<vtkXMLImageDataReader> reader;
   reader->SetFileName(path.string().c_str());
   reader->Update();
@@ -240,8 +271,15 @@ std::shared_ptr<const SampledField> sampled_field(const TableReader& r, const to
     out->spacing[a] = spacing[a];
     out->first[a] = origin[a] + (cells && dims[a] > 1 ? 0.5 * spacing[a] : 0.0);
   }
+  for (int a = 0; a < 3; ++a)
+    if (!std::isfinite(origin[a]) || !std::isfinite(spacing[a]) || !(spacing[a] > 0.0))
+      s.fail(*s.get("vti"), "vti", path.string() + ": origin and spacing must be finite, spacing > 0");
   out->trilinear = trilinear;
-  for (vtkIdType i = 0; i < array->GetNumberOfTuples(); ++i) out->values.push_back(array->GetComponent(i, 0));
+  for (vtkIdType i = 0; i < array->GetNumberOfTuples(); ++i) {
+    out->values.push_back(array->GetComponent(i, 0));
+    if (!std::isfinite(out->values.back()))
+      s.fail(*s.get("vti"), "vti", path.string() + ": array '" + name + "' holds a value that is not finite");
+  }
   return out;
 }
 

@@ -3,7 +3,12 @@
 // converged, and a step count beyond what a run can count is refused.
 #include <gtest/gtest.h>
 
+#include <sys/stat.h>
+
+#include <filesystem>
+#include <fstream>
 #include <string>
+#include <utility>
 
 #include "solver/core/time_stepper.hpp"
 #include "solver/io/deck_reader.hpp"
@@ -81,6 +86,37 @@ TEST(Reliability, ProblemNamesMustBePlainFileNames) {
     EXPECT_NE(message.find("problem.name"), std::string::npos) << name << ": " << message;
   }
   EXPECT_EQ(refusal("[problem]\nname = \"furnace-2.v1_a\"\n" + kSlab + "[[region]]\nsigma_a = 1.0\n"), "");
+}
+
+TEST(Reliability, FieldImagesAreCheckedBeforeTheyAreRead) {
+  // A 700-byte image whose header claims 10^12 points, a FIFO and a file that is no
+  // image: each refused with the key, none read (before, the first aborted the program).
+  const std::filesystem::path dir = std::filesystem::path(ordinate::testing::write_temp_deck("")).parent_path();
+  const std::filesystem::path huge = dir / "huge.vti", text = dir / "text.vti", fifo = dir / "fifo.vti";
+  std::ofstream(huge) << R"(<?xml version="1.0"?>
+<VTKFile type="ImageData" version="1.0" byte_order="LittleEndian" header_type="UInt64">
+  <ImageData WholeExtent="0 9999 0 9999 0 9999" Origin="0 0 0" Spacing="1 1 1">
+    <Piece Extent="0 9999 0 9999 0 9999"><PointData Scalars="eta"><DataArray type="Float64" Name="eta" format="ascii">1</DataArray></PointData></Piece>
+  </ImageData>
+</VTKFile>
+)";
+  std::ofstream(text) << "not an image\n";
+  std::filesystem::remove(fifo);
+  ASSERT_EQ(::mkfifo(fifo.c_str(), 0600), 0);
+  for (const auto& [file, why] : {std::pair{huge, "limit"}, std::pair{text, "not a VTK ImageData"},
+                                  std::pair{fifo, "not a regular file"}}) {
+    const std::string deck = ordinate::testing::write_temp_deck(kSlab + "[[region]]\nsigma_a = 1.0\neta = { vti = \"" +
+                                                               file.string() + "\" }\n");
+    std::string message;
+    try {
+      io::read_deck(deck);
+    } catch (const io::DeckError& e) {
+      message = e.what();
+    }
+    EXPECT_NE(message.find("region.eta.vti"), std::string::npos) << message;
+    EXPECT_NE(message.find(why), std::string::npos) << message;
+  }
+  std::filesystem::remove(fifo);
 }
 
 TEST(Reliability, StepCountsBeyondTheLimitAreRefused) {

@@ -153,6 +153,22 @@ int study_command(const StudyArguments& args) {
     for (const auto& s : args.schemes)
       if (s != "step" && s != "diamond") throw io::DeckError("--schemes: unknown scheme '" + s + "' (step, diamond)");
     if (args.levels < 2) throw io::DeckError("--levels must be at least 2");
+    // The coarsest and finest level of every axis must be valid decks: refused here,
+    // before the first run, rather than after hours of the coarser ones.
+    for (const auto& axis : args.axes)
+      for (int l : {-args.coarsen, args.levels - args.coarsen - 1}) {
+        auto overrides = args.overrides;
+        std::string resolution;
+        double spacing = 0.0;
+        for (auto& o : refinement(base, axis, l, resolution, spacing)) overrides.push_back(o);
+        try {
+          io::read_deck(args.deck, overrides);
+        } catch (const io::DeckError& e) {
+          throw io::DeckError("--refine " + axis + " --levels " + std::to_string(args.levels) + " --coarsen " +
+                              std::to_string(args.coarsen) + ": level " + std::to_string(l) + " (" + resolution +
+                              ") is not a valid deck: " + e.what());
+        }
+      }
   } catch (const io::DeckError& e) {
     std::fprintf(stderr, "error: %s\n", e.what());
     return 1;

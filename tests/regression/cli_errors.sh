@@ -52,6 +52,11 @@ for cmd in check run; do
   [[ "$out" == *"GiB are available"* ]] || { echo "FAIL memory $cmd message: $out"; status=1; }
   [ ! -e "$work/big_$cmd" ] || { echo "FAIL memory $cmd: output written"; status=1; }
 done
+# A study whose finest level would be an invalid deck is refused before its first run.
+out=$("$exe" study "$decks/../../../examples/benchmarks/reed.toml" --refine space --levels 12 --out "$work/study" 2>&1); rc=$?
+[ $rc -eq 1 ] || { echo "FAIL study levels: exit $rc"; status=1; }
+[[ "$out" == *"level 11"*"grid.cells"* ]] || { echo "FAIL study levels message: $out"; status=1; }
+[ ! -e "$work/study" ] || { echo "FAIL study levels: output written"; status=1; }
 # SIGINT stops a run at its next iteration: output written, labelled interrupted, exit 2.
 "$exe" run "$decks/../../bench/refraction_bump_2d.toml" --set angles.n_mu=32 --set angles.n_phi=64 \
   --set solver.max_iterations=100000 --out "$work/interrupted" --quiet >/dev/null 2>&1 &

@@ -51,6 +51,9 @@ void print_size_and_effects(const Simulation& sim) {
   for (const Effect& e : sim.effects()) std::printf("  %-3s %-22s %s\n", e.on ? "on" : "off", e.name.c_str(), e.reason.c_str());
 }
 
+/// Times at which fields that depend on t are checked before a transient run starts.
+constexpr int kTimeSamples = 64;
+
 /// MemAvailable of /proc/meminfo in bytes (0 where it cannot be read).
 std::size_t available_memory() {
   std::ifstream meminfo("/proc/meminfo");
@@ -80,6 +83,7 @@ int check_command(const RunArguments& args) {
   try {
     const Scene scene = io::read_deck(args.deck, args.overrides);
     const Simulation sim(scene, thread_count(args.threads));
+    sim.check_fields_over_time(kTimeSamples);
     std::printf("%s: valid\n", args.deck.c_str());
     print_size_and_effects(sim);
     check_memory(sim);
@@ -241,6 +245,7 @@ int run_command(const RunArguments& args) {
   try {
     const Scene scene = io::read_deck(args.deck, args.overrides);
     sim = std::make_unique<Simulation>(scene, thread_count(args.threads));
+    sim->check_fields_over_time(kTimeSamples);
     check_memory(*sim);
   } catch (const io::DeckError& e) {
     std::fprintf(stderr, "error: %s\n", e.what());

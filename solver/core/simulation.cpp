@@ -47,6 +47,19 @@ void Simulation::set_time(double t) {
                     : nullptr;
 }
 
+void Simulation::check_fields_over_time(int samples) const {
+  if (!scene_.time.transient || !time_dependent_fields()) return;
+  for (int k = 0; k <= samples; ++k) {
+    const double t = scene_.time.start + (scene_.time.end - scene_.time.start) * k / samples;
+    try {
+      evaluate_materials(scene_, grid_, bins_, quadrature_, t);
+    } catch (const MaterialError& e) {
+      throw MaterialError(std::string(e.what()) + " at t = " + std::to_string(t) + " (fields checked at " +
+                          std::to_string(samples + 1) + " times across the run)");
+    }
+  }
+}
+
 MomentFields Simulation::moments(const std::vector<double>& raw) const {
   return compute_moments(raw, materials_.group_index, bins_, PhysicalConstants::of(scene_.units),
                          scene_.per_bin_moments);

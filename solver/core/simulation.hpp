@@ -49,6 +49,10 @@ class Simulation {
   bool time_dependent_fields() const;
   /// Re-evaluates the materials (and what depends on the index) at time t.
   void set_time(double t);
+  /// Evaluates the fields that depend on t at `samples` + 1 times across the run and
+  /// throws MaterialError naming the deck line, the value and the time where one is
+  /// invalid (a cross section going negative at t = 1.5, say): refused before it starts.
+  void check_fields_over_time(int samples) const;
   /// One solve with the implicit time term of a step (null: steady).
   SolveResult solve(const TimeTerm* time, const IterationObserver& observer);
 

@@ -119,6 +119,21 @@ TEST(Reliability, FieldImagesAreCheckedBeforeTheyAreRead) {
   std::filesystem::remove(fifo);
 }
 
+TEST(Reliability, FieldsThatGoNegativeLaterInTheRunAreRefusedBeforeItStarts) {
+  Simulation sim(io::read_deck(ordinate::testing::write_temp_deck(
+                     "[problem]\nmode = \"transient\"\n" + kSlab +
+                     "[[region]]\nsigma_a = \"1 - t\"\nsource = 1.0\n[time]\nend = 2.0\nstep = 0.1\n")),
+                 2);
+  std::string message;
+  try {
+    sim.check_fields_over_time(64);
+  } catch (const MaterialError& e) {
+    message = e.what();
+  }
+  EXPECT_NE(message.find("sigma_a"), std::string::npos) << message;
+  EXPECT_NE(message.find("at t = 1.0"), std::string::npos) << message;
+}
+
 TEST(Reliability, StepCountsBeyondTheLimitAreRefused) {
   const std::string steps =
       refusal("[problem]\nmode = \"transient\"\n" + kSlab + "[[region]]\nsigma_a = 1.0\n[time]\nend = 1e10\nstep = 1\n");

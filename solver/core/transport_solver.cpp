@@ -21,7 +21,7 @@ double seconds_since(std::chrono::steady_clock::time_point t0) {
 }  // namespace
 
 TransportSolver::TransportSolver(const TransportProblem& problem, const SolverOptions& options)
-    : problem_(problem), options_(options), terms_(problem, options) {
+    : problem_(problem), options_(options), terms_(problem_, options_) {
   const MaterialFields& m = problem.materials;
   const auto& quad = problem.quadrature;
   const std::size_t nc = m.cells, nd = quad.size();

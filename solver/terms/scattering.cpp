@@ -9,7 +9,7 @@
 namespace ordinate {
 
 Scattering::Scattering(const TransportProblem& problem, const SolverOptions& options)
-    : problem_(problem), m_(problem.materials), redistribution_(options.redistribution) {
+    : bins_(problem.bins), quadrature_(problem.quadrature), m_(problem.materials), redistribution_(options.redistribution) {
   order_ = m_.any_anisotropy() ? options.scattering_order : 0;
   if (order_ > kMaxOrder)
     throw std::invalid_argument("scattering_order above " + std::to_string(kMaxOrder) +
@@ -70,8 +70,8 @@ void Scattering::in_scatter(const double* phi, std::vector<double>& source) cons
       // Photons are conserved; the radiance (energy) picks up nu_g / nu_g'.
       double in = 0.0;
       for (std::size_t from = 0; from < nb; ++from)
-        in += redistribution_[from * nb + g] * problem_.bins.center(g) /
-              problem_.bins.center(from) * m_.sigma_s[from * nc + c] * phi[from * nc + c];
+        in += redistribution_[from * nb + g] * bins_.center(g) /
+              bins_.center(from) * m_.sigma_s[from * nc + c] * phi[from * nc + c];
       source[gc] = in * inv4pi;
     } else if (S == 1) {
       source[gc] = m_.sigma_s[gc] * phi[gc] * inv4pi;
@@ -89,11 +89,11 @@ void Scattering::in_scatter(const double* phi, std::vector<double>& source) cons
 void Scattering::correct_moments(const std::vector<double>& psi,
                                  std::vector<double>& moments) const {
   if (!directional()) return;
-  const std::size_t nc = m_.cells, nb = m_.bins, nd = problem_.quadrature.size();
+  const std::size_t nc = m_.cells, nb = m_.bins, nd = quadrature_.size();
   for (std::size_t gc = 0; gc < nb * nc; ++gc) moments[gc] = 0.0;
   for (std::size_t i = 0; i < psi.size(); ++i) {
     const std::size_t g = i / (nd * nc), d = (i / nc) % nd, c = i % nc;
-    moments[g * nc + c] += problem_.quadrature[d].weight * m_.sigma_s_angular[i] * psi[i];
+    moments[g * nc + c] += quadrature_[d].weight * m_.sigma_s_angular[i] * psi[i];
   }
   for (std::size_t gc = 0; gc < nb * nc; ++gc)
     moments[gc] = m_.sigma_s[gc] > 0.0 ? moments[gc] / m_.sigma_s[gc] : 0.0;

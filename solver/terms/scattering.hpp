@@ -46,7 +46,9 @@ class Scattering : public Term {
 
  private:
   static constexpr int kMaxOrder = 32;
-  const TransportProblem& problem_;
+  // What it keeps refers to the problem's parts, not to the TransportProblem (often a temporary).
+  const FrequencyBins& bins_;
+  const quadrature::ProductQuadrature& quadrature_;
   const MaterialFields& m_;
   int order_ = 0;
   std::vector<int> kept_, degrees_;     // harmonic indices l*l + l + m and their l

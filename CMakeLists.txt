@@ -34,6 +34,14 @@ if(NOT ORDINATE_PORTABLE)
   endif()
 endif()
 
+# AddressSanitizer + UndefinedBehaviorSanitizer build (scripts/sanitize runs the unit and
+# reliability tests in it, as CI does once per run).
+option(ORDINATE_SANITIZE "Build with AddressSanitizer and UndefinedBehaviorSanitizer" OFF)
+if(ORDINATE_SANITIZE)
+  add_compile_options(-fsanitize=address,undefined -fno-omit-frame-pointer -fno-sanitize-recover=undefined)
+  add_link_options(-fsanitize=address,undefined)
+endif()
+
 # Warnings apply to Ordinate's own targets only.
 add_library(ordinate_warnings INTERFACE)
 # -Wno-restrict: GCC 12 reports a false positive inside std::string's operator+.

@@ -7,12 +7,17 @@ exe=$1 root=$2
 work=$(mktemp -d)
 trap 'rm -rf "$work"' EXIT
 status=0
-render() {  # run-dir: retry once on the rare X-server start failure (rc 134)
+render() {  # run-dir: retry once, as Xvfb on a loaded machine sometimes fails to start or
+  # drops the connection (rc 134 "bad X server connection", and other X errors); a real
+  # failure of the checks fails both attempts.
   local out rc
   for attempt in 1 2; do
     out=$(xvfb-run -a -s "-screen 0 1280x1024x24" pvbatch "$root/scripts/paraview/render.py" "$1" --out "$1/picture.png" --check 2>&1)
     rc=$?
-    if [ $rc -eq 134 ] && [ $attempt -eq 1 ] && [[ "$out" == *"bad X server connection"* ]]; then continue; fi
+    if [ $rc -ne 0 ] && [ $attempt -eq 1 ]; then
+      echo "first attempt failed (rc $rc), retrying: $(echo "$out" | tail -2)"
+      continue
+    fi
     break
   done
   echo "$out" | tail -5

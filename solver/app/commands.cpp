@@ -163,6 +163,11 @@ int finish(const RunArguments& args, const Simulation& sim, const SolveResult& r
                 balance.relative_imbalance());
     std::printf("output: %s\n", std::filesystem::absolute(dir).string().c_str());
   }
+  if (result.input_invalid) {  // the deck's fault, found mid-run: a deck error with partial output
+    std::fprintf(stderr, "error: %s (output up to the last completed step written, summary labelled input_invalid)\n",
+                 result.diagnosis.c_str());
+    return 1;
+  }
   if (!result.converged) {
     std::fprintf(stderr, "error: %s: %s (output written, labelled unconverged)\n", args.deck.c_str(),
                  result.diagnosis.c_str());
@@ -213,8 +218,8 @@ int run_transient(const RunArguments& args, Simulation& sim, io::RunTimings timi
     }
     output_seconds += since(t0);
   };
-  write(scene.time.start, stepper.initial_moments());
-  std::vector<double> last_moments;
+  std::vector<double> last_moments = stepper.initial_moments();  // until a step completes
+  write(scene.time.start, last_moments);
   Balance last_balance;
   const auto t_solve = Clock::now();
   const SolveResult result = stepper.run([&](const StepReport& r) {

@@ -4,6 +4,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstdio>
 
 namespace ordinate {
 
@@ -95,7 +96,19 @@ SolveResult TimeStepper::run(const std::function<void(const StepReport&)>& on_st
   for (int step = 1; step <= steps_; ++step) {
     const bool bdf2 = s.time.scheme == TimeScheme::bdf2 && step > 1;
     const double a0 = bdf2 ? 1.5 : 1.0, h1 = bdf2 ? 2.0 : 1.0, h2 = bdf2 ? -0.5 : 0.0;
-    if (refresh) sim_.set_time(s.time.start + step * dt_);
+    if (refresh) {
+      const double t = s.time.start + step * dt_;
+      try {
+        sim_.set_time(t);
+      } catch (const MaterialError& e) {
+        result.converged = false;
+        result.input_invalid = true;
+        char when[96];
+        std::snprintf(when, sizeof when, " at t = %.9g (step %d of %d)", t, step, steps_);
+        result.diagnosis = std::string(e.what()) + when + "; the run stopped after step " + std::to_string(step - 1);
+        return result;
+      }
+    }
     if (shifting) frequency_shift(eta_now, m.eta, term, shift_loss);
     // d(L / v)/dt with v = c / n_g at each time level: removal a0 n_g^{n+1} / (c dt),
     // history (h1 n_g^n L^n + h2 n_g^{n-1} L^{n-1}) / (c dt).

@@ -29,7 +29,10 @@ class TimeStepper {
   std::vector<double> initial_moments() const;
 
   /// Runs every step, reporting each; stops at the first step that does not converge
-  /// and returns its result (converged = false), else the last step's.
+  /// and returns its result (converged = false), else the last step's. A field that
+  /// turns invalid at a step's time (found between the samples Simulation checked before
+  /// the run) ends it there: converged = false, input_invalid, the diagnosis naming deck
+  /// line, value and time; the moments are those of the last completed step.
   SolveResult run(const std::function<void(const StepReport&)>& on_step, const IterationObserver& observer = {});
 
  private:

@@ -53,6 +53,7 @@ struct SolveResult {
   bool converged = false;
   std::string diagnosis;        // why it stopped when not converged
   bool interrupted = false;     // stopped early on request (SIGINT, SIGTERM)
+  bool input_invalid = false;   // a deck field became invalid mid-run (a transient's t): exit 1
   double sweep_seconds = 0.0;
   std::size_t negative_fixups = 0;  // diamond cells repaired in the output sweep
   std::string scattering_kernel;    // "none", "isotropic" or "P<L> Henyey-Greenstein"

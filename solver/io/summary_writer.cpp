@@ -58,6 +58,7 @@ void write_summary(const std::filesystem::path& file, const Simulation& sim, con
     j.field("converged", result.converged);
     j.field("diagnosis", result.diagnosis);
     j.field("interrupted", result.interrupted);
+    j.field("input_invalid", result.input_invalid);  // a field went bad mid-run: partial, exit 1
     j.field("iterations", result.iterations).field("sweeps", result.sweeps);
     j.field("tolerance", scene.tolerance);
     j.field("final_change", result.change_history.empty() ? 0.0 : result.change_history.back());

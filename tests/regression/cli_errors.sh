@@ -66,6 +66,15 @@ kill -INT $pid
 wait $pid; rc=$?
 [ $rc -eq 2 ] || { echo "FAIL interrupt: exit $rc"; status=1; }
 grep -q '"interrupted": true' "$work/interrupted/summary.json" || { echo "FAIL interrupt: summary not labelled"; status=1; }
+# A field that turns negative between the times sampled before the run: exit 1 naming
+# deck line, key and time; the steps before it written, the summary labelled partial.
+out=$("$exe" run "$decks/negative_mid_run.toml" --out "$work/mid_run" --quiet 2>&1); rc=$?
+[ $rc -eq 1 ] || { echo "FAIL negative mid-run: exit $rc"; status=1; }
+[[ "$out" == *"negative_mid_run.toml:17 (region 1, sigma_a): value -"*"at t = 0.503 (step 503 of 600)"* ]] ||
+  { echo "FAIL negative mid-run message: $out"; status=1; }
+grep -q '"input_invalid": true' "$work/mid_run/summary.json" &&
+  grep -q '"converged": false' "$work/mid_run/summary.json" &&
+  [ -e "$work/mid_run/negative_mid_run_0005.vti" ] || { echo "FAIL negative mid-run: partial output not labelled"; status=1; }
 # The output step removes only what an earlier run of the deck wrote, and refuses to
 # write over a NAME_NNNN.vti that no run listed.
 reed="$decks/../../../examples/benchmarks/reed.toml"

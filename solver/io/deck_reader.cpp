@@ -244,21 +244,39 @@ std::shared_ptr<const SampledField> sampled_field(const TableReader& r, const to
   if (file.empty()) s.fail_table("missing key 'vti' (the image file)");
   const std::string name = s.string("array", "eta");
   const bool trilinear = s.choice("sampling", "trilinear", {"nearest", "trilinear"}) == "trilinear";
-  const std::filesystem::path path = std::filesystem::path(r.file().path).parent_path() / file;
-  if (!std::filesystem::exists(path)) s.fail(*s.get("vti"), "vti", "no such file: " + path.string());
-  if (!std::filesystem::is_regular_file(path))
-    s.fail(*s.get("vti"), "vti", path.string() + " is not a regular file (a FIFO, device or directory is refused)");
-  check_image_header(path, [&](const std::string& why) { s.fail(*s.get("vti"), "vti", why); });
+  // Resolved relative to the deck. An image outside the deck's directory gets one message
+  // for every way it can fail, so that a deck from elsewhere cannot probe which files
+  // exist on the machine; inside it, the message says exactly what is wrong.
+  namespace fs = std::filesystem;
+  std::error_code dir_error, path_error, ec;
+  const fs::path deck_dir = fs::weakly_canonical(fs::absolute(fs::path(r.file().path)).parent_path(), dir_error);
+  const fs::path path = fs::path(r.file().path).parent_path() / file;
+  const fs::path resolved = fs::weakly_canonical(fs::absolute(path), path_error);
+  const bool inside = !dir_error && !path_error &&
+                      std::mismatch(deck_dir.begin(), deck_dir.end(), resolved.begin(), resolved.end()).first ==
+                          deck_dir.end();
+  auto fail_image = [&](const toml::node& at, const std::string& which, const std::string& why) {
+    s.fail(at, which,
+           inside ? why
+                  : "'" + file + "' is outside the deck's directory and cannot be used as a field image (missing, "
+                    "unreadable, not a regular file, or not a VTK ImageData within the limits); images in the "
+                    "deck's directory or below get a precise diagnosis");
+  };
+  const toml::node& vti = *s.get("vti");
+  if (!fs::exists(path, ec)) fail_image(vti, "vti", "no such file: " + path.string());
+  if (!fs::is_regular_file(path, ec))
+    fail_image(vti, "vti", path.string() + " is not a regular file (a FIFO, device or directory is refused)");
+  check_image_header(path, [&](const std::string& why) { fail_image(vti, "vti", why); });
   vtkNew<vtkXMLImageDataReader> reader;
   reader->SetFileName(path.string().c_str());
   reader->Update();
   vtkImageData* image = reader->GetOutput();
-  if (!image || image->GetNumberOfPoints() == 0) s.fail(*s.get("vti"), "vti", "cannot read " + path.string() + " as image data");
+  if (!image || image->GetNumberOfPoints() == 0) fail_image(vti, "vti", "cannot read " + path.string() + " as image data");
   vtkDataArray* cells = image->GetCellData()->GetArray(name.c_str());
   vtkDataArray* points = cells ? nullptr : image->GetPointData()->GetArray(name.c_str());
   vtkDataArray* array = cells ? cells : points;
   if (!array || array->GetNumberOfComponents() != 1)
-    s.fail(s.get("array") ? *s.get("array") : *s.get("vti"), "array", "no scalar array '" + name + "' in " + path.string());
+    fail_image(s.get("array") ? *s.get("array") : vti, "array", "no scalar array '" + name + "' in " + path.string());
   auto out = std::make_shared<SampledField>();
   int dims[3];
   double origin[3], spacing[3];
@@ -273,12 +291,12 @@ std::shared_ptr<const SampledField> sampled_field(const TableReader& r, const to
   }
   for (int a = 0; a < 3; ++a)
     if (!std::isfinite(origin[a]) || !std::isfinite(spacing[a]) || !(spacing[a] > 0.0))
-      s.fail(*s.get("vti"), "vti", path.string() + ": origin and spacing must be finite, spacing > 0");
+      fail_image(vti, "vti", path.string() + ": origin and spacing must be finite, spacing > 0");
   out->trilinear = trilinear;
   for (vtkIdType i = 0; i < array->GetNumberOfTuples(); ++i) {
     out->values.push_back(array->GetComponent(i, 0));
     if (!std::isfinite(out->values.back()))
-      s.fail(*s.get("vti"), "vti", path.string() + ": array '" + name + "' holds a value that is not finite");
+      fail_image(vti, "vti", path.string() + ": array '" + name + "' holds a value that is not finite");
   }
   return out;
 }

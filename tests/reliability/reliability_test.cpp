@@ -4,6 +4,7 @@
 #include <gtest/gtest.h>
 
 #include <sys/stat.h>
+#include <unistd.h>
 
 #include <filesystem>
 #include <fstream>
@@ -117,6 +118,41 @@ TEST(Reliability, FieldImagesAreCheckedBeforeTheyAreRead) {
     EXPECT_NE(message.find(why), std::string::npos) << message;
   }
   std::filesystem::remove(fifo);
+}
+
+TEST(Reliability, ImagesOutsideTheDecksDirectoryDoNotRevealWhichFilesExist) {
+  // A deck may point anywhere, but outside its own directory a missing file, a file that
+  // is not an image and a directory all give the same message: the deck cannot probe the
+  // machine's files. Inside it the diagnosis stays precise.
+  namespace fs = std::filesystem;
+  const fs::path root = fs::temp_directory_path() / ("ordinate_images_" + std::to_string(::getpid()));
+  fs::create_directories(root / "deck");
+  std::ofstream(root / "secret.txt") << "not an image\n";
+  std::ofstream(root / "deck" / "text.vti") << "not an image\n";
+  const fs::path deck = root / "deck" / "deck.toml";
+  auto message = [&](const std::string& image) {
+    std::ofstream(deck) << kSlab + "[[region]]\nsigma_a = 1.0\neta = { vti = \"" + image + "\" }\n";
+    try {
+      io::read_deck(deck.string());
+    } catch (const io::DeckError& e) {
+      return std::string(e.what());
+    }
+    return std::string();
+  };
+  auto after_name = [](const std::string& m) { return m.substr(m.find("is outside")); };
+  const std::string missing = message("../missing.vti"), text = message("../secret.txt"),
+                    directory = message(".."), absolute = message((root / "secret.txt").string());
+  for (const std::string& m : {missing, text, directory, absolute}) {
+    EXPECT_NE(m.find("region.eta.vti"), std::string::npos) << m;
+    ASSERT_NE(m.find("is outside the deck's directory"), std::string::npos) << m;
+    EXPECT_EQ(m.find("no such file"), std::string::npos) << m;
+  }
+  EXPECT_EQ(after_name(missing), after_name(text));
+  EXPECT_EQ(after_name(missing), after_name(directory));
+  EXPECT_EQ(after_name(missing), after_name(absolute));
+  EXPECT_NE(message("text.vti").find("not a VTK ImageData"), std::string::npos);
+  EXPECT_NE(message("nothing.vti").find("no such file"), std::string::npos);
+  fs::remove_all(root);
 }
 
 TEST(Reliability, FieldsThatGoNegativeLaterInTheRunAreRefusedBeforeItStarts) {

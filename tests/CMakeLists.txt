@@ -63,3 +63,12 @@ endforeach()
 add_test(NAME paraview_headless COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/paraview/check_paraview.sh
          $<TARGET_FILE:ordinate> ${PROJECT_SOURCE_DIR})
 set_tests_properties(paraview_headless PROPERTIES LABELS paraview)
+
+# Seeded mutation fuzzing of the deck reader (tests/fuzz/deck_fuzz.cpp): a fixed number
+# of inputs here; scripts/sanitize runs more under ASan + UBSan, and longer runs are a
+# matter of --inputs (README, "Fuzzing the deck reader").
+add_executable(deck_fuzz fuzz/deck_fuzz.cpp)
+target_link_libraries(deck_fuzz PRIVATE ordinate_io ordinate_warnings)
+add_test(NAME deck_fuzz COMMAND deck_fuzz --inputs 20000 --seed 1 ${PROJECT_SOURCE_DIR}/examples
+         ${PROJECT_SOURCE_DIR}/tests/regression/decks ${PROJECT_SOURCE_DIR}/tests/bench)
+set_tests_properties(deck_fuzz PROPERTIES LABELS reliability TIMEOUT 600)

@@ -60,6 +60,12 @@ class TableReader {
   [[noreturn]] void fail(const toml::node& n, const std::string& key, const std::string& msg) const {
     throw DeckError(file_.where(n.source(), prefix_ + key) + ": key '" + prefix_ + key + "': " + msg);
   }
+  /// For a key that may be absent (its default then failed a check against another key):
+  /// the message names the table's line instead.
+  [[noreturn]] void fail(const toml::node* n, const std::string& key, const std::string& msg) const {
+    if (n) fail(*n, key, msg);
+    throw DeckError(file_.where(table_.source(), prefix_ + key) + ": key '" + prefix_ + key + "' (not set, default used): " + msg);
+  }
   [[noreturn]] void fail_table(const std::string& msg) const {
     throw DeckError(file_.where(table_.source(), prefix_) + ": [" + prefix_.substr(0, prefix_.size() ? prefix_.size() - 1 : 0) + "]: " + msg);
   }
@@ -101,7 +107,7 @@ class TableReader {
   }
   double positive(const std::string& key, double fallback) const {
     const double v = number(key, fallback);
-    if (!(v > 0.0) || !std::isfinite(v)) fail(*get(key), key, "must be a positive finite number");
+    if (!(v > 0.0) || !std::isfinite(v)) fail(get(key), key, "must be a positive finite number");
     return v;
   }
   long long integer(const std::string& key, long long fallback, long long lo, long long hi) const {
@@ -132,7 +138,7 @@ class TableReader {
     if (std::find(options.begin(), options.end(), v) != options.end()) return v;
     std::string list;
     for (const auto& o : options) list += (list.empty() ? "\"" : ", \"") + o + "\"";
-    fail(*get(key), key, "\"" + v + "\" is not one of " + list);
+    fail(get(key), key, "\"" + v + "\" is not one of " + list);
   }
   std::vector<double> numbers(const toml::node& n, const std::string& key) const {
     auto arr = n.as_array();
@@ -334,10 +340,10 @@ void read_problem(const toml::table& root, const DeckContext& file, Scene& s) {
   const bool plain = !s.name.empty() && s.name.size() <= 100 && s.name != "." && s.name != ".." &&
                      std::all_of(s.name.begin(), s.name.end(), plain_char);
   if (!plain && r.has("name"))
-    r.fail(*r.get("name"), "name",
+    r.fail(r.get("name"), "name",
            "\"" + s.name.substr(0, 100) + "\" is not a plain file name: use 1 to 100 letters, digits, '_', '-' or '.'");
   if (s.name.empty() || s.name.find_first_of("/\\") != std::string::npos)
-    r.fail(*r.get("name"), "name", "must be a non-empty file stem without slashes");
+    r.fail(r.get("name"), "name", "must be a non-empty file stem without slashes");
   s.time.transient = r.choice("mode", "steady", {"steady", "transient"}) == "transient";
   s.units = r.choice("units", "natural", {"natural", "si"}) == "si" ? Units::si : Units::natural;
 }
@@ -358,7 +364,7 @@ void read_grid(const toml::table& root, const DeckContext& file, Scene& s) {
   }
   const glm::dvec3 lo = r.point("lower", s.dimension), hi = r.point("upper", s.dimension);
   for (int a = 0; a < s.dimension; ++a) {
-    if (!(hi[a] > lo[a])) r.fail(*r.get("upper"), "upper", "each component must exceed grid.lower's");
+    if (!(hi[a] > lo[a])) r.fail(r.get("upper"), "upper", "each component must exceed grid.lower's");
     s.lower[a] = lo[a];
     s.upper[a] = hi[a];
   }
@@ -369,8 +375,8 @@ void read_angles(const toml::table& root, const DeckContext& file, Scene& s) {
   r.allow_only({"n_mu", "n_phi", "polar_axis"});
   s.n_mu = static_cast<int>(r.integer("n_mu", s.n_mu, 2, 512));
   s.n_phi = static_cast<int>(r.integer("n_phi", s.n_phi, 2, 1024));
-  if (s.n_mu % 2) r.fail(*r.get("n_mu"), "n_mu", "must be even (symmetric quadrature)");
-  if (s.n_phi % 2) r.fail(*r.get("n_phi"), "n_phi", "must be even (reflection partners)");
+  if (s.n_mu % 2) r.fail(r.get("n_mu"), "n_mu", "must be even (symmetric quadrature)");
+  if (s.n_phi % 2) r.fail(r.get("n_phi"), "n_phi", "must be even (reflection partners)");
   s.polar_axis = r.choice("polar_axis", "z", {"z", "x"}) == "x" ? quadrature::PolarAxis::x : quadrature::PolarAxis::z;
 }
 
@@ -379,16 +385,16 @@ void read_frequency(const toml::table& root, const DeckContext& file, Scene& s) 
   r.allow_only({"edges", "min", "max", "bins", "spacing", "redistribution"});
   if (r.has("edges")) {
     for (const char* k : {"min", "max", "bins", "spacing"})
-      if (r.has(k)) r.fail(*r.get(k), k, "give either frequency.edges or min/max/bins, not both");
+      if (r.has(k)) r.fail(r.get(k), k, "give either frequency.edges or min/max/bins, not both");
     s.frequency_edges = r.numbers("edges");
     const auto& e = s.frequency_edges;
-    if (e.size() < 2) r.fail(*r.get("edges"), "edges", "needs at least two edges");
+    if (e.size() < 2) r.fail(r.get("edges"), "edges", "needs at least two edges");
     for (std::size_t i = 0; i < e.size(); ++i)
       if (!(e[i] > 0.0) || (i && !(e[i] > e[i - 1])))
-        r.fail(*r.get("edges"), "edges", "must be positive and strictly increasing");
+        r.fail(r.get("edges"), "edges", "must be positive and strictly increasing");
   } else if (r.has("min") || r.has("max") || r.has("bins")) {
     const double lo = r.positive("min", 1.0), hi = r.positive("max", 1.0);
-    if (!(hi > lo)) r.fail(*r.get("max"), "max", "must exceed frequency.min");
+    if (!(hi > lo)) r.fail(r.get("max"), "max", "must exceed frequency.min");
     const auto bins = r.integer("bins", 1, 1, 100000);
     const bool log = r.choice("spacing", "linear", {"linear", "log"}) == "log";
     s.frequency_edges.clear();
@@ -422,7 +428,7 @@ ShapeSpec read_shape(const TableReader& r, int dimension) {
   const std::string kind = r.choice("shape", "everywhere", {"everywhere", "box", "sphere", "cylinder"});
   auto forbid = [&](std::initializer_list<const char*> keys) {
     for (const char* k : keys)
-      if (r.has(k)) r.fail(*r.get(k), k, "not used by shape \"" + kind + "\"");
+      if (r.has(k)) r.fail(r.get(k), k, "not used by shape \"" + kind + "\"");
   };
   if (kind == "everywhere") {
     forbid({"lower", "upper", "center", "radius", "axis"});
@@ -476,7 +482,7 @@ void read_regions(const toml::table& root, const DeckContext& file, Scene& s) {
       // A time-dependent index (frequency shift) only in transient problems.
       reg.eta = field(r, "eta", reg.origin, time);
       if (!reg.eta->is_expression() && !reg.eta->sampled && !(reg.eta->constant > 0.0))
-        r.fail(*r.get("eta"), "eta", "must be > 0");
+        r.fail(r.get("eta"), "eta", "must be > 0");
     }
     if (const toml::node* ph = r.get("phase")) {
       if (auto str = ph->as_string()) {
@@ -553,7 +559,7 @@ void read_boundary(const toml::table& root, const DeckContext& file, Scene& s) {
     const bool lo = s.boundaries[2 * axis].kind == FaceKind::periodic, hi = s.boundaries[2 * axis + 1].kind == FaceKind::periodic;
     if (lo != hi) {
       const std::string key = kFaceNames[lo ? 2 * axis : 2 * axis + 1];
-      r.fail(*r.get(key), key, "periodic faces come in pairs: set both " + std::string(kFaceNames[2 * axis]) + " and " + kFaceNames[2 * axis + 1]);
+      r.fail(r.get(key), key, "periodic faces come in pairs: set both " + std::string(kFaceNames[2 * axis]) + " and " + kFaceNames[2 * axis + 1]);
     }
   }
 }
@@ -569,13 +575,13 @@ void read_time(const toml::table& root, const DeckContext& file, Scene& s) {
   s.time.start = r.number("start", 0.0);
   if (!r.has("end")) r.fail_table("missing key 'end'");
   s.time.end = r.number(*r.get("end"), "end");
-  if (!(s.time.end > s.time.start)) r.fail(*r.get("end"), "end", "must exceed time.start");
+  if (!(s.time.end > s.time.start)) r.fail(r.get("end"), "end", "must exceed time.start");
   if (r.has("step") == r.has("cfl")) r.fail_table("give exactly one of 'step' and 'cfl'");
   if (r.has("step")) {
     s.time.step = r.positive("step", 0.0);
     const double steps = (s.time.end - s.time.start) / s.time.step;
     if (!(steps <= kMaxTimeSteps))
-      r.fail(*r.get("step"), "step",
+      r.fail(r.get("step"), "step",
              "gives " + std::to_string(steps) + " steps over [start, end], more than the limit of " +
                  std::to_string(static_cast<long long>(kMaxTimeSteps)));
   }
@@ -671,15 +677,8 @@ void apply_override(toml::table& root, const std::string& text) {
   t->insert_or_assign(keys.back(), *parsed.get("value"));
 }
 
-}  // namespace
-
-Scene read_deck(const std::string& path, const std::vector<std::string>& overrides) {
-  toml::table root;
-  try {
-    root = toml::parse_file(path);
-  } catch (const toml::parse_error& e) {
-    throw DeckError(path + ":" + std::to_string(e.source().begin.line) + ": " + std::string(e.description()));
-  }
+/// Validates a parsed deck into a Scene; `path` names it in messages.
+Scene scene_of(toml::table root, const std::string& path, const std::vector<std::string>& overrides) {
   for (const auto& o : overrides) apply_override(root, o);
   const DeckContext context{path, overrides};
   TableReader top(root, "", context);
@@ -714,5 +713,29 @@ Scene read_deck(const std::string& path, const std::vector<std::string>& overrid
                         "with a Henyey-Greenstein phase is not available in this version");
   return s;
 }
+
+
+}  // namespace
+
+Scene read_deck(const std::string& path, const std::vector<std::string>& overrides) {
+  toml::table root;
+  try {
+    root = toml::parse_file(path);
+  } catch (const toml::parse_error& e) {
+    throw DeckError(path + ":" + std::to_string(e.source().begin.line) + ": " + std::string(e.description()));
+  }
+  return scene_of(std::move(root), path, overrides);
+}
+
+Scene read_deck_text(std::string_view text, const std::string& path, const std::vector<std::string>& overrides) {
+  toml::table root;
+  try {
+    root = toml::parse(text, path);
+  } catch (const toml::parse_error& e) {
+    throw DeckError(path + ":" + std::to_string(e.source().begin.line) + ": " + std::string(e.description()));
+  }
+  return scene_of(std::move(root), path, overrides);
+}
+
 
 }  // namespace ordinate::io

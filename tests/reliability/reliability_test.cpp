@@ -120,6 +120,15 @@ TEST(Reliability, FieldImagesAreCheckedBeforeTheyAreRead) {
   std::filesystem::remove(fifo);
 }
 
+TEST(Reliability, AbsentKeysWhoseDefaultFailsACheckAreNamed) {
+  // Found by tests/fuzz/deck_fuzz: a check that failed on a key's default (no max above
+  // frequency.min = 2, a sphere without a radius) dereferenced the absent node and crashed.
+  const std::string max = refusal(kSlab + "[[region]]\nsigma_a = 1.0\n[frequency]\nmin = 2.0\n");
+  EXPECT_NE(max.find("frequency.max' (not set, default used): must exceed frequency.min"), std::string::npos) << max;
+  const std::string radius = refusal(kSlab + "[[region]]\nsigma_a = 1.0\nshape = \"sphere\"\ncenter = [0.5]\n");
+  EXPECT_NE(radius.find("region.radius' (not set, default used)"), std::string::npos) << radius;
+}
+
 TEST(Reliability, ImagesOutsideTheDecksDirectoryDoNotRevealWhichFilesExist) {
   // A deck may point anywhere, but outside its own directory a missing file, a file that
   // is not an image and a directory all give the same message: the deck cannot probe the

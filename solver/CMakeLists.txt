@@ -22,6 +22,7 @@ add_library(ordinate_core
   core/balance.cpp
   core/effects.cpp
   core/probes.cpp
+  core/problem_size.cpp
   core/simulation.cpp
   core/time_stepper.cpp)
 target_include_directories(ordinate_core PUBLIC ${PROJECT_SOURCE_DIR})

@@ -65,6 +65,8 @@ std::size_t available_memory() {
   return 0;
 }
 
+double gib(std::size_t bytes) { return static_cast<double>(bytes) / (1 << 30); }
+
 /// A run whose working set would not fit in memory is refused before it allocates it.
 void check_memory(const Simulation& sim) {
   const std::size_t needed = sim.size().memory_bytes, available = available_memory();
@@ -73,8 +75,63 @@ void check_memory(const Simulation& sim) {
   std::snprintf(buf, sizeof buf,
                 "needs about %.2f GiB (the estimate printed by check, Krylov basis included) but %.2f GiB are "
                 "available: coarsen the grid, angles or bins, or lower solver.krylov_restart",
-                static_cast<double>(needed) / (1 << 30), static_cast<double>(available) / (1 << 30));
+                gib(needed), gib(available));
   throw MaterialError(sim.scene().deck_path + ": " + buf);
+}
+
+/// The memory a scene needs at least and at most, from the deck alone, and what
+/// evaluating its fields would allocate: known before anything large exists.
+struct MemoryBounds {
+  ProblemSize least, most;
+  std::size_t fields;
+};
+
+MemoryBounds memory_bounds(const Scene& scene, int threads) {
+  const mesh::StructuredGrid grid(scene.dimension, scene.cells, scene.lower, scene.upper);
+  const std::size_t ordinates = static_cast<std::size_t>(scene.n_mu) * static_cast<std::size_t>(scene.n_phi);
+  return {estimate_size(scene, grid, ordinates, threads, drivers_at_least(scene)),
+          estimate_size(scene, grid, ordinates, threads, drivers_at_most(scene)),
+          field_bytes_at_most(scene, grid.cell_count(), ordinates)};
+}
+
+/// Refused before the fields are evaluated: even the arrays every solve holds exceed the memory.
+void check_least_memory(const Scene& scene, const MemoryBounds& b) {
+  const std::size_t available = available_memory();
+  if (available == 0 || b.least.memory_bytes <= available) return;
+  char buf[320];
+  std::snprintf(buf, sizeof buf,
+                "needs at least %.2f GiB (%zu unknowns; the arrays every solve of this size holds) but %.2f GiB "
+                "are available: coarsen the grid, angles or bins",
+                gib(b.least.memory_bytes), b.least.unknowns(), gib(available));
+  throw MaterialError(scene.deck_path + ": " + buf);
+}
+
+/// The most field memory check evaluates and keeps to report exact effects and memory;
+/// beyond it, it validates the fields slab by slab and reports bounds.
+std::size_t check_field_limit(const RunArguments& args) {
+  if (args.field_memory_mib > 0) return args.field_memory_mib << 20;
+  const std::size_t available = available_memory();
+  return std::min<std::size_t>(std::size_t{1} << 30, available ? available / 4 : std::size_t{1} << 30);
+}
+
+/// check for a scene whose fields are too large to hold: every field is evaluated (and
+/// refused where invalid) one slab at a time; memory is reported as the deck's bounds.
+int check_in_slabs(const RunArguments& args, const Scene& scene, const MemoryBounds& b, int threads) {
+  validate_fields(scene, kTimeSamples);
+  std::printf("%s: valid\n", args.deck.c_str());
+  std::printf("problem %s: %dD, %zu cells x %zu ordinates x %zu bins = %zu unknowns, ~%.1f to ~%.1f MiB, %d thread(s)\n",
+              scene.name.c_str(), scene.dimension, b.most.cells, b.most.ordinates, b.most.bins, b.most.unknowns(),
+              static_cast<double>(b.least.memory_bytes) / (1 << 20), static_cast<double>(b.most.memory_bytes) / (1 << 20),
+              threads);
+  std::printf("  the fields alone take up to %.1f MiB, more than check keeps (%.1f MiB): they were evaluated and\n"
+              "  checked slab by slab without being kept, so the memory above is the range the deck allows and the\n"
+              "  effects are decided (and reported) by the run\n",
+              static_cast<double>(b.fields) / (1 << 20), static_cast<double>(check_field_limit(args)) / (1 << 20));
+  const std::size_t available = available_memory();
+  if (available && b.most.memory_bytes > available)
+    std::fprintf(stderr, "warning: %s: may need up to %.2f GiB but %.2f GiB are available\n", args.deck.c_str(),
+                 gib(b.most.memory_bytes), gib(available));
+  return 0;
 }
 
 }  // namespace
@@ -82,7 +139,11 @@ void check_memory(const Simulation& sim) {
 int check_command(const RunArguments& args) {
   try {
     const Scene scene = io::read_deck(args.deck, args.overrides);
-    const Simulation sim(scene, thread_count(args.threads));
+    const int threads = thread_count(args.threads);
+    const MemoryBounds bounds = memory_bounds(scene, threads);
+    check_least_memory(scene, bounds);
+    if (bounds.fields > check_field_limit(args)) return check_in_slabs(args, scene, bounds, threads);
+    const Simulation sim(scene, threads);
     sim.check_fields_over_time(kTimeSamples);
     std::printf("%s: valid\n", args.deck.c_str());
     print_size_and_effects(sim);
@@ -249,7 +310,9 @@ int run_command(const RunArguments& args) {
   std::unique_ptr<Simulation> sim;
   try {
     const Scene scene = io::read_deck(args.deck, args.overrides);
-    sim = std::make_unique<Simulation>(scene, thread_count(args.threads));
+    const int threads = thread_count(args.threads);
+    check_least_memory(scene, memory_bounds(scene, threads));
+    sim = std::make_unique<Simulation>(scene, threads);
     sim->check_fields_over_time(kTimeSamples);
     check_memory(*sim);
   } catch (const io::DeckError& e) {

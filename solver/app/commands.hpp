@@ -1,6 +1,7 @@
 #pragma once
 // The `run` and `check` commands, independent of how the command line is parsed.
 
+#include <cstddef>
 #include <string>
 #include <vector>
 
@@ -12,6 +13,10 @@ struct RunArguments {
   int threads = 0;      // 0: OpenMP's default
   std::vector<std::string> overrides;
   bool quiet = false;
+  /// check: the most field memory (MiB) it evaluates and keeps for an exact report;
+  /// 0: min(1 GiB, a quarter of the memory available). Larger scenes are validated
+  /// slab by slab and reported with memory bounds.
+  std::size_t field_memory_mib = 0;
 };
 
 /// Exit codes: 0 converged and written; 1 bad deck or input; 2 not converged (output

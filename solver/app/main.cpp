@@ -37,6 +37,10 @@ int main(int argc, char** argv) {
   run->add_flag("--quiet", args.quiet, "no progress or summary on the terminal");
   CLI::App* check = cli.add_subcommand("check", "validate a deck and print its size and effects");
   add_common(check);
+  check->add_option("--field-memory", args.field_memory_mib,
+                    "MiB of fields check may hold for an exact report (default: min(1024, a quarter of the free "
+                    "memory)); larger scenes are checked slab by slab")
+      ->check(CLI::PositiveNumber);
 
   ordinate::app::StudyArguments study_args;
   CLI::App* study = cli.add_subcommand("study", "refine axes and schemes; tables and work-precision plots");

@@ -4,7 +4,6 @@
 
 #include <algorithm>
 
-#include "quadrature/spherical_harmonics.hpp"
 #include "solver/terms/frequency_shift.hpp"
 
 namespace ordinate {
@@ -29,6 +28,51 @@ Simulation::Simulation(const Scene& scene, int threads)
   omp_set_num_threads(options_.threads);
 }
 
+namespace {
+
+bool uses_time(const Scene& scene) {
+  auto timed = [](const std::optional<FieldSpec>& f) { return f && f->time_dependent; };
+  return scene.time.transient && std::any_of(scene.regions.begin(), scene.regions.end(), [&](const RegionSpec& r) {
+           return timed(r.eta) || timed(r.sigma_a) || timed(r.sigma_s) || timed(r.source) || timed(r.temperature);
+         });
+}
+
+}  // namespace
+
+void validate_fields(const Scene& scene, int samples, std::size_t slab_bytes) {
+  const std::size_t ordinates = static_cast<std::size_t>(scene.n_mu) * static_cast<std::size_t>(scene.n_phi);
+  const std::size_t slab_cells = std::max<std::size_t>(1, slab_bytes / field_bytes_at_most(scene, 1, ordinates));
+  const int axis = scene.dimension - 1;  // the slowest axis of the [cell] layout
+  const std::size_t n = scene.cells[static_cast<std::size_t>(axis)];
+  std::size_t layer = 1;
+  for (int a = 0; a < axis; ++a) layer *= scene.cells[static_cast<std::size_t>(a)];
+  const std::size_t layers = std::max<std::size_t>(1, slab_cells / layer);
+  const quadrature::ProductQuadrature quadrature(scene.n_mu, scene.n_phi, scene.polar_axis);
+  const FrequencyBins bins{scene.frequency_edges};
+  const bool timed = uses_time(scene);
+  const int times = timed ? samples + 1 : 1;
+  const double lo = scene.lower[static_cast<std::size_t>(axis)], hi = scene.upper[static_cast<std::size_t>(axis)];
+  for (std::size_t k0 = 0; k0 < n; k0 += layers) {
+    const std::size_t k1 = std::min(n, k0 + layers);
+    auto cells = scene.cells;
+    auto lower = scene.lower, upper = scene.upper;
+    cells[static_cast<std::size_t>(axis)] = k1 - k0;
+    lower[static_cast<std::size_t>(axis)] = lo + (hi - lo) * static_cast<double>(k0) / static_cast<double>(n);
+    upper[static_cast<std::size_t>(axis)] = k1 == n ? hi : lo + (hi - lo) * static_cast<double>(k1) / static_cast<double>(n);
+    const mesh::StructuredGrid slab(scene.dimension, cells, lower, upper);
+    for (int k = 0; k < times; ++k) {
+      const double t = timed ? scene.time.start + (scene.time.end - scene.time.start) * k / samples : 0.0;
+      try {
+        evaluate_materials(scene, slab, bins, quadrature, t);
+      } catch (const MaterialError& e) {
+        if (!timed) throw;
+        throw MaterialError(std::string(e.what()) + " at t = " + std::to_string(t) + " (fields checked at " +
+                            std::to_string(samples + 1) + " times across the run)");
+      }
+    }
+  }
+}
+
 bool Simulation::time_dependent_fields() const {
   auto timed = [](const std::optional<FieldSpec>& f) { return f && f->time_dependent; };
   return std::any_of(scene_.regions.begin(), scene_.regions.end(), [&](const RegionSpec& r) {
@@ -48,16 +92,7 @@ void Simulation::set_time(double t) {
 }
 
 void Simulation::check_fields_over_time(int samples) const {
-  if (!scene_.time.transient || !time_dependent_fields()) return;
-  for (int k = 0; k <= samples; ++k) {
-    const double t = scene_.time.start + (scene_.time.end - scene_.time.start) * k / samples;
-    try {
-      evaluate_materials(scene_, grid_, bins_, quadrature_, t);
-    } catch (const MaterialError& e) {
-      throw MaterialError(std::string(e.what()) + " at t = " + std::to_string(t) + " (fields checked at " +
-                          std::to_string(samples + 1) + " times across the run)");
-    }
-  }
+  if (uses_time(scene_)) validate_fields(scene_, samples);
 }
 
 MomentFields Simulation::moments(const std::vector<double>& raw) const {
@@ -66,44 +101,14 @@ MomentFields Simulation::moments(const std::vector<double>& raw) const {
 }
 
 ProblemSize Simulation::size() const {
-  ProblemSize s{grid_.cell_count(), quadrature_.size(), bins_.count(), 0};
-  const std::size_t cb = s.cells * s.bins;
-  const std::size_t terms = materials_.any_scattering() && materials_.any_anisotropy()
-                                ? static_cast<std::size_t>(quadrature::harmonic_count(scene_.scattering_order))
-                                : 1;
-  // materials (4) + sigma_t + source, scatter moments, previous G + output moments + the
-  // per-thread moment buffers of the widest sweep + stored boundary faces.
-  std::size_t doubles = cb * 5 + cb * terms * 2 + cb + cb * kOutputMoments +
-                        static_cast<std::size_t>(options_.threads) * cb * std::max<std::size_t>(terms, kOutputMoments);
-  std::size_t faces = 0;
-  for (int f = 0; f < 2 * grid_.dimension(); ++f)
-    if (scene_.boundaries[f].kind == FaceKind::reflective || scene_.boundaries[f].kind == FaceKind::periodic)
-      faces += s.bins * s.ordinates * BoundaryConditions::face_cells(grid_, f / 2);
-  doubles += faces;
-  const std::size_t angular = s.unknowns();
-  // GMRES: its basis, the preconditioned copies when DSA preconditions, and a few work
-  // vectors, each as long as the unknowns it iterates on (the scattering moments, the
-  // stored faces, and the whole angular flux where a term stores it). "auto" may hand a
-  // solve without scattering over to GMRES too.
-  const bool scattering = materials_.any_scattering();
-  const bool stores_flux = refraction_ || FrequencyShift::needed(scene_) || !materials_.sigma_a_angular.empty() ||
-                           !materials_.sigma_s_angular.empty();
-  const bool krylov = options_.acceleration == Acceleration::gmres ||
-                      (options_.acceleration == Acceleration::automatic &&
-                       (scattering || refraction_ || boundaries_->lagged() || FrequencyShift::needed(scene_)));
-  if (krylov) {
-    const std::size_t restart = static_cast<std::size_t>(options_.krylov_restart);
-    const std::size_t basis = restart + 1 + (scattering ? restart : 0) + 6;
-    doubles += basis * (cb * terms + faces + (stores_flux ? angular : 0));
-  }
-  if (!materials_.angular_source.empty()) doubles += angular;
-  // psi^n, psi^{n-1}, psi^{n+1}, the history source and the solver's external inflow.
-  if (scene_.time.transient) doubles += 5 * angular;
-  // psi and its inflow, the removal of every ordinate, and each thread's batch inflow.
-  if (refraction_) doubles += 2 * angular + s.ordinates * s.cells * s.bins +
-                              static_cast<std::size_t>(options_.threads) * (s.ordinates >> grid_.dimension()) * s.cells;
-  s.memory_bytes = doubles * sizeof(double);
-  return s;
+  MemoryDrivers m;
+  m.scattering = materials_.any_scattering();
+  m.anisotropic = materials_.any_anisotropy();
+  m.directional_coefficients = int(!materials_.sigma_a_angular.empty()) + int(!materials_.sigma_s_angular.empty());
+  m.angular_source = !materials_.angular_source.empty();
+  m.refraction = refraction_ != nullptr;
+  m.lagged = boundaries_->lagged();
+  return estimate_size(scene_, grid_, quadrature_.size(), options_.threads, m);
 }
 
 SolveResult Simulation::solve(const TimeTerm* time, const IterationObserver& observer) {

@@ -13,17 +13,19 @@
 #include "solver/core/effects.hpp"
 #include "solver/core/materials.hpp"
 #include "solver/core/moments.hpp"
+#include "solver/core/problem_size.hpp"
 #include "solver/terms/refraction.hpp"
 #include "solver/core/scene.hpp"
 #include "solver/core/transport_solver.hpp"
 
 namespace ordinate {
 
-struct ProblemSize {
-  std::size_t cells, ordinates, bins;
-  std::size_t unknowns() const { return cells * ordinates * bins; }
-  std::size_t memory_bytes;  // estimate of the solver's working set
-};
+/// Evaluates every field of the scene slab by slab (layers of the grid's last axis, each
+/// slab's fields at most `slab_bytes`), keeping nothing, so that validating a scene costs
+/// one slab's memory whatever its size: once, or, where a transient's field uses t, at
+/// `samples` + 1 times across the run. Throws MaterialError naming the deck line and
+/// value (and the time).
+void validate_fields(const Scene& scene, int samples, std::size_t slab_bytes = std::size_t{64} << 20);
 
 class Simulation {
  public:

@@ -75,6 +75,15 @@ out=$("$exe" run "$decks/negative_mid_run.toml" --out "$work/mid_run" --quiet 2>
 grep -q '"input_invalid": true' "$work/mid_run/summary.json" &&
   grep -q '"converged": false' "$work/mid_run/summary.json" &&
   [ -e "$work/mid_run/negative_mid_run_0005.vti" ] || { echo "FAIL negative mid-run: partial output not labelled"; status=1; }
+# check of a scene whose fields outgrow what it keeps: validated slab by slab in bounded
+# memory (a 300 MB address space; the fields alone take 440 MiB), the invalid value in
+# the last slab found with the same message as a full check, memory given as bounds.
+out=$(ulimit -v 300000; "$exe" check "$decks/large_fields.toml" --field-memory 64 2>&1); rc=$?
+[ $rc -eq 0 ] && [[ "$out" == *"checked slab by slab without being kept"* ]] ||
+  { echo "FAIL large check: exit $rc: $out"; status=1; }
+out=$(ulimit -v 300000; "$exe" check "$decks/large_fields_bad.toml" --field-memory 64 2>&1); rc=$?
+[ $rc -eq 1 ] && [[ "$out" == *"large_fields_bad.toml:25 (region 2, sigma_s): value -0.000179 at (0.500179, 0.999821"* ]] ||
+  { echo "FAIL large check of an invalid deck: exit $rc: $out"; status=1; }
 # The output step removes only what an earlier run of the deck wrote, and refuses to
 # write over a NAME_NNNN.vti that no run listed.
 reed="$decks/../../../examples/benchmarks/reed.toml"

@@ -97,6 +97,27 @@ std::filesystem::path write_vti(const std::filesystem::path& dir, const std::str
   return final_path;
 }
 
+namespace {
+
+/// A string as XML attribute text. Problem names are plain file stems already (the
+/// deck reader refuses the rest); this keeps the file well formed whatever it is given.
+std::string xml_attribute(const std::string& text) {
+  std::string out;
+  for (char c : text) {
+    switch (c) {
+      case '&': out += "&amp;"; break;
+      case '<': out += "&lt;"; break;
+      case '>': out += "&gt;"; break;
+      case '"': out += "&quot;"; break;
+      case '\'': out += "&apos;"; break;
+      default: out += c;
+    }
+  }
+  return out;
+}
+
+}  // namespace
+
 void write_pvd(const std::filesystem::path& dir, const std::string& name,
                const std::vector<std::pair<double, std::string>>& steps) {
   std::ostringstream out;
@@ -106,7 +127,7 @@ void write_pvd(const std::filesystem::path& dir, const std::string& name,
     for (const auto& [t, f] : steps) {
       char buf[64];
       std::snprintf(buf, sizeof buf, "%.17g", t);
-      out << "    <DataSet timestep=\"" << buf << "\" group=\"\" part=\"0\" file=\"" << f << "\"/>\n";
+      out << "    <DataSet timestep=\"" << buf << "\" group=\"\" part=\"0\" file=\"" << xml_attribute(f) << "\"/>\n";
     }
     out << "  </Collection>\n</VTKFile>\n";
   }

@@ -85,3 +85,14 @@ per_bin = true
   EXPECT_FALSE(std::filesystem::exists(dir / "case.pvd.tmp"));
   std::filesystem::remove_all(dir);
 }
+
+TEST(VtkOutput, CollectionEscapesTheFileNamesItLists) {
+  // The deck reader only lets plain names through; the writer stays well formed anyway.
+  const auto dir = std::filesystem::temp_directory_path() / "ordinate_pvd_escape";
+  std::filesystem::create_directories(dir);
+  io::write_pvd(dir, "case", {{0.0, "a&b\"<c>'.vti"}});
+  std::ifstream in(dir / "case.pvd");
+  const std::string text((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+  EXPECT_NE(text.find("file=\"a&amp;b&quot;&lt;c&gt;&apos;.vti\""), std::string::npos) << text;
+  std::filesystem::remove_all(dir);
+}

@@ -37,22 +37,38 @@ std::string unconverged(int iterations, double last, double tolerance, double ra
 
 }  // namespace
 
-std::string TransportSolver::non_finite(const std::vector<double>& moments, std::size_t stride) const {
-  const std::size_t nc = problem_.grid.cell_count();
+std::string TransportSolver::non_finite(const std::vector<double>& moments, std::size_t stride,
+                                        const std::vector<double>& source) {
+  const std::size_t nc = problem_.grid.cell_count(), nd = problem_.quadrature.size(), nb = problem_.bins.count();
   for (std::size_t i = 0; i < moments.size(); i += stride) {
     if (std::isfinite(moments[i])) continue;
     const std::size_t g = i / stride / nc, c = i / stride % nc;
     const std::size_t nx = problem_.grid.cells(0), ny = problem_.grid.cells(1);
     std::string where = "cell (" + std::to_string(c % nx) + ", " + std::to_string(c / nx % ny) + ", " +
                         std::to_string(c / (nx * ny)) + "), bin " + std::to_string(g);
-    // The first ordinate whose radiance is not finite there, where psi is kept.
-    const std::size_t nd = problem_.quadrature.size();
-    for (std::size_t d = 0; d < nd && !angular_state_.empty(); ++d)
-      if (!std::isfinite(angular_state_[phase_index(g, d, c, nd, nc)])) {
-        where += ", ordinate " + std::to_string(d);
-        break;
+    // The first ordinate whose radiance is not finite there: from the stored psi, or
+    // from one more sweep of the same source that keeps it (off the fast path: this
+    // runs once, when the run is already lost).
+    std::vector<double> swept;
+    const std::vector<double>* psi = angular_state_.empty() ? nullptr : &angular_state_;
+    if (!psi && nb * nd * nc <= kDiagnosticUnknowns) {
+      swept.assign(nb * nd * nc, 0.0);
+      diagnostic_flux_ = swept.data();
+      SolveResult scratch;
+      std::vector<double> scratch_moments(nb * nc * kOutputMoments, 0.0);
+      sweep(output_basis_, source, scratch_moments, Drive::full, scratch);
+      diagnostic_flux_ = nullptr;
+      psi = &swept;
+    }
+    if (!psi) return where;
+    for (std::size_t d = 0; d < nd; ++d)
+      if (!std::isfinite((*psi)[phase_index(g, d, c, nd, nc)])) {
+        char dir[96];
+        std::snprintf(dir, sizeof dir, ", ordinate %zu (mu %.4g, phi %.4g)", d, problem_.quadrature[d].mu,
+                      problem_.quadrature[d].phi);
+        return where + dir;
       }
-    return where;
+    return where + ", every ordinate's radiance finite there (the value overflows after the sweep: in the sum over ordinates or the acceleration)";
   }
   return {};
 }
@@ -102,7 +118,7 @@ bool TransportSolver::source_iteration(std::vector<double>& phi, bool dsa, Solve
     }
     // std::max drops a NaN: a field that is not finite must stop the run, not pass as
     // converged with change 0.
-    if (const std::string where = non_finite(half, S); !where.empty()) {
+    if (const std::string where = non_finite(half, S, source); !where.empty()) {
       result.iterations = it;
       result.diagnosis = "the solution is not finite (NaN or overflow) at " + where + " after iteration " +
                          std::to_string(it) + "; check the deck's sources, coefficients and time step for extreme values";

@@ -201,9 +201,10 @@ void TransportSolver::sweep(const AngularBasis& basis, const std::vector<double>
   const double* own_source = coupled                             ? angular_inflow_.data()
                              : full && !external_inflow_.empty() ? external_inflow_.data()
                                                                  : nullptr;
-  double* flux_out = coupled      ? angular_state_.data()
-                     : store_flux ? problem_.time->angular_flux->data()
-                                  : nullptr;
+  double* flux_out = coupled            ? angular_state_.data()
+                     : diagnostic_flux_ ? diagnostic_flux_
+                     : store_flux       ? problem_.time->angular_flux->data()
+                                        : nullptr;
   // sigma_t per ordinate implies a stored psi, hence coupled and an own source row.
   const bool directional = own_source != nullptr;
 
@@ -449,7 +450,7 @@ SolveResult TransportSolver::solve(const IterationObserver& observer) {
   sweep(output_basis_, source, result.moments, Drive::full, result);
   if (!angular_state_.empty() && problem_.time && problem_.time->angular_flux)
     *problem_.time->angular_flux = angular_state_;
-  const std::string where = non_finite(result.moments, kOutputMoments);
+  const std::string where = non_finite(result.moments, kOutputMoments, source);
   if (!where.empty() && (result.converged || result.diagnosis.empty())) {
     result.converged = false;
     result.diagnosis = "the solution is not finite (NaN or overflow) at " + where + " (method " + result.method +

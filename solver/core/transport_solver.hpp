@@ -113,8 +113,11 @@ class TransportSolver {
   bool source_iteration(std::vector<double>& scatter_moments, bool dsa, SolveResult& result,
                         const IterationObserver& observer, Clock::time_point t0, bool may_switch = false);
   /// Where the first non-finite value of moments [bin][cell][stride] sits ("cell (i, j,
-  /// k), bin g[, ordinate d]"), or empty when all are finite.
-  std::string non_finite(const std::vector<double>& moments, std::size_t stride) const;
+  /// k), bin g, ordinate d (mu, phi)"), or empty when all are finite. The ordinate comes
+  /// from the stored psi or, where none is kept, from one diagnostic sweep of `source`
+  /// (the source the moments were swept from) that stores it, up to kDiagnosticUnknowns.
+  std::string non_finite(const std::vector<double>& moments, std::size_t stride, const std::vector<double>& source);
+  static constexpr std::size_t kDiagnosticUnknowns = std::size_t{1} << 25;
   /// warm: start from the current moments, stored faces and angular flux.
   void krylov_solve(std::vector<double>& scatter_moments, SolveResult& result, const IterationObserver& observer,
                     Clock::time_point t0, bool warm = false);
@@ -142,6 +145,7 @@ class TransportSolver {
   // Where a term stores psi: the current angular flux, and the per-sweep inflow of the
   // coupling terms (other bins; refraction adds its own batch by batch) plus the external one.
   std::vector<double> angular_state_, angular_inflow_;
+  double* diagnostic_flux_ = nullptr;  // set: a sweep also stores psi here (non_finite)
 };
 
 }  // namespace ordinate

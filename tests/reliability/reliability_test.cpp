@@ -67,7 +67,15 @@ TEST(Reliability, ASolutionThatIsNotFiniteIsNeverConverged) {
     EXPECT_FALSE(run.result.converged) << region;
     EXPECT_NE(run.result.diagnosis.find("not finite"), std::string::npos) << run.result.diagnosis;
     EXPECT_NE(run.result.diagnosis.find("cell ("), std::string::npos) << run.result.diagnosis;
+    // No term keeps psi here: the ordinate comes from the diagnostic sweep.
+    EXPECT_NE(run.result.diagnosis.find(", ordinate "), std::string::npos) << run.result.diagnosis;
   }
+  // With scattering the first non-finite moment is found mid-iteration, and named with it.
+  const auto iterated = ordinate::testing::run_deck_text(
+      kSlab + "[[region]]\nsigma_a = 1.0\nsigma_s = 0.5\nsource = 1e308\n[solver]\nacceleration = \"none\"\n");
+  EXPECT_FALSE(iterated.result.converged);
+  EXPECT_NE(iterated.result.diagnosis.find("after iteration 1"), std::string::npos) << iterated.result.diagnosis;
+  EXPECT_NE(iterated.result.diagnosis.find(", ordinate "), std::string::npos) << iterated.result.diagnosis;
 }
 
 TEST(Reliability, ADenormalTimeStepStopsTheRunUnconverged) {
@@ -79,6 +87,7 @@ TEST(Reliability, ADenormalTimeStepStopsTheRunUnconverged) {
   const SolveResult last = stepper.run([](const StepReport&) {});
   EXPECT_FALSE(last.converged);
   EXPECT_NE(last.diagnosis.find("not finite"), std::string::npos) << last.diagnosis;
+  EXPECT_NE(last.diagnosis.find(", ordinate "), std::string::npos) << last.diagnosis;
 }
 
 TEST(Reliability, ProblemNamesMustBePlainFileNames) {

@@ -45,8 +45,15 @@ struct DeckContext {
   /// Where a node came from: "deck.toml:12" or "--set key=value".
   std::string where(const toml::source_region& s, const std::string& full_key) const {
     if (s.begin.line > 0) return (s.path ? *s.path : path) + ":" + std::to_string(s.begin.line);
-    for (const auto& o : overrides)
-      if (o.rfind(full_key + "=", 0) == 0 || full_key.rfind(o.substr(0, o.find('=')), 0) == 0) return "--set " + o;
+    for (const auto& o : overrides) {
+      // region.2.sigma_a overrides the key region.sigma_a of the second [[region]].
+      std::string key, segment;
+      std::stringstream parts(o.substr(0, o.find('=')));
+      while (std::getline(parts, segment, '.'))
+        if (segment.empty() || !std::all_of(segment.begin(), segment.end(), [](char c) { return c >= '0' && c <= '9'; }))
+          key += (key.empty() ? "" : ".") + segment;
+      if (key == full_key || full_key.rfind(key, 0) == 0) return "--set " + o;
+    }
     return path;
   }
 };
@@ -664,12 +671,26 @@ void apply_override(toml::table& root, const std::string& text) {
     if (!bare) throw DeckError("--set " + text + ": value is not valid TOML: " + std::string(e.description()));
     parsed.insert("value", value);
   }
+  // An array of tables takes a 1-based index, as messages number them ("region 2"):
+  // region.2.sigma_a is the second [[region]]'s sigma_a.
   toml::table* t = &root;
   for (std::size_t i = 0; i + 1 < keys.size(); ++i) {
     toml::node* n = t->get(keys[i]);
     if (!n) {
       t->insert(keys[i], toml::table{});
       n = t->get(keys[i]);
+    }
+    if (toml::array* a = n->as_array()) {
+      const std::string& index = keys[i + 1];
+      const bool number = !index.empty() && index.size() < 10 &&
+                          std::all_of(index.begin(), index.end(), [](char c) { return c >= '0' && c <= '9'; });
+      const std::size_t k = number ? std::stoul(index) : 0;
+      if (!number || k < 1 || k > a->size() || !(*a)[k - 1].is_table() || i + 2 >= keys.size())
+        throw DeckError("--set " + text + ": '" + keys[i] + "' is a list of " + std::to_string(a->size()) +
+                        " tables: name one by its number, 1 to " + std::to_string(a->size()) + ", and a key in it (" +
+                        keys[i] + ".1.KEY)");
+      n = &(*a)[k - 1];
+      ++i;
     }
     t = n->as_table();
     if (!t) throw DeckError("--set " + text + ": '" + keys[i] + "' is not a table");

@@ -103,6 +103,31 @@ TEST(DeckReader, OverridesReplaceKeysAndAreValidatedToo) {
   std::filesystem::remove(path);
 }
 
+TEST(DeckReader, OverridesReachRegionsByTheirNumber) {
+  const std::string path = write_temp_deck(std::string(kMinimal) + "[[region]]\nsigma_a = 1.0\n" +
+                                           "[[region]]\nshape = \"box\"\nlower = [0.0]\nupper = [0.5]\nsigma_s = 1.0\n");
+  const auto s = read_deck(path, {"region.2.sigma_s=0.25", "region.1.sigma_a=\"2 + x\""});
+  ASSERT_EQ(s.regions.size(), 2u);
+  EXPECT_EQ(s.regions[1].sigma_s->constant, 0.25);
+  EXPECT_EQ(s.regions[0].sigma_a->expression, "2 + x");
+  for (const char* bad : {"region.3.sigma_s=1", "region.0.sigma_s=1", "region.two.sigma_s=1", "region.1=1"}) {
+    try {
+      read_deck(path, {bad});
+      ADD_FAILURE() << bad << " accepted";
+    } catch (const DeckError& e) {
+      EXPECT_NE(std::string(e.what()).find("is a list of 2 tables: name one by its number, 1 to 2"), std::string::npos)
+          << e.what();
+    }
+  }
+  try {
+    read_deck(path, {"region.2.shape=cube"});
+    ADD_FAILURE() << "shape cube accepted";
+  } catch (const DeckError& e) {
+    EXPECT_NE(std::string(e.what()).find("--set region.2.shape=cube"), std::string::npos) << e.what();
+  }
+  std::filesystem::remove(path);
+}
+
 TEST(DeckReader, BeamMustEnterTheDomain) {
   EXPECT_NE(error_of(std::string(kMinimal) + "[boundary]\nxmin = { beam = { direction = [-1, 0, 0], flux = 1 } }\n")
                 .find("must point into the domain through xmin"),

@@ -22,6 +22,7 @@ add_library(ordinate_core
   core/balance.cpp
   core/effects.cpp
   core/probes.cpp
+  core/reference_check.cpp
   core/problem_size.cpp
   core/simulation.cpp
   core/time_stepper.cpp)

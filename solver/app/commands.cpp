@@ -17,6 +17,7 @@
 #include "solver/app/progress.hpp"
 #include "solver/core/balance.hpp"
 #include "solver/core/moments.hpp"
+#include "solver/core/reference_check.hpp"
 #include "solver/core/simulation.hpp"
 #include "solver/core/time_stepper.hpp"
 #include "solver/io/deck_reader.hpp"
@@ -213,16 +214,40 @@ MomentFields moments_of(const Simulation& sim, const std::vector<double>& raw) {
   return sim.moments(raw);
 }
 
+/// What a run ends with: where the output went, then one line saying whether it
+/// converged, the method that actually ran, its cost and, where the deck has reference
+/// values, the worst error against them.
 int finish(const RunArguments& args, const Simulation& sim, const SolveResult& result, const Balance& balance,
-           const std::filesystem::path& dir, int sweeps, double sweep_seconds) {
+           const std::filesystem::path& dir, const MomentFields& moments, const io::RunTimings& timings,
+           const io::TransientRecord* transient) {
+  const int sweeps = transient ? transient->sweeps : result.sweeps;
   if (!args.quiet) {
     SolveResult all;
     all.sweeps = sweeps;
-    all.sweep_seconds = sweep_seconds;
-    std::printf("method %s: iterations %d, sweeps %d, grind time %.2f ns/unknown/sweep, imbalance %.2e\n",
-                result.method.c_str(), result.iterations, sweeps, io::grind_time_ns(all, sim.size()),
+    all.sweep_seconds = transient ? transient->sweep_seconds : result.sweep_seconds;
+    std::printf("output: %s (grind time %.2f ns/unknown/sweep, imbalance %.2e)\n",
+                std::filesystem::absolute(dir).string().c_str(), io::grind_time_ns(all, sim.size()),
                 balance.relative_imbalance());
-    std::printf("output: %s\n", std::filesystem::absolute(dir).string().c_str());
+    std::string line = result.converged ? "converged" : result.interrupted ? "interrupted" : "NOT converged";
+    line += ": " + (result.method.empty() ? std::string("none") : result.method);
+    char buf[256];
+    if (transient) {
+      const int done = static_cast<int>(transient->history.size());
+      std::snprintf(buf, sizeof buf, "; %d of %d steps to t = %.6g, %d sweeps", done, transient->steps,
+                    done ? transient->history.back().time : transient->start, sweeps);
+    } else {
+      std::snprintf(buf, sizeof buf, "; %d iterations, %d sweeps", result.iterations, sweeps);
+    }
+    line += buf;
+    std::snprintf(buf, sizeof buf, ", %.3g s", timings.setup_seconds + timings.solve_seconds + timings.output_seconds);
+    line += buf;
+    const ReferenceComparison ref = compare_with_references(sim.scene(), sim.grid(), moments.incident_radiation);
+    if (ref.compared) {
+      std::snprintf(buf, sizeof buf, "; references: worst %.2e at %s, %zu of %zu within %.0e", ref.worst,
+                    ref.worst_at.c_str(), ref.within, ref.compared, sim.scene().reference_tolerance);
+      line += buf;
+    }
+    std::printf("%s\n", line.c_str());
   }
   if (result.input_invalid) {  // the deck's fault, found mid-run: a deck error with partial output
     std::fprintf(stderr, "error: %s (output up to the last completed step written, summary labelled input_invalid)\n",
@@ -256,7 +281,7 @@ int run_steady(const RunArguments& args, Simulation& sim, io::RunTimings timings
   }
   timings.output_seconds = since(t_out);
   io::write_summary(dir / "summary.json", sim, result, moments, balance, timings);
-  return finish(args, sim, result, balance, dir, result.sweeps, result.sweep_seconds);
+  return finish(args, sim, result, balance, dir, moments, timings, nullptr);
 }
 
 int run_transient(const RunArguments& args, Simulation& sim, io::RunTimings timings) {
@@ -299,8 +324,9 @@ int run_transient(const RunArguments& args, Simulation& sim, io::RunTimings timi
   if (!args.quiet && isatty(fileno(stderr))) std::fputc('\n', stderr);
   timings.solve_seconds = since(t_solve) - output_seconds;
   timings.output_seconds = output_seconds;
-  io::write_summary(dir / "summary.json", sim, result, moments_of(sim, last_moments), last_balance, timings, &record);
-  return finish(args, sim, result, last_balance, dir, record.sweeps, record.sweep_seconds);
+  const MomentFields final_moments = moments_of(sim, last_moments);
+  io::write_summary(dir / "summary.json", sim, result, final_moments, last_balance, timings, &record);
+  return finish(args, sim, result, last_balance, dir, final_moments, timings, &record);
 }
 
 }  // namespace

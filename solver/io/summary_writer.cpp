@@ -3,6 +3,7 @@
 #include <sstream>
 
 #include "solver/core/probes.hpp"
+#include "solver/core/reference_check.hpp"
 #include "solver/io/atomic_file.hpp"
 #include "solver/io/json_writer.hpp"
 
@@ -110,6 +111,13 @@ void write_summary(const std::filesystem::path& file, const Simulation& sim, con
     j.end_object();
 
     j.field("reference_tolerance", scene.reference_tolerance);
+    {  // the deck's reference values against this run: what the run's last line reports
+      const ReferenceComparison ref = compare_with_references(scene, grid, moments.incident_radiation);
+      j.key("reference_comparison").begin_object();
+      j.field("compared", ref.compared).field("within_tolerance", ref.within);
+      j.field("worst_relative_error", ref.worst).field("worst_at", ref.worst_at);
+      j.end_object();
+    }
     j.field("probe_interpolation", "multilinear between cell centres; constant within half a cell of the boundary");
     j.key("probes").begin_array();
     for (const glm::dvec3& p : scene.probes) {

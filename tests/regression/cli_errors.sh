@@ -84,6 +84,13 @@ out=$(ulimit -v 300000; "$exe" check "$decks/large_fields.toml" --field-memory 6
 out=$(ulimit -v 300000; "$exe" check "$decks/large_fields_bad.toml" --field-memory 64 2>&1); rc=$?
 [ $rc -eq 1 ] && [[ "$out" == *"large_fields_bad.toml:25 (region 2, sigma_s): value -0.000179 at (0.500179, 0.999821"* ]] ||
   { echo "FAIL large check of an invalid deck: exit $rc: $out"; status=1; }
+# A run ends with one line: converged, the method that ran, its cost, the error against
+# the deck's references; a transient names its steps and final time.
+last=$("$exe" run "$decks/../../../examples/benchmarks/reed.toml" --out "$work/last_line" 2>/dev/null | tail -1)
+[[ "$last" == "converged: GMRES(30) + DSA"*" iterations, "*" sweeps, "*" s; references: worst "*" at "*" of 10 within "* ]] ||
+  { echo "FAIL last line of a steady run: $last"; status=1; }
+last=$("$exe" run "$decks/../../../examples/benchmarks/dispersive_pulse.toml" --out "$work/last_line_t" 2>/dev/null | tail -1)
+[[ "$last" == "converged: "*"; 40 of 40 steps to t = 4, "* ]] || { echo "FAIL last line of a transient: $last"; status=1; }
 # The output step removes only what an earlier run of the deck wrote, and refuses to
 # write over a NAME_NNNN.vti that no run listed.
 reed="$decks/../../../examples/benchmarks/reed.toml"

@@ -52,4 +52,11 @@ double planck_bin(double nu0, double nu1, double temperature, Units units) {
   return scale * integral;
 }
 
+double planck_fraction(double nu0, double nu1, double temperature, Units units) {
+  if (!(temperature > 0.0)) return 0.0;
+  const double x = PhysicalConstants::of(units).h / (boltzmann(units) * temperature);
+  const double x0 = x * nu0, x1 = x * nu1;
+  return (x0 >= 2.0 ? upper_tail(x0) - upper_tail(x1) : cumulative(x1) - cumulative(x0)) / kFullIntegral;
+}
+
 }  // namespace ordinate

@@ -16,4 +16,8 @@ double boltzmann(Units units);
 /// B integrated over [nu0, nu1] at temperature T (>= 0; 0 gives 0).
 double planck_bin(double nu0, double nu1, double temperature, Units units);
 
+/// The fraction of a black body's emission at T that falls in [nu0, nu1] (0 to 1):
+/// [F(x1) - F(x0)] / (pi^4 / 15), independent of the unit system.
+double planck_fraction(double nu0, double nu1, double temperature, Units units);
+
 }  // namespace ordinate

@@ -3,10 +3,53 @@
 #include <omp.h>
 
 #include <algorithm>
+#include <cstdio>
+#include <limits>
 
+#include "solver/core/planck.hpp"
 #include "solver/terms/frequency_shift.hpp"
 
 namespace ordinate {
+
+namespace {
+
+/// A warning for each extreme temperature (coldest and hottest emitting cell or wall)
+/// whose black-body emission the bins capture less than 1 % of.
+std::vector<std::string> emission_warnings(const Scene& scene, const MaterialFields& m, const FrequencyBins& bins) {
+  double lo = std::numeric_limits<double>::infinity(), hi = 0.0;
+  auto include = [&](double t) {
+    if (t > 0.0) lo = std::min(lo, t), hi = std::max(hi, t);
+  };
+  if (m.thermal)
+    for (double t : m.temperature) include(t);  // NaN where a cell does not emit: ignored
+  for (const BoundarySpec& b : scene.boundaries)
+    if (b.temperature) include(*b.temperature);
+  std::vector<std::string> out;
+  if (!(hi > 0.0)) return out;
+  const PhysicalConstants pc = PhysicalConstants::of(scene.units);
+  for (double t : hi > lo ? std::vector<double>{lo, hi} : std::vector<double>{hi}) {
+    double captured = 0.0;
+    for (std::size_t g = 0; g < bins.count(); ++g) captured += planck_fraction(bins.edges[g], bins.edges[g + 1], t, scene.units);
+    if (captured >= 0.01) continue;
+    const double peak = boltzmann(scene.units) * t / pc.h;  // k T / h
+    char buf[400];
+    std::snprintf(buf, sizeof buf,
+                  "the bins (%g to %g) hold %.2g %% of the black-body emission at T = %g: most of what that "
+                  "temperature emits is outside them; 0.05 to 20 k T / h = %.3g to %.3g holds all but ~1e-5",
+                  bins.edges.front(), bins.edges.back(), 100.0 * captured, t, 0.05 * peak, 20.0 * peak);
+    out.emplace_back(buf);
+  }
+  return out;
+}
+
+bool uses_time(const Scene& scene) {
+  auto timed = [](const std::optional<FieldSpec>& f) { return f && f->time_dependent; };
+  return scene.time.transient && std::any_of(scene.regions.begin(), scene.regions.end(), [&](const RegionSpec& r) {
+           return timed(r.eta) || timed(r.sigma_a) || timed(r.sigma_s) || timed(r.source) || timed(r.temperature);
+         });
+}
+
+}  // namespace
 
 Simulation::Simulation(const Scene& scene, int threads)
     : scene_(scene),
@@ -23,21 +66,12 @@ Simulation::Simulation(const Scene& scene, int threads)
   // The effects report comes from the terms a steady solve of this scene builds.
   const TermSet terms({grid_, quadrature_, bins_, materials_, *boundaries_, nullptr, refraction_.get()}, options_);
   effects_ = decide_effects(scene, materials_, *boundaries_, terms);
+  warnings_ = emission_warnings(scene, materials_, bins_);
   // --threads governs every parallel loop (sweep, sources, couplings, Krylov vectors),
   // not only the sweep: idle OpenMP threads spinning on other cores would skew timings.
   omp_set_num_threads(options_.threads);
 }
 
-namespace {
-
-bool uses_time(const Scene& scene) {
-  auto timed = [](const std::optional<FieldSpec>& f) { return f && f->time_dependent; };
-  return scene.time.transient && std::any_of(scene.regions.begin(), scene.regions.end(), [&](const RegionSpec& r) {
-           return timed(r.eta) || timed(r.sigma_a) || timed(r.sigma_s) || timed(r.source) || timed(r.temperature);
-         });
-}
-
-}  // namespace
 
 void validate_fields(const Scene& scene, int samples, std::size_t slab_bytes) {
   const std::size_t ordinates = static_cast<std::size_t>(scene.n_mu) * static_cast<std::size_t>(scene.n_phi);

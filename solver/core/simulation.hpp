@@ -40,6 +40,9 @@ class Simulation {
   const FrequencyBins& bins() const { return bins_; }
   const MaterialFields& materials() const { return materials_; }
   const std::vector<Effect>& effects() const { return effects_; }
+  /// Things a run does that a user would likely not want (bins that miss most of the
+  /// emission the temperatures imply, say): printed by check and run, kept in summary.json.
+  const std::vector<std::string>& warnings() const { return warnings_; }
   ProblemSize size() const;
   const SolverOptions& options() const { return options_; }
 
@@ -67,6 +70,7 @@ class Simulation {
   std::unique_ptr<BoundaryConditions> boundaries_;
   std::unique_ptr<Refraction> refraction_;  // only for a graded index
   std::vector<Effect> effects_;
+  std::vector<std::string> warnings_;
   SolverOptions options_;
 };
 

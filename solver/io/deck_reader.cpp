@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <cctype>
 #include <cmath>
+#include <cstdio>
 #include <filesystem>
 #include <fstream>
 #include <map>
@@ -720,6 +721,37 @@ Scene scene_of(toml::table root, const std::string& path, const std::vector<std:
   }
   read_solver(root, context, s);
   read_output(root, context, s);
+  // SI temperatures emit where k T / h lies, 10^12 to 10^15 Hz for furnaces to stars: the
+  // natural-units default bin (0.5 to 1.5) would hold none of it, so SI decks with a
+  // temperature must say which frequencies they resolve.
+  if (s.units == Units::si && !root.contains("frequency")) {
+    double hottest = 0.0;
+    std::string where;
+    for (const RegionSpec& reg : s.regions)
+      if (reg.temperature) {
+        if (where.empty()) where = reg.origin_line + ": key 'region.temperature'";
+        if (!reg.temperature->is_expression() && !reg.temperature->sampled) hottest = std::max(hottest, reg.temperature->constant);
+      }
+    for (int f = 0; f < 6; ++f)
+      if (s.boundaries[static_cast<std::size_t>(f)].temperature) {
+        const std::string key = std::string("boundary.") + kFaceNames[static_cast<std::size_t>(f)];
+        const toml::node* face = root.at_path(key).node();
+        if (where.empty()) where = (face ? context.where(face->source(), key) : path) + ": key '" + key + "'";
+        hottest = std::max(hottest, *s.boundaries[static_cast<std::size_t>(f)].temperature);
+      }
+    if (!where.empty()) {
+      char hint[256] = "";
+      if (hottest > 0.0) {
+        const double kt_h = 1.380649e-23 * hottest / 6.62607015e-34;  // Hz
+        std::snprintf(hint, sizeof hint,
+                      " (for T = %g K, say min = %.2g, max = %.2g, bins = 16, spacing = \"log\": 0.05 to 20 k T / h, "
+                      "which holds all but ~1e-5 of the emission)",
+                      hottest, 0.05 * kt_h, 20.0 * kt_h);
+      }
+      throw DeckError(where + ": problem.units = \"si\" with a temperature needs a [frequency] table: the default "
+                      "bin 0.5 to 1.5 Hz holds essentially none of a black body's emission" + std::string(hint));
+    }
+  }
   const bool directional_scattering = std::any_of(s.regions.begin(), s.regions.end(), [](const RegionSpec& reg) {
     return reg.sigma_s && reg.sigma_s->directional;
   });

@@ -55,6 +55,10 @@ void write_summary(const std::filesystem::path& file, const Simulation& sim, con
     for (const Effect& e : sim.effects()) j.begin_object().field("name", e.name).field("on", e.on).field("reason", e.reason).end_object();
     j.end_array();
 
+    j.key("warnings").begin_array();
+    for (const std::string& w : sim.warnings()) j.value(w);
+    j.end_array();
+
     j.key("iteration").begin_object();
     j.field("converged", result.converged);
     j.field("diagnosis", result.diagnosis);

@@ -6,6 +6,7 @@
 #include <numbers>
 
 #include "solver/core/planck.hpp"
+#include "solver/io/deck_reader.hpp"
 #include "tests/support/deck_runner.hpp"
 
 using namespace ordinate;
@@ -90,3 +91,17 @@ xmin = { temperature = 2.0 }
 }
 
 }  // namespace
+
+TEST(Thermal, BinsThatMissTheEmissionAreReported) {
+  // T = 1000 in natural units emits around nu ~ 2800; the default bin 0.5 to 1.5 holds
+  // ~1e-10 of it. The run works but says so; bins around k T / h say nothing.
+  const std::string deck = "[grid]\ncells = [4]\nlower = [0.0]\nupper = [1.0]\n[angles]\nn_mu = 2\nn_phi = 2\n"
+                           "[[region]]\nsigma_a = 1.0\ntemperature = \"1000 + 10*x\"\n";
+  const Simulation missed(io::read_deck(ordinate::testing::write_temp_deck(deck)), 1);
+  ASSERT_EQ(missed.warnings().size(), 2u);  // coldest and hottest cell
+  EXPECT_NE(missed.warnings()[0].find("of the black-body emission at T = 1001.25"), std::string::npos)
+      << missed.warnings()[0];
+  const Simulation held(
+      io::read_deck(ordinate::testing::write_temp_deck(deck + "[frequency]\nmin = 50\nmax = 20000\nbins = 4\n")), 1);
+  EXPECT_TRUE(held.warnings().empty());
+}

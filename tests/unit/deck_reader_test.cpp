@@ -128,6 +128,19 @@ TEST(DeckReader, OverridesReachRegionsByTheirNumber) {
   std::filesystem::remove(path);
 }
 
+TEST(DeckReader, SiTemperaturesNeedFrequencyBins) {
+  const std::string si = "[problem]\nunits = \"si\"\n[grid]\ncells = [4]\nlower = [0.0]\nupper = [1.0]\n";
+  EXPECT_NE(error_of(si + "[[region]]\nsigma_a = 1.0\ntemperature = 1500\n")
+                .find("DECK:7: key 'region.temperature': problem.units = \"si\" with a temperature needs a [frequency] "
+                      "table"),
+            std::string::npos);
+  const std::string wall = error_of(si + "[[region]]\nsigma_a = 1.0\n[boundary]\nxmin = { temperature = 1500 }\n");
+  EXPECT_NE(wall.find("DECK:10: key 'boundary.xmin'"), std::string::npos) << wall;
+  EXPECT_NE(wall.find("min = 1.6e+12, max = 6.3e+14"), std::string::npos) << wall;
+  EXPECT_EQ(error_of(si + "[frequency]\nmin = 1e12\nmax = 1e15\n[[region]]\nsigma_a = 1.0\ntemperature = 1500\n"), "no error");
+  EXPECT_EQ(error_of(si + "[[region]]\nsigma_a = 1.0\n"), "no error");  // grey, no temperature: one bin is fine
+}
+
 TEST(DeckReader, BeamMustEnterTheDomain) {
   EXPECT_NE(error_of(std::string(kMinimal) + "[boundary]\nxmin = { beam = { direction = [-1, 0, 0], flux = 1 } }\n")
                 .find("must point into the domain through xmin"),

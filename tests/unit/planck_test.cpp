@@ -45,3 +45,22 @@ TEST(Planck, StefanBoltzmannInSiUnits) {
 }
 
 }  // namespace
+
+TEST(Planck, FractionsOfTheEmissionAddUpAndLocateThePeak) {
+  using ordinate::planck_fraction;
+  using ordinate::Units;
+  const double kt_h = 1.380649e-23 * 1500.0 / 6.62607015e-34;
+  // 0.05 to 20 k T / h holds all but ~1e-5 (what the deck reader suggests for SI decks).
+  const double held = planck_fraction(0.05 * kt_h, 20.0 * kt_h, 1500.0, Units::si);
+  EXPECT_GT(held, 1.0 - 2e-5);
+  EXPECT_LT(held, 1.0);
+  // Split at the Wien peak x = 2.8214: the fractions add up, and 35.40 % lies below it
+  // (0.353993427, midpoint rule with 2e5 intervals).
+  const double below = planck_fraction(1e-9 * kt_h, 2.8214393721 * kt_h, 1500.0, Units::si);
+  const double above = planck_fraction(2.8214393721 * kt_h, 60.0 * kt_h, 1500.0, Units::si);
+  EXPECT_NEAR(below + above, 1.0, 1e-12);
+  EXPECT_NEAR(below, 0.353993427, 1e-8);
+  // The natural-units default bin 0.5 to 1.5 at T = 1 holds 8.95 %; 0.5 Hz to 1.5 Hz at 1500 K none.
+  EXPECT_NEAR(planck_fraction(0.5, 1.5, 1.0, Units::natural), 0.0894867491, 1e-8);
+  EXPECT_LT(planck_fraction(0.5, 1.5, 1500.0, Units::si), 1e-30);
+}

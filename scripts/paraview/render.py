@@ -2,12 +2,15 @@
 
     pvbatch scripts/paraview/render.py RUN_DIR [--out PNG] [--check]
 
-Opens RUN_DIR/NAME.pvd at its last time, shows a slice of energy_density (the mid-plane
-in 3D, the image in 2D) with a fixed, labelled colour range, irradiance glyphs and, in 3D,
+Opens RUN_DIR/NAME.pvd at its last time, shows a z-normal slice of energy_density (in 3D
+through the brightest cell; a 2D run is written one cell thick, and is cut through the
+middle of that cell) with a fixed, labelled colour range, irradiance glyphs and, in 3D,
 the outline, and saves PNG (default RUN_DIR/NAME.png). With --check it also verifies what
 ParaView sees: the arrays and their components, the time steps against the .pvd, the
-identity tr(P) = u on every cell, and that the picture is not blank. It exits non-zero on
-any failure (and only then: pvbatch turns a plain exit into an X teardown error).
+identity tr(P) = u on every cell, that the picture is not blank, and that the field itself
+is drawn (rendered without the glyphs, it must cover at least 5 % of the picture). It
+exits non-zero on any failure (and only then: pvbatch turns a plain exit into an X
+teardown error).
 """
 import glob
 import math
@@ -47,7 +50,10 @@ if check:
     cd = data.CellData
     raw = servermanager.Fetch(reader).GetCellData()
     expected = {"incident_radiation": 1, "energy_density": 1, "photon_density": 1, "vector_irradiance": 3,
-                "pressure_tensor": 9, "sigma_t": 1, "sigma_s": 1, "eta": 1}
+                "pressure_tensor": 9}
+    # Material fields: one array, or one per bin where they depend on frequency.
+    for field in ("sigma_a", "sigma_s", "sigma_t", "eta", "emission"):
+        expected[field if raw.GetArray(field) is not None else field + "_bin000"] = 1
     for array, components in expected.items():
         if raw.GetArray(array) is None:
             failures.append(f"array {array} missing")
@@ -74,22 +80,25 @@ view = GetActiveViewOrCreate("RenderView")
 view.ViewSize = [1000, 800]
 view.OrientationAxesVisibility = 1
 u_range = [float(np.min(data.CellData["energy_density"])), float(np.max(data.CellData["energy_density"]))]
+# The z-plane through the brightest cell in 3D; through the middle of the one cell of
+# thickness that a 2D (or 1D) run is written with.
+bounds = data.GetBounds()
+nz_cells = max(dims[2] - 1, 1)
 if three_d:
-    # The z-plane through the brightest cell.
-    bounds = data.GetBounds()
     brightest = int(np.argmax(np.asarray(data.CellData["energy_density"])))
-    nz_cells = max(dims[2] - 1, 1)
     k = brightest // ((dims[0] - 1) * (dims[1] - 1))
-    z = bounds[4] + (k + 0.5) * (bounds[5] - bounds[4]) / nz_cells
-    cut = Slice(Input=reader)
-    cut.SliceType = "Plane"
-    cut.SliceType.Origin = [(bounds[0] + bounds[1]) / 2, (bounds[2] + bounds[3]) / 2, z]
-    cut.SliceType.Normal = [0.0, 0.0, 1.0]
-    shown = cut
-    Show(Outline(Input=reader), view)
 else:
-    shown = reader
+    k = 0
+z = bounds[4] + (k + 0.5) * (bounds[5] - bounds[4]) / nz_cells
+cut = Slice(Input=reader)
+cut.SliceType = "Plane"
+cut.SliceType.Origin = [(bounds[0] + bounds[1]) / 2, (bounds[2] + bounds[3]) / 2, z]
+cut.SliceType.Normal = [0.0, 0.0, 1.0]
+shown = cut
+if three_d:
+    Show(Outline(Input=reader), view)
 display = Show(shown, view)
+display.Representation = "Surface"
 ColorBy(display, ("CELLS", "energy_density"))
 lut = GetColorTransferFunction("energy_density")
 # Fixed range: the data's range at this time; logarithmic when it spans decades.
@@ -106,21 +115,38 @@ glyphs.OrientationArray = ["CELLS", "vector_irradiance"]
 glyphs.ScaleArray = ["CELLS", "No scale array"]
 glyphs.MaximumNumberOfSamplePoints = 400
 glyphs.ScaleFactor = 0.05 * max(data.GetBounds()[1] - data.GetBounds()[0], data.GetBounds()[3] - data.GetBounds()[2])
-Show(glyphs, view)
+glyph_display = Show(glyphs, view)
 ResetCamera(view)
 if three_d:
     view.CameraPosition = [p * 1.0 for p in view.CameraPosition]
 view.ViewTime = last
 SaveScreenshot(out, view, ImageResolution=[1000, 800])
 
-if check:
+
+def pixels_of(png_file):
     from paraview.vtk.vtkIOImage import vtkPNGReader
     png = vtkPNGReader()
-    png.SetFileName(out)
+    png.SetFileName(png_file)
     png.Update()
-    pixels = dsa.WrapDataObject(png.GetOutput()).PointData[0]
-    if float(np.std(np.asarray(pixels, dtype=float))) < 1.0:
+    return np.asarray(dsa.WrapDataObject(png.GetOutput()).PointData[0], dtype=float)
+
+
+if check:
+    if float(np.std(pixels_of(out))) < 1.0:
         failures.append("the rendered image is blank")
+    # The field itself: the picture without glyphs against the same view with the slice
+    # hidden too. Arrows alone would pass the test above; this one they cannot.
+    Hide(glyphs, view)
+    field_png, empty_png = out + ".field.png", out + ".empty.png"
+    SaveScreenshot(field_png, view, ImageResolution=[1000, 800])
+    Hide(shown, view)
+    SaveScreenshot(empty_png, view, ImageResolution=[1000, 800])
+    with_field, without = pixels_of(field_png), pixels_of(empty_png)
+    changed = float(np.mean(np.any(np.abs(with_field - without) > 8.0, axis=-1)))
+    if changed < 0.05:
+        failures.append(f"the energy-density field covers {100 * changed:.1f} % of the picture (expected >= 5 %)")
+    for f in (field_png, empty_png):
+        os.remove(f)
 
 for f in failures:
     print("FAIL:", f)

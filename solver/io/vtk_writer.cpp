@@ -2,6 +2,7 @@
 
 #include "solver/io/atomic_file.hpp"
 
+#include <algorithm>
 #include <cstdio>
 #include <sstream>
 
@@ -28,6 +29,13 @@ void add_array(vtkImageData* image, const char* name, const double* data, std::s
   image->GetCellData()->AddArray(a);
 }
 
+/// True when a [bin][cell] field holds the same values in every bin.
+bool same_in_every_bin(const std::vector<double>& field, std::size_t cells) {
+  for (std::size_t i = cells; i < field.size(); ++i)
+    if (field[i] != field[i % cells]) return false;
+  return true;
+}
+
 }  // namespace
 
 UnitNames unit_names(Units units) {
@@ -39,10 +47,13 @@ UnitNames unit_names(Units units) {
 std::filesystem::path write_vti(const std::filesystem::path& dir, const std::string& name, int step, double time,
                                 const mesh::StructuredGrid& grid, const MomentFields& m,
                                 const MaterialFields& materials, const FrequencyBins& bins, Units units) {
+  // Every axis is written as cells: an axis a 1D or 2D grid does not resolve is one cell
+  // of unit width, as the solver treats it. A 2D run is then a slab one cell thick, and
+  // filters that need a thickness (a z-normal slice, a volume integral) see its cells.
   vtkNew<vtkImageData> image;
-  image->SetDimensions(static_cast<int>(grid.cells(0)) + 1, grid.dimension() >= 2 ? static_cast<int>(grid.cells(1)) + 1 : 1,
-                       grid.dimension() >= 3 ? static_cast<int>(grid.cells(2)) + 1 : 1);
-  image->SetOrigin(grid.lower(0), grid.dimension() >= 2 ? grid.lower(1) : 0.0, grid.dimension() >= 3 ? grid.lower(2) : 0.0);
+  image->SetDimensions(static_cast<int>(grid.cells(0)) + 1, static_cast<int>(grid.cells(1)) + 1,
+                       static_cast<int>(grid.cells(2)) + 1);
+  image->SetOrigin(grid.lower(0), grid.lower(1), grid.lower(2));
   image->SetSpacing(grid.spacing(0), grid.spacing(1), grid.spacing(2));
   const std::size_t n = grid.cell_count();
   static const char* const kVector[3] = {"X", "Y", "Z"};
@@ -52,12 +63,25 @@ std::filesystem::path write_vti(const std::filesystem::path& dir, const std::str
   add_array(image, "photon_density", m.photon_density.data(), n, 1);
   add_array(image, "vector_irradiance", m.irradiance.data(), n, 3, kVector);
   add_array(image, "pressure_tensor", m.pressure.data(), n, 9, kTensor);
-  // Material fields of the first bin: sigma_t, sigma_s, and the index of refraction.
-  std::vector<double> sigma_t(n);
-  for (std::size_t c = 0; c < n; ++c) sigma_t[c] = materials.sigma_a[c] + materials.sigma_s[c];
-  add_array(image, "sigma_t", sigma_t.data(), n, 1);
-  add_array(image, "sigma_s", materials.sigma_s.data(), n, 1);
-  add_array(image, "eta", materials.eta.data(), n, 1);
+  // Material fields: one array where a field is the same in every bin, else one per bin
+  // (sigma_t_bin003): a single array never stands for bins it does not describe.
+  std::vector<double> sigma_t(materials.sigma_a.size());
+  for (std::size_t i = 0; i < sigma_t.size(); ++i) sigma_t[i] = materials.sigma_a[i] + materials.sigma_s[i];
+  const std::vector<std::pair<const char*, const std::vector<double>*>> per_bin{
+      {"sigma_a", &materials.sigma_a}, {"sigma_s", &materials.sigma_s}, {"sigma_t", &sigma_t},
+      {"eta", &materials.eta},         {"emission", &materials.source}};
+  for (const auto& [label, field] : per_bin) {
+    if (bins.count() == 1 || same_in_every_bin(*field, n)) {
+      add_array(image, label, field->data(), n, 1);
+      continue;
+    }
+    for (std::size_t g = 0; g < bins.count(); ++g) {
+      char binned[64];
+      std::snprintf(binned, sizeof binned, "%s_bin%03zu", label, g);
+      add_array(image, binned, field->data() + g * n, n, 1);
+    }
+  }
+  if (materials.thermal) add_array(image, "temperature", materials.temperature.data(), n, 1);
   for (std::size_t g = 0; g < bins.count() && !m.bin_incident_radiation.empty(); ++g) {
     char label[64];
     std::snprintf(label, sizeof label, "incident_radiation_bin%03zu", g);
@@ -76,14 +100,21 @@ std::filesystem::path write_vti(const std::filesystem::path& dir, const std::str
   for (const std::string& s :
        {"length: " + u.length, "incident_radiation: " + u.radiance_integrated, "energy_density: " + u.energy_density,
         "photon_density: " + u.photon_density, "vector_irradiance: " + u.radiance_integrated,
-        "pressure_tensor: " + u.energy_density, "sigma_t: " + u.inverse_length, "sigma_s: " + u.inverse_length,
-        std::string("eta: dimensionless")})
+        "pressure_tensor: " + u.energy_density, "sigma_a: " + u.inverse_length, "sigma_s: " + u.inverse_length,
+        "sigma_t: " + u.inverse_length, std::string("eta: dimensionless"),
+        "emission: " + u.radiance_integrated + " per sr per " + u.length + " (bin-integrated, radiance form)",
+        std::string(units == Units::si ? "temperature: K" : "temperature: energy (k = 1)") +
+            " (NaN where a cell does not emit)",
+        std::string("*_binNNN: the field in frequency bin NNN (frequency_edges, frequency_centers)")})
     unit_array->InsertNextValue(s);
   image->GetFieldData()->AddArray(unit_array);
-  vtkNew<vtkDoubleArray> edges;
+  vtkNew<vtkDoubleArray> edges, centers;
   edges->SetName("frequency_edges");
   for (double e : bins.edges) edges->InsertNextValue(e);
   image->GetFieldData()->AddArray(edges);
+  centers->SetName("frequency_centers");
+  for (std::size_t g = 0; g < bins.count(); ++g) centers->InsertNextValue(bins.center(g));
+  image->GetFieldData()->AddArray(centers);
 
   char file[512];
   std::snprintf(file, sizeof file, "%s_%04d.vti", name.c_str(), step);

@@ -7,6 +7,7 @@
 
 #include <vtkCellData.h>
 #include <vtkDataArray.h>
+#include <vtkDoubleArray.h>
 #include <vtkFieldData.h>
 #include <vtkImageData.h>
 #include <vtkNew.h>
@@ -94,5 +95,61 @@ TEST(VtkOutput, CollectionEscapesTheFileNamesItLists) {
   std::ifstream in(dir / "case.pvd");
   const std::string text((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
   EXPECT_NE(text.find("file=\"a&amp;b&quot;&lt;c&gt;&apos;.vti\""), std::string::npos) << text;
+  std::filesystem::remove_all(dir);
+}
+
+TEST(VtkOutput, TwoDRunsAreOneCellThickAndFrequencyDependentFieldsArePerBin) {
+  // A 2D run: one cell of unit thickness in z, so that a z-normal slice cuts its cells.
+  // sigma_a depends on nu, so it is written per bin; sigma_s does not, so it is one array.
+  const auto run = ordinate::testing::run_deck_text(R"TOML(
+[grid]
+cells = [4, 3]
+lower = [0, 0]
+upper = [2, 1]
+[angles]
+n_mu = 2
+n_phi = 4
+[frequency]
+edges = [1.0, 2.0, 4.0]
+[[region]]
+sigma_a = "1 + nu"
+sigma_s = 0.5
+temperature = "1 + x"
+)TOML");
+  const auto dir = std::filesystem::temp_directory_path() / "ordinate_vtk_test_2d";
+  std::filesystem::create_directories(dir);
+  const auto vti = io::write_vti(dir, "flat", 0, 0.0, run.sim->grid(), run.moments, run.sim->materials(),
+                                 run.sim->bins(), Units::natural);
+  vtkNew<vtkXMLImageDataReader> reader;
+  reader->SetFileName(vti.string().c_str());
+  reader->Update();
+  vtkImageData* image = reader->GetOutput();
+  int dims[3];
+  image->GetDimensions(dims);
+  EXPECT_EQ(dims[0], 5);
+  EXPECT_EQ(dims[1], 4);
+  EXPECT_EQ(dims[2], 2);
+  double bounds[6];
+  image->GetBounds(bounds);
+  EXPECT_EQ(bounds[4], 0.0);
+  EXPECT_EQ(bounds[5], 1.0);
+  vtkCellData* cells = image->GetCellData();
+  EXPECT_EQ(cells->GetArray("sigma_a"), nullptr);  // never one bin's values under an unbinned name
+  ASSERT_NE(cells->GetArray("sigma_a_bin000"), nullptr);
+  ASSERT_NE(cells->GetArray("sigma_a_bin001"), nullptr);
+  const double nu0 = 1.5, nu1 = 3.0;  // bin centres
+  EXPECT_NEAR(cells->GetArray("sigma_a_bin000")->GetComponent(0, 0), 1.0 + nu0, 1e-12);
+  EXPECT_NEAR(cells->GetArray("sigma_a_bin001")->GetComponent(0, 0), 1.0 + nu1, 1e-12);
+  EXPECT_NEAR(cells->GetArray("sigma_t_bin001")->GetComponent(0, 0), 1.5 + nu1, 1e-12);
+  ASSERT_NE(cells->GetArray("sigma_s"), nullptr);
+  EXPECT_EQ(cells->GetArray("sigma_s_bin000"), nullptr);
+  ASSERT_NE(cells->GetArray("temperature"), nullptr);
+  EXPECT_NEAR(cells->GetArray("temperature")->GetComponent(0, 0), 1.25, 1e-12);  // x = 0.25 at the first centre
+  ASSERT_NE(cells->GetArray("emission_bin001"), nullptr);
+  auto* centers = vtkDoubleArray::SafeDownCast(image->GetFieldData()->GetArray("frequency_centers"));
+  ASSERT_NE(centers, nullptr);
+  ASSERT_EQ(centers->GetNumberOfTuples(), 2);
+  EXPECT_EQ(centers->GetValue(0), nu0);
+  EXPECT_EQ(centers->GetValue(1), nu1);
   std::filesystem::remove_all(dir);
 }

@@ -72,3 +72,8 @@ target_link_libraries(deck_fuzz PRIVATE ordinate_io ordinate_warnings)
 add_test(NAME deck_fuzz COMMAND deck_fuzz --inputs 20000 --seed 1 ${PROJECT_SOURCE_DIR}/examples
          ${PROJECT_SOURCE_DIR}/tests/regression/decks ${PROJECT_SOURCE_DIR}/tests/bench)
 set_tests_properties(deck_fuzz PROPERTIES LABELS reliability TIMEOUT 600)
+
+# Line-outs, probe spectra and time series against answers known independently of them.
+add_test(NAME output_files COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/regression/check_output_files.py
+         $<TARGET_FILE:ordinate>)
+set_tests_properties(output_files PROPERTIES LABELS regression)

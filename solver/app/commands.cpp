@@ -20,6 +20,7 @@
 #include "solver/core/reference_check.hpp"
 #include "solver/core/simulation.hpp"
 #include "solver/core/time_stepper.hpp"
+#include "solver/io/csv_writer.hpp"
 #include "solver/io/deck_reader.hpp"
 #include "solver/io/summary_writer.hpp"
 #include "solver/io/vtk_writer.hpp"
@@ -176,11 +177,38 @@ bool is_time_level(const std::string& file, const std::string& name) {
                      [](char c) { return c >= '0' && c <= '9'; });
 }
 
+/// The CSV files a run of this scene writes beside its .pvd.
+std::vector<std::string> csv_files(const Scene& scene) {
+  std::vector<std::string> files;
+  for (const LineSpec& line : scene.lines) files.push_back(scene.name + "_line_" + line.name + ".csv");
+  if (!scene.probes.empty()) files.push_back(scene.name + "_probe_spectra.csv");
+  if (!scene.probes.empty() && scene.time.transient) files.push_back(scene.name + "_probe_series.csv");
+  return files;
+}
+
+/// The "files" an Ordinate summary.json lists (empty when it is not one).
+std::vector<std::string> files_listed_in(const std::filesystem::path& summary) {
+  std::ifstream in(summary);
+  const std::string text((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+  std::vector<std::string> files;
+  if (text.find("\"ordinate_version\"") == std::string::npos) return files;
+  const std::size_t at = text.find("\"files\": ["), end = text.find(']', at);
+  if (at == std::string::npos || end == std::string::npos) return files;
+  for (std::size_t q = text.find('"', at + 9); q < end; q = text.find('"', q + 1)) {
+    const std::size_t close = text.find('"', q + 1);
+    if (close == std::string::npos || close > end) break;
+    files.push_back(text.substr(q + 1, close - q - 1));
+    q = close;
+  }
+  return files;
+}
+
 /// The run's output directory, created and made ready. A run removes only what the
 /// previous run of this deck wrote: the time levels its NAME.pvd lists (a shorter run
-/// would otherwise leave stale ones) and its summary.json (so that a run that stops
-/// early never leaves the old summary beside new files). It refuses to start where a
-/// NAME_NNNN.vti that no run listed would be overwritten: that file may be the user's.
+/// would otherwise leave stale ones), the CSV files its summary.json lists, and that
+/// summary (so that a run that stops early never leaves the old summary beside new
+/// files). It refuses to start where a NAME_NNNN.vti or one of its CSV files exists that
+/// no run listed: that file may be the user's.
 std::filesystem::path output_dir(const RunArguments& args, const Scene& scene) {
   namespace fs = std::filesystem;
   const fs::path dir = args.out_dir.empty() ? fs::path("runs") / scene.name : fs::path(args.out_dir);
@@ -196,6 +224,10 @@ std::filesystem::path output_dir(const RunArguments& args, const Scene& scene) {
     }
   }
   for (const auto& f : listed) fs::remove(dir / f);
+  const std::vector<std::string> ours = csv_files(scene);
+  for (const std::string& f : files_listed_in(dir / "summary.json"))
+    if (f.find('/') == std::string::npos && f.ends_with(".csv") && f.rfind(scene.name + "_", 0) == 0)
+      fs::remove(dir / f);
   if (std::ifstream old(dir / "summary.json"); old) {
     std::string head(256, '\0');
     old.read(head.data(), static_cast<std::streamsize>(head.size()));
@@ -207,8 +239,30 @@ std::filesystem::path output_dir(const RunArguments& args, const Scene& scene) {
     if (is_time_level(f, scene.name))
       throw OutputRefused((dir / f).string() + " exists and no earlier run of this deck listed it in " + scene.name +
                           ".pvd: a run would overwrite it; move it or choose another --out");
+    if (std::find(ours.begin(), ours.end(), f) != ours.end())
+      throw OutputRefused((dir / f).string() + " exists and no earlier run of this deck listed it in its " +
+                          "summary.json: a run would overwrite it; move it or choose another --out");
   }
   return dir;
+}
+
+/// Line-outs and probe spectra of the final state, and in transients the probe series;
+/// each file's name is appended to `files`.
+void write_csv_files(const std::filesystem::path& dir, const Simulation& sim, const std::vector<double>& raw,
+                     const std::vector<io::ProbeSample>* series, std::vector<std::string>& files) {
+  const Scene& scene = sim.scene();
+  if (scene.lines.empty() && scene.probes.empty()) return;
+  const MomentFields binned = sim.moments(raw, true);
+  for (const LineSpec& line : scene.lines) {
+    files.push_back(scene.name + "_line_" + line.name + ".csv");
+    io::write_line(dir / files.back(), line, sim.grid(), binned, sim.bins());
+  }
+  if (scene.probes.empty()) return;
+  files.push_back(scene.name + "_probe_spectra.csv");
+  io::write_probe_spectra(dir / files.back(), scene.probes, sim.grid(), binned, sim.bins());
+  if (!series) return;
+  files.push_back(scene.name + "_probe_series.csv");
+  io::write_probe_series(dir / files.back(), scene.probes.size(), *series);
 }
 
 MomentFields moments_of(const Simulation& sim, const std::vector<double>& raw) {
@@ -276,12 +330,15 @@ int run_steady(const RunArguments& args, Simulation& sim, io::RunTimings timings
   const auto t_out = Clock::now();
   const MomentFields moments = moments_of(sim, result.moments);
   const Balance balance = compute_balance(result, sim.materials(), sim.grid(), sim.quadrature());
+  std::vector<std::string> files;
   if (scene.write_vtk) {
     const auto vti = io::write_vti(dir, scene.name, 0, 0.0, sim.grid(), moments, sim.materials(), sim.bins(), scene.units);
     io::write_pvd(dir, scene.name, {{0.0, vti.filename().string()}});
+    files = {scene.name + ".pvd", vti.filename().string()};
   }
+  write_csv_files(dir, sim, result.moments, nullptr, files);
   timings.output_seconds = since(t_out);
-  io::write_summary(dir / "summary.json", sim, result, moments, balance, timings);
+  io::write_summary(dir / "summary.json", sim, result, moments, balance, timings, nullptr, files);
   return finish(args, sim, result, balance, dir, moments, timings, nullptr);
 }
 
@@ -307,6 +364,9 @@ int run_transient(const RunArguments& args, Simulation& sim, io::RunTimings timi
   };
   std::vector<double> last_moments = stepper.initial_moments();  // until a step completes
   write(scene.time.start, last_moments);
+  // The probes at every time level, not only the written ones: a time series.
+  std::vector<io::ProbeSample> series;
+  if (!scene.probes.empty()) series.push_back(io::sample_probes(scene.time.start, scene.probes, sim.grid(), moments_of(sim, last_moments)));
   Balance last_balance;
   const auto t_solve = Clock::now();
   const SolveResult result = stepper.run([&](const StepReport& r) {
@@ -316,6 +376,7 @@ int run_transient(const RunArguments& args, Simulation& sim, io::RunTimings timi
     record.sweep_seconds += r.result.sweep_seconds;
     last_moments = r.result.moments;
     last_balance = r.balance;
+    if (!scene.probes.empty()) series.push_back(io::sample_probes(r.time, scene.probes, sim.grid(), moments_of(sim, last_moments)));
     if (!args.quiet && isatty(fileno(stderr)))
       std::fprintf(stderr, "\r  step %d/%d  t = %.6g  iterations %d      ", r.step, stepper.step_count(), r.time,
                    r.result.iterations);
@@ -323,10 +384,18 @@ int run_transient(const RunArguments& args, Simulation& sim, io::RunTimings timi
       write(r.time, r.result.moments);
   });
   if (!args.quiet && isatty(fileno(stderr))) std::fputc('\n', stderr);
+  std::vector<std::string> files;
+  if (scene.write_vtk) {
+    files.push_back(scene.name + ".pvd");
+    for (const auto& level : pvd) files.push_back(level.second);
+  }
+  const auto t_csv = Clock::now();
+  write_csv_files(dir, sim, last_moments, &series, files);
+  output_seconds += since(t_csv);
   timings.solve_seconds = since(t_solve) - output_seconds;
   timings.output_seconds = output_seconds;
   const MomentFields final_moments = moments_of(sim, last_moments);
-  io::write_summary(dir / "summary.json", sim, result, final_moments, last_balance, timings, &record);
+  io::write_summary(dir / "summary.json", sim, result, final_moments, last_balance, timings, &record, files);
   return finish(args, sim, result, last_balance, dir, final_moments, timings, &record);
 }
 

@@ -119,6 +119,15 @@ struct AverageSpec {
   std::optional<double> reference;  // exact G average, for studies
 };
 
+/// A line-out: `points` samples evenly from `from` to `to` (both ends included), written
+/// as CSV with every moment (and each bin's G and u where `per_bin`).
+struct LineSpec {
+  std::string name;
+  glm::dvec3 from{0.0}, to{0.0};
+  int points = 101;
+  bool per_bin = false;
+};
+
 struct Scene {
   std::string deck_path;
   std::string name = "ordinate";
@@ -155,6 +164,7 @@ struct Scene {
   std::vector<double> probe_references;  // exact G at each probe (optional), for studies
   double reference_tolerance = 1e-3;     // relative; what the deck's own check accepts
   std::vector<AverageSpec> averages;
+  std::vector<LineSpec> lines;
 };
 
 }  // namespace ordinate

@@ -129,9 +129,8 @@ void Simulation::check_fields_over_time(int samples) const {
   if (uses_time(scene_)) validate_fields(scene_, samples);
 }
 
-MomentFields Simulation::moments(const std::vector<double>& raw) const {
-  return compute_moments(raw, materials_.group_index, bins_, PhysicalConstants::of(scene_.units),
-                         scene_.per_bin_moments);
+MomentFields Simulation::moments(const std::vector<double>& raw, bool per_bin) const {
+  return compute_moments(raw, materials_.group_index, bins_, PhysicalConstants::of(scene_.units), per_bin);
 }
 
 ProblemSize Simulation::size() const {

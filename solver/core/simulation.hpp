@@ -48,7 +48,9 @@ class Simulation {
 
   SolveResult solve(const IterationObserver& observer = {}) { return solve(nullptr, observer); }
   /// Physical moments (G, u, n, F, P) of a solve's raw output moments.
-  MomentFields moments(const std::vector<double>& raw) const;
+  MomentFields moments(const std::vector<double>& raw) const { return moments(raw, scene_.per_bin_moments); }
+  /// The same with each bin's G and u kept (line-outs and spectra) or not.
+  MomentFields moments(const std::vector<double>& raw, bool per_bin) const;
   const Refraction* refraction() const { return refraction_.get(); }
   /// True when a field depends on t: materials then follow the time levels.
   bool time_dependent_fields() const;

@@ -625,14 +625,24 @@ void read_solver(const toml::table& root, const DeckContext& file, Scene& s) {
 
 void read_output(const toml::table& root, const DeckContext& file, Scene& s) {
   TableReader r(subtable(root, "output", file), "output.", file);
-  r.allow_only({"vtk", "per_bin", "probes", "probe_references", "average", "reference_tolerance"});
+  r.allow_only({"vtk", "per_bin", "probes", "probe_references", "average", "reference_tolerance", "line"});
+  // Points where the solution is sampled must lie in the domain (interpolation would
+  // otherwise clamp them silently to the nearest boundary value).
+  auto inside = [&s](const TableReader& t, const toml::node& n, const std::string& key, const glm::dvec3& p) {
+    for (int a = 0; a < s.dimension; ++a)
+      if (!(p[a] >= s.lower[static_cast<std::size_t>(a)] && p[a] <= s.upper[static_cast<std::size_t>(a)]))
+        t.fail(n, key, "point outside the grid (axis " + std::to_string(a) + ": " + std::to_string(p[a]) +
+                           " not in [" + std::to_string(s.lower[static_cast<std::size_t>(a)]) + ", " +
+                           std::to_string(s.upper[static_cast<std::size_t>(a)]) + "])");
+    return p;
+  };
   s.reference_tolerance = r.positive("reference_tolerance", s.reference_tolerance);
   s.write_vtk = r.boolean("vtk", s.write_vtk);
   s.per_bin_moments = r.boolean("per_bin", s.per_bin_moments);
   if (const toml::node* n = r.get("probes")) {
     auto arr = n->as_array();
     if (!arr) r.fail(*n, "probes", "expected an array of points");
-    for (const auto& p : *arr) s.probes.push_back(r.point(p, "probes", s.dimension));
+    for (const auto& p : *arr) s.probes.push_back(inside(r, p, "probes", r.point(p, "probes", s.dimension)));
   }
   if (const toml::node* n = r.get("probe_references")) {
     s.probe_references = r.numbers(*n, "probe_references");
@@ -651,6 +661,31 @@ void read_output(const toml::table& root, const DeckContext& file, Scene& s) {
                        a.point("upper", s.dimension), std::nullopt};
       if (a.has("reference")) spec.reference = a.number(*a.get("reference"), "reference");
       s.averages.push_back(spec);
+    }
+  }
+  if (const toml::node* n = r.get("line")) {
+    auto arr = n->as_array();
+    if (!arr) r.fail(*n, "line", "expected [[output.line]] tables");
+    for (const auto& el : *arr) {
+      auto t = el.as_table();
+      if (!t) r.fail(el, "line", "expected [[output.line]] tables");
+      TableReader l(*t, "output.line.", file);
+      l.allow_only({"name", "from", "to", "points", "per_bin"});
+      LineSpec line;
+      line.name = l.string("name", "line" + std::to_string(s.lines.size() + 1));
+      const bool plain = !line.name.empty() && line.name.size() <= 64 &&
+                         std::all_of(line.name.begin(), line.name.end(), [](char c) {
+                           return std::isalnum(static_cast<unsigned char>(c)) || c == '_' || c == '-';
+                         });
+      if (!plain) l.fail(l.get("name"), "name", "must be 1 to 64 letters, digits, '_' or '-' (it names the CSV file)");
+      for (const LineSpec& other : s.lines)
+        if (other.name == line.name) l.fail(l.get("name"), "name", "another [[output.line]] is named \"" + line.name + "\"");
+      const glm::dvec3 from = l.point("from", s.dimension), to = l.point("to", s.dimension);
+      line.from = inside(l, *l.get("from"), "from", from);
+      line.to = inside(l, *l.get("to"), "to", to);
+      line.points = static_cast<int>(l.integer("points", line.points, 2, 1000000));
+      line.per_bin = l.boolean("per_bin", s.per_bin_moments);
+      s.lines.push_back(line);
     }
   }
 }

@@ -25,7 +25,7 @@ double grind_time_ns(const SolveResult& result, const ProblemSize& size) {
 
 void write_summary(const std::filesystem::path& file, const Simulation& sim, const SolveResult& result,
                    const MomentFields& moments, const Balance& balance, const RunTimings& timings,
-                   const TransientRecord* transient) {
+                   const TransientRecord* transient, const std::vector<std::string>& files) {
   const Scene& scene = sim.scene();
   const ProblemSize size = sim.size();
   const mesh::StructuredGrid& grid = sim.grid();
@@ -55,6 +55,9 @@ void write_summary(const std::filesystem::path& file, const Simulation& sim, con
     for (const Effect& e : sim.effects()) j.begin_object().field("name", e.name).field("on", e.on).field("reason", e.reason).end_object();
     j.end_array();
 
+    j.key("files").begin_array();  // what this run wrote in its directory
+    for (const std::string& f : files) j.value(f);
+    j.end_array();
     j.key("warnings").begin_array();
     for (const std::string& w : sim.warnings()) j.value(w);
     j.end_array();

@@ -38,9 +38,10 @@ struct TransientRecord {
 double grind_time_ns(const SolveResult& result, const ProblemSize& size);
 
 /// `transient` is null for steady runs; for transient runs result and balance are the
-/// last step's.
+/// last step's. `files`: every file the run wrote beside the summary (a later run of the
+/// deck removes the ones it would write again, and only those).
 void write_summary(const std::filesystem::path& file, const Simulation& sim, const SolveResult& result,
                    const MomentFields& moments, const Balance& balance, const RunTimings& timings,
-                   const TransientRecord* transient = nullptr);
+                   const TransientRecord* transient = nullptr, const std::vector<std::string>& files = {});
 
 }  // namespace ordinate::io

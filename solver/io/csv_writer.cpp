@@ -1,0 +1,105 @@
+#include "solver/io/csv_writer.hpp"
+
+#include <cstdio>
+#include <string>
+
+#include <glm/geometric.hpp>
+
+#include "solver/core/probes.hpp"
+#include "solver/io/atomic_file.hpp"
+
+namespace ordinate::io {
+
+namespace {
+
+void add(std::string& row, double v) {
+  char buf[32];
+  std::snprintf(buf, sizeof buf, "%s%.17g", row.empty() ? "" : ",", v);
+  row += buf;
+}
+
+constexpr const char* kTensor[9] = {"xx", "xy", "xz", "yx", "yy", "yz", "zx", "zy", "zz"};
+
+}  // namespace
+
+void write_line(const std::filesystem::path& file, const LineSpec& line, const mesh::StructuredGrid& grid,
+                const MomentFields& m, const FrequencyBins& bins) {
+  std::string out = "s,x,y,z,incident_radiation,energy_density,photon_density,F_x,F_y,F_z";
+  for (const char* t : kTensor) out += std::string(",P_") + t;
+  if (line.per_bin)
+    for (std::size_t g = 0; g < bins.count(); ++g) {
+      char buf[96];
+      std::snprintf(buf, sizeof buf, ",incident_radiation_bin%03zu,energy_density_bin%03zu", g, g);
+      out += buf;
+    }
+  out += '\n';
+  const glm::dvec3 step = (line.to - line.from) / static_cast<double>(line.points - 1);
+  for (int k = 0; k < line.points; ++k) {
+    const glm::dvec3 p = k + 1 == line.points ? line.to : line.from + static_cast<double>(k) * step;
+    std::string row;
+    add(row, glm::length(p - line.from));
+    for (int a = 0; a < 3; ++a) add(row, p[a]);
+    add(row, interpolate(grid, m.incident_radiation, 1, 0, p));
+    add(row, interpolate(grid, m.energy_density, 1, 0, p));
+    add(row, interpolate(grid, m.photon_density, 1, 0, p));
+    for (std::size_t a = 0; a < 3; ++a) add(row, interpolate(grid, m.irradiance, 3, a, p));
+    for (std::size_t t = 0; t < 9; ++t) add(row, interpolate(grid, m.pressure, 9, t, p));
+    if (line.per_bin)
+      for (std::size_t g = 0; g < bins.count(); ++g) {  // [bin][cell]: bin g is cell c at g * cells + c
+        add(row, interpolate(grid, m.bin_incident_radiation, 1, g * m.cells, p));
+        add(row, interpolate(grid, m.bin_energy_density, 1, g * m.cells, p));
+      }
+    out += row + '\n';
+  }
+  write_file_atomically(file, out);
+}
+
+void write_probe_spectra(const std::filesystem::path& file, const std::vector<glm::dvec3>& probes,
+                         const mesh::StructuredGrid& grid, const MomentFields& m, const FrequencyBins& bins) {
+  std::string out = "probe,x,y,z,bin,nu_low,nu_high,nu_center,incident_radiation,energy_density,"
+                    "incident_radiation_per_frequency\n";
+  for (std::size_t p = 0; p < probes.size(); ++p)
+    for (std::size_t g = 0; g < bins.count(); ++g) {
+      std::string row = std::to_string(p + 1);
+      for (int a = 0; a < 3; ++a) add(row, probes[p][a]);
+      row += "," + std::to_string(g);
+      add(row, bins.edges[g]);
+      add(row, bins.edges[g + 1]);
+      add(row, bins.center(g));
+      const double value = interpolate(grid, m.bin_incident_radiation, 1, g * m.cells, probes[p]);
+      add(row, value);
+      add(row, interpolate(grid, m.bin_energy_density, 1, g * m.cells, probes[p]));
+      add(row, value / bins.width(g));
+      out += row + '\n';
+    }
+  write_file_atomically(file, out);
+}
+
+ProbeSample sample_probes(double time, const std::vector<glm::dvec3>& probes, const mesh::StructuredGrid& grid,
+                          const MomentFields& m) {
+  ProbeSample s{time, {}};
+  s.values.reserve(5 * probes.size());
+  for (const glm::dvec3& p : probes) {
+    s.values.push_back(interpolate(grid, m.incident_radiation, 1, 0, p));
+    s.values.push_back(interpolate(grid, m.energy_density, 1, 0, p));
+    for (std::size_t a = 0; a < 3; ++a) s.values.push_back(interpolate(grid, m.irradiance, 3, a, p));
+  }
+  return s;
+}
+
+void write_probe_series(const std::filesystem::path& file, std::size_t probes, const std::vector<ProbeSample>& rows) {
+  std::string out = "t";
+  for (std::size_t p = 1; p <= probes; ++p)
+    for (const char* q : {"incident_radiation", "energy_density", "F_x", "F_y", "F_z"})
+      out += ",probe" + std::to_string(p) + "_" + q;
+  out += '\n';
+  for (const ProbeSample& r : rows) {
+    std::string row;
+    add(row, r.time);
+    for (double v : r.values) add(row, v);
+    out += row + '\n';
+  }
+  write_file_atomically(file, out);
+}
+
+}  // namespace ordinate::io

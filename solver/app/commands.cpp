@@ -51,6 +51,7 @@ void print_size_and_effects(const Simulation& sim) {
               sim.scene().name.c_str(), sim.scene().dimension, s.cells, s.ordinates, s.bins, s.unknowns(),
               static_cast<double>(s.memory_bytes) / (1024.0 * 1024.0), sim.options().threads);
   for (const Effect& e : sim.effects()) std::printf("  %-3s %-22s %s\n", e.on ? "on" : "off", e.name.c_str(), e.reason.c_str());
+  for (const std::string& b : sim.beams()) std::printf("  %s\n", b.c_str());
   for (const std::string& w : sim.warnings()) std::fprintf(stderr, "warning: %s: %s\n", sim.scene().deck_path.c_str(), w.c_str());
 }
 

@@ -3,6 +3,10 @@
 #include <algorithm>
 #include <bit>
 #include <cmath>
+#include <cstdio>
+#include <numbers>
+
+#include <glm/geometric.hpp>
 
 #include "solver/core/planck.hpp"
 
@@ -19,8 +23,8 @@ BoundaryConditions::BoundaryConditions(const Scene& scene, const mesh::Structure
   const int dim = grid.dimension();
   for (int f = 0; f < 6; ++f) {
     face_cells_[f] = face_cells(grid, f / 2);
-    beam_ordinate_[f] = ordinates_;
   }
+  for (std::size_t g = 0; g < bins.count(); ++g) bin_width_.push_back(bins.width(g));
   for (int f = 0; f < 6; ++f)
     for (std::size_t g = 0; g < bins.count(); ++g)
       isotropic_[f].push_back(specs_[f].temperature
@@ -55,17 +59,63 @@ BoundaryConditions::BoundaryConditions(const Scene& scene, const mesh::Structure
     }
   }
 
-  // Beams: the incoming ordinate nearest the beam direction carries the flux F dnu.
+  // Beams carry the flux F dnu on the ordinates nearest the beam direction (see
+  // beam_ordinates in the header): their net flux points the way asked, within the
+  // resolved plane (or line), as a beam of a 2D (1D) scene must.
   for (int f = 0; f < 2 * dim; ++f) {
     if (specs_[f].kind != FaceKind::beam) continue;
     const int axis = f / 2;
     const double inward = f % 2 == 0 ? 1.0 : -1.0;
     double best = -2.0;
+    std::size_t nearest = 0;
     for (std::size_t d = 0; d < ordinates_; ++d) {
       const glm::dvec3& w = quadrature[d].omega;
       if (inward * w[axis] <= 0.0) continue;
       const double dot = w.x * specs_[f].direction.x + w.y * specs_[f].direction.y + w.z * specs_[f].direction.z;
-      if (dot > best) best = dot, beam_ordinate_[f] = d;
+      if (dot > best) best = dot, nearest = d;
+    }
+    // Flux shares: in 2D split between the azimuthal neighbours of the nearest polar
+    // level that bracket the beam, so that sum_d share_d omega_d / |omega_d,n| (the
+    // direction of the net flux) has no component across the asked direction.
+    std::vector<std::pair<std::size_t, double>> shares{{nearest, 1.0}};
+    const glm::dvec3 asked = specs_[f].direction;
+    if (dim == 2) {
+      const glm::dvec3 t = glm::normalize(glm::dvec3(asked.x, asked.y, 0.0));
+      const glm::dvec3 across(-t.y, t.x, 0.0);
+      auto lateral = [&](std::size_t d) {  // the in-plane component across t of omega / |omega_n|
+        const glm::dvec3& w = quadrature[d].omega;
+        return glm::dot(w, across) / std::abs(w[axis]);
+      };
+      std::size_t below = ordinates_, above = ordinates_;
+      for (std::size_t d = 0; d < ordinates_; ++d) {
+        const glm::dvec3& w = quadrature[d].omega;
+        if (inward * w[axis] <= 0.0 || quadrature[d].mu != quadrature[nearest].mu || glm::dot(w, t) <= 0.0) continue;
+        const double a = glm::dot(w, across);
+        if (a <= 0.0 && (below == ordinates_ || a > glm::dot(quadrature[below].omega, across))) below = d;
+        if (a >= 0.0 && (above == ordinates_ || a < glm::dot(quadrature[above].omega, across))) above = d;
+      }
+      if (below != ordinates_ && above != ordinates_ && below != above) {
+        const double lb = lateral(below), la = lateral(above);
+        const double share_below = la / (la - lb);
+        shares = {{below, share_below}, {above, 1.0 - share_below}};
+      }
+    }
+    std::vector<std::size_t>& carriers = beam_ordinates_[f];
+    beam_radiance_[f].assign(ordinates_, 0.0);
+    for (const auto& [d0, share] : shares) {
+      std::vector<std::size_t> images{d0};
+      for (int unresolved = dim; unresolved < 3; ++unresolved)
+        for (std::size_t i = 0, n_before = images.size(); i < n_before; ++i) {
+          const std::size_t mirror = quadrature.reflected(unresolved, images[i]);
+          if (std::find(images.begin(), images.end(), mirror) == images.end()) images.push_back(mirror);
+        }
+      // Mirror images share the weight and the face-normal cosine: equal radiances.
+      for (std::size_t d : images) {
+        const quadrature::Ordinate& o = quadrature[d];
+        beam_radiance_[f][d] = share / static_cast<double>(images.size()) * specs_[f].normal_flux /
+                               (o.weight * std::abs(o.omega[axis]));
+        carriers.push_back(d);
+      }
     }
     if (specs_[f].window) {  // face cells whose centres lie in the window (other axes)
       const auto& [lo, hi] = *specs_[f].window;
@@ -81,9 +131,6 @@ BoundaryConditions::BoundaryConditions(const Scene& scene, const mesh::Structure
             beam_lit_[f].push_back(inside ? 1 : 0);
           }
     }
-    const quadrature::Ordinate& o = quadrature[beam_ordinate_[f]];
-    for (std::size_t g = 0; g < bins.count(); ++g)
-      beam_radiance_[f].push_back(specs_[f].normal_flux * bins.width(g) / (o.weight * std::abs(o.omega[axis])));
   }
 
   // Sweep order: the sign pattern of an ordinate over the active axes, with each axis's
@@ -148,7 +195,7 @@ void BoundaryConditions::inflow(int face, std::size_t bin, std::size_t d, std::s
         for (std::size_t i = 0; i < values.size(); ++i) values[i] *= wall_eta2_[face][bin * values.size() + i];
       return;
     case FaceKind::beam:
-      std::fill(values.begin(), values.end(), d == beam_ordinate_[face] ? beam_radiance_[face][bin] : 0.0);
+      std::fill(values.begin(), values.end(), beam_radiance_[face][d] * bin_width_[bin]);
       if (!beam_lit_[face].empty())
         for (std::size_t i = 0; i < values.size(); ++i) values[i] *= beam_lit_[face][i];
       return;
@@ -176,6 +223,31 @@ double BoundaryConditions::record_outflow(int face, std::size_t bin, std::size_t
     dst[i] = values[i];
   }
   return change;
+}
+
+std::vector<std::string> BoundaryConditions::describe_beams() const {
+  std::vector<std::string> out;
+  for (int f = 0; f < 6; ++f) {
+    if (beam_ordinates_[f].empty()) continue;
+    glm::dvec3 net(0.0);
+    std::string list;
+    for (std::size_t d : beam_ordinates_[f]) {  // the net flux: sum_d w_d psi_d omega_d
+      const quadrature::Ordinate& o = quadrature_[d];
+      net += o.weight * beam_radiance_[f][d] * o.omega;
+      char buf[96];
+      std::snprintf(buf, sizeof buf, "%s%zu (mu %.4f, phi %.4f)", list.empty() ? "" : ", ", d, o.mu, o.phi);
+      list += buf;
+    }
+    const glm::dvec3 asked = specs_[f].direction;
+    const double cosine = glm::dot(net, asked) / (glm::length(net) * glm::length(asked));
+    char buf[256];
+    std::snprintf(buf, sizeof buf, "beam on %s: ordinate%s %s; net direction (%.4f, %.4f, %.4f), %.2f deg from the %s",
+                  kFaceNames[static_cast<std::size_t>(f)], beam_ordinates_[f].size() > 1 ? "s" : "", list.c_str(),
+                  net.x / glm::length(net), net.y / glm::length(net), net.z / glm::length(net),
+                  std::acos(std::clamp(cosine, -1.0, 1.0)) * 180.0 / std::numbers::pi, "direction asked for");
+    out.emplace_back(buf);
+  }
+  return out;
 }
 
 }  // namespace ordinate

@@ -5,6 +5,7 @@
 #include <array>
 #include <cstddef>
 #include <span>
+#include <string>
 #include <vector>
 
 #include "mesh/grid.hpp"
@@ -59,16 +60,24 @@ class BoundaryConditions {
   const std::array<BoundarySpec, 6>& specs() const { return specs_; }
   /// True when no face lets photons out or in (all reflective or periodic).
   bool closed() const { return closed_; }
-  /// The ordinate that carries a beam on `face` (size() when none).
-  std::size_t beam_ordinate(int face) const { return beam_ordinate_[face]; }
+  /// The ordinates that carry a beam on `face` (empty when none): in 2D the two incoming
+  /// ordinates of the nearest polar level whose azimuths bracket the beam's, sharing the
+  /// flux so that the net flux points exactly the way asked (elsewhere the nearest
+  /// ordinate), each with its mirror images across the axes the grid does not resolve (z
+  /// in 2D; y and z in 1D), so that no spurious out-of-plane flux appears.
+  const std::vector<std::size_t>& beam_ordinates(int face) const { return beam_ordinates_[face]; }
+  /// One line per beam: the ordinates chosen, their net direction and its angle to the
+  /// direction asked for.
+  std::vector<std::string> describe_beams() const;
 
  private:
   std::size_t stored_index(std::size_t bin, std::size_t d) const { return bin * ordinates_ + d; }
 
   std::array<BoundarySpec, 6> specs_;
   std::array<std::size_t, 6> face_cells_{};
-  std::array<std::size_t, 6> beam_ordinate_{};
-  std::array<std::vector<double>, 6> beam_radiance_;  // [bin]
+  std::array<std::vector<std::size_t>, 6> beam_ordinates_;
+  std::array<std::vector<double>, 6> beam_radiance_;  // [ordinate] radiance per unit bin width, 0 off the beam
+  std::vector<double> bin_width_;
   std::array<std::vector<double>, 6> stored_;         // [bin][ordinate][face cell], empty when unread
   std::array<std::vector<double>, 6> isotropic_;      // [bin] incoming radiance of isotropic faces
   std::array<std::vector<double>, 6> wall_eta2_;      // [bin][face cell] eta^2 of black walls, empty when 1

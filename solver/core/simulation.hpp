@@ -39,10 +39,13 @@ class Simulation {
   const quadrature::ProductQuadrature& quadrature() const { return quadrature_; }
   const FrequencyBins& bins() const { return bins_; }
   const MaterialFields& materials() const { return materials_; }
+  const BoundaryConditions& boundaries() const { return *boundaries_; }
   const std::vector<Effect>& effects() const { return effects_; }
   /// Things a run does that a user would likely not want (bins that miss most of the
   /// emission the temperatures imply, say): printed by check and run, kept in summary.json.
   const std::vector<std::string>& warnings() const { return warnings_; }
+  /// Which ordinates carry each beam, and how far their net direction is from the one asked.
+  std::vector<std::string> beams() const { return boundaries_->describe_beams(); }
   ProblemSize size() const;
   const SolverOptions& options() const { return options_; }
 

@@ -58,6 +58,9 @@ void write_summary(const std::filesystem::path& file, const Simulation& sim, con
     j.key("files").begin_array();  // what this run wrote in its directory
     for (const std::string& f : files) j.value(f);
     j.end_array();
+    j.key("beams").begin_array();  // the ordinates each beam rides
+    for (const std::string& b : sim.beams()) j.value(b);
+    j.end_array();
     j.key("warnings").begin_array();
     for (const std::string& w : sim.warnings()) j.value(w);
     j.end_array();

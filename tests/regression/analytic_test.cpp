@@ -114,6 +114,45 @@ scheme = "diamond"
   EXPECT_NEAR(run.balance.outflow[1] / 2.0, std::exp(-1.2 * 1.5 / mu_x), 1e-5);
 }
 
+TEST(Analytic, TwoDBeamFluxPointsTheWayAskedAndStaysInThePlane) {
+  // A beam at 20 degrees to x in a 2D vacuum: no ordinate points that way (16 azimuths,
+  // all tilted out of the plane), so it is split between the azimuths that bracket it and
+  // their mirror images across z. The flux entering through the face, sum_d w psi_d omega_d,
+  // then points exactly at 20 degrees, its normal part is the flux asked for, and no cell
+  // carries a z component.
+  const auto run = run_deck_text(R"(
+[grid]
+cells = [20, 20]
+lower = [0, 0]
+upper = [1, 1]
+[angles]
+n_mu = 4
+n_phi = 16
+[[region]]
+sigma_a = 0.0
+[boundary]
+xmin = { beam = { direction = [0.9396926207859084, 0.3420201433256687, 0.0], flux = 1.5 } }
+)");
+  ASSERT_TRUE(run.result.converged) << run.result.diagnosis;
+  const auto& bc = run.sim->boundaries();
+  const auto& quad = run.sim->quadrature();
+  ASSERT_EQ(bc.beam_ordinates(0).size(), 4u);  // two azimuths, each with its mirror across z
+  glm::dvec3 entering(0.0);
+  std::vector<double> values(20);
+  for (std::size_t d = 0; d < quad.size(); ++d) {
+    bc.inflow(0, 0, d, values, false);
+    entering += quad[d].weight * values[7] * quad[d].omega;
+  }
+  EXPECT_NEAR(entering.x, 1.5, 1e-12);
+  EXPECT_NEAR(entering.y / entering.x, std::tan(20.0 * std::numbers::pi / 180.0), 1e-12);
+  EXPECT_NEAR(entering.z, 0.0, 1e-14);
+  EXPECT_NE(run.sim->beams()[0].find("0.00 deg from the direction asked for"), std::string::npos) << run.sim->beams()[0];
+  EXPECT_NEAR(run.balance.inflow[0], 1.5, 1e-12);
+  double worst_z = 0.0;
+  for (std::size_t c = 0; c < run.moments.cells; ++c) worst_z = std::max(worst_z, std::abs(run.moments.irradiance[3 * c + 2]));
+  EXPECT_LT(worst_z, 1e-14);
+}
+
 const char* kScatteringBox = R"(
 [grid]
 cells = [6, 5, 4]

@@ -163,8 +163,10 @@ refraction = "off"
 namespace {
 
 TEST(Refraction, BeamCentroidFollowsTheRayEquationParabola) {
-  // eta^2 = 1 + G y: the beam's in-plane path is y = y0 + x tan(a0) + G x^2 / (4 p^2), with
-  // p = eta_eff(y0) cos(a0) and eta_eff^2 = eta^2 - (eta w_z)^2 for the ordinate carrying it.
+  // eta^2 = 1 + G y: a ray leaving at angle a to x follows y = y0 + x tan(a) + G x^2 / (4 p^2),
+  // with p = eta_eff(y0) cos(a) and eta_eff^2 = eta^2 - (eta w_z)^2 for its ordinate. The
+  // beam along x rides the two ordinates at azimuths +-a0 in equal shares (its net flux
+  // then points along x), so its centroid follows the mean of their rays: y0 + G x^2 / (4 p^2).
   const auto run = ordinate::testing::run_deck(ordinate::testing::source_path("examples/bending_beam.toml"),
                                                {"grid.cells=[80, 80]", "angles.n_phi=32"});
   ASSERT_TRUE(run.result.converged) << run.result.diagnosis;
@@ -182,10 +184,10 @@ TEST(Refraction, BeamCentroidFollowsTheRayEquationParabola) {
       moment += g * grid.cell_center(i, j, 0).y;
     }
     const double xc = grid.cell_center(i, 0, 0).x;
-    const double expected = y0 + xc * std::tan(a0) + gradient * xc * xc / (4.0 * p2);
+    const double expected = y0 + gradient * xc * xc / (4.0 * p2);
     std::printf("x = %.3f: centroid %.4f, ray %.4f\n", xc, moment / sum, expected);
     EXPECT_NEAR(moment / sum, expected, 2.0 * grid.spacing(1)) << "x = " << xc;
-    EXPECT_GT(moment / sum - (y0 + xc * std::tan(a0)), 0.5 * (expected - y0 - xc * std::tan(a0)));  // it bends
+    EXPECT_GT(moment / sum - y0, 0.5 * (expected - y0));  // it bends
   }
 }
 

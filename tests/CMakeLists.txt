@@ -77,3 +77,8 @@ set_tests_properties(deck_fuzz PROPERTIES LABELS reliability TIMEOUT 600)
 add_test(NAME output_files COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/regression/check_output_files.py
          $<TARGET_FILE:ordinate>)
 set_tests_properties(output_files PROPERTIES LABELS regression)
+
+# Every key the deck reader accepts is documented in docs/decks.md.
+add_test(NAME deck_keys_documented COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/unit/check_deck_keys_documented.py
+         ${PROJECT_SOURCE_DIR})
+set_tests_properties(deck_keys_documented PROPERTIES LABELS unit)

@@ -56,6 +56,7 @@ struct FieldSpec {
   std::string origin;
   bool directional = false;     // uses mu, phi, ox, oy or oz (only `source` and `initial` may)
   bool time_dependent = false;  // uses t (transient problems)
+  bool frequency_dependent = false;  // uses nu
   std::shared_ptr<const SampledField> sampled;  // set: values from an image file
   bool is_expression() const { return !expression.empty(); }
 };

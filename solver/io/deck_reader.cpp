@@ -329,6 +329,7 @@ FieldSpec field(const TableReader& r, const std::string& key, const std::string&
     const auto used = check_expression(f.expression, r, n, key, extra);
     f.directional = std::any_of(kDirection.begin(), kDirection.end(), [&](const std::string& v) { return used.count(v); });
     f.time_dependent = used.count("t") > 0;
+    f.frequency_dependent = used.count("nu") > 0;
   } else {
     f.constant = r.number(n, key);
     if (!std::isfinite(f.constant)) r.fail(n, key, "must be finite");
@@ -485,7 +486,14 @@ void read_regions(const toml::table& root, const DeckContext& file, Scene& s) {
     if (r.has("sigma_a")) reg.sigma_a = field(r, "sigma_a", reg.origin, source_vars);
     if (r.has("sigma_s")) reg.sigma_s = field(r, "sigma_s", reg.origin, source_vars);
     if (r.has("source")) reg.source = field(r, "source", reg.origin, source_vars);
-    if (r.has("temperature")) reg.temperature = field(r, "temperature", reg.origin, time);
+    if (r.has("temperature")) {
+      reg.temperature = field(r, "temperature", reg.origin, time);
+      // A temperature belongs to the matter, not to a frequency: B_nu(T) supplies the nu.
+      if (reg.temperature->frequency_dependent)
+        r.fail(r.get("temperature"), "temperature",
+               "may not depend on nu: a temperature belongs to the matter, and B_nu(T) over each bin supplies "
+               "the frequency dependence");
+    }
     if (r.has("eta")) {
       // A time-dependent index (frequency shift) only in transient problems.
       reg.eta = field(r, "eta", reg.origin, time);

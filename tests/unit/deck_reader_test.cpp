@@ -141,6 +141,13 @@ TEST(DeckReader, SiTemperaturesNeedFrequencyBins) {
   EXPECT_EQ(error_of(si + "[[region]]\nsigma_a = 1.0\n"), "no error");  // grey, no temperature: one bin is fine
 }
 
+TEST(DeckReader, TemperaturesMayNotDependOnFrequency) {
+  EXPECT_NE(error_of(std::string(kMinimal) + "[[region]]\nsigma_a = 1.0\ntemperature = \"1 + nu\"\n")
+                .find("DECK:9: key 'region.temperature': may not depend on nu"),
+            std::string::npos);
+  EXPECT_EQ(error_of(std::string(kMinimal) + "[[region]]\nsigma_a = 1.0\ntemperature = \"1 + x\"\n"), "no error");
+}
+
 TEST(DeckReader, BeamMustEnterTheDomain) {
   EXPECT_NE(error_of(std::string(kMinimal) + "[boundary]\nxmin = { beam = { direction = [-1, 0, 0], flux = 1 } }\n")
                 .find("must point into the domain through xmin"),

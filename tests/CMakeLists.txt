@@ -82,3 +82,9 @@ set_tests_properties(output_files PROPERTIES LABELS regression)
 add_test(NAME deck_keys_documented COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/unit/check_deck_keys_documented.py
          ${PROJECT_SOURCE_DIR})
 set_tests_properties(deck_keys_documented PROPERTIES LABELS unit)
+
+# A transient run stopped by SIGINT and restarted from its checkpoint reproduces the
+# uninterrupted run bitwise.
+add_test(NAME restart_bitwise COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/regression/check_restart.py
+         $<TARGET_FILE:ordinate>)
+set_tests_properties(restart_bitwise PROPERTIES LABELS regression)

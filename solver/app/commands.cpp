@@ -20,6 +20,7 @@
 #include "solver/core/reference_check.hpp"
 #include "solver/core/simulation.hpp"
 #include "solver/core/time_stepper.hpp"
+#include "solver/io/checkpoint.hpp"
 #include "solver/io/csv_writer.hpp"
 #include "solver/io/deck_reader.hpp"
 #include "solver/io/summary_writer.hpp"
@@ -171,6 +172,12 @@ class OutputRefused : public std::runtime_error {
   using std::runtime_error::runtime_error;
 };
 
+/// A restart whose checkpoint is missing or belongs to another run: refused, nothing written.
+class RestartRefused : public std::runtime_error {
+ public:
+  using std::runtime_error::runtime_error;
+};
+
 /// NAME_NNNN.vti: the only file names a run writes for its time levels.
 bool is_time_level(const std::string& file, const std::string& name) {
   if (file.size() != name.size() + 9 || file.rfind(name + "_", 0) != 0 || !file.ends_with(".vti")) return false;
@@ -210,9 +217,12 @@ std::vector<std::string> files_listed_in(const std::filesystem::path& summary) {
 /// summary (so that a run that stops early never leaves the old summary beside new
 /// files). It refuses to start where a NAME_NNNN.vti or one of its CSV files exists that
 /// no run listed: that file may be the user's.
-std::filesystem::path output_dir(const RunArguments& args, const Scene& scene) {
+/// `keep`: time levels a restart continues from (the checkpoint's), left in place.
+std::filesystem::path output_dir(const RunArguments& args, const Scene& scene, const std::vector<std::string>& keep = {}) {
   namespace fs = std::filesystem;
-  const fs::path dir = args.out_dir.empty() ? fs::path("runs") / scene.name : fs::path(args.out_dir);
+  const fs::path dir = !args.restart_dir.empty() ? fs::path(args.restart_dir)
+                       : args.out_dir.empty()    ? fs::path("runs") / scene.name
+                                                 : fs::path(args.out_dir);
   fs::create_directories(dir);
   std::vector<std::string> listed;
   if (std::ifstream pvd(dir / (scene.name + ".pvd")); pvd) {
@@ -224,11 +234,27 @@ std::filesystem::path output_dir(const RunArguments& args, const Scene& scene) {
       if (is_time_level(f, scene.name)) listed.push_back(f);
     }
   }
-  for (const auto& f : listed) fs::remove(dir / f);
+  for (const auto& f : listed)
+    if (std::find(keep.begin(), keep.end(), f) == keep.end()) fs::remove(dir / f);
   const std::vector<std::string> ours = csv_files(scene);
   for (const std::string& f : files_listed_in(dir / "summary.json"))
     if (f.find('/') == std::string::npos && f.ends_with(".csv") && f.rfind(scene.name + "_", 0) == 0)
       fs::remove(dir / f);
+  // A checkpoint this program wrote (its magic says so) belongs to the run it continues:
+  // a fresh run removes it, so that it can never be mixed with new output; a restart
+  // replaces it as it goes. Any other file under that name is refused below.
+  const fs::path checkpoint = dir / (scene.name + ".checkpoint");
+  bool foreign_checkpoint = false;
+  if (std::ifstream ck(checkpoint, std::ios::binary); ck) {
+    char magic[8] = {};
+    ck.read(magic, 8);
+    foreign_checkpoint = std::string(magic, 8) != "ORDCKPT1";
+    ck.close();
+    if (!foreign_checkpoint && args.restart_dir.empty()) fs::remove(checkpoint);
+  }
+  if (foreign_checkpoint)
+    throw OutputRefused(checkpoint.string() + " exists and is not an Ordinate checkpoint: a run would overwrite it; "
+                        "move it or choose another --out");
   if (std::ifstream old(dir / "summary.json"); old) {
     std::string head(256, '\0');
     old.read(head.data(), static_cast<std::streamsize>(head.size()));
@@ -237,7 +263,7 @@ std::filesystem::path output_dir(const RunArguments& args, const Scene& scene) {
   }
   for (const auto& entry : fs::directory_iterator(dir)) {
     const std::string f = entry.path().filename().string();
-    if (is_time_level(f, scene.name))
+    if (is_time_level(f, scene.name) && std::find(keep.begin(), keep.end(), f) == keep.end())
       throw OutputRefused((dir / f).string() + " exists and no earlier run of this deck listed it in " + scene.name +
                           ".pvd: a run would overwrite it; move it or choose another --out");
     if (std::find(ours.begin(), ours.end(), f) != ours.end())
@@ -347,10 +373,46 @@ int run_transient(const RunArguments& args, Simulation& sim, io::RunTimings timi
   const Scene& scene = sim.scene();
   TimeStepper stepper(sim);
   io::TransientRecord record{scene.time.scheme == TimeScheme::bdf2 ? "bdf2" : "backward_euler", stepper.step_length(),
-                             scene.time.start, scene.time.end, stepper.step_count(), {}, {}, 0.0, 0};
-  const std::filesystem::path dir = output_dir(args, scene);
-  std::filesystem::create_directories(dir);
+                             scene.time.start, scene.time.end, stepper.step_count(), {}, {}, 0.0, 0, 0};
+  const std::string fingerprint = io::run_fingerprint(args.deck, args.overrides, sim.size().unknowns(),
+                                                      stepper.step_count(), stepper.step_length(), sim.options().threads);
   std::vector<std::pair<double, std::string>> pvd;
+  std::vector<io::ProbeSample> series;  // the probes at every time level: a time series
+  std::vector<double> last_moments = stepper.initial_moments();  // until a step completes
+  Balance last_balance;
+  std::vector<std::string> keep;
+  if (!args.restart_dir.empty()) {  // continue where the checkpoint left off
+    if (!args.out_dir.empty() && std::filesystem::path(args.out_dir) != std::filesystem::path(args.restart_dir))
+      throw RestartRefused("--restart writes into the checkpoint's directory " + args.restart_dir + "; drop --out");
+    io::Checkpoint c;
+    try {
+      c = io::read_checkpoint(std::filesystem::path(args.restart_dir) / (scene.name + ".checkpoint"));
+    } catch (const std::runtime_error& e) {
+      throw RestartRefused(e.what());
+    }
+    if (c.fingerprint != fingerprint)
+      throw RestartRefused("the checkpoint in " + args.restart_dir + " is of another run (" + c.fingerprint +
+                           "; this one: " + fingerprint + "): restart with the same deck, --set options and --threads");
+    const int from = c.state.step;
+    try {
+      stepper.resume(std::move(c.state));
+    } catch (const std::invalid_argument& e) {
+      throw RestartRefused(args.restart_dir + ": " + e.what());
+    }
+    record.output_times = std::move(c.record.output_times);
+    record.history = std::move(c.record.history);
+    record.sweeps = c.record.sweeps;
+    record.sweep_seconds = c.record.sweep_seconds;
+    record.restarted_from = from;
+    pvd = std::move(c.pvd);
+    series = std::move(c.series);
+    last_moments = std::move(c.last_moments);
+    last_balance = c.last_balance;
+    for (const auto& level : pvd) keep.push_back(level.second);
+    if (!args.quiet) std::printf("restart: from step %d of %d (t = %.6g)\n", from, stepper.step_count(), record.history.back().time);
+  }
+  const std::filesystem::path dir = output_dir(args, scene, keep);
+  std::filesystem::create_directories(dir);
   double output_seconds = 0.0;
   auto write = [&](double t, const std::vector<double>& raw) {
     const auto t0 = Clock::now();
@@ -363,12 +425,17 @@ int run_transient(const RunArguments& args, Simulation& sim, io::RunTimings timi
     }
     output_seconds += since(t0);
   };
-  std::vector<double> last_moments = stepper.initial_moments();  // until a step completes
-  write(scene.time.start, last_moments);
-  // The probes at every time level, not only the written ones: a time series.
-  std::vector<io::ProbeSample> series;
-  if (!scene.probes.empty()) series.push_back(io::sample_probes(scene.time.start, scene.probes, sim.grid(), moments_of(sim, last_moments)));
-  Balance last_balance;
+  if (args.restart_dir.empty()) {
+    write(scene.time.start, last_moments);
+    if (!scene.probes.empty()) series.push_back(io::sample_probes(scene.time.start, scene.probes, sim.grid(), moments_of(sim, last_moments)));
+  }
+  const int every = scene.time.checkpoint_every;
+  auto checkpoint = [&](int step) {
+    const auto t0 = Clock::now();
+    io::write_checkpoint(dir / (scene.name + ".checkpoint"),
+                         {fingerprint, stepper.state(step), record, pvd, series, last_moments, last_balance});
+    output_seconds += since(t0);
+  };
   const auto t_solve = Clock::now();
   const SolveResult result = stepper.run([&](const StepReport& r) {
     record.history.push_back({r.time, r.result.iterations, r.result.converged, r.balance.relative_imbalance(),
@@ -383,6 +450,8 @@ int run_transient(const RunArguments& args, Simulation& sim, io::RunTimings timi
                    r.result.iterations);
     if (r.step % scene.time.output_every == 0 || r.step == stepper.step_count() || !r.result.converged)
       write(r.time, r.result.moments);
+    // After the step's output, so that a restart neither repeats nor misses a time level.
+    if (every > 0 && r.result.converged && r.step % every == 0 && r.step < stepper.step_count()) checkpoint(r.step);
   });
   if (!args.quiet && isatty(fileno(stderr))) std::fputc('\n', stderr);
   std::vector<std::string> files;
@@ -390,6 +459,7 @@ int run_transient(const RunArguments& args, Simulation& sim, io::RunTimings timi
     files.push_back(scene.name + ".pvd");
     for (const auto& level : pvd) files.push_back(level.second);
   }
+  if (std::filesystem::exists(dir / (scene.name + ".checkpoint"))) files.push_back(scene.name + ".checkpoint");
   const auto t_csv = Clock::now();
   write_csv_files(dir, sim, last_moments, &series, files);
   output_seconds += since(t_csv);
@@ -426,8 +496,13 @@ int run_command(const RunArguments& args) {
     if (!args.quiet) print_size_and_effects(*sim);
     io::RunTimings timings;
     timings.setup_seconds = since(t_setup);
+    if (!args.restart_dir.empty() && !sim->scene().time.transient)
+      throw RestartRefused("--restart continues transient runs; " + args.deck + " is steady");
     return sim->scene().time.transient ? run_transient(args, *sim, timings) : run_steady(args, *sim, timings);
   } catch (const OutputRefused& e) {
+    std::fprintf(stderr, "error: %s\n", e.what());
+    return 1;
+  } catch (const RestartRefused& e) {
     std::fprintf(stderr, "error: %s\n", e.what());
     return 1;
   } catch (const std::exception& e) {

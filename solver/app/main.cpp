@@ -35,6 +35,9 @@ int main(int argc, char** argv) {
   add_common(run);
   run->add_option("--out", args.out_dir, "output directory (default: runs/<problem.name>)");
   run->add_flag("--quiet", args.quiet, "no progress or summary on the terminal");
+  run->add_option("--restart", args.restart_dir,
+                  "continue a transient run from DIR/NAME.checkpoint (output.checkpoint_every), writing into DIR")
+      ->check(CLI::ExistingDirectory);
   CLI::App* check = cli.add_subcommand("check", "validate a deck and print its size and effects");
   add_common(check);
   check->add_option("--field-memory", args.field_memory_mib,

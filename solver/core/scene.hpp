@@ -112,6 +112,7 @@ struct TimeSpec {
   TimeScheme scheme = TimeScheme::backward_euler;
   std::optional<FieldSpec> initial;  // spectral radiance at start; empty: vacuum
   int output_every = 1;
+  int checkpoint_every = 0;  // steps between checkpoints (NAME.checkpoint); 0: none
 };
 
 struct AverageSpec {

@@ -5,6 +5,7 @@
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
+#include <stdexcept>
 
 namespace ordinate {
 
@@ -73,6 +74,15 @@ void TimeStepper::frequency_shift(const std::vector<double>& eta_old, const std:
     }
 }
 
+void TimeStepper::resume(State state) {
+  if (state.psi.size() != psi_.size() || (state.step > 1 && state.psi_previous.size() != psi_.size()) ||
+      state.step < 0 || state.step >= steps_)
+    throw std::invalid_argument("checkpoint does not fit this problem (sizes or step)");
+  first_step_ = state.step + 1;
+  psi_ = std::move(state.psi);
+  psi_previous_ = std::move(state.psi_previous);
+}
+
 SolveResult TimeStepper::run(const std::function<void(const StepReport&)>& on_step, const IterationObserver& observer) {
   const Scene& s = sim_.scene();
   const auto& quad = sim_.quadrature();
@@ -81,9 +91,14 @@ SolveResult TimeStepper::run(const std::function<void(const StepReport&)>& on_st
   const double volume = sim_.grid().cell_volume();
   const bool refresh = sim_.time_dependent_fields();
   const bool shifting = FrequencyShift::needed(s);
-  if (refresh) sim_.set_time(s.time.start);
+  // The fields at the last completed level (and the one before it, for BDF2 and the
+  // index's history): the start, or where a resumed run left off.
+  const int done = first_step_ - 1;
+  if (refresh) sim_.set_time(s.time.start + std::max(done - 1, 0) * dt_);
+  std::vector<double> ng_before = m.group_index;
+  if (refresh && done > 0) sim_.set_time(s.time.start + done * dt_);
   std::vector<double> next(psi_.size(), 0.0), shift_loss(nb * nc, 0.0);
-  std::vector<double> ng_now = m.group_index, ng_before = m.group_index, eta_now = m.eta;
+  std::vector<double> ng_now = m.group_index, eta_now = m.eta;
   TimeTerm term;
   term.removal.resize(nb * nc);
   term.source.resize(psi_.size());
@@ -93,7 +108,7 @@ SolveResult TimeStepper::run(const std::function<void(const StepReport&)>& on_st
     term.gain_from_below.assign(nb * nc, 0.0);
   }
   SolveResult result;
-  for (int step = 1; step <= steps_; ++step) {
+  for (int step = first_step_; step <= steps_; ++step) {
     const bool bdf2 = s.time.scheme == TimeScheme::bdf2 && step > 1;
     const double a0 = bdf2 ? 1.5 : 1.0, h1 = bdf2 ? 2.0 : 1.0, h2 = bdf2 ? -0.5 : 0.0;
     if (refresh) {

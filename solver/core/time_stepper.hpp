@@ -28,6 +28,17 @@ class TimeStepper {
   /// Raw output moments of the initial condition (as a sweep would accumulate them).
   std::vector<double> initial_moments() const;
 
+  /// Everything a later run needs to continue after `step` exactly as this one would:
+  /// the radiance of the last two time levels (the materials follow from the time).
+  struct State {
+    int step = 0;
+    std::vector<double> psi, psi_previous;  // [bin][ordinate][cell]
+  };
+  State state(int step) const { return {step, psi_, psi_previous_}; }
+  /// Continue from a state: the next run() starts at state.step + 1 and reproduces the
+  /// uninterrupted run bitwise (same deck, build and thread count).
+  void resume(State state);
+
   /// Runs every step, reporting each; stops at the first step that does not converge
   /// and returns its result (converged = false), else the last step's. A field that
   /// turns invalid at a step's time (found between the samples Simulation checked before
@@ -46,6 +57,7 @@ class TimeStepper {
   int steps_;
   double speed_;  // speed of light; the group speed of a cell is c / eta
   std::vector<double> psi_, psi_previous_;  // [bin][ordinate][cell]
+  int first_step_ = 1;
   mutable std::vector<char> leaking_;       // [bin][cell] shifting past the first or last edge
 };
 

@@ -633,7 +633,11 @@ void read_solver(const toml::table& root, const DeckContext& file, Scene& s) {
 
 void read_output(const toml::table& root, const DeckContext& file, Scene& s) {
   TableReader r(subtable(root, "output", file), "output.", file);
-  r.allow_only({"vtk", "per_bin", "probes", "probe_references", "average", "reference_tolerance", "line"});
+  r.allow_only({"vtk", "per_bin", "probes", "probe_references", "average", "reference_tolerance", "line",
+                "checkpoint_every"});
+  s.time.checkpoint_every = static_cast<int>(r.integer("checkpoint_every", 0, 0, 1000000000));
+  if (s.time.checkpoint_every > 0 && !s.time.transient)
+    r.fail(r.get("checkpoint_every"), "checkpoint_every", "checkpoints are for transient runs (problem.mode = \"transient\")");
   // Points where the solution is sampled must lie in the domain (interpolation would
   // otherwise clamp them silently to the nearest boundary value).
   auto inside = [&s](const TableReader& t, const toml::node& n, const std::string& key, const glm::dvec3& p) {

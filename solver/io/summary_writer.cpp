@@ -100,6 +100,7 @@ void write_summary(const std::filesystem::path& file, const Simulation& sim, con
       j.key("time").begin_object();
       j.field("scheme", transient->scheme).field("step", transient->step).field("steps", transient->steps);
       j.field("start", transient->start).field("end", transient->end).field("output_times", transient->output_times);
+      j.field("restarted_from_step", transient->restarted_from);
       j.key("history").begin_array();
       for (const auto& h : transient->history)
         j.begin_object().field("time", h.time).field("iterations", h.iterations).field("converged", h.converged)

@@ -32,6 +32,7 @@ struct TransientRecord {
   std::vector<StepSummary> history;
   double sweep_seconds = 0.0;  // over all steps
   int sweeps = 0;
+  int restarted_from = 0;      // the checkpoint's step when the run was restarted, else 0
 };
 
 /// Grind time: sweep seconds per phase-space unknown per sweep, in nanoseconds.

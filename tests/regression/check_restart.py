@@ -1,0 +1,88 @@
+#!/usr/bin/python3
+"""A transient run stopped by SIGINT and continued with --restart from its last
+checkpoint reproduces the uninterrupted run bitwise: the final .vti, the probe series
+and the spectra are the same bytes. The deck exercises every piece of state a restart
+must carry: BDF2 (two time levels), a time-dependent index (frequency shift between
+bins), scattering solved by GMRES, a time-dependent source, probes.
+A restart with other --set options or without a checkpoint is refused (exit 1).
+Usage: check_restart.py ORDINATE
+"""
+import filecmp
+import os
+import signal
+import subprocess
+import sys
+import tempfile
+import time
+
+exe = sys.argv[1]
+failures = 0
+
+
+def expect(label, ok, detail=""):
+    global failures
+    failures += not ok
+    print(f"{'ok  ' if ok else 'FAIL'} {label} {detail}")
+
+
+DECK = """[problem]
+name = "restart"
+mode = "transient"
+[grid]
+cells = [12, 10]
+lower = [0.0, 0.0]
+upper = [1.2, 1.0]
+[angles]
+n_mu = 4
+n_phi = 8
+[frequency]
+edges = [1.0, 2.0, 3.0]
+[[region]]
+sigma_a = "0.5 + 0.1*nu"
+sigma_s = 0.8
+source = "1 + x*t"
+eta = "1 + 0.2*y + 0.1*t"
+[time]
+end = 8.0
+step = 0.01
+scheme = "bdf2"
+output_every = 50
+[output]
+probes = [[0.5, 0.5]]
+checkpoint_every = 5
+"""
+
+with tempfile.TemporaryDirectory() as work:
+    deck = os.path.join(work, "restart.toml")
+    with open(deck, "w") as f:
+        f.write(DECK)
+    whole, parts = os.path.join(work, "whole"), os.path.join(work, "parts")
+    subprocess.run([exe, "run", deck, "--out", whole, "--quiet", "--threads", "2"], check=True)
+    run = subprocess.Popen([exe, "run", deck, "--out", parts, "--quiet", "--threads", "2"])
+    checkpoint = os.path.join(parts, "restart.checkpoint")
+    for _ in range(200):  # wait for the first checkpoint, then stop the run mid-way
+        if os.path.exists(checkpoint):
+            break
+        time.sleep(0.02)
+    time.sleep(0.3)
+    run.send_signal(signal.SIGINT)
+    rc = run.wait()
+    expect("the interrupted run exits 2", rc == 2, f"exit {rc}")
+    expect("it left a checkpoint", os.path.exists(checkpoint))
+    again = subprocess.run([exe, "run", deck, "--restart", parts, "--threads", "2"], capture_output=True, text=True)
+    expect("the restart converges", again.returncode == 0, again.stderr.strip()[-300:])
+    print("  " + next((line for line in again.stdout.splitlines() if line.startswith("restart:")), "no restart line"))
+    for name in ("restart_0016.vti", "restart.pvd", "restart_probe_series.csv", "restart_probe_spectra.csv"):
+        same = os.path.exists(os.path.join(parts, name)) and filecmp.cmp(os.path.join(whole, name),
+                                                                          os.path.join(parts, name), shallow=False)
+        expect(f"{name} is the uninterrupted run's, bitwise", same)
+    other = subprocess.run([exe, "run", deck, "--restart", whole, "--threads", "2", "--set", "region.1.sigma_s=0.7"],
+                           capture_output=True, text=True)
+    expect("a restart of another run is refused", other.returncode == 1 and "is of another run" in other.stderr,
+           other.stderr.strip()[-200:])
+    empty = os.path.join(work, "empty")
+    os.mkdir(empty)
+    none = subprocess.run([exe, "run", deck, "--restart", empty], capture_output=True, text=True)
+    expect("a restart without a checkpoint is refused", none.returncode == 1 and "no checkpoint" in none.stderr,
+           none.stderr.strip())
+sys.exit(1 if failures else 0)

@@ -4,6 +4,7 @@
 #include <bit>
 #include <cmath>
 #include <cstdio>
+#include <limits>
 #include <numbers>
 
 #include <glm/geometric.hpp>
@@ -19,7 +20,7 @@ std::size_t BoundaryConditions::face_cells(const mesh::StructuredGrid& grid, int
 BoundaryConditions::BoundaryConditions(const Scene& scene, const mesh::StructuredGrid& grid,
                                        const quadrature::ProductQuadrature& quadrature, const FrequencyBins& bins,
                                        const std::vector<double>& eta)
-    : specs_(scene.boundaries), quadrature_(quadrature), ordinates_(quadrature.size()) {
+    : specs_(scene.boundaries), quadrature_(quadrature), ordinates_(quadrature.size()), dimension_(grid.dimension()) {
   const int dim = grid.dimension();
   for (int f = 0; f < 6; ++f) {
     face_cells_[f] = face_cells(grid, f / 2);
@@ -66,13 +67,16 @@ BoundaryConditions::BoundaryConditions(const Scene& scene, const mesh::Structure
     if (specs_[f].kind != FaceKind::beam) continue;
     const int axis = f / 2;
     const double inward = f % 2 == 0 ? 1.0 : -1.0;
-    double best = -2.0;
+    // Nearest: the largest cosine to the beam; in 1D the closest normal cosine, the only
+    // part of a direction a slab resolves (the azimuths come in as mirror images below).
+    double best = -std::numeric_limits<double>::infinity();
     std::size_t nearest = 0;
+    const glm::dvec3 unit = glm::normalize(specs_[f].direction);
     for (std::size_t d = 0; d < ordinates_; ++d) {
       const glm::dvec3& w = quadrature[d].omega;
       if (inward * w[axis] <= 0.0) continue;
-      const double dot = w.x * specs_[f].direction.x + w.y * specs_[f].direction.y + w.z * specs_[f].direction.z;
-      if (dot > best) best = dot, nearest = d;
+      const double closeness = dim == 1 ? -std::abs(w[axis] - unit[axis]) : glm::dot(w, unit);
+      if (closeness > best) best = closeness, nearest = d;
     }
     // Flux shares: in 2D split between the azimuthal neighbours of the nearest polar
     // level that bracket the beam, so that sum_d share_d omega_d / |omega_d,n| (the
@@ -238,13 +242,22 @@ std::vector<std::string> BoundaryConditions::describe_beams() const {
       std::snprintf(buf, sizeof buf, "%s%zu (mu %.4f, phi %.4f)", list.empty() ? "" : ", ", d, o.mu, o.phi);
       list += buf;
     }
-    const glm::dvec3 asked = specs_[f].direction;
-    const double cosine = glm::dot(net, asked) / (glm::length(net) * glm::length(asked));
-    char buf[256];
-    std::snprintf(buf, sizeof buf, "beam on %s: ordinate%s %s; net direction (%.4f, %.4f, %.4f), %.2f deg from the %s",
+    // Compared where the grid resolves directions: in 1D and 2D the unresolved
+    // components of the asked direction cannot be represented, and the mirror images
+    // cancel them in the net flux by design.
+    glm::dvec3 asked = specs_[f].direction, resolved_net = net;
+    for (int a = dimension_; a < 3; ++a) asked[a] = 0.0, resolved_net[a] = 0.0;
+    const double cosine = glm::dot(resolved_net, asked) / (glm::length(resolved_net) * glm::length(asked));
+    const int axis = f / 2;
+    char buf[320];
+    std::snprintf(buf, sizeof buf,
+                  "beam on %s: ordinate%s %s; net direction (%.4f, %.4f, %.4f), %.2f deg from the direction asked "
+                  "for in the resolved %dD space; normal cosine %.4f (asked %.4f)",
                   kFaceNames[static_cast<std::size_t>(f)], beam_ordinates_[f].size() > 1 ? "s" : "", list.c_str(),
                   net.x / glm::length(net), net.y / glm::length(net), net.z / glm::length(net),
-                  std::acos(std::clamp(cosine, -1.0, 1.0)) * 180.0 / std::numbers::pi, "direction asked for");
+                  std::acos(std::clamp(cosine, -1.0, 1.0)) * 180.0 / std::numbers::pi, dimension_,
+                  std::abs(quadrature_[beam_ordinates_[f].front()].omega[axis]),
+                  std::abs(specs_[f].direction[axis]) / glm::length(specs_[f].direction));
     out.emplace_back(buf);
   }
   return out;

@@ -84,6 +84,7 @@ class BoundaryConditions {
   std::array<std::vector<char>, 6> beam_lit_;         // [face cell] inside a beam's window, empty: all
   const quadrature::ProductQuadrature& quadrature_;
   std::size_t ordinates_;
+  int dimension_;
   std::vector<std::vector<std::size_t>> groups_;
   std::vector<std::vector<std::size_t>> stages_;
   bool lagged_ = false;

@@ -107,9 +107,8 @@ xmin = { beam = { direction = [0.8, 0.0, 0.6], flux = 2.0 } }
 [solver]
 scheme = "diamond"
 )");
-  const auto& quad = run.sim->quadrature();
-  // The beam rides the incoming ordinate nearest its direction; its cosine to x sets the decay.
-  const double mu_x = ordinate::testing::beam_ordinate(quad, {0.8, 0.0, 0.6}).x;
+  // In 1D the beam rides the ordinates whose cosine to x is nearest its own; that cosine sets the decay.
+  const double mu_x = ordinate::testing::beam_carrier(run, 0).x;
   EXPECT_NEAR(run.balance.inflow[0], 2.0, 1e-12);
   EXPECT_NEAR(run.balance.outflow[1] / 2.0, std::exp(-1.2 * 1.5 / mu_x), 1e-5);
 }
@@ -296,7 +295,7 @@ xmin = { beam = { direction = [0.8, 0.0, 0.6], flux = 2.0 } }
 [solver]
 scheme = "diamond"
 )");
-  const glm::dvec3 w = ordinate::testing::beam_ordinate(run.sim->quadrature(), {0.8, 0.0, 0.6});
+  const glm::dvec3 w = ordinate::testing::beam_carrier(run, 0);
   EXPECT_NEAR(run.balance.outflow[1] / 2.0, std::exp(-(1.0 + 0.5 * w.x) * 1.5 / w.x), 1e-5);
   EXPECT_LT(std::abs(run.balance.relative_imbalance()), 1e-12);
   // Nothing couples the ordinates: one sweep is the exact discrete answer.

@@ -183,7 +183,7 @@ xmin = { beam = { direction = [0.02, 0.0, 0.9998], flux = 1.0 } }
 [solver]
 scheme = "diamond"
 )");
-  const double mu_x = ordinate::testing::beam_ordinate(run.sim->quadrature(), {0.02, 0.0, 0.9998}).x;
+  const double mu_x = ordinate::testing::beam_carrier(run, 0).x;
   EXPECT_LT(mu_x, 0.15);
   expect_finite_and_non_negative(run);
   EXPECT_NEAR(run.balance.inflow[0], 1.0, 1e-12);

@@ -20,6 +20,10 @@ glm::dvec3 beam_ordinate(const quadrature::ProductQuadrature& quadrature, const 
   return chosen;
 }
 
+glm::dvec3 beam_carrier(const DeckRun& run, int face) {
+  return run.sim->quadrature()[run.sim->boundaries().beam_ordinates(face).front()].omega;
+}
+
 std::string source_path(const std::string& relative) { return std::string(ORDINATE_SOURCE_DIR) + "/" + relative; }
 
 std::string write_temp_deck(const std::string& toml) {

@@ -88,3 +88,10 @@ set_tests_properties(deck_keys_documented PROPERTIES LABELS unit)
 add_test(NAME restart_bitwise COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/regression/check_restart.py
          $<TARGET_FILE:ordinate>)
 set_tests_properties(restart_bitwise PROPERTIES LABELS regression)
+
+# The gallery: each scene runs, converges, closes its balance and writes what it lists.
+foreach(deck furnace grin_rod stellar_slab transient_glow)
+  add_test(NAME gallery_${deck} COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/examples/check_gallery.py
+           $<TARGET_FILE:ordinate> ${PROJECT_SOURCE_DIR}/examples/gallery/${deck}.toml)
+  set_tests_properties(gallery_${deck} PROPERTIES LABELS example)
+endforeach()

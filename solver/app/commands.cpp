@@ -14,6 +14,7 @@
 #include <string>
 #include <vector>
 
+#include "solver/app/cost_estimate.hpp"
 #include "solver/app/progress.hpp"
 #include "solver/core/balance.hpp"
 #include "solver/core/moments.hpp"
@@ -54,6 +55,29 @@ void print_size_and_effects(const Simulation& sim) {
   for (const Effect& e : sim.effects()) std::printf("  %-3s %-22s %s\n", e.on ? "on" : "off", e.name.c_str(), e.reason.c_str());
   for (const std::string& b : sim.beams()) std::printf("  %s\n", b.c_str());
   for (const std::string& w : sim.warnings()) std::fprintf(stderr, "warning: %s: %s\n", sim.scene().deck_path.c_str(), w.c_str());
+}
+
+/// The time a run will take, from a pilot of the scene (cost_estimate.hpp), and what
+/// the scattering order costs.
+void print_cost_estimate(const Simulation& sim) {
+  const Scene& scene = sim.scene();
+  const TimeStepper::Steps steps = scene.time.transient ? TimeStepper::steps_of(sim) : TimeStepper::Steps{1, 0.0};
+  const CostEstimate e = estimate_cost(scene, sim.options().threads, sim.size().unknowns(), steps.count, steps.length);
+  std::printf("time estimate: ~%.3g s = %.3g ns x %zu unknowns x %.0f sweeps%s%s (whole-solve time per unknown and sweep, measured on a %zu-cell "
+              "pilot of this scene: %s%s)\n",
+              e.seconds, e.grind_ns, sim.size().unknowns(), e.sweeps, scene.time.transient ? " per step x " : "",
+              scene.time.transient ? (std::to_string(e.solves) + " steps").c_str() : "", e.pilot_cells, e.method.c_str(),
+              e.pilot_converged ? "" : ", not converged: the count is a lower bound");
+  if (e.orders.size() > 1) {
+    std::string line = "scattering order cost (time per unknown and sweep):";
+    for (const OrderCost& o : e.orders) {
+      char buf[96];
+      std::snprintf(buf, sizeof buf, " %s %.3g ns%s", o.order == 0 ? "isotropic" : ("P" + std::to_string(o.order)).c_str(),
+                    o.grind_ns, &o == &e.orders.front() ? " (chosen)" : "");
+      line += buf;
+    }
+    std::printf("%s; lower solver.scattering_order where the probes allow it\n", line.c_str());
+  }
 }
 
 /// Times at which fields that depend on t are checked before a transient run starts.
@@ -153,6 +177,7 @@ int check_command(const RunArguments& args) {
     std::printf("%s: valid\n", args.deck.c_str());
     print_size_and_effects(sim);
     check_memory(sim);
+    print_cost_estimate(sim);
     return 0;
   } catch (const io::DeckError& e) {
     std::fprintf(stderr, "error: %s\n", e.what());

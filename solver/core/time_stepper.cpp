@@ -9,20 +9,28 @@
 
 namespace ordinate {
 
-TimeStepper::TimeStepper(Simulation& sim) : sim_(sim) {
+TimeStepper::Steps TimeStepper::steps_of(const Simulation& sim) {
   const Scene& s = sim.scene();
-  speed_ = PhysicalConstants::of(s.units).c;  // c; each cell's group speed is c / eta
+  const double c = PhysicalConstants::of(s.units).c;  // each cell's group speed is c / n_g
   double h = sim.grid().spacing(0);
   for (int a = 1; a < sim.grid().dimension(); ++a) h = std::min(h, sim.grid().spacing(a));
   const auto& ng = sim.materials().group_index;
   const double eta_min = *std::min_element(ng.begin(), ng.end());
-  const double wanted = s.time.step > 0.0 ? s.time.step : s.time.cfl * h * eta_min / speed_;
+  const double wanted = s.time.step > 0.0 ? s.time.step : s.time.cfl * h * eta_min / c;
   const double steps = std::ceil((s.time.end - s.time.start) / wanted - 1e-9);
   if (!(steps <= kMaxTimeSteps))  // also catches a step that is not finite
     throw MaterialError("time.cfl gives " + std::to_string(steps) + " steps, more than the limit of " +
                         std::to_string(static_cast<long long>(kMaxTimeSteps)) + ": raise cfl or shorten the run");
-  steps_ = std::max(1, static_cast<int>(steps));
-  dt_ = (s.time.end - s.time.start) / steps_;
+  const int count = std::max(1, static_cast<int>(steps));
+  return {count, (s.time.end - s.time.start) / count};
+}
+
+TimeStepper::TimeStepper(Simulation& sim) : sim_(sim) {
+  const Scene& s = sim.scene();
+  speed_ = PhysicalConstants::of(s.units).c;
+  const Steps steps = steps_of(sim);
+  steps_ = steps.count;
+  dt_ = steps.length;
   const std::size_t n = sim.bins().count() * sim.quadrature().size() * sim.grid().cell_count();
   psi_ = s.time.initial ? evaluate_radiance_field(*s.time.initial, sim.grid(), sim.bins(), sim.quadrature())
                         : std::vector<double>(n, 0.0);

@@ -22,6 +22,12 @@ struct StepReport {
 class TimeStepper {
  public:
   explicit TimeStepper(Simulation& sim);
+  /// The step count and length a run of this simulation takes (without building one).
+  struct Steps {
+    int count;
+    double length;
+  };
+  static Steps steps_of(const Simulation& sim);
 
   double step_length() const { return dt_; }
   int step_count() const { return steps_; }

@@ -91,6 +91,12 @@ last=$("$exe" run "$decks/../../../examples/benchmarks/reed.toml" --out "$work/l
   { echo "FAIL last line of a steady run: $last"; status=1; }
 last=$("$exe" run "$decks/../../../examples/benchmarks/dispersive_pulse.toml" --out "$work/last_line_t" 2>/dev/null | tail -1)
 [[ "$last" == "converged: "*"; 40 of 40 steps to t = 4, "* ]] || { echo "FAIL last line of a transient: $last"; status=1; }
+# check estimates the run's time from a pilot of the scene, and what the scattering order costs.
+out=$("$exe" check "$decks/../../../examples/benchmarks/slab_hg.toml" 2>&1)
+[[ "$out" == *"time estimate: ~"*" sweeps (whole-solve time per unknown and sweep, measured on a 1000-cell pilot"* ]] ||
+  { echo "FAIL check time estimate: $out"; status=1; }
+[[ "$out" == *"scattering order cost (time per unknown and sweep): P16 "*" ns (chosen) P8 "*" ns isotropic "* ]] ||
+  { echo "FAIL check scattering order cost: $out"; status=1; }
 # The output step removes only what an earlier run of the deck wrote, and refuses to
 # write over a NAME_NNNN.vti that no run listed.
 reed="$decks/../../../examples/benchmarks/reed.toml"

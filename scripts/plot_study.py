@@ -3,7 +3,9 @@
 
 Reads DIR/study.csv and writes DIR/work_precision.png (error against wall time, one
 curve per refined axis and scheme) and DIR/convergence.png (error against resolution,
-with each curve's observed order in its label). Usage: plot_study.py DIR
+with each curve's observed order in its label); every legend says whether the errors are
+against the deck's references or a Richardson extrapolation, and the time axis how many
+repeats each level's time is the minimum of. Usage: plot_study.py DIR
 """
 import csv
 import math
@@ -24,12 +26,23 @@ for r in rows:
 def finite(values):
     return [v for v in values if math.isfinite(v) and v > 0]
 
+def against(rs):
+    """What the curve's errors are measured against, as a legend says it."""
+    method = rs[0].get("error_against", "")
+    return "vs reference" if method == "reference" else "vs Richardson extrapolation" if method == "richardson" else method
+
+
+def repeats(rows):
+    counts = sorted({int(r["repeats"]) for r in rows if r.get("repeats")})
+    return f"min of {counts[-1]} runs" if counts else "one run"
+
+
 fig, ax = plt.subplots(figsize=(6.4, 4.8))
 for (axis, scheme), rs in curves.items():
     pts = [(float(r["wall_seconds"]), float(r["error"])) for r in rs if math.isfinite(float(r["error"])) and float(r["error"]) > 0]
     if pts:
-        ax.loglog(*zip(*pts), "o-", label=f"{axis} ({scheme})")
-ax.set_xlabel("wall time [s]")
+        ax.loglog(*zip(*pts), "o-", label=f"{axis} ({scheme}), {against(rs)}")
+ax.set_xlabel(f"wall time [s] ({repeats(rows)} per level)")
 ax.set_ylabel("max relative error")
 ax.set_title("Work-precision: error against wall time")
 ax.grid(True, which="both", alpha=0.3)
@@ -40,8 +53,10 @@ fig.savefig(f"{directory}/work_precision.png", dpi=120)
 fig, ax = plt.subplots(figsize=(6.4, 4.8))
 for (axis, scheme), rs in curves.items():
     pts = [(float(r["spacing"]), float(r["error"])) for r in rs if math.isfinite(float(r["error"])) and float(r["error"]) > 0]
-    orders = finite([float(r["observed_order"]) for r in rs[1:]])
-    label = f"{axis} ({scheme})" + (f", order {orders[-1]:.2f}" if orders else "")
+    # Against references: the order of the two finest levels; against Richardson: the
+    # curve's order from differences of the coarsest levels (not the extrapolation's).
+    orders = finite([float(r["observed_order"]) for r in rs[1:]]) or finite([float(r.get("curve_order", "nan")) for r in rs[:1]])
+    label = f"{axis} ({scheme}), {against(rs)}" + (f", order {orders[-1]:.2f}" if orders else "")
     if pts:
         ax.loglog(*zip(*pts), "o-", label=label)
 ax.set_xlabel("resolution: h (space), 1/ordinates (angle), 1/bins (frequency)")

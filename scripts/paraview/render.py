@@ -134,19 +134,17 @@ def pixels_of(png_file):
 if check:
     if float(np.std(pixels_of(out))) < 1.0:
         failures.append("the rendered image is blank")
-    # The field itself: the picture without glyphs against the same view with the slice
-    # hidden too. Arrows alone would pass the test above; this one they cannot.
+    # The field itself: the picture without glyphs, against the view's background colour.
+    # Arrows alone would pass the test above; this one they cannot.
     Hide(glyphs, view)
-    field_png, empty_png = out + ".field.png", out + ".empty.png"
-    SaveScreenshot(field_png, view, ImageResolution=[1000, 800])
-    Hide(shown, view)
-    SaveScreenshot(empty_png, view, ImageResolution=[1000, 800])
-    with_field, without = pixels_of(field_png), pixels_of(empty_png)
-    changed = float(np.mean(np.any(np.abs(with_field - without) > 8.0, axis=-1)))
+    field_png = out + ".field.png"
+    SaveScreenshot(field_png, view, ImageResolution=[1000, 800], TransparentBackground=0)
+    with_field = pixels_of(field_png)[:, :3]
+    background = np.asarray(view.Background, dtype=float) * 255.0
+    changed = float(np.mean(np.any(np.abs(with_field - background) > 8.0, axis=-1)))
     if changed < 0.05:
         failures.append(f"the energy-density field covers {100 * changed:.1f} % of the picture (expected >= 5 %)")
-    for f in (field_png, empty_png):
-        os.remove(f)
+    os.remove(field_png)
 
 for f in failures:
     print("FAIL:", f)

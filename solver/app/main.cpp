@@ -56,6 +56,9 @@ int main(int argc, char** argv) {
   study->add_option("--threads", study_args.threads, "OpenMP threads (default: all)");
   study->add_option("--set", study_args.overrides, "override a deck key: key.path=value (repeatable)");
   study->add_flag("--quiet", study_args.quiet, "no per-run progress");
+  study->add_option("--repeats", study_args.repeats,
+                    "time each level as the minimum of N runs (default 3; a level past 10 s runs once)")
+      ->check(CLI::Range(1, 100));
 
   // Command-line errors exit 1 like deck errors (CLI11's own codes are 105-114); --help 0.
   try {

@@ -27,7 +27,8 @@ struct StudyRun {
   int level;
   double spacing;  // the axis's resolution as one number: h, 1/sqrt(ordinates), 1/bins
   std::size_t unknowns, memory_bytes;
-  double wall_seconds;
+  double wall_seconds;  // the minimum over `repeats` runs
+  int repeats;
   int iterations;
   bool converged;
   std::vector<double> functionals;
@@ -107,16 +108,28 @@ std::vector<double> functionals(const Simulation& sim, const MomentFields& m) {
   return f;
 }
 
+/// How a curve's errors were measured, and its observed order.
+struct CurveErrors {
+  std::string against;  // "reference", "richardson", or why neither applies
+  double order = NAN;   // reference: of the two finest levels; richardson: see below
+  std::string order_from;
+};
+
 /// Errors of one curve: against references when the deck has them for every functional,
-/// otherwise against the Richardson extrapolation of the three finest levels.
-std::string assign_errors(std::vector<StudyRun*>& curve, const std::vector<double>& references) {
+/// otherwise against the Richardson extrapolation of the three finest levels. With
+/// references the order comes from the errors of consecutive levels. With Richardson it
+/// comes from the differences of the three coarsest levels, so that with four or more
+/// levels it is not computed from the same three points the extrapolation used (an order
+/// from those would only echo the extrapolation's own assumption); with three levels it
+/// is, and says so.
+CurveErrors assign_errors(std::vector<StudyRun*>& curve, const std::vector<double>& references) {
   const std::size_t nf = curve.front()->functionals.size();
   std::vector<double> target = references;
-  std::string method = "reference";
+  CurveErrors out{"reference", NAN, ""};
   if (target.size() != nf) {
-    method = "richardson";
+    out.against = "richardson";
     target.assign(nf, NAN);
-    if (curve.size() < 3) return "richardson (needs 3 levels)";
+    if (curve.size() < 3) return {"richardson (needs 3 levels)", NAN, ""};
     const auto& q1 = curve[curve.size() - 3]->functionals;
     const auto& q2 = curve[curve.size() - 2]->functionals;
     const auto& q3 = curve[curve.size() - 1]->functionals;
@@ -125,6 +138,13 @@ std::string assign_errors(std::vector<StudyRun*>& curve, const std::vector<doubl
       const double ratio = d1 / d2;
       target[i] = (std::isfinite(ratio) && ratio > 1.0) ? q3[i] + d2 / (ratio - 1.0) : q3[i];
     }
+    // The order from the first functional's differences on the three coarsest levels.
+    const auto& c1 = curve[0]->functionals;
+    const auto& c2 = curve[1]->functionals;
+    const auto& c3 = curve[2]->functionals;
+    out.order = std::log(std::abs((c2[0] - c1[0]) / (c3[0] - c2[0]))) / std::log(curve[0]->spacing / curve[1]->spacing);
+    out.order_from = curve.size() >= 4 ? "differences of the three coarsest levels (independent of the extrapolation)"
+                                       : "differences of the same three levels the extrapolation used (not independent)";
   }
   for (StudyRun* r : curve) {
     double e = 0.0;
@@ -132,9 +152,13 @@ std::string assign_errors(std::vector<StudyRun*>& curve, const std::vector<doubl
       e = std::max(e, std::abs(r->functionals[i] - target[i]) / std::max(std::abs(target[i]), 1e-300));
     r->error = e;
   }
-  for (std::size_t l = 1; l < curve.size(); ++l)
-    curve[l]->order = std::log(curve[l - 1]->error / curve[l]->error) / std::log(curve[l - 1]->spacing / curve[l]->spacing);
-  return method;
+  if (out.against == "reference") {
+    for (std::size_t l = 1; l < curve.size(); ++l)
+      curve[l]->order = std::log(curve[l - 1]->error / curve[l]->error) / std::log(curve[l - 1]->spacing / curve[l]->spacing);
+    out.order = curve.back()->order;
+    out.order_from = "errors of the two finest levels against the references";
+  }
+  return out;
 }
 
 }  // namespace
@@ -186,26 +210,34 @@ int study_command(const StudyArguments& args) {
       args.schemes.empty() ? std::vector<std::string>{base.scheme == SpatialScheme::step ? "step" : "diamond"} : args.schemes;
 
   std::vector<StudyRun> runs;
-  std::vector<std::pair<std::string, std::string>> curves_method;
+  std::vector<std::pair<std::string, CurveErrors>> curves_method;
   bool all_converged = true;
   try {
     for (const auto& axis : args.axes)
       for (const auto& scheme : schemes) {
         for (int l = -args.coarsen; l < args.levels - args.coarsen; ++l) {
-          StudyRun r{axis, scheme, "", l, 0.0, 0, 0, 0.0, 0, false, {}};
+          StudyRun r{axis, scheme, "", l, 0.0, 0, 0, 0.0, 0, 0, false, {}};
           auto overrides = args.overrides;
           overrides.push_back("solver.scheme=" + scheme);
           for (auto& o : refinement(base, axis, l, r.resolution, r.spacing)) overrides.push_back(o);
           Simulation sim(io::read_deck(args.deck, overrides), threads);
-          const auto t0 = std::chrono::steady_clock::now();
+          // Timed as the minimum of repeated solves (machines are noisy; the minimum is the
+          // least disturbed), each from scratch; a level past 10 s is not repeated.
           SolveResult result;
-          if (sim.scene().time.transient) {  // the functionals of the final time
-            TimeStepper stepper(sim);
-            result = stepper.run([](const StepReport&) {});
-          } else {
-            result = sim.solve();
+          r.wall_seconds = INFINITY;
+          for (int repeat = 0; repeat < args.repeats; ++repeat) {
+            const auto t0 = std::chrono::steady_clock::now();
+            if (sim.scene().time.transient) {  // the functionals of the final time
+              TimeStepper stepper(sim);
+              result = stepper.run([](const StepReport&) {});
+            } else {
+              result = sim.solve();
+            }
+            const double seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+            r.wall_seconds = std::min(r.wall_seconds, seconds);
+            r.repeats = repeat + 1;
+            if (seconds > 10.0) break;
           }
-          r.wall_seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
           r.unknowns = sim.size().unknowns();
           r.memory_bytes = sim.size().memory_bytes;
           r.iterations = result.iterations;
@@ -233,14 +265,16 @@ int study_command(const StudyArguments& args) {
   std::filesystem::create_directories(dir);
   {
     std::ofstream csv(dir / "study.csv");
-    csv << "axis,scheme,level,resolution,spacing,unknowns,memory_bytes,wall_seconds,iterations,converged,error,observed_order,error_against\n";
+    csv << "axis,scheme,level,resolution,spacing,unknowns,memory_bytes,wall_seconds,repeats,iterations,converged,error,"
+           "observed_order,error_against,curve_order\n";
     for (const auto& r : runs) {
-      std::string method;
+      CurveErrors method;
       for (const auto& [k, v] : curves_method)
         if (k == r.axis + "/" + r.scheme) method = v;
       csv << r.axis << ',' << r.scheme << ',' << r.level << ",\"" << r.resolution << "\"," << number(r.spacing) << ','
-          << r.unknowns << ',' << r.memory_bytes << ',' << number(r.wall_seconds) << ',' << r.iterations << ','
-          << (r.converged ? "true" : "false") << ',' << number(r.error) << ',' << number(r.order) << ',' << method << '\n';
+          << r.unknowns << ',' << r.memory_bytes << ',' << number(r.wall_seconds) << ',' << r.repeats << ','
+          << r.iterations << ',' << (r.converged ? "true" : "false") << ',' << number(r.error) << ','
+          << number(r.order) << ',' << method.against << ',' << number(method.order) << '\n';
     }
   }
   {
@@ -253,14 +287,19 @@ int study_command(const StudyArguments& args) {
     for (const auto& r : runs) {
       j.begin_object().field("axis", r.axis).field("scheme", r.scheme).field("level", r.level);
       j.field("resolution", r.resolution).field("spacing", r.spacing).field("unknowns", r.unknowns);
-      j.field("memory_bytes_estimate", r.memory_bytes).field("wall_seconds", r.wall_seconds);
+      j.field("memory_bytes_estimate", r.memory_bytes).field("wall_seconds", r.wall_seconds).field("repeats", r.repeats);
       j.field("iterations", r.iterations).field("converged", r.converged).field("error", r.error);
       j.field("observed_order", r.order).field("functionals", r.functionals).end_object();
     }
     j.end_array();
     j.key("error_against").begin_object();
-    for (const auto& [k, v] : curves_method) j.field(k, v);
-    j.end_object().end_object();
+    for (const auto& [k, v] : curves_method) j.field(k, v.against);
+    j.end_object();
+    j.key("observed_order").begin_object();  // per curve, and what it was computed from
+    for (const auto& [k, v] : curves_method) j.key(k).begin_object().field("order", v.order).field("from", v.order_from).end_object();
+    j.end_object();
+    j.field("timing", "minimum of up to " + std::to_string(args.repeats) + " runs per level (a level past 10 s runs once)");
+    j.end_object();
     out << '\n';
   }
 
@@ -269,7 +308,10 @@ int study_command(const StudyArguments& args) {
   for (const auto& r : runs)
     std::printf("%-9s %-7s %5d  %-22s %10zu %9.3f %11.3e %7.2f\n", r.axis.c_str(), r.scheme.c_str(), r.level,
                 r.resolution.c_str(), r.unknowns, r.wall_seconds, r.error, r.order);
-  for (const auto& [k, v] : curves_method) std::printf("  %s: error against %s\n", k.c_str(), v.c_str());
+  for (const auto& [k, v] : curves_method)
+    std::printf("  %s: error against %s; observed order %.2f from the %s\n", k.c_str(), v.against.c_str(), v.order,
+                v.order_from.c_str());
+  std::printf("  wall time: the minimum of up to %d runs per level\n", args.repeats);
 
   const std::string plot = std::string("/usr/bin/python3 \"") + ORDINATE_SCRIPTS_DIR + "/plot_study.py\" \"" + dir.string() + "\"";
   if (std::system(plot.c_str()) != 0) {

@@ -18,6 +18,7 @@ struct StudyArguments {
   int coarsen = 0;                   // start this many halvings below the deck
   std::string out_dir;               // empty: runs/<name>_study
   int threads = 0;
+  int repeats = 3;                   // each level timed as the minimum of this many runs (fewer past 10 s)
   bool quiet = false;
 };
 

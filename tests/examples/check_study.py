@@ -31,4 +31,24 @@ assert errors[0] > errors[1] > errors[2], errors
 space_step = [float(r["error"]) for r in rows if r["axis"] == "space" and r["scheme"] == "step"]
 assert space_step[0] > space_step[1], space_step  # step converges in space before S16's error floor
 assert summary["runs"][0]["unknowns"] > 0
+assert all(r["repeats"] == "3" for r in rows), [r["repeats"] for r in rows]  # each time the minimum of 3 runs
+assert "minimum of up to 3 runs" in summary["timing"], summary["timing"]
+
+# Without references the errors are against a Richardson extrapolation of the three
+# finest levels, and the observed order comes from the three coarsest: with four levels
+# not the same points, so it checks the scheme rather than echo the extrapolation.
+mms = os.path.join(os.path.dirname(examples), "..", "tests", "mms", "mms_1d.toml")
+with tempfile.TemporaryDirectory() as out:
+    subprocess.run([exe, "study", mms, "--refine", "space", "--schemes", "step,diamond", "--levels", "4",
+                    "--set", "output.probes=[[0.3]]", "--repeats", "2", "--out", out, "--quiet"],
+                   check=True, stdout=subprocess.DEVNULL)
+    rows = list(csv.DictReader(open(f"{out}/study.csv")))
+    summary = json.load(open(f"{out}/study.json"))
+assert all(r["error_against"] == "richardson" for r in rows)
+assert all(r["repeats"] == "2" for r in rows)
+for curve, low, high in (("space/step", 0.85, 1.15), ("space/diamond", 1.8, 2.2)):
+    order = summary["observed_order"][curve]
+    print(curve, order)
+    assert low < order["order"] < high, order
+    assert "three coarsest levels (independent of the extrapolation)" in order["from"], order
 print("ok")

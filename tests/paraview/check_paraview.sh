@@ -7,15 +7,15 @@ exe=$1 root=$2
 work=$(mktemp -d)
 trap 'rm -rf "$work"' EXIT
 status=0
-render() {  # run-dir: retry once, as Xvfb on a loaded machine sometimes fails to start or
-  # drops the connection (rc 134 "bad X server connection", and other X errors); a real
-  # failure of the checks fails both attempts.
+render() {  # run-dir: retry, as Xvfb on a loaded machine sometimes fails to start or
+  # drops the connection (rc 134 "bad X server connection", GLX errors); a real failure
+  # of the checks fails every attempt.
   local out rc
-  for attempt in 1 2; do
+  for attempt in 1 2 3; do
     out=$(xvfb-run -a -s "-screen 0 1280x1024x24" pvbatch "$root/scripts/paraview/render.py" "$1" --out "$1/picture.png" --check 2>&1)
     rc=$?
-    if [ $rc -ne 0 ] && [ $attempt -eq 1 ]; then
-      echo "first attempt failed (rc $rc), retrying: $(echo "$out" | tail -2)"
+    if [ $rc -ne 0 ] && [ $attempt -lt 3 ]; then
+      echo "attempt $attempt failed (rc $rc), retrying: $(echo "$out" | tail -2)"
       continue
     fi
     break

@@ -95,3 +95,9 @@ foreach(deck furnace grin_rod stellar_slab transient_glow)
            $<TARGET_FILE:ordinate> ${PROJECT_SOURCE_DIR}/examples/gallery/${deck}.toml)
   set_tests_properties(gallery_${deck} PROPERTIES LABELS example)
 endforeach()
+
+# A Henyey-Greenstein deck without solver.scattering_order gets the order its accuracy asks for.
+add_test(NAME scattering_order_by_accuracy COMMAND /usr/bin/python3
+         ${CMAKE_CURRENT_SOURCE_DIR}/regression/check_scattering_order.py $<TARGET_FILE:ordinate>
+         ${CMAKE_CURRENT_SOURCE_DIR}/regression/decks/hg_default_order.toml)
+set_tests_properties(scattering_order_by_accuracy PROPERTIES LABELS regression)

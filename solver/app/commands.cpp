@@ -167,11 +167,12 @@ int check_in_slabs(const RunArguments& args, const Scene& scene, const MemoryBou
 
 int check_command(const RunArguments& args) {
   try {
-    const Scene scene = io::read_deck(args.deck, args.overrides);
+    Scene scene = io::read_deck(args.deck, args.overrides);
     const int threads = thread_count(args.threads);
     const MemoryBounds bounds = memory_bounds(scene, threads);
     check_least_memory(scene, bounds);
     if (bounds.fields > check_field_limit(args)) return check_in_slabs(args, scene, bounds, threads);
+    apply_order_choice(scene, threads);
     const Simulation sim(scene, threads);
     sim.check_fields_over_time(kTimeSamples);
     std::printf("%s: valid\n", args.deck.c_str());
@@ -501,9 +502,10 @@ int run_command(const RunArguments& args) {
   const auto t_setup = Clock::now();
   std::unique_ptr<Simulation> sim;
   try {
-    const Scene scene = io::read_deck(args.deck, args.overrides);
+    Scene scene = io::read_deck(args.deck, args.overrides);
     const int threads = thread_count(args.threads);
     check_least_memory(scene, memory_bounds(scene, threads));
+    apply_order_choice(scene, threads);
     sim = std::make_unique<Simulation>(scene, threads);
     sim->check_fields_over_time(kTimeSamples);
     check_memory(*sim);

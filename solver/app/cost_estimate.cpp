@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <chrono>
+#include <cstdio>
 #include <cmath>
 
 #include "solver/core/simulation.hpp"
@@ -22,10 +23,16 @@ Scene pilot_of(const Scene& scene, double step_length) {
   while (n > 2 && per_cell * std::pow(static_cast<double>(n), scene.dimension) > kPilotUnknowns) n /= 2;
   for (int a = 0; a < scene.dimension; ++a) pilot.cells[static_cast<std::size_t>(a)] = std::min(scene.cells[static_cast<std::size_t>(a)], n);
   pilot.write_vtk = false;
-  if (scene.time.transient) {
-    pilot.time.step = step_length;
+  if (scene.time.transient) {  // one step: the deck's length, or its cfl on the pilot's cells
+    double h = INFINITY;
+    for (int a = 0; a < scene.dimension; ++a) {
+      const auto i = static_cast<std::size_t>(a);
+      h = std::min(h, (scene.upper[i] - scene.lower[i]) / static_cast<double>(pilot.cells[i]));
+    }
+    const double dt = step_length > 0.0 ? step_length : scene.time.cfl * h / PhysicalConstants::of(scene.units).c;
+    pilot.time.step = dt;
     pilot.time.cfl = 0.0;
-    pilot.time.end = scene.time.start + step_length;
+    pilot.time.end = scene.time.start + dt;
   }
   return pilot;
 }
@@ -34,6 +41,7 @@ struct PilotRun {
   double grind_ns, sweeps;
   std::string method;
   bool converged;
+  std::vector<double> incident_radiation;  // G per pilot cell
 };
 
 PilotRun run_pilot(const Scene& pilot, int threads) {
@@ -51,10 +59,54 @@ PilotRun run_pilot(const Scene& pilot, int threads) {
   const double seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
   const double unknowns = static_cast<double>(sim.size().unknowns());
   const double grind = result.sweeps > 0 ? seconds * 1e9 / (unknowns * result.sweeps) : 0.0;
-  return {grind, static_cast<double>(result.sweeps), result.method, result.converged};
+  return {grind, static_cast<double>(result.sweeps), result.method, result.converged,
+          sim.moments(result.moments).incident_radiation};
 }
 
 }  // namespace
+
+std::optional<OrderChoice> choose_scattering_order(const Scene& scene, int threads, double step_length) {
+  const bool anisotropic = std::any_of(scene.regions.begin(), scene.regions.end(), [](const RegionSpec& r) {
+    return r.henyey_greenstein_g && *r.henyey_greenstein_g != 0.0 && r.sigma_s;
+  });
+  if (!anisotropic || scene.scattering_order_given || !scene.redistribution.empty()) return std::nullopt;
+  // Degrees l < n_mu are all the quadrature resolves: a higher order adds nothing.
+  const int highest = std::min(16, std::max(1, scene.n_mu - 1));
+  Scene pilot = pilot_of(scene, step_length);
+  auto g_at = [&](int order) {
+    pilot.scattering_order = order;
+    return run_pilot(pilot, threads).incident_radiation;
+  };
+  const std::vector<double> best = g_at(highest);
+  const double scale = *std::max_element(best.begin(), best.end());
+  const double allowed = 0.25 * scene.reference_tolerance;
+  for (int order : {1, 2, 4, 8}) {
+    if (order >= highest) break;
+    const std::vector<double> g = g_at(order);
+    double change = 0.0;
+    for (std::size_t c = 0; c < g.size(); ++c) change = std::max(change, std::abs(g[c] - best[c]));
+    change /= scale > 0.0 ? scale : 1.0;
+    if (change <= allowed) {
+      char buf[256];
+      std::snprintf(buf, sizeof buf,
+                    "P%d chosen by accuracy: on a %zu-cell pilot it changes G by %.2g of its largest value from P%d "
+                    "(within a quarter of output.reference_tolerance = %g)",
+                    order, best.size(), change, highest, scene.reference_tolerance);
+      return OrderChoice{order, buf};
+    }
+  }
+  char buf[160];
+  std::snprintf(buf, sizeof buf, "P%d chosen by accuracy: no lower order stays within a quarter of "
+                "output.reference_tolerance = %g on a pilot", highest, scene.reference_tolerance);
+  return OrderChoice{highest, buf};
+}
+
+void apply_order_choice(Scene& scene, int threads) {
+  if (const auto choice = choose_scattering_order(scene, threads, scene.time.step)) {
+    scene.scattering_order = choice->order;
+    scene.scattering_order_note = choice->reason;
+  }
+}
 
 CostEstimate estimate_cost(const Scene& scene, int threads, std::size_t unknowns, int steps, double step_length) {
   CostEstimate e;

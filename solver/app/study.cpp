@@ -1,6 +1,7 @@
 #include "solver/app/study.hpp"
 
 #include "solver/app/commands.hpp"
+#include "solver/app/cost_estimate.hpp"
 
 #include <omp.h>
 
@@ -220,7 +221,9 @@ int study_command(const StudyArguments& args) {
           auto overrides = args.overrides;
           overrides.push_back("solver.scheme=" + scheme);
           for (auto& o : refinement(base, axis, l, r.resolution, r.spacing)) overrides.push_back(o);
-          Simulation sim(io::read_deck(args.deck, overrides), threads);
+          Scene scene = io::read_deck(args.deck, overrides);
+          apply_order_choice(scene, threads);  // as a run of this level would
+          Simulation sim(scene, threads);
           // Timed as the minimum of repeated solves (machines are noisy; the minimum is the
           // least disturbed), each from scratch; a level past 10 s is not repeated.
           SolveResult result;

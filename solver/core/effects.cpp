@@ -30,7 +30,8 @@ std::vector<Effect> decide_effects(const Scene& scene, const MaterialFields& m, 
   const Scattering* scattering = terms.scattering();
   const bool aniso = scattering && scattering->order() > 0;
   e.push_back({"anisotropic_scattering", aniso,
-               aniso ? "Henyey-Greenstein phase in a scattering cell: P" + std::to_string(scattering->order()) + " expansion"
+               aniso ? "Henyey-Greenstein phase in a scattering cell: P" + std::to_string(scattering->order()) + " expansion" +
+                           (scene.scattering_order_note.empty() ? "" : " (" + scene.scattering_order_note + ")")
                      : "isotropic phase wherever sigma_s > 0"});
   e.push_back({"boundary_iteration", bc.lagged(),
                bc.lagged() ? std::string(bc.lag_reason()) + ": inflow lagged between passes"

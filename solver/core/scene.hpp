@@ -157,6 +157,8 @@ struct Scene {
   double tolerance = 1e-8;
   int max_iterations = 1000;
   int scattering_order = 8;  // Legendre order kept for Henyey–Greenstein phases
+  bool scattering_order_given = false;  // false: chosen by accuracy (app/cost_estimate.hpp)
+  std::string scattering_order_note;    // why the order is what it is, when it was chosen
   Acceleration acceleration = Acceleration::automatic;
   int krylov_restart = 30;
 

@@ -623,6 +623,7 @@ void read_solver(const toml::table& root, const DeckContext& file, Scene& s) {
   s.tolerance = r.positive("tolerance", s.tolerance);
   s.max_iterations = static_cast<int>(r.integer("max_iterations", s.max_iterations, 1, 100000000));
   s.scattering_order = static_cast<int>(r.integer("scattering_order", s.scattering_order, 1, 32));
+  s.scattering_order_given = r.has("scattering_order");
   const std::string acc = r.choice("acceleration", "auto", {"auto", "none", "dsa", "gmres"});
   s.acceleration = acc == "none"    ? Acceleration::none
                    : acc == "dsa"   ? Acceleration::dsa

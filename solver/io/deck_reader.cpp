@@ -662,45 +662,43 @@ void read_output(const toml::table& root, const DeckContext& file, Scene& s) {
     if (s.probe_references.size() != s.probes.size())
       r.fail(*n, "probe_references", "needs one value per entry of output.probes (" + std::to_string(s.probes.size()) + ")");
   }
-  if (const toml::node* n = r.get("average")) {
+  // [[output.KEY]] entries, each read by `entry` with a reader for its own keys.
+  auto for_each_table = [&](const std::string& key, const auto& entry) {
+    const toml::node* n = r.get(key);
+    if (!n) return;
     auto arr = n->as_array();
-    if (!arr) r.fail(*n, "average", "expected [[output.average]] tables");
+    if (!arr) r.fail(*n, key, "expected [[output." + key + "]] tables");
     for (const auto& el : *arr) {
       auto t = el.as_table();
-      if (!t) r.fail(el, "average", "expected [[output.average]] tables");
-      TableReader a(*t, "output.average.", file);
-      a.allow_only({"name", "lower", "upper", "reference"});
-      AverageSpec spec{a.string("name", "average_" + std::to_string(s.averages.size())), a.point("lower", s.dimension),
-                       a.point("upper", s.dimension), std::nullopt};
-      if (a.has("reference")) spec.reference = a.number(*a.get("reference"), "reference");
-      s.averages.push_back(spec);
+      if (!t) r.fail(el, key, "expected [[output." + key + "]] tables");
+      entry(TableReader(*t, "output." + key + ".", file));
     }
-  }
-  if (const toml::node* n = r.get("line")) {
-    auto arr = n->as_array();
-    if (!arr) r.fail(*n, "line", "expected [[output.line]] tables");
-    for (const auto& el : *arr) {
-      auto t = el.as_table();
-      if (!t) r.fail(el, "line", "expected [[output.line]] tables");
-      TableReader l(*t, "output.line.", file);
-      l.allow_only({"name", "from", "to", "points", "per_bin"});
-      LineSpec line;
-      line.name = l.string("name", "line" + std::to_string(s.lines.size() + 1));
-      const bool plain = !line.name.empty() && line.name.size() <= 64 &&
-                         std::all_of(line.name.begin(), line.name.end(), [](char c) {
-                           return std::isalnum(static_cast<unsigned char>(c)) || c == '_' || c == '-';
-                         });
-      if (!plain) l.fail(l.get("name"), "name", "must be 1 to 64 letters, digits, '_' or '-' (it names the CSV file)");
-      for (const LineSpec& other : s.lines)
-        if (other.name == line.name) l.fail(l.get("name"), "name", "another [[output.line]] is named \"" + line.name + "\"");
-      const glm::dvec3 from = l.point("from", s.dimension), to = l.point("to", s.dimension);
-      line.from = inside(l, *l.get("from"), "from", from);
-      line.to = inside(l, *l.get("to"), "to", to);
-      line.points = static_cast<int>(l.integer("points", line.points, 2, 1000000));
-      line.per_bin = l.boolean("per_bin", s.per_bin_moments);
-      s.lines.push_back(line);
-    }
-  }
+  };
+  for_each_table("average", [&](const TableReader& a) {
+    a.allow_only({"name", "lower", "upper", "reference"});
+    AverageSpec spec{a.string("name", "average_" + std::to_string(s.averages.size())), a.point("lower", s.dimension),
+                     a.point("upper", s.dimension), std::nullopt};
+    if (a.has("reference")) spec.reference = a.number(*a.get("reference"), "reference");
+    s.averages.push_back(spec);
+  });
+  for_each_table("line", [&](const TableReader& l) {
+    l.allow_only({"name", "from", "to", "points", "per_bin"});
+    LineSpec line;
+    line.name = l.string("name", "line" + std::to_string(s.lines.size() + 1));
+    const bool plain = !line.name.empty() && line.name.size() <= 64 &&
+                       std::all_of(line.name.begin(), line.name.end(), [](char c) {
+                         return std::isalnum(static_cast<unsigned char>(c)) || c == '_' || c == '-';
+                       });
+    if (!plain) l.fail(l.get("name"), "name", "must be 1 to 64 letters, digits, '_' or '-' (it names the CSV file)");
+    for (const LineSpec& other : s.lines)
+      if (other.name == line.name) l.fail(l.get("name"), "name", "another [[output.line]] is named \"" + line.name + "\"");
+    const glm::dvec3 from = l.point("from", s.dimension), to = l.point("to", s.dimension);
+    line.from = inside(l, *l.get("from"), "from", from);
+    line.to = inside(l, *l.get("to"), "to", to);
+    line.points = static_cast<int>(l.integer("points", line.points, 2, 1000000));
+    line.per_bin = l.boolean("per_bin", s.per_bin_moments);
+    s.lines.push_back(line);
+  });
 }
 
 void apply_override(toml::table& root, const std::string& text) {

@@ -101,3 +101,8 @@ add_test(NAME scattering_order_by_accuracy COMMAND /usr/bin/python3
          ${CMAKE_CURRENT_SOURCE_DIR}/regression/check_scattering_order.py $<TARGET_FILE:ordinate>
          ${CMAKE_CURRENT_SOURCE_DIR}/regression/decks/hg_default_order.toml)
 set_tests_properties(scattering_order_by_accuracy PROPERTIES LABELS regression)
+
+# The benchmark runner fails a benchmark that asserts nothing.
+add_test(NAME benchmark_runner COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/examples/check_benchmark_runner.py
+         ${PROJECT_SOURCE_DIR})
+set_tests_properties(benchmark_runner PROPERTIES LABELS benchmark)

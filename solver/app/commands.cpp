@@ -214,9 +214,9 @@ bool is_time_level(const std::string& file, const std::string& name) {
 /// The CSV files a run of this scene writes beside its .pvd.
 std::vector<std::string> csv_files(const Scene& scene) {
   std::vector<std::string> files;
-  for (const LineSpec& line : scene.lines) files.push_back(scene.name + "_line_" + line.name + ".csv");
-  if (!scene.probes.empty()) files.push_back(scene.name + "_probe_spectra.csv");
-  if (!scene.probes.empty() && scene.time.transient) files.push_back(scene.name + "_probe_series.csv");
+  for (const LineSpec& line : scene.lines) files.push_back(io::line_file(scene.name, line));
+  if (!scene.probes.empty()) files.push_back(io::probe_spectra_file(scene.name));
+  if (!scene.probes.empty() && scene.time.transient) files.push_back(io::probe_series_file(scene.name));
   return files;
 }
 
@@ -307,14 +307,14 @@ void write_csv_files(const std::filesystem::path& dir, const Simulation& sim, co
   if (scene.lines.empty() && scene.probes.empty()) return;
   const MomentFields binned = sim.moments(raw, true);
   for (const LineSpec& line : scene.lines) {
-    files.push_back(scene.name + "_line_" + line.name + ".csv");
+    files.push_back(io::line_file(scene.name, line));
     io::write_line(dir / files.back(), line, sim.grid(), binned, sim.bins());
   }
   if (scene.probes.empty()) return;
-  files.push_back(scene.name + "_probe_spectra.csv");
+  files.push_back(io::probe_spectra_file(scene.name));
   io::write_probe_spectra(dir / files.back(), scene.probes, sim.grid(), binned, sim.bins());
   if (!series) return;
-  files.push_back(scene.name + "_probe_series.csv");
+  files.push_back(io::probe_series_file(scene.name));
   io::write_probe_series(dir / files.back(), scene.probes.size(), *series);
 }
 

@@ -42,6 +42,7 @@ std::vector<std::string> emission_warnings(const Scene& scene, const MaterialFie
   return out;
 }
 
+/// A field uses t (the reader allows it in transient decks only).
 bool uses_time(const Scene& scene) {
   auto timed = [](const std::optional<FieldSpec>& f) { return f && f->time_dependent; };
   return scene.time.transient && std::any_of(scene.regions.begin(), scene.regions.end(), [&](const RegionSpec& r) {
@@ -107,12 +108,7 @@ void validate_fields(const Scene& scene, int samples, std::size_t slab_bytes) {
   }
 }
 
-bool Simulation::time_dependent_fields() const {
-  auto timed = [](const std::optional<FieldSpec>& f) { return f && f->time_dependent; };
-  return std::any_of(scene_.regions.begin(), scene_.regions.end(), [&](const RegionSpec& r) {
-    return timed(r.eta) || timed(r.sigma_a) || timed(r.sigma_s) || timed(r.source) || timed(r.temperature);
-  });
-}
+bool Simulation::time_dependent_fields() const { return uses_time(scene_); }
 
 void Simulation::set_time(double t) {
   materials_ = evaluate_materials(scene_, grid_, bins_, quadrature_, t);

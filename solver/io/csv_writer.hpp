@@ -13,6 +13,14 @@
 
 namespace ordinate::io {
 
+/// The file names, one place for the writer and for the check that a run would not
+/// overwrite a file it did not write.
+inline std::string line_file(const std::string& problem, const LineSpec& line) {
+  return problem + "_line_" + line.name + ".csv";
+}
+inline std::string probe_spectra_file(const std::string& problem) { return problem + "_probe_spectra.csv"; }
+inline std::string probe_series_file(const std::string& problem) { return problem + "_probe_series.csv"; }
+
 /// NAME_line_LINE.csv: per point the distance s from `from`, x, y, z, and G, u, n, F, P
 /// interpolated there (multilinear between cell centres), then G and u of each bin
 /// when the line asks (`moments` must then hold the per-bin fields).

@@ -11,6 +11,7 @@ add_library(ordinate_core
   terms/absorption.cpp
   terms/scattering.cpp
   terms/emission.cpp
+  terms/first_collision_source.cpp
   terms/time_derivative.cpp
   terms/frequency_shift.cpp
   terms/term_set.cpp
@@ -22,6 +23,8 @@ add_library(ordinate_core
   core/balance.cpp
   core/effects.cpp
   core/probes.cpp
+  core/uncollided.cpp
+  core/first_collision.cpp
   core/reference_check.cpp
   core/problem_size.cpp
   core/simulation.cpp

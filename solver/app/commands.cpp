@@ -349,7 +349,7 @@ int finish(const RunArguments& args, const Simulation& sim, const SolveResult& r
     line += buf;
     std::snprintf(buf, sizeof buf, ", %.3g s", timings.setup_seconds + timings.solve_seconds + timings.output_seconds);
     line += buf;
-    const ReferenceComparison ref = compare_with_references(sim.scene(), sim.grid(), moments.incident_radiation);
+    const ReferenceComparison ref = compare_with_references(sim.scene(), sim.grid(), moments);
     if (ref.compared) {
       std::snprintf(buf, sizeof buf, "; references: worst %.2e at %s, %zu of %zu within %.0e", ref.worst,
                     ref.worst_at.c_str(), ref.within, ref.compared, sim.scene().reference_tolerance);

@@ -99,7 +99,7 @@ std::vector<std::string> refinement(const Scene& base, const std::string& axis, 
 
 std::vector<double> functionals(const Simulation& sim, const MomentFields& m) {
   std::vector<double> f;
-  for (const auto& p : sim.scene().probes) f.push_back(interpolate(sim.grid(), m.incident_radiation, 1, 0, p));
+  for (const auto& p : sim.scene().probes) f.push_back(sample(sim.grid(), m, p).incident_radiation[0]);
   for (const auto& a : sim.scene().averages) f.push_back(box_average(sim.grid(), m.incident_radiation, a.lower, a.upper, nullptr));
   if (f.empty()) {
     double mean = 0.0;

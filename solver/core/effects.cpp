@@ -25,7 +25,10 @@ std::vector<Effect> decide_effects(const Scene& scene, const MaterialFields& m, 
   e.push_back(from_terms(terms, "absorption", "sigma_a = 0 everywhere"));
   e.push_back({"thermal_emission", m.thermal,
                m.thermal ? "temperature set in a region: sigma_a B_nu(T) integrated over each bin" : "no region temperature"});
-  e.push_back(from_terms(terms, "emission", "no volume source"));
+  if (const Effect traced = from_terms(terms, "first_collision_source", ""); traced.on)
+    e.push_back({"emission", true, "source != 0 in some cell (isotropic), traced as uncollided flux: see first_collision"});
+  else
+    e.push_back(from_terms(terms, "emission", "no volume source"));
   e.push_back(from_terms(terms, "scattering", "sigma_s = 0 everywhere: no iteration, no scattering source"));
   const Scattering* scattering = terms.scattering();
   const bool aniso = scattering && scattering->order() > 0;

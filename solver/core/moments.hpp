@@ -4,6 +4,7 @@
 //   F = sum w omega psi,  P = sum w omega omega psi / v   (so tr P = u exactly), v = c / eta.
 
 #include <cstddef>
+#include <memory>
 #include <vector>
 
 #include "solver/core/materials.hpp"
@@ -11,6 +12,8 @@
 #include "solver/core/transport_solver.hpp"
 
 namespace ordinate {
+
+struct ExactPart;
 
 struct MomentFields {
   std::size_t cells = 0;
@@ -21,6 +24,9 @@ struct MomentFields {
   std::vector<double> pressure;            // [cell][9] XX XY XZ YX YY YZ ZX ZY ZZ
   std::vector<double> bin_incident_radiation;  // [bin][cell], filled on request
   std::vector<double> bin_energy_density;      // [bin][cell], filled on request
+  /// A part of the totals known exactly at any point (the uncollided flux of a
+  /// first-collision run): probes and lines evaluate it there instead of interpolating.
+  std::shared_ptr<const ExactPart> exact;
 };
 
 /// `group_index` per [bin][cell]: the group speed is c / n_g, so u = n_g G / c and n, P

@@ -3,6 +3,8 @@
 #include <algorithm>
 #include <cmath>
 
+#include "solver/core/first_collision.hpp"
+
 namespace ordinate {
 
 double interpolate(const mesh::StructuredGrid& grid, const std::vector<double>& field, std::size_t stride,
@@ -53,6 +55,35 @@ double box_average(const mesh::StructuredGrid& grid, const std::vector<double>& 
       }
   if (cells_used) *cells_used = n;
   return n ? sum / static_cast<double>(n) : 0.0;
+}
+
+MomentFields sample(const mesh::StructuredGrid& grid, const MomentFields& m, const glm::dvec3& p) {
+  MomentFields s;
+  s.cells = 1;
+  auto add = [&](const MomentFields& f, double sign) {
+    auto field = [&](const std::vector<double>& from, std::vector<double>& to, std::size_t stride, std::size_t rows,
+                     std::size_t cells) {
+      if (from.empty()) return;
+      to.resize(stride * rows, 0.0);
+      for (std::size_t r = 0; r < rows; ++r)
+        for (std::size_t k = 0; k < stride; ++k)
+          to[r * stride + k] += sign * (cells == 1 ? from[r * stride + k] : interpolate(grid, from, stride, k + r * cells * stride, p));
+    };
+    const std::size_t bins = f.cells ? f.bin_incident_radiation.size() / f.cells : 0;
+    field(f.incident_radiation, s.incident_radiation, 1, 1, f.cells);
+    field(f.energy_density, s.energy_density, 1, 1, f.cells);
+    field(f.photon_density, s.photon_density, 1, 1, f.cells);
+    field(f.irradiance, s.irradiance, 3, 1, f.cells);
+    field(f.pressure, s.pressure, 9, 1, f.cells);
+    field(f.bin_incident_radiation, s.bin_incident_radiation, 1, bins, f.cells);
+    field(f.bin_energy_density, s.bin_energy_density, 1, bins, f.cells);
+  };
+  add(m, 1.0);
+  if (m.exact) {
+    add(m.exact->at_cells, -1.0);
+    add(m.exact->at(grid, p), 1.0);
+  }
+  return s;
 }
 
 }  // namespace ordinate

@@ -8,6 +8,7 @@
 #include <vector>
 
 #include "mesh/grid.hpp"
+#include "solver/core/moments.hpp"
 #include "solver/core/scene.hpp"
 
 namespace ordinate {
@@ -21,6 +22,6 @@ struct ReferenceComparison {
 
 /// G per cell (incident_radiation) against every reference value of the deck.
 ReferenceComparison compare_with_references(const Scene& scene, const mesh::StructuredGrid& grid,
-                                            const std::vector<double>& incident_radiation);
+                                            const MomentFields& moments);
 
 }  // namespace ordinate

@@ -100,6 +100,9 @@ struct BoundarySpec {
 
 enum class TimeScheme { backward_euler, bdf2 };
 
+/// [solver] first_collision: the uncollided flux of volume sources by ray tracing.
+enum class FirstCollisionMode { automatic, on, off };
+
 /// The most time steps a run may take (they are counted in an int).
 inline constexpr double kMaxTimeSteps = 1e9;
 
@@ -161,6 +164,8 @@ struct Scene {
   std::string scattering_order_note;    // why the order is what it is, when it was chosen
   Acceleration acceleration = Acceleration::automatic;
   int krylov_restart = 30;
+  FirstCollisionMode first_collision = FirstCollisionMode::automatic;
+  std::string first_collision_where;  // "deck:line: solver.first_collision" when the deck sets it
 
   bool write_vtk = true;
   bool per_bin_moments = false;

@@ -5,6 +5,7 @@
 #include <algorithm>
 #include <cstdio>
 #include <limits>
+#include <numbers>
 
 #include "solver/core/planck.hpp"
 #include "solver/terms/frequency_shift.hpp"
@@ -64,9 +65,17 @@ Simulation::Simulation(const Scene& scene, int threads)
                       : nullptr),
       options_{scene.scheme, scene.tolerance, scene.max_iterations, scene.scattering_order, std::max(1, threads),
                scene.acceleration, scene.krylov_restart, scene.redistribution} {
+  const FirstCollisionDecision first = decide_first_collision(scene, materials_, refraction_ != nullptr);
+  if (scene.first_collision == FirstCollisionMode::on && !first.possible)
+    throw MaterialError(scene.first_collision_where + " = \"on\": not possible for this scene: " + first.reason);
+  if (first.on) first_collision_ = std::make_shared<FirstCollision>(scene_, grid_, materials_, bins_);
   // The effects report comes from the terms a steady solve of this scene builds.
-  const TermSet terms({grid_, quadrature_, bins_, materials_, *boundaries_, nullptr, refraction_.get()}, options_);
+  const std::vector<double> no_uncollided(first.on ? materials_.bins * materials_.cells : 0, 0.0);
+  const TermSet terms({grid_, quadrature_, bins_, materials_, *boundaries_, nullptr, refraction_.get(),
+                       first.on ? &no_uncollided : nullptr},
+                      options_);
   effects_ = decide_effects(scene, materials_, *boundaries_, terms);
+  effects_.push_back({"first_collision", first.on, first.reason});
   warnings_ = emission_warnings(scene, materials_, bins_);
   // --threads governs every parallel loop (sweep, sources, couplings, Krylov vectors),
   // not only the sweep: idle OpenMP threads spinning on other cores would skew timings.
@@ -126,7 +135,19 @@ void Simulation::check_fields_over_time(int samples) const {
 }
 
 MomentFields Simulation::moments(const std::vector<double>& raw, bool per_bin) const {
-  return compute_moments(raw, materials_.group_index, bins_, PhysicalConstants::of(scene_.units), per_bin);
+  const PhysicalConstants constants = PhysicalConstants::of(scene_.units);
+  MomentFields m = compute_moments(raw, materials_.group_index, bins_, constants, per_bin);
+  if (first_collision_ && !first_collision_->cell_moments().empty()) {
+    auto exact = std::make_shared<ExactPart>();
+    exact->at_cells = compute_moments(first_collision_->cell_moments(), materials_.group_index, bins_, constants, per_bin);
+    exact->source = first_collision_;
+    exact->group_index = materials_.group_index;
+    exact->bins = &bins_;
+    exact->constants = constants;
+    exact->per_bin = per_bin;
+    m.exact = std::move(exact);
+  }
+  return m;
 }
 
 ProblemSize Simulation::size() const {
@@ -141,8 +162,45 @@ ProblemSize Simulation::size() const {
 }
 
 SolveResult Simulation::solve(const TimeTerm* time, const IterationObserver& observer) {
-  TransportSolver solver({grid_, quadrature_, bins_, materials_, *boundaries_, time, refraction_.get()}, options_);
-  return solver.solve(observer);
+  const bool first = first_collision_ && !time;  // steady scenes only (first_collision.hpp)
+  if (first) first_collision_->compute(options_.threads);
+  TransportSolver solver({grid_, quadrature_, bins_, materials_, *boundaries_, time, refraction_.get(),
+                          first ? &first_collision_->cell_G() : nullptr},
+                         options_);
+  SolveResult result = solver.solve(observer);
+  if (!first) return result;
+  // Each part's balance: the collided one gains the first collisions sigma_s G_u, the
+  // uncollided one the emission, and loses sigma_t G_u and its leakage.
+  const std::vector<double>& uncollided = first_collision_->cell_moments();
+  const std::size_t nc = grid_.cell_count();
+  const double volume = grid_.cell_volume();
+  double collided_gain = 0.0, collided_loss = 0.0, emitted = 0.0, uncollided_loss = 0.0;
+  for (std::size_t gc = 0; gc < bins_.count() * nc; ++gc) {
+    const double g_u = uncollided[gc * kOutputMoments + kG], g_c = result.moments[gc * kOutputMoments + kG];
+    collided_gain += materials_.sigma_s[gc] * g_u * volume;
+    collided_loss += materials_.sigma_a[gc] * g_c * volume;
+    emitted += 4.0 * std::numbers::pi * materials_.source[gc] * volume;
+    uncollided_loss += (materials_.sigma_a[gc] + materials_.sigma_s[gc]) * g_u * volume;
+  }
+  for (int f = 0; f < 6; ++f)
+    for (std::size_t g = 0; g < bins_.count() && g < result.faces[f].outflow.size(); ++g) {
+      collided_gain += result.faces[f].inflow[g];
+      collided_loss += result.faces[f].outflow[g];
+      uncollided_loss += first_collision_->outflow(f, g);
+    }
+  // The totals: the collided solution plus the traced uncollided flux and its leakage.
+  for (std::size_t i = 0; i < result.moments.size() && i < uncollided.size(); ++i) result.moments[i] += uncollided[i];
+  for (int f = 0; f < 6; ++f)
+    for (std::size_t g = 0; g < bins_.count() && g < result.faces[f].outflow.size(); ++g)
+      result.faces[f].outflow[g] += first_collision_->outflow(f, g);
+  result.first_collision = SolveResult::FirstCollisionCost{
+      first_collision_->seconds(),
+      first_collision_->rays(),
+      first_collision_->targets(),
+      first_collision_->boxes(),
+      collided_gain > 0.0 ? (collided_gain - collided_loss) / collided_gain : collided_loss,
+      emitted > 0.0 ? (emitted - uncollided_loss) / emitted : 0.0};
+  return result;
 }
 
 }  // namespace ordinate

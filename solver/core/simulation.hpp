@@ -11,6 +11,7 @@
 #include "solver/core/balance.hpp"
 #include "solver/core/boundary_conditions.hpp"
 #include "solver/core/effects.hpp"
+#include "solver/core/first_collision.hpp"
 #include "solver/core/materials.hpp"
 #include "solver/core/moments.hpp"
 #include "solver/core/problem_size.hpp"
@@ -74,6 +75,7 @@ class Simulation {
   MaterialFields materials_;
   std::unique_ptr<BoundaryConditions> boundaries_;
   std::unique_ptr<Refraction> refraction_;  // only for a graded index
+  std::shared_ptr<FirstCollision> first_collision_;  // traced uncollided flux, when on
   std::vector<Effect> effects_;
   std::vector<std::string> warnings_;
   SolverOptions options_;

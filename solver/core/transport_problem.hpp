@@ -46,6 +46,9 @@ struct TransportProblem {
   BoundaryConditions& boundaries;
   const TimeTerm* time = nullptr;
   const Refraction* refraction = nullptr;  // graded index: angular redistribution
+  /// First-collision runs: the traced uncollided G [bin][cell]; the emission is then
+  /// replaced by its first scattering (solver/terms/first_collision_source.hpp).
+  const std::vector<double>* uncollided = nullptr;
 };
 
 }  // namespace ordinate

@@ -59,6 +59,15 @@ struct SolveResult {
   std::string scattering_kernel;    // "none", "isotropic" or "P<L> Henyey-Greenstein"
   std::vector<std::string> terms;   // "name: reason" of each operator term the solve built
   std::optional<double> absorption; // set when absorption depends on the direction
+  /// First-collision runs: what tracing the uncollided flux cost.
+  struct FirstCollisionCost {
+    double seconds = 0.0;
+    std::size_t rays = 0, targets = 0, source_boxes = 0;
+    /// (gain - loss) / gain of each part: the collided solve conserves to round-off; the
+    /// uncollided part closes to the quadrature error of its cell- and face-centre values.
+    double collided_imbalance = 0.0, uncollided_imbalance = 0.0;
+  };
+  std::optional<FirstCollisionCost> first_collision;
 };
 
 class TransportSolver {

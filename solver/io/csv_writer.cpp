@@ -39,15 +39,16 @@ void write_line(const std::filesystem::path& file, const LineSpec& line, const m
     std::string row;
     add(row, glm::length(p - line.from));
     for (int a = 0; a < 3; ++a) add(row, p[a]);
-    add(row, interpolate(grid, m.incident_radiation, 1, 0, p));
-    add(row, interpolate(grid, m.energy_density, 1, 0, p));
-    add(row, interpolate(grid, m.photon_density, 1, 0, p));
-    for (std::size_t a = 0; a < 3; ++a) add(row, interpolate(grid, m.irradiance, 3, a, p));
-    for (std::size_t t = 0; t < 9; ++t) add(row, interpolate(grid, m.pressure, 9, t, p));
+    const MomentFields at = sample(grid, m, p);
+    add(row, at.incident_radiation[0]);
+    add(row, at.energy_density[0]);
+    add(row, at.photon_density[0]);
+    for (double v : at.irradiance) add(row, v);
+    for (double v : at.pressure) add(row, v);
     if (line.per_bin)
-      for (std::size_t g = 0; g < bins.count(); ++g) {  // [bin][cell]: bin g is cell c at g * cells + c
-        add(row, interpolate(grid, m.bin_incident_radiation, 1, g * m.cells, p));
-        add(row, interpolate(grid, m.bin_energy_density, 1, g * m.cells, p));
+      for (std::size_t g = 0; g < bins.count(); ++g) {
+        add(row, at.bin_incident_radiation[g]);
+        add(row, at.bin_energy_density[g]);
       }
     out += row + '\n';
   }
@@ -58,7 +59,8 @@ void write_probe_spectra(const std::filesystem::path& file, const std::vector<gl
                          const mesh::StructuredGrid& grid, const MomentFields& m, const FrequencyBins& bins) {
   std::string out = "probe,x,y,z,bin,nu_low,nu_high,nu_center,incident_radiation,energy_density,"
                     "incident_radiation_per_frequency\n";
-  for (std::size_t p = 0; p < probes.size(); ++p)
+  for (std::size_t p = 0; p < probes.size(); ++p) {
+    const MomentFields at = sample(grid, m, probes[p]);
     for (std::size_t g = 0; g < bins.count(); ++g) {
       std::string row = std::to_string(p + 1);
       for (int a = 0; a < 3; ++a) add(row, probes[p][a]);
@@ -66,12 +68,13 @@ void write_probe_spectra(const std::filesystem::path& file, const std::vector<gl
       add(row, bins.edges[g]);
       add(row, bins.edges[g + 1]);
       add(row, bins.center(g));
-      const double value = interpolate(grid, m.bin_incident_radiation, 1, g * m.cells, probes[p]);
+      const double value = at.bin_incident_radiation[g];
       add(row, value);
-      add(row, interpolate(grid, m.bin_energy_density, 1, g * m.cells, probes[p]));
+      add(row, at.bin_energy_density[g]);
       add(row, value / bins.width(g));
       out += row + '\n';
     }
+  }
   write_file_atomically(file, out);
 }
 
@@ -80,9 +83,10 @@ ProbeSample sample_probes(double time, const std::vector<glm::dvec3>& probes, co
   ProbeSample s{time, {}};
   s.values.reserve(5 * probes.size());
   for (const glm::dvec3& p : probes) {
-    s.values.push_back(interpolate(grid, m.incident_radiation, 1, 0, p));
-    s.values.push_back(interpolate(grid, m.energy_density, 1, 0, p));
-    for (std::size_t a = 0; a < 3; ++a) s.values.push_back(interpolate(grid, m.irradiance, 3, a, p));
+    const MomentFields at = sample(grid, m, p);
+    s.values.push_back(at.incident_radiation[0]);
+    s.values.push_back(at.energy_density[0]);
+    for (double v : at.irradiance) s.values.push_back(v);
   }
   return s;
 }

@@ -618,7 +618,8 @@ void read_time(const toml::table& root, const DeckContext& file, Scene& s) {
 
 void read_solver(const toml::table& root, const DeckContext& file, Scene& s) {
   TableReader r(subtable(root, "solver", file), "solver.", file);
-  r.allow_only({"scheme", "tolerance", "max_iterations", "scattering_order", "acceleration", "krylov_restart"});
+  r.allow_only({"scheme", "tolerance", "max_iterations", "scattering_order", "acceleration", "krylov_restart",
+                "first_collision"});
   s.scheme = r.choice("scheme", "step", {"step", "diamond"}) == "diamond" ? SpatialScheme::diamond : SpatialScheme::step;
   s.tolerance = r.positive("tolerance", s.tolerance);
   s.max_iterations = static_cast<int>(r.integer("max_iterations", s.max_iterations, 1, 100000000));
@@ -630,6 +631,11 @@ void read_solver(const toml::table& root, const DeckContext& file, Scene& s) {
                    : acc == "gmres" ? Acceleration::gmres
                                     : Acceleration::automatic;
   s.krylov_restart = static_cast<int>(r.integer("krylov_restart", s.krylov_restart, 2, 500));
+  const std::string fc = r.choice("first_collision", "auto", {"auto", "on", "off"});
+  s.first_collision = fc == "on" ? FirstCollisionMode::on : fc == "off" ? FirstCollisionMode::off : FirstCollisionMode::automatic;
+  if (r.has("first_collision"))
+    s.first_collision_where = file.where(r.get("first_collision")->source(), "solver.first_collision") +
+                              ": key 'solver.first_collision'";
 }
 
 void read_output(const toml::table& root, const DeckContext& file, Scene& s) {

@@ -2,6 +2,7 @@
 
 #include <sstream>
 
+#include "solver/core/first_collision.hpp"
 #include "solver/core/probes.hpp"
 #include "solver/core/reference_check.hpp"
 #include "solver/io/atomic_file.hpp"
@@ -96,6 +97,16 @@ void write_summary(const std::filesystem::path& file, const Simulation& sim, con
       j.field("grind_time_ns", grind_time_ns(result, size));
     }
     j.end_object();
+    if (result.first_collision) {  // what tracing the uncollided flux cost (solve_seconds includes it)
+      const SolveResult::FirstCollisionCost& fc = *result.first_collision;
+      j.key("first_collision").begin_object();
+      j.field("ray_tracing_seconds", fc.seconds).field("rays", fc.rays).field("targets", fc.targets);
+      j.field("rays_per_target", fc.targets ? static_cast<double>(fc.rays) / static_cast<double>(fc.targets) : 0.0);
+      j.field("source_boxes", fc.source_boxes);
+      j.field("collided_imbalance", fc.collided_imbalance).field("uncollided_imbalance", fc.uncollided_imbalance);
+      j.field("cell_tolerance", kCellTolerance).field("point_tolerance", kPointTolerance);
+      j.end_object();
+    }
     if (transient) {
       j.key("time").begin_object();
       j.field("scheme", transient->scheme).field("step", transient->step).field("steps", transient->steps);
@@ -123,24 +134,23 @@ void write_summary(const std::filesystem::path& file, const Simulation& sim, con
 
     j.field("reference_tolerance", scene.reference_tolerance);
     {  // the deck's reference values against this run: what the run's last line reports
-      const ReferenceComparison ref = compare_with_references(scene, grid, moments.incident_radiation);
+      const ReferenceComparison ref = compare_with_references(scene, grid, moments);
       j.key("reference_comparison").begin_object();
       j.field("compared", ref.compared).field("within_tolerance", ref.within);
       j.field("worst_relative_error", ref.worst).field("worst_at", ref.worst_at);
       j.end_object();
     }
-    j.field("probe_interpolation", "multilinear between cell centres; constant within half a cell of the boundary");
+    j.field("probe_interpolation", moments.exact ? "uncollided part at the point itself; the collided part multilinear between cell centres"
+                                                   : "multilinear between cell centres; constant within half a cell of the boundary");
     j.key("probes").begin_array();
     for (const glm::dvec3& p : scene.probes) {
       j.begin_object();
       j.field("point", components(p, scene.dimension));
-      j.field("incident_radiation", interpolate(grid, moments.incident_radiation, 1, 0, p));
-      j.field("energy_density", interpolate(grid, moments.energy_density, 1, 0, p));
-      j.field("photon_density", interpolate(grid, moments.photon_density, 1, 0, p));
-      std::vector<double> f, pt;
-      for (std::size_t a = 0; a < 3; ++a) f.push_back(interpolate(grid, moments.irradiance, 3, a, p));
-      for (std::size_t a = 0; a < 9; ++a) pt.push_back(interpolate(grid, moments.pressure, 9, a, p));
-      j.field("vector_irradiance", f).field("pressure_tensor", pt);
+      const MomentFields at = sample(grid, moments, p);
+      j.field("incident_radiation", at.incident_radiation[0]);
+      j.field("energy_density", at.energy_density[0]);
+      j.field("photon_density", at.photon_density[0]);
+      j.field("vector_irradiance", at.irradiance).field("pressure_tensor", at.pressure);
       const std::size_t index = static_cast<std::size_t>(&p - scene.probes.data());
       if (index < scene.probe_references.size()) j.field("reference", scene.probe_references[index]);
       j.end_object();

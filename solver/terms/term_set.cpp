@@ -3,6 +3,7 @@
 #include <algorithm>
 
 #include "solver/terms/emission.hpp"
+#include "solver/terms/first_collision_source.hpp"
 #include "solver/terms/frequency_shift.hpp"
 #include "solver/terms/time_derivative.hpp"
 
@@ -12,7 +13,11 @@ TermSet::TermSet(const TransportProblem& problem, const SolverOptions& options) 
   const MaterialFields& m = problem.materials;
   if (Absorption::needed(m)) absorption_ = std::make_unique<Absorption>(m);
   if (Scattering::needed(m)) scattering_ = std::make_unique<Scattering>(problem, options);
-  if (Emission::needed(m)) owned_.push_back(std::make_unique<Emission>(m));
+  // With the uncollided flux traced, the emission enters as its first collisions.
+  if (problem.uncollided)
+    owned_.push_back(std::make_unique<FirstCollisionSource>(*problem.uncollided, scattering_.get()));
+  else if (Emission::needed(m))
+    owned_.push_back(std::make_unique<Emission>(m));
   if (problem.time) {
     owned_.push_back(std::make_unique<TimeDerivative>(*problem.time));
     if (problem.time->shifts()) owned_.push_back(std::make_unique<FrequencyShift>(*problem.time));

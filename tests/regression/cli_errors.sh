@@ -18,6 +18,7 @@ expect unknown_key.toml "unknown_key.toml:8: key 'solver.tolerence': unknown key
 expect type_error.toml "type_error.toml:8: key 'angles.n_mu': expected an integer, got string"
 expect bad_expression.toml "bad_expression.toml:8: key 'region.sigma_a': bad expression"
 expect negative_sigma.toml "negative_sigma.toml:8 (region 1, sigma_a): value"
+expect first_collision_1d.toml "first_collision_1d.toml:9: key 'solver.first_collision' = \"on\": not possible for this scene: a 1D grid"
 # check validates without solving and prints the size and effects.
 out=$("$exe" check "$decks/../../../examples/benchmarks/reed.toml" 2>&1) || { echo "FAIL check: $out"; status=1; }
 for want in "valid" "800 cells x 64 ordinates x 1 bins = 51200 unknowns" "on  scattering" "off refraction"; do

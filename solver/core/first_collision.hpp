@@ -1,0 +1,93 @@
+#pragma once
+// First-collision source: the radiation that volume sources emit is split into the part
+// that has not yet collided, computed by ray tracing (solver/core/uncollided.hpp, no ray
+// effects), and the rest, which discrete ordinates solve with the first-collision
+// source in place of the emission:
+//   L = L_u + L_c,  omega . grad L_c + sigma_t L_c = sigma_s (G_c + G_u) / 4 pi   (isotropic)
+// G, F and P are the sums of both parts; at probes and line points the uncollided part
+// is evaluated at the point itself, not interpolated between cell centres.
+// Boundary sources and beams stay with discrete ordinates.
+//
+// Where: 3D grids, steady scenes, straight rays (no graded index), isotropic emission and
+// scattering with coefficients that do not depend on direction; faces vacuum, isotropic
+// or beam, or reflective on at most one side per axis (images). `auto` turns it on where
+// ray effects are expected: sources in at most kLocalizedFraction of the cells and the
+// median cell optically thin (sigma_t dx <= kThinCell), with the numbers in the report.
+
+#include <array>
+#include <cstddef>
+#include <memory>
+#include <string>
+#include <vector>
+
+#include <glm/vec3.hpp>
+
+#include "mesh/grid.hpp"
+#include "solver/core/materials.hpp"
+#include "solver/core/moments.hpp"
+#include "solver/core/scene.hpp"
+#include "solver/core/uncollided.hpp"
+
+namespace ordinate {
+
+struct FirstCollisionDecision {
+  bool on = false;
+  bool possible = false;  // false: the scene excludes it (the reason says why)
+  std::string reason;
+};
+
+inline constexpr double kLocalizedFraction = 0.1;
+/// Relative quadrature tolerance of the uncollided G: at cell and face centres (the
+/// first-collision source, the balance) and at probe and line points (what users compare).
+inline constexpr double kCellTolerance = 1e-2, kPointTolerance = 1e-3;
+inline constexpr double kThinCell = 1.0;
+
+FirstCollisionDecision decide_first_collision(const Scene& scene, const MaterialFields& m, bool graded_index);
+
+class FirstCollision {
+ public:
+  FirstCollision(const Scene& scene, const mesh::StructuredGrid& grid, const MaterialFields& m,
+                 const FrequencyBins& bins);
+
+  /// Traces the uncollided field at every cell centre and boundary face centre (once).
+  void compute(int threads);
+  /// Uncollided G at cell centres [bin][cell]: what the first-collision source scatters.
+  const std::vector<double>& cell_G() const { return cell_G_; }
+  /// Uncollided raw moments at cell centres [bin][cell][10], the output sweep's layout.
+  const std::vector<double>& cell_moments() const { return cell_moments_; }
+  /// Uncollided photons leaving through face f in bin g (face-centre rule).
+  double outflow(int face, std::size_t bin) const { return outflow_[static_cast<std::size_t>(face)][bin]; }
+  /// Raw moments at a point, [bin][10].
+  std::vector<double> moments_at(const glm::dvec3& x) const;
+
+  double seconds() const { return seconds_; }
+  std::size_t rays() const { return rays_; }        // traced by compute()
+  std::size_t targets() const { return targets_; }  // points compute() evaluated
+  std::size_t boxes() const { return integrator_.boxes(); }
+
+ private:
+  const mesh::StructuredGrid& grid_;
+  std::size_t bins_;
+  std::vector<double> sigma_t_, source_;
+  std::array<bool, 6> mirror_{};
+  UncollidedIntegrator integrator_;
+  std::vector<double> cell_G_, cell_moments_;
+  std::array<std::vector<double>, 6> outflow_;
+  bool computed_ = false;
+  std::size_t rays_ = 0, targets_ = 0;
+  double seconds_ = 0.0;
+};
+
+/// The uncollided part of a run's moments, evaluated exactly at points (MomentFields).
+struct ExactPart {
+  MomentFields at_cells;  // the uncollided moments at cell centres (already in the totals)
+  std::shared_ptr<const FirstCollision> source;
+  std::vector<double> group_index;  // [bin][cell]
+  const FrequencyBins* bins = nullptr;
+  PhysicalConstants constants;
+  bool per_bin = false;
+  /// The uncollided moments at x as a one-cell MomentFields.
+  MomentFields at(const mesh::StructuredGrid& grid, const glm::dvec3& x) const;
+};
+
+}  // namespace ordinate

@@ -46,7 +46,7 @@ set_tests_properties(study_reed PROPERTIES LABELS study)
 
 # Example decks that carry their own reference values (bending_beam and luneburg_lens
 # run inside refraction_test, reed in example_reed).
-foreach(deck graded_index_box hot_wall_slab)
+foreach(deck graded_index_box hot_wall_slab kobayashi1_ii)
   add_test(NAME example_${deck} COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/examples/check_example.py
            $<TARGET_FILE:ordinate> ${PROJECT_SOURCE_DIR}/examples/benchmarks/${deck}.toml)
   set_tests_properties(example_${deck} PROPERTIES LABELS example)

@@ -6,7 +6,8 @@
 //   q_fc = sigma_s G_u / 4 pi      (isotropic; inelastic: the redistribution of sigma_s G_u),
 // the in-scatter of the Scattering term applied to G_u, computed once. Without
 // scattering it is zero: the uncollided flux is the whole answer.
-//   Test: tests/regression/first_collision_test.cpp (Kobayashi 1, balance, on/off agree).
+//   Tests: benchmark_kobayashi1_i / _ii (all 30 points; the collided balance to 1e-8 in
+//   tests/examples/check_example.py), tests/unit/uncollided_test.cpp (the uncollided integral).
 
 #include <vector>
 

@@ -6,17 +6,13 @@
 #include <chrono>
 #include <cstdio>
 
+#include "solver/core/format.hpp"
 #include "solver/core/transport_solver.hpp"
 
 namespace ordinate {
 
 namespace {
 
-std::string number(double v) {
-  char buf[32];
-  std::snprintf(buf, sizeof buf, "%.3g", v);
-  return buf;
-}
 
 std::array<bool, 6> mirrors(const Scene& scene) {
   std::array<bool, 6> m{};
@@ -87,8 +83,8 @@ FirstCollisionDecision decide_first_collision(const Scene& scene, const Material
     const double median = thickness[m.cells / 2];
     d.on = fraction <= kLocalizedFraction && median <= kThinCell;
     d.reason = std::string(d.on ? "ray effects expected: " : "no ray effects expected: ") + "sources in " +
-               number(100.0 * fraction) + " % of the cells (localized at <= " + number(100.0 * kLocalizedFraction) +
-               " %), median cell sigma_t dx = " + number(median) + " (thin at <= " + number(kThinCell) + ")";
+               three_digits(100.0 * fraction) + " % of the cells (localized at <= " + three_digits(100.0 * kLocalizedFraction) +
+               " %), median cell sigma_t dx = " + three_digits(median) + " (thin at <= " + three_digits(kThinCell) + ")";
   }
   if (d.on)
     d.reason += "; uncollided flux of the volume sources by ray tracing, discrete ordinates from the first collision on"

@@ -7,17 +7,12 @@
 #include <numbers>
 
 #include "solver/core/interruption.hpp"
+#include "solver/core/format.hpp"
 #include "solver/core/krylov.hpp"
 #include "solver/core/transport_solver.hpp"
 
 namespace ordinate {
 namespace {
-
-std::string format(double v) {
-  char buf[32];
-  std::snprintf(buf, sizeof buf, "%.3g", v);
-  return buf;
-}
 
 double seconds_since(std::chrono::steady_clock::time_point t0) {
   return std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
@@ -26,13 +21,13 @@ double seconds_since(std::chrono::steady_clock::time_point t0) {
 std::string unconverged(int iterations, double last, double tolerance, double rate) {
   std::string more;
   if (rate > 0.0 && rate < 1.0 && last > tolerance && std::isfinite(last))
-    more = "; at the measured rate " + format(rate) + " per iteration about " +
+    more = "; at the measured rate " + three_digits(rate) + " per iteration about " +
            std::to_string(static_cast<long long>(std::ceil(std::log(tolerance / last) / std::log(rate)))) +
            " more iterations would be needed";
   else if (rate >= 1.0)
-    more = "; the rate is " + format(rate) + " (>= 1): the problem may have no steady state (no absorption or leakage)";
-  return "not converged after " + std::to_string(iterations) + " iterations: change " + format(last) +
-         " > tolerance " + format(tolerance) + more;
+    more = "; the rate is " + three_digits(rate) + " (>= 1): the problem may have no steady state (no absorption or leakage)";
+  return "not converged after " + std::to_string(iterations) + " iterations: change " + three_digits(last) +
+         " > tolerance " + three_digits(tolerance) + more;
 }
 
 }  // namespace
@@ -153,7 +148,7 @@ bool TransportSolver::source_iteration(std::vector<double>& phi, bool dsa, Solve
     if (h >= 15 && std::all_of(result.change_history.end() - 10, result.change_history.end(),
                                [](double c) { return c >= 0.5; })) {
       result.diagnosis = "the iteration diverges: the relative change stayed above 0.5 for 10 iterations (last " +
-                         format(change) + ")" +
+                         three_digits(change) + ")" +
                          (dsa ? "; DSA is unstable with thick cells here: use solver.acceleration = \"gmres\"" : "");
       return false;
     }

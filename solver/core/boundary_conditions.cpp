@@ -19,7 +19,7 @@ std::size_t BoundaryConditions::face_cells(const mesh::StructuredGrid& grid, int
 
 BoundaryConditions::BoundaryConditions(const Scene& scene, const mesh::StructuredGrid& grid,
                                        const quadrature::ProductQuadrature& quadrature, const FrequencyBins& bins,
-                                       const std::vector<double>& eta)
+                                       const std::array<std::vector<double>, 6>& wall_eta)
     : specs_(scene.boundaries), quadrature_(quadrature), ordinates_(quadrature.size()), dimension_(grid.dimension()) {
   const int dim = grid.dimension();
   for (int f = 0; f < 6; ++f) {
@@ -32,23 +32,13 @@ BoundaryConditions::BoundaryConditions(const Scene& scene, const mesh::Structure
                                   ? planck_bin(bins.edges[g], bins.edges[g + 1], *specs_[f].temperature, scene.units)
                                   : specs_[f].radiance * bins.width(g));
 
-  // Black walls next to a medium of index eta emit eta^2 B (face cells in the kernel's
-  // order: x faces [k][j], y faces [k][i], z faces [j][i]).
-  const bool unit_index = std::all_of(eta.begin(), eta.end(), [](double e) { return e == 1.0; });
+  // Black walls in contact with a medium of index eta_w emit eta_w^2 B (face cells in the
+  // kernel's order: x faces [k][j], y faces [k][i], z faces [j][i]).
   const auto n = grid.cell_counts();
-  for (int f = 0; f < 2 * dim && !unit_index; ++f) {
-    if (!specs_[f].temperature) continue;
-    const int axis = f / 2;
-    const std::size_t layer = f % 2 ? n[axis] - 1 : 0;
-    for (std::size_t g = 0; g < bins.count(); ++g)
-      for (std::size_t k = 0; k < n[2]; ++k)
-        for (std::size_t j = 0; j < n[1]; ++j)
-          for (std::size_t i = 0; i < n[0]; ++i) {
-            const std::size_t ijk[3] = {i, j, k};
-            if (ijk[axis] != layer) continue;
-            const double e = eta[g * grid.cell_count() + grid.index(i, j, k)];
-            wall_eta2_[f].push_back(e * e);
-          }
+  for (int f = 0; f < 2 * dim; ++f) {
+    const std::vector<double>& w = wall_eta[static_cast<std::size_t>(f)];
+    if (!specs_[f].temperature || std::all_of(w.begin(), w.end(), [](double e) { return e == 1.0; })) continue;
+    for (double e : w) wall_eta2_[f].push_back(e * e);
   }
 
   // Outflow storage only where a condition reads it.

@@ -25,11 +25,11 @@ inline int outflow_face(int axis, const glm::dvec3& omega) { return 2 * axis + (
 /// face. Those outflows are stored per [face][bin][ordinate][face cell].
 class BoundaryConditions {
  public:
-  /// `eta` per [bin][cell]: a black wall emits eta_w^2 B into the medium, eta_w of the
-  /// cell next to it.
+  /// `wall_eta` (MaterialFields::wall_eta): a black wall emits eta_w^2 B into the
+  /// medium, eta_w the index at the wall itself.
   BoundaryConditions(const Scene& scene, const mesh::StructuredGrid& grid,
                      const quadrature::ProductQuadrature& quadrature, const FrequencyBins& bins,
-                     const std::vector<double>& eta);
+                     const std::array<std::vector<double>, 6>& wall_eta);
 
   static std::size_t face_cells(const mesh::StructuredGrid& grid, int axis);
 

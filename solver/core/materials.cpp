@@ -43,6 +43,51 @@ class FieldEvaluator {
   double time_ = 0.0;
 };
 
+/// eta at the centre of every boundary face cell (MaterialFields::wall_eta): the region of
+/// the cell next to the wall, its expression evaluated at the wall itself.
+std::array<std::vector<double>, 6> wall_index(const Scene& scene, const mesh::StructuredGrid& grid,
+                                              const FrequencyBins& bins, const std::vector<double>& eta, double time) {
+  std::array<std::vector<double>, 6> wall;
+  const auto n = grid.cell_counts();
+  const std::size_t nc = grid.cell_count();
+  for (int f = 0; f < 2 * grid.dimension(); ++f) {
+    const int axis = f / 2;
+    const std::size_t layer = f % 2 ? n[axis] - 1 : 0;
+    const double plane = f % 2 ? grid.upper(axis) : grid.lower(axis);
+    std::vector<std::size_t> cells;  // the cell next to each face cell, in the sweep's order
+    for (std::size_t k = 0; k < n[2]; ++k)
+      for (std::size_t j = 0; j < n[1]; ++j)
+        for (std::size_t i = 0; i < n[0]; ++i) {
+          const std::size_t ijk[3] = {i, j, k};
+          if (ijk[axis] == layer) cells.push_back(grid.index(i, j, k));
+        }
+    std::vector<double>& w = wall[static_cast<std::size_t>(f)];
+    w.resize(bins.count() * cells.size());
+    for (std::size_t g = 0; g < bins.count(); ++g)
+      for (std::size_t i = 0; i < cells.size(); ++i) w[g * cells.size() + i] = eta[g * nc + cells[i]];
+    for (const RegionSpec& r : scene.regions) {
+      if (!r.eta || (!r.eta->is_expression() && !r.eta->sampled)) continue;  // a constant: the cell's value
+      FieldEvaluator eval(*r.eta, time);
+      for (std::size_t i = 0; i < cells.size(); ++i) {
+        const std::size_t c = cells[i];
+        const glm::dvec3 centre = grid.cell_center(c % n[0], (c / n[0]) % n[1], c / (n[0] * n[1]));
+        if (!r.shape.contains(centre, grid.dimension())) continue;
+        glm::dvec3 p = centre;
+        p[axis] = plane;
+        for (std::size_t g = 0; g < bins.count(); ++g) {
+          const double e = eval(p, bins.center(g));
+          if (!(e > 0.0) || !std::isfinite(e))
+            throw MaterialError(r.eta->origin + ": index " + std::to_string(e) + " at the wall point (" +
+                                std::to_string(p.x) + ", " + std::to_string(p.y) + ", " + std::to_string(p.z) +
+                                "), nu = " + std::to_string(bins.center(g)) + " must be finite and > 0");
+          w[g * cells.size() + i] = e;
+        }
+      }
+    }
+  }
+  return wall;
+}
+
 struct FieldTarget {
   std::vector<double>& values;
   bool non_negative;
@@ -255,6 +300,7 @@ MaterialFields evaluate_materials(const Scene& scene, const mesh::StructuredGrid
       });
     }
   }
+  m.wall_eta = wall_index(scene, grid, bins, m.eta, time);
   // Thermal emission Q = sigma_a eta^2 B_bin(T), once the coefficients are final; with a
   // direction-dependent sigma_a it is emitted per direction (Kirchhoff's law).
   if (m.thermal)

@@ -1,6 +1,7 @@
 #pragma once
 // Material fields evaluated once per cell and bin, before any sweep.
 
+#include <array>
 #include <cstddef>
 #include <stdexcept>
 #include <vector>
@@ -50,6 +51,11 @@ struct MaterialFields {
   std::vector<double> sigma_s_angular;
   std::vector<double> eta;          // [bin][cell] phase index of refraction, 1 by default
   std::vector<double> group_index;  // [bin][cell] eta + nu d(eta)/d(nu): group speed c / group_index
+  /// eta at the centre of each boundary face cell, [face][bin][face cell] (face cells in
+  /// the sweep's order: x faces [k][j], y faces [k][i], z faces [j][i]): what a wall
+  /// sees, so that a black wall emits eta_wall^2 B and the index's boundary faces carry
+  /// eta_wall^2 (an isotropic wall of radiance eta_wall^2 B is then in equilibrium).
+  std::array<std::vector<double>, 6> wall_eta;
   bool graded_index() const;  // eta varies in space (in some bin)
   bool dispersive() const;    // eta varies with frequency
 

@@ -59,9 +59,9 @@ Simulation::Simulation(const Scene& scene, int threads)
       quadrature_(scene.n_mu, scene.n_phi, scene.polar_axis),
       bins_{scene.frequency_edges},
       materials_(evaluate_materials(scene, grid_, bins_, quadrature_)),
-      boundaries_(std::make_unique<BoundaryConditions>(scene, grid_, quadrature_, bins_, materials_.eta)),
+      boundaries_(std::make_unique<BoundaryConditions>(scene, grid_, quadrature_, bins_, materials_.wall_eta)),
       refraction_(Refraction::needed(materials_, scene)
-                      ? std::make_unique<Refraction>(grid_, quadrature_, materials_.eta, bins_.count())
+                      ? std::make_unique<Refraction>(grid_, quadrature_, materials_.eta, materials_.wall_eta, bins_.count())
                       : nullptr),
       options_{scene.scheme, scene.tolerance, scene.max_iterations, scene.scattering_order, std::max(1, threads),
                scene.acceleration, scene.krylov_restart, scene.redistribution} {
@@ -124,9 +124,9 @@ void Simulation::set_time(double t) {
   // Walls (eta_w^2 B) and the angular fluxes depend on the index alone: rebuild them only
   // when it moves, not when just a coefficient or source follows t.
   if (!FrequencyShift::needed(scene_)) return;  // the index is static
-  boundaries_ = std::make_unique<BoundaryConditions>(scene_, grid_, quadrature_, bins_, materials_.eta);
+  boundaries_ = std::make_unique<BoundaryConditions>(scene_, grid_, quadrature_, bins_, materials_.wall_eta);
   refraction_ = Refraction::needed(materials_, scene_)
-                    ? std::make_unique<Refraction>(grid_, quadrature_, materials_.eta, bins_.count())
+                    ? std::make_unique<Refraction>(grid_, quadrature_, materials_.eta, materials_.wall_eta, bins_.count())
                     : nullptr;
 }
 

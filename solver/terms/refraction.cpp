@@ -16,7 +16,8 @@ std::array<double, 3> to_frame(const glm::dvec3& v, quadrature::PolarAxis axis) 
 }  // namespace
 
 Refraction::Refraction(const mesh::StructuredGrid& grid, const quadrature::ProductQuadrature& quad,
-                       const std::vector<double>& eta, std::size_t bins)
+                       const std::vector<double>& eta, const std::array<std::vector<double>, 6>& wall_eta,
+                       std::size_t bins)
     : grid_(grid), quadrature_(quad) {
   const std::size_t nd = quad.size();
   // Direction faces with their exact flux integrals per unit component of g'.
@@ -102,15 +103,17 @@ Refraction::Refraction(const mesh::StructuredGrid& grid, const quadrature::Produ
             "): angular redistribution, well balanced in L / eta^2, solved upwind in each cell";
   fields_.resize(bins);
   for (std::size_t g = 0; g < bins; ++g)
-    build_field(fields_[g], eta.data() + g * grid.cell_count());
+    build_field(fields_[g], eta.data() + g * grid.cell_count(), wall_eta, g);
 }
 
-void Refraction::build_field(IndexField& field, const double* eta) {
+void Refraction::build_field(IndexField& field, const double* eta, const std::array<std::vector<double>, 6>& wall_eta,
+                             std::size_t bin) {
   const std::size_t nc = grid_.cell_count();
   const auto n = grid_.cell_counts();
   field.eta2.resize(nc);
   for (std::size_t c = 0; c < nc; ++c) field.eta2[c] = eta[c] * eta[c];
-  // eta^2 on faces: the mean of the two cells; a boundary face takes its cell's value.
+  // eta^2 on faces: the mean of the two cells; a boundary face takes the wall's own
+  // (the index at the wall, as the wall's emission and inflow see it).
   for (int a = 0; a < 3; ++a) {
     std::array<std::size_t, 3> m = n;
     m[a] += 1;
@@ -127,6 +130,13 @@ void Refraction::build_field(IndexField& field, const double* eta) {
           const double e_lo = field.eta2[grid_.index(lo[0], lo[1], lo[2])],
                        e_hi = field.eta2[grid_.index(hi[0], hi[1], hi[2])];
           field.eta2_face[a][f] = first ? e_hi : last ? e_lo : 0.5 * (e_lo + e_hi);
+          if ((first || last) && a < grid_.dimension()) {
+            const std::vector<double>& w = wall_eta[static_cast<std::size_t>(2 * a + (last ? 1 : 0))];
+            // Face cells in the sweep's order: x faces [k][j], y faces [k][i], z faces [j][i].
+            const std::size_t cell = a == 0 ? k * n[1] + j : a == 1 ? k * n[0] + i : j * n[0] + i;
+            const double e = w[bin * (nc / n[a]) + cell];
+            field.eta2_face[a][f] = e * e;
+          }
         }
   }
   // g = D(eta^2) / (2 eta^2) per cell, from the same face values.

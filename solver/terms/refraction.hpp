@@ -32,9 +32,10 @@ class Refraction : public Term {
     return m.graded_index() && !scene.refraction_forced_off;
   }
 
-  /// `eta` per [bin][cell], > 0 (a dispersive index bends each bin differently).
+  /// `eta` per [bin][cell], > 0 (a dispersive index bends each bin differently);
+  /// `wall_eta` at the boundary faces (MaterialFields::wall_eta).
   Refraction(const mesh::StructuredGrid& grid, const quadrature::ProductQuadrature& quadrature,
-             const std::vector<double>& eta, std::size_t bins);
+             const std::vector<double>& eta, const std::array<std::vector<double>, 6>& wall_eta, std::size_t bins);
 
   /// The faces whose both ends are among `lanes` (ordinates), per receiving lane (CSR:
   /// begin has lanes + 1 entries), and the lanes' directions in the quadrature's frame.
@@ -81,7 +82,8 @@ class Refraction : public Term {
     std::vector<double> removal;  // [ordinate][cell]
   };
   double flux(const IndexField& field, const Face& f, std::size_t c) const;
-  void build_field(IndexField& field, const double* eta);
+  void build_field(IndexField& field, const double* eta, const std::array<std::vector<double>, 6>& wall_eta,
+                   std::size_t bin);
 
   const mesh::StructuredGrid& grid_;
   const quadrature::ProductQuadrature& quadrature_;

@@ -70,6 +70,52 @@ INSTANTIATE_TEST_SUITE_P(Profiles, IsothermalGradedIndex,
                            return std::to_string(std::get<0>(param_info.param)) + "D_" + std::get<1>(param_info.param).name;
                          });
 
+class WallInGradedIndex : public ::testing::TestWithParam<int> {};
+
+// Walls bounding a graded index see the index at the wall itself: with eta = 1.2 + 0.6 x
+// on [0, 1], isotropic walls of radiance eta(0)^2 = 1.44 and eta(1)^2 = 3.24 and emission
+// eta^2 (sigma_a = 1) are in equilibrium, L = eta^2 in every cell, with no net flux (with
+// the first cell's eta at the wall this was off by 1.3e-3). Other axes are reflective.
+TEST_P(WallInGradedIndex, IsotropicWallsOfEtaWallSquaredLeaveTheEquilibriumUndisturbed) {
+  const int d = GetParam();
+  std::string cells = "[", lower = "[", upper = "[", walls = "xmin = { isotropic = 1.44 }\nxmax = { isotropic = 3.24 }\n";
+  const int n[3] = {20, 6, 4};
+  for (int a = 0; a < d; ++a) {
+    cells += std::string(a ? ", " : "") + std::to_string(n[a]);
+    lower += std::string(a ? ", " : "") + "0.0";
+    upper += std::string(a ? ", " : "") + "1.0";
+    if (a > 0) walls += std::string(1, "xyz"[a]) + "min = \"reflective\"\n" + std::string(1, "xyz"[a]) + "max = \"reflective\"\n";
+  }
+  for (const char* scheme : {"step", "diamond"}) {
+    const auto run = run_deck_text("[grid]\ncells = " + cells + "]\nlower = " + lower + "]\nupper = " + upper +
+                                   "]\n[boundary]\n" + walls + R"(
+[angles]
+n_mu = 6
+n_phi = 8
+[[region]]
+sigma_a = 1.0
+eta = "1.2 + 0.6 * x"
+source = "(1.2 + 0.6 * x)^2"
+[solver]
+tolerance = 1e-13
+max_iterations = 500
+scheme = ")" + std::string(scheme) + "\"\n");
+    ASSERT_TRUE(run.result.converged) << run.result.diagnosis;
+    ASSERT_NE(run.sim->refraction(), nullptr);
+    const auto& eta = run.sim->materials().eta;
+    double worst = 0.0, flux = 0.0;
+    for (std::size_t c = 0; c < run.moments.cells; ++c) {
+      worst = std::max(worst, std::abs(run.moments.incident_radiation[c] / (4 * kPi * eta[c] * eta[c]) - 1.0));
+      flux = std::max(flux, std::abs(run.moments.irradiance[3 * c]) / run.moments.incident_radiation[c]);
+    }
+    EXPECT_LT(worst, 1e-9) << d << "D " << scheme;
+    EXPECT_LT(flux, 1e-9) << d << "D " << scheme << ": net flux";
+  }
+}
+
+INSTANTIATE_TEST_SUITE_P(Dimensions, WallInGradedIndex, ::testing::Values(1, 2, 3),
+                         [](const auto& p) { return std::to_string(p.param) + "D"; });
+
 TEST(Refraction, HotWallSlabHasNoReturningPhotonsAndGApproachesTheCriticalAngleLaw) {
   // Transparent slab, eta = 1 + x, black wall at T on x = 0, cold far side: L = eta^2 B
   // for mu > mu_c = sqrt(1 - (eta0/eta)^2), zero below; net flux pi eta0^2 B everywhere.
@@ -99,7 +145,9 @@ probes = [[0.505]]
     double current = 0.0;  // sum over mu > 0 of w mu B: the discrete pi eta0^2 B
     for (const auto& o : run.sim->quadrature().ordinates())
       if (o.omega.x > 0) current += o.weight * o.omega.x * b;
-    current *= run.sim->materials().eta[0] * run.sim->materials().eta[0];  // the wall sees the first cell's index
+    const double eta_wall = run.sim->materials().wall_eta[0][0];  // the index at x = 0 itself
+    EXPECT_DOUBLE_EQ(eta_wall, 1.0);
+    current *= eta_wall * eta_wall;
     EXPECT_NEAR(run.balance.inflow[0], current, 1e-13 * current);
     EXPECT_LT(run.balance.outflow[0], 1e-14 * current);                     // nothing comes back
     EXPECT_NEAR(run.balance.outflow[1], current, 1e-12 * current);          // all of it crosses the slab

@@ -1,5 +1,6 @@
 // Thermal emission: an isothermal enclosure with black walls holds L = B_nu(T) exactly,
 // whatever the absorption, scattering and geometry (PHYSICS.md; eta = 1 here).
+#include <cstdio>
 #include <gtest/gtest.h>
 
 #include <cmath>
@@ -91,6 +92,51 @@ xmin = { temperature = 2.0 }
 }
 
 }  // namespace
+
+TEST(Thermal, HotWallFollowsTheQuadratureLawAtTheSchemesOrder) {
+  // A cold absorber behind a black wall: each incoming ordinate carries B e^(-sigma x / mu),
+  // so the cell average of G is exactly sum_(mu > 0) w B (mu / sigma h)(e^(-sigma x_l / mu) -
+  // e^(-sigma x_r / mu)), the law the quadrature makes exact. Its difference from the
+  // computed G falls as h (step) and h^2 (diamond) under grid refinement.
+  const double b = planck_bin(0.5, 1.5, 2.0, Units::natural);
+  for (const char* scheme : {"step", "diamond"}) {
+    std::vector<double> errors;
+    for (int n : {20, 40, 80, 160}) {
+      const auto run = ordinate::testing::run_deck_text(R"(
+[grid]
+lower = [0.0]
+upper = [2.0]
+[angles]
+n_mu = 4
+n_phi = 4
+polar_axis = "x"
+[[region]]
+sigma_a = 1.0
+[boundary]
+xmin = { temperature = 2.0 }
+)",
+                                                        {"grid.cells=[" + std::to_string(n) + "]",
+                                                         std::string("solver.scheme=") + scheme});
+      const double h = 2.0 / n;
+      double worst = 0.0;
+      for (int c = 0; c < n; ++c) {
+        double exact = 0.0;
+        for (const auto& o : run.sim->quadrature().ordinates()) {
+          const double mu = o.omega.x;
+          if (mu > 0) exact += o.weight * b * mu / h * (std::exp(-c * h / mu) - std::exp(-(c + 1) * h / mu));
+        }
+        worst = std::max(worst, std::abs(run.moments.incident_radiation[static_cast<std::size_t>(c)] - exact) / exact);
+      }
+      errors.push_back(worst);
+    }
+    const double expected = std::string(scheme) == "step" ? 1.0 : 2.0;
+    for (std::size_t k = 1; k < errors.size(); ++k) {
+      const double order = std::log2(errors[k - 1] / errors[k]);
+      std::printf("%s: %d cells, max relative error %.3e, observed order %.3f\n", scheme, 20 << k, errors[k], order);
+      EXPECT_NEAR(order, expected, 0.15) << scheme << " at " << (20 << k) << " cells";
+    }
+  }
+}
 
 TEST(Thermal, BinsThatMissTheEmissionAreReported) {
   // T = 1000 in natural units emits around nu ~ 2800; the default bin 0.5 to 1.5 holds

@@ -278,6 +278,33 @@ TEST(Transient, TimeRefractionConservesPhotonsAndScalesEnergyAsOneOverEta) {
   EXPECT_LT(bins.edges[peak] / ratio, 2.821 / eta);
 }
 
+TEST(Transient, TimeRefractionEnergyErrorHasTheTimeSchemesOrder) {
+  // The energy at t = 1 for steps 0.05 ... 0.00625: the differences between successive
+  // steps remove the step-independent frequency error, and their ratios give the order of
+  // the time error: 1 for backward Euler, 2 for BDF2.
+  for (const auto& [scheme, expected] : {std::pair{"backward_euler", 1.0}, std::pair{"bdf2", 2.0}}) {
+    std::vector<double> energies;
+    for (double step : {0.05, 0.025, 0.0125, 0.00625}) {
+      Simulation sim(io::read_deck(ordinate::testing::source_path("examples/benchmarks/time_refraction.toml"),
+                                   {"time.step=" + std::to_string(step), std::string("time.scheme=") + scheme,
+                                    "frequency.bins=24", "output.vtk=false"}),
+                     2);
+      TimeStepper stepper(sim);
+      std::vector<double> last;
+      stepper.run([&](const StepReport& r) {
+        ASSERT_TRUE(r.result.converged) << r.result.diagnosis;
+        last = r.result.moments;
+      });
+      energies.push_back(sim.moments(last).energy_density[0]);
+    }
+    for (std::size_t k = 2; k < energies.size(); ++k) {
+      const double order = std::log2((energies[k - 2] - energies[k - 1]) / (energies[k - 1] - energies[k]));
+      std::printf("%s: energy %.10g, observed order in the time step %.3f\n", scheme, energies[k], order);
+      EXPECT_NEAR(order, expected, 0.1) << scheme;
+    }
+  }
+}
+
 TEST(Transient, BinsSweptInTurnGiveTheSameShiftAsLaggedBins) {
   // An infinite medium two ways: one cell (bins small enough to sweep together, the
   // shift's inflow from the last sweep) and a 2D reflective box of 64^2 cells (bins swept

@@ -269,6 +269,47 @@ Spot focal_spot(const ordinate::testing::DeckRun& run) {
           std::sin(angle)};
 }
 
+TEST(Refraction, BeamCurvatureErrorFallsUnderAngularRefinement) {
+  // The beam of examples/bending_beam.toml, eta^2 = 1 + G y: its centroid bends as
+  // y0 + kappa x^2 with kappa = G / (4 eta^2(y0)) for a ray leaving along x. Refining the
+  // directions (n_mu and n_phi doubled together) must shrink the curvature error, at an
+  // observed order near one (the angular flux is upwinded, first order in the cell size).
+  const double gradient = 0.3, y0 = 1.0, exact = gradient / (4.0 * (1.0 + gradient * y0));
+  std::vector<double> errors;
+  for (int level = 0; level < 3; ++level) {
+    const int n_mu = 4 << level, n_phi = 16 << level;
+    const auto run = ordinate::testing::run_deck(
+        ordinate::testing::source_path("examples/bending_beam.toml"),
+        {"grid.cells=[100, 100]", "angles.n_mu=" + std::to_string(n_mu), "angles.n_phi=" + std::to_string(n_phi)});
+    ASSERT_TRUE(run.result.converged) << run.result.diagnosis;
+    const auto& grid = run.sim->grid();
+    double xx = 0.0, xy = 0.0;  // least squares of (centroid - y0) = kappa x^2
+    for (std::size_t i = 0; i < grid.cells(0); ++i) {
+      const double x = grid.cell_center(i, 0, 0).x;
+      if (x < 0.5 || x > 3.0) continue;
+      double sum = 0.0, moment = 0.0;
+      for (std::size_t j = 0; j < grid.cells(1); ++j) {
+        const double g = run.moments.incident_radiation[grid.index(i, j, 0)];
+        sum += g;
+        moment += g * grid.cell_center(i, j, 0).y;
+      }
+      xx += x * x * x * x;
+      xy += x * x * (moment / sum - y0);
+    }
+    const double kappa = xy / xx;
+    errors.push_back(std::abs(kappa / exact - 1.0));
+    std::printf("%d x %d directions: curvature %.5f (exact %.5f), relative error %.3e\n", n_mu, n_phi, kappa, exact,
+                errors.back());
+  }
+  for (std::size_t k = 1; k < errors.size(); ++k) {
+    const double order = std::log2(errors[k - 1] / errors[k]);
+    std::printf("observed order %.3f\n", order);
+    EXPECT_LT(errors[k], errors[k - 1]);
+    EXPECT_GT(order, 0.8);  // measured 1.11 and 1.08 (errors 55 %, 25 %, 12 %)
+    EXPECT_LT(order, 1.5);
+  }
+}
+
 TEST(Refraction, LuneburgLensFocusesTheBeamOnTheFarRim) {
   const std::string deck = ordinate::testing::source_path("examples/benchmarks/luneburg_lens.toml");
   const auto coarse = ordinate::testing::run_deck(deck, {"grid.cells=[40, 40]", "angles.n_phi=24"});

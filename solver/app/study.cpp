@@ -74,6 +74,14 @@ std::vector<std::string> refinement(const Scene& base, const std::string& axis, 
     spacing = 1.0 / static_cast<double>(slab ? n_mu : n_mu * n_phi);
     return {"angles.n_mu=" + std::to_string(n_mu), "angles.n_phi=" + std::to_string(n_phi)};
   }
+  if (axis == "rays") {  // the first-collision quadrature: a quarter of the tolerance per level
+    const double value = base.first_collision_tolerance / std::pow(4.0, level);
+    char shown[32];
+    std::snprintf(shown, sizeof shown, "%.3g", value);
+    resolution = "first-collision tolerance " + std::string(shown);
+    spacing = value;
+    return {"solver.first_collision_tolerance=" + number(value)};
+  }
   if (axis == "time") {
     const bool by_cfl = base.time.step == 0.0;
     const double value = (by_cfl ? base.time.cfl : base.time.step) / factor;
@@ -169,8 +177,11 @@ int study_command(const StudyArguments& args) {
   try {
     base = io::read_deck(args.deck, args.overrides);
     for (const auto& axis : args.axes) {
-      if (axis != "space" && axis != "angle" && axis != "frequency" && axis != "time")
-        throw io::DeckError("--refine: unknown axis '" + axis + "' (space, angle, frequency, time)");
+      if (axis != "space" && axis != "angle" && axis != "frequency" && axis != "time" && axis != "rays")
+        throw io::DeckError("--refine: unknown axis '" + axis + "' (space, angle, frequency, time, rays)");
+      if (axis == "rays" && base.first_collision == FirstCollisionMode::off)
+        throw io::DeckError("--refine rays: " + args.deck + " turns the first-collision source off "
+                            "(solver.first_collision = \"off\"); rays are what it traces");
       if (axis == "time" && !base.time.transient)
         throw io::DeckError("--refine time: " + args.deck + " is a steady problem (problem.mode = \"steady\"); "
                             "time refinement needs a transient deck");
@@ -224,6 +235,9 @@ int study_command(const StudyArguments& args) {
           Scene scene = io::read_deck(args.deck, overrides);
           apply_order_choice(scene, threads);  // as a run of this level would
           Simulation sim(scene, threads);
+          if (axis == "rays" && !sim.first_collision())
+            throw io::DeckError("--refine rays: " + args.deck + " has no first-collision source (its effects report "
+                                "says why: solver.first_collision)");
           // Timed as the minimum of repeated solves (machines are noisy; the minimum is the
           // least disturbed), each from scratch; a level past 10 s is not repeated.
           SolveResult result;

@@ -100,11 +100,12 @@ FirstCollision::FirstCollision(const Scene& scene, const mesh::StructuredGrid& g
       sigma_t_(total_sigma(m)),
       source_(m.source),
       mirror_(mirrors(scene)),
-      integrator_({grid_, bins_, sigma_t_, source_, mirror_}) {}
+      integrator_({grid_, bins_, sigma_t_, source_, mirror_}),
+      tolerance_(scene.first_collision_tolerance) {}
 
 void FirstCollision::compute(int threads) {
-  if (computed_) return;
   const auto t0 = std::chrono::steady_clock::now();
+  const std::size_t rays_before = integrator_.rays();
   const std::size_t nc = grid_.cell_count(), K = UncollidedIntegrator::kMoments;
   cell_moments_.assign(bins_ * nc * K, 0.0);
   // Every target costs a different number of rays (near sources more): dynamic schedule.
@@ -116,7 +117,7 @@ void FirstCollision::compute(int threads) {
       const std::size_t i = c % grid_.cells(0), j = (c / grid_.cells(0)) % grid_.cells(1),
                         k = c / (grid_.cells(0) * grid_.cells(1));
       std::fill(local.begin(), local.end(), 0.0);
-      integrator_.add_moments_at(grid_.cell_center(i, j, k), kCellTolerance, local.data());
+      integrator_.add_moments_at(grid_.cell_center(i, j, k), tolerance_, local.data());
       for (std::size_t g = 0; g < bins_; ++g)
         std::copy_n(local.data() + g * K, K, cell_moments_.data() + (g * nc + c) * K);
     }
@@ -144,7 +145,7 @@ void FirstCollision::compute(int threads) {
         x[b] = grid_.lower(b) + (static_cast<double>(n % nb) + 0.5) * grid_.spacing(b);
         x[e] = grid_.lower(e) + (static_cast<double>(n / nb) + 0.5) * grid_.spacing(e);
         std::fill(local.begin(), local.end(), 0.0);
-        integrator_.add_moments_at(x, kCellTolerance, local.data());
+        integrator_.add_moments_at(x, tolerance_, local.data());
         for (std::size_t g = 0; g < bins_; ++g) sum[g] += sign * local[g * K + 1 + static_cast<std::size_t>(a)];
       }
 #pragma omp critical
@@ -152,14 +153,13 @@ void FirstCollision::compute(int threads) {
     }
     for (std::size_t g = 0; g < bins_; ++g) outflow_[static_cast<std::size_t>(f)][g] = per_bin[g] * grid_.face_area(a);
   }
-  computed_ = true;
-  rays_ = integrator_.rays();
+  rays_ = integrator_.rays() - rays_before;
   seconds_ = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
 }
 
 std::vector<double> FirstCollision::moments_at(const glm::dvec3& x) const {
   std::vector<double> out(bins_ * UncollidedIntegrator::kMoments, 0.0);
-  integrator_.add_moments_at(x, kPointTolerance, out.data());
+  integrator_.add_moments_at(x, point_tolerance(), out.data());
   return out;
 }
 

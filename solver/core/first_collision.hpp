@@ -37,9 +37,8 @@ struct FirstCollisionDecision {
 };
 
 inline constexpr double kLocalizedFraction = 0.1;
-/// Relative quadrature tolerance of the uncollided G: at cell and face centres (the
-/// first-collision source, the balance) and at probe and line points (what users compare).
-inline constexpr double kCellTolerance = 1e-2, kPointTolerance = 1e-3;
+/// Probe and line points (what users compare) get this fraction of the cell tolerance.
+inline constexpr double kPointToleranceFactor = 0.1;
 inline constexpr double kThinCell = 1.0;
 
 FirstCollisionDecision decide_first_collision(const Scene& scene, const MaterialFields& m, bool graded_index);
@@ -49,7 +48,8 @@ class FirstCollision {
   FirstCollision(const Scene& scene, const mesh::StructuredGrid& grid, const MaterialFields& m,
                  const FrequencyBins& bins);
 
-  /// Traces the uncollided field at every cell centre and boundary face centre (once).
+  /// Traces the uncollided field at every cell centre and boundary face centre (each solve
+  /// again, so that what a solve costs includes it).
   void compute(int threads);
   /// Uncollided G at cell centres [bin][cell]: what the first-collision source scatters.
   const std::vector<double>& cell_G() const { return cell_G_; }
@@ -61,6 +61,9 @@ class FirstCollision {
   std::vector<double> moments_at(const glm::dvec3& x) const;
 
   double seconds() const { return seconds_; }
+  /// Relative quadrature tolerances of G_u at cell and face centres, and at points.
+  double cell_tolerance() const { return tolerance_; }
+  double point_tolerance() const { return kPointToleranceFactor * tolerance_; }
   std::size_t rays() const { return rays_; }        // traced by compute()
   std::size_t targets() const { return targets_; }  // points compute() evaluated
   std::size_t boxes() const { return integrator_.boxes(); }
@@ -73,7 +76,7 @@ class FirstCollision {
   UncollidedIntegrator integrator_;
   std::vector<double> cell_G_, cell_moments_;
   std::array<std::vector<double>, 6> outflow_;
-  bool computed_ = false;
+  double tolerance_;
   std::size_t rays_ = 0, targets_ = 0;
   double seconds_ = 0.0;
 };

@@ -198,6 +198,8 @@ SolveResult Simulation::solve(const TimeTerm* time, const IterationObserver& obs
       first_collision_->rays(),
       first_collision_->targets(),
       first_collision_->boxes(),
+      first_collision_->cell_tolerance(),
+      first_collision_->point_tolerance(),
       collided_gain > 0.0 ? (collided_gain - collided_loss) / collided_gain : collided_loss,
       emitted > 0.0 ? (emitted - uncollided_loss) / emitted : 0.0};
   return result;

@@ -56,6 +56,8 @@ class Simulation {
   /// The same with each bin's G and u kept (line-outs and spectra) or not.
   MomentFields moments(const std::vector<double>& raw, bool per_bin) const;
   const Refraction* refraction() const { return refraction_.get(); }
+  /// The traced uncollided flux of the volume sources, when the scene uses it.
+  const FirstCollision* first_collision() const { return first_collision_.get(); }
   /// True when a field depends on t: materials then follow the time levels.
   bool time_dependent_fields() const;
   /// Re-evaluates the materials (and what depends on the index) at time t.

@@ -63,6 +63,7 @@ struct SolveResult {
   struct FirstCollisionCost {
     double seconds = 0.0;
     std::size_t rays = 0, targets = 0, source_boxes = 0;
+    double cell_tolerance = 0.0, point_tolerance = 0.0;
     /// (gain - loss) / gain of each part: the collided solve conserves to round-off; the
     /// uncollided part closes to the quadrature error of its cell- and face-centre values.
     double collided_imbalance = 0.0, uncollided_imbalance = 0.0;

@@ -104,7 +104,7 @@ void write_summary(const std::filesystem::path& file, const Simulation& sim, con
       j.field("rays_per_target", fc.targets ? static_cast<double>(fc.rays) / static_cast<double>(fc.targets) : 0.0);
       j.field("source_boxes", fc.source_boxes);
       j.field("collided_imbalance", fc.collided_imbalance).field("uncollided_imbalance", fc.uncollided_imbalance);
-      j.field("cell_tolerance", kCellTolerance).field("point_tolerance", kPointTolerance);
+      j.field("cell_tolerance", fc.cell_tolerance).field("point_tolerance", fc.point_tolerance);
       j.end_object();
     }
     if (transient) {

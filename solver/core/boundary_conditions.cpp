@@ -177,7 +177,8 @@ void BoundaryConditions::load_state(const double* in) {
 void BoundaryConditions::inflow(int face, std::size_t bin, std::size_t d, std::span<double> values,
                                 bool homogeneous) const {
   const BoundarySpec& s = specs_[face];
-  if (homogeneous && (s.kind == FaceKind::isotropic || s.kind == FaceKind::beam)) {
+  if ((homogeneous && (s.kind == FaceKind::isotropic || s.kind == FaceKind::beam)) ||
+      (beams_traced_ && s.kind == FaceKind::beam)) {
     std::fill(values.begin(), values.end(), 0.0);
     return;
   }
@@ -223,6 +224,16 @@ std::vector<std::string> BoundaryConditions::describe_beams() const {
   std::vector<std::string> out;
   for (int f = 0; f < 6; ++f) {
     if (beam_ordinates_[f].empty()) continue;
+    if (beams_traced_) {
+      const glm::dvec3 d = glm::normalize(specs_[f].direction);
+      char buf[200];
+      std::snprintf(buf, sizeof buf,
+                    "beam on %s: traced exactly along (%.4f, %.4f, %.4f) by the first-collision source; its "
+                    "scattered photons go to the ordinates",
+                    kFaceNames[static_cast<std::size_t>(f)], d.x, d.y, d.z);
+      out.emplace_back(buf);
+      continue;
+    }
     glm::dvec3 net(0.0);
     std::string list;
     for (std::size_t d : beam_ordinates_[f]) {  // the net flux: sum_d w_d psi_d omega_d

@@ -69,12 +69,17 @@ class BoundaryConditions {
   /// One line per beam: the ordinates chosen, their net direction and its angle to the
   /// direction asked for.
   std::vector<std::string> describe_beams() const;
+  /// The beams are traced exactly by the first-collision source: their faces bring
+  /// nothing into the sweep (the traced uncollided beam scatters into it instead).
+  void leave_beams_to_first_collision() { beams_traced_ = true; }
+  bool beams_traced() const { return beams_traced_; }
 
  private:
   std::size_t stored_index(std::size_t bin, std::size_t d) const { return bin * ordinates_ + d; }
 
   std::array<BoundarySpec, 6> specs_;
   std::array<std::size_t, 6> face_cells_{};
+  bool beams_traced_ = false;
   std::array<std::vector<std::size_t>, 6> beam_ordinates_;
   std::array<std::vector<double>, 6> beam_radiance_;  // [ordinate] radiance per unit bin width, 0 off the beam
   std::vector<double> bin_width_;

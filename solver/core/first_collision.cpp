@@ -4,7 +4,11 @@
 
 #include <algorithm>
 #include <chrono>
+#include <cmath>
 #include <cstdio>
+#include <limits>
+
+#include <glm/geometric.hpp>
 
 #include "solver/core/format.hpp"
 #include "solver/core/transport_solver.hpp"
@@ -38,7 +42,9 @@ FirstCollisionDecision decide_first_collision(const Scene& scene, const Material
     return d;
   };
   if (scene.first_collision == FirstCollisionMode::off) return excluded("solver.first_collision = \"off\"");
-  if (!m.any_source()) return excluded("no volume source to trace");
+  const bool beams = std::any_of(scene.boundaries.begin(), scene.boundaries.end(),
+                                 [](const BoundarySpec& b) { return b.kind == FaceKind::beam; });
+  if (!m.any_source() && !beams) return excluded("no volume source or beam to trace");
   if (scene.dimension != 3)
     return excluded("a " + std::to_string(scene.dimension) +
                     "D grid: its cells extend without end along the unresolved axes, and the uncollided "
@@ -61,6 +67,9 @@ FirstCollisionDecision decide_first_collision(const Scene& scene, const Material
   if (scene.first_collision == FirstCollisionMode::on) {
     d.on = true;
     d.reason = "solver.first_collision = \"on\"";
+  } else if (beams) {
+    d.on = true;
+    d.reason = "a beam: one direction, which ordinates can only approximate by their own";
   } else {
     // Ray effects: localized sources seen across optically thin cells.
     std::size_t emitting = 0;
@@ -87,8 +96,8 @@ FirstCollisionDecision decide_first_collision(const Scene& scene, const Material
                " %), median cell sigma_t dx = " + three_digits(median) + " (thin at <= " + three_digits(kThinCell) + ")";
   }
   if (d.on)
-    d.reason += "; uncollided flux of the volume sources by ray tracing, discrete ordinates from the first collision on"
-                " (boundary sources and beams stay with discrete ordinates)";
+    d.reason += "; uncollided flux of the volume sources and beams by ray tracing, discrete ordinates from the first "
+                "collision on (isotropic boundary sources stay with discrete ordinates)";
   d.reason += " [solver.first_collision = \"" + mode + "\"]";
   return d;
 }
@@ -101,7 +110,90 @@ FirstCollision::FirstCollision(const Scene& scene, const mesh::StructuredGrid& g
       source_(m.source),
       mirror_(mirrors(scene)),
       integrator_({grid_, bins_, sigma_t_, source_, mirror_}),
-      tolerance_(scene.first_collision_tolerance) {}
+      tolerance_(scene.first_collision_tolerance) {
+  for (std::size_t g = 0; g < bins.count(); ++g) bin_width_.push_back(bins.width(g));
+  for (int f = 0; f < 6; ++f) {
+    const BoundarySpec& b = scene.boundaries[static_cast<std::size_t>(f)];
+    if (b.kind == FaceKind::beam) beams_.push_back({f, glm::normalize(b.direction), b.normal_flux, b.window});
+  }
+}
+
+void FirstCollision::add_beams_at(const glm::dvec3& x, double* out, int skip_inward_through) const {
+  const std::size_t K = UncollidedIntegrator::kMoments;
+  std::vector<double> tau(bins_), segment(bins_);
+  for (const Beam& beam : beams_) {
+    // The beam reaches x along its direction or a mirror image of it (reflective faces):
+    // trace back from x, reflecting where the path meets a reflective face, to the face
+    // it entered by; only the image whose path unfolds to the beam's own direction counts.
+    for (int mask = 0; mask < 8; ++mask) {
+      glm::dvec3 forward = beam.direction;
+      bool valid = true;
+      for (int a = 0; a < 3; ++a)
+        if (mask >> a & 1) {
+          valid = valid && (mirror_[static_cast<std::size_t>(2 * a)] || mirror_[static_cast<std::size_t>(2 * a + 1)]) &&
+                  forward[a] != 0.0;
+          forward[a] = -forward[a];
+        }
+      if (!valid) continue;
+      if (skip_inward_through >= 0) {
+        const int a = skip_inward_through / 2;
+        const double outward = skip_inward_through % 2 ? forward[a] : -forward[a];
+        if (outward <= 0.0) continue;
+      }
+      glm::dvec3 p = x, w = forward;
+      std::fill(tau.begin(), tau.end(), 0.0);
+      for (int bounce = 0; bounce <= 3; ++bounce) {
+        double t = std::numeric_limits<double>::infinity();
+        int face = -1;
+        for (int a = 0; a < 3; ++a) {
+          if (w[a] > 0.0 && (p[a] - grid_.lower(a)) / w[a] < t) t = (p[a] - grid_.lower(a)) / w[a], face = 2 * a;
+          if (w[a] < 0.0 && (grid_.upper(a) - p[a]) / -w[a] < t) t = (grid_.upper(a) - p[a]) / -w[a], face = 2 * a + 1;
+        }
+        if (face < 0) break;
+        const glm::dvec3 y = p - std::max(t, 0.0) * w;
+        integrator_.optical_depth(y, p, segment.data());
+        for (std::size_t g = 0; g < bins_; ++g) tau[g] += segment[g];
+        if (mirror_[static_cast<std::size_t>(face)]) {
+          w[face / 2] = -w[face / 2];
+          p = y;
+          continue;
+        }
+        if (face != beam.face || glm::length(w - beam.direction) > 1e-12) break;
+        bool lit = true;
+        if (beam.window)
+          for (int a = 0; a < 3; ++a)
+            if (a != face / 2) lit = lit && y[a] >= beam.window->first[a] && y[a] <= beam.window->second[a];
+        if (!lit) break;
+        const double normal = std::abs(beam.direction[face / 2]);
+        for (std::size_t g = 0; g < bins_; ++g) {
+          const double c = beam.flux * bin_width_[g] / normal * std::exp(-tau[g]);
+          double* o = out + g * K;
+          o[0] += c;
+          o[1] += c * forward.x, o[2] += c * forward.y, o[3] += c * forward.z;
+          o[4] += c * forward.x * forward.x, o[5] += c * forward.x * forward.y, o[6] += c * forward.x * forward.z;
+          o[7] += c * forward.y * forward.y, o[8] += c * forward.y * forward.z, o[9] += c * forward.z * forward.z;
+        }
+        break;
+      }
+    }
+  }
+}
+
+double FirstCollision::beam_inflow(int face, std::size_t bin) const {
+  double total = 0.0;
+  for (const Beam& beam : beams_) {
+    if (beam.face != face) continue;
+    double area = 1.0;
+    for (int a = 0; a < 3; ++a) {
+      if (a == face / 2) continue;
+      double lo = grid_.lower(a), hi = grid_.upper(a);
+      if (beam.window) lo = std::max(lo, beam.window->first[a]), hi = std::min(hi, beam.window->second[a]);
+      area *= std::max(0.0, hi - lo);
+    }
+    total += beam.flux * bin_width_[bin] * area;
+  }
+  return total;
+}
 
 void FirstCollision::compute(int threads) {
   const auto t0 = std::chrono::steady_clock::now();
@@ -118,6 +210,7 @@ void FirstCollision::compute(int threads) {
                         k = c / (grid_.cells(0) * grid_.cells(1));
       std::fill(local.begin(), local.end(), 0.0);
       integrator_.add_moments_at(grid_.cell_center(i, j, k), tolerance_, local.data());
+      add_beams_at(grid_.cell_center(i, j, k), local.data());
       for (std::size_t g = 0; g < bins_; ++g)
         std::copy_n(local.data() + g * K, K, cell_moments_.data() + (g * nc + c) * K);
     }
@@ -146,6 +239,7 @@ void FirstCollision::compute(int threads) {
         x[e] = grid_.lower(e) + (static_cast<double>(n / nb) + 0.5) * grid_.spacing(e);
         std::fill(local.begin(), local.end(), 0.0);
         integrator_.add_moments_at(x, tolerance_, local.data());
+        add_beams_at(x, local.data(), f);
         for (std::size_t g = 0; g < bins_; ++g) sum[g] += sign * local[g * K + 1 + static_cast<std::size_t>(a)];
       }
 #pragma omp critical
@@ -160,6 +254,7 @@ void FirstCollision::compute(int threads) {
 std::vector<double> FirstCollision::moments_at(const glm::dvec3& x) const {
   std::vector<double> out(bins_ * UncollidedIntegrator::kMoments, 0.0);
   integrator_.add_moments_at(x, point_tolerance(), out.data());
+  add_beams_at(x, out.data());
   return out;
 }
 

@@ -6,7 +6,9 @@
 //   L = L_u + L_c,  omega . grad L_c + sigma_t L_c = sigma_s (G_c + G_u) / 4 pi   (isotropic)
 // G, F and P are the sums of both parts; at probes and line points the uncollided part
 // is evaluated at the point itself, not interpolated between cell centres.
-// Boundary sources and beams stay with discrete ordinates.
+// Beams are traced too: back from each point along the beam's direction (and its mirror
+// images across reflective faces) to the face it enters by; isotropic boundary sources stay
+// with discrete ordinates.
 //
 // Where: 3D grids, steady scenes, straight rays (no graded index), isotropic emission and
 // scattering with coefficients that do not depend on direction; faces vacuum, isotropic
@@ -17,6 +19,8 @@
 #include <array>
 #include <cstddef>
 #include <memory>
+#include <optional>
+#include <utility>
 #include <string>
 #include <vector>
 
@@ -59,6 +63,9 @@ class FirstCollision {
   double outflow(int face, std::size_t bin) const { return outflow_[static_cast<std::size_t>(face)][bin]; }
   /// Raw moments at a point, [bin][10].
   std::vector<double> moments_at(const glm::dvec3& x) const;
+  /// Photons the traced beams bring in through face f in bin g.
+  double beam_inflow(int face, std::size_t bin) const;
+  bool traces_beams() const { return !beams_.empty(); }
 
   double seconds() const { return seconds_; }
   /// Relative quadrature tolerances of G_u at cell and face centres, and at points.
@@ -77,6 +84,17 @@ class FirstCollision {
   std::vector<double> cell_G_, cell_moments_;
   std::array<std::vector<double>, 6> outflow_;
   double tolerance_;
+  struct Beam {
+    int face;
+    glm::dvec3 direction;  // unit, into the domain
+    double flux;           // spectral normal flux, times each bin's width
+    std::optional<std::pair<glm::dvec3, glm::dvec3>> window;
+  };
+  std::vector<Beam> beams_;
+  std::vector<double> bin_width_;
+  /// Adds the uncollided beams at x; skip_inward_through >= 0: leaves out photons that
+  /// cross that face inward (at a face's own points, only what leaves counts).
+  void add_beams_at(const glm::dvec3& x, double* out, int skip_inward_through = -1) const;
   std::size_t rays_ = 0, targets_ = 0;
   double seconds_ = 0.0;
 };

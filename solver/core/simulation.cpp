@@ -68,7 +68,10 @@ Simulation::Simulation(const Scene& scene, int threads)
   const FirstCollisionDecision first = decide_first_collision(scene, materials_, refraction_ != nullptr);
   if (scene.first_collision == FirstCollisionMode::on && !first.possible)
     throw MaterialError(scene.first_collision_where + " = \"on\": not possible for this scene: " + first.reason);
-  if (first.on) first_collision_ = std::make_shared<FirstCollision>(scene_, grid_, materials_, bins_);
+  if (first.on) {
+    first_collision_ = std::make_shared<FirstCollision>(scene_, grid_, materials_, bins_);
+    if (first_collision_->traces_beams()) boundaries_->leave_beams_to_first_collision();
+  }
   // The effects report comes from the terms a steady solve of this scene builds.
   const std::vector<double> no_uncollided(first.on ? materials_.bins * materials_.cells : 0, 0.0);
   const TermSet terms({grid_, quadrature_, bins_, materials_, *boundaries_, nullptr, refraction_.get(),
@@ -174,12 +177,12 @@ SolveResult Simulation::solve(const TimeTerm* time, const IterationObserver& obs
   const std::vector<double>& uncollided = first_collision_->cell_moments();
   const std::size_t nc = grid_.cell_count();
   const double volume = grid_.cell_volume();
-  double collided_gain = 0.0, collided_loss = 0.0, emitted = 0.0, uncollided_loss = 0.0;
+  double collided_gain = 0.0, collided_loss = 0.0, uncollided_gain = 0.0, uncollided_loss = 0.0;
   for (std::size_t gc = 0; gc < bins_.count() * nc; ++gc) {
     const double g_u = uncollided[gc * kOutputMoments + kG], g_c = result.moments[gc * kOutputMoments + kG];
     collided_gain += materials_.sigma_s[gc] * g_u * volume;
     collided_loss += materials_.sigma_a[gc] * g_c * volume;
-    emitted += 4.0 * std::numbers::pi * materials_.source[gc] * volume;
+    uncollided_gain += 4.0 * std::numbers::pi * materials_.source[gc] * volume;
     uncollided_loss += (materials_.sigma_a[gc] + materials_.sigma_s[gc]) * g_u * volume;
   }
   for (int f = 0; f < 6; ++f)
@@ -187,12 +190,14 @@ SolveResult Simulation::solve(const TimeTerm* time, const IterationObserver& obs
       collided_gain += result.faces[f].inflow[g];
       collided_loss += result.faces[f].outflow[g];
       uncollided_loss += first_collision_->outflow(f, g);
+      uncollided_gain += first_collision_->beam_inflow(f, g);
     }
   // The totals: the collided solution plus the traced uncollided flux and its leakage.
   for (std::size_t i = 0; i < result.moments.size() && i < uncollided.size(); ++i) result.moments[i] += uncollided[i];
   for (int f = 0; f < 6; ++f)
     for (std::size_t g = 0; g < bins_.count() && g < result.faces[f].outflow.size(); ++g)
-      result.faces[f].outflow[g] += first_collision_->outflow(f, g);
+      result.faces[f].outflow[g] += first_collision_->outflow(f, g),
+          result.faces[f].inflow[g] += first_collision_->beam_inflow(f, g);
   result.first_collision = SolveResult::FirstCollisionCost{
       first_collision_->seconds(),
       first_collision_->rays(),
@@ -201,7 +206,7 @@ SolveResult Simulation::solve(const TimeTerm* time, const IterationObserver& obs
       first_collision_->cell_tolerance(),
       first_collision_->point_tolerance(),
       collided_gain > 0.0 ? (collided_gain - collided_loss) / collided_gain : collided_loss,
-      emitted > 0.0 ? (emitted - uncollided_loss) / emitted : 0.0};
+      uncollided_gain > 0.0 ? (uncollided_gain - uncollided_loss) / uncollided_gain : 0.0};
   return result;
 }
 

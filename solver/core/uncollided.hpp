@@ -52,6 +52,9 @@ class UncollidedIntegrator {
   /// Rays traced so far (source points joined to targets), over all threads.
   std::size_t rays() const { return rays_.load(); }
   std::size_t boxes() const { return boxes_.size(); }
+  /// Optical depth per bin of the segment from y to x (y unfolded: an image point, or in
+  /// the domain; x in the domain): exact for the cells' piecewise-constant sigma_t.
+  void optical_depth(const glm::dvec3& y, const glm::dvec3& x, double* tau) const;
 
  private:
   struct Box {
@@ -66,8 +69,6 @@ class UncollidedIntegrator {
   void integrate(const Box& box, const glm::dvec3& x, const Accuracy& accuracy, double* out, std::size_t& rays) const;
   void gauss(const Box& box, int n, const glm::dvec3& x, double* out) const;
   void outward(const Box& box, const glm::dvec3& x, double* out) const;
-  /// Optical depth per bin of the segment from y (unfolded) to x (real domain).
-  void optical_depth(const glm::dvec3& y, const glm::dvec3& x, double* tau) const;
   std::size_t real_cell(long i, long j, long k) const;
   void build_boxes();
 

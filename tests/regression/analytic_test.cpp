@@ -332,3 +332,76 @@ tolerance = 1e-13
 }
 
 }  // namespace
+
+namespace {
+
+// A beam traced by the first-collision source: in a pure absorber with a mirror at z = 1,
+// a point sees the beam directly where its entry point on x = 0 lies on the face, and
+// once more by its image across the mirror; each path is x / 0.8 long, so
+// G = (F / 0.8) e^(-x / 0.8) times the number of lit paths, exactly, at any resolution.
+TEST(FirstCollision, TracedBeamIsExactInAnAbsorberWithAMirror) {
+  const std::string deck = R"(
+[grid]
+cells = [20, 2, 10]
+lower = [0.0, 0.0, 0.0]
+upper = [2.0, 0.2, 1.0]
+[angles]
+n_mu = 4
+n_phi = 8
+[[region]]
+sigma_a = 1.0
+[boundary]
+xmin = { beam = { direction = [0.8, 0.0, 0.6], flux = 2.0 } }
+zmax = "reflective"
+[solver]
+first_collision = "on"
+)";
+  const auto run = run_deck_text(deck);
+  ASSERT_TRUE(run.result.converged) << run.result.diagnosis;
+  ASSERT_TRUE(run.result.first_collision.has_value());
+  const auto& grid = run.sim->grid();
+  for (std::size_t k = 0; k < grid.cells(2); ++k)
+    for (std::size_t i = 0; i < grid.cells(0); ++i) {
+      const glm::dvec3 p = grid.cell_center(i, 0, k);
+      const double direct = p.z - 0.75 * p.x, mirrored = 2.0 - p.z - 0.75 * p.x;
+      const int lit = int(direct >= 0.0 && direct <= 1.0) + int(mirrored >= 0.0 && mirrored <= 1.0);
+      const double exact = lit * 2.0 / 0.8 * std::exp(-p.x / 0.8);
+      EXPECT_NEAR(run.moments.incident_radiation[grid.index(i, 0, k)], exact, 1e-12 * (1.0 + exact))
+          << "cell " << i << ", " << k;
+    }
+  // The beam brings F times the face area in, whatever the ordinates.
+  EXPECT_NEAR(run.balance.inflow[0], 2.0 * 0.2 * 1.0, 1e-12);
+  // "auto" traces a beam in 3D, and says so; "off" gives it back to the ordinates.
+  const auto automatic = run_deck_text(deck, {"solver.first_collision=auto"});
+  EXPECT_TRUE(automatic.result.first_collision.has_value());
+  const auto off = run_deck_text(deck, {"solver.first_collision=off"});
+  EXPECT_FALSE(off.result.first_collision.has_value());
+}
+
+TEST(FirstCollision, ScatteredBeamPhotonsAreConservedByTheCollidedSolve) {
+  const auto run = run_deck_text(R"(
+[grid]
+cells = [12, 12, 12]
+lower = [0.0, 0.0, 0.0]
+upper = [1.0, 1.0, 1.0]
+[angles]
+n_mu = 6
+n_phi = 12
+[[region]]
+sigma_a = 0.5
+sigma_s = 1.5
+[boundary]
+xmin = { beam = { direction = [0.9, 0.3, 0.3], flux = 1.0, lower = [0.0, 0.3, 0.3], upper = [0.0, 0.7, 0.7] } }
+[solver]
+first_collision = "on"
+tolerance = 1e-12
+)");
+  ASSERT_TRUE(run.result.converged) << run.result.diagnosis;
+  ASSERT_TRUE(run.result.first_collision.has_value());
+  EXPECT_LT(std::abs(run.result.first_collision->collided_imbalance), 1e-10);
+  // The uncollided part closes to the cell-centre sampling of the beam's edges.
+  EXPECT_LT(std::abs(run.result.first_collision->uncollided_imbalance), 0.1);
+  EXPECT_NEAR(run.balance.inflow[0], 1.0 * 0.4 * 0.4, 1e-12);
+}
+
+}  // namespace

@@ -339,8 +339,7 @@ namespace {
 // a point sees the beam directly where its entry point on x = 0 lies on the face, and
 // once more by its image across the mirror; each path is x / 0.8 long, so
 // G = (F / 0.8) e^(-x / 0.8) times the number of lit paths, exactly, at any resolution.
-TEST(FirstCollision, TracedBeamIsExactInAnAbsorberWithAMirror) {
-  const std::string deck = R"(
+constexpr const char* kMirroredBeam = R"(
 [grid]
 cells = [20, 2, 10]
 lower = [0.0, 0.0, 0.0]
@@ -356,6 +355,9 @@ zmax = "reflective"
 [solver]
 first_collision = "on"
 )";
+
+TEST(FirstCollision, TracedBeamIsExactInAnAbsorberWithAMirror) {
+  const std::string deck = kMirroredBeam;
   const auto run = run_deck_text(deck);
   ASSERT_TRUE(run.result.converged) << run.result.diagnosis;
   ASSERT_TRUE(run.result.first_collision.has_value());
@@ -379,23 +381,11 @@ first_collision = "on"
 }
 
 TEST(FirstCollision, ScatteredBeamPhotonsAreConservedByTheCollidedSolve) {
-  const auto run = run_deck_text(R"(
-[grid]
-cells = [12, 12, 12]
-lower = [0.0, 0.0, 0.0]
-upper = [1.0, 1.0, 1.0]
-[angles]
-n_mu = 6
-n_phi = 12
-[[region]]
-sigma_a = 0.5
-sigma_s = 1.5
-[boundary]
-xmin = { beam = { direction = [0.9, 0.3, 0.3], flux = 1.0, lower = [0.0, 0.3, 0.3], upper = [0.0, 0.7, 0.7] } }
-[solver]
-first_collision = "on"
-tolerance = 1e-12
-)");
+  const auto run = run_deck_text(kMirroredBeam, {"grid.cells=[12, 12, 12]", "grid.upper=[1.0, 1.0, 1.0]", "angles.n_mu=6",
+                                                 "angles.n_phi=12", "region.1.sigma_a=0.5", "region.1.sigma_s=1.5",
+                                                 "boundary.zmax=vacuum", "solver.tolerance=1e-12",
+                                                 "boundary.xmin={ beam = { direction = [0.9, 0.3, 0.3], flux = 1.0, "
+                                                 "lower = [0.0, 0.3, 0.3], upper = [0.0, 0.7, 0.7] } }"});
   ASSERT_TRUE(run.result.converged) << run.result.diagnosis;
   ASSERT_TRUE(run.result.first_collision.has_value());
   EXPECT_LT(std::abs(run.result.first_collision->collided_imbalance), 1e-10);

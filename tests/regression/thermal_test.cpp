@@ -63,10 +63,8 @@ per_bin = true
   }
 }
 
-TEST(Thermal, HotWallHeatsAColdSlabTowardItsTemperature) {
-  // Thick grey slab, one black wall at T, the other vacuum: G falls from ~ 4 pi B / 2 at
-  // the hot wall and stays positive and below the wall's equilibrium value.
-  const auto run = ordinate::testing::run_deck_text(R"(
+// A cold grey absorber behind a black wall at T = 2 (x = 0); the far face is vacuum.
+constexpr const char* kHotWallSlab = R"(
 [grid]
 cells = [50]
 lower = [0.0]
@@ -79,7 +77,12 @@ polar_axis = "x"
 sigma_a = 1.0
 [boundary]
 xmin = { temperature = 2.0 }
-)");
+)";
+
+TEST(Thermal, HotWallHeatsAColdSlabTowardItsTemperature) {
+  // Thick grey slab, one black wall at T, the other vacuum: G falls from ~ 4 pi B / 2 at
+  // the hot wall and stays positive and below the wall's equilibrium value.
+  const auto run = ordinate::testing::run_deck_text(kHotWallSlab);
   const double b = planck_bin(0.5, 1.5, 2.0, Units::natural);
   const auto& g = run.moments.incident_radiation;
   for (std::size_t c = 1; c < g.size(); ++c) EXPECT_LT(g[c], g[c - 1]);
@@ -102,21 +105,9 @@ TEST(Thermal, HotWallFollowsTheQuadratureLawAtTheSchemesOrder) {
   for (const char* scheme : {"step", "diamond"}) {
     std::vector<double> errors;
     for (int n : {20, 40, 80, 160}) {
-      const auto run = ordinate::testing::run_deck_text(R"(
-[grid]
-lower = [0.0]
-upper = [2.0]
-[angles]
-n_mu = 4
-n_phi = 4
-polar_axis = "x"
-[[region]]
-sigma_a = 1.0
-[boundary]
-xmin = { temperature = 2.0 }
-)",
-                                                        {"grid.cells=[" + std::to_string(n) + "]",
-                                                         std::string("solver.scheme=") + scheme});
+      const auto run = ordinate::testing::run_deck_text(
+          kHotWallSlab, {"grid.cells=[" + std::to_string(n) + "]", "grid.upper=[2.0]", "angles.n_mu=4",
+                         std::string("solver.scheme=") + scheme});
       const double h = 2.0 / n;
       double worst = 0.0;
       for (int c = 0; c < n; ++c) {

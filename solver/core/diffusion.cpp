@@ -69,24 +69,33 @@ DiffusionOperator::DiffusionOperator(const mesh::StructuredGrid& grid, const Mat
 }
 
 void DiffusionOperator::apply(std::size_t bin, const double* x, double* y) const {
+  // y = D x - sum over faces of the conductance times the neighbour's x. Axis by axis,
+  // as contiguous runs of cells (rows along x, planes of rows along y and z), so that the
+  // loops vectorize; coupling_[a][c] joins c to its + neighbour (the last cell of a
+  // periodic axis to the first).
   const auto n = grid_.cell_counts();
   const std::size_t base = bin * cells_;
-  for (std::size_t c = 0; c < cells_; ++c) y[c] = diagonal_[base + c] * x[c];
-  for (std::size_t k = 0; k < n[2]; ++k)
-    for (std::size_t j = 0; j < n[1]; ++j)
-      for (std::size_t i = 0; i < n[0]; ++i) {
-        const std::size_t c = grid_.index(i, j, k);
-        const std::size_t ijk[3] = {i, j, k};
-        for (int a = 0; a < grid_.dimension(); ++a) {
-          const double w = coupling_[a][base + c];
-          if (w == 0.0) continue;
-          std::size_t nijk[3] = {i, j, k};
-          nijk[a] = ijk[a] + 1 == n[a] ? 0 : ijk[a] + 1;
-          const std::size_t nbr = grid_.index(nijk[0], nijk[1], nijk[2]);
-          y[c] -= w * x[nbr];
-          y[nbr] -= w * x[c];
+  const double* d = diagonal_.data() + base;
+  for (std::size_t c = 0; c < cells_; ++c) y[c] = d[c] * x[c];
+  for (int a = 0; a < grid_.dimension(); ++a) {
+    const double* w = coupling_[a].data() + base;
+    const std::size_t stride = a == 0 ? 1 : a == 1 ? n[0] : n[0] * n[1];
+    const std::size_t count = n[static_cast<std::size_t>(a)], block = stride * count;
+    for (std::size_t outer = 0; outer < cells_; outer += block) {
+      // Pairs (c, c + stride) inside the block: both directions of the coupling.
+      const std::size_t first = outer, pairs = (count - 1) * stride;
+#pragma omp simd
+      for (std::size_t q = 0; q < pairs; ++q) y[first + q] -= w[first + q] * x[first + q + stride];
+#pragma omp simd
+      for (std::size_t q = 0; q < pairs; ++q) y[first + q + stride] -= w[first + q] * x[first + q];
+      if (periodic_[a])  // the last layer joins the first
+        for (std::size_t q = 0; q < stride; ++q) {
+          const std::size_t last = first + pairs + q, wrap = first + q;
+          y[last] -= w[last] * x[wrap];
+          y[wrap] -= w[last] * x[last];
         }
-      }
+    }
+  }
 }
 
 int DiffusionOperator::solve(std::size_t bin, const double* rhs, double* e, double tolerance) const {

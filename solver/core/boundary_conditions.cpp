@@ -178,7 +178,7 @@ void BoundaryConditions::inflow(int face, std::size_t bin, std::size_t d, std::s
                                 bool homogeneous) const {
   const BoundarySpec& s = specs_[face];
   if ((homogeneous && (s.kind == FaceKind::isotropic || s.kind == FaceKind::beam)) ||
-      (beams_traced_ && s.kind == FaceKind::beam)) {
+      (beams_traced_ && s.kind == FaceKind::beam) || (walls_traced_ && s.kind == FaceKind::isotropic)) {
     std::fill(values.begin(), values.end(), 0.0);
     return;
   }

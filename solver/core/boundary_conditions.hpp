@@ -73,13 +73,21 @@ class BoundaryConditions {
   /// nothing into the sweep (the traced uncollided beam scatters into it instead).
   void leave_beams_to_first_collision() { beams_traced_ = true; }
   bool beams_traced() const { return beams_traced_; }
+  /// Isotropic walls too (the first-collision source traces them).
+  void leave_walls_to_first_collision() { walls_traced_ = true; }
+  /// The radiance an isotropic face sends in, per bin, at its face cell `cell` (eta_w^2 B
+  /// for a black wall in a medium of index eta_w).
+  double wall_radiance(int face, std::size_t bin, std::size_t cell) const {
+    const double l = isotropic_[face][bin];
+    return wall_eta2_[face].empty() ? l : l * wall_eta2_[face][bin * face_cells_[face] + cell];
+  }
 
  private:
   std::size_t stored_index(std::size_t bin, std::size_t d) const { return bin * ordinates_ + d; }
 
   std::array<BoundarySpec, 6> specs_;
   std::array<std::size_t, 6> face_cells_{};
-  bool beams_traced_ = false;
+  bool beams_traced_ = false, walls_traced_ = false;
   std::array<std::vector<std::size_t>, 6> beam_ordinates_;
   std::array<std::vector<double>, 6> beam_radiance_;  // [ordinate] radiance per unit bin width, 0 off the beam
   std::vector<double> bin_width_;

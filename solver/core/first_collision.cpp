@@ -7,6 +7,7 @@
 #include <cmath>
 #include <cstdio>
 #include <limits>
+#include <numbers>
 
 #include <glm/geometric.hpp>
 
@@ -22,6 +23,18 @@ std::array<bool, 6> mirrors(const Scene& scene) {
   std::array<bool, 6> m{};
   for (int f = 0; f < 6; ++f) m[static_cast<std::size_t>(f)] = scene.boundaries[static_cast<std::size_t>(f)].kind == FaceKind::reflective;
   return m;
+}
+
+std::vector<UncollidedWall> isotropic_walls(const Scene& scene, const FrequencyBins& bins,
+                                            const BoundaryConditions& boundaries) {
+  std::vector<UncollidedWall> walls;
+  for (int f = 0; f < 2 * scene.dimension; ++f) {
+    if (scene.boundaries[static_cast<std::size_t>(f)].kind != FaceKind::isotropic) continue;
+    UncollidedWall w{f, {}};
+    for (std::size_t g = 0; g < bins.count(); ++g) w.radiance.push_back(boundaries.wall_radiance(f, g, 0));
+    walls.push_back(w);
+  }
+  return walls;
 }
 
 std::vector<double> total_sigma(const MaterialFields& m) {
@@ -44,7 +57,9 @@ FirstCollisionDecision decide_first_collision(const Scene& scene, const Material
   if (scene.first_collision == FirstCollisionMode::off) return excluded("solver.first_collision = \"off\"");
   const bool beams = std::any_of(scene.boundaries.begin(), scene.boundaries.end(),
                                  [](const BoundarySpec& b) { return b.kind == FaceKind::beam; });
-  if (!m.any_source() && !beams) return excluded("no volume source or beam to trace");
+  const bool walls = std::any_of(scene.boundaries.begin(), scene.boundaries.begin() + 2 * scene.dimension,
+                                 [](const BoundarySpec& b) { return b.kind == FaceKind::isotropic; });
+  if (!m.any_source() && !beams && !walls) return excluded("no volume source, beam or isotropic wall to trace");
   if (scene.dimension != 3)
     return excluded("a " + std::to_string(scene.dimension) +
                     "D grid: its cells extend without end along the unresolved axes, and the uncollided "
@@ -70,6 +85,8 @@ FirstCollisionDecision decide_first_collision(const Scene& scene, const Material
   } else if (beams) {
     d.on = true;
     d.reason = "a beam: one direction, which ordinates can only approximate by their own";
+  } else if (!m.any_source()) {
+    d.reason = "isotropic walls only: extended sources, no ray effects expected (\"on\" traces them)";
   } else {
     // Ray effects: localized sources seen across optically thin cells.
     std::size_t emitting = 0;
@@ -96,22 +113,23 @@ FirstCollisionDecision decide_first_collision(const Scene& scene, const Material
                " %), median cell sigma_t dx = " + three_digits(median) + " (thin at <= " + three_digits(kThinCell) + ")";
   }
   if (d.on)
-    d.reason += "; uncollided flux of the volume sources and beams by ray tracing, discrete ordinates from the first "
-                "collision on (isotropic boundary sources stay with discrete ordinates)";
+    d.reason += "; uncollided flux of the volume sources, beams and isotropic walls by ray tracing, discrete "
+                "ordinates from the first collision on";
   d.reason += " [solver.first_collision = \"" + mode + "\"]";
   return d;
 }
 
 FirstCollision::FirstCollision(const Scene& scene, const mesh::StructuredGrid& grid, const MaterialFields& m,
-                               const FrequencyBins& bins)
+                               const FrequencyBins& bins, const BoundaryConditions& boundaries)
     : grid_(grid),
       bins_(bins.count()),
       sigma_t_(total_sigma(m)),
       source_(m.source),
       mirror_(mirrors(scene)),
-      integrator_({grid_, bins_, sigma_t_, source_, mirror_}),
+      integrator_({grid_, bins_, sigma_t_, source_, mirror_, isotropic_walls(scene, bins, boundaries)}),
       tolerance_(scene.first_collision_tolerance) {
   for (std::size_t g = 0; g < bins.count(); ++g) bin_width_.push_back(bins.width(g));
+  walls_ = isotropic_walls(scene, bins, boundaries);
   for (int f = 0; f < 6; ++f) {
     const BoundarySpec& b = scene.boundaries[static_cast<std::size_t>(f)];
     if (b.kind == FaceKind::beam) beams_.push_back({f, glm::normalize(b.direction), b.normal_flux, b.window});
@@ -179,8 +197,11 @@ void FirstCollision::add_beams_at(const glm::dvec3& x, double* out, int skip_inw
   }
 }
 
-double FirstCollision::beam_inflow(int face, std::size_t bin) const {
+double FirstCollision::inflow(int face, std::size_t bin) const {
   double total = 0.0;
+  for (const UncollidedWall& w : walls_)  // an isotropic radiance L brings pi L per unit area
+    if (w.face == face) total += std::numbers::pi * w.radiance[bin] * grid_.face_area(face / 2) *
+                                 static_cast<double>(grid_.cell_count() / grid_.cells(face / 2));
   for (const Beam& beam : beams_) {
     if (beam.face != face) continue;
     double area = 1.0;

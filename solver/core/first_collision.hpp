@@ -7,8 +7,8 @@
 // G, F and P are the sums of both parts; at probes and line points the uncollided part
 // is evaluated at the point itself, not interpolated between cell centres.
 // Beams are traced too: back from each point along the beam's direction (and its mirror
-// images across reflective faces) to the face it enters by; isotropic boundary sources stay
-// with discrete ordinates.
+// images across reflective faces) to the face it enters by; and isotropic walls, as
+// surface sources integrated like the volume ones.
 //
 // Where: 3D grids, steady scenes, straight rays (no graded index), isotropic emission and
 // scattering with coefficients that do not depend on direction; faces vacuum, isotropic
@@ -27,6 +27,7 @@
 #include <glm/vec3.hpp>
 
 #include "mesh/grid.hpp"
+#include "solver/core/boundary_conditions.hpp"
 #include "solver/core/materials.hpp"
 #include "solver/core/moments.hpp"
 #include "solver/core/scene.hpp"
@@ -50,7 +51,7 @@ FirstCollisionDecision decide_first_collision(const Scene& scene, const Material
 class FirstCollision {
  public:
   FirstCollision(const Scene& scene, const mesh::StructuredGrid& grid, const MaterialFields& m,
-                 const FrequencyBins& bins);
+                 const FrequencyBins& bins, const BoundaryConditions& boundaries);
 
   /// Traces the uncollided field at every cell centre and boundary face centre (each solve
   /// again, so that what a solve costs includes it).
@@ -63,9 +64,10 @@ class FirstCollision {
   double outflow(int face, std::size_t bin) const { return outflow_[static_cast<std::size_t>(face)][bin]; }
   /// Raw moments at a point, [bin][10].
   std::vector<double> moments_at(const glm::dvec3& x) const;
-  /// Photons the traced beams bring in through face f in bin g.
-  double beam_inflow(int face, std::size_t bin) const;
+  /// Photons the traced beams and walls bring in through face f in bin g.
+  double inflow(int face, std::size_t bin) const;
   bool traces_beams() const { return !beams_.empty(); }
+  bool traces_walls() const { return !walls_.empty(); }
 
   double seconds() const { return seconds_; }
   /// Relative quadrature tolerances of G_u at cell and face centres, and at points.
@@ -91,6 +93,7 @@ class FirstCollision {
     std::optional<std::pair<glm::dvec3, glm::dvec3>> window;
   };
   std::vector<Beam> beams_;
+  std::vector<UncollidedWall> walls_;
   std::vector<double> bin_width_;
   /// Adds the uncollided beams at x; skip_inward_through >= 0: leaves out photons that
   /// cross that face inward (at a face's own points, only what leaves counts).

@@ -83,8 +83,9 @@ Simulation::Simulation(const Scene& scene, int threads)
   if (scene.first_collision == FirstCollisionMode::on && !first.possible)
     throw MaterialError(scene.first_collision_where + " = \"on\": not possible for this scene: " + first.reason);
   if (first.on) {
-    first_collision_ = std::make_shared<FirstCollision>(scene_, grid_, materials_, bins_);
+    first_collision_ = std::make_shared<FirstCollision>(scene_, grid_, materials_, bins_, *boundaries_);
     if (first_collision_->traces_beams()) boundaries_->leave_beams_to_first_collision();
+    if (first_collision_->traces_walls()) boundaries_->leave_walls_to_first_collision();
   }
   // The effects report comes from the terms a steady solve of this scene builds.
   const std::vector<double> no_uncollided(first.on ? materials_.bins * materials_.cells : 0, 0.0);
@@ -205,14 +206,14 @@ SolveResult Simulation::solve(const TimeTerm* time, const IterationObserver& obs
       collided_gain += result.faces[f].inflow[g];
       collided_loss += result.faces[f].outflow[g];
       uncollided_loss += first_collision_->outflow(f, g);
-      uncollided_gain += first_collision_->beam_inflow(f, g);
+      uncollided_gain += first_collision_->inflow(f, g);
     }
   // The totals: the collided solution plus the traced uncollided flux and its leakage.
   for (std::size_t i = 0; i < result.moments.size() && i < uncollided.size(); ++i) result.moments[i] += uncollided[i];
   for (int f = 0; f < 6; ++f)
     for (std::size_t g = 0; g < bins_.count() && g < result.faces[f].outflow.size(); ++g)
       result.faces[f].outflow[g] += first_collision_->outflow(f, g),
-          result.faces[f].inflow[g] += first_collision_->beam_inflow(f, g);
+          result.faces[f].inflow[g] += first_collision_->inflow(f, g);
   result.first_collision = SolveResult::FirstCollisionCost{
       first_collision_->seconds(),
       first_collision_->rays(),

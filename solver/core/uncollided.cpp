@@ -42,7 +42,7 @@ void accumulate(double* out, double c, const glm::dvec3& w) {
 }  // namespace
 
 UncollidedIntegrator::UncollidedIntegrator(const UncollidedSources& s)
-    : grid_(s.grid), bins_(s.bins), sigma_t_(s.sigma_t), source_(s.source), mirror_(s.mirror) {
+    : grid_(s.grid), bins_(s.bins), sigma_t_(s.sigma_t), source_(s.source), mirror_(s.mirror), walls_(s.walls) {
   for (int a = 0; a < 3; ++a) n_[a] = static_cast<long>(grid_.cells(a));
   for (int n = 2; n <= 3; ++n) {
     const quadrature::GaussLegendre g = quadrature::gauss_legendre(n);
@@ -145,6 +145,18 @@ void UncollidedIntegrator::build_boxes() {
     for (int a = 0; a < 3; ++a)
       if ((mask >> a & 1) && !mirror_[2 * a] && !mirror_[2 * a + 1]) valid = false;
     if (!valid) continue;
+    for (std::size_t w = 0; w < walls_.size(); ++w) {
+      const int f = walls_[w].face, axis = f / 2;
+      Patch p{{grid_.lower(0), grid_.lower(1), grid_.lower(2)}, {grid_.upper(0), grid_.upper(1), grid_.upper(2)}, axis, w, 0};
+      p.lo[axis] = p.hi[axis] = f % 2 ? grid_.upper(axis) : grid_.lower(axis);
+      for (int a = 0; a < 3; ++a) {
+        if (!(mask >> a & 1)) continue;
+        const double plane = mirror_[2 * a] ? grid_.lower(a) : grid_.upper(a);
+        const double lo = 2.0 * plane - p.hi[a], hi = 2.0 * plane - p.lo[a];
+        p.lo[a] = lo, p.hi[a] = hi;
+      }
+      patches_.push_back(p);
+    }
     for (Box b : real) {
       for (int a = 0; a < 3; ++a) {
         if (!(mask >> a & 1)) continue;
@@ -179,8 +191,20 @@ void UncollidedIntegrator::add_moments_at(const glm::dvec3& x, double tolerance,
       for (std::size_t g = 0; g < bins_; ++g) scale += source_[g * nc + b.emission] * size;
     }
   }
+  for (const Patch& p : patches_) {
+    const double size = box_size(p.lo, p.hi);
+    if (distance_to_box(x, p.lo, p.hi) >= size) {
+      std::fill(scratch.begin(), scratch.end(), 0.0);
+      gauss(p, 2, x, scratch.data());
+      rays += 4;
+      for (std::size_t g = 0; g < bins_; ++g) scale += scratch[g * kMoments];
+    } else {
+      for (std::size_t g = 0; g < bins_; ++g) scale += 2.0 * std::numbers::pi * walls_[p.wall].radiance[g];
+    }
+  }
   const Accuracy accuracy{tolerance * scale};
   for (const Box& b : boxes_) integrate(b, x, accuracy, out, rays);
+  for (const Patch& p : patches_) integrate(p, x, accuracy, out, rays);
   rays_ += rays;
 }
 
@@ -259,6 +283,55 @@ void UncollidedIntegrator::gauss(const Box& box, int n, const glm::dvec3& x, dou
         for (std::size_t g = 0; g < bins_; ++g)
           accumulate(out + g * kMoments, source_[g * nc + box.emission] * weight * std::exp(-t[g]), w);
       }
+}
+
+void UncollidedIntegrator::integrate(const Patch& patch, const glm::dvec3& x, const Accuracy& accuracy, double* out,
+                                     std::size_t& rays) const {
+  const double size = box_size(patch.lo, patch.hi), distance = distance_to_box(x, patch.lo, patch.hi);
+  if (distance >= kFar * size || patch.depth == kMaxPatchDepth) {
+    std::vector<double> coarse(bins_ * kMoments, 0.0), fine(bins_ * kMoments, 0.0);
+    gauss(patch, 2, x, coarse.data());
+    gauss(patch, 3, x, fine.data());
+    rays += 13;
+    double difference = 0.0;
+    for (std::size_t g = 0; g < bins_; ++g) difference += std::abs(fine[g * kMoments] - coarse[g * kMoments]);
+    if (difference <= accuracy.absolute || patch.depth == kMaxPatchDepth) {
+      for (std::size_t i = 0; i < fine.size(); ++i) out[i] += fine[i];
+      return;
+    }
+  }
+  const int b = (patch.axis + 1) % 3, e = (patch.axis + 2) % 3;
+  const double mb = 0.5 * (patch.lo[b] + patch.hi[b]), me = 0.5 * (patch.lo[e] + patch.hi[e]);
+  for (int corner = 0; corner < 4; ++corner) {
+    Patch part = patch;
+    part.depth = patch.depth + 1;
+    (corner & 1 ? part.lo[b] : part.hi[b]) = mb;
+    (corner & 2 ? part.lo[e] : part.hi[e]) = me;
+    integrate(part, x, accuracy, out, rays);
+  }
+}
+
+void UncollidedIntegrator::gauss(const Patch& patch, int n, const glm::dvec3& x, double* out) const {
+  const int b = (patch.axis + 1) % 3, e = (patch.axis + 2) % 3;
+  const double area = (patch.hi[b] - patch.lo[b]) * (patch.hi[e] - patch.lo[e]);
+  double tau[64];
+  std::vector<double> tau_heap;
+  double* t = bins_ <= 64 ? tau : (tau_heap.resize(bins_), tau_heap.data());
+  for (int j = 0; j < n; ++j)
+    for (int i = 0; i < n; ++i) {
+      glm::dvec3 y = patch.lo;
+      y[b] += (patch.hi[b] - patch.lo[b]) * gauss_nodes_[n][i];
+      y[e] += (patch.hi[e] - patch.lo[e]) * gauss_nodes_[n][j];
+      const glm::dvec3 d = x - y;
+      const double r2 = glm::dot(d, d);
+      if (r2 == 0.0) continue;
+      const double r = std::sqrt(r2);
+      const double weight = gauss_weights_[n][i] * gauss_weights_[n][j] * area * std::abs(d[patch.axis]) / (r2 * r);
+      if (weight == 0.0) continue;
+      optical_depth(y, x, t);
+      for (std::size_t g = 0; g < bins_; ++g)
+        accumulate(out + g * kMoments, walls_[patch.wall].radiance[g] * weight * std::exp(-t[g]), d / r);
+    }
 }
 
 void UncollidedIntegrator::outward(const Box& box, const glm::dvec3& x, double* out) const {

@@ -15,6 +15,9 @@
 // are integrated from x outward along a fixed set of directions, where r^2 dOmega dr = dy
 // absorbs the singularity: q (1 - exp(-sigma s)) / sigma per direction.
 //
+// Isotropic walls: G_u(x) = ∫_wall L e^(-tau) |cos| / r^2 dA, on the same adaptive Gauss
+// rules over rectangles of the wall (split in four where the 2- and 3-point rules differ).
+//
 // Reflective faces: the method of images (the medium mirrored across each reflective
 // face), exact for specular reflection on a plane; at most one reflective face per axis.
 
@@ -29,12 +32,19 @@
 
 namespace ordinate {
 
+/// An isotropic wall: face (kFaceNames order) and the radiance it sends in, per bin.
+struct UncollidedWall {
+  int face;
+  std::vector<double> radiance;
+};
+
 struct UncollidedSources {
   const mesh::StructuredGrid& grid;  // 3D
   std::size_t bins;
   const std::vector<double>& sigma_t;  // [bin][cell]
   const std::vector<double>& source;   // [bin][cell] isotropic emission per steradian
   std::array<bool, 6> mirror;          // reflective faces, in kFaceNames order
+  std::vector<UncollidedWall> walls = {};
 };
 
 /// Raw uncollided moments at a point, [bin][10] in the output sweep's order:
@@ -67,6 +77,16 @@ class UncollidedIntegrator {
     double absolute;  // of G, summed over the bins
   };
   void integrate(const Box& box, const glm::dvec3& x, const Accuracy& accuracy, double* out, std::size_t& rays) const;
+  struct Patch {
+    glm::dvec3 lo, hi;  // lo[axis] == hi[axis]: the wall's plane (unfolded)
+    int axis;
+    std::size_t wall;
+    int depth;
+  };
+  static constexpr int kMaxPatchDepth = 10;
+  void integrate(const Patch& patch, const glm::dvec3& x, const Accuracy& accuracy, double* out,
+                 std::size_t& rays) const;
+  void gauss(const Patch& patch, int n, const glm::dvec3& x, double* out) const;
   void gauss(const Box& box, int n, const glm::dvec3& x, double* out) const;
   void outward(const Box& box, const glm::dvec3& x, double* out) const;
   std::size_t real_cell(long i, long j, long k) const;
@@ -79,6 +99,8 @@ class UncollidedIntegrator {
   std::array<bool, 6> mirror_;
   std::array<long, 3> n_{};
   std::vector<Box> boxes_;                 // real boxes and their images
+  std::vector<UncollidedWall> walls_;
+  std::vector<Patch> patches_;             // each wall and its images
   std::vector<glm::dvec3> directions_;     // the outward set, weights 4 pi / size... see .cpp
   std::vector<double> direction_weights_;
   std::array<std::vector<double>, 4> gauss_nodes_, gauss_weights_;  // n = 2, 3 on [0, 1]

@@ -5,6 +5,7 @@
 #include <numbers>
 
 #include "solver/core/planck.hpp"
+#include "solver/core/probes.hpp"
 #include "tests/support/deck_runner.hpp"
 
 using ordinate::testing::run_deck_text;
@@ -392,6 +393,52 @@ TEST(FirstCollision, ScatteredBeamPhotonsAreConservedByTheCollidedSolve) {
   // The uncollided part closes to the cell-centre sampling of the beam's edges.
   EXPECT_LT(std::abs(run.result.first_collision->uncollided_imbalance), 0.1);
   EXPECT_NEAR(run.balance.inflow[0], 1.0 * 0.4 * 0.4, 1e-12);
+}
+
+}  // namespace
+
+namespace {
+
+// An isotropic wall traced by the first-collision source: G at a point of a pure absorber
+// is the wall integral of L e^(-sigma r) cos / r^2, here against a fine midpoint rule.
+TEST(FirstCollision, TracedWallMatchesItsSurfaceIntegral) {
+  const auto run = run_deck_text(R"(
+[grid]
+cells = [10, 10, 10]
+lower = [0.0, 0.0, 0.0]
+upper = [1.0, 1.0, 1.0]
+[angles]
+n_mu = 4
+n_phi = 8
+[[region]]
+sigma_a = 0.7
+[boundary]
+xmin = { isotropic = 2.0 }
+[solver]
+first_collision = "on"
+[output]
+probes = [[0.3, 0.4, 0.55], [0.9, 0.1, 0.8]]
+)");
+  ASSERT_TRUE(run.result.converged) << run.result.diagnosis;
+  ASSERT_TRUE(run.result.first_collision.has_value());
+  const glm::dvec3 points[2] = {{0.3, 0.4, 0.55}, {0.9, 0.1, 0.8}};
+  const MomentFields m0 = sample(run.sim->grid(), run.moments, points[0]);
+  const MomentFields m1 = sample(run.sim->grid(), run.moments, points[1]);
+  const double computed[2] = {m0.incident_radiation[0], m1.incident_radiation[0]};
+  for (int p = 0; p < 2; ++p) {
+    const glm::dvec3 x = points[p];
+    const int n = 1000;
+    double reference = 0.0;
+    for (int j = 0; j < n; ++j)
+      for (int k = 0; k < n; ++k) {
+        const double y = (j + 0.5) / n, z = (k + 0.5) / n;
+        const double r2 = x.x * x.x + (x.y - y) * (x.y - y) + (x.z - z) * (x.z - z), r = std::sqrt(r2);
+        reference += 2.0 * std::exp(-0.7 * r) * x.x / (r2 * r) / (double(n) * n);
+      }
+    EXPECT_NEAR(computed[p] / reference, 1.0, 2e-3) << "point " << p;
+  }
+  // The wall brings pi L times its area in.
+  EXPECT_NEAR(run.balance.inflow[0], kPi * 2.0, 1e-12);
 }
 
 }  // namespace

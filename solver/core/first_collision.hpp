@@ -41,7 +41,7 @@ struct FirstCollisionDecision {
   std::string reason;
 };
 
-inline constexpr double kLocalizedFraction = 0.1;
+inline constexpr double kLocalizedFraction = 0.01;
 /// Probe and line points (what users compare) get this fraction of the cell tolerance.
 inline constexpr double kPointToleranceFactor = 0.1;
 inline constexpr double kThinCell = 1.0;

@@ -14,7 +14,10 @@ namespace ordinate {
 namespace {
 
 constexpr double kFar = 2.0;           // a box this many sizes away gets a Gauss rule
-constexpr int kOutwardPolar = 8, kOutwardAzimuthal = 16;
+constexpr int kOutwardPolar = 8, kOutwardAzimuthal = 16;       // tolerance >= kFineBelow
+constexpr int kFinePolar = 16, kFineAzimuthal = 32;           // below it
+constexpr double kFineBelow = 5e-3;
+constexpr long kNear = 1;  // the neighbourhood integrated outward: x's cell +- this many
 
 double distance_to_box(const glm::dvec3& x, const glm::dvec3& lo, const glm::dvec3& hi) {
   double d2 = 0.0;
@@ -52,14 +55,18 @@ UncollidedIntegrator::UncollidedIntegrator(const UncollidedSources& s)
     }
   }
   // Outward directions: Gauss in mu times equal steps in phi, weights summing to 4 pi.
-  const quadrature::GaussLegendre mu = quadrature::gauss_legendre(kOutwardPolar);
-  for (int i = 0; i < kOutwardPolar; ++i)
-    for (int j = 0; j < kOutwardAzimuthal; ++j) {
-      const double phi = 2.0 * std::numbers::pi * (j + 0.5) / kOutwardAzimuthal;
-      const double sine = std::sqrt(1.0 - mu.nodes[i] * mu.nodes[i]);
-      directions_.push_back({sine * std::cos(phi), sine * std::sin(phi), mu.nodes[i]});
-      direction_weights_.push_back(mu.weights[i] * 2.0 * std::numbers::pi / kOutwardAzimuthal);
-    }
+  auto product = [](int polar, int azimuthal, std::vector<glm::dvec3>& dirs, std::vector<double>& weights) {
+    const quadrature::GaussLegendre mu = quadrature::gauss_legendre(polar);
+    for (int i = 0; i < polar; ++i)
+      for (int j = 0; j < azimuthal; ++j) {
+        const double phi = 2.0 * std::numbers::pi * (j + 0.5) / azimuthal;
+        const double sine = std::sqrt(1.0 - mu.nodes[i] * mu.nodes[i]);
+        dirs.push_back({sine * std::cos(phi), sine * std::sin(phi), mu.nodes[i]});
+        weights.push_back(mu.weights[i] * 2.0 * std::numbers::pi / azimuthal);
+      }
+  };
+  product(kOutwardPolar, kOutwardAzimuthal, directions_, direction_weights_);
+  product(kFinePolar, kFineAzimuthal, fine_directions_, fine_direction_weights_);
   build_boxes();
 }
 
@@ -202,7 +209,15 @@ void UncollidedIntegrator::add_moments_at(const glm::dvec3& x, double tolerance,
       for (std::size_t g = 0; g < bins_; ++g) scale += 2.0 * std::numbers::pi * walls_[p.wall].radiance[g];
     }
   }
-  const Accuracy accuracy{tolerance * scale};
+  Accuracy accuracy{tolerance * scale, {}, {}, tolerance < kFineBelow};
+  for (int a = 0; a < 3; ++a) {  // x's cell and its neighbours, within the unfolded grid
+    const long c = std::clamp(static_cast<long>(std::floor((x[a] - grid_.lower(a)) / grid_.spacing(a))), 0L, n_[a] - 1);
+    const long lowest = mirror_[static_cast<std::size_t>(2 * a)] ? -n_[a] : 0;
+    const long highest = mirror_[static_cast<std::size_t>(2 * a + 1)] ? 2 * n_[a] : n_[a];
+    accuracy.near_first[a] = std::max(c - kNear, lowest);
+    accuracy.near_last[a] = std::min(c + kNear + 1, highest);
+  }
+  if (!boxes_.empty()) near_field(x, accuracy, out, rays);
   for (const Box& b : boxes_) integrate(b, x, accuracy, out, rays);
   for (const Patch& p : patches_) integrate(p, x, accuracy, out, rays);
   rays_ += rays;
@@ -210,8 +225,16 @@ void UncollidedIntegrator::add_moments_at(const glm::dvec3& x, double tolerance,
 
 void UncollidedIntegrator::integrate(const Box& box, const glm::dvec3& x, const Accuracy& accuracy, double* out,
                                      std::size_t& rays) const {
+  // Cells of the neighbourhood of x are integrated outward from x (near_field): a block
+  // inside it is skipped, one across its edge split along cell faces.
+  bool inside = box.depth == 0, overlaps = box.depth == 0;
+  for (int a = 0; a < 3 && box.depth == 0; ++a) {
+    inside = inside && box.first[a] >= accuracy.near_first[a] && box.last[a] <= accuracy.near_last[a];
+    overlaps = overlaps && box.first[a] < accuracy.near_last[a] && box.last[a] > accuracy.near_first[a];
+  }
+  if (inside) return;
   const double size = box_size(box.lo, box.hi), distance = distance_to_box(x, box.lo, box.hi);
-  if (distance >= kFar * size) {
+  if (!overlaps && (distance >= kFar * size || box.depth == kMaxDepth)) {
     // Two rules; the 3-point one is kept where they agree to the tolerance. They
     // disagree where the attenuation has a kink inside the box (the edge of an
     // absorbing source seen at a slant): splitting the box moves the kink into one part.
@@ -257,10 +280,54 @@ void UncollidedIntegrator::integrate(const Box& box, const glm::dvec3& x, const 
       }
       integrate(part, x, accuracy, out, rays);
     }
-    return;
   }
-  outward(box, x, out);
-  rays += directions_.size();
+}
+
+void UncollidedIntegrator::near_field(const glm::dvec3& x, const Accuracy& accuracy, double* out,
+                                      std::size_t& rays) const {
+  // Along each direction from x, through the cells of the neighbourhood: each segment
+  // adds q e^(-tau) (1 - e^(-sigma l)) / sigma exactly (r^2 dOmega dr = dy absorbs 1/r^2).
+  const std::size_t nc = grid_.cell_count();
+  const std::vector<glm::dvec3>& directions = accuracy.fine ? fine_directions_ : directions_;
+  const std::vector<double>& weights = accuracy.fine ? fine_direction_weights_ : direction_weights_;
+  std::vector<double> tau(bins_);
+  for (std::size_t d = 0; d < directions.size(); ++d) {
+    const glm::dvec3 w = directions[d];
+    long cell[3], step[3];
+    double t_max[3], t_delta[3];
+    for (int a = 0; a < 3; ++a) {
+      const double h = grid_.spacing(a), lo = grid_.lower(a);
+      cell[a] = std::clamp(static_cast<long>(std::floor((x[a] - lo) / h)), 0L, n_[a] - 1);
+      if (w[a] > 0.0) {
+        step[a] = 1, t_max[a] = (lo + static_cast<double>(cell[a] + 1) * h - x[a]) / w[a], t_delta[a] = h / w[a];
+      } else if (w[a] < 0.0) {
+        step[a] = -1, t_max[a] = (lo + static_cast<double>(cell[a]) * h - x[a]) / w[a], t_delta[a] = -h / w[a];
+      } else {
+        step[a] = 0, t_max[a] = t_delta[a] = std::numeric_limits<double>::infinity();
+      }
+    }
+    std::fill(tau.begin(), tau.end(), 0.0);
+    double t = 0.0;
+    for (;;) {
+      bool within = true;
+      for (int a = 0; a < 3; ++a) within = within && cell[a] >= accuracy.near_first[a] && cell[a] < accuracy.near_last[a];
+      if (!within) break;
+      const int a = t_max[0] < t_max[1] ? (t_max[0] < t_max[2] ? 0 : 2) : (t_max[1] < t_max[2] ? 1 : 2);
+      const double length = std::max(t_max[a] - t, 0.0);
+      const std::size_t c = real_cell(cell[0], cell[1], cell[2]);
+      for (std::size_t g = 0; g < bins_; ++g) {
+        const double sigma = sigma_t_[g * nc + c], q = source_[g * nc + c];
+        if (q != 0.0)
+          accumulate(out + g * kMoments,
+                     q * weights[d] * std::exp(-tau[g]) * length * attenuated_length(sigma * length), -w);
+        tau[g] += sigma * length;
+      }
+      t = t_max[a];
+      cell[a] += step[a];
+      t_max[a] += t_delta[a];
+    }
+  }
+  rays += directions.size();
 }
 
 void UncollidedIntegrator::gauss(const Box& box, int n, const glm::dvec3& x, double* out) const {
@@ -332,35 +399,6 @@ void UncollidedIntegrator::gauss(const Patch& patch, int n, const glm::dvec3& x,
       for (std::size_t g = 0; g < bins_; ++g)
         accumulate(out + g * kMoments, walls_[patch.wall].radiance[g] * weight * std::exp(-t[g]), d / r);
     }
-}
-
-void UncollidedIntegrator::outward(const Box& box, const glm::dvec3& x, double* out) const {
-  // A part of one cell next to x: sigma_t of that cell along the whole (short) path.
-  const std::size_t nc = grid_.cell_count();
-  const long i = static_cast<long>(std::floor((0.5 * (box.lo.x + box.hi.x) - grid_.lower(0)) / grid_.spacing(0)));
-  const long j = static_cast<long>(std::floor((0.5 * (box.lo.y + box.hi.y) - grid_.lower(1)) / grid_.spacing(1)));
-  const long k = static_cast<long>(std::floor((0.5 * (box.lo.z + box.hi.z) - grid_.lower(2)) / grid_.spacing(2)));
-  const std::size_t cell = real_cell(i, j, k);
-  for (std::size_t d = 0; d < directions_.size(); ++d) {
-    const glm::dvec3& w = directions_[d];
-    double t0 = 0.0, t1 = std::numeric_limits<double>::infinity();
-    for (int a = 0; a < 3; ++a) {
-      if (w[a] == 0.0) {
-        if (x[a] < box.lo[a] || x[a] > box.hi[a]) t1 = -1.0;
-        continue;
-      }
-      const double ta = (box.lo[a] - x[a]) / w[a], tb = (box.hi[a] - x[a]) / w[a];
-      t0 = std::max(t0, std::min(ta, tb));
-      t1 = std::min(t1, std::max(ta, tb));
-    }
-    if (!(t1 > t0)) continue;
-    for (std::size_t g = 0; g < bins_; ++g) {
-      const double sigma = sigma_t_[g * nc + cell];
-      const double c = source_[g * nc + box.emission] * direction_weights_[d] * std::exp(-sigma * t0) * (t1 - t0) *
-                       attenuated_length(sigma * (t1 - t0));
-      accumulate(out + g * kMoments, c, -w);  // photons travel from the box toward x
-    }
-  }
 }
 
 void UncollidedIntegrator::optical_depth(const glm::dvec3& y, const glm::dvec3& x, double* tau) const {

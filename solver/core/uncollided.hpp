@@ -11,9 +11,10 @@
 // value; a box at least 2 of its sizes away (and of optical size <= 2) gets an n^3
 // Gauss-Legendre rule (n = 2 beyond 4 sizes, 3 nearer: the 1/r^2 kernel's relative error is
 // about (size / 2 distance)^(2n), ~1e-4); a nearer box is split (a block of cells into
-// halves, a cell into eighths, at most kMaxDepth times), and the smallest boxes next to x
-// are integrated from x outward along a fixed set of directions, where r^2 dOmega dr = dy
-// absorbs the singularity: q (1 - exp(-sigma s)) / sigma per direction.
+// halves, a cell into eighths, at most kMaxDepth times). The cells next to x (its cell and
+// its neighbours) are integrated from x outward along a fixed set of directions, exactly
+// along each, where r^2 dOmega dr = dy absorbs the singularity: q e^(-tau)(1 - e^(-sigma l)) / sigma
+// per cell crossed.
 //
 // Isotropic walls: G_u(x) = ∫_wall L e^(-tau) |cos| / r^2 dA, on the same adaptive Gauss
 // rules over rectangles of the wall (split in four where the 2- and 3-point rules differ).
@@ -75,7 +76,10 @@ class UncollidedIntegrator {
   };
   struct Accuracy {
     double absolute;  // of G, summed over the bins
+    std::array<long, 3> near_first, near_last;  // x's neighbourhood, unfolded cell indices [first, last)
+    bool fine;                                  // the finer outward direction set
   };
+  void near_field(const glm::dvec3& x, const Accuracy& accuracy, double* out, std::size_t& rays) const;
   void integrate(const Box& box, const glm::dvec3& x, const Accuracy& accuracy, double* out, std::size_t& rays) const;
   struct Patch {
     glm::dvec3 lo, hi;  // lo[axis] == hi[axis]: the wall's plane (unfolded)
@@ -88,7 +92,6 @@ class UncollidedIntegrator {
                  std::size_t& rays) const;
   void gauss(const Patch& patch, int n, const glm::dvec3& x, double* out) const;
   void gauss(const Box& box, int n, const glm::dvec3& x, double* out) const;
-  void outward(const Box& box, const glm::dvec3& x, double* out) const;
   std::size_t real_cell(long i, long j, long k) const;
   void build_boxes();
 
@@ -101,8 +104,8 @@ class UncollidedIntegrator {
   std::vector<Box> boxes_;                 // real boxes and their images
   std::vector<UncollidedWall> walls_;
   std::vector<Patch> patches_;             // each wall and its images
-  std::vector<glm::dvec3> directions_;     // the outward set, weights 4 pi / size... see .cpp
-  std::vector<double> direction_weights_;
+  std::vector<glm::dvec3> directions_, fine_directions_;  // outward sets (near field), weights sum to 4 pi
+  std::vector<double> direction_weights_, fine_direction_weights_;
   std::array<std::vector<double>, 4> gauss_nodes_, gauss_weights_;  // n = 2, 3 on [0, 1]
   mutable std::atomic<std::size_t> rays_{0};
 };

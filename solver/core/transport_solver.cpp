@@ -86,7 +86,10 @@ TransportSolver::TransportSolver(const TransportProblem& problem, const SolverOp
   for (const SweepBatch& batch : layout_->batches())
     batch_bases_.push_back({batch.by_lane(iterate_basis_.source_basis, iterate_basis_.source_terms),
                             batch.by_lane(iterate_basis_.moment_basis, iterate_basis_.moment_terms),
-                            batch.by_lane(output_basis_.moment_basis, output_basis_.moment_terms)});
+                            batch.by_lane(output_basis_.moment_basis, output_basis_.moment_terms),
+                            iterate_basis_.moment_terms >= kTermsByRegister
+                                ? batch.by_term(iterate_basis_.moment_basis, iterate_basis_.moment_terms)
+                                : std::vector<double>{}});
   if (problem.refraction) {
     batch_of_.assign(quad.size(), -1);
     for (std::size_t b = 0; b < layout_->batches().size(); ++b) {
@@ -270,6 +273,8 @@ void TransportSolver::sweep(const AngularBasis& basis, const std::vector<double>
             job.moment_basis = output ? batch_bases_[b].output_moments.data()
                                       : batch_bases_[b].iterate_moments.data();
             job.moment_terms = static_cast<int>(K);
+            if (!output && !batch_bases_[b].iterate_moments_by_term.empty())
+              job.moment_basis_by_term = batch_bases_[b].iterate_moments_by_term.data();
             job.x_face = tb.faces[0].data();
             job.y_face = tb.faces[1].data();
             job.z_face = tb.faces[2].data();

@@ -26,6 +26,9 @@ namespace ordinate {
 /// The angular moments accumulated by the output sweep, per bin and cell, in this order:
 /// integral of psi times {1, wx, wy, wz, wx wx, wx wy, wx wz, wy wy, wy wz, wz wz}.
 inline constexpr int kOutputMoments = 10;
+/// From this many moment terms on (harmonics), the sweep accumulates them a register of
+/// terms at a time (SweepBatch::by_term): measured faster than per-term lane sums.
+inline constexpr int kTermsByRegister = 16;
 enum OutputMoment { kG = 0, kFx, kFy, kFz, kPxx, kPxy, kPxz, kPyy, kPyz, kPzz };
 
 struct IterationReport {
@@ -108,6 +111,7 @@ class TransportSolver {
   /// Per batch: the bases of AngularBasis transposed to [term][lane].
   struct BatchBases {
     std::vector<double> source, iterate_moments, output_moments;
+    std::vector<double> iterate_moments_by_term;  // [lane][padded term], for many harmonics
   };
 
   /// Batch `batch` of bin `bin` through the graded index (output: accumulate the output moments).

@@ -1,7 +1,9 @@
 #include "solver/sweep/sweep_kernel.hpp"
 
+#include <algorithm>
 #include <cmath>
 #include <cstdint>
+#include <type_traits>
 
 namespace ordinate::sweep {
 namespace {
@@ -198,6 +200,31 @@ SweepCounters batch_impl(const Block& b, const BatchSweep& o) {
         double* m = o.moments + c * k_terms;
         if constexpr (K == 1) {
           m[0] += sum;
+        } else if (o.moment_basis_by_term) {
+          // Four registers of terms at a time, each lane's psi broadcast into them: L
+          // independent multiply-adds per register and no sum across lanes.
+          const int padded = (k_terms + static_cast<int>(W) - 1) / static_cast<int>(W) * static_cast<int>(W);
+          auto accumulate = [&](int t0, auto registers) {
+            constexpr int R = decltype(registers)::value;
+            double acc[R][W] = {};
+            for (std::ptrdiff_t l = 0; l < L; ++l) {
+              const double p = psi[l];
+              const double* terms = o.moment_basis_by_term + l * padded + t0;
+              for (int r = 0; r < R; ++r) {
+#pragma omp simd
+                for (std::ptrdiff_t w = 0; w < W; ++w) acc[r][w] += terms[r * W + w] * p;
+              }
+            }
+            for (int r = 0; r < R; ++r)
+              for (std::ptrdiff_t w = 0; w < W; ++w) {
+                const int t = t0 + r * static_cast<int>(W) + static_cast<int>(w);
+                if (t < k_terms) m[t] += acc[r][w];
+              }
+          };
+          int t0 = 0;
+          for (; t0 + 4 * static_cast<int>(W) <= padded; t0 += 4 * static_cast<int>(W))
+            accumulate(t0, std::integral_constant<int, 4>{});
+          for (; t0 < padded; t0 += static_cast<int>(W)) accumulate(t0, std::integral_constant<int, 1>{});
         } else {
           for (int t = 0; t < k_terms; ++t) {
             const double* basis = o.moment_basis + t * L;

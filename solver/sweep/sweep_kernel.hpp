@@ -59,6 +59,9 @@ struct BatchSweep {
   double* moments = nullptr;                      // [cell][moment_terms]
   const double* moment_basis = nullptr;           // [moment_terms][lane]
   int moment_terms = 1;
+  /// Optional, for many moment terms: the basis as [lane][padded terms]
+  /// (SweepBatch::by_term); the kernel then accumulates registers of terms.
+  const double* moment_basis_by_term = nullptr;
   double* const* angular_flux = nullptr;          // [lane] -> [cell] psi written back, or null
   double* x_face = nullptr;  // [nz * ny][lanes]: inflow on entry, outflow on return
   double* y_face = nullptr;  // [nz * nx][lanes]

@@ -14,6 +14,15 @@ std::vector<double> SweepBatch::by_lane(const std::vector<double>& per_ordinate,
   return out;
 }
 
+std::vector<double> SweepBatch::by_term(const std::vector<double>& per_ordinate, int terms) const {
+  const std::size_t L = static_cast<std::size_t>(padded_lanes), T = static_cast<std::size_t>(terms),
+                    P = static_cast<std::size_t>(padded_terms(terms));
+  std::vector<double> out(L * P, 0.0);
+  for (std::size_t l = 0; l < ordinates.size(); ++l)
+    for (std::size_t t = 0; t < T; ++t) out[l * P + t] = per_ordinate[ordinates[l] * T + t];
+  return out;
+}
+
 SweepLayout::SweepLayout(const mesh::StructuredGrid& grid,
                          const quadrature::ProductQuadrature& quadrature,
                          const std::vector<std::vector<std::size_t>>& groups,

@@ -39,6 +39,11 @@ struct SweepBatch {
   /// A per-ordinate table [ordinate][terms] transposed to [terms][padded lane], zero
   /// in the padding (which therefore carries no source and counts in no moment).
   std::vector<double> by_lane(const std::vector<double>& per_ordinate, int terms) const;
+  /// The same table as [padded lane][terms padded to whole registers]: for many terms
+  /// (harmonics), the moments of a cell accumulate a register of terms per lane with no
+  /// reduction across lanes.
+  std::vector<double> by_term(const std::vector<double>& per_ordinate, int terms) const;
+  static int padded_terms(int terms) { return (terms + sweep::kLaneWidth - 1) / sweep::kLaneWidth * sweep::kLaneWidth; }
 };
 
 class SweepLayout {

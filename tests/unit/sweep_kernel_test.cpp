@@ -152,3 +152,46 @@ TEST(SweepKernel, LanesOfABatchEqualTheirOwnSingleOrdinateSweeps) {
 }
 
 }  // namespace
+
+namespace {
+
+// Many moment terms (harmonics): accumulated a register of terms per lane
+// (moment_basis_by_term) or per term across lanes, the moments agree to round-off.
+TEST(SweepKernel, MomentsByTermEqualMomentsByLane) {
+  const std::size_t n = 5;
+  const int real = 11, terms = 19;
+  std::vector<std::array<double, 3>> a;
+  std::vector<double> weights;
+  for (int l = 0; l < real; ++l) {
+    a.push_back({0.3 + 0.1 * l, 0.2 + 0.05 * l, 0.7 - 0.03 * l});
+    weights.push_back(0.1 + 0.01 * l);
+  }
+  PaddedBatch batch(a, weights, n * n, n * n, n * n);
+  const int L = batch.lanes, padded = (terms + sweep::kLaneWidth - 1) / sweep::kLaneWidth * sweep::kLaneWidth;
+  std::vector<double> by_lane(static_cast<std::size_t>(terms * L), 0.0), by_term(static_cast<std::size_t>(L * padded), 0.0);
+  for (int t = 0; t < terms; ++t)
+    for (int l = 0; l < real; ++l) {
+      const double value = std::cos(0.7 * t + 1.3 * l) * weights[static_cast<std::size_t>(l)];
+      by_lane[static_cast<std::size_t>(t * L + l)] = value;
+      by_term[static_cast<std::size_t>(l * padded + t)] = value;
+    }
+  std::vector<double> sigma(n * n * n, 1.3), source(n * n * n, 0.8);
+  std::vector<double> first(n * n * n * terms, 0.0), second(first.size(), 0.0);
+  const bool positive[3] = {true, false, true};
+  for (int pass = 0; pass < 2; ++pass) {
+    std::fill(batch.x_face.begin(), batch.x_face.end(), 0.0);
+    std::fill(batch.y_face.begin(), batch.y_face.end(), 0.0);
+    std::fill(batch.z_face.begin(), batch.z_face.end(), 0.0);
+    sweep::BatchSweep job = batch.job(sigma.data(), source.data(), pass ? second.data() : first.data(), positive);
+    job.moment_basis = by_lane.data();
+    job.moment_terms = terms;
+    if (pass) job.moment_basis_by_term = by_term.data();
+    sweep::sweep_batch({n, n, n, 0.2, 0.2, 0.2}, job, 3, SpatialScheme::diamond);
+  }
+  double largest = 0.0;
+  for (double v : first) largest = std::max(largest, std::abs(v));
+  ASSERT_GT(largest, 0.0);
+  for (std::size_t i = 0; i < first.size(); ++i) EXPECT_NEAR(second[i], first[i], 1e-13 * largest) << i;
+}
+
+}  // namespace

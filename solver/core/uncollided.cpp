@@ -187,13 +187,18 @@ void UncollidedIntegrator::add_moments_at(const glm::dvec3& x, double tolerance,
   const std::size_t nc = grid_.cell_count();
   std::vector<double> scratch(bins_ * kMoments);
   double scale = 0.0;
-  for (const Box& b : boxes_) {
+  // Each box's 2-point rule, kept for its first accuracy test below.
+  std::vector<double> coarse(boxes_.size() * bins_ * kMoments, 0.0);
+  std::vector<char> has_coarse(boxes_.size(), 0);
+  for (std::size_t i = 0; i < boxes_.size(); ++i) {
+    const Box& b = boxes_[i];
     const double size = box_size(b.lo, b.hi);
     if (distance_to_box(x, b.lo, b.hi) >= size) {
-      std::fill(scratch.begin(), scratch.end(), 0.0);
-      gauss(b, 2, x, scratch.data());
+      double* rule = coarse.data() + i * bins_ * kMoments;
+      gauss(b, 2, x, rule);
       rays += 8;
-      for (std::size_t g = 0; g < bins_; ++g) scale += scratch[g * kMoments];
+      has_coarse[i] = 1;
+      for (std::size_t g = 0; g < bins_; ++g) scale += rule[g * kMoments];
     } else {
       for (std::size_t g = 0; g < bins_; ++g) scale += source_[g * nc + b.emission] * size;
     }
@@ -218,13 +223,14 @@ void UncollidedIntegrator::add_moments_at(const glm::dvec3& x, double tolerance,
     accuracy.near_last[a] = std::min(c + kNear + 1, highest);
   }
   if (!boxes_.empty()) near_field(x, accuracy, out, rays);
-  for (const Box& b : boxes_) integrate(b, x, accuracy, out, rays);
+  for (std::size_t i = 0; i < boxes_.size(); ++i)
+    integrate(boxes_[i], x, accuracy, out, rays, has_coarse[i] ? coarse.data() + i * bins_ * kMoments : nullptr);
   for (const Patch& p : patches_) integrate(p, x, accuracy, out, rays);
   rays_ += rays;
 }
 
 void UncollidedIntegrator::integrate(const Box& box, const glm::dvec3& x, const Accuracy& accuracy, double* out,
-                                     std::size_t& rays) const {
+                                     std::size_t& rays, const double* known_coarse) const {
   // Cells of the neighbourhood of x are integrated outward from x (near_field): a block
   // inside it is skipped, one across its edge split along cell faces.
   bool inside = box.depth == 0, overlaps = box.depth == 0;
@@ -239,9 +245,14 @@ void UncollidedIntegrator::integrate(const Box& box, const glm::dvec3& x, const 
     // disagree where the attenuation has a kink inside the box (the edge of an
     // absorbing source seen at a slant): splitting the box moves the kink into one part.
     std::vector<double> coarse(bins_ * kMoments, 0.0), fine(bins_ * kMoments, 0.0);
-    gauss(box, 2, x, coarse.data());
+    if (known_coarse) {
+      std::copy_n(known_coarse, coarse.size(), coarse.begin());
+    } else {
+      gauss(box, 2, x, coarse.data());
+      rays += 8;
+    }
     gauss(box, 3, x, fine.data());
-    rays += 35;
+    rays += 27;
     double difference = 0.0;
     for (std::size_t g = 0; g < bins_; ++g) difference += std::abs(fine[g * kMoments] - coarse[g * kMoments]);
     if (difference <= accuracy.absolute || box.depth == kMaxDepth) {

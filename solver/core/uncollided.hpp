@@ -80,7 +80,9 @@ class UncollidedIntegrator {
     bool fine;                                  // the finer outward direction set
   };
   void near_field(const glm::dvec3& x, const Accuracy& accuracy, double* out, std::size_t& rays) const;
-  void integrate(const Box& box, const glm::dvec3& x, const Accuracy& accuracy, double* out, std::size_t& rays) const;
+  /// known_coarse: the box's 2-point rule at x when already computed.
+  void integrate(const Box& box, const glm::dvec3& x, const Accuracy& accuracy, double* out, std::size_t& rays,
+                 const double* known_coarse = nullptr) const;
   struct Patch {
     glm::dvec3 lo, hi;  // lo[axis] == hi[axis]: the wall's plane (unfolded)
     int axis;

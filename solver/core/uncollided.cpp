@@ -229,6 +229,15 @@ void UncollidedIntegrator::add_moments_at(const glm::dvec3& x, double tolerance,
   rays_ += rays;
 }
 
+bool UncollidedIntegrator::kept(const std::vector<double>& coarse, const std::vector<double>& fine,
+                                const Accuracy& accuracy, bool last_level, double* out) const {
+  double difference = 0.0;
+  for (std::size_t g = 0; g < bins_; ++g) difference += std::abs(fine[g * kMoments] - coarse[g * kMoments]);
+  if (difference > accuracy.absolute && !last_level) return false;
+  for (std::size_t i = 0; i < fine.size(); ++i) out[i] += fine[i];
+  return true;
+}
+
 void UncollidedIntegrator::integrate(const Box& box, const glm::dvec3& x, const Accuracy& accuracy, double* out,
                                      std::size_t& rays, const double* known_coarse) const {
   // Cells of the neighbourhood of x are integrated outward from x (near_field): a block
@@ -253,12 +262,7 @@ void UncollidedIntegrator::integrate(const Box& box, const glm::dvec3& x, const 
     }
     gauss(box, 3, x, fine.data());
     rays += 27;
-    double difference = 0.0;
-    for (std::size_t g = 0; g < bins_; ++g) difference += std::abs(fine[g * kMoments] - coarse[g * kMoments]);
-    if (difference <= accuracy.absolute || box.depth == kMaxDepth) {
-      for (std::size_t i = 0; i < fine.size(); ++i) out[i] += fine[i];
-      return;
-    }
+    if (kept(coarse, fine, accuracy, box.depth == kMaxDepth, out)) return;
   }
   if (box.depth == 0 && (box.last[0] - box.first[0]) * (box.last[1] - box.first[1]) * (box.last[2] - box.first[2]) > 1) {
     // A block of cells: into (up to) eight blocks along cell faces, halving its size.
@@ -371,12 +375,7 @@ void UncollidedIntegrator::integrate(const Patch& patch, const glm::dvec3& x, co
     gauss(patch, 2, x, coarse.data());
     gauss(patch, 3, x, fine.data());
     rays += 13;
-    double difference = 0.0;
-    for (std::size_t g = 0; g < bins_; ++g) difference += std::abs(fine[g * kMoments] - coarse[g * kMoments]);
-    if (difference <= accuracy.absolute || patch.depth == kMaxPatchDepth) {
-      for (std::size_t i = 0; i < fine.size(); ++i) out[i] += fine[i];
-      return;
-    }
+    if (kept(coarse, fine, accuracy, patch.depth == kMaxPatchDepth, out)) return;
   }
   const int b = (patch.axis + 1) % 3, e = (patch.axis + 2) % 3;
   const double mb = 0.5 * (patch.lo[b] + patch.hi[b]), me = 0.5 * (patch.lo[e] + patch.hi[e]);

@@ -80,6 +80,10 @@ class UncollidedIntegrator {
     bool fine;                                  // the finer outward direction set
   };
   void near_field(const glm::dvec3& x, const Accuracy& accuracy, double* out, std::size_t& rays) const;
+  /// Adds the finer of two rules to out where they agree to the tolerance (or at the last
+  /// level of splitting) and says so; otherwise the caller splits.
+  bool kept(const std::vector<double>& coarse, const std::vector<double>& fine, const Accuracy& accuracy,
+            bool last_level, double* out) const;
   /// known_coarse: the box's 2-point rule at x when already computed.
   void integrate(const Box& box, const glm::dvec3& x, const Accuracy& accuracy, double* out, std::size_t& rays,
                  const double* known_coarse = nullptr) const;

@@ -149,7 +149,13 @@ bool TransportSolver::source_iteration(std::vector<double>& phi, bool dsa, Solve
                                [](double c) { return c >= 0.5; })) {
       result.diagnosis = "the iteration diverges: the relative change stayed above 0.5 for 10 iterations (last " +
                          three_digits(change) + ")" +
-                         (dsa ? "; DSA is unstable with thick cells here: use solver.acceleration = \"gmres\"" : "");
+                         (!dsa ? ""
+                          : problem_.boundaries.lagged()
+                              ? "; DSA corrects the scattering but not the inflow lagged a pass at the " +
+                                    std::string(problem_.boundaries.lag_reason()) +
+                                    ", and diverges with it: use solver.acceleration = \"gmres\", whose unknowns "
+                                    "include those faces"
+                              : "; DSA is unstable with thick cells here: use solver.acceleration = \"gmres\"");
       return false;
     }
   }

@@ -51,6 +51,38 @@ TEST(Stability, SourceIterationAloneStopsWithItsSpectralRadius) {
   EXPECT_NE(run.result.diagnosis.find("more iterations would be needed"), std::string::npos) << run.result.diagnosis;
 }
 
+TEST(Stability, DsaWithLaggedPeriodicFacesIsDiagnosedAndGmresConverges) {
+  // Thin cells, c = 0.9999, periodic: SI + DSA diverges because the periodic inflow is
+  // lagged a pass and the diffusion correction does not see it; the diagnosis says so, and
+  // GMRES (the faces are among its unknowns) converges.
+  const std::string deck = R"deck(
+[grid]
+cells = [64]
+lower = [0.0]
+upper = [0.64]
+[angles]
+n_mu = 8
+n_phi = 4
+polar_axis = "x"
+[[region]]
+sigma_a = 1e-4
+sigma_s = 0.9999
+source = "1 + sin(9.8175 * x)"
+[boundary]
+xmin = "periodic"
+xmax = "periodic"
+[solver]
+acceleration = "dsa"
+tolerance = 1e-8
+max_iterations = 60
+)deck";
+  const auto dsa = ordinate::testing::run_deck_text(deck);
+  EXPECT_FALSE(dsa.result.converged);
+  EXPECT_NE(dsa.result.diagnosis.find("lagged a pass at the periodic faces"), std::string::npos) << dsa.result.diagnosis;
+  const auto gmres = ordinate::testing::run_deck_text(deck, {"solver.acceleration=gmres", "solver.max_iterations=400"});
+  EXPECT_TRUE(gmres.result.converged) << gmres.result.diagnosis;
+}
+
 TEST(Stability, DsaWithThickDiamondCellsIsDiagnosedAsDiverging) {
   const auto run = run_deck(kThick, {"solver.acceleration=dsa"});
   EXPECT_FALSE(run.result.converged);

@@ -126,10 +126,10 @@ FirstCollision::FirstCollision(const Scene& scene, const mesh::StructuredGrid& g
       sigma_t_(total_sigma(m)),
       source_(m.source),
       mirror_(mirrors(scene)),
-      integrator_({grid_, bins_, sigma_t_, source_, mirror_, isotropic_walls(scene, bins, boundaries)}),
+      walls_(isotropic_walls(scene, bins, boundaries)),
+      integrator_({grid_, bins_, sigma_t_, source_, mirror_, walls_}),
       tolerance_(scene.first_collision_tolerance) {
   for (std::size_t g = 0; g < bins.count(); ++g) bin_width_.push_back(bins.width(g));
-  walls_ = isotropic_walls(scene, bins, boundaries);
   for (int f = 0; f < 6; ++f) {
     const BoundarySpec& b = scene.boundaries[static_cast<std::size_t>(f)];
     if (b.kind == FaceKind::beam) beams_.push_back({f, glm::normalize(b.direction), b.normal_flux, b.window});
@@ -280,13 +280,15 @@ std::vector<double> FirstCollision::moments_at(const glm::dvec3& x) const {
 }
 
 MomentFields ExactPart::at(const mesh::StructuredGrid& grid, const glm::dvec3& x) const {
+  const std::array<double, 3> key{x.x, x.y, x.z};
+  if (const auto known = traced_.find(key); known != traced_.end()) return known->second;
   std::vector<double> raw = source->moments_at(x), index(bins->count(), 1.0);
   const auto cell = grid.locate(x);
   if (cell) {
     const std::size_t c = grid.index((*cell)[0], (*cell)[1], (*cell)[2]), nc = grid.cell_count();
     for (std::size_t g = 0; g < bins->count(); ++g) index[g] = group_index[g * nc + c];
   }
-  return compute_moments(raw, index, *bins, constants, per_bin);
+  return traced_[key] = compute_moments(raw, index, *bins, constants, per_bin);
 }
 
 }  // namespace ordinate

@@ -17,6 +17,7 @@
 // median cell optically thin (sigma_t dx <= kThinCell), with the numbers in the report.
 
 #include <array>
+#include <map>
 #include <cstddef>
 #include <memory>
 #include <optional>
@@ -82,6 +83,7 @@ class FirstCollision {
   std::size_t bins_;
   std::vector<double> sigma_t_, source_;
   std::array<bool, 6> mirror_{};
+  std::vector<UncollidedWall> walls_;  // before integrator_, which is built from it
   UncollidedIntegrator integrator_;
   std::vector<double> cell_G_, cell_moments_;
   std::array<std::vector<double>, 6> outflow_;
@@ -93,7 +95,6 @@ class FirstCollision {
     std::optional<std::pair<glm::dvec3, glm::dvec3>> window;
   };
   std::vector<Beam> beams_;
-  std::vector<UncollidedWall> walls_;
   std::vector<double> bin_width_;
   /// Adds the uncollided beams at x; skip_inward_through >= 0: leaves out photons that
   /// cross that face inward (at a face's own points, only what leaves counts).
@@ -110,8 +111,12 @@ struct ExactPart {
   const FrequencyBins* bins = nullptr;
   PhysicalConstants constants;
   bool per_bin = false;
-  /// The uncollided moments at x as a one-cell MomentFields.
+  /// The uncollided moments at x as a one-cell MomentFields; each point is traced once
+  /// (a run asks for its probes in the summary, the spectra and the reference check).
   MomentFields at(const mesh::StructuredGrid& grid, const glm::dvec3& x) const;
+
+ private:
+  mutable std::map<std::array<double, 3>, MomentFields> traced_;
 };
 
 }  // namespace ordinate

@@ -19,14 +19,10 @@ import subprocess
 import sys
 import tempfile
 
+sys.path.insert(0, os.path.join(os.path.dirname(os.path.abspath(__file__)), "..", "support"))
+from checks import expect, finish  # noqa: E402
+
 exe = sys.argv[1]
-failures = 0
-
-
-def expect(label, ok, detail=""):
-    global failures
-    failures += not ok
-    print(f"{'ok  ' if ok else 'FAIL'} {label} {detail}")
 
 
 def run(deck, out):
@@ -156,4 +152,4 @@ probes = [[0.3]]
     probe = summary["probes"][0]["incident_radiation"]
     expect("bins add up to the probe's G", abs(total - probe) < 1e-12 * probe, f"{total:.15g} vs {probe:.15g}")
 
-sys.exit(1 if failures else 0)
+finish()

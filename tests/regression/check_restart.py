@@ -15,14 +15,10 @@ import sys
 import tempfile
 import time
 
+sys.path.insert(0, os.path.join(os.path.dirname(os.path.abspath(__file__)), "..", "support"))
+from checks import expect, finish  # noqa: E402
+
 exe = sys.argv[1]
-failures = 0
-
-
-def expect(label, ok, detail=""):
-    global failures
-    failures += not ok
-    print(f"{'ok  ' if ok else 'FAIL'} {label} {detail}")
 
 
 DECK = """[problem]
@@ -85,4 +81,4 @@ with tempfile.TemporaryDirectory() as work:
     none = subprocess.run([exe, "run", deck, "--restart", empty], capture_output=True, text=True)
     expect("a restart without a checkpoint is refused", none.returncode == 1 and "no checkpoint" in none.stderr,
            none.stderr.strip())
-sys.exit(1 if failures else 0)
+finish()

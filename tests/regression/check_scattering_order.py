@@ -12,14 +12,10 @@ import subprocess
 import sys
 import tempfile
 
+sys.path.insert(0, os.path.join(os.path.dirname(os.path.abspath(__file__)), "..", "support"))
+from checks import expect, finish  # noqa: E402
+
 exe, deck = sys.argv[1], sys.argv[2]
-failures = 0
-
-
-def expect(label, ok, detail=""):
-    global failures
-    failures += not ok
-    print(f"{'ok  ' if ok else 'FAIL'} {label} {detail}")
 
 
 check = subprocess.run([exe, "check", deck], capture_output=True, text=True, check=True).stdout
@@ -52,4 +48,4 @@ with tempfile.TemporaryDirectory() as work:
     if lower:
         cl = change(lower)
         expect(f"P{lower} (the next lower order) is not", cl > 0.25 * tolerance, f"change {cl:.2e}")
-sys.exit(1 if failures else 0)
+finish()

@@ -19,6 +19,8 @@ add_library(ordinate_core
   core/iterations.cpp
   core/krylov.cpp
   core/diffusion.cpp
+  core/diffusion_upwind.cpp
+  core/diffusion_vertex.cpp
   core/moments.cpp
   core/balance.cpp
   core/effects.cpp

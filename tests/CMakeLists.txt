@@ -25,8 +25,10 @@ ordinate_test(thermal_test regression regression/thermal_test.cpp)
 ordinate_test(refraction_test regression regression/refraction_test.cpp)
 ordinate_test(planck_test unit unit/planck_test.cpp)
 ordinate_test(uncollided_test unit unit/uncollided_test.cpp)
+ordinate_test(diffusion_test unit unit/diffusion_test.cpp)
 ordinate_test(mms_test mms mms/mms_test.cpp)
 ordinate_test(stability_test stability stability/stability_test.cpp)
+ordinate_test(dsa_test stability stability/dsa_test.cpp)
 ordinate_test(reliability_test reliability reliability/reliability_test.cpp)
 
 # The command line, as a user runs it: errors name file and line and write nothing.

@@ -1,11 +1,29 @@
 #pragma once
-// Cell-centred diffusion operator used as the low-order correction of DSA:
-//   -div(D grad e) + sigma_a e = r,   D = 1 / (3 (sigma_t - g sigma_s)),
-// seven-point finite volumes with harmonic-mean face coefficients; vacuum faces use the
-// Marshak condition (partial current e/2 out), reflective faces carry no current and
-// periodic faces connect to the opposite side. Bins are independent.
+// The low-order correction of DSA: after a sweep, the change r of the scalar flux drives
+//   -div(D grad e) + sigma_a e = sigma_s r,   D = 1 / (3 (sigma_t - g sigma_s)),
+// and e is added to the scalar flux. The correction only accelerates if its discrete
+// diffusion operator is consistent with the transport scheme it corrects: a textbook
+// cell-centred seven-point operator over-corrects the modes that the sweep already
+// damps, and diverges once cells are a few mean free paths thick (Fourier factor ~4e3
+// at sigma dx = 100 with diamond). Each spatial scheme therefore gets its own form,
+// each the P1 limit of its transport discretization (docs/physics.md, "DSA"):
+//
+//  * diamond -> VertexDiffusion: unknowns on cell vertices; a cell's value is the mean
+//    of its corners (diamond's cell value is the mean of its faces), its gradient the
+//    difference of its face means. Fourier symbol sigma_a + sum_a (4D/h^2) tan^2(t/2):
+//    the checkerboard that diamond annihilates gets no correction.
+//  * step -> UpwindDiffusion: cell unknowns; the partial currents phi/4 that upwinding
+//    exchanges across every face (conductance area/4, independent of sigma) plus
+//    G^T D G with the centred cell gradient G (a five-point stencil per axis). Symbol
+//    sigma_a + sum_a [(1 - cos t)/(2h) + D sin^2(t)/h^2].
+//
+// With c = 0.9999 the spectral radius of SI + DSA stays below 0.26 for sigma dx from
+// 0.01 to 100, 1D to 3D, for both (dsa_fourier.hpp computes it; tests measure it).
+// Vacuum, isotropic and beam faces carry the error's vacuum condition (no inflow);
+// reflective faces mirror; periodic faces wrap. Bins are independent.
 
 #include <cstddef>
+#include <memory>
 #include <vector>
 
 #include "mesh/grid.hpp"
@@ -16,26 +34,65 @@ namespace ordinate {
 
 class DiffusionOperator {
  public:
-  /// `extra_removal` ([bin][cell], may be null) adds to sigma_a, e.g. the 1/(v dt) of a
-  /// time step.
-  DiffusionOperator(const mesh::StructuredGrid& grid, const MaterialFields& materials,
-                    const std::array<BoundarySpec, 6>& boundaries, const std::vector<double>* extra_removal = nullptr);
+  /// The form consistent with `scheme`. `extra_removal` ([bin][cell], may be null) adds
+  /// to sigma_a and sigma_t, e.g. the 1/(v dt) of a time step.
+  static std::unique_ptr<DiffusionOperator> make(SpatialScheme scheme, const mesh::StructuredGrid& grid,
+                                                 const MaterialFields& materials,
+                                                 const std::array<BoundarySpec, 6>& boundaries,
+                                                 const std::vector<double>* extra_removal = nullptr);
+  virtual ~DiffusionOperator() = default;
+  DiffusionOperator(const DiffusionOperator&) = delete;
+  DiffusionOperator& operator=(const DiffusionOperator&) = delete;
 
-  /// Solves the system of bin `bin` for e: directly in 1D, else by Jacobi-preconditioned
-  /// conjugate gradients to `tolerance` (relative residual); rhs and e are per cell.
+  /// The correction e per cell for the right-hand side rhs per cell (sigma_s r times the
+  /// cell volume) of bin `bin`: a banded direct solve in 1D (factored once), else
+  /// Jacobi-preconditioned conjugate gradients to `tolerance` (relative residual).
   /// Returns the iterations used (1 for the direct solve).
   int solve(std::size_t bin, const double* rhs, double* e, double tolerance) const;
 
- private:
-  void apply(std::size_t bin, const double* x, double* y) const;
+  /// y = A x on the operator's own unknowns (cells or vertices), bin `bin`.
+  virtual void apply(std::size_t bin, const double* x, double* y) const = 0;
+  std::size_t unknowns() const { return unknowns_; }
+
+ protected:
+  DiffusionOperator(const mesh::StructuredGrid& grid, const MaterialFields& materials,
+                    const std::array<BoundarySpec, 6>& boundaries, const std::vector<double>* extra_removal);
+  /// Call last in a derived constructor: fills the diagonal and the 1D factorization.
+  void finish(std::size_t unknowns, int half_bandwidth);
+
+  /// Cell right-hand side -> unknowns' right-hand side, and the unknowns' solution -> the
+  /// cell correction (transposes of each other; identity for cell unknowns).
+  virtual void restrict_rhs(const double* cell_rhs, double* rhs) const = 0;
+  virtual void prolong(const double* solution, double* cell_e) const = 0;
+  /// Diagonal of A for bin `bin`, one value per unknown.
+  virtual void diagonal(std::size_t bin, double* d) const = 0;
+
+  /// Kinds of face the error equation sees.
+  bool periodic(int axis) const { return periodic_[axis]; }
+  bool reflective(int face) const { return reflective_[face]; }
 
   const mesh::StructuredGrid& grid_;
-  std::size_t cells_;
-  // Per bin and cell: the coupling to the + neighbour along each axis (x, y, z) and the
-  // diagonal (removal + all face couplings, Marshak terms included).
-  std::vector<double> coupling_[3];
-  std::vector<double> diagonal_;
+  std::size_t cells_, bins_;
+  std::vector<double> removal_;    // [bin][cell] sigma_a (+ extra)
+  std::vector<double> diffusion_;  // [bin][cell] D
+
+ private:
+  void banded_solve(std::size_t bin, double* x) const;
+
+  std::size_t unknowns_ = 0;
   std::array<bool, 3> periodic_{};
+  std::array<bool, 6> reflective_{};
+  std::vector<double> diagonal_;  // [bin][unknown]
+  int half_bandwidth_ = 0;        // > 0: 1D, solved directly
+  std::vector<double> band_;      // [bin][unknown][2k+1] LU factors of the band
 };
+
+/// The two forms (diffusion_vertex.cpp, diffusion_upwind.cpp); make() picks one.
+std::unique_ptr<DiffusionOperator> make_vertex_diffusion(const mesh::StructuredGrid& grid, const MaterialFields& materials,
+                                                         const std::array<BoundarySpec, 6>& boundaries,
+                                                         const std::vector<double>* extra_removal);
+std::unique_ptr<DiffusionOperator> make_upwind_diffusion(const mesh::StructuredGrid& grid, const MaterialFields& materials,
+                                                         const std::array<BoundarySpec, 6>& boundaries,
+                                                         const std::vector<double>* extra_removal);
 
 }  // namespace ordinate

@@ -14,6 +14,9 @@
 namespace ordinate {
 namespace {
 
+/// Relative residual to which each DSA diffusion solve is taken.
+constexpr double kDiffusionTolerance = 1e-3;
+
 double seconds_since(std::chrono::steady_clock::time_point t0) {
   return std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
 }
@@ -82,8 +85,10 @@ void TransportSolver::diffusion_correction(const std::vector<double>& residual, 
     std::vector<double> rhs(nc), e(nc);
     for (std::size_t c = 0; c < nc; ++c) rhs[c] = m.sigma_s[g * nc + c] * residual[(g * nc + c) * S] * volume;
     // A correction need not be exact: the fixed point does not depend on it, and GMRES
-    // keeps the preconditioned directions (flexible GMRES), so 1e-6 suffices.
-    iterations += diffusion_->solve(g, rhs.data(), e.data(), 1e-6);
+    // keeps the preconditioned directions (flexible GMRES). 1e-3 leaves the outer
+    // iteration counts unchanged (measured: the 100-mfp box, ordinate-bench's deck, and
+    // the rates of tests/stability/dsa_test.cpp) at 55-65 % of the CG work of 1e-6.
+    iterations += diffusion_->solve(g, rhs.data(), e.data(), kDiffusionTolerance);
     for (std::size_t c = 0; c < nc; ++c) moments[(g * nc + c) * S] += e[c];
   }
   result.diffusion_iterations += iterations;
@@ -104,6 +109,7 @@ bool TransportSolver::source_iteration(std::vector<double>& phi, bool dsa, Solve
     if (dsa) {
       for (std::size_t i = 0; i < phi.size(); ++i) residual[i] = half[i] - phi[i];
       diffusion_correction(residual, half, result);
+      project_non_negative(half);
     }
     if (stop_requested()) {
       result.iterations = it;
@@ -155,7 +161,7 @@ bool TransportSolver::source_iteration(std::vector<double>& phi, bool dsa, Solve
                                     std::string(problem_.boundaries.lag_reason()) +
                                     ", and diverges with it: use solver.acceleration = \"gmres\", whose unknowns "
                                     "include those faces"
-                              : "; DSA is unstable with thick cells here: use solver.acceleration = \"gmres\"");
+                              : "; use solver.acceleration = \"gmres\"");
       return false;
     }
   }

@@ -144,10 +144,14 @@ TransportSolver::TransportSolver(const TransportProblem& problem, const SolverOp
     }
     t.currents = {std::vector<double>(6 * m.bins, 0.0), std::vector<double>(6 * m.bins, 0.0)};
   }
+  flux_non_negative_ =
+      !problem.time && std::all_of(m.source.begin(), m.source.end(), [](double q) { return q >= 0.0; }) &&
+      std::all_of(m.angular_source.begin(), m.angular_source.end(), [](double q) { return q >= 0.0; }) &&
+      std::all_of(problem.boundaries.specs().begin(), problem.boundaries.specs().end(),
+                  [](const BoundarySpec& b) { return b.radiance >= 0.0 && b.normal_flux >= 0.0; });
   if (scattering && options.acceleration != Acceleration::none)
-    diffusion_ =
-        std::make_unique<DiffusionOperator>(problem.grid, m, problem.boundaries.specs(),
-                                            problem.time ? &problem.time->removal : nullptr);
+    diffusion_ = DiffusionOperator::make(options.scheme, problem.grid, m, problem.boundaries.specs(),
+                                         problem.time ? &problem.time->removal : nullptr);
 }
 
 void TransportSolver::build_source(const double* scatter_moments, std::vector<double>& source,
@@ -449,6 +453,7 @@ SolveResult TransportSolver::solve(const IterationObserver& observer) {
                          result, observer, t0, may_switch);
     if (switched) krylov_solve(scatter_moments, result, observer, t0, true);
   }
+  project_non_negative(scatter_moments);
   // Output sweep: one more transport sweep from the last source, accumulating the full
   // set of moments (G, F, P) and the face currents that the balance uses.
   build_source(scatter_moments.data(), source, Drive::full);
@@ -466,6 +471,12 @@ SolveResult TransportSolver::solve(const IterationObserver& observer) {
     result.absorption =
         absorption->absorbed(angular_state_, problem_.quadrature, problem_.grid.cell_volume());
   return result;
+}
+
+void TransportSolver::project_non_negative(std::vector<double>& moments) const {
+  if (!flux_non_negative_) return;
+  const std::size_t S = static_cast<std::size_t>(source_terms_);
+  for (std::size_t gc = 0; gc < moments.size() / S; ++gc) moments[gc * S] = std::max(moments[gc * S], 0.0);
 }
 
 }  // namespace ordinate

@@ -155,6 +155,11 @@ class TransportSolver {
   std::vector<Refraction::BatchCoupling> couplings_;  // [batch], graded index only
   std::vector<int> batch_of_;                     // [ordinate] its batch, graded index only
   std::unique_ptr<DiffusionOperator> diffusion_;  // only when DSA is in use
+  /// Steady, with no negative emission or inflow: the exact scalar flux is non-negative,
+  /// so a negative iterate is iteration error and is set to zero (a projection that
+  /// never moves the iterate away from the solution).
+  bool flux_non_negative_ = false;
+  void project_non_negative(std::vector<double>& moments) const;
   const std::vector<double>* angular_source_;     // [bin][ordinate][cell] or null
   // Where a term stores psi: the current angular flux, and the per-sweep inflow of the
   // coupling terms (other bins; refraction adds its own batch by batch) plus the external one.

@@ -83,13 +83,6 @@ max_iterations = 60
   EXPECT_TRUE(gmres.result.converged) << gmres.result.diagnosis;
 }
 
-TEST(Stability, DsaWithThickDiamondCellsIsDiagnosedAsDiverging) {
-  const auto run = run_deck(kThick, {"solver.acceleration=dsa"});
-  EXPECT_FALSE(run.result.converged);
-  EXPECT_NE(run.result.diagnosis.find("diverges"), std::string::npos) << run.result.diagnosis;
-  EXPECT_NE(run.result.diagnosis.find("gmres"), std::string::npos);
-}
-
 TEST(Stability, AllMethodsAgreeWhereEachConverges) {
   const std::string reed = ordinate::testing::source_path("examples/benchmarks/reed.toml");
   const auto si = run_deck(reed, {"solver.acceleration=none"});

@@ -55,7 +55,7 @@ foreach(deck graded_index_box hot_wall_slab kobayashi1_ii)
 endforeach()
 
 # The benchmark suite, quick form: one test per benchmark, failing outside tolerance.
-foreach(bench reed kobayashi1_i kobayashi1_ii line_source slab_iso slab_hg slab_thick_iso time_refraction dispersive_pulse luneburg_lens hot_wall_slab graded_index_box)
+foreach(bench reed kobayashi1_i kobayashi1_ii line_source line_source_first_collision slab_iso slab_hg slab_thick_iso time_refraction dispersive_pulse luneburg_lens hot_wall_slab graded_index_box)
   add_test(NAME benchmark_${bench}
            COMMAND /usr/bin/python3 ${PROJECT_SOURCE_DIR}/scripts/benchmarks --quick --only ${bench}
                    --exe $<TARGET_FILE:ordinate> --out ${CMAKE_CURRENT_BINARY_DIR}/benchmark_${bench})

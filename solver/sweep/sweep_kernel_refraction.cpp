@@ -123,6 +123,16 @@ SweepCounters refractive_impl(const Block& b, const RefractiveBatch& o) {
                     den += 2.0 * a[d] * e_out[d] / e2;
                   }
                 }
+                if (!(den > 0.0)) {
+                  // Every outflow zeroed in a cell that removes nothing (a void): no
+                  // balance is left to repair (the inflow of a non-physical iterate, e.g.
+                  // after GMRES, is negative). The step closure is positive; take it.
+                  num = q, den = removal;
+                  for (int d = 0; d < Dim; ++d) num += a[d] * in[d], den += a[d] * r_out[d];
+                  psi = num / den;
+                  for (int d = 0; d < Dim; ++d) out[d] = r_out[d] * psi;
+                  break;
+                }
                 psi = num / den;
                 bool changed = false;
                 for (int d = 0; d < Dim; ++d) {

@@ -83,6 +83,17 @@ max_iterations = 60
   EXPECT_TRUE(gmres.result.converged) << gmres.result.diagnosis;
 }
 
+TEST(Stability, DiamondThroughAGradedIndexVoidStaysFinite) {
+  // The Luneburg lens with diamond: after GMRES the lagged angular inflow of some lanes is
+  // negative, and the repair zeroed every outflow of a void cell (nothing removes
+  // photons there), leaving 0 / 0; the step closure now takes over in that case.
+  const auto run = run_deck(ordinate::testing::source_path("examples/benchmarks/luneburg_lens.toml"),
+                            {"solver.scheme=diamond"});
+  ASSERT_TRUE(run.result.converged) << run.result.diagnosis;
+  for (double g : run.moments.incident_radiation) ASSERT_TRUE(std::isfinite(g));
+  EXPECT_LT(std::abs(run.balance.relative_imbalance()), 1e-6);
+}
+
 TEST(Stability, AllMethodsAgreeWhereEachConverges) {
   const std::string reed = ordinate::testing::source_path("examples/benchmarks/reed.toml");
   const auto si = run_deck(reed, {"solver.acceleration=none"});

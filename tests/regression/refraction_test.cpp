@@ -249,8 +249,10 @@ struct Spot {
 
 /// The focal spot on the column through x = 1 (the rim opposite the beam's entry): the
 /// peak, and the half width at half maximum around it. A Luneburg lens brings a beam
-/// travelling at angle a to the rim point (cos a, sin a): a is the in-plane angle of
-/// the ordinate that carries the beam.
+/// travelling at angle a to the rim point (cos a, sin a). The beam is carried by the
+/// ordinates at the two azimuths that bracket (1, 0, 0), +-a, with equal shares (its net
+/// flux points along x): two foci at y = +-sin a, 0.1 apart here, which these grids do not
+/// resolve, so the spot is centred on the net direction's rim point, y = 0.
 Spot focal_spot(const ordinate::testing::DeckRun& run) {
   const auto& grid = run.sim->grid();
   const std::size_t i = grid.locate({1.0, 0.0, 0}).value()[0];
@@ -263,8 +265,9 @@ Spot focal_spot(const ordinate::testing::DeckRun& run) {
   std::size_t lo = top, hi = top;
   while (lo > 0 && g[lo - 1] > 0.5 * g[top]) --lo;
   while (hi + 1 < g.size() && g[hi + 1] > 0.5 * g[top]) ++hi;
-  const glm::dvec3 beam = ordinate::testing::beam_ordinate(run.sim->quadrature(), {1.0, 0.0, 0.0});
-  const double angle = std::atan2(beam.y, beam.x);
+  glm::dvec3 net(0.0);  // the carriers' mean direction (equal shares)
+  for (std::size_t d : run.sim->boundaries().beam_ordinates(0)) net += run.sim->quadrature()[d].omega;
+  const double angle = std::atan2(net.y, net.x);
   return {grid.cell_center(i, top, 0).y, 0.5 * static_cast<double>(hi - lo + 1) * grid.spacing(1), g[top],
           std::sin(angle)};
 }
@@ -320,7 +323,7 @@ TEST(Refraction, LuneburgLensFocusesTheBeamOnTheFarRim) {
               a.peak_y, a.expected_y, a.half_width, a.peak_value, b.peak_y, b.expected_y, b.half_width, b.peak_value);
   for (const auto* run : {&coarse, &fine}) {
     const Spot s = focal_spot(*run);
-    EXPECT_LT(std::abs(s.peak_y - s.expected_y), 1.5 * run->sim->grid().spacing(1));
+    EXPECT_LT(std::abs(s.peak_y - s.expected_y), run->sim->grid().spacing(1));
     EXPECT_LT(s.half_width, 0.4);  // narrower than the incoming beam's half width
   }
   EXPECT_GT(b.peak_value, a.peak_value);  // refinement sharpens the focus

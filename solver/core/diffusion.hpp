@@ -18,7 +18,8 @@
 //    sigma_a + sum_a [(1 - cos t)/(2h) + D sin^2(t)/h^2].
 //
 // With c = 0.9999 the spectral radius of SI + DSA stays below 0.26 for sigma dx from
-// 0.01 to 100, 1D to 3D, for both (dsa_fourier.hpp computes it; tests measure it).
+// 0.01 to 100, 1D to 3D, for both (tests/stability/dsa_test.cpp: Fourier analysis and
+// measured rates).
 // Vacuum, isotropic and beam faces carry the error's vacuum condition (no inflow);
 // reflective faces mirror; periodic faces wrap. Bins are independent.
 

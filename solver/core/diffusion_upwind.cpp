@@ -38,11 +38,21 @@ class UpwindDiffusion final : public DiffusionOperator {
                     : reflective(2 * a + side) ? c
                     : kNone;
           neighbour_[a][side][c] = other;
-          if (vacuum) {
-            boundary_[c] += grid.face_area(a) / 4.0;
-          }
+          if (vacuum) boundary_[c] += grid.face_area(a) / 4.0;
         }
       }
+      // D in J = -D G e. Beside a vacuum face the current's own upwind exchange, dropped
+      // inside, is not small: the ghost current there is zero, so the first moment of the
+      // boundary cell holds (3/8)(2 J_0 - J_1) ~ (3/8) J_0 per h besides sigma J_0, and
+      // D = 1 / (3 sigma + 9 / (8 h)). Without it thin boundary cells act as a Dirichlet
+      // condition and the rate of SI + DSA rises from 0.21 to 0.52 at sigma h = 0.01 (1D).
+      current_[a] = diffusion_;
+      for (std::size_t c = 0; c < cells_; ++c)
+        if (neighbour_[a][0][c] == kNone || neighbour_[a][1][c] == kNone)
+          for (std::size_t g = 0; g < bins_; ++g) {
+            double& D = current_[a][g * cells_ + c];
+            D = 1.0 / (1.0 / D + 9.0 / (8.0 * grid.spacing(a)));
+          }
     }
     finish(cells_, 2);
   }
@@ -54,6 +64,7 @@ class UpwindDiffusion final : public DiffusionOperator {
     for (int a = 0; a < dimension_; ++a) {
       const double partial = grid_.face_area(a) / 4.0, half_inverse_h = 0.5 / grid_.spacing(a);
       const std::size_t *minus = neighbour_[a][0].data(), *plus = neighbour_[a][1].data();
+      const double* D = current_[a].data() + bin * cells_;
       // Partial currents: each face once, from the cell on its - side (a vacuum face on
       // the - side of the domain from its cell).
       for (std::size_t c = 0; c < cells_; ++c) {
@@ -69,7 +80,7 @@ class UpwindDiffusion final : public DiffusionOperator {
         const std::size_t p = plus[c], m = minus[c];
         if (p == m) continue;
         const double xp = p == kNone ? 0.0 : x[p], xm = m == kNone ? 0.0 : x[m];
-        const double g = volume * current_coefficient(bin, a, c) * (xp - xm) * half_inverse_h * half_inverse_h;
+        const double g = volume * D[c] * (xp - xm) * half_inverse_h * half_inverse_h;
         if (p != kNone) y[p] += g;
         if (m != kNone) y[m] -= g;
       }
@@ -91,7 +102,7 @@ class UpwindDiffusion final : public DiffusionOperator {
           d[p] += partial;
         }
         if (p == m) continue;
-        const double w = volume * current_coefficient(bin, a, c) / h2;
+        const double w = volume * current_[a][bin * cells_ + c] / h2;
         if (p != kNone) d[p] += w;
         if (m != kNone) d[m] += w;
       }
@@ -99,19 +110,9 @@ class UpwindDiffusion final : public DiffusionOperator {
   }
 
  private:
-  /// D in J = -D G e. Beside a vacuum face the current's own upwind exchange, dropped
-  /// inside, is not small: the ghost current there is zero, so the first moment of the
-  /// boundary cell holds (3/8)(2 J_0 - J_1) ~ (3/8) J_0 per h besides sigma J_0, and
-  /// D = 1 / (3 sigma + 9 / (8 h)). Without it thin boundary cells act as a Dirichlet
-  /// condition and the rate of SI + DSA rises from 0.21 to 0.52 at sigma h = 0.01 (1D).
-  double current_coefficient(std::size_t bin, int a, std::size_t c) const {
-    const double D = diffusion_[bin * cells_ + c];
-    const bool beside_vacuum = neighbour_[a][0][c] == kNone || neighbour_[a][1][c] == kNone;
-    return beside_vacuum ? 1.0 / (1.0 / D + 9.0 / (8.0 * grid_.spacing(a))) : D;
-  }
-
   int dimension_;
   std::vector<double> boundary_;  // [cell] partial currents out through vacuum faces
+  std::array<std::vector<double>, 3> current_;  // [axis][bin][cell] D of the current along the axis
   std::array<std::array<std::vector<std::size_t>, 2>, 3> neighbour_;  // [axis][side][cell]
 };
 

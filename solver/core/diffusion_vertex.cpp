@@ -7,7 +7,6 @@
 // sigma_a + sum_a (4D/h^2) tan^2(t_a/2), the P1 limit of diamond (Alcouffe's
 // edge-centred diffusion in 1D).
 #include <array>
-#include <utility>
 
 #include "solver/core/diffusion.hpp"
 
@@ -65,11 +64,11 @@ class VertexDiffusion final : public DiffusionOperator {
     thread_local std::vector<double> scratch;
     const std::size_t nv = unknowns();
     const int d = dimension_;
-    const std::size_t largest = nv;  // every intermediate field has at most one value per vertex
-    scratch.resize(largest * 2 * static_cast<std::size_t>(d + 1));
+    // Every intermediate field has at most one value per vertex.
+    scratch.resize(nv * 2 * static_cast<std::size_t>(d + 1));
     double* buffers[2][4];
     for (int t = 0; t < 2; ++t)
-      for (int f = 0; f <= d; ++f) buffers[t][f] = scratch.data() + (t * (d + 1) + f) * largest;
+      for (int f = 0; f <= d; ++f) buffers[t][f] = scratch.data() + static_cast<std::size_t>(t * (d + 1) + f) * nv;
     // Forward: field f of stage a+1 is field f of stage a summed along a, plus (new) the
     // sum field of stage a differenced along a, stored as field a + 1.
     std::array<std::size_t, 3> in_shape = vertices_;

@@ -124,9 +124,9 @@ SweepCounters refractive_impl(const Block& b, const RefractiveBatch& o) {
                   }
                 }
                 if (!(den > 0.0)) {
-                  // Every outflow zeroed in a cell that removes nothing (a void): no
-                  // balance is left to repair (the inflow of a non-physical iterate, e.g.
-                  // after GMRES, is negative). The step closure is positive; take it.
+                  // Every outflow zeroed in a cell that removes nothing (a void): 0 / 0
+                  // (the inflow of a non-physical iterate, e.g. after GMRES, is
+                  // negative). The step closure still balances the cell; take it.
                   num = q, den = removal;
                   for (int d = 0; d < Dim; ++d) num += a[d] * in[d], den += a[d] * r_out[d];
                   psi = num / den;

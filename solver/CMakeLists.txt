@@ -28,6 +28,7 @@ add_library(ordinate_core
   core/uncollided.cpp
   core/first_collision.cpp
   core/reference_check.cpp
+  core/error_estimate.cpp
   core/problem_size.cpp
   core/simulation.cpp
   core/time_stepper.cpp)
@@ -42,7 +43,8 @@ target_link_libraries(ordinate_io PUBLIC ordinate_core PRIVATE tomlplusplus::tom
 target_compile_definitions(ordinate_io PRIVATE ORDINATE_VERSION="${PROJECT_VERSION}")
 vtk_module_autoinit(TARGETS ordinate_io MODULES ${VTK_LIBRARIES})
 
-add_executable(ordinate app/main.cpp app/commands.cpp app/cost_estimate.cpp app/progress.cpp app/study.cpp)
+add_executable(ordinate app/main.cpp app/commands.cpp app/cost_estimate.cpp app/progress.cpp app/study.cpp
+               app/refinement.cpp app/companions.cpp)
 target_compile_definitions(ordinate PRIVATE ORDINATE_SCRIPTS_DIR="${PROJECT_SOURCE_DIR}/scripts")
 target_link_libraries(ordinate PRIVATE ordinate_io CLI11::CLI11 ordinate_warnings)
 set_target_properties(ordinate PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${PROJECT_BINARY_DIR})

@@ -26,6 +26,7 @@ ordinate_test(refraction_test regression regression/refraction_test.cpp)
 ordinate_test(planck_test unit unit/planck_test.cpp)
 ordinate_test(uncollided_test unit unit/uncollided_test.cpp)
 ordinate_test(diffusion_test unit unit/diffusion_test.cpp)
+ordinate_test(error_estimate_test unit unit/error_estimate_test.cpp)
 ordinate_test(mms_test mms mms/mms_test.cpp)
 ordinate_test(stability_test stability stability/stability_test.cpp)
 ordinate_test(dsa_test stability stability/dsa_test.cpp)
@@ -40,6 +41,11 @@ set_tests_properties(cli_errors PROPERTIES LABELS cli)
 add_test(NAME example_reed COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/examples/check_reed.py
          $<TARGET_FILE:ordinate> ${PROJECT_SOURCE_DIR}/examples/benchmarks)
 set_tests_properties(example_reed PROPERTIES LABELS example)
+
+# Error bars against true errors on every deck with an exact or independent reference.
+add_test(NAME error_effectivity COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/error/check_effectivity.py
+         $<TARGET_FILE:ordinate> ${PROJECT_SOURCE_DIR})
+set_tests_properties(error_effectivity PROPERTIES LABELS error)
 
 # The price of accuracy: a study runs, writes its table and plots, measures orders.
 add_test(NAME study_reed COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/examples/check_study.py

@@ -10,10 +10,12 @@
 #include <fstream>
 #include <iostream>
 #include <iterator>
+#include <optional>
 #include <stdexcept>
 #include <string>
 #include <vector>
 
+#include "solver/app/companions.hpp"
 #include "solver/app/cost_estimate.hpp"
 #include "solver/app/progress.hpp"
 #include "solver/core/balance.hpp"
@@ -322,6 +324,25 @@ MomentFields moments_of(const Simulation& sim, const std::vector<double>& raw) {
   return sim.moments(raw);
 }
 
+/// Error bars when the deck or --estimate-error asks for them and the run converged
+/// (an unconverged run's differences would measure the iteration, not the resolution).
+std::optional<ErrorEstimate> error_estimate(const RunArguments& args, const Simulation& sim, const SolveResult& result,
+                                            const MomentFields& moments, const Balance& balance, double solve_seconds) {
+  if (!(args.estimate_error || sim.scene().error_estimate) || !result.converged) return std::nullopt;
+  ErrorEstimate e = estimate_errors(args.deck, args.overrides, sim, moments, balance, solve_seconds,
+                                    sim.options().threads, !args.quiet);
+  if (!args.quiet) print_error_estimate(e);
+  return e;
+}
+
+/// The estimated error of G per cell, as the .vti carries it.
+std::vector<io::ExtraArray> error_arrays(const std::optional<ErrorEstimate>& e, const Units units) {
+  if (!e) return {};
+  return {{"incident_radiation_error", &e->cell_error,
+           io::unit_names(units).radiance_integrated +
+               " (estimated |error| of incident_radiation from the companion runs: summary.json error_estimate)"}};
+}
+
 /// What a run ends with: where the output went, then one line saying whether it
 /// converged, the method that actually ran, its cost and, where the deck has reference
 /// values, the worst error against them.
@@ -383,15 +404,18 @@ int run_steady(const RunArguments& args, Simulation& sim, io::RunTimings timings
   const auto t_out = Clock::now();
   const MomentFields moments = moments_of(sim, result.moments);
   const Balance balance = compute_balance(result, sim.materials(), sim.grid(), sim.quadrature());
+  const std::optional<ErrorEstimate> estimate = error_estimate(args, sim, result, moments, balance, timings.setup_seconds + timings.solve_seconds);
   std::vector<std::string> files;
   if (scene.write_vtk) {
-    const auto vti = io::write_vti(dir, scene.name, 0, 0.0, sim.grid(), moments, sim.materials(), sim.bins(), scene.units);
+    const auto vti = io::write_vti(dir, scene.name, 0, 0.0, sim.grid(), moments, sim.materials(), sim.bins(), scene.units,
+                                   error_arrays(estimate, scene.units));
     io::write_pvd(dir, scene.name, {{0.0, vti.filename().string()}});
     files = {scene.name + ".pvd", vti.filename().string()};
   }
   write_csv_files(dir, sim, result.moments, nullptr, files);
   timings.output_seconds = since(t_out);
-  io::write_summary(dir / "summary.json", sim, result, moments, balance, timings, nullptr, files);
+  io::write_summary(dir / "summary.json", sim, result, moments, balance, timings, nullptr, files,
+                    estimate ? &*estimate : nullptr);
   return finish(args, sim, result, balance, dir, moments, timings, nullptr);
 }
 
@@ -492,7 +516,14 @@ int run_transient(const RunArguments& args, Simulation& sim, io::RunTimings timi
   timings.solve_seconds = since(t_solve) - output_seconds;
   timings.output_seconds = output_seconds;
   const MomentFields final_moments = moments_of(sim, last_moments);
-  io::write_summary(dir / "summary.json", sim, result, final_moments, last_balance, timings, &record, files);
+  const bool completed = static_cast<int>(record.history.size()) == stepper.step_count();
+  const std::optional<ErrorEstimate> estimate =
+      completed ? error_estimate(args, sim, result, final_moments, last_balance, timings.setup_seconds + timings.solve_seconds) : std::nullopt;
+  if (estimate && scene.write_vtk)  // the final time level again, now with its error (this run wrote it)
+    io::write_vti(dir, scene.name, static_cast<int>(pvd.size()) - 1, pvd.back().first, sim.grid(), final_moments,
+                  sim.materials(), sim.bins(), scene.units, error_arrays(estimate, scene.units));
+  io::write_summary(dir / "summary.json", sim, result, final_moments, last_balance, timings, &record, files,
+                    estimate ? &*estimate : nullptr);
   return finish(args, sim, result, last_balance, dir, final_moments, timings, &record);
 }
 

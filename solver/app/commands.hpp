@@ -13,6 +13,7 @@ struct RunArguments {
   int threads = 0;      // 0: OpenMP's default
   std::vector<std::string> overrides;
   bool quiet = false;
+  bool estimate_error = false;  // run: error bars from companions (or the deck's solver.error_estimate)
   std::string restart_dir;  // run: continue from DIR/NAME.checkpoint, writing into DIR
   /// check: the most field memory (MiB) it evaluates and keeps for an exact report;
   /// 0: min(1 GiB, a quarter of the memory available). Larger scenes are validated

@@ -35,6 +35,8 @@ int main(int argc, char** argv) {
   add_common(run);
   run->add_option("--out", args.out_dir, "output directory (default: runs/<problem.name>)");
   run->add_flag("--quiet", args.quiet, "no progress or summary on the terminal");
+  run->add_flag("--estimate-error", args.estimate_error,
+                "error bars from coarser companion runs along each axis (as solver.error_estimate = \"companions\")");
   run->add_option("--restart", args.restart_dir,
                   "continue a transient run from DIR/NAME.checkpoint (output.checkpoint_every), writing into DIR")
       ->check(CLI::ExistingDirectory);

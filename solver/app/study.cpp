@@ -2,6 +2,7 @@
 
 #include "solver/app/commands.hpp"
 #include "solver/app/cost_estimate.hpp"
+#include "solver/app/refinement.hpp"
 
 #include <omp.h>
 
@@ -35,75 +36,6 @@ struct StudyRun {
   std::vector<double> functionals;
   double error = NAN, order = NAN;
 };
-
-std::string join(const std::vector<std::size_t>& v) {
-  std::string s;
-  for (std::size_t i = 0; i < v.size(); ++i) s += (i ? ", " : "") + std::to_string(v[i]);
-  return s;
-}
-
-std::string number(double v) {
-  char buf[32];
-  std::snprintf(buf, sizeof buf, "%.17g", v);
-  return buf;
-}
-
-/// The overrides that put `axis` at refinement level `level` (2^level times the deck).
-std::vector<std::string> refinement(const Scene& base, const std::string& axis, int level, std::string& resolution,
-                                    double& spacing) {
-  const double factor = std::pow(2.0, level);
-  auto scaled = [&](std::size_t n) { return std::max<std::size_t>(1, static_cast<std::size_t>(std::llround(static_cast<double>(n) * factor))); };
-  if (axis == "space") {
-    std::vector<std::size_t> cells;
-    double h = 0.0;
-    for (int a = 0; a < base.dimension; ++a) {
-      cells.push_back(scaled(base.cells[a]));
-      h = std::max(h, (base.upper[a] - base.lower[a]) / static_cast<double>(cells.back()));
-    }
-    resolution = "cells " + join(cells);
-    spacing = h;
-    return {"grid.cells=[" + join(cells) + "]"};
-  }
-  if (axis == "angle") {
-    auto even = [](std::size_t n) { return std::max<std::size_t>(2, n + (n % 2)); };
-    const std::size_t n_mu = even(scaled(base.n_mu));
-    // A 1D slab with mu along its axis does not depend on phi: refine mu alone.
-    const bool slab = base.dimension == 1 && base.polar_axis == quadrature::PolarAxis::x;
-    const std::size_t n_phi = slab ? base.n_phi : even(scaled(base.n_phi));
-    resolution = "n_mu " + std::to_string(n_mu) + " n_phi " + std::to_string(n_phi);
-    spacing = 1.0 / static_cast<double>(slab ? n_mu : n_mu * n_phi);
-    return {"angles.n_mu=" + std::to_string(n_mu), "angles.n_phi=" + std::to_string(n_phi)};
-  }
-  if (axis == "rays") {  // the first-collision quadrature: a quarter of the tolerance per level
-    const double value = base.first_collision_tolerance / std::pow(4.0, level);
-    char shown[32];
-    std::snprintf(shown, sizeof shown, "%.3g", value);
-    resolution = "first-collision tolerance " + std::string(shown);
-    spacing = value;
-    return {"solver.first_collision_tolerance=" + number(value)};
-  }
-  if (axis == "time") {
-    const bool by_cfl = base.time.step == 0.0;
-    const double value = (by_cfl ? base.time.cfl : base.time.step) / factor;
-    char shown[32];
-    std::snprintf(shown, sizeof shown, "%.6g", value);
-    resolution = (by_cfl ? "cfl " : "dt ") + std::string(shown);
-    spacing = value;
-    return {(by_cfl ? "time.cfl=" : "time.step=") + number(value)};
-  }
-  // frequency: every base bin split into 2^level equal bins
-  std::string edges;
-  std::size_t bins = 0;
-  const auto& e = base.frequency_edges;
-  const std::size_t split = scaled(1);
-  for (std::size_t g = 0; g + 1 < e.size(); ++g)
-    for (std::size_t k = 0; k < split; ++k, ++bins)
-      edges += number(e[g] + (e[g + 1] - e[g]) * static_cast<double>(k) / static_cast<double>(split)) + ", ";
-  edges += number(e.back());
-  resolution = "bins " + std::to_string(bins);
-  spacing = 1.0 / static_cast<double>(bins);
-  return {"frequency.edges=[" + edges + "]"};
-}
 
 std::vector<double> functionals(const Simulation& sim, const MomentFields& m) {
   std::vector<double> f;
@@ -195,9 +127,10 @@ int study_command(const StudyArguments& args) {
       for (int l : {-args.coarsen, args.levels - args.coarsen - 1}) {
         auto overrides = args.overrides;
         std::string resolution;
-        double spacing = 0.0;
-        for (auto& o : refinement(base, axis, l, resolution, spacing)) overrides.push_back(o);
         try {
+          const Refinement level = refine(base, axis, l);
+          resolution = level.resolution;
+          for (const auto& o : level.overrides) overrides.push_back(o);
           io::read_deck(args.deck, overrides);
         } catch (const io::DeckError& e) {
           throw io::DeckError("--refine " + axis + " --levels " + std::to_string(args.levels) + " --coarsen " +
@@ -231,7 +164,10 @@ int study_command(const StudyArguments& args) {
           StudyRun r{axis, scheme, "", l, 0.0, 0, 0, 0.0, 0, 0, false, {}};
           auto overrides = args.overrides;
           overrides.push_back("solver.scheme=" + scheme);
-          for (auto& o : refinement(base, axis, l, r.resolution, r.spacing)) overrides.push_back(o);
+          const Refinement level = refine(base, axis, l);
+          r.resolution = level.resolution;
+          r.spacing = level.spacing;
+          for (const auto& o : level.overrides) overrides.push_back(o);
           Scene scene = io::read_deck(args.deck, overrides);
           apply_order_choice(scene, threads);  // as a run of this level would
           Simulation sim(scene, threads);
@@ -288,10 +224,10 @@ int study_command(const StudyArguments& args) {
       CurveErrors method;
       for (const auto& [k, v] : curves_method)
         if (k == r.axis + "/" + r.scheme) method = v;
-      csv << r.axis << ',' << r.scheme << ',' << r.level << ",\"" << r.resolution << "\"," << number(r.spacing) << ','
-          << r.unknowns << ',' << r.memory_bytes << ',' << number(r.wall_seconds) << ',' << r.repeats << ','
-          << r.iterations << ',' << (r.converged ? "true" : "false") << ',' << number(r.error) << ','
-          << number(r.order) << ',' << method.against << ',' << number(method.order) << '\n';
+      csv << r.axis << ',' << r.scheme << ',' << r.level << ",\"" << r.resolution << "\"," << exact_number(r.spacing) << ','
+          << r.unknowns << ',' << r.memory_bytes << ',' << exact_number(r.wall_seconds) << ',' << r.repeats << ','
+          << r.iterations << ',' << (r.converged ? "true" : "false") << ',' << exact_number(r.error) << ','
+          << exact_number(r.order) << ',' << method.against << ',' << exact_number(method.order) << '\n';
     }
   }
   {

@@ -167,6 +167,7 @@ struct Scene {
   FirstCollisionMode first_collision = FirstCollisionMode::automatic;
   std::string first_collision_where;  // "deck:line: solver.first_collision" when the deck sets it
   double first_collision_tolerance = 1e-2;  // relative quadrature tolerance of G_u at cell centres
+  bool error_estimate = false;  // [solver] error_estimate = "companions": error bars from coarser runs
 
   bool write_vtk = true;
   bool per_bin_moments = false;

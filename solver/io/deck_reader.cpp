@@ -619,7 +619,7 @@ void read_time(const toml::table& root, const DeckContext& file, Scene& s) {
 void read_solver(const toml::table& root, const DeckContext& file, Scene& s) {
   TableReader r(subtable(root, "solver", file), "solver.", file);
   r.allow_only({"scheme", "tolerance", "max_iterations", "scattering_order", "acceleration", "krylov_restart",
-                "first_collision", "first_collision_tolerance"});
+                "first_collision", "first_collision_tolerance", "error_estimate"});
   s.scheme = r.choice("scheme", "step", {"step", "diamond"}) == "diamond" ? SpatialScheme::diamond : SpatialScheme::step;
   s.tolerance = r.positive("tolerance", s.tolerance);
   s.max_iterations = static_cast<int>(r.integer("max_iterations", s.max_iterations, 1, 100000000));
@@ -636,6 +636,7 @@ void read_solver(const toml::table& root, const DeckContext& file, Scene& s) {
   s.first_collision_tolerance = r.positive("first_collision_tolerance", s.first_collision_tolerance);
   if (s.first_collision_tolerance > 0.5)
     r.fail(*r.get("first_collision_tolerance"), "first_collision_tolerance", "must be at most 0.5 (a relative error)");
+  s.error_estimate = r.choice("error_estimate", "off", {"off", "companions"}) == "companions";
   if (r.has("first_collision"))
     s.first_collision_where = file.where(r.get("first_collision")->source(), "solver.first_collision") +
                               ": key 'solver.first_collision'";

@@ -1,5 +1,6 @@
 #include "solver/io/summary_writer.hpp"
 
+#include <cmath>
 #include <sstream>
 
 #include "solver/core/first_collision.hpp"
@@ -17,6 +18,38 @@ std::vector<double> components(const glm::dvec3& p, int dimension) {
   return v;
 }
 
+/// "error_estimate": the companions, their cost, and every output with its error bar
+/// split by axis (signed: converged minus this run), flags and, where a reference
+/// exists, the true error and the effectivity (estimated / true).
+void write_error_estimate(JsonWriter& j, const ErrorEstimate& e) {
+  j.key("error_estimate").begin_object();
+  j.field("method", "companions: Richardson differences from coarser runs along each axis");
+  j.field("companion_seconds", e.companion_seconds).field("run_solve_seconds", e.run_seconds);
+  j.field("companion_fraction", e.run_seconds > 0.0 ? e.companion_seconds / e.run_seconds : 0.0);
+  j.key("companions").begin_array();
+  for (const Companion& c : e.companions)
+    j.begin_object().field("axis", c.axis).field("level", c.level).field("resolution", c.resolution)
+        .field("ratio", c.ratio).field("seconds", c.seconds).field("iterations", c.iterations)
+        .field("converged", c.converged).end_object();
+  j.end_array();
+  j.key("axes_not_estimated").begin_array();
+  for (const std::string& n : e.axes_not_estimated) j.value(n);
+  j.end_array();
+  j.key("outputs").begin_array();
+  for (const OutputError& o : e.outputs) {
+    j.begin_object().field("name", o.name).field("value", o.value).field("error", o.error());
+    j.field("relative_error", o.value != 0.0 ? o.error() / std::abs(o.value) : 0.0).field("flagged", o.flagged());
+    if (o.reference) j.field("reference", *o.reference).field("true_error", o.true_error()).field("effectivity", o.effectivity());
+    j.key("by_axis").begin_array();
+    for (const AxisError& a : o.axes)
+      j.begin_object().field("axis", a.axis).field("error", a.error).field("expected_order", a.expected_order)
+          .field("observed_order", a.observed_order).field("order_used", a.order_used).field("flagged", a.flagged)
+          .field("note", a.note).end_object();
+    j.end_array().end_object();
+  }
+  j.end_array().end_object();
+}
+
 }  // namespace
 
 double grind_time_ns(const SolveResult& result, const ProblemSize& size) {
@@ -26,7 +59,8 @@ double grind_time_ns(const SolveResult& result, const ProblemSize& size) {
 
 void write_summary(const std::filesystem::path& file, const Simulation& sim, const SolveResult& result,
                    const MomentFields& moments, const Balance& balance, const RunTimings& timings,
-                   const TransientRecord* transient, const std::vector<std::string>& files) {
+                   const TransientRecord* transient, const std::vector<std::string>& files,
+                   const ErrorEstimate* estimate) {
   const Scene& scene = sim.scene();
   const ProblemSize size = sim.size();
   const mesh::StructuredGrid& grid = sim.grid();
@@ -183,6 +217,7 @@ void write_summary(const std::filesystem::path& file, const Simulation& sim, con
       j.end_object();
     }
     j.end_array();
+    if (estimate) write_error_estimate(j, *estimate);
     j.end_object();
     out << '\n';
   }

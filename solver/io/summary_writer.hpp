@@ -6,6 +6,7 @@
 #include <vector>
 
 #include "solver/core/balance.hpp"
+#include "solver/core/error_estimate.hpp"
 #include "solver/core/moments.hpp"
 #include "solver/core/simulation.hpp"
 
@@ -43,6 +44,7 @@ double grind_time_ns(const SolveResult& result, const ProblemSize& size);
 /// deck removes the ones it would write again, and only those).
 void write_summary(const std::filesystem::path& file, const Simulation& sim, const SolveResult& result,
                    const MomentFields& moments, const Balance& balance, const RunTimings& timings,
-                   const TransientRecord* transient = nullptr, const std::vector<std::string>& files = {});
+                   const TransientRecord* transient = nullptr, const std::vector<std::string>& files = {},
+                   const ErrorEstimate* estimate = nullptr);
 
 }  // namespace ordinate::io

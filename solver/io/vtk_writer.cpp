@@ -46,7 +46,8 @@ UnitNames unit_names(Units units) {
 
 std::filesystem::path write_vti(const std::filesystem::path& dir, const std::string& name, int step, double time,
                                 const mesh::StructuredGrid& grid, const MomentFields& m,
-                                const MaterialFields& materials, const FrequencyBins& bins, Units units) {
+                                const MaterialFields& materials, const FrequencyBins& bins, Units units,
+                                const std::vector<ExtraArray>& extra) {
   // Every axis is written as cells: an axis a 1D or 2D grid does not resolve is one cell
   // of unit width, as the solver treats it. A 2D run is then a slab one cell thick, and
   // filters that need a thickness (a z-normal slice, a volume integral) see its cells.
@@ -90,6 +91,8 @@ std::filesystem::path write_vti(const std::filesystem::path& dir, const std::str
     add_array(image, label, m.bin_energy_density.data() + g * n, n, 1);
   }
 
+  for (const ExtraArray& a : extra) add_array(image, a.name.c_str(), a.values->data(), n, 1);
+
   vtkNew<vtkDoubleArray> time_value;
   time_value->SetName("TimeValue");
   time_value->InsertNextValue(time);
@@ -107,6 +110,7 @@ std::filesystem::path write_vti(const std::filesystem::path& dir, const std::str
             " (NaN where a cell does not emit)",
         std::string("*_binNNN: the field in frequency bin NNN (frequency_edges, frequency_centers)")})
     unit_array->InsertNextValue(s);
+  for (const ExtraArray& a : extra) unit_array->InsertNextValue(a.name + ": " + a.units);
   image->GetFieldData()->AddArray(unit_array);
   vtkNew<vtkDoubleArray> edges, centers;
   edges->SetName("frequency_edges");

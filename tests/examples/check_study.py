@@ -40,7 +40,7 @@ assert "minimum of up to 3 runs" in summary["timing"], summary["timing"]
 mms = os.path.join(os.path.dirname(examples), "..", "tests", "mms", "mms_1d.toml")
 with tempfile.TemporaryDirectory() as out:
     subprocess.run([exe, "study", mms, "--refine", "space", "--schemes", "step,diamond", "--levels", "4",
-                    "--set", "output.probes=[[0.3]]", "--repeats", "2", "--out", out, "--quiet"],
+                    "--set", "output={ probes = [[0.3]] }", "--repeats", "2", "--out", out, "--quiet"],
                    check=True, stdout=subprocess.DEVNULL)
     rows = list(csv.DictReader(open(f"{out}/study.csv")))
     summary = json.load(open(f"{out}/study.json"))
@@ -51,4 +51,14 @@ for curve, low, high in (("space/step", 0.85, 1.15), ("space/diamond", 1.8, 2.2)
     print(curve, order)
     assert low < order["order"] < high, order
     assert "three coarsest levels (independent of the extrapolation)" in order["from"], order
+print("ok")
+
+# Frequency levels replace the deck's [frequency] table with edges, so a deck that gives
+# min/max/bins refines (and coarsens) too.
+shift = os.path.join(os.path.dirname(examples), "..", "tests", "mms", "mms_frequency_shift.toml")
+with tempfile.TemporaryDirectory() as out:
+    subprocess.run([exe, "study", shift, "--refine", "frequency", "--levels", "2", "--coarsen", "1", "--repeats", "1",
+                    "--out", out, "--quiet"], check=True, stdout=subprocess.DEVNULL)
+    bins = [r["resolution"] for r in csv.DictReader(open(f"{out}/study.csv"))]
+assert bins == ["bins 10", "bins 20"], bins
 print("ok")

@@ -46,6 +46,9 @@ set_tests_properties(example_reed PROPERTIES LABELS example)
 add_test(NAME error_effectivity COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/error/check_effectivity.py
          $<TARGET_FILE:ordinate> ${PROJECT_SOURCE_DIR})
 set_tests_properties(error_effectivity PROPERTIES LABELS error)
+add_test(NAME error_target COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/error/check_target_error.py
+         $<TARGET_FILE:ordinate> ${PROJECT_SOURCE_DIR})
+set_tests_properties(error_target PROPERTIES LABELS error)
 
 # The price of accuracy: a study runs, writes its table and plots, measures orders.
 add_test(NAME study_reed COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/examples/check_study.py

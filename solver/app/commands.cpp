@@ -328,7 +328,13 @@ MomentFields moments_of(const Simulation& sim, const std::vector<double>& raw) {
 /// (an unconverged run's differences would measure the iteration, not the resolution).
 std::optional<ErrorEstimate> error_estimate(const RunArguments& args, const Simulation& sim, const SolveResult& result,
                                             const MomentFields& moments, const Balance& balance, double solve_seconds) {
-  if (!(args.estimate_error || sim.scene().error_estimate) || !result.converged) return std::nullopt;
+  if (!result.converged) return std::nullopt;
+  if (args.estimate) {
+    std::optional<ErrorEstimate> e = args.estimate(sim, moments, balance, solve_seconds);
+    if (e && !args.quiet) print_error_estimate(*e);
+    return e;
+  }
+  if (!(args.estimate_error || sim.scene().error_estimate)) return std::nullopt;
   ErrorEstimate e = estimate_errors(args.deck, args.overrides, sim, moments, balance, solve_seconds,
                                     sim.options().threads, !args.quiet);
   if (!args.quiet) print_error_estimate(e);
@@ -337,7 +343,7 @@ std::optional<ErrorEstimate> error_estimate(const RunArguments& args, const Simu
 
 /// The estimated error of G per cell, as the .vti carries it.
 std::vector<io::ExtraArray> error_arrays(const std::optional<ErrorEstimate>& e, const Units units) {
-  if (!e) return {};
+  if (!e || e->cell_error.empty()) return {};
   return {{"incident_radiation_error", &e->cell_error,
            io::unit_names(units).radiance_integrated +
                " (estimated |error| of incident_radiation from the companion runs: summary.json error_estimate)"}};
@@ -415,7 +421,7 @@ int run_steady(const RunArguments& args, Simulation& sim, io::RunTimings timings
   write_csv_files(dir, sim, result.moments, nullptr, files);
   timings.output_seconds = since(t_out);
   io::write_summary(dir / "summary.json", sim, result, moments, balance, timings, nullptr, files,
-                    estimate ? &*estimate : nullptr);
+                    estimate ? &*estimate : nullptr, args.summary_record);
   return finish(args, sim, result, balance, dir, moments, timings, nullptr);
 }
 
@@ -519,11 +525,11 @@ int run_transient(const RunArguments& args, Simulation& sim, io::RunTimings timi
   const bool completed = static_cast<int>(record.history.size()) == stepper.step_count();
   const std::optional<ErrorEstimate> estimate =
       completed ? error_estimate(args, sim, result, final_moments, last_balance, timings.setup_seconds + timings.solve_seconds) : std::nullopt;
-  if (estimate && scene.write_vtk)  // the final time level again, now with its error (this run wrote it)
+  if (estimate && !estimate->cell_error.empty() && scene.write_vtk)  // the final time level again, now with its error (this run wrote it)
     io::write_vti(dir, scene.name, static_cast<int>(pvd.size()) - 1, pvd.back().first, sim.grid(), final_moments,
                   sim.materials(), sim.bins(), scene.units, error_arrays(estimate, scene.units));
   io::write_summary(dir / "summary.json", sim, result, final_moments, last_balance, timings, &record, files,
-                    estimate ? &*estimate : nullptr);
+                    estimate ? &*estimate : nullptr, args.summary_record);
   return finish(args, sim, result, last_balance, dir, final_moments, timings, &record);
 }
 

@@ -2,8 +2,17 @@
 // The `run` and `check` commands, independent of how the command line is parsed.
 
 #include <cstddef>
+#include <functional>
+#include <optional>
 #include <string>
 #include <vector>
+
+#include "solver/core/error_estimate.hpp"
+#include "solver/core/simulation.hpp"
+
+namespace ordinate::io {
+class JsonWriter;
+}
 
 namespace ordinate::app {
 
@@ -19,6 +28,14 @@ struct RunArguments {
   /// 0: min(1 GiB, a quarter of the memory available). Larger scenes are validated
   /// slab by slab and reported with memory bounds.
   std::size_t field_memory_mib = 0;
+  /// --target-error: the relative error the run's target outputs must meet (0: none).
+  double target_error = 0.0;
+  /// Set by --target-error for the runs it chooses: called after a converged solve in
+  /// place of the companions' estimate (what it returns is reported and written as the
+  /// run's error estimate), and a record added to summary.json.
+  std::function<std::optional<ErrorEstimate>(const Simulation&, const MomentFields&, const Balance&, double seconds)>
+      estimate;
+  std::function<void(io::JsonWriter&)> summary_record;
 };
 
 /// Exit codes: 0 converged and written; 1 bad deck or input; 2 not converged (output

@@ -30,35 +30,15 @@ double value_of(const CompanionResult& r, const std::string& name) {
   throw std::logic_error("companion lacks the output " + name);
 }
 
-/// Solves one companion scene the way a run would, steady or stepping to the end.
 CompanionResult solve_companion(const Scene& scene, int threads) {
-  Simulation sim(scene, threads);
+  SolvedScene solved = solve_scene(scene, threads);
   CompanionResult out;
-  const auto t0 = std::chrono::steady_clock::now();
-  SolveResult result;
-  Balance balance;
-  if (scene.time.transient) {
-    TimeStepper stepper(sim);
-    bool all_converged = true;
-    int iterations = 0;
-    result = stepper.run([&](const StepReport& r) {
-      balance = r.balance;
-      iterations += r.result.iterations;
-      all_converged = all_converged && r.result.converged;
-    });
-    result.iterations = iterations;
-    result.converged = result.converged && all_converged;
-  } else {
-    result = sim.solve();
-    balance = compute_balance(result, sim.materials(), sim.grid(), sim.quadrature());
-  }
-  out.record.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
-  out.record.iterations = result.iterations;
-  out.record.converged = result.converged;
-  const MomentFields m = sim.moments(result.moments, false);
-  out.outputs = named_outputs(sim, m, balance, true);
-  out.incident_radiation = m.incident_radiation;
-  out.grid = std::make_unique<mesh::StructuredGrid>(sim.grid());
+  out.record.seconds = solved.seconds;
+  out.record.iterations = solved.result.iterations;
+  out.record.converged = solved.result.converged;
+  out.outputs = named_outputs(*solved.sim, solved.moments, solved.balance, true);
+  out.incident_radiation = solved.moments.incident_radiation;
+  out.grid = std::make_unique<mesh::StructuredGrid>(solved.sim->grid());
   return out;
 }
 
@@ -154,6 +134,31 @@ double spacing_ratio(const std::string& axis, const Scene& s, const Refinement& 
 
 }  // namespace
 
+SolvedScene solve_scene(const Scene& scene, int threads) {
+  const auto t0 = std::chrono::steady_clock::now();
+  SolvedScene out;
+  out.sim = std::make_unique<Simulation>(scene, threads);
+  Simulation& sim = *out.sim;
+  if (scene.time.transient) {
+    TimeStepper stepper(sim);
+    bool all_converged = true;
+    int iterations = 0;
+    out.result = stepper.run([&](const StepReport& r) {
+      out.balance = r.balance;
+      iterations += r.result.iterations;
+      all_converged = all_converged && r.result.converged;
+    });
+    out.result.iterations = iterations;
+    out.result.converged = out.result.converged && all_converged;
+  } else {
+    out.result = sim.solve();
+    out.balance = compute_balance(out.result, sim.materials(), sim.grid(), sim.quadrature());
+  }
+  out.moments = sim.moments(out.result.moments, false);
+  out.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  return out;
+}
+
 std::vector<NamedOutput> named_outputs(const Simulation& sim, const MomentFields& moments, const Balance& balance,
                                        bool every) {
   const Scene& s = sim.scene();
@@ -168,17 +173,17 @@ std::vector<NamedOutput> named_outputs(const Simulation& sim, const MomentFields
     name += ") G";
     std::optional<double> ref;
     if (i < s.probe_references.size()) ref = s.probe_references[i];
-    out.push_back({name, sample(sim.grid(), moments, s.probes[i]).incident_radiation[0], ref});
+    out.push_back({name, "probe " + std::to_string(i + 1), sample(sim.grid(), moments, s.probes[i]).incident_radiation[0], ref});
   }
   for (const AverageSpec& a : s.averages)
-    out.push_back({"average '" + a.name + "' G", box_average(sim.grid(), moments.incident_radiation, a.lower, a.upper, nullptr),
+    out.push_back({"average '" + a.name + "' G", "average " + a.name, box_average(sim.grid(), moments.incident_radiation, a.lower, a.upper, nullptr),
                    a.reference});
   // Balance terms that are negligible beside the balance's own size (a face nothing
   // reaches, no absorber) have no relative error worth a bar: left out.
   const double scale = balance.emission + balance.total_inflow() + balance.absorption + balance.total_outflow() +
                        balance.storage_scale;
   auto add = [&](const std::string& name, double v) {
-    if (every || std::abs(v) > 1e-12 * scale) out.push_back({name, v, std::nullopt});
+    if (every || std::abs(v) > 1e-12 * scale) out.push_back({name, name, v, std::nullopt});
   };
   add("absorption", balance.absorption);
   for (int f = 0; f < 2 * s.dimension; ++f)
@@ -199,7 +204,7 @@ ErrorEstimate estimate_errors(const std::string& deck, const std::vector<std::st
   pinned.push_back(std::string("solver.first_collision=") + (run.first_collision() ? "on" : "off"));
 
   const std::vector<NamedOutput> outputs = named_outputs(run, run_moments, run_balance);
-  for (const NamedOutput& o : outputs) e.outputs.push_back({o.name, o.value, {}, o.reference});
+  for (const NamedOutput& o : outputs) e.outputs.push_back({o.name, o.key, o.value, {}, o.reference});
   std::vector<double> cell_sum(run.grid().cell_count(), 0.0);
 
   for (const std::string& axis : resolved_axes(run, e.axes_not_estimated)) {
@@ -295,7 +300,10 @@ ErrorEstimate estimate_errors(const std::string& deck, const std::vector<std::st
 void print_error_estimate(const ErrorEstimate& e) {
   std::string list;
   for (const Companion& c : e.companions) list += (list.empty() ? "" : "; ") + c.axis + " " + c.resolution;
-  std::printf("error estimate from %zu companions (%s): %.3g s, %.2f of the run (setup and solve)\n", e.companions.size(),
+  if (e.companions.empty())
+    std::printf("error estimate from the pilot's companions, scaled by the measured pilot-to-run difference:\n");
+  else
+    std::printf("error estimate from %zu companions (%s): %.3g s, %.2f of the run (setup and solve)\n", e.companions.size(),
               list.c_str(), e.companion_seconds, e.run_seconds > 0.0 ? e.companion_seconds / e.run_seconds : 0.0);
   for (const std::string& n : e.axes_not_estimated) std::printf("  not estimated: %s\n", n.c_str());
   for (const OutputError& o : e.outputs) {

@@ -5,6 +5,7 @@
 // differences from the run estimate each output's error per axis
 // (solver/core/error_estimate.hpp) and G's error in every cell.
 
+#include <memory>
 #include <optional>
 #include <string>
 #include <vector>
@@ -20,12 +21,23 @@ namespace ordinate::app {
 /// references), absorption, and the outflow through each face; `every` false leaves out
 /// balance terms negligible beside the balance's size (no bar is worth giving them).
 struct NamedOutput {
-  std::string name;
+  std::string name, key;  // as OutputError's
   double value;
   std::optional<double> reference;
 };
 std::vector<NamedOutput> named_outputs(const Simulation& sim, const MomentFields& moments, const Balance& balance,
                                        bool every = false);
+
+/// A scene solved the way a run solves it (steady, or stepped to its end), without output.
+struct SolvedScene {
+  std::unique_ptr<Simulation> sim;
+  SolveResult result;      // the last step's in a transient, with iterations summed and
+                           // converged only if every step converged
+  Balance balance;         // the last step's in a transient
+  MomentFields moments;    // bins summed
+  double seconds = 0.0;    // setup and solve
+};
+SolvedScene solve_scene(const Scene& scene, int threads);
 
 /// Runs the companions of `run` (the deck and overrides it was read from) and estimates
 /// the errors of its outputs. Companions that fail to read or converge leave their axis

@@ -6,6 +6,7 @@
 
 #include "solver/app/commands.hpp"
 #include "solver/app/study.hpp"
+#include "solver/app/target_error.hpp"
 #include "solver/core/interruption.hpp"
 
 namespace {
@@ -35,6 +36,10 @@ int main(int argc, char** argv) {
   add_common(run);
   run->add_option("--out", args.out_dir, "output directory (default: runs/<problem.name>)");
   run->add_flag("--quiet", args.quiet, "no progress or summary on the terminal");
+  run->add_option("--target-error", args.target_error,
+                  "choose the resolution whose estimated relative error on the target outputs (probes and averages, "
+                  "or output.target) meets EPS: pilot = the deck, then the cheapest predicted resolution")
+      ->check(CLI::Range(1e-12, 0.5));
   run->add_flag("--estimate-error", args.estimate_error,
                 "error bars from coarser companion runs along each axis (as solver.error_estimate = \"companions\")");
   run->add_option("--restart", args.restart_dir,
@@ -46,6 +51,10 @@ int main(int argc, char** argv) {
                     "MiB of fields check may hold for an exact report (default: min(1024, a quarter of the free "
                     "memory)); larger scenes are checked slab by slab")
       ->check(CLI::PositiveNumber);
+  check->add_option("--target-error", args.target_error,
+                    "solve the pilot (the deck) with its companions and print the resolution run --target-error "
+                    "would choose, its predicted error, time and memory")
+      ->check(CLI::Range(1e-12, 0.5));
 
   ordinate::app::StudyArguments study_args;
   CLI::App* study = cli.add_subcommand("study", "refine axes and schemes; tables and work-precision plots");
@@ -70,6 +79,6 @@ int main(int argc, char** argv) {
     return code == 0 ? 0 : 1;
   }
   if (study->parsed()) return ordinate::app::study_command(study_args);
-  if (run->parsed()) return ordinate::app::run_command(args);
-  return ordinate::app::check_command(args);
+  if (run->parsed()) return args.target_error > 0.0 ? ordinate::app::run_to_target(args) : ordinate::app::run_command(args);
+  return args.target_error > 0.0 ? ordinate::app::plan_to_target(args) : ordinate::app::check_command(args);
 }

@@ -26,7 +26,10 @@ std::string shown(const char* format, double v) {
 std::string exact_number(double v) { return shown("%.17g", v); }
 
 Refinement refine(const Scene& base, const std::string& axis, int level) {
-  const double factor = std::pow(2.0, level);
+  return refine_by(base, axis, std::pow(2.0, level));
+}
+
+Refinement refine_by(const Scene& base, const std::string& axis, double factor) {
   auto scaled = [&](std::size_t n) {
     return std::max<std::size_t>(1, static_cast<std::size_t>(std::llround(static_cast<double>(n) * factor)));
   };
@@ -50,7 +53,7 @@ Refinement refine(const Scene& base, const std::string& axis, int level) {
     r.spacing = 1.0 / static_cast<double>(slab ? n_mu : n_mu * n_phi);
     r.overrides = {"angles.n_mu=" + std::to_string(n_mu), "angles.n_phi=" + std::to_string(n_phi)};
   } else if (axis == "rays") {  // the first-collision quadrature: a quarter of the tolerance per level
-    r.spacing = base.first_collision_tolerance / std::pow(4.0, level);
+    r.spacing = base.first_collision_tolerance / (factor * factor);
     r.resolution = "first-collision tolerance " + shown("%.3g", r.spacing);
     r.overrides = {"solver.first_collision_tolerance=" + exact_number(r.spacing)};
   } else if (axis == "time") {
@@ -66,7 +69,7 @@ Refinement refine(const Scene& base, const std::string& axis, int level) {
     // (the last run may be shorter), so the levels' edges nest.
     const auto& e = base.frequency_edges;
     std::vector<double> edges;
-    if (level >= 0) {
+    if (factor >= 1.0) {
       const std::size_t split = scaled(1);
       for (std::size_t g = 0; g + 1 < e.size(); ++g)
         for (std::size_t k = 0; k < split; ++k)

@@ -26,6 +26,10 @@ struct Refinement {
 /// cannot be refined in frequency, and `refine` throws io::DeckError saying so.
 Refinement refine(const Scene& base, const std::string& axis, int level);
 
+/// The same for any factor (> 1 refines): cells and ordinates rounded (ordinates even,
+/// at least 2), bins split into round(factor) or merged in runs of round(1 / factor).
+Refinement refine_by(const Scene& base, const std::string& axis, double factor);
+
 /// "%.17g": a number as an override writes it, exactly.
 std::string exact_number(double v);
 

@@ -43,7 +43,8 @@ double observed_order(double d_fine, double d_coarse, double r1, double r2);
 
 /// An output of a run with its error bar.
 struct OutputError {
-  std::string name;  // "probe 1 (0.5)", "average 'core'", "absorption", "outflow xmax"
+  std::string name;  // "probe 1 (0.5) G", "average 'core' G", "absorption", "outflow xmax"
+  std::string key;   // what output.target calls it: "probe 1", "average core", "absorption", "outflow xmax"
   double value = 0.0;
   std::vector<AxisError> axes;
   std::optional<double> reference;  // the deck's (or a caller's) reference value

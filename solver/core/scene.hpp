@@ -176,6 +176,9 @@ struct Scene {
   double reference_tolerance = 1e-3;     // relative; what the deck's own check accepts
   std::vector<AverageSpec> averages;
   std::vector<LineSpec> lines;
+  /// [output] target: the outputs --target-error bounds ("probe 2", "average core",
+  /// "absorption", "outflow xmax"); empty: every probe and average.
+  std::vector<std::string> targets;
 };
 
 }  // namespace ordinate

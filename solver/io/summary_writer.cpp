@@ -60,7 +60,7 @@ double grind_time_ns(const SolveResult& result, const ProblemSize& size) {
 void write_summary(const std::filesystem::path& file, const Simulation& sim, const SolveResult& result,
                    const MomentFields& moments, const Balance& balance, const RunTimings& timings,
                    const TransientRecord* transient, const std::vector<std::string>& files,
-                   const ErrorEstimate* estimate) {
+                   const ErrorEstimate* estimate, const std::function<void(JsonWriter&)>& extra_record) {
   const Scene& scene = sim.scene();
   const ProblemSize size = sim.size();
   const mesh::StructuredGrid& grid = sim.grid();
@@ -218,6 +218,7 @@ void write_summary(const std::filesystem::path& file, const Simulation& sim, con
     }
     j.end_array();
     if (estimate) write_error_estimate(j, *estimate);
+    if (extra_record) extra_record(j);
     j.end_object();
     out << '\n';
   }

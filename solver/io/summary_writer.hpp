@@ -2,6 +2,7 @@
 // DIR/summary.json: the machine-readable record of a run that tests and studies read.
 
 #include <filesystem>
+#include <functional>
 #include <string>
 #include <vector>
 
@@ -11,6 +12,8 @@
 #include "solver/core/simulation.hpp"
 
 namespace ordinate::io {
+
+class JsonWriter;
 
 struct RunTimings {
   double setup_seconds = 0.0, solve_seconds = 0.0, output_seconds = 0.0;
@@ -45,6 +48,7 @@ double grind_time_ns(const SolveResult& result, const ProblemSize& size);
 void write_summary(const std::filesystem::path& file, const Simulation& sim, const SolveResult& result,
                    const MomentFields& moments, const Balance& balance, const RunTimings& timings,
                    const TransientRecord* transient = nullptr, const std::vector<std::string>& files = {},
-                   const ErrorEstimate* estimate = nullptr);
+                   const ErrorEstimate* estimate = nullptr,
+                   const std::function<void(JsonWriter&)>& extra_record = {});
 
 }  // namespace ordinate::io

@@ -88,7 +88,7 @@ TEST(ErrorEstimate, AgreementWithinTheIterationToleranceIsNoError) {
 }
 
 TEST(ErrorEstimate, OutputSumsSignedAxisErrors) {
-  OutputError o{"probe", 1.0, {}, 1.03};
+  OutputError o{"probe 1 (0.5) G", "probe 1", 1.0, {}, 1.03};
   o.axes.push_back({"space", 0.02, 2.0, 2.0, 2.0, false, ""});
   o.axes.push_back({"angle", 0.01, 2.0, 2.0, 2.0, true, "x"});
   EXPECT_NEAR(o.error(), 0.03, 1e-15);

@@ -336,7 +336,7 @@ std::optional<ErrorEstimate> error_estimate(const RunArguments& args, const Simu
   }
   if (!(args.estimate_error || sim.scene().error_estimate)) return std::nullopt;
   ErrorEstimate e = estimate_errors(args.deck, args.overrides, sim, moments, balance, solve_seconds,
-                                    sim.options().threads, !args.quiet);
+                                    sim.options().threads, !args.quiet, &result.scatter_moments);
   if (!args.quiet) print_error_estimate(e);
   return e;
 }

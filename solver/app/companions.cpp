@@ -21,6 +21,7 @@ struct CompanionResult {
   Companion record;
   std::vector<NamedOutput> outputs;  // every one (the run's list may leave negligible ones out)
   std::vector<double> incident_radiation;
+  std::vector<double> scatter_moments;  // converged: the next coarser companion's start
   std::unique_ptr<mesh::StructuredGrid> grid;
 };
 
@@ -30,15 +31,44 @@ double value_of(const CompanionResult& r, const std::string& name) {
   throw std::logic_error("companion lacks the output " + name);
 }
 
-CompanionResult solve_companion(const Scene& scene, int threads) {
-  SolvedScene solved = solve_scene(scene, threads);
+CompanionResult solve_companion(const Scene& scene, int threads, const std::vector<double>* initial) {
+  SolvedScene solved = solve_scene(scene, threads, initial);
   CompanionResult out;
   out.record.seconds = solved.seconds;
   out.record.iterations = solved.result.iterations;
   out.record.converged = solved.result.converged;
   out.outputs = named_outputs(*solved.sim, solved.moments, solved.balance, true);
   out.incident_radiation = solved.moments.incident_radiation;
+  out.scatter_moments = std::move(solved.result.scatter_moments);
   out.grid = std::make_unique<mesh::StructuredGrid>(solved.sim->grid());
+  return out;
+}
+
+/// Scattering moments [bin][cell][term] of a fine grid averaged onto a grid with half its
+/// cells along every axis it resolves: a companion's starting point. Empty where the
+/// grids do not nest that way.
+std::vector<double> restrict_moments(const mesh::StructuredGrid& fine, const std::vector<double>& moments,
+                                     std::size_t bins, const Scene& coarse) {
+  const mesh::StructuredGrid grid(coarse.dimension, coarse.cells, coarse.lower, coarse.upper);
+  std::array<std::size_t, 3> ratio{1, 1, 1};
+  for (int a = 0; a < 3; ++a) {
+    const std::size_t nf = fine.cells(a), nc = grid.cells(a);
+    if (nf != nc && nf != 2 * nc) return {};
+    ratio[static_cast<std::size_t>(a)] = nf / nc;
+  }
+  const std::size_t cells_f = fine.cell_count(), cells_c = grid.cell_count();
+  if (moments.empty() || bins == 0 || moments.size() % (bins * cells_f) != 0) return {};
+  const std::size_t terms = moments.size() / (bins * cells_f);
+  std::vector<double> out(bins * cells_c * terms, 0.0);
+  const double weight = 1.0 / static_cast<double>(ratio[0] * ratio[1] * ratio[2]);
+  for (std::size_t g = 0; g < bins; ++g)
+    for (std::size_t k = 0; k < fine.cells(2); ++k)
+      for (std::size_t j = 0; j < fine.cells(1); ++j)
+        for (std::size_t i = 0; i < fine.cells(0); ++i) {
+          const std::size_t from = (g * cells_f + fine.index(i, j, k)) * terms;
+          const std::size_t to = (g * cells_c + grid.index(i / ratio[0], j / ratio[1], k / ratio[2])) * terms;
+          for (std::size_t t = 0; t < terms; ++t) out[to + t] += weight * moments[from + t];
+        }
   return out;
 }
 
@@ -134,7 +164,7 @@ double spacing_ratio(const std::string& axis, const Scene& s, const Refinement& 
 
 }  // namespace
 
-SolvedScene solve_scene(const Scene& scene, int threads) {
+SolvedScene solve_scene(const Scene& scene, int threads, const std::vector<double>* initial) {
   const auto t0 = std::chrono::steady_clock::now();
   SolvedScene out;
   out.sim = std::make_unique<Simulation>(scene, threads);
@@ -151,7 +181,7 @@ SolvedScene solve_scene(const Scene& scene, int threads) {
     out.result.iterations = iterations;
     out.result.converged = out.result.converged && all_converged;
   } else {
-    out.result = sim.solve();
+    out.result = sim.solve(nullptr, {}, initial);
     out.balance = compute_balance(out.result, sim.materials(), sim.grid(), sim.quadrature());
   }
   out.moments = sim.moments(out.result.moments, false);
@@ -193,7 +223,7 @@ std::vector<NamedOutput> named_outputs(const Simulation& sim, const MomentFields
 
 ErrorEstimate estimate_errors(const std::string& deck, const std::vector<std::string>& overrides, const Simulation& run,
                               const MomentFields& run_moments, const Balance& run_balance, double run_seconds,
-                              int threads, bool progress) {
+                              int threads, bool progress, const std::vector<double>* run_scatter_moments) {
   ErrorEstimate e;
   e.run_seconds = run_seconds;
   const Scene& base = run.scene();
@@ -211,8 +241,14 @@ ErrorEstimate estimate_errors(const std::string& deck, const std::vector<std::st
     const double order = expected_order(axis, run);
     const Refinement at_run = refine(base, axis, 0);
     std::vector<CompanionResult> levels;
+    levels.reserve(2);  // `warm` points into the previous level's moments
     std::string why_not;
     Refinement finer = at_run;
+    // Each companion starts from the next finer level's converged scattering moments:
+    // as they are on the same grid (angle), or averaged onto the coarser one (space).
+    // Bins and steps change the moments' layout or meaning: those start cold.
+    const std::vector<double>* warm = axis == "angle" || axis == "space" ? run_scatter_moments : nullptr;
+    const mesh::StructuredGrid* warm_grid = &run.grid();
     for (int level = 1; level <= 2; ++level) {
       Refinement coarse;
       try {
@@ -247,7 +283,10 @@ ErrorEstimate estimate_errors(const std::string& deck, const std::vector<std::st
       CompanionResult r;
       try {
         Scene scene = io::read_deck(deck, o);
-        r = solve_companion(scene, threads);
+        std::vector<double> start;
+        if (warm && !scene.time.transient)
+          start = axis == "space" ? restrict_moments(*warm_grid, *warm, run.bins().count(), scene) : *warm;
+        r = solve_companion(scene, threads, start.empty() ? nullptr : &start);
       } catch (const std::exception& err) {
         why_not = coarse.resolution + ": " + err.what();
         break;
@@ -266,6 +305,8 @@ ErrorEstimate estimate_errors(const std::string& deck, const std::vector<std::st
         break;
       }
       levels.push_back(std::move(r));
+      warm = warm && !levels.back().scatter_moments.empty() ? &levels.back().scatter_moments : nullptr;
+      warm_grid = levels.back().grid.get();
       finer = coarse;
     }
     if (levels.empty()) {

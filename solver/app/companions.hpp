@@ -37,14 +37,17 @@ struct SolvedScene {
   MomentFields moments;    // bins summed
   double seconds = 0.0;    // setup and solve
 };
-SolvedScene solve_scene(const Scene& scene, int threads);
+/// `initial`: scattering moments a steady solve starts from (Simulation::solve).
+SolvedScene solve_scene(const Scene& scene, int threads, const std::vector<double>* initial = nullptr);
 
 /// Runs the companions of `run` (the deck and overrides it was read from) and estimates
 /// the errors of its outputs. Companions that fail to read or converge leave their axis
 /// out (axes_not_estimated says why); `progress` prints one line per companion.
+/// `run_scatter_moments` (the run's SolveResult::scatter_moments, when given) warm-starts
+/// the companions on the run's grid, and restricted to theirs the space companions.
 ErrorEstimate estimate_errors(const std::string& deck, const std::vector<std::string>& overrides, const Simulation& run,
                               const MomentFields& run_moments, const Balance& run_balance, double run_seconds,
-                              int threads, bool progress);
+                              int threads, bool progress, const std::vector<double>* run_scatter_moments = nullptr);
 
 /// Terminal report: one line per output, flags spelled out.
 void print_error_estimate(const ErrorEstimate& e);

@@ -68,8 +68,21 @@ Model make_model(const Scene& scene, const std::vector<std::string>& overrides, 
   m.tolerance = scene.tolerance;
   for (const Companion& c : e.companions)
     if (std::find(m.axes.begin(), m.axes.end(), c.axis) == m.axes.end()) m.axes.push_back(c.axis);
-  for (const std::string& a : m.axes)
-    m.cost_exponent.push_back(a == "space" ? scene.dimension : a == "angle" ? (slab(scene) ? 1.0 : 2.0) : 1.0);
+  // Time ~ f^k along each axis: k is the unknowns' growth (d for space, 2 for angle, 1 for
+  // slab angles, bins and steps) or, where the first companion's time says the work grows
+  // faster (more sweeps per solve: a frequency shift coupling more bins, scattering that
+  // thickens cells), the measured exponent, up to 2 more. A measured slower growth is
+  // set-up and noise in a small run, not a cheaper refinement.
+  for (const std::string& a : m.axes) {
+    const double unknowns = a == "space" ? scene.dimension : a == "angle" ? (slab(scene) ? 1.0 : 2.0) : 1.0;
+    double k = unknowns;
+    for (const Companion& c : e.companions)
+      if (c.axis == a && c.level == 1 && c.seconds > 0.0 && c.ratio > 1.0) {
+        const double measured = std::log(seconds / c.seconds) / std::log(c.ratio);
+        if (std::isfinite(measured)) k = std::clamp(measured, unknowns, unknowns + 2.0);
+      }
+    m.cost_exponent.push_back(k);
+  }
   for (const OutputError& o : e.outputs) {
     OutputModel om{o.key, o.name, o.value, std::vector<double>(m.axes.size(), 0.0), std::vector<double>(m.axes.size(), 1.0)};
     for (const AxisError& a : o.axes) {
@@ -300,7 +313,7 @@ std::optional<Model> pilot_model(const RunArguments& args, int threads, TargetSt
     return std::nullopt;
   }
   const ErrorEstimate e = estimate_errors(args.deck, args.overrides, *pilot.sim, pilot.moments, pilot.balance,
-                                          pilot.seconds, threads, !args.quiet);
+                                          pilot.seconds, threads, !args.quiet, &pilot.result.scatter_moments);
   if (!args.quiet) print_error_estimate(e);
   Model m = make_model(pilot.sim->scene(), args.overrides, e, pilot.seconds);
   state.keys = target_keys(scene);

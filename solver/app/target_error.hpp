@@ -2,8 +2,9 @@
 // --target-error EPS: the resolution chosen for an accuracy. The deck's own resolution is
 // the pilot: it runs with its companions (app/companions.hpp), whose per-axis errors fit
 // error ~ sum_a |e_a| f_a^(-p_a) for each target output (f_a the refinement factor along
-// axis a, p_a the order the estimate used) and whose time gives cost ~ T f_space^d
-// f_angle^(1 or 2) f_bins f_steps. The cheapest factors (between 1/16 and 64, on a
+// axis a, p_a the order the estimate used) and whose time gives cost ~ T prod f_a^k_a
+// (k_a the unknowns' growth, d for space, 2 for angle, 1 for slab angles, bins and
+// steps, or the faster growth the companions' times measure). The cheapest factors (between 1/16 and 64, on a
 // 2^(1/4) ladder) whose predicted error is at most half the target for every target
 // output are run; the pilot then serves as that run's companion along the diagonal, so
 // the run's own estimate costs no further solve: the measured pilot-to-run difference

@@ -178,7 +178,9 @@ void TransportSolver::krylov_solve(std::vector<double>& phi, SolveResult& result
   const std::size_t np = phi.size(), nb = bc.state_size() + angular_state_.size();
   const std::size_t nf = bc.state_size();  // stored faces; the angular flux follows them
   const std::string gmres_name = "GMRES(" + std::to_string(options_.krylov_restart) + ")" + (diffusion_ ? " + DSA" : "");
-  result.method = warm ? result.method + ", then " + gmres_name : gmres_name;
+  result.method = !warm                 ? gmres_name
+                  : result.method.empty() ? gmres_name + " from a given start"
+                                          : result.method + ", then " + gmres_name;
   const int iterations_before = result.iterations;
   std::vector<double> source(np), moments(np), b(np + nb, 0.0), x(np + nb, 0.0), guess;
   if (warm) {

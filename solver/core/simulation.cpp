@@ -180,13 +180,13 @@ ProblemSize Simulation::size() const {
   return estimate_size(scene_, grid_, quadrature_.size(), options_.threads, m);
 }
 
-SolveResult Simulation::solve(const TimeTerm* time, const IterationObserver& observer) {
+SolveResult Simulation::solve(const TimeTerm* time, const IterationObserver& observer, const std::vector<double>* initial) {
   const bool first = first_collision_ && !time;  // steady scenes only (first_collision.hpp)
   if (first) first_collision_->compute(options_.threads);
   TransportSolver solver({grid_, quadrature_, bins_, materials_, *boundaries_, time, refraction_.get(),
                           first ? &first_collision_->cell_G() : nullptr},
                          options_);
-  SolveResult result = solver.solve(observer);
+  SolveResult result = solver.solve(observer, initial);
   if (!first) return result;
   // Each part's balance: the collided one gains the first collisions sigma_s G_u, the
   // uncollided one the emission, and loses sigma_t G_u and its leakage.

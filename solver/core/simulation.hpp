@@ -66,8 +66,9 @@ class Simulation {
   /// throws MaterialError naming the deck line, the value and the time where one is
   /// invalid (a cross section going negative at t = 1.5, say): refused before it starts.
   void check_fields_over_time(int samples) const;
-  /// One solve with the implicit time term of a step (null: steady).
-  SolveResult solve(const TimeTerm* time, const IterationObserver& observer);
+  /// One solve with the implicit time term of a step (null: steady), from `initial`
+  /// scattering moments where given (TransportSolver::solve).
+  SolveResult solve(const TimeTerm* time, const IterationObserver& observer, const std::vector<double>* initial = nullptr);
 
  private:
   Scene scene_;

@@ -415,7 +415,7 @@ void TransportSolver::sweep_refractive(std::size_t b, std::size_t g, bool output
                    .negative_fixups;
 }
 
-SolveResult TransportSolver::solve(const IterationObserver& observer) {
+SolveResult TransportSolver::solve(const IterationObserver& observer, const std::vector<double>* initial) {
   const auto t0 = Clock::now();
   const std::size_t nc = problem_.grid.cell_count(), nb = problem_.bins.count();
   const std::size_t S = static_cast<std::size_t>(source_terms_);
@@ -424,6 +424,8 @@ SolveResult TransportSolver::solve(const IterationObserver& observer) {
   result.scattering_kernel = scattering ? scattering->kernel() : "none";
   result.terms = terms_.describe();
   std::vector<double> source(nb * nc * S, 0.0), scatter_moments(nb * nc * S, 0.0);
+  const bool warm = initial && initial->size() == scatter_moments.size();
+  if (warm) scatter_moments = *initial;
   // Iterate only where a term says one sweep is not exact (scattering, refraction, the
   // frequency shift) or faces are lagged. A direction-dependent sigma_a stores psi for
   // its balance but couples nothing: one sweep is exact.
@@ -443,7 +445,7 @@ SolveResult TransportSolver::solve(const IterationObserver& observer) {
     result.converged = true;
   } else if (options_.acceleration == Acceleration::gmres ||
              (options_.acceleration == Acceleration::automatic && scattering)) {
-    krylov_solve(scatter_moments, result, observer, t0);
+    krylov_solve(scatter_moments, result, observer, t0, warm);
   } else {
     // Without scattering, "auto" starts with Gauss-Seidel sweeps (often a handful) and
     // hands over to GMRES, warm, when the measured rate says they would need many more.
@@ -454,6 +456,7 @@ SolveResult TransportSolver::solve(const IterationObserver& observer) {
     if (switched) krylov_solve(scatter_moments, result, observer, t0, true);
   }
   project_non_negative(scatter_moments);
+  if (iterate) result.scatter_moments = scatter_moments;
   // Output sweep: one more transport sweep from the last source, accumulating the full
   // set of moments (G, F, P) and the face currents that the balance uses.
   build_source(scatter_moments.data(), source, Drive::full);

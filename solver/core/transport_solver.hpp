@@ -46,6 +46,9 @@ struct FaceCurrents {
 
 struct SolveResult {
   std::vector<double> moments;  // [bin][cell][kOutputMoments]
+  /// The converged scattering moments [bin][cell][term] (empty without iteration): a warm
+  /// start for a related solve (the error estimate's companions).
+  std::vector<double> scatter_moments;
   std::array<FaceCurrents, 6> faces;
   int iterations = 0;           // source (or boundary) iterations before the output sweep
   int sweeps = 0;               // full-phase-space sweeps, output sweep included
@@ -77,7 +80,9 @@ struct SolveResult {
 class TransportSolver {
  public:
   TransportSolver(const TransportProblem& problem, const SolverOptions& options);
-  SolveResult solve(const IterationObserver& observer = {});
+  /// `initial`: scattering moments to start from ([bin][cell][term], as a SolveResult
+  /// returns them); ignored where its size does not match this solve's.
+  SolveResult solve(const IterationObserver& observer = {}, const std::vector<double>* initial = nullptr);
 
  private:
   /// Basis values per ordinate: the source is expanded in `source_basis` and the sweep

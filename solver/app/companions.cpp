@@ -31,8 +31,9 @@ double value_of(const CompanionResult& r, const std::string& name) {
   throw std::logic_error("companion lacks the output " + name);
 }
 
-CompanionResult solve_companion(const Scene& scene, int threads, const std::vector<double>* initial) {
-  SolvedScene solved = solve_scene(scene, threads, initial);
+CompanionResult solve_companion(const Scene& scene, int threads, const std::vector<double>* initial,
+                                std::shared_ptr<FirstCollision> traced) {
+  SolvedScene solved = solve_scene(scene, threads, initial, std::move(traced));
   CompanionResult out;
   out.record.seconds = solved.seconds;
   out.record.iterations = solved.result.iterations;
@@ -164,10 +165,11 @@ double spacing_ratio(const std::string& axis, const Scene& s, const Refinement& 
 
 }  // namespace
 
-SolvedScene solve_scene(const Scene& scene, int threads, const std::vector<double>* initial) {
+SolvedScene solve_scene(const Scene& scene, int threads, const std::vector<double>* initial,
+                        std::shared_ptr<FirstCollision> traced) {
   const auto t0 = std::chrono::steady_clock::now();
   SolvedScene out;
-  out.sim = std::make_unique<Simulation>(scene, threads);
+  out.sim = std::make_unique<Simulation>(scene, threads, std::move(traced));
   Simulation& sim = *out.sim;
   if (scene.time.transient) {
     TimeStepper stepper(sim);
@@ -286,7 +288,9 @@ ErrorEstimate estimate_errors(const std::string& deck, const std::vector<std::st
         std::vector<double> start;
         if (warm && !scene.time.transient)
           start = axis == "space" ? restrict_moments(*warm_grid, *warm, run.bins().count(), scene) : *warm;
-        r = solve_companion(scene, threads, start.empty() ? nullptr : &start);
+        // Angles keep the run's grid: its traced uncollided flux serves them unchanged.
+        r = solve_companion(scene, threads, start.empty() ? nullptr : &start,
+                            axis == "angle" ? run.shared_first_collision() : nullptr);
       } catch (const std::exception& err) {
         why_not = coarse.resolution + ": " + err.what();
         break;

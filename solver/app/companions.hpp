@@ -38,7 +38,9 @@ struct SolvedScene {
   double seconds = 0.0;    // setup and solve
 };
 /// `initial`: scattering moments a steady solve starts from (Simulation::solve).
-SolvedScene solve_scene(const Scene& scene, int threads, const std::vector<double>* initial = nullptr);
+/// `traced`: a computed first-collision source to reuse (Simulation's constructor).
+SolvedScene solve_scene(const Scene& scene, int threads, const std::vector<double>* initial = nullptr,
+                        std::shared_ptr<FirstCollision> traced = nullptr);
 
 /// Runs the companions of `run` (the deck and overrides it was read from) and estimates
 /// the errors of its outputs. Companions that fail to read or converge leave their axis

@@ -343,6 +343,8 @@ int plan_to_target(const RunArguments& args) {
 }
 
 int run_to_target(const RunArguments& args) {
+  if (!args.restart_dir.empty())
+    return target_failure("", "--target-error chooses its own resolutions and cannot continue a checkpoint (--restart)");
   const int threads = thread_count(args.threads);
   TargetState state;
   state.target = args.target_error;

@@ -61,6 +61,8 @@ class FirstCollision {
   const std::vector<double>& cell_G() const { return cell_G_; }
   /// Uncollided raw moments at cell centres [bin][cell][10], the output sweep's layout.
   const std::vector<double>& cell_moments() const { return cell_moments_; }
+  const mesh::StructuredGrid& grid() const { return grid_; }
+  std::size_t bins() const { return bins_; }
   /// Uncollided photons leaving through face f in bin g (face-centre rule).
   double outflow(int face, std::size_t bin) const { return outflow_[static_cast<std::size_t>(face)][bin]; }
   /// Raw moments at a point, [bin][10].

@@ -67,7 +67,9 @@ bool uses_time(const Scene& scene) {
 
 }  // namespace
 
-Simulation::Simulation(const Scene& scene, int threads)
+Simulation::Simulation(const Scene& scene, int threads) : Simulation(scene, threads, nullptr) {}
+
+Simulation::Simulation(const Scene& scene, int threads, std::shared_ptr<FirstCollision> traced)
     : scene_(scene),
       grid_(scene.dimension, scene.cells, scene.lower, scene.upper),
       quadrature_(scene.n_mu, scene.n_phi, scene.polar_axis),
@@ -83,7 +85,12 @@ Simulation::Simulation(const Scene& scene, int threads)
   if (scene.first_collision == FirstCollisionMode::on && !first.possible)
     throw MaterialError(scene.first_collision_where + " = \"on\": not possible for this scene: " + first.reason);
   if (first.on) {
-    first_collision_ = std::make_shared<FirstCollision>(scene_, grid_, materials_, bins_, *boundaries_);
+    bool same = traced && !traced->cell_moments().empty() && traced->bins() == bins_.count();
+    for (int a = 0; a < 3 && same; ++a)
+      same = traced->grid().cells(a) == grid_.cells(a) && traced->grid().lower(a) == grid_.lower(a) &&
+             traced->grid().spacing(a) == grid_.spacing(a);
+    first_collision_ = same ? std::move(traced) : std::make_shared<FirstCollision>(scene_, grid_, materials_, bins_, *boundaries_);
+    first_collision_traced_ = same;
     if (first_collision_->traces_beams()) boundaries_->leave_beams_to_first_collision();
     if (first_collision_->traces_walls()) boundaries_->leave_walls_to_first_collision();
   }
@@ -182,7 +189,7 @@ ProblemSize Simulation::size() const {
 
 SolveResult Simulation::solve(const TimeTerm* time, const IterationObserver& observer, const std::vector<double>* initial) {
   const bool first = first_collision_ && !time;  // steady scenes only (first_collision.hpp)
-  if (first) first_collision_->compute(options_.threads);
+  if (first && !first_collision_traced_) first_collision_->compute(options_.threads);
   TransportSolver solver({grid_, quadrature_, bins_, materials_, *boundaries_, time, refraction_.get(),
                           first ? &first_collision_->cell_G() : nullptr},
                          options_);

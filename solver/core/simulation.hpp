@@ -32,6 +32,11 @@ class Simulation {
  public:
   /// Throws MaterialError (naming the deck line) when a field evaluates badly.
   Simulation(const Scene& scene, int threads);
+  /// The same, reusing `traced`, another simulation's computed first-collision source,
+  /// where this scene traces one on the same grid and bins (the uncollided flux does not
+  /// depend on the quadrature): the error estimate's angle companions. The other
+  /// simulation must outlive this one.
+  Simulation(const Scene& scene, int threads, std::shared_ptr<FirstCollision> traced);
   Simulation(const Simulation&) = delete;  // the boundary conditions refer to members
   Simulation& operator=(const Simulation&) = delete;
 
@@ -58,6 +63,7 @@ class Simulation {
   const Refraction* refraction() const { return refraction_.get(); }
   /// The traced uncollided flux of the volume sources, when the scene uses it.
   const FirstCollision* first_collision() const { return first_collision_.get(); }
+  std::shared_ptr<FirstCollision> shared_first_collision() const { return first_collision_; }
   /// True when a field depends on t: materials then follow the time levels.
   bool time_dependent_fields() const;
   /// Re-evaluates the materials (and what depends on the index) at time t.
@@ -79,6 +85,7 @@ class Simulation {
   std::unique_ptr<BoundaryConditions> boundaries_;
   std::unique_ptr<Refraction> refraction_;  // only for a graded index
   std::shared_ptr<FirstCollision> first_collision_;  // traced uncollided flux, when on
+  bool first_collision_traced_ = false;  // given already computed: solves do not trace again
   std::vector<Effect> effects_;
   std::vector<std::string> warnings_;
   SolverOptions options_;

@@ -50,7 +50,8 @@ cases = [
     (f"{bench}/slab_iso.toml", [], rt_references("slab_iso")),
     (f"{bench}/slab_hg.toml", [], rt_references("slab_hg")),
     (f"{bench}/slab_thick_iso.toml", [], rt_references("slab_thick_iso")),
-    (f"{bench}/hot_wall_slab.toml", [], None),
+    # The deck key rather than the flag (the run is the same).
+    (f"{bench}/hot_wall_slab.toml", ["solver.error_estimate=companions"], None),
     (f"{bench}/graded_index_box.toml", [], None),
     # Refraction's first-order angular redistribution dominates at 400 cells: refined in
     # angle so that the coarsest companion (8 polar cells) is still asymptotic.
@@ -93,7 +94,8 @@ rated, failures, fields = [], [], []
 with tempfile.TemporaryDirectory() as tmp:
     for number, (deck, overrides, extra) in enumerate(cases):
         out = os.path.join(tmp, str(number))
-        command = [exe, "run", deck, "--estimate-error", "--quiet", "--threads", "2", "--out", out]
+        by_key = "solver.error_estimate=companions" in overrides
+        command = [exe, "run", deck, "--quiet", "--threads", "2", "--out", out] + ([] if by_key else ["--estimate-error"])
         for o in overrides:
             command += ["--set", o]
         subprocess.run(command, check=True)

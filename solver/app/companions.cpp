@@ -7,7 +7,6 @@
 #include <cstdio>
 #include <stdexcept>
 
-#include "solver/app/cost_estimate.hpp"
 #include "solver/app/refinement.hpp"
 #include "solver/core/probes.hpp"
 #include "solver/core/time_stepper.hpp"

@@ -339,6 +339,9 @@ int plan_to_target(const RunArguments& args) {
     return target_failure("", e.what());
   } catch (const MaterialError& e) {
     return target_failure("", e.what());
+  } catch (const std::exception& e) {
+    std::fprintf(stderr, "error: %s: %s\n", args.deck.c_str(), e.what());
+    return 3;
   }
 }
 
@@ -359,6 +362,9 @@ int run_to_target(const RunArguments& args) {
     return target_failure("", e.what());
   } catch (const MaterialError& e) {
     return target_failure("", e.what());
+  } catch (const std::exception& e) {
+    std::fprintf(stderr, "error: %s: %s\n", args.deck.c_str(), e.what());
+    return 3;
   }
   for (int attempt = 1; attempt <= 2; ++attempt) {
     if (!plan.reachable) {

@@ -150,6 +150,15 @@ std::vector<std::string> resolved_axes(const Simulation& run, std::vector<std::s
       not_estimated.push_back("frequency: frequency.redistribution is a matrix over this deck's bins");
   }
   if (s.time.transient) axes.push_back("time");
+  // With a first-collision source the uncollided part (exact at probes and line points)
+  // carries the ray quadrature's error, which no other axis moves. It is not estimated:
+  // the quadrature is adaptive, and a coarser tolerance often repeats the same
+  // subdivisions (Kobayashi 1i at 20^3: 0.01 and 0.04 give the same G at 9 of the 10
+  // points of line 1A, whose error only falls at 6.25e-4), so coarser companions would
+  // report no error where there is one.
+  if (run.first_collision())
+    not_estimated.push_back("rays: the first-collision quadrature's error (adaptive: coarser tolerances often repeat "
+                            "its subdivisions); measure it with ordinate study --refine rays");
   return axes;
 }
 

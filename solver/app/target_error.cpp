@@ -259,8 +259,8 @@ ErrorEstimate estimate_from_pilot(const Model& m, const Plan& p, double target, 
   for (const NamedOutput& o : outputs) {
     OutputError out{o.name, o.key, o.value, {}, o.reference};
     const auto model = std::find_if(m.outputs.begin(), m.outputs.end(), [&](const OutputModel& x) { return x.key == o.key; });
-    const bool target = std::find(m.targets.begin(), m.targets.end(),
-                                  static_cast<std::size_t>(model - m.outputs.begin())) != m.targets.end();
+    const bool is_target = std::find(m.targets.begin(), m.targets.end(),
+                                     static_cast<std::size_t>(model - m.outputs.begin())) != m.targets.end();
     if (model == m.outputs.end()) {
       e.outputs.push_back(out);
       continue;
@@ -282,7 +282,7 @@ ErrorEstimate estimate_from_pilot(const Model& m, const Plan& p, double target, 
     else
       ok = std::abs(difference) <= noise + std::abs(predicted_difference);
     ok = ok || (std::abs(difference) <= negligible && pilot_error <= negligible);
-    if (target) verified = verified && ok;
+    if (is_target) verified = verified && ok;
     char note[160];
     std::snprintf(note, sizeof note, "the pilot's estimate at this resolution, scaled by k = %.3g (measured / predicted "
                   "difference from the pilot)%s", k, ok ? "" : ": outside [0.5, 2], the model does not hold");
@@ -297,6 +297,22 @@ ErrorEstimate estimate_from_pilot(const Model& m, const Plan& p, double target, 
 int target_failure(const char* what, const std::string& message) {
   std::fprintf(stderr, "error: %s%s\n", what, message.c_str());
   return 1;
+}
+
+/// `body`'s exit code, with the errors a run reports turned into run's exit codes: deck
+/// and field errors 1, anything else 3.
+template <class Body>
+int with_exit_codes(const std::string& deck, Body body) {
+  try {
+    return body();
+  } catch (const io::DeckError& e) {
+    return target_failure("", e.what());
+  } catch (const MaterialError& e) {
+    return target_failure("", e.what());
+  } catch (const std::exception& e) {
+    std::fprintf(stderr, "error: %s: %s\n", deck.c_str(), e.what());
+    return 3;
+  }
 }
 
 /// The pilot (the deck as given) solved with its companions, and its model.
@@ -326,7 +342,7 @@ std::optional<Model> pilot_model(const RunArguments& args, int threads, TargetSt
 }  // namespace
 
 int plan_to_target(const RunArguments& args) {
-  try {
+  return with_exit_codes(args.deck, [&] {
     const int threads = thread_count(args.threads);
     TargetState state;
     int code = 0;
@@ -335,14 +351,7 @@ int plan_to_target(const RunArguments& args) {
     const Plan p = choose(*m, args.target_error, threads);
     print_plan(p.reachable ? "plan" : "plan (target NOT reachable within 64x per axis)", p, args.target_error);
     return p.reachable ? 0 : 1;
-  } catch (const io::DeckError& e) {
-    return target_failure("", e.what());
-  } catch (const MaterialError& e) {
-    return target_failure("", e.what());
-  } catch (const std::exception& e) {
-    std::fprintf(stderr, "error: %s: %s\n", args.deck.c_str(), e.what());
-    return 3;
-  }
+  });
 }
 
 int run_to_target(const RunArguments& args) {
@@ -353,19 +362,13 @@ int run_to_target(const RunArguments& args) {
   state.target = args.target_error;
   std::optional<Model> model;
   Plan plan;
-  try {
-    int code = 0;
-    model = pilot_model(args, threads, state, code);
-    if (!model) return code;
-    plan = choose(*model, args.target_error, threads);
-  } catch (const io::DeckError& e) {
-    return target_failure("", e.what());
-  } catch (const MaterialError& e) {
-    return target_failure("", e.what());
-  } catch (const std::exception& e) {
-    std::fprintf(stderr, "error: %s: %s\n", args.deck.c_str(), e.what());
-    return 3;
-  }
+  if (const int code = with_exit_codes(args.deck, [&] {
+        int pilot_code = 0;
+        model = pilot_model(args, threads, state, pilot_code);
+        if (model) plan = choose(*model, args.target_error, threads);
+        return pilot_code;
+      }))
+    return code;
   for (int attempt = 1; attempt <= 2; ++attempt) {
     if (!plan.reachable) {
       print_plan("plan", plan, args.target_error);
@@ -432,11 +435,11 @@ int run_to_target(const RunArguments& args) {
     if (state.met) return 0;
     if (attempt == 2 || !state.refit) break;
     model = *state.refit;
-    try {
-      plan = choose(*model, args.target_error, threads);
-    } catch (const io::DeckError& e) {
-      return target_failure("", e.what());
-    }
+    if (const int failed = with_exit_codes(args.deck, [&] {
+          plan = choose(*model, args.target_error, threads);
+          return 0;
+        }))
+      return failed;
   }
   std::fprintf(stderr, "error: %s: the estimated error %.2e misses the target %.2g after one refinement (output "
                "written; summary.json target_error says how each stage went)\n", args.deck.c_str(),

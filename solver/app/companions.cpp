@@ -38,7 +38,7 @@ CompanionResult solve_companion(const Scene& scene, int threads, const std::vect
   out.record.iterations = solved.result.iterations;
   out.record.converged = solved.result.converged;
   out.outputs = named_outputs(*solved.sim, solved.moments, solved.balance, true);
-  out.incident_radiation = solved.moments.incident_radiation;
+  out.incident_radiation = std::move(solved.moments.incident_radiation);
   out.scatter_moments = std::move(solved.result.scatter_moments);
   out.grid = std::make_unique<mesh::StructuredGrid>(solved.sim->grid());
   return out;

@@ -1,6 +1,7 @@
 #include "solver/app/study.hpp"
 
 #include "solver/app/commands.hpp"
+#include "solver/app/companions.hpp"
 #include "solver/app/cost_estimate.hpp"
 #include "solver/app/refinement.hpp"
 
@@ -37,10 +38,11 @@ struct StudyRun {
   double error = NAN, order = NAN;
 };
 
+/// The probes' and averages' G (as the error estimate names them), or the mean G.
 std::vector<double> functionals(const Simulation& sim, const MomentFields& m) {
   std::vector<double> f;
-  for (const auto& p : sim.scene().probes) f.push_back(sample(sim.grid(), m, p).incident_radiation[0]);
-  for (const auto& a : sim.scene().averages) f.push_back(box_average(sim.grid(), m.incident_radiation, a.lower, a.upper, nullptr));
+  for (const NamedOutput& o : named_outputs(sim, m, Balance{}, true))
+    if (o.key.rfind("probe ", 0) == 0 || o.key.rfind("average ", 0) == 0) f.push_back(o.value);
   if (f.empty()) {
     double mean = 0.0;
     for (double g : m.incident_radiation) mean += g;

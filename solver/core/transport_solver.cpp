@@ -456,10 +456,10 @@ SolveResult TransportSolver::solve(const IterationObserver& observer, const std:
     if (switched) krylov_solve(scatter_moments, result, observer, t0, true);
   }
   project_non_negative(scatter_moments);
-  if (iterate) result.scatter_moments = scatter_moments;
   // Output sweep: one more transport sweep from the last source, accumulating the full
   // set of moments (G, F, P) and the face currents that the balance uses.
   build_source(scatter_moments.data(), source, Drive::full);
+  if (iterate) result.scatter_moments = std::move(scatter_moments);  // not needed here any more
   sweep(output_basis_, source, result.moments, Drive::full, result);
   if (!angular_state_.empty() && problem_.time && problem_.time->angular_flux)
     *problem_.time->angular_flux = angular_state_;

@@ -36,19 +36,15 @@ void check_distributable(const Simulation& sim, const linear::Decomposition& d) 
     throw DistributedRefused(what + " is not yet distributed across ranks: run it as one process");
   };
   if (scene.error_estimate) refuse("the error estimate (solver.error_estimate)");
-  // Lagged faces (periodic, or reflective on both sides) are a block's own where their
-  // axis is whole: its faces are the domain's.
-  for (int a = 0; a < dim; ++a) {
-    const FaceKind low = scene.boundaries[static_cast<std::size_t>(2 * a)].kind,
-                   high = scene.boundaries[static_cast<std::size_t>(2 * a + 1)].kind;
-    const bool lagged = low == FaceKind::periodic || (low == FaceKind::reflective && high == FaceKind::reflective);
-    if (lagged && d.ranks[static_cast<std::size_t>(a)] > 1)
-      throw DistributedRefused("a face whose inflow is lagged (periodic, or reflective on both sides of an axis) on "
-                               "an axis split across ranks (" + std::string("xyz").substr(static_cast<std::size_t>(a), 1) +
-                               ") is not yet distributed: keep that axis whole (parallel.ranks), or run it as one process");
-  }
-  // DSA's diffusion solve reads 2 cells beyond a block (diffusion_ranks.hpp).
-  if (scene.acceleration != Acceleration::none && sim.materials().any_scattering())
+  // DSA's diffusion solve reads 2 cells beyond a block (diffusion_ranks.hpp), and its
+  // grown blocks do not wrap around a periodic axis that is split.
+  const bool dsa = scene.acceleration != Acceleration::none && sim.materials().any_scattering();
+  for (int a = 0; a < dim && dsa; ++a)
+    if (scene.boundaries[static_cast<std::size_t>(2 * a)].kind == FaceKind::periodic && d.ranks[static_cast<std::size_t>(a)] > 1)
+      throw DistributedRefused("DSA with a periodic axis split across ranks (" + std::string("xyz").substr(static_cast<std::size_t>(a), 1) +
+                               ") is not yet distributed: keep that axis whole (parallel.ranks), use "
+                               "solver.acceleration = \"none\", or run it as one process");
+  if (dsa)
     for (int a = 0; a < dim; ++a)
       if (d.ranks[static_cast<std::size_t>(a)] > 1 &&
           *std::min_element(d.cells[static_cast<std::size_t>(a)].begin(), d.cells[static_cast<std::size_t>(a)].end()) < 2)
@@ -95,6 +91,12 @@ RankBlock::RankBlock(const Simulation& sim, int threads)
     for (int side = 0; side < 2; ++side) {
       std::array<int, 3> next = faces.coordinate;
       next[i] += side ? 1 : -1;
+      if (d.ranks[i] > 1 && scene.boundaries[static_cast<std::size_t>(2 * a + side)].kind == FaceKind::periodic &&
+          (next[i] < 0 || next[i] >= d.ranks[i])) {
+        next[i] = side ? 0 : d.ranks[i] - 1;  // the rank at the axis's other end
+        faces.wrap[static_cast<std::size_t>(2 * a + side)] = rank_at(next, d.ranks);
+        continue;
+      }
       if (next[i] < 0 || next[i] >= d.ranks[i]) continue;
       const int f = 2 * a + side;
       faces.neighbour[static_cast<std::size_t>(f)] = rank_at(next, d.ranks);
@@ -137,6 +139,7 @@ RankBlock::RankBlock(const Simulation& sim, int threads)
   block.first_collision = FirstCollisionMode::off;
   block.scattering_order_given = true;
   block.scattering_elsewhere = sim.materials().any_scattering();
+  block.domain_faces = Scene::DomainFaces{sim.boundaries().lag_reason(), sim.boundaries().closed()};
   part_ = std::make_unique<Simulation>(block, threads);
   part_->set_rank_faces(faces);
   // Every rank must take the same path through the solve: whether it iterates, and by

@@ -139,6 +139,13 @@ BoundaryConditions::BoundaryConditions(const Scene& scene, const mesh::Structure
     for (int f = 2 * axis; f < 2 * axis + 2; ++f)
       if (specs_[f].kind != FaceKind::reflective && specs_[f].kind != FaceKind::periodic) closed_ = false;
   }
+  // A block's solve must take the whole domain's path (whether it iterates, whether the
+  // domain is closed) on every rank.
+  if (scene.domain_faces) {
+    lag_reason_ = scene.domain_faces->lag_reason;
+    lagged_ = !lag_reason_.empty();
+    closed_ = scene.domain_faces->closed;
+  }
   groups_.assign(std::size_t{1} << dim, {});
   for (std::size_t d = 0; d < ordinates_; ++d) {
     std::size_t key = 0;

@@ -55,7 +55,7 @@ class BoundaryConditions {
   /// True when some inflow must be lagged from the previous pass (reflective on both
   /// sides of an axis, or periodic), so that even without scattering the sweep iterates.
   bool lagged() const { return lagged_; }
-  const char* lag_reason() const { return lag_reason_; }
+  const std::string& lag_reason() const { return lag_reason_; }
   FaceKind kind(int face) const { return specs_[face].kind; }
   const std::array<BoundarySpec, 6>& specs() const { return specs_; }
   /// True when no face lets photons out or in (all reflective or periodic).
@@ -102,7 +102,7 @@ class BoundaryConditions {
   std::vector<std::vector<std::size_t>> stages_;
   bool lagged_ = false;
   bool closed_ = true;
-  const char* lag_reason_ = "";
+  std::string lag_reason_;
 };
 
 }  // namespace ordinate

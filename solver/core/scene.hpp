@@ -173,6 +173,13 @@ struct Scene {
   /// mean, as the whole grid's interior faces have it; empty: a wall of the scene's own.
   std::array<std::vector<double>, 6> shared_face_eta;
   bool scattering_elsewhere = false;  // a block whose scene scatters in other blocks (MaterialFields)
+  /// A block of a distributed run: what the whole domain's faces imply, which a block's
+  /// own faces (some of them faces between ranks) cannot tell.
+  struct DomainFaces {
+    std::string lag_reason;  // why inflow is lagged between passes; empty: it is not
+    bool closed = false;     // no face of the domain lets photons in or out
+  };
+  std::optional<DomainFaces> domain_faces;
   std::string process_grid_where;           // "deck:line: key 'parallel.ranks'" when the deck sets it  // PETSc's own options for its solvers ("-transport_ksp_monitor")
   FirstCollisionMode first_collision = FirstCollisionMode::automatic;
   std::string first_collision_where;  // "deck:line: solver.first_collision" when the deck sets it

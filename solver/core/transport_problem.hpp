@@ -54,7 +54,12 @@ struct RankFaces {
   double domain_extent = 0.0;
   int pipeline_items = -1;  // the sweep's (bin, batch) items between messages (Scene::pipeline_items)
   int pipeline_slabs = -1;  // slabs of cells along the last axis, each sent on (Scene::pipeline_slabs)
+  // A periodic face of the domain on an axis split across ranks: the rank at the axis's
+  // other end, whose outflow through the opposite face is this face's inflow one pass
+  // late, as the whole grid's periodic inflow is; -1: none.
+  std::array<int, 6> wrap{-1, -1, -1, -1, -1, -1};
   bool interface(int face) const { return neighbour[static_cast<std::size_t>(face)] >= 0; }
+  bool wrapped(int face) const { return wrap[static_cast<std::size_t>(face)] >= 0; }
 };
 
 /// What the problem consists of; the solver holds references, the caller owns them.

@@ -154,13 +154,15 @@ TransportSolver::TransportSolver(const TransportProblem& problem, const SolverOp
       std::all_of(problem.boundaries.specs().begin(), problem.boundaries.specs().end(),
                   [](const BoundarySpec& b) { return b.radiance >= 0.0 && b.normal_flux >= 0.0; });
   // A block of a distributed run: each face across ranks gets its exchange buffers.
-  if (problem.ranks)
-    for (int f = 0; f < 2 * problem.grid.dimension(); ++f)
-      if (problem.ranks->interface(f)) {
-        const std::size_t n = m.bins * nd * BoundaryConditions::face_cells(problem.grid, f / 2);
-        interface_inflow_[static_cast<std::size_t>(f)].assign(n, 0.0);
-        interface_outflow_[static_cast<std::size_t>(f)].assign(n, 0.0);
-      }
+  for (int f = 0; problem.ranks && f < 2 * problem.grid.dimension(); ++f) {
+    const std::size_t n = m.bins * nd * BoundaryConditions::face_cells(problem.grid, f / 2);
+    if (problem.ranks->interface(f)) {
+      interface_inflow_[static_cast<std::size_t>(f)].assign(n, 0.0);
+      interface_outflow_[static_cast<std::size_t>(f)].assign(n, 0.0);
+    } else if (problem.ranks->wrapped(f)) {
+      wrap_outflow_[static_cast<std::size_t>(f)].assign(n, 0.0);
+    }
+  }
   if (problem.ranks) {
     flux_non_negative_ = !linear::any_over_ranks(!flux_non_negative_);
     // The same pipeline on every rank: from the widest rank's threads and largest block.
@@ -360,6 +362,8 @@ void TransportSolver::sweep(const AngularBasis& basis, const std::vector<double>
         }
         tb.currents[1][f * nb + g] += quad[d].weight * std::abs(quad[d].omega[a]) * grid.face_area(a) * sum;
         problem_.boundaries.record_outflow(f, g, d, values);
+        if (problem_.ranks && problem_.ranks->wrapped(f))
+          std::copy(values.begin(), values.end(), wrap_outflow_[static_cast<std::size_t>(f)].data() + (g * nd + d) * n);
       }
     }
   };
@@ -457,7 +461,10 @@ void TransportSolver::sweep(const AngularBasis& basis, const std::vector<double>
         }
       }
   }
-  if (problem_.ranks) linear::wait_for_sends();
+  if (problem_.ranks) {
+    linear::wait_for_sends();
+    exchange_wrapped_faces();
+  }
 
   moments.assign(nb * nc * K, 0.0);
   for (const auto& t : thread_buffers_)
@@ -651,6 +658,52 @@ void TransportSolver::send_task(const std::vector<std::size_t>& group, std::size
     });
     linear::send_to(r.neighbour[static_cast<std::size_t>(f)], tag, message);
   }
+}
+
+void TransportSolver::exchange_wrapped_faces() {
+  // Lagged a pass, as the whole grid's periodic inflow is: the rank at the axis's other
+  // end stores this pass's outflow through its face as the next pass's inflow through the
+  // opposite one. Only the ordinates leaving through the face travel.
+  const RankFaces& r = *problem_.ranks;
+  const mesh::StructuredGrid& grid = problem_.grid;
+  const auto& quad = problem_.quadrature;
+  const std::size_t nb = problem_.bins.count(), nd = quad.size();
+  constexpr int kWrapTag = 32500;
+  std::array<std::vector<double>, 6> inbox;
+  std::array<std::size_t, 6> handle{};
+  for (int f = 0; f < 2 * grid.dimension(); ++f) {
+    if (!r.wrapped(f)) continue;
+    std::size_t entering = 0;
+    for (std::size_t d = 0; d < nd; ++d) entering += inflow_face(f / 2, quad[d].omega) == f;
+    auto& in = inbox[static_cast<std::size_t>(f)];
+    in.resize(nb * entering * BoundaryConditions::face_cells(grid, f / 2));
+    handle[static_cast<std::size_t>(f)] = linear::post_receive(r.wrap[static_cast<std::size_t>(f)], kWrapTag + (f ^ 1), in);
+  }
+  for (int f = 0; f < 2 * grid.dimension(); ++f) {
+    if (!r.wrapped(f)) continue;
+    const std::size_t n = BoundaryConditions::face_cells(grid, f / 2);
+    std::vector<double> message;
+    for (std::size_t g = 0; g < nb; ++g)
+      for (std::size_t d = 0; d < nd; ++d)
+        if (outflow_face(f / 2, quad[d].omega) == f) {
+          const double* slot = wrap_outflow_[static_cast<std::size_t>(f)].data() + (g * nd + d) * n;
+          message.insert(message.end(), slot, slot + n);
+        }
+    linear::send_to(r.wrap[static_cast<std::size_t>(f)], kWrapTag + f, message);
+  }
+  for (int f = 0; f < 2 * grid.dimension(); ++f) {
+    if (!r.wrapped(f)) continue;
+    linear::wait_for_receive(handle[static_cast<std::size_t>(f)]);
+    const std::size_t n = BoundaryConditions::face_cells(grid, f / 2);
+    const double* m = inbox[static_cast<std::size_t>(f)].data();
+    for (std::size_t g = 0; g < nb; ++g)
+      for (std::size_t d = 0; d < nd; ++d)
+        if (inflow_face(f / 2, quad[d].omega) == f) {
+          problem_.boundaries.record_outflow(f ^ 1, g, d, std::span<const double>(m, n));
+          m += n;
+        }
+  }
+  linear::wait_for_sends();
 }
 
 void TransportSolver::sweep_refractive(std::size_t b, std::size_t g, bool output,

@@ -175,6 +175,10 @@ class TransportSolver {
   // A block of a distributed run: per face [bin][ordinate][face cell], the inflow received
   // from the rank across it and the outflow to send it (empty for the domain's own faces).
   std::array<std::vector<double>, 6> interface_inflow_, interface_outflow_;
+  // Periodic faces whose other end is another rank's (RankFaces::wrap): this pass's
+  // outflow [bin][ordinate][face cell], sent there when the pass ends.
+  std::array<std::vector<double>, 6> wrap_outflow_;
+  void exchange_wrapped_faces();
   static int octant_code(const SweepBatch& batch);
   std::vector<std::vector<std::size_t>> interface_groups(const std::vector<std::size_t>& stage) const;
   // KBA pipelining: a direction group's (bin, batch) items are swept in tasks and, in a

@@ -12,7 +12,8 @@ reed="$root/examples/benchmarks/reed.toml"
 # cell form of the diffusion correction) and GMRES + DSA (diamond: the vertex form), whose
 # diffusion solves span the ranks, Kobayashi's problem 1 (case ii, 10^3 cells, traced
 # source off, source iteration + DSA) whose reflective faces x = 0, y = 0, z = 0 are
-# split between ranks, a z-periodic box (the lagged faces each block's own), Reed's 1D slab (whose void and source-free blocks scatter nothing
+# split between ranks, boxes with periodic faces and reflective ones on both sides of an
+# axis (inflow lagged a pass), on axes split across ranks and not, Reed's 1D slab (whose void and source-free blocks scatter nothing
 # while others do), a 2D transient in 8 bins coupled by time refraction (every bin of
 # the last time level), and a 3D graded index (the index bump of ordinate-bench).
 compare="$root/tests/regression/compare_vti.py"
@@ -72,6 +73,22 @@ same_as_serial kobayashi_traced "$root/examples/benchmarks/kobayashi1_ii.toml" -
 # whole): z periodic, source iteration + DSA (diamond: the vertex form wraps along z).
 periodic=(--set 'boundary.zmin="periodic"' --set 'boundary.zmax="periodic"')
 same_as_serial periodic "$scattering" "${periodic[@]}" --set solver.acceleration='"dsa"'
+# Lagged faces on axes split across ranks (the default splits y, then x too): periodic x and
+# y, whose inflow the rank at the axis's other end sends a pass late, with source
+# iteration, and with GMRES (no scattering: the wrapped faces are its only unknowns
+# besides psi), z periodic too when z is split; reflective on both sides of x, each end
+# rank's own face, with source iteration + DSA and GMRES + DSA.
+wrapped=(--set 'boundary.xmin="periodic"' --set 'boundary.xmax="periodic"' --set 'boundary.ymin="periodic"'
+  --set 'boundary.ymax="periodic"')
+same_as_serial periodic_split "$scattering" "${wrapped[@]}"
+also_as_serial periodic_split 2 1 "$scattering" "${wrapped[@]}" --set 'parallel.ranks=[1,1,2]'
+same_as_serial periodic_gmres "$scattering" "${wrapped[@]}" "${periodic[@]}" --set 'region.1.sigma_s=0' \
+  --set 'region.1.sigma_a=0.05' --set solver.acceleration='"gmres"'
+also_as_serial periodic_gmres 4 1 "$scattering" "${wrapped[@]}" "${periodic[@]}" --set 'region.1.sigma_s=0' \
+  --set 'region.1.sigma_a=0.05' --set solver.acceleration='"gmres"' --set 'parallel.ranks=[1,2,2]'
+mirrored=(--set 'boundary.xmin="reflective"' --set 'boundary.xmax="reflective"')
+same_as_serial reflective_dsa "$scattering" "${mirrored[@]}" --set solver.acceleration='"dsa"' --set solver.scheme='"step"'
+same_as_serial reflective_gmres "$scattering" "${mirrored[@]}" --set solver.acceleration='"gmres"'
 same_as_serial reed "$reed" --set solver.acceleration='"none"' --set solver.tolerance=1e-12
 same_as_serial time_refraction "$root/tests/regression/decks/mpi_time_refraction_2d.toml"
 # A graded index that moves: the faces between blocks take the two cells' mean eta^2 at
@@ -113,11 +130,11 @@ print("study errors serial", one, "on 2 ranks", two)
 sys.exit(0 if ok else 1)
 PY
 # What is not distributed yet is refused on every rank with one message, nothing written.
-for refused in "lagged:lagged:a face whose inflow is lagged (periodic, or reflective on both sides of an axis) on an axis split across ranks (z) is not yet distributed" \
+for refused in "dsa_periodic:dsa_periodic:DSA with a periodic axis split across ranks (y) is not yet distributed" \
                "study:study:a study of a transient deck is not yet distributed"; do
   IFS=: read -r label deck want <<<"$refused"
   if [ "$deck" = study ]; then cmd=(study "$transient" --refine time)
-  elif [ "$deck" = lagged ]; then cmd=(run "$scattering" "${periodic[@]}" --set 'parallel.ranks=[1,1,2]')
+  elif [ "$deck" = dsa_periodic ]; then cmd=(run "$scattering" "${wrapped[@]}" --set solver.acceleration='"dsa"')
   else cmd=(run "$deck"); fi
   out=$("${mpi[@]}" -np 2 "$exe" "${cmd[@]}" --out "$work/refused_$label" 2>&1); rc=$?
   [ $rc -ne 0 ] || { echo "FAIL $label on 2 ranks: exit 0"; status=1; }

@@ -36,15 +36,8 @@ void check_distributable(const Simulation& sim, const linear::Decomposition& d) 
     throw DistributedRefused(what + " is not yet distributed across ranks: run it as one process");
   };
   if (scene.error_estimate) refuse("the error estimate (solver.error_estimate)");
-  // DSA's diffusion solve reads 2 cells beyond a block (diffusion_ranks.hpp), and its
-  // grown blocks do not wrap around a periodic axis that is split.
-  const bool dsa = scene.acceleration != Acceleration::none && sim.materials().any_scattering();
-  for (int a = 0; a < dim && dsa; ++a)
-    if (scene.boundaries[static_cast<std::size_t>(2 * a)].kind == FaceKind::periodic && d.ranks[static_cast<std::size_t>(a)] > 1)
-      throw DistributedRefused("DSA with a periodic axis split across ranks (" + std::string("xyz").substr(static_cast<std::size_t>(a), 1) +
-                               ") is not yet distributed: keep that axis whole (parallel.ranks), use "
-                               "solver.acceleration = \"none\", or run it as one process");
-  if (dsa)
+  // DSA's diffusion solve reads 2 cells beyond a block (diffusion_ranks.hpp).
+  if (scene.acceleration != Acceleration::none && sim.materials().any_scattering())
     for (int a = 0; a < dim; ++a)
       if (d.ranks[static_cast<std::size_t>(a)] > 1 &&
           *std::min_element(d.cells[static_cast<std::size_t>(a)].begin(), d.cells[static_cast<std::size_t>(a)].end()) < 2)
@@ -83,6 +76,7 @@ RankBlock::RankBlock(const Simulation& sim, int threads)
     faces.domain_extent = std::max(faces.domain_extent, scene.upper[static_cast<std::size_t>(a)] - scene.lower[static_cast<std::size_t>(a)]);
   for (int a = 0; a < dim; ++a) {
     const auto i = static_cast<std::size_t>(a);
+    faces.periodic[i] = scene.boundaries[2 * i].kind == FaceKind::periodic;
     const double h = (scene.upper[i] - scene.lower[i]) / static_cast<double>(scene.cells[i]);
     block.cells[i] = count[i];
     block.lower[i] = scene.lower[i] + h * static_cast<double>(first[i]);

@@ -21,23 +21,27 @@ void check(PetscErrorCode code, const char* call) { linear::check(code, call, kS
 
 /// A box of the global index space (cells or vertices), x fastest: the layout of a
 /// block's arrays and of PETSc's DMDA vectors alike.
+/// A periodic axis split across ranks reaches past the domain's ends (negative first).
 struct Box {
-  std::array<std::size_t, 3> first{0, 0, 0}, count{1, 1, 1};
+  std::array<std::ptrdiff_t, 3> first{0, 0, 0};
+  std::array<std::size_t, 3> count{1, 1, 1};
   std::size_t size() const { return count[0] * count[1] * count[2]; }
-  std::size_t at(std::size_t i, std::size_t j, std::size_t k) const {
-    return ((k - first[2]) * count[1] + (j - first[1])) * count[0] + (i - first[0]);
+  std::ptrdiff_t end(int a) const { return first[a] + static_cast<std::ptrdiff_t>(count[a]); }
+  std::size_t at(std::ptrdiff_t i, std::ptrdiff_t j, std::ptrdiff_t k) const {
+    const auto nx = static_cast<std::ptrdiff_t>(count[0]), ny = static_cast<std::ptrdiff_t>(count[1]);
+    return static_cast<std::size_t>(((k - first[2]) * ny + (j - first[1])) * nx + (i - first[0]));
   }
   bool contains(const Box& b) const {
     for (int a = 0; a < 3; ++a)
-      if (b.first[a] < first[a] || b.first[a] + b.count[a] > first[a] + count[a]) return false;
+      if (b.first[a] < first[a] || b.end(a) > end(a)) return false;
     return true;
   }
 };
 
 /// dst (laid out as `to`) takes src (laid out as `from`) over `region`, inside both.
 void copy_box(const double* src, const Box& from, double* dst, const Box& to, const Box& region) {
-  for (std::size_t k = region.first[2]; k < region.first[2] + region.count[2]; ++k)
-    for (std::size_t j = region.first[1]; j < region.first[1] + region.count[1]; ++j)
+  for (std::ptrdiff_t k = region.first[2]; k < region.end(2); ++k)
+    for (std::ptrdiff_t j = region.first[1]; j < region.end(1); ++j)
       std::copy_n(src + from.at(region.first[0], j, k), region.count[0], dst + to.at(region.first[0], j, k));
 }
 
@@ -69,6 +73,7 @@ class BlockDiffusion final : public DiffusionSolver {
 
   int dimension_;
   std::size_t bins_;
+  std::array<bool, 3> wraps_{false, false, false};  // periodic axes split across ranks: the DMDA's ghosts wrap
   Box block_, grown_;                     // this rank's cells; grown by the operator's reach
   Box owned_, grown_unknowns_, ghosts_;   // unknowns: this rank's, the grown block's, the DMDA's ghosted
   std::unique_ptr<mesh::StructuredGrid> grown_grid_;
@@ -85,17 +90,17 @@ DM BlockDiffusion::make_dm(const std::array<std::size_t, 3>& sizes, const std::a
   for (int a = 0; a < 3; ++a) own[a].assign(split[a].begin(), split[a].end());
   const auto n = [&](int a) { return static_cast<PetscInt>(sizes[a]); };
   const auto p = [&](int a) { return static_cast<PetscInt>(own[a].size()); };
-  const DMBoundaryType none = DM_BOUNDARY_NONE;
+  const auto kind = [&](int a) { return wraps_[a] ? DM_BOUNDARY_PERIODIC : DM_BOUNDARY_NONE; };
   DM dm = nullptr;
   if (dimension_ == 1)
-    check(DMDACreate1d(PETSC_COMM_WORLD, none, n(0), 1, stencil, own[0].data(), &dm), "DMDACreate1d");
+    check(DMDACreate1d(PETSC_COMM_WORLD, kind(0), n(0), 1, stencil, own[0].data(), &dm), "DMDACreate1d");
   else if (dimension_ == 2)
-    check(DMDACreate2d(PETSC_COMM_WORLD, none, none, DMDA_STENCIL_BOX, n(0), n(1), p(0), p(1), 1, stencil,
+    check(DMDACreate2d(PETSC_COMM_WORLD, kind(0), kind(1), DMDA_STENCIL_BOX, n(0), n(1), p(0), p(1), 1, stencil,
                        own[0].data(), own[1].data(), &dm),
           "DMDACreate2d");
   else
-    check(DMDACreate3d(PETSC_COMM_WORLD, none, none, none, DMDA_STENCIL_BOX, n(0), n(1), n(2), p(0), p(1), p(2), 1,
-                       stencil, own[0].data(), own[1].data(), own[2].data(), &dm),
+    check(DMDACreate3d(PETSC_COMM_WORLD, kind(0), kind(1), kind(2), DMDA_STENCIL_BOX, n(0), n(1), n(2), p(0), p(1),
+                       p(2), 1, stencil, own[0].data(), own[1].data(), own[2].data(), &dm),
           "DMDACreate3d");
   check(DMSetUp(dm), "DMSetUp");
   return dm;
@@ -107,8 +112,8 @@ std::pair<Box, Box> BlockDiffusion::corners(DM dm) {
   check(DMDAGetGhostCorners(dm, &gf[0], &gf[1], &gf[2], &gc[0], &gc[1], &gc[2]), "DMDAGetGhostCorners");
   Box owned, ghosted;
   for (int a = 0; a < 3; ++a) {
-    owned.first[a] = static_cast<std::size_t>(f[a]), owned.count[a] = static_cast<std::size_t>(std::max<PetscInt>(c[a], 1));
-    ghosted.first[a] = static_cast<std::size_t>(gf[a]), ghosted.count[a] = static_cast<std::size_t>(std::max<PetscInt>(gc[a], 1));
+    owned.first[a] = f[a], owned.count[a] = static_cast<std::size_t>(std::max<PetscInt>(c[a], 1));
+    ghosted.first[a] = gf[a], ghosted.count[a] = static_cast<std::size_t>(std::max<PetscInt>(gc[a], 1));
   }
   return {owned, ghosted};
 }
@@ -127,17 +132,19 @@ BlockDiffusion::BlockDiffusion(SpatialScheme scheme, const mesh::StructuredGrid&
     domain[a] = 0;
     for (std::size_t n : split[a]) domain[a] += n;
     const auto place = static_cast<std::size_t>(ranks.coordinate[a]);
-    for (std::size_t q = 0; q < place; ++q) block_.first[a] += split[a][q];
+    for (std::size_t q = 0; q < place; ++q) block_.first[a] += static_cast<std::ptrdiff_t>(split[a][q]);
     block_.count[a] = split[a][place];
+    wraps_[a] = a < dimension_ && ranks.periodic[a] && split[a].size() > 1;
     if (a < dimension_ && split[a].size() > 1 && *std::min_element(split[a].begin(), split[a].end()) < 2)
       throw std::invalid_argument("DSA across ranks needs at least 2 cells per rank along every split axis");
   }
   // The grown block and its grid (the block's spacing, extended by whole cells).
   std::array<double, 3> lower{}, upper{};
   for (int a = 0; a < 3; ++a) {
-    const std::size_t r = a < dimension_ ? reach : 0;
-    grown_.first[a] = block_.first[a] >= r ? block_.first[a] - r : 0;
-    grown_.count[a] = std::min(domain[a], block_.first[a] + block_.count[a] + r) - grown_.first[a];
+    const auto r = static_cast<std::ptrdiff_t>(a < dimension_ ? reach : 0), n = static_cast<std::ptrdiff_t>(domain[a]);
+    // Clipped at the domain's ends, except around a periodic axis, where they wrap.
+    grown_.first[a] = wraps_[a] ? block_.first[a] - r : std::max<std::ptrdiff_t>(block_.first[a] - r, 0);
+    grown_.count[a] = static_cast<std::size_t>((wraps_[a] ? block_.end(a) + r : std::min(n, block_.end(a) + r)) - grown_.first[a]);
     const double h = grid.spacing(a);
     lower[a] = a < dimension_ ? grid.lower(a) - h * static_cast<double>(block_.first[a] - grown_.first[a]) : grid.lower(a);
     upper[a] = a < dimension_ ? lower[a] + h * static_cast<double>(grown_.count[a]) : grid.upper(a);
@@ -166,18 +173,24 @@ BlockDiffusion::BlockDiffusion(SpatialScheme scheme, const mesh::StructuredGrid&
     std::copy(grown_cells_.begin(), grown_cells_.end(), grown.diffusion.begin() + static_cast<std::ptrdiff_t>(g * ng));
   }
   // Faces across ranks are vacuum in `boundaries`: the grown block's outer layer is read
-  // by no owned row, so its boundary terms there do not matter.
-  op_ = DiffusionOperator::make(scheme, *grown_grid_, std::move(grown), boundaries);
+  // by no owned row, so its boundary terms there do not matter; so are the ends of a
+  // split periodic axis (the DMDA's ghosts wrap it).
+  std::array<BoundarySpec, 6> grown_faces = boundaries;
+  for (int a = 0; a < dimension_; ++a)
+    if (wraps_[a]) grown_faces[static_cast<std::size_t>(2 * a)] = grown_faces[static_cast<std::size_t>(2 * a + 1)] = BoundarySpec{};
+  op_ = DiffusionOperator::make(scheme, *grown_grid_, std::move(grown), grown_faces);
 
   // The unknowns: the cells, or the vertices (each rank row owns its block's low layer,
-  // the last row the high one too; a periodic axis, never split, has as many as cells).
+  // the last row the high one too; a periodic axis has as many vertices as cells, and
+  // the grown block one more than its cells unless it holds the whole periodic axis).
   if (vertices) {
     std::array<std::size_t, 3> sizes = domain;
     std::array<std::vector<std::size_t>, 3> vertex_split = split;
     grown_unknowns_ = grown_;
-    for (int a = 0; a < dimension_; ++a)
-      if (boundaries[static_cast<std::size_t>(2 * a)].kind != FaceKind::periodic)  // a periodic axis (whole) wraps
-        ++sizes[a], ++vertex_split[a].back(), ++grown_unknowns_.count[a];
+    for (int a = 0; a < dimension_; ++a) {
+      if (!ranks.periodic[a]) ++sizes[a], ++vertex_split[a].back();
+      if (!ranks.periodic[a] || wraps_[a]) ++grown_unknowns_.count[a];
+    }
     unknowns_ = make_dm(sizes, vertex_split, 2);
   } else {
     check(PetscObjectReference(reinterpret_cast<PetscObject>(cells_)), "PetscObjectReference");

@@ -58,6 +58,7 @@ struct RankFaces {
   // other end, whose outflow through the opposite face is this face's inflow one pass
   // late, as the whole grid's periodic inflow is; -1: none.
   std::array<int, 6> wrap{-1, -1, -1, -1, -1, -1};
+  std::array<bool, 3> periodic{false, false, false};  // the domain's periodic axes
   bool interface(int face) const { return neighbour[static_cast<std::size_t>(face)] >= 0; }
   bool wrapped(int face) const { return wrap[static_cast<std::size_t>(face)] >= 0; }
 };

@@ -86,6 +86,12 @@ same_as_serial periodic_gmres "$scattering" "${wrapped[@]}" "${periodic[@]}" --s
   --set 'region.1.sigma_a=0.05' --set solver.acceleration='"gmres"'
 also_as_serial periodic_gmres 4 1 "$scattering" "${wrapped[@]}" "${periodic[@]}" --set 'region.1.sigma_s=0' \
   --set 'region.1.sigma_a=0.05' --set solver.acceleration='"gmres"' --set 'parallel.ranks=[1,2,2]'
+# DSA around a split periodic axis: the diffusion solve's DMDA wraps there, its grown
+# blocks reaching past the domain's ends (step: the cell form; diamond: the vertex form).
+same_as_serial periodic_dsa "$scattering" "${wrapped[@]}" --set solver.acceleration='"dsa"' --set solver.scheme='"step"'
+also_as_serial periodic_dsa 4 1 "$scattering" "${wrapped[@]}" --set solver.acceleration='"dsa"' --set solver.scheme='"step"' \
+  --set 'parallel.ranks=[2,1,2]'
+same_as_serial periodic_gmres_dsa "$scattering" "${wrapped[@]}" --set solver.acceleration='"gmres"'
 mirrored=(--set 'boundary.xmin="reflective"' --set 'boundary.xmax="reflective"')
 same_as_serial reflective_dsa "$scattering" "${mirrored[@]}" --set solver.acceleration='"dsa"' --set solver.scheme='"step"'
 same_as_serial reflective_gmres "$scattering" "${mirrored[@]}" --set solver.acceleration='"gmres"'
@@ -130,11 +136,9 @@ print("study errors serial", one, "on 2 ranks", two)
 sys.exit(0 if ok else 1)
 PY
 # What is not distributed yet is refused on every rank with one message, nothing written.
-for refused in "dsa_periodic:dsa_periodic:DSA with a periodic axis split across ranks (y) is not yet distributed" \
-               "study:study:a study of a transient deck is not yet distributed"; do
+for refused in "study:study:a study of a transient deck is not yet distributed"; do
   IFS=: read -r label deck want <<<"$refused"
   if [ "$deck" = study ]; then cmd=(study "$transient" --refine time)
-  elif [ "$deck" = dsa_periodic ]; then cmd=(run "$scattering" "${wrapped[@]}" --set solver.acceleration='"dsa"')
   else cmd=(run "$deck"); fi
   out=$("${mpi[@]}" -np 2 "$exe" "${cmd[@]}" --out "$work/refused_$label" 2>&1); rc=$?
   [ $rc -ne 0 ] || { echo "FAIL $label on 2 ranks: exit 0"; status=1; }

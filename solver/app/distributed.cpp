@@ -133,6 +133,7 @@ RankBlock::RankBlock(const Simulation& sim, int threads)
   block.first_collision = FirstCollisionMode::off;
   block.scattering_order_given = true;
   block.scattering_elsewhere = sim.materials().any_scattering();
+  block.graded_elsewhere = sim.materials().graded_index();
   block.domain_faces = Scene::DomainFaces{sim.boundaries().lag_reason(), sim.boundaries().closed()};
   part_ = std::make_unique<Simulation>(block, threads);
   part_->set_rank_faces(faces);

@@ -221,6 +221,7 @@ MaterialFields evaluate_materials(const Scene& scene, const mesh::StructuredGrid
   MaterialFields m;
   m.cells = grid.cell_count();
   m.scattering_elsewhere = scene.scattering_elsewhere;
+  m.graded_elsewhere = scene.graded_elsewhere;
   m.bins = bins.count();
   m.sigma_a.assign(m.cells * m.bins, 0.0);
   m.sigma_s.assign(m.cells * m.bins, 0.0);

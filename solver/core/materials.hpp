@@ -60,6 +60,10 @@ struct MaterialFields {
   /// A block of a distributed run whose scene scatters elsewhere: the scattering term is
   /// built here too (zero in-scatter), so that every rank iterates alike.
   bool scattering_elsewhere = false;
+  /// A block of a distributed run whose scene's index varies in space, if not in this
+  /// block: refraction is built here too (its cells next to another block's may bend
+  /// rays, through the faces' shared eta^2), so that every rank iterates alike.
+  bool graded_elsewhere = false;
   bool dispersive() const;    // eta varies with frequency
 
   double at(const std::vector<double>& f, std::size_t bin, std::size_t cell) const { return f[bin * cells + cell]; }

@@ -173,6 +173,7 @@ struct Scene {
   /// mean, as the whole grid's interior faces have it; empty: a wall of the scene's own.
   std::array<std::vector<double>, 6> shared_face_eta;
   bool scattering_elsewhere = false;  // a block whose scene scatters in other blocks (MaterialFields)
+  bool graded_elsewhere = false;      // a block whose scene's index varies in space (MaterialFields)
   /// A block of a distributed run: what the whole domain's faces imply, which a block's
   /// own faces (some of them faces between ranks) cannot tell.
   struct DomainFaces {

@@ -157,11 +157,26 @@ void Simulation::set_time(double t) {
   // Walls (eta_w^2 B) and the angular fluxes depend on the index alone: rebuild them only
   // when it moves, not when just a coefficient or source follows t.
   if (!FrequencyShift::needed(scene_)) return;  // the index is static
-  if (rank_faces_) share_face_index();
+  if (rank_faces_) {
+    share_face_index();
+    materials_.graded_elsewhere = index_graded_across_ranks();
+  }
   boundaries_ = std::make_unique<BoundaryConditions>(scene_, grid_, quadrature_, bins_, materials_.wall_eta);
   refraction_ = Refraction::needed(materials_, scene_)
                     ? std::make_unique<Refraction>(grid_, quadrature_, materials_.eta, materials_.wall_eta, bins_.count())
                     : nullptr;
+}
+
+bool Simulation::index_graded_across_ranks() const {
+  // Graded somewhere in the domain: the ranks' extremes of eta differ (in some bin).
+  bool graded = false;
+  for (std::size_t g = 0; g < materials_.bins; ++g) {
+    const auto first = materials_.eta.begin() + static_cast<std::ptrdiff_t>(g * materials_.cells);
+    const auto [lo, hi] = std::minmax_element(first, first + static_cast<std::ptrdiff_t>(materials_.cells));
+    const double top = linear::max_over_ranks(*hi), bottom = -linear::max_over_ranks(-*lo);
+    graded = graded || top - bottom > 1e-14 * top;
+  }
+  return graded;
 }
 
 void Simulation::share_face_index() {

@@ -29,7 +29,7 @@ class Refraction : public Term {
   /// The one decision: rays bend where the index varies in space, unless the deck turns
   /// refraction off.
   static bool needed(const MaterialFields& m, const Scene& scene) {
-    return m.graded_index() && !scene.refraction_forced_off;
+    return (m.graded_index() || m.graded_elsewhere) && !scene.refraction_forced_off;
   }
 
   /// `eta` per [bin][cell], > 0 (a dispersive index bends each bin differently);

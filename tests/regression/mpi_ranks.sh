@@ -101,6 +101,13 @@ same_as_serial time_refraction "$root/tests/regression/decks/mpi_time_refraction
 # every time level (with the first level's kept they miss by 8e-3).
 same_as_serial graded_transient "$root/tests/regression/decks/mpi_time_refraction_2d.toml" \
   --set 'region.1.eta="(1 + t) * (1 + 0.3 * x * y)"'
+# An index graded in some blocks only (uniform where y < 1, split along y; uniform where
+# x < 0.6 in the moving 2D one, split along x): every block bends rays, since its cells
+# next to another's see that block's eta^2 on their shared faces.
+same_as_serial index_in_part "$scattering" --set 'region.1.eta="y < 1 ? 1 : 1 + 0.3 * (y - 1) * x"' \
+  --set solver.acceleration='"gmres"'
+same_as_serial moving_index_in_part "$root/tests/regression/decks/mpi_time_refraction_2d.toml" \
+  --set 'region.1.eta="(1 + t) * (x < 0.6 ? 1 : 1 + 0.3 * (x - 0.6) * y)"'
 same_as_serial graded_index "$root/tests/bench/refraction_bump_3d.toml" --set 'grid.cells=[12,12,12]' --set angles.n_mu=4 \
   --set angles.n_phi=8 --set solver.tolerance=1e-12 --set output.vtk=true
 # Checkpoints across ranks hold the whole grid's radiance: a run on 2 ranks continued on 2

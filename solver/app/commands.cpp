@@ -252,11 +252,53 @@ class RestartRefused : public std::runtime_error {
   using std::runtime_error::runtime_error;
 };
 
-/// NAME_NNNN.vti: the only file names a run writes for its time levels.
+/// NAME_NNNN.vti, NAME_NNNN.pvti and its pieces NAME_NNNN_pRRRR.vti: the only file names
+/// a run writes for its time levels.
 bool is_time_level(const std::string& file, const std::string& name) {
-  if (file.size() != name.size() + 9 || file.rfind(name + "_", 0) != 0 || !file.ends_with(".vti")) return false;
-  return std::all_of(file.begin() + static_cast<std::ptrdiff_t>(name.size() + 1), file.end() - 4,
-                     [](char c) { return c >= '0' && c <= '9'; });
+  if (file.rfind(name + "_", 0) != 0) return false;
+  const std::string rest = file.substr(name.size() + 1);
+  const auto digits = [&](std::size_t at, std::size_t n) {
+    return rest.size() >= at + n && std::all_of(rest.begin() + static_cast<std::ptrdiff_t>(at),
+                                                rest.begin() + static_cast<std::ptrdiff_t>(at + n),
+                                                [](char c) { return c >= '0' && c <= '9'; });
+  };
+  return digits(0, 4) && (rest.substr(4) == ".vti" || rest.substr(4) == ".pvti" ||
+                          (rest.size() == 14 && rest.substr(4, 2) == "_p" && digits(6, 4) && rest.ends_with(".vti")));
+}
+
+/// The values of attribute `key` (file=", Source=") in an XML file this program wrote.
+std::vector<std::string> attribute_values(const std::filesystem::path& xml, const std::string& key) {
+  std::vector<std::string> values;
+  std::ifstream in(xml);
+  const std::string text((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+  const std::string open = key + "=\"";
+  for (std::size_t at = text.find(open); at != std::string::npos; at = text.find(open, at + 1)) {
+    const std::size_t begin = at + open.size(), end = text.find('"', begin);
+    if (end == std::string::npos) break;
+    values.push_back(text.substr(begin, end - begin));
+  }
+  return values;
+}
+
+/// The time levels a .pvd lists, with the pieces of those that are .pvti files.
+std::vector<std::string> levels_listed(const std::filesystem::path& dir, const std::string& name,
+                                       const std::vector<std::string>& levels) {
+  std::vector<std::string> files;
+  for (const std::string& f : levels) {
+    if (!is_time_level(f, name)) continue;
+    files.push_back(f);
+    if (f.ends_with(".pvti"))
+      for (const std::string& piece : attribute_values(dir / f, "Source"))
+        if (is_time_level(piece, name)) files.push_back(piece);
+  }
+  return files;
+}
+
+/// Where a run writes: --restart's directory, --out, or runs/NAME.
+std::filesystem::path run_directory(const RunArguments& args, const Scene& scene) {
+  return !args.restart_dir.empty() ? std::filesystem::path(args.restart_dir)
+         : args.out_dir.empty()    ? std::filesystem::path("runs") / scene.name
+                                   : std::filesystem::path(args.out_dir);
 }
 
 /// The CSV files a run of this scene writes beside its .pvd.
@@ -291,23 +333,15 @@ std::vector<std::string> files_listed_in(const std::filesystem::path& summary) {
 /// summary (so that a run that stops early never leaves the old summary beside new
 /// files). It refuses to start where a NAME_NNNN.vti or one of its CSV files exists that
 /// no run listed: that file may be the user's.
-/// `keep`: time levels a restart continues from (the checkpoint's), left in place.
-std::filesystem::path output_dir(const RunArguments& args, const Scene& scene, const std::vector<std::string>& keep = {}) {
+/// `kept`: time levels a restart continues from (the checkpoint's), left in place with
+/// their pieces.
+std::filesystem::path output_dir(const RunArguments& args, const Scene& scene, const std::vector<std::string>& kept = {}) {
   namespace fs = std::filesystem;
-  const fs::path dir = !args.restart_dir.empty() ? fs::path(args.restart_dir)
-                       : args.out_dir.empty()    ? fs::path("runs") / scene.name
-                                                 : fs::path(args.out_dir);
+  const fs::path dir = run_directory(args, scene);
   fs::create_directories(dir);
-  std::vector<std::string> listed;
-  if (std::ifstream pvd(dir / (scene.name + ".pvd")); pvd) {
-    const std::string text((std::istreambuf_iterator<char>(pvd)), std::istreambuf_iterator<char>());
-    for (std::size_t at = text.find("file=\""); at != std::string::npos; at = text.find("file=\"", at + 1)) {
-      const std::size_t begin = at + 6, end = text.find('"', begin);
-      if (end == std::string::npos) break;
-      const std::string f = text.substr(begin, end - begin);
-      if (is_time_level(f, scene.name)) listed.push_back(f);
-    }
-  }
+  const std::vector<std::string> keep = levels_listed(dir, scene.name, kept);
+  const std::vector<std::string> listed =
+      levels_listed(dir, scene.name, attribute_values(dir / (scene.name + ".pvd"), "file"));
   for (const auto& f : listed)
     if (std::find(keep.begin(), keep.end(), f) == keep.end()) fs::remove(dir / f);
   const std::vector<std::string> ours = csv_files(scene);
@@ -448,7 +482,7 @@ int finish(const RunArguments& args, const Simulation& sim, const SolveResult& r
 std::optional<std::filesystem::path> output_dir_on_root(const RunArguments& args, const Scene& scene,
                                                         const std::vector<std::string>& keep = {}) {
   const bool distributed = linear::rank_count() > 1;
-  if (linear::rank() != 0) return linear::broadcast_from_root(true) ? std::optional(std::filesystem::path{}) : std::nullopt;
+  if (linear::rank() != 0) return linear::broadcast_from_root(true) ? std::optional(run_directory(args, scene)) : std::nullopt;
   try {
     std::filesystem::path dir = output_dir(args, scene, keep);
     if (distributed) linear::broadcast_from_root(true);
@@ -484,10 +518,19 @@ int run_steady(const RunArguments& args, Simulation& sim, io::RunTimings timings
   const std::filesystem::path dir = *dir_or_refused;
   const auto t_solve = Clock::now();
   SolveResult result;
+  std::string pieces_file;  // the .pvti the ranks wrote, if they wrote pieces
   {
     ProgressLine progress(scene.tolerance, !args.quiet);
     const IterationObserver observer = [&progress](const IterationReport& r) { progress(r); };
-    result = distributed ? solve_distributed(sim, sim.options().threads, observer, ranks) : sim.solve(observer);
+    // Pieces: each rank writes its block's as the solve ends (rank 0 the .pvti).
+    std::string level;
+    const BlockMoments write_piece = [&](const RankBlock& block, const std::vector<double>& moments) {
+      if (scene.write_vtk) level = block.write_pieces(dir, 0, 0.0, moments);
+    };
+    result = distributed ? solve_distributed(sim, sim.options().threads, observer, ranks,
+                                             writes_pieces(scene) ? write_piece : BlockMoments{})
+                         : sim.solve(observer);
+    pieces_file = level;
   }
   timings.solve_seconds = since(t_solve);
   if (distributed && linear::rank() != 0) return result.converged ? 0 : 2;
@@ -498,10 +541,14 @@ int run_steady(const RunArguments& args, Simulation& sim, io::RunTimings timings
   const std::optional<ErrorEstimate> estimate = error_estimate(args, sim, result, moments, balance, timings.setup_seconds + timings.solve_seconds);
   std::vector<std::string> files;
   if (scene.write_vtk) {
-    const auto vti = io::write_vti(dir, scene.name, 0, 0.0, sim.grid(), moments, sim.materials(), sim.bins(), scene.units,
-                                   error_arrays(estimate, scene.units));
-    io::write_pvd(dir, scene.name, {{0.0, vti.filename().string()}});
-    files = {scene.name + ".pvd", vti.filename().string()};
+    const std::string level = !pieces_file.empty() ? pieces_file
+                                                   : io::write_vti(dir, scene.name, 0, 0.0, sim.grid(), moments, sim.materials(),
+                                                                   sim.bins(), scene.units, error_arrays(estimate, scene.units))
+                                                         .filename()
+                                                         .string();
+    io::write_pvd(dir, scene.name, {{0.0, level}});
+    files = {scene.name + ".pvd"};
+    for (const std::string& f : levels_listed(dir, scene.name, {level})) files.push_back(f);
   }
   write_csv_files(dir, sim, result.moments, nullptr, files);
   timings.output_seconds = since(t_out);
@@ -567,20 +614,26 @@ int run_transient(const RunArguments& args, Simulation& sim, io::RunTimings timi
   const std::filesystem::path dir = *dir_or_refused;
   if (root) std::filesystem::create_directories(dir);
   double output_seconds = 0.0;
-  auto write = [&](double t, const std::vector<double>& raw) {
-    if (!root) return;
+  // A time level: the whole grid's moments on rank 0 (gathered), or, as pieces, every
+  // rank's block's written by that rank (every rank calls it then).
+  const bool pieces = distributed && writes_pieces(scene);
+  auto write = [&](double t, const std::vector<double>& raw, const std::vector<double>& block_raw) {
+    if (!root && !pieces) return;
     const auto t0 = Clock::now();
-    record.output_times.push_back(t);
+    if (root) record.output_times.push_back(t);
     if (scene.write_vtk) {
-      const auto vti = io::write_vti(dir, scene.name, static_cast<int>(pvd.size()), t, sim.grid(), moments_of(sim, raw),
-                                     sim.materials(), sim.bins(), scene.units);
-      pvd.push_back({t, vti.filename().string()});
-      io::write_pvd(dir, scene.name, pvd);
+      const int level = static_cast<int>(pvd.size());
+      pvd.push_back({t, pieces ? block->write_pieces(dir, level, t, block_raw)
+                               : io::write_vti(dir, scene.name, level, t, sim.grid(), moments_of(sim, raw), sim.materials(),
+                                               sim.bins(), scene.units)
+                                     .filename()
+                                     .string()});
+      if (root) io::write_pvd(dir, scene.name, pvd);
     }
     output_seconds += since(t0);
   };
   if (args.restart_dir.empty()) {
-    write(scene.time.start, last_moments);
+    write(scene.time.start, last_moments, stepper.initial_moments());
     if (root && !scene.probes.empty()) series.push_back(io::sample_probes(scene.time.start, scene.probes, sim.grid(), moments_of(sim, last_moments)));
   }
   const int every = scene.time.checkpoint_every;
@@ -602,7 +655,11 @@ int run_transient(const RunArguments& args, Simulation& sim, io::RunTimings timi
     if (checkpoint_now) state = stepper.state(r.step);
     if (checkpoint_now && distributed)  // in the whole grid's layout: any rank count can continue it
       state = {r.step, block->gather(state.psi, 1), block->gather(state.psi_previous, 1)};
-    if (!root) return;
+    const bool output_now = r.step % scene.time.output_every == 0 || r.step == stepper.step_count() || !r.result.converged;
+    if (!root) {
+      if (output_now) write(r.time, {}, r.result.moments);
+      return;
+    }
     record.history.push_back({r.time, r.result.iterations, r.result.converged, balance.relative_imbalance(),
                               balance.storage});
     record.sweeps += r.result.sweeps;
@@ -613,8 +670,7 @@ int run_transient(const RunArguments& args, Simulation& sim, io::RunTimings timi
     if (!args.quiet && isatty(fileno(stderr)))
       std::fprintf(stderr, "\r  step %d/%d  t = %.6g  iterations %d      ", r.step, stepper.step_count(), r.time,
                    r.result.iterations);
-    if (r.step % scene.time.output_every == 0 || r.step == stepper.step_count() || !r.result.converged)
-      write(r.time, last_moments);
+    if (output_now) write(r.time, last_moments, r.result.moments);
     if (checkpoint_now) checkpoint(std::move(state));
   });
   if (!args.quiet && isatty(fileno(stderr))) std::fputc('\n', stderr);
@@ -631,7 +687,8 @@ int run_transient(const RunArguments& args, Simulation& sim, io::RunTimings timi
   std::vector<std::string> files;
   if (scene.write_vtk) {
     files.push_back(scene.name + ".pvd");
-    for (const auto& level : pvd) files.push_back(level.second);
+    for (const auto& level : pvd)
+      for (const std::string& f : levels_listed(dir, scene.name, {level.second})) files.push_back(f);
   }
   if (std::filesystem::exists(dir / (scene.name + ".checkpoint"))) files.push_back(scene.name + ".checkpoint");
   const auto t_csv = Clock::now();

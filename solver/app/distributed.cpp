@@ -3,7 +3,9 @@
 #include <algorithm>
 #include <cmath>
 #include <chrono>
+#include <cstdio>
 
+#include "solver/io/vtk_writer.hpp"
 #include "solver/linear/decomposition.hpp"
 #include "solver/linear/petsc_runtime.hpp"
 #include "solver/linear/ranks.hpp"
@@ -222,8 +224,36 @@ Balance sum_over_ranks(const Balance& b) {
   return s;
 }
 
+bool writes_pieces(const Scene& scene) {
+  if (linear::rank_count() < 2) return false;
+  const std::size_t cells = scene.cells[0] * scene.cells[1] * scene.cells[2];
+  return scene.pieces == OutputPieces::per_rank ||
+         (scene.pieces == OutputPieces::automatic && cells > kGatheredCellsAtMost);
+}
+
+std::string RankBlock::write_pieces(const std::filesystem::path& dir, int step, double time,
+                                    const std::vector<double>& block_moments) const {
+  const Scene& scene = whole_.scene();
+  const Simulation& part = *part_;
+  const int me = linear::rank();
+  const io::PieceFile mine =
+      io::write_vti_piece(dir, scene.name, step, me, time, part.grid(), extent(me).first, part.moments(block_moments),
+                          part.materials(), io::binned_fields(whole_.materials(), whole_.bins()), whole_.bins(),
+                          scene.units);
+  linear::any_over_ranks(false);  // every piece is on disk before the .pvti lists it
+  char file[512];
+  std::snprintf(file, sizeof file, "%s_%04d.pvti", scene.name.c_str(), step);
+  if (me != 0) return file;
+  std::vector<io::PieceExtent> pieces;
+  for (int r = 0; r < linear::rank_count(); ++r) {
+    const auto [first, count] = extent(r);
+    pieces.push_back({first, count, io::piece_file(scene.name, step, r)});
+  }
+  return io::write_pvti(dir, scene.name, step, whole_.grid(), pieces, mine.arrays).filename().string();
+}
+
 SolveResult solve_distributed(const Simulation& sim, int threads, const IterationObserver& observer,
-                              RanksRecord& record) {
+                              RanksRecord& record, const BlockMoments& with_block) {
   const int size = linear::rank_count();
   RankBlock block(sim, threads);
   Simulation& part = block.simulation();
@@ -245,6 +275,14 @@ SolveResult solve_distributed(const Simulation& sim, int threads, const Iteratio
   // The domain's faces: each rank's share of the currents across them; the moments,
   // block by block into the whole grid's layout [bin][cell][moment] on rank 0.
   sum_faces_over_ranks(result);
+  if (with_block) {
+    std::vector<double> total = result.moments;
+    if (sim.first_collision()) {
+      const std::vector<double> uncollided = block.block_of(sim.first_collision()->cell_moments(), kOutputMoments);
+      for (std::size_t i = 0; i < total.size(); ++i) total[i] += uncollided[i];
+    }
+    with_block(block, total);
+  }
   result.moments = block.gather(result.moments, static_cast<std::size_t>(kOutputMoments));
   result.scatter_moments.clear();
   if (sim.first_collision() && linear::rank() == 0) sim.add_first_collision(result);  // the totals

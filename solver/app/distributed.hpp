@@ -7,6 +7,8 @@
 // moments and face currents and writes the run's output with the whole scene.
 
 #include <array>
+#include <filesystem>
+#include <functional>
 #include <memory>
 #include <utility>
 #include <stdexcept>
@@ -41,6 +43,11 @@ class RankBlock {
   std::vector<double> gather(const std::vector<double>& block_field, std::size_t inner) const;
   /// This rank's block of a whole-grid field [outer][cell][inner].
   std::vector<double> block_of(const std::vector<double>& whole_field, std::size_t inner) const;
+  /// Time level `step` as DIR/NAME_NNNN.pvti: every rank writes its block's piece from
+  /// its moments [bin][cell][moment], rank 0 the .pvti once all are written. Every rank
+  /// calls it; returns the .pvti's file name.
+  std::string write_pieces(const std::filesystem::path& dir, int step, double time,
+                           const std::vector<double>& block_moments) const;
 
  private:
   /// The first cell and the cell counts of rank r's block.
@@ -49,6 +56,9 @@ class RankBlock {
   linear::Decomposition decomposition_;
   std::unique_ptr<Simulation> part_;
 };
+
+/// Whether a run on these ranks writes its time levels as pieces (Scene::pieces).
+bool writes_pieces(const Scene& scene);
 
 /// The domain faces' currents (and the fixup count) summed over ranks; the balance too.
 void sum_faces_over_ranks(SolveResult& result);
@@ -66,7 +76,10 @@ struct RanksRecord {
 /// Solves `sim`'s scene split across the run's ranks (every rank calls it). On rank 0 the
 /// result holds the whole grid's moments and the domain faces' currents, and `record`
 /// every rank's share and times; elsewhere the result holds the iteration record only.
+/// `with_block`, if given, sees this rank's block and its moments (the first-collision
+/// source's uncollided part included) before they are gathered.
+using BlockMoments = std::function<void(const RankBlock&, const std::vector<double>&)>;
 SolveResult solve_distributed(const Simulation& sim, int threads, const IterationObserver& observer,
-                              RanksRecord& record);
+                              RanksRecord& record, const BlockMoments& with_block = {});
 
 }  // namespace ordinate::app

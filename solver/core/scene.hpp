@@ -36,6 +36,11 @@ enum class SpatialScheme { step, diamond };
 /// converge in a few sweeps, and a Krylov basis of whole angular fluxes is costly).
 enum class Acceleration { none, dsa, gmres, automatic };
 
+/// How a run across ranks writes a time level: one .vti gathered on rank 0, or a .pvti
+/// whose pieces each rank writes; automatic: pieces above kGatheredCellsAtMost cells.
+enum class OutputPieces { automatic, gathered, per_rank };
+inline constexpr std::size_t kGatheredCellsAtMost = 64 * 64 * 64;
+
 /// Values on a uniform image (a .vti file's cell or point data), sampled at points by the
 /// nearest sample or trilinearly (clamped at the image's edge).
 struct SampledField {
@@ -188,6 +193,7 @@ struct Scene {
   bool error_estimate = false;  // [solver] error_estimate = "companions": error bars from coarser runs
 
   bool write_vtk = true;
+  OutputPieces pieces = OutputPieces::automatic;
   bool per_bin_moments = false;
   std::vector<glm::dvec3> probes;
   std::vector<double> probe_references;  // exact G at each probe (optional), for studies

@@ -686,7 +686,7 @@ void read_solver(const toml::table& root, const DeckContext& file, Scene& s) {
 void read_output(const toml::table& root, const DeckContext& file, Scene& s) {
   TableReader r(subtable(root, "output", file), "output.", file);
   r.allow_only({"vtk", "per_bin", "probes", "probe_references", "average", "reference_tolerance", "line",
-                "checkpoint_every", "target"});
+                "checkpoint_every", "target", "pieces"});
   s.time.checkpoint_every = static_cast<int>(r.integer("checkpoint_every", 0, 0, 1000000000));
   if (s.time.checkpoint_every > 0 && !s.time.transient)
     r.fail(r.get("checkpoint_every"), "checkpoint_every", "checkpoints are for transient runs (problem.mode = \"transient\")");
@@ -702,6 +702,8 @@ void read_output(const toml::table& root, const DeckContext& file, Scene& s) {
   };
   s.reference_tolerance = r.positive("reference_tolerance", s.reference_tolerance);
   s.write_vtk = r.boolean("vtk", s.write_vtk);
+  const std::string pieces = r.choice("pieces", "auto", {"auto", "gathered", "per_rank"});
+  s.pieces = pieces == "gathered" ? OutputPieces::gathered : pieces == "per_rank" ? OutputPieces::per_rank : OutputPieces::automatic;
   s.per_bin_moments = r.boolean("per_bin", s.per_bin_moments);
   if (const toml::node* n = r.get("probes")) {
     auto arr = n->as_array();

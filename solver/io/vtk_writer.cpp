@@ -44,17 +44,35 @@ UnitNames unit_names(Units units) {
           "1/length^3 (c = h = 1)", "1/length"};
 }
 
-std::filesystem::path write_vti(const std::filesystem::path& dir, const std::string& name, int step, double time,
-                                const mesh::StructuredGrid& grid, const MomentFields& m,
-                                const MaterialFields& materials, const FrequencyBins& bins, Units units,
-                                const std::vector<ExtraArray>& extra) {
+BinnedFields binned_fields(const MaterialFields& m, const FrequencyBins& bins) {
+  std::vector<double> sigma_t(m.sigma_a.size());
+  for (std::size_t i = 0; i < sigma_t.size(); ++i) sigma_t[i] = m.sigma_a[i] + m.sigma_s[i];
+  const std::vector<double>* fields[5] = {&m.sigma_a, &m.sigma_s, &sigma_t, &m.eta, &m.source};
+  BinnedFields binned{};
+  for (int f = 0; f < 5; ++f) binned[f] = bins.count() > 1 && !same_in_every_bin(*fields[f], m.cells);
+  return binned;
+}
+
+namespace {
+
+/// One time level's image: the cells of `grid`, whose first is cell `first` of the whole
+/// grid (a piece's extent starts there; zeros for the whole grid).
+vtkNew<vtkImageData> image_of(double time, const mesh::StructuredGrid& grid, const std::array<std::size_t, 3>& first,
+                              const MomentFields& m, const MaterialFields& materials, const BinnedFields& binned,
+                              const FrequencyBins& bins, Units units, const std::vector<ExtraArray>& extra) {
   // Every axis is written as cells: an axis a 1D or 2D grid does not resolve is one cell
   // of unit width, as the solver treats it. A 2D run is then a slab one cell thick, and
   // filters that need a thickness (a z-normal slice, a volume integral) see its cells.
   vtkNew<vtkImageData> image;
-  image->SetDimensions(static_cast<int>(grid.cells(0)) + 1, static_cast<int>(grid.cells(1)) + 1,
-                       static_cast<int>(grid.cells(2)) + 1);
-  image->SetOrigin(grid.lower(0), grid.lower(1), grid.lower(2));
+  int extent[6];
+  for (int a = 0; a < 3; ++a) {
+    extent[2 * a] = static_cast<int>(first[a]);
+    extent[2 * a + 1] = static_cast<int>(first[a] + grid.cells(a));
+  }
+  image->SetExtent(extent);
+  image->SetOrigin(grid.lower(0) - grid.spacing(0) * static_cast<double>(first[0]),
+                   grid.lower(1) - grid.spacing(1) * static_cast<double>(first[1]),
+                   grid.lower(2) - grid.spacing(2) * static_cast<double>(first[2]));
   image->SetSpacing(grid.spacing(0), grid.spacing(1), grid.spacing(2));
   const std::size_t n = grid.cell_count();
   static const char* const kVector[3] = {"X", "Y", "Z"};
@@ -68,18 +86,19 @@ std::filesystem::path write_vti(const std::filesystem::path& dir, const std::str
   // (sigma_t_bin003): a single array never stands for bins it does not describe.
   std::vector<double> sigma_t(materials.sigma_a.size());
   for (std::size_t i = 0; i < sigma_t.size(); ++i) sigma_t[i] = materials.sigma_a[i] + materials.sigma_s[i];
-  const std::vector<std::pair<const char*, const std::vector<double>*>> per_bin{
+  const std::pair<const char*, const std::vector<double>*> per_bin[5]{
       {"sigma_a", &materials.sigma_a}, {"sigma_s", &materials.sigma_s}, {"sigma_t", &sigma_t},
       {"eta", &materials.eta},         {"emission", &materials.source}};
-  for (const auto& [label, field] : per_bin) {
-    if (bins.count() == 1 || same_in_every_bin(*field, n)) {
+  for (int f = 0; f < 5; ++f) {
+    const auto& [label, field] = per_bin[f];
+    if (!binned[static_cast<std::size_t>(f)]) {
       add_array(image, label, field->data(), n, 1);
       continue;
     }
     for (std::size_t g = 0; g < bins.count(); ++g) {
-      char binned[64];
-      std::snprintf(binned, sizeof binned, "%s_bin%03zu", label, g);
-      add_array(image, binned, field->data() + g * n, n, 1);
+      char name[64];
+      std::snprintf(name, sizeof name, "%s_bin%03zu", label, g);
+      add_array(image, name, field->data() + g * n, n, 1);
     }
   }
   if (materials.thermal) add_array(image, "temperature", materials.temperature.data(), n, 1);
@@ -119,17 +138,57 @@ std::filesystem::path write_vti(const std::filesystem::path& dir, const std::str
   centers->SetName("frequency_centers");
   for (std::size_t g = 0; g < bins.count(); ++g) centers->InsertNextValue(bins.center(g));
   image->GetFieldData()->AddArray(centers);
+  return image;
+}
 
-  char file[512];
-  std::snprintf(file, sizeof file, "%s_%04d.vti", name.c_str(), step);
-  const std::filesystem::path final_path = dir / file;
+void write_image(vtkImageData* image, const std::filesystem::path& path) {
   vtkNew<vtkXMLImageDataWriter> writer;
   writer->WriteToOutputStringOn();
   writer->SetInputData(image);
   writer->SetDataModeToBinary();
-  if (writer->Write() != 1) throw std::runtime_error("cannot write " + final_path.string() + ": VTK could not encode it");
-  write_file_atomically(final_path, writer->GetOutputString());
-  return final_path;
+  if (writer->Write() != 1) throw std::runtime_error("cannot write " + path.string() + ": VTK could not encode it");
+  write_file_atomically(path, writer->GetOutputString());
+}
+
+std::string level_file(const std::string& name, int step, const char* extension) {
+  char file[512];
+  std::snprintf(file, sizeof file, "%s_%04d.%s", name.c_str(), step, extension);
+  return file;
+}
+
+}  // namespace
+
+std::filesystem::path write_vti(const std::filesystem::path& dir, const std::string& name, int step, double time,
+                                const mesh::StructuredGrid& grid, const MomentFields& m,
+                                const MaterialFields& materials, const FrequencyBins& bins, Units units,
+                                const std::vector<ExtraArray>& extra) {
+  const std::filesystem::path path = dir / level_file(name, step, "vti");
+  write_image(image_of(time, grid, {0, 0, 0}, m, materials, binned_fields(materials, bins), bins, units, extra), path);
+  return path;
+}
+
+std::string piece_file(const std::string& name, int step, int rank) {
+  char file[512];
+  std::snprintf(file, sizeof file, "%s_%04d_p%04d.vti", name.c_str(), step, rank);
+  return file;
+}
+
+PieceFile write_vti_piece(const std::filesystem::path& dir, const std::string& name, int step, int rank, double time,
+                          const mesh::StructuredGrid& grid, const std::array<std::size_t, 3>& first,
+                          const MomentFields& moments, const MaterialFields& materials, const BinnedFields& binned,
+                          const FrequencyBins& bins, Units units) {
+  PieceFile piece{piece_file(name, step, rank), {}};
+  const auto image = image_of(time, grid, first, moments, materials, binned, bins, units, {});
+  vtkCellData* cells = image->GetCellData();
+  for (int i = 0; i < cells->GetNumberOfArrays(); ++i) {
+    vtkDataArray* a = cells->GetArray(i);
+    CellArray info{a->GetName(), {}};
+    for (int c = 0; c < a->GetNumberOfComponents() && a->GetNumberOfComponents() > 1; ++c)
+      info.components.push_back(a->GetComponentName(c) ? a->GetComponentName(c) : std::to_string(c));
+    piece.arrays.push_back(std::move(info));
+  }
+  write_image(image, dir / piece.file);
+  return piece;
 }
 
 namespace {
@@ -167,6 +226,37 @@ void write_pvd(const std::filesystem::path& dir, const std::string& name,
     out << "  </Collection>\n</VTKFile>\n";
   }
   write_file_atomically(dir / (name + ".pvd"), out.str());
+}
+
+std::filesystem::path write_pvti(const std::filesystem::path& dir, const std::string& name, int step,
+                                 const mesh::StructuredGrid& whole, const std::vector<PieceExtent>& pieces,
+                                 const std::vector<CellArray>& arrays) {
+  const auto extent = [](const std::array<std::size_t, 3>& first, const std::array<std::size_t, 3>& count) {
+    std::ostringstream e;
+    for (int a = 0; a < 3; ++a) e << (a ? " " : "") << first[a] << " " << first[a] + count[a];
+    return e.str();
+  };
+  std::ostringstream out;
+  out.precision(17);
+  out << "<?xml version=\"1.0\"?>\n<VTKFile type=\"PImageData\" version=\"1.0\" byte_order=\"LittleEndian\" "
+         "header_type=\"UInt64\">\n  <PImageData WholeExtent=\""
+      << extent({0, 0, 0}, whole.cell_counts()) << "\" GhostLevel=\"0\" Origin=\"" << whole.lower(0) << " "
+      << whole.lower(1) << " " << whole.lower(2) << "\" Spacing=\"" << whole.spacing(0) << " " << whole.spacing(1)
+      << " " << whole.spacing(2) << "\" Direction=\"1 0 0 0 1 0 0 0 1\">\n    <PCellData>\n";
+  for (const CellArray& a : arrays) {
+    out << "      <PDataArray type=\"Float64\" Name=\"" << xml_attribute(a.name) << "\" NumberOfComponents=\""
+        << std::max<std::size_t>(1, a.components.size()) << "\"";
+    for (std::size_t c = 0; c < a.components.size(); ++c)
+      out << " ComponentName" << c << "=\"" << xml_attribute(a.components[c]) << "\"";
+    out << "/>\n";
+  }
+  out << "    </PCellData>\n";
+  for (const PieceExtent& p : pieces)
+    out << "    <Piece Extent=\"" << extent(p.first, p.count) << "\" Source=\"" << xml_attribute(p.file) << "\"/>\n";
+  out << "  </PImageData>\n</VTKFile>\n";
+  const std::filesystem::path path = dir / level_file(name, step, "pvti");
+  write_file_atomically(path, out.str());
+  return path;
 }
 
 }  // namespace ordinate::io

@@ -1,6 +1,6 @@
 #!/usr/bin/env bash
-# The real ParaView, headless: runs a 3D steady deck (serially and split over 2 MPI
-# ranks, whose rank 0 writes the gathered result) and a 2D transient deck, then pvbatch
+# The real ParaView, headless: runs a 3D steady deck (serially; split over 2 MPI ranks,
+# each writing its piece of the .pvti) and a 2D transient (on 2 ranks, in pieces), then pvbatch
 # (under xvfb-run) checks the arrays, components, times and tr(P) = u that ParaView
 # sees and that the rendered picture is not blank. Usage: check_paraview.sh ORDINATE ROOT
 set -u
@@ -29,11 +29,13 @@ render() {  # run-dir: retry, as Xvfb on a loaded machine sometimes fails to sta
 render "$work/kobayashi"
 mpi=(mpirun --oversubscribe --bind-to none); [ "$(id -u)" -eq 0 ] && mpi+=(--allow-run-as-root)
 "${mpi[@]}" -np 2 "$exe" run "$root/examples/benchmarks/kobayashi1_ii.toml" --set 'grid.cells=[20, 20, 20]' \
-  --set angles.n_mu=8 --set angles.n_phi=16 --set solver.first_collision='"off"' --threads 1 --out "$work/ranks" \
-  --quiet || status=1
+  --set angles.n_mu=8 --set angles.n_phi=16 --set solver.first_collision='"off"' --set output.pieces='"per_rank"' \
+  --threads 1 --out "$work/ranks" --quiet || status=1
+ls "$work/ranks"/kobayashi1_ii_0000_p0001.vti >/dev/null || { echo "FAIL: no pieces written"; status=1; }
 render "$work/ranks"
-"$exe" run "$root/examples/benchmarks/line_source.toml" --set 'grid.cells=[48, 48]' --set angles.n_phi=16 \
-  --set time.step=0.05 --set time.output_every=10 --out "$work/line" --quiet || status=1
+"${mpi[@]}" -np 2 "$exe" run "$root/examples/benchmarks/line_source.toml" --set 'grid.cells=[48, 48]' --set angles.n_phi=16 \
+  --set time.step=0.05 --set time.output_every=10 --set output.pieces='"per_rank"' --threads 1 --out "$work/line" \
+  --quiet || status=1
 grep -c "<DataSet" "$work/line/line_source.pvd" | grep -q '^3$' || { echo "FAIL: expected 3 time levels"; status=1; }
 render "$work/line"
 exit $status

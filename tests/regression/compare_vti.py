@@ -1,16 +1,16 @@
 #!/usr/bin/python3
 """compare_vti.py A.vti B.vti TOLERANCE: every cell's incident radiation (each bin's
-too) of B equals A's to TOLERANCE relative (cells whose G is below 1e-12 of the
+too) of B equals A's to TOLERANCE relative (either may be a .pvti, read whole from its pieces) (cells whose G is below 1e-12 of the
 largest compared absolutely at that level); exit 1 naming the worst cell otherwise."""
 import sys
 
 import numpy as np
 from vtkmodules.util.numpy_support import vtk_to_numpy
-from vtkmodules.vtkIOXML import vtkXMLImageDataReader
+from vtkmodules.vtkIOXML import vtkXMLImageDataReader, vtkXMLPImageDataReader
 
 
 def arrays(path):
-    reader = vtkXMLImageDataReader()
+    reader = vtkXMLPImageDataReader() if path.endswith(".pvti") else vtkXMLImageDataReader()
     reader.SetFileName(path)
     reader.Update()
     data = reader.GetOutput().GetCellData()

@@ -110,6 +110,33 @@ same_as_serial moving_index_in_part "$root/tests/regression/decks/mpi_time_refra
   --set 'region.1.eta="(1 + t) * (x < 0.6 ? 1 : 1 + 0.3 * (x - 0.6) * y)"'
 same_as_serial graded_index "$root/tests/bench/refraction_bump_3d.toml" --set 'grid.cells=[12,12,12]' --set angles.n_mu=4 \
   --set angles.n_phi=8 --set solver.tolerance=1e-12 --set output.vtk=true
+# Output in pieces (output.pieces = "per_rank"): each rank writes its block as a piece of
+# NAME_NNNN.pvti; read whole, it equals the serial run (a steady box on 4 ranks, every
+# level of the 2D transient on 2). A later run into the same directory removes the pieces
+# the earlier one listed (gathered now: no piece left), and a piece no run listed is the
+# user's: refused, nothing overwritten.
+pieces=(--set output.pieces='"per_rank"' --quiet --threads 1)
+"${mpi[@]}" -np 4 "$exe" run "$scattering" "${pieces[@]}" --out "$work/pieces" >/dev/null 2>&1 || { echo "FAIL pieces on 4 ranks"; status=1; }
+[ "$(ls "$work/pieces"/mpi_scattering_3d_0000_p*.vti | wc -l)" -eq 4 ] || { echo "FAIL pieces: not 4 pieces"; status=1; }
+"$compare" "$work/source_iteration_1/mpi_scattering_3d_0000.vti" "$work/pieces/mpi_scattering_3d_0000.pvti" 1e-10 ||
+  { echo "FAIL pieces: G differs from the serial run"; status=1; }
+"${mpi[@]}" -np 2 "$exe" run "$scattering" --set output.pieces='"gathered"' --quiet --threads 1 --out "$work/pieces" >/dev/null 2>&1 ||
+  { echo "FAIL gathered over pieces"; status=1; }
+[ "$(ls "$work/pieces" | grep -c '_p0')" -eq 0 ] && [ -e "$work/pieces/mpi_scattering_3d_0000.vti" ] ||
+  { echo "FAIL gathered over pieces: $(ls "$work/pieces")"; status=1; }
+mkdir -p "$work/stray" && echo mine >"$work/stray/mpi_scattering_3d_0000_p0003.vti"
+out=$("${mpi[@]}" -np 2 "$exe" run "$scattering" "${pieces[@]}" --out "$work/stray" 2>&1) &&
+  { echo "FAIL stray piece: not refused"; status=1; }
+[ "$(cat "$work/stray/mpi_scattering_3d_0000_p0003.vti")" = mine ] && [ "$(ls "$work/stray" | wc -l)" -eq 1 ] ||
+  { echo "FAIL stray piece: overwritten or output written: $out"; status=1; }
+"${mpi[@]}" -np 2 "$exe" run "$root/tests/regression/decks/mpi_time_refraction_2d.toml" "${pieces[@]}" --out "$work/pieces_2d" \
+  >/dev/null 2>&1 || { echo "FAIL transient pieces on 2 ranks"; status=1; }
+for level in "$work"/time_refraction_1/*.vti; do
+  "$compare" "$level" "$work/pieces_2d/$(basename "${level%.vti}").pvti" 1e-10 >/dev/null ||
+    { echo "FAIL transient pieces: $(basename "$level") differs"; status=1; }
+done
+grep -c 'pvti' "$work/pieces_2d/mpi_time_refraction_2d.pvd" | grep -qx "$(ls "$work"/time_refraction_1/*.vti | wc -l)" ||
+  { echo "FAIL transient pieces: the .pvd does not list every level"; status=1; }
 # Checkpoints across ranks hold the whole grid's radiance: a run on 2 ranks continued on 2
 # ranks from its step-2 checkpoint (its later time levels deleted) writes them again
 # bitwise; continued on 4 ranks, or a serial run's continued on 2, equal to 1e-10.
@@ -129,6 +156,16 @@ for spec in "ck_2:2:bitwise" "ck_2:4:close" "ck_1:2:close"; do
   else
     "$compare" "$work/$from/$last" "$copy/$last" 1e-10 || { echo "FAIL restart of $from on $np ranks: G differs"; status=1; }
   fi
+done
+# The same in pieces: the restart keeps the levels its checkpoint lists with their pieces,
+# and writes the later ones again, piece by piece, byte for byte.
+"${mpi[@]}" -np 2 "$exe" run "$transient" "${ck[@]}" --set output.pieces='"per_rank"' --out "$work/ckp_2" >/dev/null 2>&1 ||
+  { echo "FAIL checkpoint run in pieces"; status=1; }
+cp -r "$work/ckp_2" "$work/ckp_again" && rm -f "$work/ckp_again"/*_0003* "$work/ckp_again"/*_0004*
+out=$("${mpi[@]}" -np 2 "$exe" run "$transient" "${ck[@]}" --set output.pieces='"per_rank"' --restart "$work/ckp_again" 2>&1) ||
+  { echo "FAIL restart in pieces: $out"; status=1; }
+for f in "$work/ckp_2"/*_000[0-4]*; do
+  cmp -s "$f" "$work/ckp_again/$(basename "$f")" || { echo "FAIL restart in pieces: $(basename "$f") not bitwise"; status=1; }
 done
 # A refinement study splits every level across the ranks: the same errors as serially.
 "$exe" study "$scattering" --refine space --levels 3 --threads 1 --quiet --out "$work/study_1" >/dev/null 2>&1 ||

@@ -140,11 +140,9 @@ TransportSolver::TransportSolver(const TransportProblem& problem, const SolverOp
     t.source_rows.assign(lanes, nullptr);
     t.flux_rows.assign(lanes, nullptr);
     t.padding_row.assign(nc, 0.0);
-    t.removal_rows.assign(lanes, nullptr);
-    t.order.assign(2 * lanes, 0);
+    t.order.assign(3 * lanes, 0);
     if (problem.refraction) {
       t.inflow.assign(lanes * nc, 0.0);
-      t.inflow_rows.assign(lanes, nullptr);
     }
     t.currents = {std::vector<double>(6 * m.bins, 0.0), std::vector<double>(6 * m.bins, 0.0)};
   }
@@ -226,7 +224,9 @@ void TransportSolver::sweep(const AngularBasis& basis, const std::vector<double>
     for (std::size_t g = g_begin; g < g_end && terms_.needs().couples_bins; ++g)
       terms_.add_coupled_inflow(shape_, angular_state_, g, angular_inflow_);
   };
-  if (coupled && !bins_in_turn) prepare_inflow(0, nb);
+  inflow_is_zero_ = !(full && !external_inflow_.empty()) && !terms_.needs().couples_bins;
+  // A refracting sweep reads angular_inflow_ only where it is not zero (sweep_refractive).
+  if (coupled && !bins_in_turn && !(refraction && inflow_is_zero_)) prepare_inflow(0, nb);
   // The per-ordinate rows a lane reads: its own source (the couplings' inflow, or the
   // emission and time history) and its sigma_t where absorption depends on direction.
   const double* own_source = coupled                             ? angular_inflow_.data()
@@ -718,19 +718,22 @@ void TransportSolver::sweep_refractive(std::size_t b, std::size_t g, bool output
             K = output ? output_basis_.moment_terms : iterate_basis_.moment_terms;
   // Inflow from other batches, read from the freshest psi: batches of an earlier colour
   // (or stage) were swept in this sweep already, the others in the previous one.
-  for (int l = 0; l < real; ++l) {
-    const std::size_t row = phase_index(g, batch.ordinates[l], 0, nd, nc);
-    double* inflow = tb.inflow.data() + static_cast<std::size_t>(l) * nc;
-    std::copy_n(angular_inflow_.data() + row, nc, inflow);
-    tb.inflow_rows[l] = inflow;
-  }
-  problem_.refraction->batch_inflow(g, angular_state_.data() + g * nd * nc, batch.ordinates,
-                                    batch_of_, tb.inflow_rows.data());
+  // Lane-innermost ([cell][lane]), as the kernel reads it: the ordinates' own inflow
+  // (none unless a source, the time history or another bin gives one), then the
+  // neighbouring batches'.
+  const auto lanes = static_cast<std::size_t>(real);
+  if (inflow_is_zero_)
+    std::fill_n(tb.inflow.begin(), lanes * nc, 0.0);
+  else
+    for (std::size_t l = 0; l < lanes; ++l) {
+      const double* own = angular_inflow_.data() + phase_index(g, batch.ordinates[l], 0, nd, nc);
+      for (std::size_t c = 0; c < nc; ++c) tb.inflow[c * lanes + l] = own[c];
+    }
+  problem_.refraction->batch_inflow(g, angular_state_.data() + g * nd * nc, batch.ordinates, batch_of_,
+                                    tb.inflow.data());
   for (int l = 0; l < real; ++l) {
     const std::size_t row = phase_index(g, batch.ordinates[l], 0, nd, nc);
     tb.sigma_rows[l] = sigma_t_.data() + (sigma_t_stride_ ? row : g * nc);
-    tb.source_rows[l] = tb.inflow_rows[l];
-    tb.removal_rows[l] = problem_.refraction->removal(g, batch.ordinates[l]);
     tb.flux_rows[l] = angular_state_.data() + row;
   }
   sweep::RefractiveBatch job;
@@ -744,8 +747,8 @@ void TransportSolver::sweep_refractive(std::size_t b, std::size_t g, bool output
   job.source = source.data() + g * nc * static_cast<std::size_t>(S);
   job.source_basis = batch_bases_[b].source.data();
   job.source_terms = S;
-  job.inflow = tb.source_rows.data();
-  job.removal = tb.removal_rows.data();
+  job.inflow = tb.inflow.data();
+  for (int a = 0; a < 3; ++a) job.outflow_k[a] = coupling.outflow_k[static_cast<std::size_t>(a)].data();
   job.psi = tb.flux_rows.data();
   job.moments = tb.moments.data() + g * nc * static_cast<std::size_t>(K);
   job.moment_basis =
@@ -756,15 +759,18 @@ void TransportSolver::sweep_refractive(std::size_t b, std::size_t g, bool output
   job.z_face = tb.faces[2].data();
   problem_.refraction->describe(g, job);
   job.direction = coupling.direction.data();
-  job.coupling_begin = coupling.begin.data();
-  job.coupling = coupling.into.data();
+  job.coupling = coupling.view();
+  if (tb.rate.size() < coupling.from.size()) tb.rate.resize(coupling.from.size());
+  job.rate = tb.rate.data();
   job.order = tb.order.data();
   job.repaired = tb.order.data() + L;
+  job.position = tb.order.data() + 2 * L;
   job.key = tb.scratch.data();
   job.numerator = job.key + L;
   job.denominator = job.numerator + L;
   job.source_of = job.denominator + L;
   job.cell_psi = job.source_of + L;
+  job.removal_of = job.cell_psi + L;
   tb.fixups += sweep::sweep_batch_refractive(
                    {grid.cells(0), grid.cells(1), grid.cells(2), grid.spacing(0), grid.spacing(1),
                     grid.spacing(2)},

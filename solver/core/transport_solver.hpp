@@ -104,10 +104,10 @@ class TransportSolver {
     std::array<std::vector<double>, 3> faces;   // per axis [face cell][lane]
     std::vector<double> face_values;            // one ordinate's face, [face cell]
     std::vector<double> scratch;                // the kernel's lane temporaries
-    std::vector<const double*> sigma_rows, source_rows, removal_rows;
+    std::vector<const double*> sigma_rows, source_rows;
     std::vector<int> order;                     // the refracting kernel's lane order
-    std::vector<double> inflow;                 // [lane][cell] a refracting batch's inflow
-    std::vector<double*> inflow_rows;
+    std::vector<double> inflow;                 // [cell][lane] a refracting batch's inflow
+    std::vector<double> rate;                   // [face] a refracting batch's coupling rates in a cell
     std::vector<double*> flux_rows;
     std::vector<double> padding_row;            // [cell] where padding lanes store psi
     std::array<std::vector<double>, 2> currents;  // [in/out][face * bins + bin]
@@ -172,6 +172,7 @@ class TransportSolver {
   // Where a term stores psi: the current angular flux, and the per-sweep inflow of the
   // coupling terms (other bins; refraction adds its own batch by batch) plus the external one.
   std::vector<double> angular_state_, angular_inflow_;
+  bool inflow_is_zero_ = false;  // this sweep's angular_inflow_ is zero (no own source, no other bin's)
   // A block of a distributed run: per face [bin][ordinate][face cell], the inflow received
   // from the rank across it and the outflow to send it (empty for the domain's own faces).
   std::array<std::vector<double>, 6> interface_inflow_, interface_outflow_;

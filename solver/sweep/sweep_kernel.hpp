@@ -84,14 +84,20 @@ enum class Fixup { on, off };
 SweepCounters sweep_batch(const Block& block, const BatchSweep& batch, int dimension, SpatialScheme scheme,
                           Fixup fixup = Fixup::on);
 
-/// One direction face between two lanes of a batch, seen from the receiving lane: the
-/// photons it brings per unit solid angle are max(0, toward k . g) inv_weight psi_from,
-/// g = grad ln eta of the cell in the quadrature's frame.
-struct LaneCoupling {
-  int from;
-  double k[3];
-  double toward;      // +1 or -1: the sign of k . g that flows into this lane
-  double inv_weight;  // 1 / w of the receiving lane
+/// The direction faces between the lanes of a batch, seen from their receiving lanes
+/// (CSR: the faces into lane l are begin[l] .. begin[l + 1]), as arrays over faces so
+/// that one cell's coefficients are one vector loop: face e brings
+/// max(0, k_e . g) psi_from[e] per unit solid angle, g = grad ln eta of the cell in the
+/// quadrature's frame, k_e the face's flux integral signed toward the receiving lane and
+/// divided by its weight.
+/// Direction faces of one ordinate of a product quadrature: two in phi, two in mu.
+inline constexpr int kOutflowFaces = 4;
+
+struct LaneCouplings {
+  const int* begin = nullptr;  // [lane + 1]
+  const int* from = nullptr;   // [face] the sending lane
+  const double* k[3] = {nullptr, nullptr, nullptr};  // [face] per component
+  int faces = 0;
 };
 
 /// A batch through a graded index. The relation of the plain sweep in L / eta^2 with
@@ -102,6 +108,9 @@ struct LaneCoupling {
 /// is the tangential part of g, so directions flow toward g and that order is upwind;
 /// inflow from lanes already solved in this cell is taken fresh (Gauss-Seidel), the rest
 /// (faces leaving the batch, or against the order) from the previous sweep, in `inflow`.
+/// Everything but that ordered solve runs across lanes (or faces) in vector loops; the
+/// ordered solve multiplies by each lane's precomputed reciprocal, so its chain of
+/// dependent lanes carries no division.
 struct RefractiveBatch {
   int lanes = 0;  // real lanes only: this kernel runs lane by lane
   bool positive[3] = {true, true, true};
@@ -111,8 +120,11 @@ struct RefractiveBatch {
   const double* source_basis = nullptr;       // [source_terms][stride]
   int source_terms = 1;
   int stride = 0;                             // lane stride of the bases and faces
-  const double* const* inflow = nullptr;      // [lane] -> [cell] lagged angular inflow + own source
-  const double* const* removal = nullptr;     // [lane] -> [cell] angular outflow rate
+  const double* inflow = nullptr;             // [cell][lane] lagged angular inflow + own source
+  /// The angular outflow rate, computed per cell: sum over a lane's (at most
+  /// kOutflowFaces) direction faces of max(0, k . g), k [component][face][lane] signed
+  /// outward and per unit solid angle (zero for a face a lane lacks, at a pole).
+  const double* outflow_k[3] = {nullptr, nullptr, nullptr};
   double* const* psi = nullptr;               // [lane] -> [cell] previous sweep in, this sweep out
   double* moments = nullptr;                  // [cell][moment_terms]
   const double* moment_basis = nullptr;       // [moment_terms][stride]
@@ -124,13 +136,15 @@ struct RefractiveBatch {
   const double* eta2_face[3] = {nullptr, nullptr, nullptr};  // x [nz][ny][nx+1], y [nz][ny+1][nx], z [nz+1][ny][nx]
   const double* gradient = nullptr;           // [cell][3] grad ln eta, quadrature frame
   const double* direction = nullptr;          // [lane][3] omega, quadrature frame
-  const int* coupling_begin = nullptr;        // [lane + 1] into `coupling`
-  const LaneCoupling* coupling = nullptr;
+  LaneCouplings coupling;
+  double* rate = nullptr;                     // [face] scratch: this cell's max(0, k . g)
   int* order = nullptr;                       // [lane] scratch, kept cell to cell
+  int* position = nullptr;                    // [lane] scratch: where each lane is in `order`
   double* key = nullptr;                      // [lane] scratch: omega . g
   double* numerator = nullptr;                // [lane] scratch
   double* denominator = nullptr;              // [lane] scratch
   double* source_of = nullptr;                // [lane] scratch
+  double* removal_of = nullptr;               // [lane] scratch: sigma_t and the angular outflow
   double* cell_psi = nullptr;                 // [lane] scratch
   int* repaired = nullptr;                    // [lane] scratch
 };

@@ -64,13 +64,32 @@ SweepCounters refractive_impl(const Block& b, const RefractiveBatch& o) {
         const double* g = o.gradient + 3 * c;
         // Pass 1, all lanes at once: everything but the inflow from the batch's own
         // directions, which must wait for the upwind lanes of this cell.
+        // (The moment source first, term by term, so that the lane loops vectorize.)
+        const double* inflow = o.inflow + c * L;
+#pragma omp simd
+        for (int l = 0; l < L; ++l) o.source_of[l] = inflow[l];
+        for (int s = 0; s < S; ++s) {
+          const double q = o.source[c * S + s];
+          const double* basis = o.source_basis + s * stride;
+#pragma omp simd
+          for (int l = 0; l < L; ++l) o.source_of[l] += q * basis[l];
+        }
+        const LaneCouplings& lc = o.coupling;
+#pragma omp simd
+        for (int e = 0; e < lc.faces; ++e)
+          o.rate[e] = std::max(lc.k[0][e] * g[0] + lc.k[1][e] * g[1] + lc.k[2][e] * g[2], 0.0);
 #pragma omp simd
         for (int l = 0; l < L; ++l) {
           const double* w = o.direction + 3 * l;
           o.key[l] = w[0] * g[0] + w[1] * g[1] + w[2] * g[2];
-          double q = o.inflow[l][c];
-          for (int s = 0; s < S; ++s) q += o.source[c * S + s] * o.source_basis[s * stride + l];
-          double num = q, den = o.sigma_t_of[l][c] + o.removal[l][c];
+          const double q = o.source_of[l];
+          double outflow = 0.0;
+          for (int s = 0; s < kOutflowFaces; ++s) {
+            const std::ptrdiff_t at = s * L + l;
+            outflow += std::max(o.outflow_k[0][at] * g[0] + o.outflow_k[1][at] * g[1] + o.outflow_k[2][at] * g[2], 0.0);
+          }
+          o.removal_of[l] = o.sigma_t_of[l][c] + outflow;
+          double num = q, den = o.removal_of[l];
           const double in_x = xr[l], in_y = Dim >= 2 ? yr[l] : 0.0, in_z = Dim >= 3 ? zr[l] : 0.0;
           const double ax = o.coefficient[0][l], ay = Dim >= 2 ? o.coefficient[1][l] : 0.0,
                        az = Dim >= 3 ? o.coefficient[2][l] : 0.0;
@@ -83,22 +102,25 @@ SweepCounters refractive_impl(const Block& b, const RefractiveBatch& o) {
             den += 2.0 * (ax * r_out[0] + ay * r_out[1] + az * r_out[2]);
           }
           o.numerator[l] = num;
-          o.denominator[l] = den;
-          o.source_of[l] = q;
-          o.cell_psi[l] = o.psi[l][c];  // the previous sweep's, until this cell solves the lane
+          o.denominator[l] = 1.0 / den;  // a reciprocal: the ordered solve below multiplies
         }
         sort_by_key(o.order, o.key, L);
+        for (int n = 0; n < L; ++n) o.position[o.order[n]] = n;
         // Pass 2, lane by lane in upwind order: the angular inflow, fresh from the lanes
         // solved before in this cell, then the cell value.
         for (int n = 0; n < L; ++n) {
           const int l = o.order[n];
+          // From lanes solved before in this cell, fresh; from one not yet solved (a flow
+          // against the order, rare: the order is upwind) the previous sweep's value.
+          // cell_psi of a lane not yet solved holds a finite stale value, and its rate is
+          // zero unless the flow runs against the order.
           double angular = 0.0;
-          for (int e = o.coupling_begin[l]; e < o.coupling_begin[l + 1]; ++e) {
-            const LaneCoupling& f = o.coupling[e];
-            const double toward = f.toward * (f.k[0] * g[0] + f.k[1] * g[1] + f.k[2] * g[2]);
-            angular += std::max(toward, 0.0) * f.inv_weight * o.cell_psi[f.from];
+          for (int e = lc.begin[l]; e < lc.begin[l + 1]; ++e) {
+            const int from = lc.from[e];
+            const double value = o.position[from] < n || o.rate[e] == 0.0 ? o.cell_psi[from] : o.psi[from][c];
+            angular += o.rate[e] * value;
           }
-          double psi = (o.numerator[l] + angular) / o.denominator[l];
+          double psi = (o.numerator[l] + angular) * o.denominator[l];
           o.repaired[l] = 0;
           if constexpr (Scheme == SpatialScheme::diamond && Repair) {
             const double in[3] = {xr[l], Dim >= 2 ? yr[l] : 0.0, Dim >= 3 ? zr[l] : 0.0};
@@ -110,7 +132,7 @@ SweepCounters refractive_impl(const Block& b, const RefractiveBatch& o) {
               const double a[3] = {o.coefficient[0][l], Dim >= 2 ? o.coefficient[1][l] : 0.0,
                                    Dim >= 3 ? o.coefficient[2][l] : 0.0};
               const double q = o.source_of[l] + angular,
-                           removal = o.sigma_t_of[l][c] + o.removal[l][c];
+                           removal = o.removal_of[l];
               bool zeroed[3] = {false, false, false};
               double out[3] = {0.0, 0.0, 0.0};
               for (int pass = 0; pass <= Dim; ++pass) {

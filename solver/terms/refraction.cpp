@@ -139,16 +139,6 @@ void Refraction::build_field(IndexField& field, const double* eta, const std::ar
         const auto frame = to_frame(g / (2.0 * field.eta2[c]), quadrature_.polar_axis());
         for (int a = 0; a < 3; ++a) field.g_frame[3 * c + a] = frame[a];
       }
-
-  const std::size_t nd = quadrature_.size();
-  // Outflow of each ordinate through its direction faces is a removal.
-  field.removal.assign(nd * nc, 0.0);
-  for (std::size_t c = 0; c < nc; ++c)
-    for (std::size_t fi = 0; fi < faces_.size(); ++fi) {
-      const double F = flux(field, faces_[fi], c);
-      const std::size_t leaving = F > 0.0 ? faces_[fi].from : faces_[fi].to;
-      field.removal[leaving * nc + c] += std::abs(F) / quadrature_[leaving].weight;
-    }
 }
 
 double Refraction::flux(const IndexField& field, const Face& f, std::size_t c) const {
@@ -167,14 +157,29 @@ Refraction::BatchCoupling Refraction::couple_within(const std::vector<std::size_
       const Face& f = faces_[fi];
       const std::size_t other = f.to == to ? f.from : f.to;
       if (lane_of[other] < 0) continue;
-      out.into.push_back({lane_of[other],
-                          {f.k[0], f.k[1], f.k[2]},
-                          f.to == to ? 1.0 : -1.0,
-                          1.0 / quadrature_[to].weight});
+      // Signed toward `to` and per unit solid angle of it (1 / w > 0 keeps max's sign).
+      const double scale = (f.to == to ? 1.0 : -1.0) / quadrature_[to].weight;
+      out.from.push_back(lane_of[other]);
+      for (int a = 0; a < 3; ++a) out.k[static_cast<std::size_t>(a)].push_back(scale * f.k[a]);
     }
-    out.begin.push_back(static_cast<int>(out.into.size()));
+    out.begin.push_back(static_cast<int>(out.from.size()));
     const auto w = to_frame(quadrature_[to].omega, quadrature_.polar_axis());
     out.direction.insert(out.direction.end(), w.begin(), w.end());
+  }
+  // The outflow removal of the sweep (the flux leaving `d` through each face, positive
+  // from -> to), recomputed per cell from g: it costs a few lane-wide multiplies, where a
+  // stored rate per ordinate and cell would cost as much memory as psi and its traffic.
+  const std::size_t L = lanes.size();
+  for (auto& k : out.outflow_k) k.assign(static_cast<std::size_t>(sweep::kOutflowFaces) * L, 0.0);
+  for (std::size_t l = 0; l < L; ++l) {
+    const std::size_t d = lanes[l];
+    if (faces_of_[d].size() > static_cast<std::size_t>(sweep::kOutflowFaces))
+      throw std::logic_error("an ordinate with more direction faces than the sweep's outflow slots");
+    for (std::size_t s = 0; s < faces_of_[d].size(); ++s) {
+      const Face& f = faces_[faces_of_[d][s]];
+      const double scale = (f.from == d ? 1.0 : -1.0) / quadrature_[d].weight;
+      for (int a = 0; a < 3; ++a) out.outflow_k[static_cast<std::size_t>(a)][s * L + l] = scale * f.k[a];
+    }
   }
   return out;
 }
@@ -188,12 +193,12 @@ void Refraction::describe(std::size_t bin, sweep::RefractiveBatch& batch) const 
 
 void Refraction::batch_inflow(std::size_t bin, const double* L,
                               const std::vector<std::size_t>& lanes,
-                              const std::vector<int>& batch_of, double* const* out) const {
+                              const std::vector<int>& batch_of, double* out) const {
   const IndexField& field = fields_[bin];
-  const std::size_t nc = grid_.cell_count();
+  const std::size_t nc = grid_.cell_count(), stride = lanes.size();
   for (std::size_t l = 0; l < lanes.size(); ++l) {
     const std::size_t to = lanes[l];
-    double* row = out[l];
+    double* row = out + l;
     const double inv_w = 1.0 / quadrature_[to].weight;
     for (std::size_t fi : faces_of_[to]) {
       const Face& f = faces_[fi];
@@ -204,7 +209,7 @@ void Refraction::batch_inflow(std::size_t bin, const double* L,
       const double* from = L + other * nc;
       for (std::size_t c = 0; c < nc; ++c) {
         const double toward = sign * flux(field, f, c);
-        row[c] += toward > 0.0 ? toward * inv_w * from[c] : 0.0;
+        row[c * stride] += toward > 0.0 ? toward * inv_w * from[c] : 0.0;
       }
     }
   }
@@ -223,8 +228,14 @@ double Refraction::conservation_defect() const {
   for (const IndexField& field : fields_)
     for (std::size_t c = 0; c < nc; ++c) {
       double net = 0.0, scale = 0.0;  // sum_d w_d (removal - inflow) for L = 1
-      for (std::size_t d = 0; d < quadrature_.size(); ++d)
-        net += quadrature_[d].weight * field.removal[d * nc + c];
+      for (std::size_t d = 0; d < quadrature_.size(); ++d)  // the removal as the sweep has it
+        for (std::size_t fi : faces_of_[d]) {
+          const Face& f = faces_[fi];
+          const double outward = (f.from == d ? 1.0 : -1.0) / quadrature_[d].weight;
+          const double* g = field.g_frame.data() + 3 * c;
+          net += quadrature_[d].weight *
+                 std::max(outward * f.k[0] * g[0] + outward * f.k[1] * g[1] + outward * f.k[2] * g[2], 0.0);
+        }
       for (const Face& f : faces_) {
         const double F = std::abs(flux(field, f, c));
         net -= F;

@@ -37,25 +37,28 @@ class Refraction : public Term {
   Refraction(const mesh::StructuredGrid& grid, const quadrature::ProductQuadrature& quadrature,
              const std::vector<double>& eta, const std::array<std::vector<double>, 6>& wall_eta, std::size_t bins);
 
-  /// The faces whose both ends are among `lanes` (ordinates), per receiving lane (CSR:
-  /// begin has lanes + 1 entries), and the lanes' directions in the quadrature's frame.
+  /// The faces whose both ends are among `lanes` (ordinates), per receiving lane
+  /// (sweep::LaneCouplings), and the lanes' directions in the quadrature's frame.
   struct BatchCoupling {
-    std::vector<int> begin;
-    std::vector<sweep::LaneCoupling> into;
+    std::vector<int> begin, from;
+    std::array<std::vector<double>, 3> k;
     std::vector<double> direction;  // [lane][3]
+    // Every face of each lane, signed outward and per unit solid angle, as
+    // RefractiveBatch::outflow_k: [component][face slot][lane].
+    std::array<std::vector<double>, 3> outflow_k;
+    sweep::LaneCouplings view() const {
+      return {begin.data(), from.data(), {k[0].data(), k[1].data(), k[2].data()}, static_cast<int>(from.size())};
+    }
   };
   BatchCoupling couple_within(const std::vector<std::size_t>& lanes) const;
   /// What the batch kernel reads of bin `bin`'s index (the rows are set by the caller).
   void describe(std::size_t bin, sweep::RefractiveBatch& batch) const;
-  /// Angular outflow rate of ordinate d in bin `bin`, [cell].
-  const double* removal(std::size_t bin, std::size_t d) const {
-    return fields_[bin].removal.data() + d * grid_.cell_count();
-  }
-  /// out[l][c] += inflow into ordinate lanes[l] from neighbouring directions outside its
+  /// out[c][l] += inflow into ordinate lanes[l] from neighbouring directions outside its
   /// batch, per unit solid angle: sum over inflow faces |F| / w_d L[d'][c] (bin `bin`,
-  /// L [ordinate][cell] of that bin). Faces inside the batch are the sweep's own.
+  /// L [ordinate][cell] of that bin; out [cell][lane], as the sweep reads it). Faces
+  /// inside the batch are the sweep's own.
   void batch_inflow(std::size_t bin, const double* L, const std::vector<std::size_t>& lanes,
-                    const std::vector<int>& batch_of, double* const* out) const;
+                    const std::vector<int>& batch_of, double* out) const;
   /// Whether a direction face joins an ordinate of batch a to one of batch b.
   bool couples(const std::vector<int>& batch_of, int a, int b) const;
   std::string name() const override { return "refraction"; }
@@ -79,7 +82,6 @@ class Refraction : public Term {
     std::vector<double> eta2;
     std::array<std::vector<double>, 3> eta2_face;
     std::vector<double> g_frame;  // [cell][3] grad ln eta in the quadrature's frame
-    std::vector<double> removal;  // [ordinate][cell]
   };
   double flux(const IndexField& field, const Face& f, std::size_t c) const;
   void build_field(IndexField& field, const double* eta, const std::array<std::vector<double>, 6>& wall_eta,

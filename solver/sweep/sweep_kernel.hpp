@@ -85,7 +85,8 @@ SweepCounters sweep_batch(const Block& block, const BatchSweep& batch, int dimen
                           Fixup fixup = Fixup::on);
 
 /// The direction faces between the lanes of a batch, seen from their receiving lanes
-/// (CSR: the faces into lane l are begin[l] .. begin[l + 1]), as arrays over faces so
+/// (the faces into lane l are l kOutflowFaces .. (l + 1) kOutflowFaces, padded with
+/// faces of k = 0; begin[l] says where each starts), as arrays over faces so
 /// that one cell's coefficients are one vector loop: face e brings
 /// max(0, k_e . g) psi_from[e] per unit solid angle, g = grad ln eta of the cell in the
 /// quadrature's frame, k_e the face's flux integral signed toward the receiving lane and

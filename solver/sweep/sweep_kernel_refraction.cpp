@@ -115,7 +115,8 @@ SweepCounters refractive_impl(const Block& b, const RefractiveBatch& o) {
           // cell_psi of a lane not yet solved holds a finite stale value, and its rate is
           // zero unless the flow runs against the order.
           double angular = 0.0;
-          for (int e = lc.begin[l]; e < lc.begin[l + 1]; ++e) {
+          for (int s = 0; s < kOutflowFaces; ++s) {
+            const int e = l * kOutflowFaces + s;
             const int from = lc.from[e];
             const double value = o.position[from] < n || o.rate[e] == 0.0 ? o.cell_psi[from] : o.psi[from][c];
             angular += o.rate[e] * value;

@@ -162,6 +162,14 @@ Refraction::BatchCoupling Refraction::couple_within(const std::vector<std::size_
       out.from.push_back(lane_of[other]);
       for (int a = 0; a < 3; ++a) out.k[static_cast<std::size_t>(a)].push_back(scale * f.k[a]);
     }
+    // Padded to kOutflowFaces per lane (the lane itself, k = 0: it brings nothing), so
+    // that the ordered solve's loop has a fixed trip count.
+    while (out.from.size() < (l + 1) * static_cast<std::size_t>(sweep::kOutflowFaces)) {
+      out.from.push_back(static_cast<int>(l));
+      for (auto& k : out.k) k.push_back(0.0);
+    }
+    if (out.from.size() != (l + 1) * static_cast<std::size_t>(sweep::kOutflowFaces))
+      throw std::logic_error("an ordinate with more direction faces than the sweep's slots");
     out.begin.push_back(static_cast<int>(out.from.size()));
     const auto w = to_frame(quadrature_[to].omega, quadrature_.polar_axis());
     out.direction.insert(out.direction.end(), w.begin(), w.end());

@@ -93,6 +93,9 @@ void print_decomposition(const Simulation& sim, const linear::Decomposition& d) 
               : scene.dimension > 1 && d.ranks[static_cast<std::size_t>(scene.dimension - 1)] == 1 ? "chosen by PETSc's DMDA, the last axis kept whole"
                                                                                                    : "chosen by PETSc's DMDA", shares.c_str(), block.cell_count(),
               static_cast<double>(per_rank.memory_bytes) / (1024.0 * 1024.0));
+  if (scene.write_vtk)
+    std::printf("output: %s\n", writes_pieces(scene) ? "each time level as NAME_NNNN.pvti, one .vti piece written by each rank"
+                                                      : "each time level as one .vti, gathered on rank 0");
 }
 
 /// The time a run will take, from a pilot of the scene (cost_estimate.hpp), and what

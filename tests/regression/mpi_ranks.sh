@@ -197,6 +197,11 @@ out=$("${mpi[@]}" -np 4 "$exe" check "${small[@]}" 2>&1); rc=$?
 [[ "$out" == *"4 MPI ranks as a 2 x 2 x 1 process grid (chosen by PETSc's DMDA, the last axis kept whole); cells per rank x: 4 4; y: 4 4; z: 8"* ]] ||
   { echo "FAIL check on 4 ranks: no decomposition: $out"; status=1; }
 [ "$(grep -c ": valid" <<<"$out")" -eq 1 ] || { echo "FAIL check on 4 ranks: not rank 0 alone: $out"; status=1; }
+out=$("${mpi[@]}" -np 4 "$exe" check "${small[@]}" --set output.vtk=true 2>&1)
+[[ "$out" == *"output: each time level as one .vti, gathered on rank 0"* ]] || { echo "FAIL check: no output line: $out"; status=1; }
+out=$("${mpi[@]}" -np 4 "$exe" check "${small[@]}" --set 'grid.cells=[66,66,66]' --set output.vtk=true 2>&1)
+[[ "$out" == *"output: each time level as NAME_NNNN.pvti, one .vti piece written by each rank"* ]] ||
+  { echo "FAIL check above 64^3: not in pieces: $out"; status=1; }
 out=$("${mpi[@]}" -np 4 "$exe" check "${small[@]}" --set 'parallel.ranks=[4,1,1]' 2>&1)
 [[ "$out" == *"process grid (parallel.ranks); cells per rank x: 2 2 2 2; y: 8; z: 8"* ]] ||
   { echo "FAIL parallel.ranks: $out"; status=1; }

@@ -86,13 +86,17 @@ void print_decomposition(const Simulation& sim, const linear::Decomposition& d) 
                                              static_cast<double>(scene.cells[static_cast<std::size_t>(a)]);
   const mesh::StructuredGrid block(scene.dimension, b, scene.lower, upper);
   const ProblemSize per_rank = sim.size_of_block(block);
+  // Every rank also evaluates the whole scene's coefficient fields (RankBlock builds its
+  // block from them): said, not hidden in the per-rank figure.
+  const double whole_fields = static_cast<double>(field_bytes_at_most(scene, sim.grid().cell_count(), sim.quadrature().size()));
   std::printf("decomposition: %d MPI ranks as a %s process grid (%s); cells per rank %s; largest block %zu cells, "
-              "~%.1f MiB per rank\n",
+              "~%.1f MiB per rank (and up to %.1f MiB more: the whole scene's coefficient fields, which every rank "
+              "evaluates)\n",
               linear::rank_count(), grid_text.c_str(),
               !d.chosen_by_petsc                                        ? "parallel.ranks"
               : scene.dimension > 1 && d.ranks[static_cast<std::size_t>(scene.dimension - 1)] == 1 ? "chosen by PETSc's DMDA, the last axis kept whole"
                                                                                                    : "chosen by PETSc's DMDA", shares.c_str(), block.cell_count(),
-              static_cast<double>(per_rank.memory_bytes) / (1024.0 * 1024.0));
+              static_cast<double>(per_rank.memory_bytes) / (1024.0 * 1024.0), whole_fields / (1024.0 * 1024.0));
   if (scene.write_vtk)
     std::printf("output: %s\n", writes_pieces(scene) ? "each time level as NAME_NNNN.pvti, one .vti piece written by each rank"
                                                       : "each time level as one .vti, gathered on rank 0");

@@ -56,11 +56,10 @@ ProblemSize estimate_size(const Scene& scene, const mesh::StructuredGrid& grid, 
   if (m.angular_source) doubles += 2 * angular;
   // psi^n, psi^{n-1}, psi^{n+1}, the history source and the solver's external inflow.
   if (scene.time.transient) doubles += 5 * angular;
-  // Refraction's angular-flux coefficients per ordinate, each thread's batch inflow and the
-  // index field's face values.
+  // Refraction: each thread's batch inflow and the index field's face values (its
+  // angular outflow rates are recomputed per cell, not stored).
   if (m.refraction)
-    doubles += s.ordinates * s.cells * s.bins +
-               static_cast<std::size_t>(threads) * (s.ordinates >> grid.dimension()) * s.cells +
+    doubles += static_cast<std::size_t>(threads) * (s.ordinates >> grid.dimension()) * s.cells +
                2 * static_cast<std::size_t>(grid.dimension()) * cb;
   s.memory_bytes = doubles * sizeof(double);
   return s;

@@ -379,8 +379,11 @@ void TransportSolver::sweep(const AngularBasis& basis, const std::vector<double>
         // comes from the upwind ranks' sweep of it, and its outflow goes downwind,
         // task by task and slab by slab (the KBA pipeline). Each direction group is swept
         // once per turn, whichever stage holds it on this rank (a block without the
-        // domain's reflective faces has fewer stages).
-        const int tag = static_cast<int>(turn * 8) + octant_code(batches[stage[0]]);
+        // domain's reflective faces has fewer stages). Tags repeat every 4,000 turns (bins
+        // swept one by one), staying below the wrapped faces' and the index's tags (32,500
+        // on) and MPI's guaranteed 32,767: messages between two ranks with one tag match
+        // in the order they were sent, as the tasks and slabs of one group rely on.
+        const int tag = static_cast<int>((turn % 4000) * 8) + octant_code(batches[stage[0]]);
         const Pipeline pipeline = pipeline_of(stage, g_end - g_begin);
         const std::size_t items = pipeline.items, per_task = pipeline.per_task, slabs = pipeline.slabs;
         if (problem_.ranks) post_interface_receives(stage, g_begin, pipeline, tag);

@@ -86,7 +86,7 @@ SweepCounters sweep_batch(const Block& block, const BatchSweep& batch, int dimen
 
 /// The direction faces between the lanes of a batch, seen from their receiving lanes
 /// (the faces into lane l are l kOutflowFaces .. (l + 1) kOutflowFaces, padded with
-/// faces of k = 0; begin[l] says where each starts), as arrays over faces so
+/// faces of k = 0), as arrays over faces so
 /// that one cell's coefficients are one vector loop: face e brings
 /// max(0, k_e . g) psi_from[e] per unit solid angle, g = grad ln eta of the cell in the
 /// quadrature's frame, k_e the face's flux integral signed toward the receiving lane and
@@ -95,7 +95,6 @@ SweepCounters sweep_batch(const Block& block, const BatchSweep& batch, int dimen
 inline constexpr int kOutflowFaces = 4;
 
 struct LaneCouplings {
-  const int* begin = nullptr;  // [lane + 1]
   const int* from = nullptr;   // [face] the sending lane
   const double* k[3] = {nullptr, nullptr, nullptr};  // [face] per component
   int faces = 0;

@@ -150,7 +150,6 @@ Refraction::BatchCoupling Refraction::couple_within(const std::vector<std::size_
   BatchCoupling out;
   std::vector<int> lane_of(quadrature_.size(), -1);
   for (std::size_t l = 0; l < lanes.size(); ++l) lane_of[lanes[l]] = static_cast<int>(l);
-  out.begin.push_back(0);
   for (std::size_t l = 0; l < lanes.size(); ++l) {
     const std::size_t to = lanes[l];
     for (std::size_t fi : faces_of_[to]) {
@@ -170,7 +169,6 @@ Refraction::BatchCoupling Refraction::couple_within(const std::vector<std::size_
     }
     if (out.from.size() != (l + 1) * static_cast<std::size_t>(sweep::kOutflowFaces))
       throw std::logic_error("an ordinate with more direction faces than the sweep's slots");
-    out.begin.push_back(static_cast<int>(out.from.size()));
     const auto w = to_frame(quadrature_[to].omega, quadrature_.polar_axis());
     out.direction.insert(out.direction.end(), w.begin(), w.end());
   }

@@ -40,14 +40,14 @@ class Refraction : public Term {
   /// The faces whose both ends are among `lanes` (ordinates), per receiving lane
   /// (sweep::LaneCouplings), and the lanes' directions in the quadrature's frame.
   struct BatchCoupling {
-    std::vector<int> begin, from;
+    std::vector<int> from;  // [lane][kOutflowFaces]
     std::array<std::vector<double>, 3> k;
     std::vector<double> direction;  // [lane][3]
     // Every face of each lane, signed outward and per unit solid angle, as
     // RefractiveBatch::outflow_k: [component][face slot][lane].
     std::array<std::vector<double>, 3> outflow_k;
     sweep::LaneCouplings view() const {
-      return {begin.data(), from.data(), {k[0].data(), k[1].data(), k[2].data()}, static_cast<int>(from.size())};
+      return {from.data(), {k[0].data(), k[1].data(), k[2].data()}, static_cast<int>(from.size())};
     }
   };
   BatchCoupling couple_within(const std::vector<std::size_t>& lanes) const;

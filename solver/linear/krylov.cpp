@@ -2,6 +2,7 @@
 
 #include <petscksp.h>
 
+#include <algorithm>
 #include <cmath>
 
 #include "solver/linear/petsc_runtime.hpp"
@@ -110,7 +111,10 @@ GmresResult gmres(const VectorMap& system, const VectorMap& preconditioner, cons
   check(KSPSetNormType(ksp, KSP_NORM_UNPRECONDITIONED), "KSPSetNormType");
   check(KSPSetTolerances(ksp, tolerance, 0.0, PETSC_DEFAULT, max_iterations), "KSPSetTolerances");
   check(KSPSetConvergenceTest(ksp, converged, &ctx, nullptr), "KSPSetConvergenceTest");
-  check(KSPSetInitialGuessNonzero(ksp, PETSC_TRUE), "KSPSetInitialGuessNonzero");
+  // A zero start needs no residual product: r = b (one sweep fewer for every cold solve).
+  bool zero_start = std::all_of(x.begin(), x.end(), [](double v) { return v == 0.0; });
+  if (across_ranks) zero_start = !linear::any_over_ranks(!zero_start);
+  check(KSPSetInitialGuessNonzero(ksp, zero_start ? PETSC_FALSE : PETSC_TRUE), "KSPSetInitialGuessNonzero");
   // The user's PETSc options (solver.petsc_options, prefix "transport_") come last.
   check(KSPSetOptionsPrefix(ksp, "transport_"), "KSPSetOptionsPrefix");
   check(KSPSetFromOptions(ksp), "KSPSetFromOptions");

@@ -36,6 +36,7 @@ add_library(ordinate_core
   core/reference_check.cpp
   core/error_estimate.cpp
   core/problem_size.cpp
+  core/memory.cpp
   core/simulation.cpp
   core/time_stepper.cpp)
 target_include_directories(ordinate_core PUBLIC ${PROJECT_SOURCE_DIR})

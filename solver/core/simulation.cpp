@@ -1,6 +1,5 @@
 #include "solver/core/simulation.hpp"
 
-#include <malloc.h>
 #include <omp.h>
 
 #include <algorithm>
@@ -45,19 +44,6 @@ std::vector<std::string> emission_warnings(const Scene& scene, const MaterialFie
     out.emplace_back(buf);
   }
   return out;
-}
-
-/// glibc returns every block over 128 KiB to the kernel when it is freed, so each
-/// temporary the size of a field (a DSA vector, a Krylov direction) page-faults afresh on
-/// every use: 10-20 % of a solve. Keeping freed memory for reuse removes that; once per
-/// process.
-void keep_freed_memory() {
-  static const bool done = [] {
-    mallopt(M_MMAP_THRESHOLD, 1 << 30);
-    mallopt(M_TRIM_THRESHOLD, 1 << 30);
-    return true;
-  }();
-  (void)done;
 }
 
 /// A field uses t (the reader allows it in transient decks only).
@@ -112,7 +98,6 @@ Simulation::Simulation(const Scene& scene, int threads, std::shared_ptr<FirstCol
   // --threads governs every parallel loop (sweep, sources, couplings, Krylov vectors),
   // not only the sweep: idle OpenMP threads spinning on other cores would skew timings.
   omp_set_num_threads(options_.threads);
-  keep_freed_memory();
 }
 
 

@@ -3,12 +3,47 @@
 #include <petscsys.h>
 
 #include <cstdlib>
+#include <cstring>
 #include <stdexcept>
+
+#include "solver/core/memory.hpp"
 
 namespace ordinate::linear {
 namespace {
 
 bool started = false;
+
+// PETSc's vectors (GMRES directions, DSA and diffusion vectors) are fields too: they take
+// the same memory as the C++ side (solver/core/memory.hpp says why). PETSc needs
+// PETSC_MEMALIGN (16) bytes of alignment, which malloc and the 2 MiB blocks give.
+PetscErrorCode allocate(size_t bytes, PetscBool clear, int, const char[], const char[], void** result) {
+  // Zero bytes are no block, as PETSc's own allocator has it (PETSc keeps no pointer to free).
+  if (bytes == 0) {
+    *result = nullptr;
+    return 0;
+  }
+  *result = memory::allocate(bytes);
+  if (!*result) return PETSC_ERR_MEM;
+  if (clear) std::memset(*result, 0, bytes);
+  return 0;
+}
+
+PetscErrorCode release(void* block, int, const char[], const char[]) {
+  std::free(block);
+  return 0;
+}
+
+PetscErrorCode reallocate(size_t bytes, int, const char[], const char[], void** result) {
+  if (bytes == 0) {
+    std::free(*result);
+    *result = nullptr;
+    return 0;
+  }
+  void* grown = std::realloc(*result, bytes);
+  if (!grown) return PETSC_ERR_MEM;
+  *result = grown;
+  return 0;
+}
 
 }  // namespace
 
@@ -31,7 +66,8 @@ void ensure_petsc(const std::string& options) {
     char* arguments[] = {program, no_handlers, nullptr};
     int count = 2;
     char** vector = arguments;
-    if (PetscInitialize(&count, &vector, nullptr, nullptr) != 0)
+    if (PetscMallocSet(allocate, release, reallocate) != 0 ||
+        PetscInitialize(&count, &vector, nullptr, nullptr) != 0)
       throw std::runtime_error("PETSc failed to start (PetscInitialize)");
     started = true;
     std::atexit(finalize_petsc);

@@ -3,10 +3,15 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <cstdint>
 #include <random>
 
+#include <petscvec.h>
+
+#include "solver/core/memory.hpp"
 #include "solver/linear/graph_poisson.hpp"
 #include "solver/linear/krylov.hpp"
+#include "solver/linear/petsc_runtime.hpp"
 
 namespace ordinate {
 namespace {
@@ -89,6 +94,47 @@ TEST(Gmres, AZeroRightHandSideGivesZeroAndAnIterationCapIsNotConvergence) {
   const GmresResult capped = gmres(apply, {}, b, x, 1e-14, 3, 30);
   EXPECT_FALSE(capped.converged);
   EXPECT_EQ(capped.iterations, 3);
+}
+
+TEST(Gmres, AZeroStartCostsNoResidualProduct) {
+  // Each product of the operator is a transport sweep: from x = 0 the first residual is
+  // b itself, so a solve of n iterations applies it n times; from any other start n + 1.
+  const std::vector<double> exact = known_solution();
+  std::vector<double> b(kN);
+  apply(exact.data(), b.data());
+  int products = 0;
+  const VectorMap counted = [&](const double* in, double* out) {
+    ++products;
+    apply(in, out);
+  };
+  std::vector<double> cold(kN, 0.0), warm(kN, 0.0);
+  warm[7] = 1e-3;
+  const GmresResult from_zero = gmres(counted, {}, b, cold, 1e-10, 1000, 200);
+  EXPECT_TRUE(from_zero.converged);
+  EXPECT_EQ(products, from_zero.iterations);
+  products = 0;
+  const GmresResult from_guess = gmres(counted, {}, b, warm, 1e-10, 1000, 200);
+  EXPECT_TRUE(from_guess.converged);
+  EXPECT_EQ(products, from_guess.iterations + 1);
+  for (std::size_t i = 0; i < kN; ++i) EXPECT_NEAR(cold[i], exact[i], 1e-7);
+}
+
+TEST(Memory, FieldSizedBlocksStartOnHugePagesInCxxAndInPetsc) {
+  // The replacement operator new and PETSc's allocator both give a field-sized block a
+  // 2 MiB boundary (what lets the kernel back it by huge pages); small blocks are malloc's.
+  const std::vector<double> field(memory::kLargeBlock / sizeof(double));
+  EXPECT_EQ(reinterpret_cast<std::uintptr_t>(field.data()) % memory::kHugePage, 0u);
+  linear::ensure_petsc();
+  Vec v = nullptr;
+  ASSERT_EQ(VecCreateSeq(PETSC_COMM_SELF, static_cast<PetscInt>(field.size()), &v), 0);
+  PetscScalar* values = nullptr;
+  ASSERT_EQ(VecGetArray(v, &values), 0);
+  EXPECT_EQ(reinterpret_cast<std::uintptr_t>(values) % memory::kHugePage, 0u);
+  EXPECT_EQ(values[field.size() - 1], 0.0);  // PETSc's zeroed allocation stays zeroed
+  VecRestoreArray(v, &values);
+  VecDestroy(&v);
+  const std::vector<double> small(100, 1.0);
+  EXPECT_EQ(small[99], 1.0);
 }
 
 TEST(GraphPoisson, SolvesTheLaplacianOfARingOfRingsExactly) {

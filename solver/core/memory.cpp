@@ -1,0 +1,50 @@
+#include "solver/core/memory.hpp"
+
+#include <malloc.h>
+#include <sys/mman.h>
+
+#include <cstdlib>
+#include <new>
+
+namespace ordinate::memory {
+
+namespace {
+
+void keep_freed_memory() {
+  static const bool done = [] {
+    mallopt(M_MMAP_THRESHOLD, 1 << 30);
+    mallopt(M_TRIM_THRESHOLD, 1 << 30);
+    return true;
+  }();
+  (void)done;
+}
+
+}  // namespace
+
+void* allocate(std::size_t bytes) noexcept {
+  if (bytes < kLargeBlock) return std::malloc(bytes == 0 ? 1 : bytes);
+  keep_freed_memory();
+  void* block = nullptr;
+  if (posix_memalign(&block, kHugePage, bytes) != 0) return nullptr;
+  // Advice only: a kernel without transparent huge pages refuses it, and the block is
+  // as good as malloc's.
+  (void)madvise(block, bytes / kHugePage * kHugePage, MADV_HUGEPAGE);
+  return block;
+}
+
+}  // namespace ordinate::memory
+
+// The replaceable global allocation functions ([new.delete.single]); libstdc++'s array,
+// and nothrow forms call these.
+void* operator new(std::size_t bytes) {
+  for (;;) {
+    if (void* block = ordinate::memory::allocate(bytes)) return block;
+    const std::new_handler handler = std::get_new_handler();
+    if (!handler) throw std::bad_alloc();
+    handler();
+  }
+}
+
+void operator delete(void* block) noexcept { std::free(block); }
+
+void operator delete(void* block, std::size_t) noexcept { std::free(block); }

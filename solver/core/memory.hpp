@@ -1,0 +1,28 @@
+#pragma once
+// How the process takes memory for its fields (angular fluxes, Krylov directions, DSA
+// vectors: megabytes each, allocated per solve and touched in full).
+//
+// Two measured costs, both in the kernel's page faults rather than in Ordinate's loops:
+//  - glibc returns every freed block over 128 KiB to the kernel, so a temporary the size
+//    of a field page-faults afresh on every use (10-20 % of a solve). Freed memory is kept.
+//  - the first touch of a fresh field faults once per 4 KiB page: on the 2D bump's GMRES
+//    solve (3.3 M angular unknowns, ~20 Krylov directions) about 1 s of a 2.6 s solve.
+//    Blocks of kLargeBlock and more are aligned to 2 MiB and advised as transparent huge
+//    pages (where the kernel allows them: `madvise` mode is the common default), which
+//    fault 512 times less often.
+// Every C++ allocation (the replaceable global operator new) and PETSc's (PetscMallocSet,
+// in petsc_runtime.cpp) go through `allocate`.
+
+#include <cstddef>
+
+namespace ordinate::memory {
+
+/// Blocks this large are field-sized: huge-page backed.
+constexpr std::size_t kLargeBlock = std::size_t{8} << 20;
+constexpr std::size_t kHugePage = std::size_t{2} << 20;
+
+/// `bytes` of memory released with std::free; nullptr when none is left. The first
+/// field-sized block also tells glibc to keep freed memory for reuse.
+void* allocate(std::size_t bytes) noexcept;
+
+}  // namespace ordinate::memory

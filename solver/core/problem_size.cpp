@@ -56,11 +56,12 @@ ProblemSize estimate_size(const Scene& scene, const mesh::StructuredGrid& grid, 
   if (m.angular_source) doubles += 2 * angular;
   // psi^n, psi^{n-1}, psi^{n+1}, the history source and the solver's external inflow.
   if (scene.time.transient) doubles += 5 * angular;
-  // Refraction: each thread's batch inflow and the index field's face values (its
-  // angular outflow rates are recomputed per cell, not stored).
+  // Refraction: each thread's batch inflow, the index field's face values (its angular
+  // outflow rates are recomputed per cell, not stored) and every cell's upwind order of
+  // its ordinates (2 bytes per unknown).
   if (m.refraction)
     doubles += static_cast<std::size_t>(threads) * (s.ordinates >> grid.dimension()) * s.cells +
-               2 * static_cast<std::size_t>(grid.dimension()) * cb;
+               2 * static_cast<std::size_t>(grid.dimension()) * cb + (angular + 3) / 4;
   s.memory_bytes = doubles * sizeof(double);
   return s;
 }

@@ -94,10 +94,19 @@ TransportSolver::TransportSolver(const TransportProblem& problem, const SolverOp
                                 ? batch.by_term(iterate_basis_.moment_basis, iterate_basis_.moment_terms)
                                 : std::vector<double>{}});
   if (problem.refraction) {
+    const std::size_t batches = layout_->batches().size();
     batch_of_.assign(quad.size(), -1);
-    for (std::size_t b = 0; b < layout_->batches().size(); ++b) {
+    for (std::size_t b = 0; b < batches; ++b) {
       couplings_.push_back(problem.refraction->couple_within(layout_->batches()[b].ordinates));
       for (std::size_t d : layout_->batches()[b].ordinates) batch_of_[d] = static_cast<int>(b);
+    }
+    upwind_orders_.resize(m.bins * batches);
+    if (layout_->max_lanes() > 65536) throw std::invalid_argument("a refracting batch of more than 65,536 ordinates");
+#pragma omp parallel for schedule(dynamic) num_threads(threads_)
+    for (std::size_t item = 0; item < upwind_orders_.size(); ++item) {
+      const std::size_t g = item / batches, b = item % batches;
+      upwind_orders_[item] = sweep::upwind_orders(couplings_[b].direction.data(), layout_->batches()[b].real_lanes(),
+                                                  problem.refraction->gradient(g), nc, problem.grid.cells(0));
     }
   }
   // Sweep order: the layout's stages; with refraction each stage is split further into
@@ -140,7 +149,7 @@ TransportSolver::TransportSolver(const TransportProblem& problem, const SolverOp
     t.source_rows.assign(lanes, nullptr);
     t.flux_rows.assign(lanes, nullptr);
     t.padding_row.assign(nc, 0.0);
-    t.order.assign(3 * lanes, 0);
+    t.order.assign(lanes, 0);
     if (problem.refraction) {
       t.inflow.assign(lanes * nc, 0.0);
     }
@@ -761,15 +770,12 @@ void TransportSolver::sweep_refractive(std::size_t b, std::size_t g, bool output
   job.y_face = tb.faces[1].data();
   job.z_face = tb.faces[2].data();
   problem_.refraction->describe(g, job);
-  job.direction = coupling.direction.data();
   job.coupling = coupling.view();
   if (tb.rate.size() < coupling.from.size()) tb.rate.resize(coupling.from.size());
   job.rate = tb.rate.data();
-  job.order = tb.order.data();
-  job.repaired = tb.order.data() + L;
-  job.position = tb.order.data() + 2 * L;
-  job.key = tb.scratch.data();
-  job.numerator = job.key + L;
+  job.order = upwind_orders_[g * layout_->batches().size() + b].data();
+  job.repaired = tb.order.data();
+  job.numerator = tb.scratch.data();
   job.denominator = job.numerator + L;
   job.source_of = job.denominator + L;
   job.cell_psi = job.source_of + L;

@@ -162,6 +162,7 @@ class TransportSolver {
   std::vector<ThreadBuffers> thread_buffers_;     // [thread]
   std::vector<Refraction::BatchCoupling> couplings_;  // [batch], graded index only
   std::vector<int> batch_of_;                     // [ordinate] its batch, graded index only
+  std::vector<std::vector<std::uint16_t>> upwind_orders_;  // [bin][batch] -> [cell][lane], graded index only
   std::unique_ptr<DiffusionSolver> diffusion_;  // only when DSA is in use (across ranks: diffusion_ranks.hpp)
   /// Steady, with no negative emission or inflow: the exact scalar flux is non-negative,
   /// so a negative iterate is iteration error and is set to zero (a projection that

@@ -17,6 +17,8 @@
 // and each cell's moments are one short reduction over lanes.
 
 #include <cstddef>
+#include <cstdint>
+#include <vector>
 
 #include "solver/core/scene.hpp"
 
@@ -108,6 +110,7 @@ struct LaneCouplings {
 /// is the tangential part of g, so directions flow toward g and that order is upwind;
 /// inflow from lanes already solved in this cell is taken fresh (Gauss-Seidel), the rest
 /// (faces leaving the batch, or against the order) from the previous sweep, in `inflow`.
+/// The order of every cell is sorted once per solve (upwind_orders), not per sweep.
 /// Everything but that ordered solve runs across lanes (or faces) in vector loops; the
 /// ordered solve multiplies by each lane's precomputed reciprocal, so its chain of
 /// dependent lanes carries no division.
@@ -135,12 +138,9 @@ struct RefractiveBatch {
   const double* eta2_cell = nullptr;          // [cell]
   const double* eta2_face[3] = {nullptr, nullptr, nullptr};  // x [nz][ny][nx+1], y [nz][ny+1][nx], z [nz+1][ny][nx]
   const double* gradient = nullptr;           // [cell][3] grad ln eta, quadrature frame
-  const double* direction = nullptr;          // [lane][3] omega, quadrature frame
   LaneCouplings coupling;
   double* rate = nullptr;                     // [face] scratch: this cell's max(0, k . g)
-  int* order = nullptr;                       // [lane] scratch, kept cell to cell
-  int* position = nullptr;                    // [lane] scratch: where each lane is in `order`
-  double* key = nullptr;                      // [lane] scratch: omega . g
+  const std::uint16_t* order = nullptr;       // [cell][lane] upwind_orders
   double* numerator = nullptr;                // [lane] scratch
   double* denominator = nullptr;              // [lane] scratch
   double* source_of = nullptr;                // [lane] scratch
@@ -150,5 +150,15 @@ struct RefractiveBatch {
 };
 SweepCounters sweep_batch_refractive(const Block& block, const RefractiveBatch& batch, int dimension,
                                      SpatialScheme scheme, Fixup fixup = Fixup::on);
+
+/// Each cell's lanes in increasing omega . g ([cell][lane], cells in index order): the
+/// order RefractiveBatch solves them in. It depends only on the index field, so it is
+/// sorted once per solve: an insertion sort per cell in every sweep cost ~15 % of the
+/// refracting sweep (ordinate-bench RefractionCost, 24^3 x 128, 2 threads), its
+/// branches hard to predict (about two moves per lane from one cell to the next).
+/// `direction` [lane][3], `gradient` [cell][3]; `row_cells` cells per x-row (each row
+/// starts from the previous row's first order, which is nearly sorted for it).
+std::vector<std::uint16_t> upwind_orders(const double* direction, int lanes, const double* gradient,
+                                         std::size_t cells, std::size_t row_cells);
 
 }  // namespace ordinate::sweep

@@ -4,6 +4,8 @@
 #include <algorithm>
 #include <cmath>
 #include <cstdint>
+#include <stdexcept>
+#include <vector>
 
 #include "solver/sweep/sweep_kernel.hpp"
 
@@ -11,8 +13,8 @@ namespace ordinate::sweep {
 
 namespace {
 
-/// Sorts `order` by increasing key; the previous cell's order is nearly sorted for the
-/// next cell (the gradient varies smoothly), so insertion sort costs about one pass.
+/// Sorts `order` by increasing key; a neighbouring cell's order is nearly sorted for
+/// this one (the gradient varies smoothly), so insertion sort moves few lanes far.
 void sort_by_key(int* order, const double* key, int n) {
   for (int i = 1; i < n; ++i) {
     const int lane = order[i];
@@ -36,7 +38,6 @@ SweepCounters refractive_impl(const Block& b, const RefractiveBatch& o) {
   const std::ptrdiff_t i0 = px ? 0 : nx - 1, di = px ? 1 : -1;
   const std::ptrdiff_t j0 = py ? 0 : ny - 1, dj = py ? 1 : -1;
   const std::ptrdiff_t k0 = pz ? 0 : nz - 1, dk = pz ? 1 : -1;
-  for (int l = 0; l < L; ++l) o.order[l] = l;
   for (std::ptrdiff_t kk = 0; kk < nz; ++kk) {
     const std::ptrdiff_t k = k0 + kk * dk;
     for (std::ptrdiff_t jj = 0; jj < ny; ++jj) {
@@ -80,8 +81,6 @@ SweepCounters refractive_impl(const Block& b, const RefractiveBatch& o) {
           o.rate[e] = std::max(lc.k[0][e] * g[0] + lc.k[1][e] * g[1] + lc.k[2][e] * g[2], 0.0);
 #pragma omp simd
         for (int l = 0; l < L; ++l) {
-          const double* w = o.direction + 3 * l;
-          o.key[l] = w[0] * g[0] + w[1] * g[1] + w[2] * g[2];
           const double q = o.source_of[l];
           double outflow = 0.0;
           for (int s = 0; s < kOutflowFaces; ++s) {
@@ -103,24 +102,21 @@ SweepCounters refractive_impl(const Block& b, const RefractiveBatch& o) {
           }
           o.numerator[l] = num;
           o.denominator[l] = 1.0 / den;  // a reciprocal: the ordered solve below multiplies
+          // The previous sweep's value, until pass 2 solves this lane in this cell.
+          o.cell_psi[l] = o.psi[l][c];
         }
-        sort_by_key(o.order, o.key, L);
-        for (int n = 0; n < L; ++n) o.position[o.order[n]] = n;
-        // Pass 2, lane by lane in upwind order: the angular inflow, fresh from the lanes
-        // solved before in this cell, then the cell value.
+        // Pass 2, lane by lane in upwind order: the angular inflow, then the cell value.
+        // cell_psi holds this sweep's value of the lanes solved before in this cell
+        // (Gauss-Seidel) and the previous sweep's of the others (a flow against the order:
+        // a few faces per cell, where the discrete fluxes and omega . g disagree near
+        // the extremes of omega . g), so the inflow needs no test of which.
+        const std::uint16_t* order = o.order + c * L;
         for (int n = 0; n < L; ++n) {
-          const int l = o.order[n];
-          // From lanes solved before in this cell, fresh; from one not yet solved (a flow
-          // against the order, rare: the order is upwind) the previous sweep's value.
-          // cell_psi of a lane not yet solved holds a finite stale value, and its rate is
-          // zero unless the flow runs against the order.
-          double angular = 0.0;
-          for (int s = 0; s < kOutflowFaces; ++s) {
-            const int e = l * kOutflowFaces + s;
-            const int from = lc.from[e];
-            const double value = o.position[from] < n || o.rate[e] == 0.0 ? o.cell_psi[from] : o.psi[from][c];
-            angular += o.rate[e] * value;
-          }
+          const int l = order[n];
+          const int e = l * kOutflowFaces;
+          static_assert(kOutflowFaces == 4, "the inflow below sums four faces in two pairs");
+          const double angular = (o.rate[e] * o.cell_psi[lc.from[e]] + o.rate[e + 1] * o.cell_psi[lc.from[e + 1]]) +
+                                 (o.rate[e + 2] * o.cell_psi[lc.from[e + 2]] + o.rate[e + 3] * o.cell_psi[lc.from[e + 3]]);
           double psi = (o.numerator[l] + angular) * o.denominator[l];
           o.repaired[l] = 0;
           if constexpr (Scheme == SpatialScheme::diamond && Repair) {
@@ -219,6 +215,29 @@ SweepCounters refractive_scheme(const Block& b, const RefractiveBatch& o, Spatia
 }
 
 }  // namespace
+
+std::vector<std::uint16_t> upwind_orders(const double* direction, int lanes, const double* gradient,
+                                         std::size_t cells, std::size_t row_cells) {
+  if (lanes > 65536) throw std::logic_error("a refracting batch of more than 65,536 ordinates");
+  const auto L = static_cast<std::size_t>(lanes);
+  std::vector<std::uint16_t> orders(cells * L);
+  std::vector<int> order(L), row_start(L);
+  std::vector<double> key(L);
+  for (int l = 0; l < lanes; ++l) order[static_cast<std::size_t>(l)] = l;
+  for (std::size_t c = 0; c < cells; ++c) {
+    const double* g = gradient + 3 * c;
+    for (std::size_t l = 0; l < L; ++l) {
+      const double* w = direction + 3 * l;
+      key[l] = w[0] * g[0] + w[1] * g[1] + w[2] * g[2];
+    }
+    const bool row_begins = c % row_cells == 0;
+    if (row_begins && c > 0) order = row_start;
+    sort_by_key(order.data(), key.data(), lanes);
+    if (row_begins) row_start = order;
+    for (std::size_t n = 0; n < L; ++n) orders[c * L + n] = static_cast<std::uint16_t>(order[n]);
+  }
+  return orders;
+}
 
 SweepCounters sweep_batch_refractive(const Block& block, const RefractiveBatch& batch,
                                      int dimension, SpatialScheme scheme, Fixup fixup) {

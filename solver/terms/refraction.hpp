@@ -53,6 +53,8 @@ class Refraction : public Term {
   BatchCoupling couple_within(const std::vector<std::size_t>& lanes) const;
   /// What the batch kernel reads of bin `bin`'s index (the rows are set by the caller).
   void describe(std::size_t bin, sweep::RefractiveBatch& batch) const;
+  /// grad ln eta of bin `bin` per cell, [cell][3] in the quadrature's frame.
+  const double* gradient(std::size_t bin) const { return fields_[bin].g_frame.data(); }
   /// out[c][l] += inflow into ordinate lanes[l] from neighbouring directions outside its
   /// batch, per unit solid angle: sum over inflow faces |F| / w_d L[d'][c] (bin `bin`,
   /// L [ordinate][cell] of that bin; out [cell][lane], as the sweep reads it). Faces

@@ -195,3 +195,40 @@ TEST(SweepKernel, MomentsByTermEqualMomentsByLane) {
 }
 
 }  // namespace
+
+TEST(SweepKernel, UpwindOrdersSortEveryCellsLanesByOmegaDotGradient) {
+  // A refracting batch solves each cell's lanes in increasing omega . g: every cell's
+  // order is a permutation sorted by that key, whatever the row it starts or the cell
+  // before it (gradients that turn from cell to cell, a zero gradient, ties).
+  const int lanes = 37;
+  const std::size_t row = 5, cells = 4 * row;
+  std::vector<double> direction, gradient;
+  for (int l = 0; l < lanes; ++l) {
+    const double mu = -1.0 + (2.0 * l + 1.0) / lanes, phi = 2.4 * l, s = std::sqrt(1.0 - mu * mu);
+    direction.insert(direction.end(), {s * std::cos(phi), s * std::sin(phi), mu});
+  }
+  for (std::size_t c = 0; c < cells; ++c) {
+    const double t = 1.3 * static_cast<double>(c);
+    if (c == 7)
+      gradient.insert(gradient.end(), {0.0, 0.0, 0.0});
+    else
+      gradient.insert(gradient.end(), {std::cos(t), std::sin(t), 0.4 * std::cos(2.0 * t)});
+  }
+  const std::vector<std::uint16_t> orders = sweep::upwind_orders(direction.data(), lanes, gradient.data(), cells, row);
+  ASSERT_EQ(orders.size(), cells * static_cast<std::size_t>(lanes));
+  for (std::size_t c = 0; c < cells; ++c) {
+    const double* g = gradient.data() + 3 * c;
+    std::vector<bool> seen(lanes, false);
+    double previous = -INFINITY;
+    for (int n = 0; n < lanes; ++n) {
+      const int l = orders[c * static_cast<std::size_t>(lanes) + static_cast<std::size_t>(n)];
+      ASSERT_LT(l, lanes);
+      EXPECT_FALSE(seen[l]) << "cell " << c << " lists lane " << l << " twice";
+      seen[l] = true;
+      const double* w = direction.data() + 3 * l;
+      const double key = w[0] * g[0] + w[1] * g[1] + w[2] * g[2];
+      EXPECT_LE(previous, key) << "cell " << c << ", position " << n;
+      previous = key;
+    }
+  }
+}

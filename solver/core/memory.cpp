@@ -10,20 +10,18 @@ namespace ordinate::memory {
 
 namespace {
 
-void keep_freed_memory() {
-  static const bool done = [] {
-    mallopt(M_MMAP_THRESHOLD, 1 << 30);
-    mallopt(M_TRIM_THRESHOLD, 1 << 30);
-    return true;
-  }();
-  (void)done;
-}
+// Freed memory is kept for reuse from the start of the process (before any field is
+// allocated; mallopt may be called at any time).
+const bool kept_when_freed = [] {
+  mallopt(M_MMAP_THRESHOLD, 1 << 30);
+  mallopt(M_TRIM_THRESHOLD, 1 << 30);
+  return true;
+}();
 
 }  // namespace
 
 void* allocate(std::size_t bytes) noexcept {
   if (bytes < kLargeBlock) return std::malloc(bytes == 0 ? 1 : bytes);
-  keep_freed_memory();
   void* block = nullptr;
   if (posix_memalign(&block, kHugePage, bytes) != 0) return nullptr;
   // Advice only: a kernel without transparent huge pages refuses it, and the block is

@@ -21,8 +21,7 @@ namespace ordinate::memory {
 constexpr std::size_t kLargeBlock = std::size_t{8} << 20;
 constexpr std::size_t kHugePage = std::size_t{2} << 20;
 
-/// `bytes` of memory released with std::free; nullptr when none is left. The first
-/// field-sized block also tells glibc to keep freed memory for reuse.
+/// `bytes` of memory released with std::free; nullptr when none is left.
 void* allocate(std::size_t bytes) noexcept;
 
 }  // namespace ordinate::memory

@@ -102,7 +102,9 @@ TransportSolver::TransportSolver(const TransportProblem& problem, const SolverOp
     }
     upwind_orders_.resize(m.bins * batches);
     if (layout_->max_lanes() > 65536) throw std::invalid_argument("a refracting batch of more than 65,536 ordinates");
-#pragma omp parallel for schedule(dynamic) num_threads(threads_)
+    // Threads only where the sorts outweigh waking them (5-8 ms on this machine kind).
+    const bool worth_threads = m.bins * nd * nc >= 64 * kParallelUnknowns;
+#pragma omp parallel for schedule(dynamic) num_threads(threads_) if (worth_threads)
     for (std::size_t item = 0; item < upwind_orders_.size(); ++item) {
       const std::size_t g = item / batches, b = item % batches;
       upwind_orders_[item] = sweep::upwind_orders(couplings_[b].direction.data(), layout_->batches()[b].real_lanes(),

@@ -74,6 +74,13 @@ void ensure_petsc(const std::string& options) {
   }
   if (!options.empty() && PetscOptionsInsertString(nullptr, options.c_str()) != 0)
     throw std::runtime_error("PETSc rejected the options \"" + options + "\"");
+  // PETSc starts its performance log in PetscInitialize when -log_view is among the
+  // options it sees there; one given in the deck arrives later and needs the log started
+  // here (PETSc would otherwise fail at exit, where it prints the log).
+  PetscBool log_view = PETSC_FALSE;
+  if (!options.empty() && PetscOptionsHasName(nullptr, nullptr, "-log_view", &log_view) == 0 && log_view &&
+      PetscLogDefaultBegin() != 0)
+    throw std::runtime_error("PETSc could not start the log that -log_view prints");
 }
 
 bool petsc_running() { return started; }

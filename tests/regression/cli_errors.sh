@@ -124,4 +124,9 @@ out=$("$exe" run "$decks/../../stability/thick_diffusive_3d.toml" --out "$work/p
 [[ "$out" == *"Linear transport_ solve converged due to CONVERGED_RTOL"* ]] ||
   { echo "FAIL petsc_options: no transport report: $out"; status=1; }
 [[ "$out" == *"Linear diffusion_ solve converged"* ]] || { echo "FAIL petsc_options: no diffusion report"; status=1; }
+# -log_view from the deck (after PETSc started) prints PETSc's log at exit, not an error.
+out=$("$exe" run "$reed" --out "$work/log_view" --quiet --set 'solver.petsc_options="-log_view"' 2>&1); rc=$?
+[ $rc -eq 0 ] || { echo "FAIL log_view: exit $rc: $out"; status=1; }
+[[ "$out" == *"PETSc Performance Summary"* && "$out" != *"PETSC ERROR"* ]] ||
+  { echo "FAIL log_view: no log or an error: $out"; status=1; }
 exit $status

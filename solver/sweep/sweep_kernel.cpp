@@ -53,6 +53,45 @@ inline double lane_sum(const double (&v)[W]) {
   }
 }
 
+/// The harmonic source of up to kSourceRegisters registers of lanes, q = sum over terms
+/// of value[s] basis[s][lane]: terms outermost, so each term's value is broadcast once
+/// and feeds `R` independent multiply-adds. A matrix-vector product is bound by its
+/// loads; a register of lanes at a time (the form before) loaded the value again for
+/// every register and ran four chains per register.
+constexpr int kSourceRegisters = 8;
+
+template <std::ptrdiff_t W, int R>
+inline void source_block(const double* value, int terms, const double* basis, std::ptrdiff_t stride, double* q) {
+  double acc[R][W] = {};
+  for (int s = 0; s < terms; ++s) {
+    const double v = value[s];
+    const double* row = basis + s * stride;
+    for (int r = 0; r < R; ++r) {
+#pragma omp simd
+      for (std::ptrdiff_t w = 0; w < W; ++w) acc[r][w] += v * row[r * W + w];
+    }
+  }
+  for (int r = 0; r < R; ++r) {
+#pragma omp simd
+    for (std::ptrdiff_t w = 0; w < W; ++w) q[r * W + w] = acc[r][w];
+  }
+}
+
+template <std::ptrdiff_t W>
+inline void source_registers(const double* value, int terms, const double* basis, std::ptrdiff_t stride, double* q,
+                             int registers) {
+  switch (registers) {
+    case 1: return source_block<W, 1>(value, terms, basis, stride, q);
+    case 2: return source_block<W, 2>(value, terms, basis, stride, q);
+    case 3: return source_block<W, 3>(value, terms, basis, stride, q);
+    case 4: return source_block<W, 4>(value, terms, basis, stride, q);
+    case 5: return source_block<W, 5>(value, terms, basis, stride, q);
+    case 6: return source_block<W, 6>(value, terms, basis, stride, q);
+    case 7: return source_block<W, 7>(value, terms, basis, stride, q);
+    default: return source_block<W, 8>(value, terms, basis, stride, q);
+  }
+}
+
 /// S, K: source and moment term counts known at compile time (0: read from the batch).
 /// Directional: per-lane sigma_t and angular source rows. Store: psi written back.
 template <int Dim, SpatialScheme Scheme, bool Repair, int S, int K, bool Directional, bool Store>
@@ -99,29 +138,10 @@ SweepCounters batch_impl(const Block& b, const BatchSweep& o) {
         // broadcast value, folded into the lane loop below).
         const double src0 = o.source[c * s_terms];
         if constexpr (S != 1) {
-          // A register of lanes at a time, summing over the terms in the register.
           const double* src = o.source + c * s_terms;
-          // Four partial sums, so that consecutive multiply-adds do not wait on each other.
-          for (std::ptrdiff_t v = 0; v < L; v += W) {
-            double acc[4][W] = {};
-            int s = 0;
-            for (; s + 4 <= s_terms; s += 4)
-              for (int u = 0; u < 4; ++u) {
-                const double value = src[s + u];
-                const double* basis = o.source_basis + (s + u) * L + v;
-#pragma omp simd
-                for (std::ptrdiff_t w = 0; w < W; ++w) acc[u][w] += value * basis[w];
-              }
-            for (; s < s_terms; ++s) {
-              const double value = src[s];
-              const double* basis = o.source_basis + s * L + v;
-#pragma omp simd
-              for (std::ptrdiff_t w = 0; w < W; ++w) acc[0][w] += value * basis[w];
-            }
-#pragma omp simd
-            for (std::ptrdiff_t w = 0; w < W; ++w)
-              q[v + w] = (acc[0][w] + acc[1][w]) + (acc[2][w] + acc[3][w]);
-          }
+          for (std::ptrdiff_t v = 0; v < L; v += kSourceRegisters * W)
+            source_registers<W>(src, s_terms, o.source_basis + v, L, q + v,
+                                static_cast<int>(std::min<std::ptrdiff_t>(kSourceRegisters, (L - v) / W)));
         }
         auto lane_source = [&](std::ptrdiff_t l) {
           double v = S == 1 ? src0 * o.source_basis[l] : q[l];

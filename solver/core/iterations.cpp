@@ -88,8 +88,18 @@ void TransportSolver::diffusion_correction(const std::vector<double>& residual, 
   result.diffusion_iterations += iterations;
 }
 
+void TransportSolver::pack_unknowns(const std::vector<double>& moments, std::vector<double>& out) const {
+  const BoundaryConditions& bc = problem_.boundaries;
+  const std::size_t np = moments.size(), nf = bc.state_size();
+  out.resize(np + nf + angular_state_.size());
+  std::copy(moments.begin(), moments.end(), out.begin());
+  bc.save_state(out.data() + np);
+  std::copy(angular_state_.begin(), angular_state_.end(), out.begin() + static_cast<std::ptrdiff_t>(np + nf));
+}
+
 bool TransportSolver::source_iteration(std::vector<double>& phi, bool dsa, SolveResult& result,
-                                       const IterationObserver& observer, Clock::time_point t0, bool may_switch) {
+                                       const IterationObserver& observer, Clock::time_point t0, bool may_switch,
+                                       Handover* handover) {
   const std::size_t S = static_cast<std::size_t>(source_terms_);
   const std::size_t n = phi.size() / S;  // bins x cells
   // Continues the count (and keeps the method) when it polishes a Krylov solution.
@@ -97,9 +107,23 @@ bool TransportSolver::source_iteration(std::vector<double>& phi, bool dsa, Solve
   if (result.method.empty()) result.method = dsa ? "source iteration + DSA" : "source iteration";
   std::vector<double> source(phi.size()), half(phi.size()), residual(phi.size());
   double last = 0.0;
+  // A hand-over needs each sweep's start and result as GMRES's unknowns (one copy per
+  // sweep, a few per cent of a refracting sweep) and b from a first sweep from zero.
+  const bool record = may_switch && handover && !dsa;
+  bool linear = true;
+  if (record) {
+    pack_unknowns(phi, handover->after);
+    linear = std::all_of(handover->after.begin(), handover->after.end(), [](double v) { return v == 0.0; });
+  }
   for (int it = start + 1; it <= options_.max_iterations; ++it) {
+    if (record) std::swap(handover->before, handover->after);
     build_source(phi.data(), source, Drive::full);
     sweep(iterate_basis_, source, half, Drive::full, result);
+    if (record) {
+      pack_unknowns(half, handover->after);
+      linear = linear && result.negative_fixups == 0;
+      if (it == start + 1) handover->b = handover->after;
+    }
     if (dsa) {
       for (std::size_t i = 0; i < phi.size(); ++i) residual[i] = half[i] - phi[i];
       diffusion_correction(residual, half, result);
@@ -143,8 +167,10 @@ bool TransportSolver::source_iteration(std::vector<double>& phi, bool dsa, Solve
       return false;
     }
     if (may_switch && it >= start + 4 && result.spectral_radius > 0.0 && result.spectral_radius < 1.0 &&
-        std::log(options_.tolerance / change) / std::log(result.spectral_radius) > kSwitchSweeps)
+        std::log(options_.tolerance / change) / std::log(result.spectral_radius) > kSwitchSweeps) {
+      if (record) handover->exact = linear;
       return true;
+    }
     // Relative changes of order one, ten times running, mean the field is growing
     // geometrically rather than settling.
     const std::size_t h = result.change_history.size();
@@ -168,7 +194,7 @@ bool TransportSolver::source_iteration(std::vector<double>& phi, bool dsa, Solve
 }
 
 void TransportSolver::krylov_solve(std::vector<double>& phi, SolveResult& result, const IterationObserver& observer,
-                                   Clock::time_point t0, bool warm) {
+                                   Clock::time_point t0, bool warm, const Handover* handover) {
   // Unknown x = [scattering moments; stored boundary outflows]: with the lagged faces in
   // the vector, one homogeneous sweep is a linear map x -> A x.
   BoundaryConditions& bc = problem_.boundaries;
@@ -197,8 +223,22 @@ void TransportSolver::krylov_solve(std::vector<double>& phi, SolveResult& result
     bc.save_state(out + np);
     std::copy(angular_state_.begin(), angular_state_.end(), out + np + nf);
   };
-  apply_sweep(x.data(), b.data(), Drive::full);  // b = L^-1 Q with no scattering and empty stored faces
-  if (warm) x = guess;
+  // Taken over from source iteration without a sweep: GMRES solves for the correction d
+  // of the last sweep's start x0, (I - A) d = b - (I - A) x0 = after - before, from d = 0
+  // (no product for the first residual), its residuals measured against ||b||.
+  const bool handed_over = handover && handover->exact && handover->b.size() == n;
+  std::vector<double> rhs;
+  double b_norm = 0.0;
+  if (handed_over) {
+    for (double v : handover->b) b_norm += v * v;
+    if (problem_.ranks) b_norm = linear::sum_over_ranks(b_norm);
+    b_norm = std::sqrt(b_norm);
+    rhs.resize(n);
+    for (std::size_t i = 0; i < n; ++i) rhs[i] = handover->after[i] - handover->before[i];
+  } else {
+    apply_sweep(x.data(), b.data(), Drive::full);  // b = L^-1 Q with no scattering and empty stored faces
+    if (warm) x = guess;
+  }
   const VectorMap system = [&](const double* in, double* out) {
     apply_sweep(in, out, Drive::homogeneous);
     for (std::size_t i = 0; i < n; ++i) out[i] = in[i] - out[i];
@@ -221,8 +261,11 @@ void TransportSolver::krylov_solve(std::vector<double>& phi, SolveResult& result
     return std::isfinite(r.relative_residual) &&
            !(problem_.ranks ? linear::any_over_ranks(stop_requested()) : stop_requested());
   };
-  const GmresResult g = gmres(system, precondition, b, x, options_.tolerance, options_.max_iterations,
-                              options_.krylov_restart, report, problem_.ranks != nullptr);
+  const GmresResult g = gmres(system, precondition, handed_over ? rhs : b, x, options_.tolerance,
+                              options_.max_iterations, options_.krylov_restart, report, problem_.ranks != nullptr,
+                              b_norm);
+  if (handed_over)
+    for (std::size_t i = 0; i < n; ++i) x[i] += handover->before[i];
   result.iterations = iterations_before + g.iterations;
   result.converged = g.converged;
   const double last = g.residual_history.empty() ? 0.0 : g.residual_history.back();

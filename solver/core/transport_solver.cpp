@@ -825,10 +825,11 @@ SolveResult TransportSolver::solve(const IterationObserver& observer, const std:
     // Without scattering, "auto" starts with Gauss-Seidel sweeps (often a handful) and
     // hands over to GMRES, warm, when the measured rate says they would need many more.
     const bool may_switch = options_.acceleration == Acceleration::automatic && !scattering;
+    Handover handover;
     const bool switched =
         source_iteration(scatter_moments, options_.acceleration == Acceleration::dsa && scattering,
-                         result, observer, t0, may_switch);
-    if (switched) krylov_solve(scatter_moments, result, observer, t0, true);
+                         result, observer, t0, may_switch, may_switch ? &handover : nullptr);
+    if (switched) krylov_solve(scatter_moments, result, observer, t0, true, &handover);
   }
   project_non_negative(scatter_moments);
   // Output sweep: one more transport sweep from the last source, accumulating the full

@@ -127,19 +127,33 @@ class TransportSolver {
   void build_source(const double* scatter_moments, std::vector<double>& source, Drive drive) const;
   /// DSA: adds D^-1 (sigma_s r V) to the isotropic moment, r the isotropic part of `residual`.
   void diffusion_correction(const std::vector<double>& residual, std::vector<double>& moments, SolveResult& result) const;
+  /// What source iteration hands GMRES so that taking over costs no sweep. In GMRES's
+  /// unknowns x = [moments; stored faces; angular flux] a full sweep from x is A x + b:
+  /// the first sweep from a zero state gives b, and the last one, from `before` to
+  /// `after`, gives the residual of `before`, b - (I - A) before = after - before.
+  /// `exact` only where every sweep was linear (no diamond fixup) and the start was zero.
+  struct Handover {
+    std::vector<double> b, before, after;
+    bool exact = false;
+  };
+  /// [moments; stored faces; angular flux], as GMRES orders its unknowns.
+  void pack_unknowns(const std::vector<double>& moments, std::vector<double>& out) const;
   /// Returns true when it stopped early to hand over to GMRES (may_switch: the rate
-  /// predicts more than kSwitchSweeps further sweeps).
+  /// predicts more than kSwitchSweeps further sweeps); `handover`, where given, is then
+  /// filled.
   bool source_iteration(std::vector<double>& scatter_moments, bool dsa, SolveResult& result,
-                        const IterationObserver& observer, Clock::time_point t0, bool may_switch = false);
+                        const IterationObserver& observer, Clock::time_point t0, bool may_switch = false,
+                        Handover* handover = nullptr);
   /// Where the first non-finite value of moments [bin][cell][stride] sits ("cell (i, j,
   /// k), bin g, ordinate d (mu, phi)"), or empty when all are finite. The ordinate comes
   /// from the stored psi or, where none is kept, from one diagnostic sweep of `source`
   /// (the source the moments were swept from) that stores it, up to kDiagnosticUnknowns.
   std::string non_finite(const std::vector<double>& moments, std::size_t stride, const std::vector<double>& source);
   static constexpr std::size_t kDiagnosticUnknowns = std::size_t{1} << 25;
-  /// warm: start from the current moments, stored faces and angular flux.
+  /// warm: start from the current moments, stored faces and angular flux, or from
+  /// `handover` where it is exact (then without sweeping for b or the first residual).
   void krylov_solve(std::vector<double>& scatter_moments, SolveResult& result, const IterationObserver& observer,
-                    Clock::time_point t0, bool warm = false);
+                    Clock::time_point t0, bool warm = false, const Handover* handover = nullptr);
   static constexpr int kSwitchSweeps = 10;
 
   TransportProblem problem_;

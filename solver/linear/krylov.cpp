@@ -69,13 +69,15 @@ PetscErrorCode converged(KSP, PetscInt iteration, PetscReal residual_norm, KSPCo
 
 GmresResult gmres(const VectorMap& system, const VectorMap& preconditioner, const std::vector<double>& b,
                   std::vector<double>& x, double tolerance, int max_iterations, int restart,
-                  const std::function<bool(const GmresReport&)>& observer, bool across_ranks) {
+                  const std::function<bool(const GmresReport&)>& observer, bool across_ranks,
+                  double reference_norm) {
   GmresResult result;
-  double b_norm = 0.0;
-  for (double v : b) b_norm += v * v;
-  if (across_ranks) b_norm = linear::sum_over_ranks(b_norm);
-  b_norm = std::sqrt(b_norm);
-  if (b_norm == 0.0) {
+  double rhs_norm = 0.0;
+  for (double v : b) rhs_norm += v * v;
+  if (across_ranks) rhs_norm = linear::sum_over_ranks(rhs_norm);
+  rhs_norm = std::sqrt(rhs_norm);
+  const double b_norm = reference_norm > 0.0 ? reference_norm : rhs_norm;
+  if (rhs_norm == 0.0) {
     std::fill(x.begin(), x.end(), 0.0);
     result.converged = true;
     return result;

@@ -31,8 +31,11 @@ struct GmresResult {
 /// and stops the solve by returning false (x then holds the iterate so far).
 /// `across_ranks`: b and x are this rank's part of vectors spread over the run's ranks
 /// (every rank calls it together; the maps apply this rank's part).
+/// `reference_norm` > 0: residuals are relative to it instead of ||b|| (a correction
+/// equation whose right-hand side is a residual, measured against the original ||b||).
 GmresResult gmres(const VectorMap& system, const VectorMap& preconditioner, const std::vector<double>& b,
                   std::vector<double>& x, double tolerance, int max_iterations, int restart,
-                  const std::function<bool(const GmresReport&)>& observer = {}, bool across_ranks = false);
+                  const std::function<bool(const GmresReport&)>& observer = {}, bool across_ranks = false,
+                  double reference_norm = 0.0);
 
 }  // namespace ordinate

@@ -330,6 +330,11 @@ TEST(Refraction, LuneburgLensFocusesTheBeamOnTheFarRim) {
   EXPECT_GT(b.peak_value, 1.3);           // concentrated above the incoming beam's G of about 1
   // Slow lagged convergence (rate ~0.98): the balance closes to ~tolerance / (1 - rate).
   EXPECT_LT(std::abs(fine.balance.relative_imbalance()), 1e-6);
+  // Gauss-Seidel sweeps hand over to GMRES, which starts from their last sweep without
+  // sweeping again for its right-hand side or first residual: one sweep per iteration,
+  // plus the output sweep.
+  EXPECT_NE(fine.result.method.find("then GMRES"), std::string::npos) << fine.result.method;
+  EXPECT_EQ(fine.result.sweeps, fine.result.iterations + 1);
 }
 
 }  // namespace

@@ -100,6 +100,8 @@ TransportSolver::TransportSolver(const TransportProblem& problem, const SolverOp
       couplings_.push_back(problem.refraction->couple_within(layout_->batches()[b].ordinates));
       for (std::size_t d : layout_->batches()[b].ordinates) batch_of_[d] = static_cast<int>(b);
     }
+    for (std::size_t b = 0; b < batches; ++b)
+      crossings_.push_back(problem.refraction->cross_into(layout_->batches()[b].ordinates, batch_of_));
     upwind_orders_.resize(m.bins * batches);
     if (layout_->max_lanes() > 65536) throw std::invalid_argument("a refracting batch of more than 65,536 ordinates");
     // Threads only where the sorts outweigh waking them (5-8 ms on this machine kind).
@@ -743,8 +745,7 @@ void TransportSolver::sweep_refractive(std::size_t b, std::size_t g, bool output
       const double* own = angular_inflow_.data() + phase_index(g, batch.ordinates[l], 0, nd, nc);
       for (std::size_t c = 0; c < nc; ++c) tb.inflow[c * lanes + l] = own[c];
     }
-  problem_.refraction->batch_inflow(g, angular_state_.data() + g * nd * nc, batch.ordinates, batch_of_,
-                                    tb.inflow.data());
+  problem_.refraction->batch_inflow(g, angular_state_.data() + g * nd * nc, crossings_[b], lanes, tb.inflow.data());
   for (int l = 0; l < real; ++l) {
     const std::size_t row = phase_index(g, batch.ordinates[l], 0, nd, nc);
     tb.sigma_rows[l] = sigma_t_.data() + (sigma_t_stride_ ? row : g * nc);

@@ -175,6 +175,7 @@ class TransportSolver {
   std::vector<std::vector<std::vector<std::size_t>>> stage_groups_;
   std::vector<ThreadBuffers> thread_buffers_;     // [thread]
   std::vector<Refraction::BatchCoupling> couplings_;  // [batch], graded index only
+  std::vector<Refraction::BatchCrossing> crossings_;  // [batch], graded index only
   std::vector<int> batch_of_;                     // [ordinate] its batch, graded index only
   std::vector<std::vector<std::uint16_t>> upwind_orders_;  // [bin][batch] -> [cell][lane], graded index only
   std::unique_ptr<DiffusionSolver> diffusion_;  // only when DSA is in use (across ranks: diffusion_ranks.hpp)

@@ -197,26 +197,35 @@ void Refraction::describe(std::size_t bin, sweep::RefractiveBatch& batch) const 
   batch.gradient = f.g_frame.data();
 }
 
-void Refraction::batch_inflow(std::size_t bin, const double* L,
-                              const std::vector<std::size_t>& lanes,
-                              const std::vector<int>& batch_of, double* out) const {
-  const IndexField& field = fields_[bin];
-  const std::size_t nc = grid_.cell_count(), stride = lanes.size();
+Refraction::BatchCrossing Refraction::cross_into(const std::vector<std::size_t>& lanes,
+                                                 const std::vector<int>& batch_of) const {
+  BatchCrossing out;
   for (std::size_t l = 0; l < lanes.size(); ++l) {
     const std::size_t to = lanes[l];
-    double* row = out + l;
-    const double inv_w = 1.0 / quadrature_[to].weight;
     for (std::size_t fi : faces_of_[to]) {
       const Face& f = faces_[fi];
       const std::size_t other = f.to == to ? f.from : f.to;
       if (batch_of[other] == batch_of[to]) continue;
+      out.face.push_back(fi);
+      out.lane.push_back(l);
+      out.from.push_back(other);
       // Flux toward `to` is positive F on a face it receives (to == f.to), negative else.
-      const double sign = f.to == to ? 1.0 : -1.0;
-      const double* from = L + other * nc;
-      for (std::size_t c = 0; c < nc; ++c) {
-        const double toward = sign * flux(field, f, c);
-        row[c * stride] += toward > 0.0 ? toward * inv_w * from[c] : 0.0;
-      }
+      out.sign.push_back(f.to == to ? 1.0 : -1.0);
+      out.inv_w.push_back(1.0 / quadrature_[to].weight);
+    }
+  }
+  return out;
+}
+
+void Refraction::batch_inflow(std::size_t bin, const double* L, const BatchCrossing& crossing, std::size_t stride,
+                              double* out) const {
+  const IndexField& field = fields_[bin];
+  const std::size_t nc = grid_.cell_count(), n = crossing.face.size();
+  for (std::size_t c = 0; c < nc; ++c) {
+    double* row = out + c * stride;
+    for (std::size_t e = 0; e < n; ++e) {
+      const double toward = crossing.sign[e] * flux(field, faces_[crossing.face[e]], c);
+      if (toward > 0.0) row[crossing.lane[e]] += toward * crossing.inv_w[e] * L[crossing.from[e] * nc + c];
     }
   }
 }

@@ -55,12 +55,20 @@ class Refraction : public Term {
   void describe(std::size_t bin, sweep::RefractiveBatch& batch) const;
   /// grad ln eta of bin `bin` per cell, [cell][3] in the quadrature's frame.
   const double* gradient(std::size_t bin) const { return fields_[bin].g_frame.data(); }
-  /// out[c][l] += inflow into ordinate lanes[l] from neighbouring directions outside its
-  /// batch, per unit solid angle: sum over inflow faces |F| / w_d L[d'][c] (bin `bin`,
-  /// L [ordinate][cell] of that bin; out [cell][lane], as the sweep reads it). Faces
-  /// inside the batch are the sweep's own.
-  void batch_inflow(std::size_t bin, const double* L, const std::vector<std::size_t>& lanes,
-                    const std::vector<int>& batch_of, double* out) const;
+  /// The direction faces through which the ordinates `lanes` of one batch receive from
+  /// other batches (batch_of: each ordinate's batch); faces inside the batch are the
+  /// sweep's own.
+  struct BatchCrossing {
+    std::vector<std::size_t> face, lane, from;  // [crossing] face, receiving lane, sending ordinate
+    std::vector<double> sign, inv_w;            // toward the lane; 1 / its weight
+  };
+  BatchCrossing cross_into(const std::vector<std::size_t>& lanes, const std::vector<int>& batch_of) const;
+  /// out[c][l] += inflow into lane l from neighbouring directions outside its batch, per
+  /// unit solid angle: sum over inflow faces |F| / w_d L[d'][c] (bin `bin`, L
+  /// [ordinate][cell] of that bin; out [cell][lane] with `stride` lanes, as the sweep
+  /// reads it). Cell by cell, so that each cell's row of `out` is written once.
+  void batch_inflow(std::size_t bin, const double* L, const BatchCrossing& crossing, std::size_t stride,
+                    double* out) const;
   /// Whether a direction face joins an ordinate of batch a to one of batch b.
   bool couples(const std::vector<int>& batch_of, int a, int b) const;
   std::string name() const override { return "refraction"; }

@@ -110,10 +110,10 @@ bool TransportSolver::source_iteration(std::vector<double>& phi, bool dsa, Solve
   // A hand-over needs each sweep's start and result as GMRES's unknowns (one copy per
   // sweep, a few per cent of a refracting sweep) and b from a first sweep from zero.
   const bool record = may_switch && handover && !dsa;
-  bool linear = true;
+  bool exact = true;  // a zero start, and no sweep repaired a diamond outflow
   if (record) {
     pack_unknowns(phi, handover->after);
-    linear = std::all_of(handover->after.begin(), handover->after.end(), [](double v) { return v == 0.0; });
+    exact = std::all_of(handover->after.begin(), handover->after.end(), [](double v) { return v == 0.0; });
   }
   for (int it = start + 1; it <= options_.max_iterations; ++it) {
     if (record) std::swap(handover->before, handover->after);
@@ -121,7 +121,7 @@ bool TransportSolver::source_iteration(std::vector<double>& phi, bool dsa, Solve
     sweep(iterate_basis_, source, half, Drive::full, result);
     if (record) {
       pack_unknowns(half, handover->after);
-      linear = linear && result.negative_fixups == 0;
+      exact = exact && result.negative_fixups == 0;
       if (it == start + 1) handover->b = handover->after;
     }
     if (dsa) {
@@ -168,7 +168,8 @@ bool TransportSolver::source_iteration(std::vector<double>& phi, bool dsa, Solve
     }
     if (may_switch && it >= start + 4 && result.spectral_radius > 0.0 && result.spectral_radius < 1.0 &&
         std::log(options_.tolerance / change) / std::log(result.spectral_radius) > kSwitchSweeps) {
-      if (record) handover->exact = linear;
+      // Every rank takes the same way into GMRES (its sweeps are collective).
+      if (record) handover->exact = problem_.ranks ? !linear::any_over_ranks(!exact) : exact;
       return true;
     }
     // Relative changes of order one, ten times running, mean the field is growing
@@ -205,15 +206,16 @@ void TransportSolver::krylov_solve(std::vector<double>& phi, SolveResult& result
                   : result.method.empty() ? gmres_name + " from a given start"
                                           : result.method + ", then " + gmres_name;
   const int iterations_before = result.iterations;
+  const std::size_t n = np + nb;
+  const bool handed_over = handover && handover->exact && handover->b.size() == n;
   std::vector<double> source(np), moments(np), b(np + nb, 0.0), x(np + nb, 0.0), guess;
-  if (warm) {
+  if (warm && !handed_over) {
     guess = phi;
     guess.resize(np + nb);
     bc.save_state(guess.data() + np);
     std::copy(angular_state_.begin(), angular_state_.end(), guess.begin() + static_cast<std::ptrdiff_t>(np + nf));
   }
 
-  const std::size_t n = np + nb;
   auto apply_sweep = [&](const double* in, double* out, Drive drive) {
     bc.load_state(in + np);
     std::copy(in + np + nf, in + n, angular_state_.begin());
@@ -226,7 +228,6 @@ void TransportSolver::krylov_solve(std::vector<double>& phi, SolveResult& result
   // Taken over from source iteration without a sweep: GMRES solves for the correction d
   // of the last sweep's start x0, (I - A) d = b - (I - A) x0 = after - before, from d = 0
   // (no product for the first residual), its residuals measured against ||b||.
-  const bool handed_over = handover && handover->exact && handover->b.size() == n;
   std::vector<double> rhs;
   double b_norm = 0.0;
   if (handed_over) {

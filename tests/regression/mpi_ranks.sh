@@ -110,6 +110,12 @@ same_as_serial moving_index_in_part "$root/tests/regression/decks/mpi_time_refra
   --set 'region.1.eta="(1 + t) * (x < 0.6 ? 1 : 1 + 0.3 * (x - 0.6) * y)"'
 same_as_serial graded_index "$root/tests/bench/refraction_bump_3d.toml" --set 'grid.cells=[12,12,12]' --set angles.n_mu=4 \
   --set angles.n_phi=8 --set solver.tolerance=1e-12 --set output.vtk=true
+# Gauss-Seidel sweeps handed over to GMRES from their last sweep (no sweep for b or the
+# first residual), every rank the same way: the Luneburg lens, coarse.
+same_as_serial handover "$root/examples/benchmarks/luneburg_lens.toml" --set 'grid.cells=[30,30]' \
+  --set angles.n_phi=16 --set output.vtk=true
+grep -q '"method": "source iteration, then GMRES(30)"' "$work/handover_2/summary.json" ||
+  { echo "FAIL handover: the lens did not hand over to GMRES"; status=1; }
 # Output in pieces (output.pieces = "per_rank"): each rank writes its block as a piece of
 # NAME_NNNN.pvti; read whole, it equals the serial run (a steady box on 4 ranks, every
 # level of the 2D transient on 2). A later run into the same directory removes the pieces

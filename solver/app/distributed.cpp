@@ -3,7 +3,6 @@
 #include <algorithm>
 #include <cmath>
 #include <chrono>
-#include <cstdio>
 
 #include "solver/io/vtk_writer.hpp"
 #include "solver/linear/decomposition.hpp"
@@ -241,9 +240,7 @@ std::string RankBlock::write_pieces(const std::filesystem::path& dir, int step, 
                           part.materials(), io::binned_fields(whole_.materials(), whole_.bins()), whole_.bins(),
                           scene.units);
   linear::any_over_ranks(false);  // every piece is on disk before the .pvti lists it
-  char file[512];
-  std::snprintf(file, sizeof file, "%s_%04d.pvti", scene.name.c_str(), step);
-  if (me != 0) return file;
+  if (me != 0) return io::level_file(scene.name, step, "pvti");
   std::vector<io::PieceExtent> pieces;
   for (int r = 0; r < linear::rank_count(); ++r) {
     const auto [first, count] = extent(r);

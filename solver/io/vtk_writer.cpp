@@ -150,13 +150,13 @@ void write_image(vtkImageData* image, const std::filesystem::path& path) {
   write_file_atomically(path, writer->GetOutputString());
 }
 
+}  // namespace
+
 std::string level_file(const std::string& name, int step, const char* extension) {
   char file[512];
   std::snprintf(file, sizeof file, "%s_%04d.%s", name.c_str(), step, extension);
   return file;
 }
-
-}  // namespace
 
 std::filesystem::path write_vti(const std::filesystem::path& dir, const std::string& name, int step, double time,
                                 const mesh::StructuredGrid& grid, const MomentFields& m,

@@ -57,6 +57,8 @@ struct PieceExtent {
 std::filesystem::path write_pvti(const std::filesystem::path& dir, const std::string& name, int step,
                                  const mesh::StructuredGrid& whole, const std::vector<PieceExtent>& pieces,
                                  const std::vector<CellArray>& arrays);
+/// NAME_NNNN.EXT: a time level's file ("vti", or "pvti" for one in pieces).
+std::string level_file(const std::string& name, int step, const char* extension);
 /// NAME_NNNN_pRRRR.vti: a piece file's name.
 std::string piece_file(const std::string& name, int step, int rank);
 

@@ -122,7 +122,11 @@ bool TransportSolver::source_iteration(std::vector<double>& phi, bool dsa, Solve
     if (record) {
       pack_unknowns(half, handover->after);
       exact = exact && result.negative_fixups == 0;
-      if (it == start + 1) handover->b = handover->after;
+      if (it == start + 1) {
+        double sum = 0.0;
+        for (double v : handover->after) sum += v * v;
+        handover->b_norm = std::sqrt(problem_.ranks ? linear::sum_over_ranks(sum) : sum);
+      }
     }
     if (dsa) {
       for (std::size_t i = 0; i < phi.size(); ++i) residual[i] = half[i] - phi[i];
@@ -195,7 +199,7 @@ bool TransportSolver::source_iteration(std::vector<double>& phi, bool dsa, Solve
 }
 
 void TransportSolver::krylov_solve(std::vector<double>& phi, SolveResult& result, const IterationObserver& observer,
-                                   Clock::time_point t0, bool warm, const Handover* handover) {
+                                   Clock::time_point t0, bool warm, Handover* handover) {
   // Unknown x = [scattering moments; stored boundary outflows]: with the lagged faces in
   // the vector, one homogeneous sweep is a linear map x -> A x.
   BoundaryConditions& bc = problem_.boundaries;
@@ -207,8 +211,8 @@ void TransportSolver::krylov_solve(std::vector<double>& phi, SolveResult& result
                                           : result.method + ", then " + gmres_name;
   const int iterations_before = result.iterations;
   const std::size_t n = np + nb;
-  const bool handed_over = handover && handover->exact && handover->b.size() == n;
-  std::vector<double> source(np), moments(np), b(np + nb, 0.0), x(np + nb, 0.0), guess;
+  const bool handed_over = handover && handover->exact && handover->b_norm > 0.0 && handover->after.size() == n;
+  std::vector<double> source(np), moments(np), b(handed_over ? 0 : n, 0.0), x(n, 0.0), guess;
   if (warm && !handed_over) {
     guess = phi;
     guess.resize(np + nb);
@@ -228,14 +232,9 @@ void TransportSolver::krylov_solve(std::vector<double>& phi, SolveResult& result
   // Taken over from source iteration without a sweep: GMRES solves for the correction d
   // of the last sweep's start x0, (I - A) d = b - (I - A) x0 = after - before, from d = 0
   // (no product for the first residual), its residuals measured against ||b||.
-  std::vector<double> rhs;
-  double b_norm = 0.0;
   if (handed_over) {
-    for (double v : handover->b) b_norm += v * v;
-    if (problem_.ranks) b_norm = linear::sum_over_ranks(b_norm);
-    b_norm = std::sqrt(b_norm);
-    rhs.resize(n);
-    for (std::size_t i = 0; i < n; ++i) rhs[i] = handover->after[i] - handover->before[i];
+    std::vector<double>& rhs = handover->after;  // becomes after - before in place
+    for (std::size_t i = 0; i < n; ++i) rhs[i] -= handover->before[i];
   } else {
     apply_sweep(x.data(), b.data(), Drive::full);  // b = L^-1 Q with no scattering and empty stored faces
     if (warm) x = guess;
@@ -262,9 +261,9 @@ void TransportSolver::krylov_solve(std::vector<double>& phi, SolveResult& result
     return std::isfinite(r.relative_residual) &&
            !(problem_.ranks ? linear::any_over_ranks(stop_requested()) : stop_requested());
   };
-  const GmresResult g = gmres(system, precondition, handed_over ? rhs : b, x, options_.tolerance,
+  const GmresResult g = gmres(system, precondition, handed_over ? handover->after : b, x, options_.tolerance,
                               options_.max_iterations, options_.krylov_restart, report, problem_.ranks != nullptr,
-                              b_norm);
+                              handed_over ? handover->b_norm : 0.0);
   if (handed_over)
     for (std::size_t i = 0; i < n; ++i) x[i] += handover->before[i];
   result.iterations = iterations_before + g.iterations;

@@ -129,11 +129,13 @@ class TransportSolver {
   void diffusion_correction(const std::vector<double>& residual, std::vector<double>& moments, SolveResult& result) const;
   /// What source iteration hands GMRES so that taking over costs no sweep. In GMRES's
   /// unknowns x = [moments; stored faces; angular flux] a full sweep from x is A x + b:
-  /// the first sweep from a zero state gives b, and the last one, from `before` to
-  /// `after`, gives the residual of `before`, b - (I - A) before = after - before.
-  /// `exact` only where every sweep was linear (no diamond fixup) and the start was zero.
+  /// the first sweep from a zero state gives b (only its norm is kept), and the last one,
+  /// from `before` to `after`, gives the residual of `before`, b - (I - A) before =
+  /// after - before. `exact` only where every sweep was linear (no diamond fixup) and the
+  /// start was zero.
   struct Handover {
-    std::vector<double> b, before, after;
+    double b_norm = 0.0;
+    std::vector<double> before, after;
     bool exact = false;
   };
   /// [moments; stored faces; angular flux], as GMRES orders its unknowns.
@@ -151,9 +153,10 @@ class TransportSolver {
   std::string non_finite(const std::vector<double>& moments, std::size_t stride, const std::vector<double>& source);
   static constexpr std::size_t kDiagnosticUnknowns = std::size_t{1} << 25;
   /// warm: start from the current moments, stored faces and angular flux, or from
-  /// `handover` where it is exact (then without sweeping for b or the first residual).
+  /// `handover` where it is exact (then without sweeping for b or the first residual;
+  /// its vectors are used up).
   void krylov_solve(std::vector<double>& scatter_moments, SolveResult& result, const IterationObserver& observer,
-                    Clock::time_point t0, bool warm = false, const Handover* handover = nullptr);
+                    Clock::time_point t0, bool warm = false, Handover* handover = nullptr);
   static constexpr int kSwitchSweeps = 10;
 
   TransportProblem problem_;

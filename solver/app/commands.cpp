@@ -526,20 +526,24 @@ int run_steady(const RunArguments& args, Simulation& sim, io::RunTimings timings
   const auto t_solve = Clock::now();
   SolveResult result;
   std::string pieces_file;  // the .pvti the ranks wrote, if they wrote pieces
+  double pieces_seconds = 0.0;
   {
     ProgressLine progress(scene.tolerance, !args.quiet);
     const IterationObserver observer = [&progress](const IterationReport& r) { progress(r); };
-    // Pieces: each rank writes its block's as the solve ends (rank 0 the .pvti).
+    // Pieces: each rank writes its block's as the solve ends (rank 0 the .pvti); their
+    // seconds count as output, not as solve.
     std::string level;
     const BlockMoments write_piece = [&](const RankBlock& block, const std::vector<double>& moments) {
+      const auto t_pieces = Clock::now();
       if (scene.write_vtk) level = block.write_pieces(dir, 0, 0.0, moments);
+      pieces_seconds = since(t_pieces);
     };
     result = distributed ? solve_distributed(sim, sim.options().threads, observer, ranks,
                                              writes_pieces(scene) ? write_piece : BlockMoments{})
                          : sim.solve(observer);
     pieces_file = level;
   }
-  timings.solve_seconds = since(t_solve);
+  timings.solve_seconds = since(t_solve) - pieces_seconds;
   if (distributed && linear::rank() != 0) return result.converged ? 0 : 2;
   const auto record = summary_records(args, distributed ? &ranks : nullptr, scene.dimension);
   const auto t_out = Clock::now();
@@ -558,7 +562,7 @@ int run_steady(const RunArguments& args, Simulation& sim, io::RunTimings timings
     for (const std::string& f : levels_listed(dir, scene.name, {level})) files.push_back(f);
   }
   write_csv_files(dir, sim, result.moments, nullptr, files);
-  timings.output_seconds = since(t_out);
+  timings.output_seconds = since(t_out) + pieces_seconds;
   io::write_summary(dir / "summary.json", sim, result, moments, balance, timings, nullptr, files,
                     estimate ? &*estimate : nullptr, record);
   return finish(args, sim, result, balance, dir, moments, timings, nullptr);

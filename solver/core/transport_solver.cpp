@@ -153,7 +153,7 @@ TransportSolver::TransportSolver(const TransportProblem& problem, const SolverOp
     t.source_rows.assign(lanes, nullptr);
     t.flux_rows.assign(lanes, nullptr);
     t.padding_row.assign(nc, 0.0);
-    t.order.assign(lanes, 0);
+    t.repaired.assign(lanes, 0);
     if (problem.refraction) {
       t.inflow.assign(lanes * nc, 0.0);
     }
@@ -777,7 +777,7 @@ void TransportSolver::sweep_refractive(std::size_t b, std::size_t g, bool output
   if (tb.rate.size() < coupling.from.size()) tb.rate.resize(coupling.from.size());
   job.rate = tb.rate.data();
   job.order = upwind_orders_[g * layout_->batches().size() + b].data();
-  job.repaired = tb.order.data();
+  job.repaired = tb.repaired.data();
   job.numerator = tb.scratch.data();
   job.denominator = job.numerator + L;
   job.source_of = job.denominator + L;

@@ -105,7 +105,7 @@ class TransportSolver {
     std::vector<double> face_values;            // one ordinate's face, [face cell]
     std::vector<double> scratch;                // the kernel's lane temporaries
     std::vector<const double*> sigma_rows, source_rows;
-    std::vector<int> order;                     // the refracting kernel's lane order
+    std::vector<int> repaired;                  // [lane] the refracting kernel's fixup flags
     std::vector<double> inflow;                 // [cell][lane] a refracting batch's inflow
     std::vector<double> rate;                   // [face] a refracting batch's coupling rates in a cell
     std::vector<double*> flux_rows;

@@ -157,7 +157,8 @@ SweepCounters sweep_batch_refractive(const Block& block, const RefractiveBatch& 
 /// refracting sweep (ordinate-bench RefractionCost, 24^3 x 128, 2 threads), its
 /// branches hard to predict (about two moves per lane from one cell to the next).
 /// `direction` [lane][3], `gradient` [cell][3]; `row_cells` cells per x-row (each row
-/// starts from the previous row's first order, which is nearly sorted for it).
+/// starts from the previous row's first order, which is nearly sorted for it). At most
+/// 65,536 lanes (the solver checks before it sorts in parallel).
 std::vector<std::uint16_t> upwind_orders(const double* direction, int lanes, const double* gradient,
                                          std::size_t cells, std::size_t row_cells);
 

@@ -4,7 +4,6 @@
 #include <algorithm>
 #include <cmath>
 #include <cstdint>
-#include <stdexcept>
 #include <vector>
 
 #include "solver/sweep/sweep_kernel.hpp"
@@ -218,7 +217,6 @@ SweepCounters refractive_scheme(const Block& b, const RefractiveBatch& o, Spatia
 
 std::vector<std::uint16_t> upwind_orders(const double* direction, int lanes, const double* gradient,
                                          std::size_t cells, std::size_t row_cells) {
-  if (lanes > 65536) throw std::logic_error("a refracting batch of more than 65,536 ordinates");
   const auto L = static_cast<std::size_t>(lanes);
   std::vector<std::uint16_t> orders(cells * L);
   std::vector<int> order(L), row_start(L);

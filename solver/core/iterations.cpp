@@ -99,14 +99,18 @@ void TransportSolver::pack_unknowns(const std::vector<double>& moments, std::vec
 
 bool TransportSolver::source_iteration(std::vector<double>& phi, bool dsa, SolveResult& result,
                                        const IterationObserver& observer, Clock::time_point t0, bool may_switch,
-                                       Handover* handover) {
+                                       Handover* handover, bool last_expected) {
   const std::size_t S = static_cast<std::size_t>(source_terms_);
   const std::size_t n = phi.size() / S;  // bins x cells
   // Continues the count (and keeps the method) when it polishes a Krylov solution.
   const int start = result.iterations;
   if (result.method.empty()) result.method = dsa ? "source iteration + DSA" : "source iteration";
   std::vector<double> source(phi.size()), half(phi.size()), residual(phi.size());
-  double last = 0.0;
+  double last = 0.0, previous_rate = -1.0;
+  // The sweep predicted to be the last is an output sweep (G, F, P and the face
+  // currents): if it converges, the solve is done without one more sweep. A wrong guess
+  // costs only the output moments' sums.
+  bool as_output = last_expected && output_holds_iterate_;
   // A hand-over needs each sweep's start and result as GMRES's unknowns (one copy per
   // sweep, a few per cent of a refracting sweep) and b from a first sweep from zero.
   const bool record = may_switch && handover && !dsa;
@@ -118,7 +122,12 @@ bool TransportSolver::source_iteration(std::vector<double>& phi, bool dsa, Solve
   for (int it = start + 1; it <= options_.max_iterations; ++it) {
     if (record) std::swap(handover->before, handover->after);
     build_source(phi.data(), source, Drive::full);
-    sweep(iterate_basis_, source, half, Drive::full, result);
+    if (as_output) {
+      sweep(output_basis_, source, result.moments, Drive::full, result);
+      for (std::size_t gc = 0; gc < n; ++gc) half[gc] = result.moments[gc * kOutputMoments];
+    } else {
+      sweep(iterate_basis_, source, half, Drive::full, result);
+    }
     if (record) {
       pack_unknowns(half, handover->after);
       exact = exact && result.negative_fixups == 0;
@@ -159,7 +168,8 @@ bool TransportSolver::source_iteration(std::vector<double>& phi, bool dsa, Solve
     const double change = norm > 0.0 ? diff / norm : diff;
     result.iterations = it;
     result.change_history.push_back(change);
-    if (it > start + 2 && last > 0.0) result.spectral_radius = change / last;
+    const double rate = it > start + 2 && last > 0.0 ? change / last : -1.0;  // < 0: not measured yet
+    if (rate >= 0.0) result.spectral_radius = rate;
     last = change;
     if (observer) observer({it, change, result.spectral_radius, seconds_since(t0)});
     if (!std::isfinite(change)) {
@@ -168,8 +178,14 @@ bool TransportSolver::source_iteration(std::vector<double>& phi, bool dsa, Solve
     }
     if (change <= options_.tolerance) {
       result.converged = true;
+      output_swept_ = as_output;
       return false;
     }
+    // The next change, at the slower of the last two measured rates.
+    const double slower = std::max(rate, previous_rate);
+    as_output = output_holds_iterate_ && rate >= 0.0 && previous_rate >= 0.0 && slower < 1.0 &&
+                change * slower <= options_.tolerance;
+    previous_rate = rate;
     if (may_switch && it >= start + 4 && result.spectral_radius > 0.0 && result.spectral_radius < 1.0 &&
         std::log(options_.tolerance / change) / std::log(result.spectral_radius) > kSwitchSweeps) {
       // Every rank takes the same way into GMRES (its sweeps are collective).
@@ -288,7 +304,7 @@ void TransportSolver::krylov_solve(std::vector<double>& phi, SolveResult& result
     result.converged = false;
     result.method += ", then source iteration" + std::string(diffusion_ ? " + DSA" : "") + " with fixup";
     const double rate = result.spectral_radius;
-    source_iteration(phi, diffusion_ != nullptr, result, observer, t0);
+    source_iteration(phi, diffusion_ != nullptr, result, observer, t0, false, nullptr, true);
     result.spectral_radius = rate;
   }
 }

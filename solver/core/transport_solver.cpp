@@ -63,6 +63,8 @@ TransportSolver::TransportSolver(const TransportProblem& problem, const SolverOp
       output_basis_.moment_basis.push_back(o.weight * b);
   }
   output_basis_.source_basis = iterate_basis_.source_basis;
+  output_holds_iterate_ = S == 1 && std::all_of(harmonics.begin(), harmonics.end(), [](double h) { return h == 1.0; }) &&
+                          !(scattering && scattering->directional());
   if (needs.stores_flux) {
     angular_state_.assign(m.bins * nd * nc, 0.0);
     angular_inflow_.assign(angular_state_.size(), 0.0);
@@ -802,6 +804,7 @@ SolveResult TransportSolver::solve(const IterationObserver& observer, const std:
   std::vector<double> source(nb * nc * S, 0.0), scatter_moments(nb * nc * S, 0.0);
   const bool warm = initial && initial->size() == scatter_moments.size();
   if (warm) scatter_moments = *initial;
+  output_swept_ = false;
   // Iterate only where a term says one sweep is not exact (scattering, refraction, the
   // frequency shift) or faces are lagged. A direction-dependent sigma_a stores psi for
   // its balance but couples nothing: one sweep is exact.
@@ -834,10 +837,11 @@ SolveResult TransportSolver::solve(const IterationObserver& observer, const std:
   }
   project_non_negative(scatter_moments);
   // Output sweep: one more transport sweep from the last source, accumulating the full
-  // set of moments (G, F, P) and the face currents that the balance uses.
+  // set of moments (G, F, P) and the face currents that the balance uses — unless the
+  // iteration's converged sweep did so already (source_iteration).
   build_source(scatter_moments.data(), source, Drive::full);
   if (iterate) result.scatter_moments = std::move(scatter_moments);  // not needed here any more
-  sweep(output_basis_, source, result.moments, Drive::full, result);
+  if (!output_swept_) sweep(output_basis_, source, result.moments, Drive::full, result);
   if (!angular_state_.empty() && problem_.time && problem_.time->angular_flux)
     *problem_.time->angular_flux = angular_state_;
   std::string where = non_finite(result.moments, kOutputMoments, source);

@@ -142,10 +142,12 @@ class TransportSolver {
   void pack_unknowns(const std::vector<double>& moments, std::vector<double>& out) const;
   /// Returns true when it stopped early to hand over to GMRES (may_switch: the rate
   /// predicts more than kSwitchSweeps further sweeps); `handover`, where given, is then
-  /// filled.
+  /// filled. The sweep that the measured rate (or `last_expected`, from the first sweep
+  /// on) predicts to be the last accumulates the output moments as well: when it does
+  /// converge, solve() needs no separate output sweep (output_swept_).
   bool source_iteration(std::vector<double>& scatter_moments, bool dsa, SolveResult& result,
                         const IterationObserver& observer, Clock::time_point t0, bool may_switch = false,
-                        Handover* handover = nullptr);
+                        Handover* handover = nullptr, bool last_expected = false);
   /// Where the first non-finite value of moments [bin][cell][stride] sits ("cell (i, j,
   /// k), bin g, ordinate d (mu, phi)"), or empty when all are finite. The ordinate comes
   /// from the stored psi or, where none is kept, from one diagnostic sweep of `source`
@@ -167,6 +169,10 @@ class TransportSolver {
   std::vector<double> sigma_t_;  // [bin][cell], or [bin][ordinate][cell]
   std::size_t sigma_t_stride_ = 0;  // cells when sigma_t is per ordinate
   AngularBasis iterate_basis_, output_basis_;
+  // The output moments' G is the iterate's only moment (one isotropic source term whose
+  // in-scatter needs no psi), so an output sweep can serve as an iteration.
+  bool output_holds_iterate_ = false;
+  bool output_swept_ = false;  // this solve's last iteration accumulated result.moments
   std::vector<double> external_inflow_;  // [bin][ordinate][cell] emission and history, when a term has them
   int threads_ = 1;
   static constexpr std::size_t kParallelUnknowns = 1 << 15;  // fewer run on one thread

@@ -248,6 +248,36 @@ xmin = "reflective"
   EXPECT_LT(std::abs(run.balance.relative_imbalance()), 1e-13);
 }
 
+TEST(Analytic, ConvergedSourceIterationNeedsNoSeparateOutputSweep) {
+  // Source iteration's sweep that the measured rate predicts to be the last accumulates
+  // G, F, P: converged there, the solve is done. With Henyey-Greenstein the iterate has
+  // harmonics the output moments lack, so one output sweep follows.
+  const std::string deck = R"(
+sigma_a = 0.5
+sigma_s = 0.5
+source = 1.0
+[grid]
+cells = [40]
+lower = [0]
+upper = [10]
+[solver]
+acceleration = "none"
+tolerance = 1e-10
+)";
+  for (const std::string& phase : {std::string("\"isotropic\""), std::string("{ henyey_greenstein = 0.5 }")}) {
+    const auto run = run_deck_text("[[region]]\nphase = " + phase + deck, {"solver.scattering_order=4"});
+    ASSERT_TRUE(run.result.converged) << run.result.diagnosis;
+    ASSERT_GT(run.result.iterations, 4);
+    const bool isotropic = phase == "\"isotropic\"";
+    EXPECT_EQ(run.result.sweeps, run.result.iterations + (isotropic ? 0 : 1)) << phase;
+    EXPECT_LT(std::abs(run.balance.relative_imbalance()), 1e-9) << phase;
+    if (!isotropic) continue;
+    // The answer is the converged iterate itself.
+    for (std::size_t c = 0; c < run.moments.cells; ++c)
+      EXPECT_EQ(run.result.moments[c * kOutputMoments], run.result.scatter_moments[c]);
+  }
+}
+
 TEST(Analytic, MultiBinProblemsAreIndependentAndAdd) {
   // Two bins whose sigma and source depend on nu; each matches its own one-bin run.
   const std::string deck = R"(

@@ -309,8 +309,9 @@ TEST(Transient, BinsSweptInTurnGiveTheSameShiftAsLaggedBins) {
   // An infinite medium two ways: one cell (bins small enough to sweep together, the
   // shift's inflow from the last sweep) and a 2D reflective box of 64^2 cells (bins swept
   // from the top down, each taking this sweep's psi of the bin above). Same spectrum,
-  // fewer sweeps in turn.
-  const std::vector<std::string> common = {"time.end=0.25", "frequency.bins=24", "solver.tolerance=1e-12"};
+  // fewer sweeps in turn. The tolerance is relative to the largest G and the smallest
+  // bins are 2e-4 of it: 1e-13 converges each bin to 1e-9 of itself.
+  const std::vector<std::string> common = {"time.end=0.25", "frequency.bins=24", "solver.tolerance=1e-13"};
   auto last_step = [&](std::vector<std::string> set) {
     set.insert(set.end(), common.begin(), common.end());
     Simulation sim(io::read_deck(ordinate::testing::source_path("examples/benchmarks/time_refraction.toml"), set), 2);

@@ -110,15 +110,40 @@ SweepCounters refractive_impl(const Block& b, const RefractiveBatch& o) {
         // a few faces per cell, where the discrete fluxes and omega . g disagree near
         // the extremes of omega . g), so the inflow needs no test of which.
         const std::uint16_t* order = o.order + c * L;
-        for (int n = 0; n < L; ++n) {
-          const int l = order[n];
+        const auto inflow_of = [&](int l) {
           const int e = l * kOutflowFaces;
           static_assert(kOutflowFaces == 4, "the inflow below sums four faces in two pairs");
-          const double angular = (o.rate[e] * o.cell_psi[lc.from[e]] + o.rate[e + 1] * o.cell_psi[lc.from[e + 1]]) +
-                                 (o.rate[e + 2] * o.cell_psi[lc.from[e + 2]] + o.rate[e + 3] * o.cell_psi[lc.from[e + 3]]);
-          double psi = (o.numerator[l] + angular) * o.denominator[l];
-          o.repaired[l] = 0;
-          if constexpr (Scheme == SpatialScheme::diamond && Repair) {
+          return (o.rate[e] * o.cell_psi[lc.from[e]] + o.rate[e + 1] * o.cell_psi[lc.from[e + 1]]) +
+                 (o.rate[e + 2] * o.cell_psi[lc.from[e + 2]] + o.rate[e + 3] * o.cell_psi[lc.from[e + 3]]);
+        };
+        for (int n = 0; n < L; ++n) {
+          const int l = order[n];
+          o.cell_psi[l] = (o.numerator[l] + inflow_of(l)) * o.denominator[l];
+        }
+        // Diamond: if any outflow came out negative (rare), the cell is solved again with
+        // the repair lane by lane, since a repaired lane changes the inflow of the lanes
+        // after it. Checked across lanes at once, so the ordered solve above carries no
+        // test; where none is negative both ways give the same values.
+        bool repair = false;
+        if constexpr (Scheme == SpatialScheme::diamond && Repair) {
+          int negative = 0;
+#pragma omp simd reduction(| : negative)
+          for (int l = 0; l < L; ++l) {
+            const double p = o.cell_psi[l];
+            bool below = 2.0 * r_out[0] * p - r_io[0] * xr[l] < 0.0;
+            if constexpr (Dim >= 2) below = below || 2.0 * r_out[1] * p - r_io[1] * yr[l] < 0.0;
+            if constexpr (Dim >= 3) below = below || 2.0 * r_out[2] * p - r_io[2] * zr[l] < 0.0;
+            negative |= below ? 1 : 0;
+          }
+          repair = negative != 0;
+        }
+        if (repair) {
+          for (int l = 0; l < L; ++l) o.cell_psi[l] = o.psi[l][c];
+          for (int n = 0; n < L; ++n) {
+            const int l = order[n];
+            const double angular = inflow_of(l);
+            double psi = (o.numerator[l] + angular) * o.denominator[l];
+            o.repaired[l] = 0;
             const double in[3] = {xr[l], Dim >= 2 ? yr[l] : 0.0, Dim >= 3 ? zr[l] : 0.0};
             bool negative = false;
             for (int d = 0; d < Dim; ++d)
@@ -165,30 +190,33 @@ SweepCounters refractive_impl(const Block& b, const RefractiveBatch& o) {
               if constexpr (Dim >= 3) zr[l] = out[2];
               o.repaired[l] = 1;
             }
+            o.cell_psi[l] = psi;
           }
-          o.cell_psi[l] = psi;
         }
         // Pass 3, all lanes at once: outflow faces and moments.
+        if (!repair) {
 #pragma omp simd
-        for (int l = 0; l < L; ++l) {
-          const double p = o.cell_psi[l];
-          o.psi[l][c] = p;
-          const bool keep = o.repaired[l] != 0;
-          if constexpr (Scheme == SpatialScheme::step) {
-            xr[l] = r_out[0] * p;
-            if constexpr (Dim >= 2) yr[l] = r_out[1] * p;
-            if constexpr (Dim >= 3) zr[l] = r_out[2] * p;
-          } else {
-            const double ox = 2.0 * r_out[0] * p - r_io[0] * xr[l];
-            xr[l] = keep ? xr[l] : ox;
-            if constexpr (Dim >= 2) {
-              const double oy = 2.0 * r_out[1] * p - r_io[1] * yr[l];
-              yr[l] = keep ? yr[l] : oy;
+          for (int l = 0; l < L; ++l) {
+            const double p = o.cell_psi[l];
+            o.psi[l][c] = p;
+            if constexpr (Scheme == SpatialScheme::step) {
+              xr[l] = r_out[0] * p;
+              if constexpr (Dim >= 2) yr[l] = r_out[1] * p;
+              if constexpr (Dim >= 3) zr[l] = r_out[2] * p;
+            } else {
+              xr[l] = 2.0 * r_out[0] * p - r_io[0] * xr[l];
+              if constexpr (Dim >= 2) yr[l] = 2.0 * r_out[1] * p - r_io[1] * yr[l];
+              if constexpr (Dim >= 3) zr[l] = 2.0 * r_out[2] * p - r_io[2] * zr[l];
             }
-            if constexpr (Dim >= 3) {
-              const double oz = 2.0 * r_out[2] * p - r_io[2] * zr[l];
-              zr[l] = keep ? zr[l] : oz;
-            }
+          }
+        } else {
+          for (int l = 0; l < L; ++l) {  // diamond; the repaired lanes' faces are set
+            const double p = o.cell_psi[l];
+            o.psi[l][c] = p;
+            if (o.repaired[l] != 0) continue;
+            xr[l] = 2.0 * r_out[0] * p - r_io[0] * xr[l];
+            if constexpr (Dim >= 2) yr[l] = 2.0 * r_out[1] * p - r_io[1] * yr[l];
+            if constexpr (Dim >= 3) zr[l] = 2.0 * r_out[2] * p - r_io[2] * zr[l];
           }
         }
         double* m = o.moments + c * K;

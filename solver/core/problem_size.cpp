@@ -48,8 +48,11 @@ ProblemSize estimate_size(const Scene& scene, const mesh::StructuredGrid& grid, 
     const std::size_t basis = restart + 1 + (m.scattering ? restart : 0) + 6;
     doubles += basis * (cb * terms + faces + (stores_flux ? angular : 0));
   }
-  // A term that reads psi: the solver's stored psi and its inflow.
-  if (stores_flux) doubles += 2 * angular;
+  // A term that reads psi: the solver's stored psi and its inflow rows, which a steady
+  // refracting sweep without a frequency shift or per-direction terms never reads.
+  const bool inflow_rows = !m.refraction || shift || m.directional_coefficients > 0 || m.angular_source ||
+                           scene.time.transient;
+  if (stores_flux) doubles += (inflow_rows ? 2 : 1) * angular;
   // sigma(omega): the coefficients and the removal of every ordinate.
   if (m.directional_coefficients > 0) doubles += (static_cast<std::size_t>(m.directional_coefficients) + 1) * angular;
   // Directional emission and the solver's external inflow it fills.

@@ -67,7 +67,10 @@ TransportSolver::TransportSolver(const TransportProblem& problem, const SolverOp
                           !(scattering && scattering->directional());
   if (needs.stores_flux) {
     angular_state_.assign(m.bins * nd * nc, 0.0);
-    angular_inflow_.assign(angular_state_.size(), 0.0);
+    // A refracting sweep with no own source and no other bin's inflow reads no inflow
+    // rows (inflow_is_zero_): a field fewer to fill, which on a fresh VM costs ~2 ms/MB.
+    if (!problem.refraction || needs.couples_bins || terms_.has_inflow())
+      angular_inflow_.assign(angular_state_.size(), 0.0);
   }
 
   // Batches: split each direction group so that every thread has a (bin, batch) item

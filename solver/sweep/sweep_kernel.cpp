@@ -60,35 +60,56 @@ inline double lane_sum(const double (&v)[W]) {
 /// every register and ran four chains per register.
 constexpr int kSourceRegisters = 8;
 
-template <std::ptrdiff_t W, int R>
-inline void source_block(const double* value, int terms, const double* basis, std::ptrdiff_t stride, double* q) {
-  double acc[R][W] = {};
+template <std::ptrdiff_t W, int R, int Cells>
+inline void source_block(const double* const* value, int terms, const double* basis, std::ptrdiff_t stride,
+                         double* const* q) {
+  double acc[Cells][R][W] = {};
   for (int s = 0; s < terms; ++s) {
-    const double v = value[s];
     const double* row = basis + s * stride;
     for (int r = 0; r < R; ++r) {
+      for (int c = 0; c < Cells; ++c) {
+        const double v = value[c][s];
 #pragma omp simd
-      for (std::ptrdiff_t w = 0; w < W; ++w) acc[r][w] += v * row[r * W + w];
+        for (std::ptrdiff_t w = 0; w < W; ++w) acc[c][r][w] += v * row[r * W + w];
+      }
     }
   }
-  for (int r = 0; r < R; ++r) {
+  for (int c = 0; c < Cells; ++c)
+    for (int r = 0; r < R; ++r) {
 #pragma omp simd
-    for (std::ptrdiff_t w = 0; w < W; ++w) q[r * W + w] = acc[r][w];
+      for (std::ptrdiff_t w = 0; w < W; ++w) q[c][r * W + w] = acc[c][r][w];
+    }
+}
+
+/// The harmonic source of `Cells` cells (1, or 2 neighbours along x): each register of
+/// basis values, loaded once, feeds every cell's multiply-add, so a pair of cells needs
+/// half the loads per multiply-add (a matrix-vector product is bound by its loads).
+template <std::ptrdiff_t W, int Cells>
+inline void source_registers(const double* const* value, int terms, const double* basis, std::ptrdiff_t stride,
+                             double* const* q, int registers) {
+  switch (registers) {
+    case 1: return source_block<W, 1, Cells>(value, terms, basis, stride, q);
+    case 2: return source_block<W, 2, Cells>(value, terms, basis, stride, q);
+    case 3: return source_block<W, 3, Cells>(value, terms, basis, stride, q);
+    case 4: return source_block<W, 4, Cells>(value, terms, basis, stride, q);
+    case 5: return source_block<W, 5, Cells>(value, terms, basis, stride, q);
+    case 6: return source_block<W, 6, Cells>(value, terms, basis, stride, q);
+    case 7: return source_block<W, 7, Cells>(value, terms, basis, stride, q);
+    default: return source_block<W, 8, Cells>(value, terms, basis, stride, q);
   }
 }
 
-template <std::ptrdiff_t W>
-inline void source_registers(const double* value, int terms, const double* basis, std::ptrdiff_t stride, double* q,
-                             int registers) {
-  switch (registers) {
-    case 1: return source_block<W, 1>(value, terms, basis, stride, q);
-    case 2: return source_block<W, 2>(value, terms, basis, stride, q);
-    case 3: return source_block<W, 3>(value, terms, basis, stride, q);
-    case 4: return source_block<W, 4>(value, terms, basis, stride, q);
-    case 5: return source_block<W, 5>(value, terms, basis, stride, q);
-    case 6: return source_block<W, 6>(value, terms, basis, stride, q);
-    case 7: return source_block<W, 7>(value, terms, basis, stride, q);
-    default: return source_block<W, 8>(value, terms, basis, stride, q);
+template <std::ptrdiff_t W, int Cells>
+inline void harmonic_source(const double* const* value, int terms, const double* basis, std::ptrdiff_t lanes,
+                            double* const* q) {
+  // Eight registers of lanes at a time for one cell, four for a pair: the accumulators
+  // stay in registers.
+  constexpr int kRegisters = Cells == 1 ? kSourceRegisters : kSourceRegisters / 2;
+  for (std::ptrdiff_t v = 0; v < lanes; v += kRegisters * W) {
+    double* part[Cells];
+    for (int c = 0; c < Cells; ++c) part[c] = q[c] + v;
+    source_registers<W, Cells>(value, terms, basis + v, lanes, part,
+                               static_cast<int>(std::min<std::ptrdiff_t>(kRegisters, (lanes - v) / W)));
   }
 }
 
@@ -108,6 +129,8 @@ SweepCounters batch_impl(const Block& b, const BatchSweep& o) {
   double* const leak = cz + L;
   double* const q = leak + L;
   double* const psi = q + L;
+  double* const q2 = psi + L;  // the second cell of a pair (harmonic sources)
+  double* const psi2 = q2 + L;
   for (std::ptrdiff_t l = 0; l < L; ++l) {
     cx[l] = kClosure * o.coefficient[0][l];
     cy[l] = Dim >= 2 ? kClosure * o.coefficient[1][l] : 0.0;
@@ -128,23 +151,15 @@ SweepCounters batch_impl(const Block& b, const BatchSweep& o) {
       const std::ptrdiff_t j = j0 + jj * dj;
       double* const xr = o.x_face + (k * ny + j) * L;
       const std::ptrdiff_t row = (k * ny + j) * nx;
-      for (std::ptrdiff_t ii = 0; ii < nx; ++ii) {
-        const std::ptrdiff_t i = i0 + ii * di;
-        const std::ptrdiff_t c = row + i;
+      // One cell: solve its lanes from the source qv (harmonics) into pv, write the
+      // outflow, repair, store psi; returns the moment with one term (K == 1).
+      const auto solve_cell = [&](std::ptrdiff_t c, const double* qv, double* pv) {
+        const std::ptrdiff_t i = c - row;
         double* const yr = o.y_face + (k * nx + i) * L;
         double* const zr = o.z_face + (j * nx + i) * L;
-        // The emission and scattering source of each lane: a small matrix-vector
-        // product of the cell's moments with the lanes' basis values (isotropic: one
-        // broadcast value, folded into the lane loop below).
         const double src0 = o.source[c * s_terms];
-        if constexpr (S != 1) {
-          const double* src = o.source + c * s_terms;
-          for (std::ptrdiff_t v = 0; v < L; v += kSourceRegisters * W)
-            source_registers<W>(src, s_terms, o.source_basis + v, L, q + v,
-                                static_cast<int>(std::min<std::ptrdiff_t>(kSourceRegisters, (L - v) / W)));
-        }
         auto lane_source = [&](std::ptrdiff_t l) {
-          double v = S == 1 ? src0 * o.source_basis[l] : q[l];
+          double v = S == 1 ? src0 * o.source_basis[l] : qv[l];
           if constexpr (Directional) v += o.angular_source[l][c];
           return v;
         };
@@ -169,7 +184,7 @@ SweepCounters batch_impl(const Block& b, const BatchSweep& o) {
             const double inverse = 1.0 / (sigma + leak[l]);
             const double p =
                 (lane_source(l) + cy[l] * in_y + cz[l] * in_z + cx[l] * in_x) * inverse;
-            psi[l] = p;
+            pv[l] = p;
             if constexpr (K == 1) part[w] += mb0[l] * p;
             if constexpr (Scheme == SpatialScheme::step) {
               xr[l] = p;
@@ -197,7 +212,7 @@ SweepCounters batch_impl(const Block& b, const BatchSweep& o) {
         if constexpr (Scheme == SpatialScheme::diamond && Repair) {
           if (any_negative) {
             for (std::ptrdiff_t l = 0; l < L; ++l) {
-              const double p = psi[l];
+              const double p = pv[l];
               const bool bad = 2.0 * p - xr[l] < 0.0 || (Dim >= 2 && 2.0 * p - yr[l] < 0.0) ||
                                (Dim >= 3 && 2.0 * p - zr[l] < 0.0);
               if (!bad) continue;
@@ -205,9 +220,9 @@ SweepCounters batch_impl(const Block& b, const BatchSweep& o) {
                                    Dim >= 3 ? o.coefficient[2][l] : 0.0};
               const double in[3] = {xr[l], Dim >= 2 ? yr[l] : 0.0, Dim >= 3 ? zr[l] : 0.0};
               double out[3] = {0.0, 0.0, 0.0};
-              psi[l] = diamond_fixup<Dim>(
+              pv[l] = diamond_fixup<Dim>(
                   lane_source(l), Directional ? o.sigma_t_of[l][c] : shared_sigma, a, in, out);
-              if constexpr (K == 1) sum += mb0[l] * (psi[l] - p);
+              if constexpr (K == 1) sum += mb0[l] * (pv[l] - p);
               xr[l] = out[0];
               if constexpr (Dim >= 2) yr[l] = out[1];
               if constexpr (Dim >= 3) zr[l] = out[2];
@@ -216,44 +231,81 @@ SweepCounters batch_impl(const Block& b, const BatchSweep& o) {
           }
         }
         if constexpr (Store)
-          for (std::ptrdiff_t l = 0; l < L; ++l) o.angular_flux[l][c] = psi[l];
-        double* m = o.moments + c * k_terms;
+          for (std::ptrdiff_t l = 0; l < L; ++l) o.angular_flux[l][c] = pv[l];
+        return sum;
+      };
+      // Harmonic sources (S == 0: the term count read at run time) go by pairs of
+      // neighbouring cells along x: the pair's source is one product whose basis loads
+      // serve both cells, the cells are then solved one after the other (the second takes
+      // the first's outflow), and their moments are accumulated together the same way.
+      // Each cell's sums run in the same order as alone, so the results do not change.
+      constexpr std::ptrdiff_t kPair = S == 0 ? 2 : 1;
+      for (std::ptrdiff_t ii = 0; ii < nx; ii += kPair) {
+        const int cells = kPair == 2 && ii + 1 < nx ? 2 : 1;
+        const std::ptrdiff_t cell[2] = {row + i0 + ii * di, row + i0 + (ii + cells - 1) * di};
+        double* const qs[2] = {q, q2};
+        double* const ps[2] = {psi, psi2};
+        if constexpr (S != 1) {
+          // The emission and scattering source of each lane: a small matrix-vector
+          // product of the cell's moments with the lanes' basis values (isotropic: one
+          // broadcast value, folded into the lane loop).
+          const double* const src[2] = {o.source + cell[0] * s_terms, o.source + cell[1] * s_terms};
+          if (cells == 2)
+            harmonic_source<W, 2>(src, s_terms, o.source_basis, L, qs);
+          else
+            harmonic_source<W, 1>(src, s_terms, o.source_basis, L, qs);
+        }
+        double sums[2] = {0.0, 0.0};
+        for (int n = 0; n < cells; ++n) sums[n] = solve_cell(cell[n], qs[n], ps[n]);
         if constexpr (K == 1) {
-          m[0] += sum;
+          for (int n = 0; n < cells; ++n) o.moments[cell[n] * k_terms] += sums[n];
         } else if (o.moment_basis_by_term) {
           // Four registers of terms at a time, each lane's psi broadcast into them: L
           // independent multiply-adds per register and no sum across lanes.
           const int padded = (k_terms + static_cast<int>(W) - 1) / static_cast<int>(W) * static_cast<int>(W);
-          auto accumulate = [&](int t0, auto registers) {
-            constexpr int R = decltype(registers)::value;
-            double acc[R][W] = {};
+          auto accumulate = [&](int t0, auto registers, auto pair) {
+            constexpr int R = decltype(registers)::value, C = decltype(pair)::value;
+            double acc[C][R][W] = {};
             for (std::ptrdiff_t l = 0; l < L; ++l) {
-              const double p = psi[l];
               const double* terms = o.moment_basis_by_term + l * padded + t0;
-              for (int r = 0; r < R; ++r) {
+              for (int r = 0; r < R; ++r)
+                for (int n = 0; n < C; ++n) {
+                  const double p = ps[n][l];
 #pragma omp simd
-                for (std::ptrdiff_t w = 0; w < W; ++w) acc[r][w] += terms[r * W + w] * p;
-              }
+                  for (std::ptrdiff_t w = 0; w < W; ++w) acc[n][r][w] += terms[r * W + w] * p;
+                }
             }
-            for (int r = 0; r < R; ++r)
-              for (std::ptrdiff_t w = 0; w < W; ++w) {
-                const int t = t0 + r * static_cast<int>(W) + static_cast<int>(w);
-                if (t < k_terms) m[t] += acc[r][w];
-              }
+            for (int n = 0; n < C; ++n) {
+              double* m = o.moments + cell[n] * k_terms;
+              for (int r = 0; r < R; ++r)
+                for (std::ptrdiff_t w = 0; w < W; ++w) {
+                  const int t = t0 + r * static_cast<int>(W) + static_cast<int>(w);
+                  if (t < k_terms) m[t] += acc[n][r][w];
+                }
+            }
           };
-          int t0 = 0;
-          for (; t0 + 4 * static_cast<int>(W) <= padded; t0 += 4 * static_cast<int>(W))
-            accumulate(t0, std::integral_constant<int, 4>{});
-          for (; t0 < padded; t0 += static_cast<int>(W)) accumulate(t0, std::integral_constant<int, 1>{});
+          auto over_terms = [&](auto pair) {
+            int t0 = 0;
+            for (; t0 + 4 * static_cast<int>(W) <= padded; t0 += 4 * static_cast<int>(W))
+              accumulate(t0, std::integral_constant<int, 4>{}, pair);
+            for (; t0 < padded; t0 += static_cast<int>(W)) accumulate(t0, std::integral_constant<int, 1>{}, pair);
+          };
+          if (cells == 2)
+            over_terms(std::integral_constant<int, 2>{});
+          else
+            over_terms(std::integral_constant<int, 1>{});
         } else {
-          for (int t = 0; t < k_terms; ++t) {
-            const double* basis = o.moment_basis + t * L;
-            double acc[W] = {};
-            for (std::ptrdiff_t v = 0; v < L; v += W) {
+          for (int n = 0; n < cells; ++n) {
+            double* m = o.moments + cell[n] * k_terms;
+            for (int t = 0; t < k_terms; ++t) {
+              const double* basis = o.moment_basis + t * L;
+              double acc[W] = {};
+              for (std::ptrdiff_t v = 0; v < L; v += W) {
 #pragma omp simd
-              for (std::ptrdiff_t w = 0; w < W; ++w) acc[w] += basis[v + w] * psi[v + w];
+                for (std::ptrdiff_t w = 0; w < W; ++w) acc[w] += basis[v + w] * ps[n][v + w];
+              }
+              m[t] += lane_sum<W>(acc);
             }
-            m[t] += lane_sum<W>(acc);
           }
         }
       }

@@ -102,9 +102,10 @@ inline void source_registers(const double* const* value, int terms, const double
 template <std::ptrdiff_t W, int Cells>
 inline void harmonic_source(const double* const* value, int terms, const double* basis, std::ptrdiff_t lanes,
                             double* const* q) {
-  // Eight registers of lanes at a time for one cell, four for a pair: the accumulators
-  // stay in registers.
-  constexpr int kRegisters = Cells == 1 ? kSourceRegisters : kSourceRegisters / 2;
+  // Up to eight registers of lanes at a time: a pair's 16 accumulators still fit the 32
+  // vector registers (measured: four at a time for a pair was 10 % slower, its last
+  // block of one register a latency-bound chain).
+  constexpr int kRegisters = kSourceRegisters;
   for (std::ptrdiff_t v = 0; v < lanes; v += kRegisters * W) {
     double* part[Cells];
     for (int c = 0; c < Cells; ++c) part[c] = q[c] + v;
@@ -284,11 +285,18 @@ SweepCounters batch_impl(const Block& b, const BatchSweep& o) {
                 }
             }
           };
+          // Four registers of terms at a time, the remainder in one block (not register by
+          // register: a block of one is a chain of dependent multiply-adds).
           auto over_terms = [&](auto pair) {
             int t0 = 0;
             for (; t0 + 4 * static_cast<int>(W) <= padded; t0 += 4 * static_cast<int>(W))
               accumulate(t0, std::integral_constant<int, 4>{}, pair);
-            for (; t0 < padded; t0 += static_cast<int>(W)) accumulate(t0, std::integral_constant<int, 1>{}, pair);
+            switch ((padded - t0) / static_cast<int>(W)) {
+              case 3: accumulate(t0, std::integral_constant<int, 3>{}, pair); break;
+              case 2: accumulate(t0, std::integral_constant<int, 2>{}, pair); break;
+              case 1: accumulate(t0, std::integral_constant<int, 1>{}, pair); break;
+              default: break;
+            }
           };
           if (cells == 2)
             over_terms(std::integral_constant<int, 2>{});

@@ -59,6 +59,8 @@ inline double lane_sum(const double (&v)[W]) {
 /// loads; a register of lanes at a time (the form before) loaded the value again for
 /// every register and ran four chains per register.
 constexpr int kSourceRegisters = 8;
+/// Cells of a group along x whose harmonic sources and moments are computed together.
+constexpr int kGroup = 4;
 
 template <std::ptrdiff_t W, int R, int Cells>
 inline void source_block(const double* const* value, int terms, const double* basis, std::ptrdiff_t stride,
@@ -105,7 +107,7 @@ inline void harmonic_source(const double* const* value, int terms, const double*
   // Up to eight registers of lanes at a time: a pair's 16 accumulators still fit the 32
   // vector registers (measured: four at a time for a pair was 10 % slower, its last
   // block of one register a latency-bound chain).
-  constexpr int kRegisters = kSourceRegisters;
+  constexpr int kRegisters = Cells <= 2 ? kSourceRegisters : 5;
   for (std::ptrdiff_t v = 0; v < lanes; v += kRegisters * W) {
     double* part[Cells];
     for (int c = 0; c < Cells; ++c) part[c] = q[c] + v;
@@ -130,8 +132,9 @@ SweepCounters batch_impl(const Block& b, const BatchSweep& o) {
   double* const leak = cz + L;
   double* const q = leak + L;
   double* const psi = q + L;
-  double* const q2 = psi + L;  // the second cell of a pair (harmonic sources)
-  double* const psi2 = q2 + L;
+  // Further cells of a group along x (harmonic sources): their source and psi.
+  double* const group_q[kGroup] = {q, psi + L, psi + 3 * L, psi + 5 * L};
+  double* const group_psi[kGroup] = {psi, psi + 2 * L, psi + 4 * L, psi + 6 * L};
   for (std::ptrdiff_t l = 0; l < L; ++l) {
     cx[l] = kClosure * o.coefficient[0][l];
     cy[l] = Dim >= 2 ? kClosure * o.coefficient[1][l] : 0.0;
@@ -240,23 +243,27 @@ SweepCounters batch_impl(const Block& b, const BatchSweep& o) {
       // serve both cells, the cells are then solved one after the other (the second takes
       // the first's outflow), and their moments are accumulated together the same way.
       // Each cell's sums run in the same order as alone, so the results do not change.
-      constexpr std::ptrdiff_t kPair = S == 0 ? 2 : 1;
-      for (std::ptrdiff_t ii = 0; ii < nx; ii += kPair) {
-        const int cells = kPair == 2 && ii + 1 < nx ? 2 : 1;
-        const std::ptrdiff_t cell[2] = {row + i0 + ii * di, row + i0 + (ii + cells - 1) * di};
-        double* const qs[2] = {q, q2};
-        double* const ps[2] = {psi, psi2};
+      constexpr std::ptrdiff_t kStep = S == 0 ? kGroup : 1;
+      for (std::ptrdiff_t ii = 0; ii < nx; ii += kStep) {
+        const int cells = static_cast<int>(std::min(kStep, nx - ii));
+        std::ptrdiff_t cell[kGroup] = {};
+        for (int n = 0; n < cells; ++n) cell[n] = row + i0 + (ii + n) * di;
+        double* const* qs = group_q;
+        double* const* ps = group_psi;
         if constexpr (S != 1) {
           // The emission and scattering source of each lane: a small matrix-vector
           // product of the cell's moments with the lanes' basis values (isotropic: one
           // broadcast value, folded into the lane loop).
-          const double* const src[2] = {o.source + cell[0] * s_terms, o.source + cell[1] * s_terms};
-          if (cells == 2)
-            harmonic_source<W, 2>(src, s_terms, o.source_basis, L, qs);
-          else
-            harmonic_source<W, 1>(src, s_terms, o.source_basis, L, qs);
+          const double* src[kGroup] = {};
+          for (int n = 0; n < cells; ++n) src[n] = o.source + cell[n] * s_terms;
+          switch (cells) {
+            case 4: harmonic_source<W, 4>(src, s_terms, o.source_basis, L, qs); break;
+            case 3: harmonic_source<W, 3>(src, s_terms, o.source_basis, L, qs); break;
+            case 2: harmonic_source<W, 2>(src, s_terms, o.source_basis, L, qs); break;
+            default: harmonic_source<W, 1>(src, s_terms, o.source_basis, L, qs); break;
+          }
         }
-        double sums[2] = {0.0, 0.0};
+        double sums[kGroup] = {};
         for (int n = 0; n < cells; ++n) sums[n] = solve_cell(cell[n], qs[n], ps[n]);
         if constexpr (K == 1) {
           for (int n = 0; n < cells; ++n) o.moments[cell[n] * k_terms] += sums[n];
@@ -298,10 +305,12 @@ SweepCounters batch_impl(const Block& b, const BatchSweep& o) {
               default: break;
             }
           };
-          if (cells == 2)
-            over_terms(std::integral_constant<int, 2>{});
-          else
-            over_terms(std::integral_constant<int, 1>{});
+          switch (cells) {
+            case 4: over_terms(std::integral_constant<int, 4>{}); break;
+            case 3: over_terms(std::integral_constant<int, 3>{}); break;
+            case 2: over_terms(std::integral_constant<int, 2>{}); break;
+            default: over_terms(std::integral_constant<int, 1>{}); break;
+          }
         } else {
           for (int n = 0; n < cells; ++n) {
             double* m = o.moments + cell[n] * k_terms;

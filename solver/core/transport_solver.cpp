@@ -153,7 +153,7 @@ TransportSolver::TransportSolver(const TransportProblem& problem, const SolverOp
       t.faces[a].assign(n * lanes, 0.0);
     }
     t.face_values.assign(widest_face, 0.0);
-    t.scratch.assign(12 * lanes, 0.0);
+    t.scratch.assign(static_cast<std::size_t>(sweep::kScratchPerLane) * lanes, 0.0);
     t.sigma_rows.assign(lanes, nullptr);
     t.source_rows.assign(lanes, nullptr);
     t.flux_rows.assign(lanes, nullptr);

@@ -59,8 +59,7 @@ inline double lane_sum(const double (&v)[W]) {
 /// loads; a register of lanes at a time (the form before) loaded the value again for
 /// every register and ran four chains per register.
 constexpr int kSourceRegisters = 8;
-/// Cells of a group along x whose harmonic sources and moments are computed together.
-constexpr int kGroup = 4;
+constexpr int kGroup = kHarmonicGroup;
 
 template <std::ptrdiff_t W, int R, int Cells>
 inline void source_block(const double* const* value, int terms, const double* basis, std::ptrdiff_t stride,
@@ -107,12 +106,23 @@ inline void harmonic_source(const double* const* value, int terms, const double*
   // Up to eight registers of lanes at a time: a pair's 16 accumulators still fit the 32
   // vector registers (measured: four at a time for a pair was 10 % slower, its last
   // block of one register a latency-bound chain).
-  constexpr int kRegisters = Cells <= 2 ? kSourceRegisters : 5;
+  constexpr int kRegisters = Cells <= 2 ? kSourceRegisters : Cells <= 4 ? 5 : 3;
   for (std::ptrdiff_t v = 0; v < lanes; v += kRegisters * W) {
     double* part[Cells];
     for (int c = 0; c < Cells; ++c) part[c] = q[c] + v;
     source_registers<W, Cells>(value, terms, basis + v, lanes, part,
                                static_cast<int>(std::min<std::ptrdiff_t>(kRegisters, (lanes - v) / W)));
+  }
+}
+
+/// Calls f with std::integral_constant<int, cells> for a run-time 1 <= cells <= N.
+template <int N, typename F>
+inline void with_cells(int cells, F&& f) {
+  if constexpr (N > 1) {
+    if (cells == N) return f(std::integral_constant<int, N>{});
+    return with_cells<N - 1>(cells, f);
+  } else {
+    f(std::integral_constant<int, 1>{});
   }
 }
 
@@ -133,8 +143,9 @@ SweepCounters batch_impl(const Block& b, const BatchSweep& o) {
   double* const q = leak + L;
   double* const psi = q + L;
   // Further cells of a group along x (harmonic sources): their source and psi.
-  double* const group_q[kGroup] = {q, psi + L, psi + 3 * L, psi + 5 * L};
-  double* const group_psi[kGroup] = {psi, psi + 2 * L, psi + 4 * L, psi + 6 * L};
+  double* group_q[kGroup];
+  double* group_psi[kGroup];
+  for (int n = 0; n < kGroup; ++n) group_q[n] = q + 2 * n * L, group_psi[n] = psi + 2 * n * L;
   for (std::ptrdiff_t l = 0; l < L; ++l) {
     cx[l] = kClosure * o.coefficient[0][l];
     cy[l] = Dim >= 2 ? kClosure * o.coefficient[1][l] : 0.0;
@@ -256,12 +267,9 @@ SweepCounters batch_impl(const Block& b, const BatchSweep& o) {
           // broadcast value, folded into the lane loop).
           const double* src[kGroup] = {};
           for (int n = 0; n < cells; ++n) src[n] = o.source + cell[n] * s_terms;
-          switch (cells) {
-            case 4: harmonic_source<W, 4>(src, s_terms, o.source_basis, L, qs); break;
-            case 3: harmonic_source<W, 3>(src, s_terms, o.source_basis, L, qs); break;
-            case 2: harmonic_source<W, 2>(src, s_terms, o.source_basis, L, qs); break;
-            default: harmonic_source<W, 1>(src, s_terms, o.source_basis, L, qs); break;
-          }
+          with_cells<kGroup>(cells, [&](auto count) {
+            harmonic_source<W, decltype(count)::value>(src, s_terms, o.source_basis, L, qs);
+          });
         }
         double sums[kGroup] = {};
         for (int n = 0; n < cells; ++n) sums[n] = solve_cell(cell[n], qs[n], ps[n]);
@@ -296,8 +304,9 @@ SweepCounters batch_impl(const Block& b, const BatchSweep& o) {
           // register: a block of one is a chain of dependent multiply-adds).
           auto over_terms = [&](auto pair) {
             int t0 = 0;
-            for (; t0 + 4 * static_cast<int>(W) <= padded; t0 += 4 * static_cast<int>(W))
-              accumulate(t0, std::integral_constant<int, 4>{}, pair);
+            constexpr int kTermBlock = decltype(pair)::value > 4 ? 2 : 4;
+            for (; t0 + kTermBlock * static_cast<int>(W) <= padded; t0 += kTermBlock * static_cast<int>(W))
+              accumulate(t0, std::integral_constant<int, kTermBlock>{}, pair);
             switch ((padded - t0) / static_cast<int>(W)) {
               case 3: accumulate(t0, std::integral_constant<int, 3>{}, pair); break;
               case 2: accumulate(t0, std::integral_constant<int, 2>{}, pair); break;
@@ -305,12 +314,7 @@ SweepCounters batch_impl(const Block& b, const BatchSweep& o) {
               default: break;
             }
           };
-          switch (cells) {
-            case 4: over_terms(std::integral_constant<int, 4>{}); break;
-            case 3: over_terms(std::integral_constant<int, 3>{}); break;
-            case 2: over_terms(std::integral_constant<int, 2>{}); break;
-            default: over_terms(std::integral_constant<int, 1>{}); break;
-          }
+          with_cells<kGroup>(cells, over_terms);
         } else {
           for (int n = 0; n < cells; ++n) {
             double* m = o.moments + cell[n] * k_terms;

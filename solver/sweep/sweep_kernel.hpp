@@ -48,6 +48,12 @@ struct Block {
 /// the direction `positive` (per axis). The source of lane l at a cell is
 /// sum_s source[cell * source_terms + s] * source_basis[s * lanes + l];
 /// moments[cell * moment_terms + k] += sum_l moment_basis[k * lanes + l] psi_l.
+/// Cells along x whose harmonic sources and moments the sweep computes together (each
+/// basis register it loads feeds every one of them), and the kernels' scratch per lane:
+/// four lane factors, then a source and a psi per grouped cell.
+inline constexpr int kHarmonicGroup = 8;
+inline constexpr int kScratchPerLane = 4 + 2 * kHarmonicGroup;
+
 struct BatchSweep {
   int lanes = 0;  // a multiple of kLaneWidth
   bool positive[3] = {true, true, true};
@@ -68,7 +74,7 @@ struct BatchSweep {
   double* x_face = nullptr;  // [nz * ny][lanes]: inflow on entry, outflow on return
   double* y_face = nullptr;  // [nz * nx][lanes]
   double* z_face = nullptr;  // [ny * nx][lanes]
-  double* scratch = nullptr; // 8 * lanes doubles, owned by the calling thread
+  double* scratch = nullptr; // kScratchPerLane * lanes doubles, owned by the calling thread
 };
 
 /// Counts what the sweep had to repair.

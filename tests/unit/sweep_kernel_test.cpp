@@ -28,7 +28,7 @@ struct PaddedBatch {
     x_face.assign(x_cells * lanes, 0.0);
     y_face.assign(y_cells * lanes, 0.0);
     z_face.assign(z_cells * lanes, 0.0);
-    scratch.assign(12 * static_cast<std::size_t>(lanes), 0.0);
+    scratch.assign(static_cast<std::size_t>(sweep::kScratchPerLane * lanes), 0.0);
   }
   /// Sets face cell i of lane l on every face array of `face`.
   void set_faces(std::vector<double>& face, std::size_t cells, int real, double value) {

@@ -123,7 +123,10 @@ CostEstimate estimate_cost(const Scene& scene, int threads, std::size_t unknowns
     return r.henyey_greenstein_g && *r.henyey_greenstein_g != 0.0 && r.sigma_s;
   });
   if (anisotropic && scene.scattering_order > 0) {
-    e.orders.push_back({scene.scattering_order, run.grind_ns});
+    // Timed again for the comparison: the first run also paid the process's first touch
+    // of its memory and the thread team's start, which the lower orders' runs find ready
+    // (P16 read 12x P8 on slab_hg.toml; warm, about 2x).
+    e.orders.push_back({scene.scattering_order, run_pilot(pilot, threads).grind_ns});
     for (int order : {scene.scattering_order / 2, 0}) {
       if (order >= scene.scattering_order || (order > 0 && order == e.orders.back().order)) continue;
       Scene lower = pilot;

@@ -97,7 +97,8 @@ TransportSolver::TransportSolver(const TransportProblem& problem, const SolverOp
                             batch.by_lane(output_basis_.moment_basis, output_basis_.moment_terms),
                             iterate_basis_.moment_terms >= kTermsByRegister
                                 ? batch.by_term(iterate_basis_.moment_basis, iterate_basis_.moment_terms)
-                                : std::vector<double>{}});
+                                : std::vector<double>{},
+                            batch.by_term(output_basis_.moment_basis, output_basis_.moment_terms)});
   if (problem.refraction) {
     const std::size_t batches = layout_->batches().size();
     batch_of_.assign(quad.size(), -1);
@@ -334,7 +335,9 @@ void TransportSolver::sweep(const AngularBasis& basis, const std::vector<double>
     job.moments = tb.moments.data() + (g * nc + c0) * K;
     job.moment_basis = output ? batch_bases_[b].output_moments.data() : batch_bases_[b].iterate_moments.data();
     job.moment_terms = static_cast<int>(K);
-    if (!output && !batch_bases_[b].iterate_moments_by_term.empty())
+    if (output)
+      job.moment_basis_by_term = batch_bases_[b].output_moments_by_term.data();
+    else if (!batch_bases_[b].iterate_moments_by_term.empty())
       job.moment_basis_by_term = batch_bases_[b].iterate_moments_by_term.data();
     double* face_of[3];
     for (int a = 0; a < 3; ++a)

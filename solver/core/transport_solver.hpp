@@ -117,6 +117,7 @@ class TransportSolver {
   struct BatchBases {
     std::vector<double> source, iterate_moments, output_moments;
     std::vector<double> iterate_moments_by_term;  // [lane][padded term], for many harmonics
+    std::vector<double> output_moments_by_term;   // [lane][padded term]: G, F, P
   };
 
   /// Batch `batch` of bin `bin` through the graded index (output: accumulate the output moments).

@@ -249,12 +249,13 @@ SweepCounters batch_impl(const Block& b, const BatchSweep& o) {
           for (std::ptrdiff_t l = 0; l < L; ++l) o.angular_flux[l][c] = pv[l];
         return sum;
       };
-      // Harmonic sources (S == 0: the term count read at run time) go by pairs of
-      // neighbouring cells along x: the pair's source is one product whose basis loads
-      // serve both cells, the cells are then solved one after the other (the second takes
-      // the first's outflow), and their moments are accumulated together the same way.
-      // Each cell's sums run in the same order as alone, so the results do not change.
-      constexpr std::ptrdiff_t kStep = S == 0 ? kGroup : 1;
+      // Harmonic sources (S == 0: the term count read at run time) and the output
+      // moments (K == 10: G, F, P) go by groups of kGroup neighbouring cells along x: the
+      // group's source is one product whose basis loads serve every cell, the cells are
+      // then solved one after the other (each takes the one before's outflow), and their
+      // moments are accumulated together the same way. Each cell's sums run in the same
+      // order as alone, so grouping does not change the results.
+      constexpr std::ptrdiff_t kStep = S == 0 || K == 10 ? kGroup : 1;
       for (std::ptrdiff_t ii = 0; ii < nx; ii += kStep) {
         const int cells = static_cast<int>(std::min(kStep, nx - ii));
         std::ptrdiff_t cell[kGroup] = {};

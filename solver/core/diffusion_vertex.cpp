@@ -14,11 +14,6 @@
 namespace ordinate {
 namespace {
 
-/// Vertices from which one product is shared among the threads: measured with
-/// ordinate-bench's grind deck on 2 threads, the whole solve gained 5-10 % at 32^3 cells
-/// and 15 % at 64^3, and lost 3 % at 16^3 (4,913 vertices), where the barriers cost more.
-constexpr std::size_t kParallelVertices = 10000;
-
 class VertexDiffusion final : public DiffusionOperator {
  public:
   VertexDiffusion(const mesh::StructuredGrid& grid, DiffusionCoefficients coefficients,
@@ -75,59 +70,53 @@ class VertexDiffusion final : public DiffusionOperator {
     double* buffers[2][4];
     for (int t = 0; t < 2; ++t)
       for (int f = 0; f <= d; ++f) buffers[t][f] = scratch.data() + static_cast<std::size_t>(t * (d + 1) + f) * nv;
-    // One team for the whole product: every pass splits its rows (or its one span) over
-    // the threads, and a pass's implicit barrier orders it before the next. Below
-    // kParallelVertices the passes are too short to pay for the barriers.
-#pragma omp parallel if (nv >= kParallelVertices)
+    // Forward: field f of stage a+1 is field f of stage a summed along a, plus (new) the
+    // sum field of stage a differenced along a, stored as field a + 1.
+    std::array<std::size_t, 3> in_shape = vertices_;
+    const double* fields[4] = {x, nullptr, nullptr, nullptr};
+    for (int a = 0; a < d; ++a) {
+      double** out = buffers[a % 2];
+      std::array<std::size_t, 3> out_shape = in_shape;
+      out_shape[a] = grid_.cells(a);
+      for (int f = 0; f <= a; ++f) pair_pass(fields[f], in_shape, a, out[f], false);
+      pair_pass(fields[0], in_shape, a, out[a + 1], true);
+      for (int f = 0; f <= a + 1; ++f) fields[f] = out[f];
+      in_shape = out_shape;
+    }
+    // Cell weights: field 0 -> sigma V / 4^d, field a+1 -> D V / (4^(d-1) h_a^2).
+    const double volume = grid_.cell_volume(), corners2 = static_cast<double>(corners_) * corners_;
+    const double* sigma = removal_.data() + bin * cells_;
+    const double* D = diffusion_.data() + bin * cells_;
+    double* weighted[4];
+    for (int f = 0; f <= d; ++f) weighted[f] = buffers[d % 2][f];
     {
-      // Forward: field f of stage a+1 is field f of stage a summed along a, plus (new) the
-      // sum field of stage a differenced along a, stored as field a + 1.
-      std::array<std::size_t, 3> in_shape = vertices_;
-      const double* fields[4] = {x, nullptr, nullptr, nullptr};
-      for (int a = 0; a < d; ++a) {
-        double** out = buffers[a % 2];
-        std::array<std::size_t, 3> out_shape = in_shape;
-        out_shape[a] = grid_.cells(a);
-        for (int f = 0; f <= a; ++f) pair_pass(fields[f], in_shape, a, out[f], false);
-        pair_pass(fields[0], in_shape, a, out[a + 1], true);
-        for (int f = 0; f <= a + 1; ++f) fields[f] = out[f];
-        in_shape = out_shape;
-      }
-      // Cell weights: field 0 -> sigma V / 4^d, field a+1 -> D V / (4^(d-1) h_a^2).
-      const double volume = grid_.cell_volume(), corners2 = static_cast<double>(corners_) * corners_;
-      const double* sigma = removal_.data() + bin * cells_;
-      const double* D = diffusion_.data() + bin * cells_;
-      double* weighted[4];
-      for (int f = 0; f <= d; ++f) weighted[f] = buffers[d % 2][f];
-      {
-        const double w0 = volume / corners2;
-        const double* in = fields[0];
-#pragma omp for simd
-        for (std::size_t c = 0; c < cells_; ++c) weighted[0][c] = w0 * sigma[c] * in[c];
-      }
-      for (int a = 0; a < d; ++a) {
-        const double h = grid_.spacing(a), wa = 4.0 * volume / (corners2 * h * h);
-        const double* in = fields[a + 1];
-#pragma omp for simd
-        for (std::size_t c = 0; c < cells_; ++c) weighted[a + 1][c] = wa * D[c] * in[c];
-      }
-      // Transposes, z (or the last axis) first: field 0 gathers S_a^T of field 0 and D_a^T
-      // of field a + 1; the other fields take S_a^T.
-      const double* back[4];
-      for (int f = 0; f <= d; ++f) back[f] = weighted[f];
-      std::array<std::size_t, 3> cell_shape = in_shape;
-      for (int a = d - 1; a >= 0; --a) {
-        std::array<std::size_t, 3> out_shape = cell_shape;
-        out_shape[a] = vertices_[a];
-        double** out = a == 0 ? nullptr : buffers[a % 2];
-        double* target0 = a == 0 ? y : out[0];
-        pair_transpose(back[0], cell_shape, a, target0, false, false);
-        pair_transpose(back[a + 1], cell_shape, a, target0, true, true);
-        for (int f = 1; f <= a; ++f) pair_transpose(back[f], cell_shape, a, out[f], false, false);
-        back[0] = target0;
-        for (int f = 1; f <= a; ++f) back[f] = out[f];
-        cell_shape = out_shape;
-      }
+      const double w0 = volume / corners2;
+      const double* in = fields[0];
+#pragma omp simd
+      for (std::size_t c = 0; c < cells_; ++c) weighted[0][c] = w0 * sigma[c] * in[c];
+    }
+    for (int a = 0; a < d; ++a) {
+      const double h = grid_.spacing(a), wa = 4.0 * volume / (corners2 * h * h);
+      const double* in = fields[a + 1];
+#pragma omp simd
+      for (std::size_t c = 0; c < cells_; ++c) weighted[a + 1][c] = wa * D[c] * in[c];
+    }
+    // Transposes, z (or the last axis) first: field 0 gathers S_a^T of field 0 and D_a^T
+    // of field a + 1; the other fields take S_a^T.
+    const double* back[4];
+    for (int f = 0; f <= d; ++f) back[f] = weighted[f];
+    std::array<std::size_t, 3> cell_shape = in_shape;
+    for (int a = d - 1; a >= 0; --a) {
+      std::array<std::size_t, 3> out_shape = cell_shape;
+      out_shape[a] = vertices_[a];
+      double** out = a == 0 ? nullptr : buffers[a % 2];
+      double* target0 = a == 0 ? y : out[0];
+      pair_transpose(back[0], cell_shape, a, target0, false, false);
+      pair_transpose(back[a + 1], cell_shape, a, target0, true, true);
+      for (int f = 1; f <= a; ++f) pair_transpose(back[f], cell_shape, a, out[f], false, false);
+      back[0] = target0;
+      for (int f = 1; f <= a; ++f) back[f] = out[f];
+      cell_shape = out_shape;
     }
     for (const VacuumFace& face : vacuum_faces_) {  // (area / 2) e_face^2
       double sum = 0.0;
@@ -189,24 +178,13 @@ class VertexDiffusion final : public DiffusionOperator {
     const bool wraps = cells_a == shape[a];  // periodic: the last cell pairs with vertex 0
     const std::size_t straight = (wraps ? cells_a - 1 : cells_a) * stride;
     const double sign = difference ? 1.0 : -1.0;  // out = in[v + 1] - sign in[v]
-    // Called inside apply's team: rows are shared out, or the one span of the last axis.
-    if (outer > 1) {
-#pragma omp for
-      for (std::size_t o = 0; o < outer; ++o) {
-        const double* src = in + o * stride * shape[a];
-        double* dst = out + o * stride * cells_a;
+    for (std::size_t o = 0; o < outer; ++o) {
+      const double* src = in + o * stride * shape[a];
+      double* dst = out + o * stride * cells_a;
 #pragma omp simd
-        for (std::size_t q = 0; q < straight; ++q) dst[q] = src[q + stride] - sign * src[q];
-        if (wraps)
-          for (std::size_t q = 0; q < stride; ++q) dst[straight + q] = src[q] - sign * src[straight + q];
-      }
-      return;
-    }
-#pragma omp for simd
-    for (std::size_t q = 0; q < straight; ++q) out[q] = in[q + stride] - sign * in[q];
-    if (wraps) {
-#pragma omp for
-      for (std::size_t q = 0; q < stride; ++q) out[straight + q] = in[q] - sign * in[straight + q];
+      for (std::size_t q = 0; q < straight; ++q) dst[q] = src[q + stride] - sign * src[q];
+      if (wraps)
+        for (std::size_t q = 0; q < stride; ++q) dst[straight + q] = src[q] - sign * src[straight + q];
     }
   }
   /// out (+)= S_a^T g (difference: D_a^T g): vertex v takes the cells v - 1 and v.
@@ -217,10 +195,12 @@ class VertexDiffusion final : public DiffusionOperator {
     const std::size_t outer = a == 2 ? 1 : a == 1 ? shape[2] : shape[1] * shape[2];
     const bool wraps = cells_a == verts;
     const double sign = difference ? -1.0 : 1.0;  // D^T: g[v - 1] - g[v]
-    // Vertex layer v < cells_a takes sign g[v]; layer v >= 1 takes g[v - 1]; on a
-    // periodic axis layer 0 takes the last cell instead of nothing.
-    const std::size_t span = cells_a * stride;
-    const auto row = [&](const double* src, double* dst) {
+    for (std::size_t o = 0; o < outer; ++o) {
+      const double* src = g + o * stride * cells_a;
+      double* dst = out + o * stride * verts;
+      // Vertex layer v < cells_a takes sign g[v]; layer v >= 1 takes g[v - 1]; on a
+      // periodic axis layer 0 takes the last cell instead of nothing.
+      const std::size_t span = cells_a * stride;
       if (accumulate) {
 #pragma omp simd
         for (std::size_t q = 0; q < span; ++q) dst[q] += sign * src[q];
@@ -233,30 +213,6 @@ class VertexDiffusion final : public DiffusionOperator {
       for (std::size_t q = stride; q < verts * stride; ++q) dst[q] += src[q - stride];
       if (wraps)
         for (std::size_t q = 0; q < stride; ++q) dst[q] += src[span - stride + q];
-    };
-    // Called inside apply's team: rows are shared out, or the one span of the last axis
-    // in three passes (each index's first write before its second, by the barriers).
-    if (outer > 1) {
-#pragma omp for
-      for (std::size_t o = 0; o < outer; ++o) row(g + o * stride * cells_a, out + o * stride * verts);
-      return;
-    }
-    if (accumulate) {
-#pragma omp for simd
-      for (std::size_t q = 0; q < span; ++q) out[q] += sign * g[q];
-    } else {
-#pragma omp for simd
-      for (std::size_t q = 0; q < span; ++q) out[q] = sign * g[q];
-      if (!wraps) {
-#pragma omp for
-        for (std::size_t q = span; q < span + stride; ++q) out[q] = 0.0;
-      }
-    }
-#pragma omp for simd
-    for (std::size_t q = stride; q < verts * stride; ++q) out[q] += g[q - stride];
-    if (wraps) {
-#pragma omp for
-      for (std::size_t q = 0; q < stride; ++q) out[q] += g[span - stride + q];
     }
   }
 

@@ -324,6 +324,7 @@ void TransportSolver::sweep(const AngularBasis& basis, const std::vector<double>
     (last == 0 ? part.nx : last == 1 ? part.ny : part.nz) = slab.count;
     sweep::BatchSweep job;
     job.lanes = L;
+    job.real_lanes = real;
     for (int a = 0; a < 3; ++a) {
       job.positive[a] = batch.positive[a];
       job.coefficient[a] = batch.coefficient[a].data();

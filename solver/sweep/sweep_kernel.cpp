@@ -133,6 +133,8 @@ SweepCounters batch_impl(const Block& b, const BatchSweep& o) {
   SweepCounters counters;
   constexpr std::ptrdiff_t W = kLaneWidth;
   const std::ptrdiff_t L = o.lanes;
+  // Padding lanes carry no moment (their basis is zero): sums by lane skip them.
+  const std::ptrdiff_t real = o.real_lanes > 0 ? o.real_lanes : L;
   const int s_terms = S > 0 ? S : o.source_terms;
   const int k_terms = K > 0 ? K : o.moment_terms;
   constexpr double kClosure = Scheme == SpatialScheme::diamond ? 2.0 : 1.0;
@@ -283,7 +285,7 @@ SweepCounters batch_impl(const Block& b, const BatchSweep& o) {
           auto accumulate = [&](int t0, auto registers, auto pair) {
             constexpr int R = decltype(registers)::value, C = decltype(pair)::value;
             double acc[C][R][W] = {};
-            for (std::ptrdiff_t l = 0; l < L; ++l) {
+            for (std::ptrdiff_t l = 0; l < real; ++l) {
               const double* terms = o.moment_basis_by_term + l * padded + t0;
               for (int r = 0; r < R; ++r)
                 for (int n = 0; n < C; ++n) {

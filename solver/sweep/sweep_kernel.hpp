@@ -56,6 +56,7 @@ inline constexpr int kScratchPerLane = 4 + 2 * kHarmonicGroup;
 
 struct BatchSweep {
   int lanes = 0;  // a multiple of kLaneWidth
+  int real_lanes = 0;  // lanes before the padding (0: all)
   bool positive[3] = {true, true, true};
   const double* coefficient[3] = {nullptr, nullptr, nullptr};  // [lane] |omega_a| / d_a
   const double* sigma_t = nullptr;                // [cell], shared by the lanes

@@ -4,7 +4,6 @@
 // faces and varying coefficients the operator is symmetric and equals the quadratic form
 // its header states (evaluated here independently, corner by corner).
 #include <gtest/gtest.h>
-#include <omp.h>
 
 #include <cmath>
 #include <numbers>
@@ -150,38 +149,6 @@ TEST(Diffusion, SymmetricAndEqualToItsQuadraticFormWithEveryFaceKind) {
       }
     }
   }
-}
-
-TEST(Diffusion, VertexProductSharedAmongThreadsIsTheSameProduct) {
-  // Above kParallelVertices the vertex form's passes are split among the threads (rows,
-  // or the last axis's one span): with two threads the product equals the one-thread
-  // product bit for bit and still equals its quadratic form, with a periodic last axis
-  // (the wrapped layer) and with open ones.
-  std::mt19937 random(11);
-  std::uniform_real_distribution<double> uniform(-1.0, 1.0);
-  const mesh::StructuredGrid grids[] = {mesh::StructuredGrid(2, {110, 100, 1}, {0, 0, 0}, {2, 1, 1}),
-                                        mesh::StructuredGrid(3, {24, 22, 20}, {0, 0, 0}, {1, 1.5, 0.5})};
-  auto open = faces(FaceKind::vacuum, FaceKind::vacuum, FaceKind::vacuum);
-  open[1].kind = FaceKind::reflective;
-  const auto wrapped = faces(FaceKind::vacuum, FaceKind::periodic, FaceKind::periodic);
-  const int threads = omp_get_max_threads();
-  for (const auto& grid : grids)
-    for (const auto& b : {open, wrapped}) {
-      const MaterialFields m = media(grid, true);
-      const auto A = DiffusionOperator::make(SpatialScheme::diamond, grid, m, b);
-      ASSERT_GE(A->unknowns(), 10000u);
-      std::vector<double> x(A->unknowns()), one(x.size()), two(x.size());
-      for (double& v : x) v = uniform(random);
-      omp_set_num_threads(1);
-      A->apply(0, x.data(), one.data());
-      omp_set_num_threads(2);
-      A->apply(0, x.data(), two.data());
-      omp_set_num_threads(threads);
-      for (std::size_t v = 0; v < x.size(); ++v) ASSERT_EQ(two[v], one[v]) << grid.dimension() << "D, vertex " << v;
-      double xAx = 0.0;
-      for (std::size_t v = 0; v < x.size(); ++v) xAx += x[v] * two[v];
-      EXPECT_NEAR(xAx, vertex_energy(grid, m, b, x), 1e-11 * xAx) << grid.dimension() << "D";
-    }
 }
 
 TEST(Diffusion, SolveReturnsTheCorrectionThatSatisfiesTheSystem) {

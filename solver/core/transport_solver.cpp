@@ -258,10 +258,20 @@ void TransportSolver::sweep(const AngularBasis& basis, const std::vector<double>
   // sigma_t per ordinate implies a stored psi, hence coupled and an own source row.
   const bool directional = own_source != nullptr;
 
-  for (auto& t : thread_buffers_) {
-    std::fill(t.moments.begin(), t.moments.begin() + static_cast<std::ptrdiff_t>(nb * nc * K), 0.0);
-    for (auto& c : t.currents) std::fill(c.begin(), c.end(), 0.0);
-    t.fixups = 0;
+  // Each thread clears its own share of the moments (tens of MB in an output sweep): in
+  // parallel, and on the core that then accumulates into it.
+  const std::size_t moment_values = nb * nc * K;
+  const bool parallel_sums = moment_values >= kParallelUnknowns && thread_buffers_.size() > 1;
+#pragma omp parallel num_threads(threads_) if (parallel_sums)
+  {
+    const auto t = static_cast<std::size_t>(omp_get_thread_num());
+    const std::size_t n = static_cast<std::size_t>(omp_get_num_threads());
+    for (std::size_t i = t; i < thread_buffers_.size(); i += n) {
+      ThreadBuffers& tb = thread_buffers_[i];
+      std::fill_n(tb.moments.begin(), moment_values, 0.0);
+      for (auto& c : tb.currents) std::fill(c.begin(), c.end(), 0.0);
+      tb.fixups = 0;
+    }
   }
   const auto& batches = layout_->batches();
   // One (bin, batch) item in phases, on faces [axis][face cell][lane]: the domain's
@@ -491,9 +501,15 @@ void TransportSolver::sweep(const AngularBasis& basis, const std::vector<double>
     exchange_wrapped_faces();
   }
 
-  moments.assign(nb * nc * K, 0.0);
-  for (const auto& t : thread_buffers_)
-    for (std::size_t i = 0; i < moments.size(); ++i) moments[i] += t.moments[i];
+  // The threads' shares summed in thread order, 0 + t0 + t1 + ..., as a serial loop would.
+  moments.resize(moment_values);
+  const auto values = static_cast<std::ptrdiff_t>(moment_values);
+#pragma omp parallel for schedule(static) num_threads(threads_) if (parallel_sums)
+  for (std::ptrdiff_t i = 0; i < values; ++i) {
+    double sum = 0.0;
+    for (const auto& t : thread_buffers_) sum += t.moments[static_cast<std::size_t>(i)];
+    moments[static_cast<std::size_t>(i)] = sum;
+  }
   for (int f = 0; f < 6; ++f) {
     result.faces[f].inflow.assign(nb, 0.0);
     result.faces[f].outflow.assign(nb, 0.0);

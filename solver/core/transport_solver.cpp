@@ -794,6 +794,10 @@ void TransportSolver::sweep_refractive(std::size_t b, std::size_t g, bool output
   job.moment_basis =
       output ? batch_bases_[b].output_moments.data() : batch_bases_[b].iterate_moments.data();
   job.moment_terms = K;
+  if (output)
+    job.moment_basis_by_term = batch_bases_[b].output_moments_by_term.data();
+  else if (!batch_bases_[b].iterate_moments_by_term.empty())
+    job.moment_basis_by_term = batch_bases_[b].iterate_moments_by_term.data();
   job.x_face = tb.faces[0].data();
   job.y_face = tb.faces[1].data();
   job.z_face = tb.faces[2].data();
@@ -803,11 +807,12 @@ void TransportSolver::sweep_refractive(std::size_t b, std::size_t g, bool output
   job.rate = tb.rate.data();
   job.order = upwind_orders_[g * layout_->batches().size() + b].data();
   job.repaired = tb.repaired.data();
+  static_assert(sweep::kScratchPerLane >= 4 + sweep::kHarmonicGroup, "the refracting kernel's scratch");
   job.numerator = tb.scratch.data();
   job.denominator = job.numerator + L;
   job.source_of = job.denominator + L;
-  job.cell_psi = job.source_of + L;
-  job.removal_of = job.cell_psi + L;
+  job.removal_of = job.source_of + L;
+  job.cell_psi = job.removal_of + L;
   tb.fixups += sweep::sweep_batch_refractive(
                    {grid.cells(0), grid.cells(1), grid.cells(2), grid.spacing(0), grid.spacing(1),
                     grid.spacing(2)},

@@ -5,6 +5,8 @@
 #include <cstdint>
 #include <type_traits>
 
+#include "solver/sweep/lane_sums.hpp"
+
 namespace ordinate::sweep {
 namespace {
 
@@ -39,18 +41,6 @@ inline double diamond_fixup(double q, double sigma_t, const double (&a)[3], cons
     if (!changed) break;
   }
   return psi;
-}
-
-/// The sum of a register's lanes, pairwise: three dependent adds instead of W - 1.
-template <std::ptrdiff_t W>
-inline double lane_sum(const double (&v)[W]) {
-  if constexpr (W == 1) {
-    return v[0];
-  } else {
-    double half[W / 2];
-    for (std::ptrdiff_t w = 0; w < W / 2; ++w) half[w] = v[w] + v[w + W / 2];
-    return lane_sum<W / 2>(half);
-  }
 }
 
 /// The harmonic source of up to kSourceRegisters registers of lanes, q = sum over terms
@@ -112,17 +102,6 @@ inline void harmonic_source(const double* const* value, int terms, const double*
     for (int c = 0; c < Cells; ++c) part[c] = q[c] + v;
     source_registers<W, Cells>(value, terms, basis + v, lanes, part,
                                static_cast<int>(std::min<std::ptrdiff_t>(kRegisters, (lanes - v) / W)));
-  }
-}
-
-/// Calls f with std::integral_constant<int, cells> for a run-time 1 <= cells <= N.
-template <int N, typename F>
-inline void with_cells(int cells, F&& f) {
-  if constexpr (N > 1) {
-    if (cells == N) return f(std::integral_constant<int, N>{});
-    return with_cells<N - 1>(cells, f);
-  } else {
-    f(std::integral_constant<int, 1>{});
   }
 }
 
@@ -279,45 +258,14 @@ SweepCounters batch_impl(const Block& b, const BatchSweep& o) {
         if constexpr (K == 1) {
           for (int n = 0; n < cells; ++n) o.moments[cell[n] * k_terms] += sums[n];
         } else if (o.moment_basis_by_term) {
-          // Four registers of terms at a time, each lane's psi broadcast into them: L
-          // independent multiply-adds per register and no sum across lanes.
+          // Registers of terms, each lane's psi broadcast into them: L independent
+          // multiply-adds per register and no sum across lanes.
           const int padded = (k_terms + static_cast<int>(W) - 1) / static_cast<int>(W) * static_cast<int>(W);
-          auto accumulate = [&](int t0, auto registers, auto pair) {
-            constexpr int R = decltype(registers)::value, C = decltype(pair)::value;
-            double acc[C][R][W] = {};
-            for (std::ptrdiff_t l = 0; l < real; ++l) {
-              const double* terms = o.moment_basis_by_term + l * padded + t0;
-              for (int r = 0; r < R; ++r)
-                for (int n = 0; n < C; ++n) {
-                  const double p = ps[n][l];
-#pragma omp simd
-                  for (std::ptrdiff_t w = 0; w < W; ++w) acc[n][r][w] += terms[r * W + w] * p;
-                }
-            }
-            for (int n = 0; n < C; ++n) {
-              double* m = o.moments + cell[n] * k_terms;
-              for (int r = 0; r < R; ++r)
-                for (std::ptrdiff_t w = 0; w < W; ++w) {
-                  const int t = t0 + r * static_cast<int>(W) + static_cast<int>(w);
-                  if (t < k_terms) m[t] += acc[n][r][w];
-                }
-            }
-          };
-          // Four registers of terms at a time, the remainder in one block (not register by
-          // register: a block of one is a chain of dependent multiply-adds).
-          auto over_terms = [&](auto pair) {
-            int t0 = 0;
-            constexpr int kTermBlock = decltype(pair)::value > 4 ? 2 : 4;
-            for (; t0 + kTermBlock * static_cast<int>(W) <= padded; t0 += kTermBlock * static_cast<int>(W))
-              accumulate(t0, std::integral_constant<int, kTermBlock>{}, pair);
-            switch ((padded - t0) / static_cast<int>(W)) {
-              case 3: accumulate(t0, std::integral_constant<int, 3>{}, pair); break;
-              case 2: accumulate(t0, std::integral_constant<int, 2>{}, pair); break;
-              case 1: accumulate(t0, std::integral_constant<int, 1>{}, pair); break;
-              default: break;
-            }
-          };
-          with_cells<kGroup>(cells, over_terms);
+          double* m[kGroup];
+          for (int n = 0; n < cells; ++n) m[n] = o.moments + cell[n] * k_terms;
+          with_cells<kGroup>(cells, [&](auto count) {
+            moments_by_term<W, decltype(count)::value>(o.moment_basis_by_term, padded, k_terms, real, ps, m);
+          });
         } else {
           for (int n = 0; n < cells; ++n) {
             double* m = o.moments + cell[n] * k_terms;

@@ -139,6 +139,8 @@ struct RefractiveBatch {
   double* moments = nullptr;                  // [cell][moment_terms]
   const double* moment_basis = nullptr;       // [moment_terms][stride]
   int moment_terms = 1;
+  /// Optional, for many moment terms: the basis as [lane][padded terms] (as BatchSweep's).
+  const double* moment_basis_by_term = nullptr;
   double* x_face = nullptr;  // [nz * ny][stride]
   double* y_face = nullptr;  // [nz * nx][stride]
   double* z_face = nullptr;  // [ny * nx][stride]
@@ -152,7 +154,7 @@ struct RefractiveBatch {
   double* denominator = nullptr;              // [lane] scratch
   double* source_of = nullptr;                // [lane] scratch
   double* removal_of = nullptr;               // [lane] scratch: sigma_t and the angular outflow
-  double* cell_psi = nullptr;                 // [lane] scratch
+  double* cell_psi = nullptr;                 // [kHarmonicGroup][stride] scratch: psi of a group of cells
   int* repaired = nullptr;                    // [lane] scratch
 };
 SweepCounters sweep_batch_refractive(const Block& block, const RefractiveBatch& batch, int dimension,

@@ -7,6 +7,7 @@
 #include <vector>
 
 #include "solver/sweep/sweep_kernel.hpp"
+#include "solver/sweep/lane_sums.hpp"
 
 namespace ordinate::sweep {
 
@@ -33,6 +34,14 @@ SweepCounters refractive_impl(const Block& b, const RefractiveBatch& o) {
   const int L = o.lanes, stride = o.stride, S = o.source_terms, K = o.moment_terms;
   const auto nx = static_cast<std::ptrdiff_t>(b.nx), ny = static_cast<std::ptrdiff_t>(b.ny),
              nz = static_cast<std::ptrdiff_t>(b.nz);
+  constexpr std::ptrdiff_t W = kLaneWidth;
+  // Each cell's psi stays in its own scratch row until its group of kHarmonicGroup cells
+  // along x has its moments summed together (by_term); the padding lanes stay zero, so
+  // the sums by lane may run over whole registers.
+  double* group_psi[kHarmonicGroup];
+  for (int n = 0; n < kHarmonicGroup; ++n) group_psi[n] = o.cell_psi + n * stride;
+  std::fill_n(o.cell_psi, kHarmonicGroup * stride, 0.0);
+  const int padded_terms = (K + static_cast<int>(W) - 1) / static_cast<int>(W) * static_cast<int>(W);
   const bool px = o.positive[0], py = Dim < 2 || o.positive[1], pz = Dim < 3 || o.positive[2];
   const std::ptrdiff_t i0 = px ? 0 : nx - 1, di = px ? 1 : -1;
   const std::ptrdiff_t j0 = py ? 0 : ny - 1, dj = py ? 1 : -1;
@@ -45,6 +54,8 @@ SweepCounters refractive_impl(const Block& b, const RefractiveBatch& o) {
       for (std::ptrdiff_t ii = 0; ii < nx; ++ii) {
         const std::ptrdiff_t i = i0 + ii * di;
         const std::ptrdiff_t c = (k * ny + j) * nx + i;
+        const int slot = static_cast<int>(ii % kHarmonicGroup);
+        double* const cell_psi = group_psi[slot];
         double* const yr = o.y_face + (k * nx + i) * stride;
         double* const zr = o.z_face + (j * nx + i) * stride;
         const double e2 = o.eta2_cell[c];
@@ -102,7 +113,7 @@ SweepCounters refractive_impl(const Block& b, const RefractiveBatch& o) {
           o.numerator[l] = num;
           o.denominator[l] = 1.0 / den;  // a reciprocal: the ordered solve below multiplies
           // The previous sweep's value, until pass 2 solves this lane in this cell.
-          o.cell_psi[l] = o.psi[l][c];
+          cell_psi[l] = o.psi[l][c];
         }
         // Pass 2, lane by lane in upwind order: the angular inflow, then the cell value.
         // cell_psi holds this sweep's value of the lanes solved before in this cell
@@ -113,12 +124,12 @@ SweepCounters refractive_impl(const Block& b, const RefractiveBatch& o) {
         const auto inflow_of = [&](int l) {
           const int e = l * kOutflowFaces;
           static_assert(kOutflowFaces == 4, "the inflow below sums four faces in two pairs");
-          return (o.rate[e] * o.cell_psi[lc.from[e]] + o.rate[e + 1] * o.cell_psi[lc.from[e + 1]]) +
-                 (o.rate[e + 2] * o.cell_psi[lc.from[e + 2]] + o.rate[e + 3] * o.cell_psi[lc.from[e + 3]]);
+          return (o.rate[e] * cell_psi[lc.from[e]] + o.rate[e + 1] * cell_psi[lc.from[e + 1]]) +
+                 (o.rate[e + 2] * cell_psi[lc.from[e + 2]] + o.rate[e + 3] * cell_psi[lc.from[e + 3]]);
         };
         for (int n = 0; n < L; ++n) {
           const int l = order[n];
-          o.cell_psi[l] = (o.numerator[l] + inflow_of(l)) * o.denominator[l];
+          cell_psi[l] = (o.numerator[l] + inflow_of(l)) * o.denominator[l];
         }
         // Diamond: if any outflow came out negative (rare), the cell is solved again with
         // the repair lane by lane, since a repaired lane changes the inflow of the lanes
@@ -129,7 +140,7 @@ SweepCounters refractive_impl(const Block& b, const RefractiveBatch& o) {
           int negative = 0;
 #pragma omp simd reduction(| : negative)
           for (int l = 0; l < L; ++l) {
-            const double p = o.cell_psi[l];
+            const double p = cell_psi[l];
             bool below = 2.0 * r_out[0] * p - r_io[0] * xr[l] < 0.0;
             if constexpr (Dim >= 2) below = below || 2.0 * r_out[1] * p - r_io[1] * yr[l] < 0.0;
             if constexpr (Dim >= 3) below = below || 2.0 * r_out[2] * p - r_io[2] * zr[l] < 0.0;
@@ -138,7 +149,7 @@ SweepCounters refractive_impl(const Block& b, const RefractiveBatch& o) {
           repair = negative != 0;
         }
         if (repair) {
-          for (int l = 0; l < L; ++l) o.cell_psi[l] = o.psi[l][c];
+          for (int l = 0; l < L; ++l) cell_psi[l] = o.psi[l][c];
           for (int n = 0; n < L; ++n) {
             const int l = order[n];
             const double angular = inflow_of(l);
@@ -190,14 +201,14 @@ SweepCounters refractive_impl(const Block& b, const RefractiveBatch& o) {
               if constexpr (Dim >= 3) zr[l] = out[2];
               o.repaired[l] = 1;
             }
-            o.cell_psi[l] = psi;
+            cell_psi[l] = psi;
           }
         }
         // Pass 3, all lanes at once: outflow faces and moments.
         if (!repair) {
 #pragma omp simd
           for (int l = 0; l < L; ++l) {
-            const double p = o.cell_psi[l];
+            const double p = cell_psi[l];
             o.psi[l][c] = p;
             if constexpr (Scheme == SpatialScheme::step) {
               xr[l] = r_out[0] * p;
@@ -211,7 +222,7 @@ SweepCounters refractive_impl(const Block& b, const RefractiveBatch& o) {
           }
         } else {
           for (int l = 0; l < L; ++l) {  // diamond; the repaired lanes' faces are set
-            const double p = o.cell_psi[l];
+            const double p = cell_psi[l];
             o.psi[l][c] = p;
             if (o.repaired[l] != 0) continue;
             xr[l] = 2.0 * r_out[0] * p - r_io[0] * xr[l];
@@ -219,13 +230,28 @@ SweepCounters refractive_impl(const Block& b, const RefractiveBatch& o) {
             if constexpr (Dim >= 3) zr[l] = 2.0 * r_out[2] * p - r_io[2] * zr[l];
           }
         }
-        double* m = o.moments + c * K;
-        for (int t = 0; t < K; ++t) {
-          const double* basis = o.moment_basis + t * stride;
-          double sum = 0.0;
-#pragma omp simd reduction(+ : sum)
-          for (int l = 0; l < L; ++l) sum += basis[l] * o.cell_psi[l];
-          m[t] += sum;
+        if (o.moment_basis_by_term) {
+          // The group's moments together, once its last cell is solved.
+          const int cells = slot + 1;
+          if (cells == kHarmonicGroup || ii + 1 == nx) {
+            double* m[kHarmonicGroup];
+            for (int n = 0; n < cells; ++n) m[n] = o.moments + (c - (cells - 1 - n) * di) * K;
+            with_cells<kHarmonicGroup>(cells, [&](auto count) {
+              moments_by_term<W, decltype(count)::value>(o.moment_basis_by_term, padded_terms, K, L,
+                                                         group_psi, m);
+            });
+          }
+        } else {
+          double* m = o.moments + c * K;
+          for (int t = 0; t < K; ++t) {
+            const double* basis = o.moment_basis + t * stride;
+            double part[W] = {};
+            for (std::ptrdiff_t v = 0; v < stride; v += W) {
+#pragma omp simd
+              for (std::ptrdiff_t w = 0; w < W; ++w) part[w] += basis[v + w] * cell_psi[v + w];
+            }
+            m[t] += lane_sum<W>(part);
+          }
         }
       }
     }

@@ -6,6 +6,7 @@
 // restricted by P^T and the correction prolonged by P, so its Fourier symbol is
 // sigma_a + sum_a (4D/h^2) tan^2(t_a/2), the P1 limit of diamond (Alcouffe's
 // edge-centred diffusion in 1D).
+#include <algorithm>
 #include <array>
 #include <utility>
 
@@ -52,71 +53,131 @@ class VertexDiffusion final : public DiffusionOperator {
         vacuum_faces_.push_back(face);
       }
     }
+    row_ = n[0] + 1;
+    const double volume = grid.cell_volume(), corners2 = static_cast<double>(corners_) * corners_;
+    for (int a = 0; a < dimension_; ++a)
+      diffusion_weight_[a] = 4.0 * volume / (corners2 * grid.spacing(a) * grid.spacing(a));
+    const std::size_t rows = n[1] * n[2];
+    removal_by_row_.assign(bins_ * rows * row_, 0.0);
+    diffusion_by_row_.assign(bins_ * rows * row_, 0.0);
+    for (std::size_t g = 0; g < bins_; ++g)
+      for (std::size_t r = 0; r < rows; ++r)
+        for (std::size_t i = 0; i < n[0]; ++i) {
+          const std::size_t c = g * cells_ + r * n[0] + i, at = (g * rows + r) * row_ + i;
+          removal_by_row_[at] = volume / corners2 * removal_[c];
+          diffusion_by_row_[at] = diffusion_[c];
+        }
     finish(vertices_[0] * vertices_[1] * vertices_[2], 1);
   }
 
   void apply(std::size_t bin, const double* x, double* y) const override {
     // A = P^T (sigma V) P + sum_a G_a^T (D V) G_a, with P = S_z S_y S_x / 2^d and
     // G_a = D_a prod_{b != a} S_b / (2^(d-1) h_a), where S_b sums and D_b differences the
-    // two vertices of each cell along axis b. Applied as passes along one axis at a time
-    // over whole rows (they vectorize; a gather of 8 corners per cell does not), sharing
-    // the partial products: x -> {S, D}_x -> {SS, SD, DS} -> {SSS, SSD, SDS, DSS}, then
-    // the transposes in reverse order.
-    thread_local std::vector<double> scratch;
-    const std::size_t nv = unknowns();
+    // two vertices of each cell along axis b. One layer of cells at a time: its (up to)
+    // two vertex planes are summed and differenced across y and z per vertex, then along
+    // x per cell, weighted, and the transposes added back into the same planes. A layer's
+    // fields (a few planes) stay in L1/L2, and each step is one loop over the whole layer:
+    // the rows are padded to `row_` values, the last column of a non-periodic x being the
+    // extra vertex and that of a periodic x a copy of vertex 0, with a zero weight, so no
+    // loop stops at a row's end (loops of one row, 33 values, spent most of their time
+    // in loop overhead).
     const int d = dimension_;
-    // Every intermediate field has at most one value per vertex.
-    scratch.resize(nv * 2 * static_cast<std::size_t>(d + 1));
-    double* buffers[2][4];
-    for (int t = 0; t < 2; ++t)
-      for (int f = 0; f <= d; ++f) buffers[t][f] = scratch.data() + static_cast<std::size_t>(t * (d + 1) + f) * nv;
-    // Forward: field f of stage a+1 is field f of stage a summed along a, plus (new) the
-    // sum field of stage a differenced along a, stored as field a + 1.
-    std::array<std::size_t, 3> in_shape = vertices_;
-    const double* fields[4] = {x, nullptr, nullptr, nullptr};
-    for (int a = 0; a < d; ++a) {
-      double** out = buffers[a % 2];
-      std::array<std::size_t, 3> out_shape = in_shape;
-      out_shape[a] = grid_.cells(a);
-      for (int f = 0; f <= a; ++f) pair_pass(fields[f], in_shape, a, out[f], false);
-      pair_pass(fields[0], in_shape, a, out[a + 1], true);
-      for (int f = 0; f <= a + 1; ++f) fields[f] = out[f];
-      in_shape = out_shape;
-    }
-    // Cell weights: field 0 -> sigma V / 4^d, field a+1 -> D V / (4^(d-1) h_a^2).
-    const double volume = grid_.cell_volume(), corners2 = static_cast<double>(corners_) * corners_;
-    const double* sigma = removal_.data() + bin * cells_;
-    const double* D = diffusion_.data() + bin * cells_;
-    double* weighted[4];
-    for (int f = 0; f <= d; ++f) weighted[f] = buffers[d % 2][f];
-    {
-      const double w0 = volume / corners2;
-      const double* in = fields[0];
+    const std::size_t nx = grid_.cells(0), ny = d >= 2 ? grid_.cells(1) : 1, nz = d >= 3 ? grid_.cells(2) : 1;
+    const std::size_t nvx = vertices_[0], nvy = vertices_[1], nvz = vertices_[2];
+    const std::size_t R = row_, layer = ny * R;
+    const bool padded = R != nvx;  // periodic x: rows copied in and out
+    thread_local std::vector<double> scratch;
+    // ss, ds, sd per vertex of the layer's rows (one row more, zero, for the last cell
+    // row's padding column); w0, wx, wy, wz per cell with a zero before the first.
+    scratch.assign(3 * (layer + R) + 4 * (layer + 1), 0.0);
+    double* const ss = scratch.data();
+    double* const ds = ss + layer + R;
+    double* const sd = ds + layer + R;
+    double* const w0 = sd + layer + R;
+    double* const wx = w0 + layer + 1;
+    double* const wy = wx + layer + 1;
+    double* const wz = wy + layer + 1;
+    double ca[3] = {0.0, 0.0, 0.0};
+    for (int a = 0; a < d; ++a) ca[a] = diffusion_weight_[a];
+    std::fill(y, y + unknowns(), 0.0);
+    // Rows j .. j + rows of the layer's vertex planes, as one loop where their storage is
+    // contiguous (R == nvx and no wrap in y), else row by row.
+    const auto row_blocks = [&](auto&& block) {
+      if (!padded) {
+        const std::size_t straight = d >= 2 && nvy == ny ? ny - 1 : ny;  // periodic y: the last row wraps
+        if (straight > 0) block(std::size_t{0}, straight);
+        if (straight < ny) block(straight, std::size_t{1});
+      } else {
+        for (std::size_t j = 0; j < ny; ++j) block(j, std::size_t{1});
+      }
+    };
+    for (std::size_t k = 0; k < nz; ++k) {
+      const std::size_t k1 = d >= 3 ? (k + 1) % nvz : k;
+      const double* const xk = x + k * nvy * nvx;
+      const double* const xk1 = x + k1 * nvy * nvx;
+      // Sums and differences across y and z, per vertex.
+      row_blocks([&](std::size_t j, std::size_t rows) {
+        const std::size_t j1 = d >= 2 ? (j + 1) % nvy : j;
+        const double* x00 = xk + j * nvx;
+        const double* x10 = xk + j1 * nvx;
+        const double* x01 = xk1 + j * nvx;
+        const double* x11 = xk1 + j1 * nvx;
+        const std::size_t n = padded ? nvx : rows * nvx, at = j * R;
+        if (d == 3) {
 #pragma omp simd
-      for (std::size_t c = 0; c < cells_; ++c) weighted[0][c] = w0 * sigma[c] * in[c];
-    }
-    for (int a = 0; a < d; ++a) {
-      const double h = grid_.spacing(a), wa = 4.0 * volume / (corners2 * h * h);
-      const double* in = fields[a + 1];
+          for (std::size_t q = 0; q < n; ++q) {
+            ss[at + q] = (x00[q] + x10[q]) + (x01[q] + x11[q]);
+            ds[at + q] = (x10[q] - x00[q]) + (x11[q] - x01[q]);
+            sd[at + q] = (x01[q] - x00[q]) + (x11[q] - x10[q]);
+          }
+        } else if (d == 2) {
 #pragma omp simd
-      for (std::size_t c = 0; c < cells_; ++c) weighted[a + 1][c] = wa * D[c] * in[c];
-    }
-    // Transposes, z (or the last axis) first: field 0 gathers S_a^T of field 0 and D_a^T
-    // of field a + 1; the other fields take S_a^T.
-    const double* back[4];
-    for (int f = 0; f <= d; ++f) back[f] = weighted[f];
-    std::array<std::size_t, 3> cell_shape = in_shape;
-    for (int a = d - 1; a >= 0; --a) {
-      std::array<std::size_t, 3> out_shape = cell_shape;
-      out_shape[a] = vertices_[a];
-      double** out = a == 0 ? nullptr : buffers[a % 2];
-      double* target0 = a == 0 ? y : out[0];
-      pair_transpose(back[0], cell_shape, a, target0, false, false);
-      pair_transpose(back[a + 1], cell_shape, a, target0, true, true);
-      for (int f = 1; f <= a; ++f) pair_transpose(back[f], cell_shape, a, out[f], false, false);
-      back[0] = target0;
-      for (int f = 1; f <= a; ++f) back[f] = out[f];
-      cell_shape = out_shape;
+          for (std::size_t q = 0; q < n; ++q) {
+            ss[at + q] = x00[q] + x10[q];
+            ds[at + q] = x10[q] - x00[q];
+          }
+        } else {
+          std::copy_n(x00, n, ss + at);
+        }
+        if (padded) ss[at + nx] = ss[at], ds[at + nx] = ds[at], sd[at + nx] = sd[at];
+      });
+      // Per cell (the padding column's weights are zero): weighted u, g_x, g_y, g_z.
+      const double* sigma = removal_by_row_.data() + (bin * nz + k) * layer;
+      const double* D = diffusion_by_row_.data() + (bin * nz + k) * layer;
+#pragma omp simd
+      for (std::size_t q = 0; q < layer; ++q) {
+        w0[q + 1] = sigma[q] * (ss[q] + ss[q + 1]);
+        wx[q + 1] = ca[0] * D[q] * (ss[q + 1] - ss[q]);
+        wy[q + 1] = ca[1] * D[q] * (ds[q] + ds[q + 1]);
+        wz[q + 1] = ca[2] * D[q] * (sd[q] + sd[q + 1]);
+      }
+      // Transposes along x: vertex q takes cell q as its -x corner and cell q - 1 as its
+      // +x corner (at a row's start, the zero of the row before).
+#pragma omp simd
+      for (std::size_t q = 0; q < layer; ++q) {
+        ss[q] = (w0[q + 1] + w0[q]) + (wx[q] - wx[q + 1]);
+        ds[q] = wy[q + 1] + wy[q];
+        sd[q] = wz[q + 1] + wz[q];
+      }
+      // ... and across y and z, into the two planes, one target row block at a time (on
+      // a periodic axis of one cell two of the targets are the same row).
+      double* const yk = y + k * nvy * nvx;
+      double* const yk1 = y + k1 * nvy * nvx;
+      row_blocks([&](std::size_t j, std::size_t rows) {
+        const std::size_t j1 = d >= 2 ? (j + 1) % nvy : j;
+        const std::size_t n = padded ? nvx : rows * nvx, at = j * R;
+        const auto add = [&](double* target, double sy, double sz) {
+#pragma omp simd
+          for (std::size_t q = 0; q < n; ++q) target[q] += ss[at + q] + sy * ds[at + q] + sz * sd[at + q];
+          if (padded) target[0] += ss[at + nx] + sy * ds[at + nx] + sz * sd[at + nx];
+        };
+        add(yk + j * nvx, -1.0, -1.0);
+        if (d >= 2) add(yk + j1 * nvx, 1.0, -1.0);
+        if (d >= 3) {
+          add(yk1 + j * nvx, -1.0, 1.0);
+          add(yk1 + j1 * nvx, 1.0, 1.0);
+        }
+      });
     }
     for (const VacuumFace& face : vacuum_faces_) {  // (area / 2) e_face^2
       double sum = 0.0;
@@ -170,52 +231,6 @@ class VertexDiffusion final : public DiffusionOperator {
   }
 
  private:
-  /// out = S_a in (difference: D_a in): along axis a, the pair (v, v+1) of vertices of
-  /// each cell, v + 1 wrapping on a periodic axis. `shape` is in's extent per axis.
-  void pair_pass(const double* in, const std::array<std::size_t, 3>& shape, int a, double* out, bool difference) const {
-    const std::size_t cells_a = grid_.cells(a), stride = a == 0 ? 1 : a == 1 ? shape[0] : shape[0] * shape[1];
-    const std::size_t outer = a == 2 ? 1 : a == 1 ? shape[2] : shape[1] * shape[2];
-    const bool wraps = cells_a == shape[a];  // periodic: the last cell pairs with vertex 0
-    const std::size_t straight = (wraps ? cells_a - 1 : cells_a) * stride;
-    const double sign = difference ? 1.0 : -1.0;  // out = in[v + 1] - sign in[v]
-    for (std::size_t o = 0; o < outer; ++o) {
-      const double* src = in + o * stride * shape[a];
-      double* dst = out + o * stride * cells_a;
-#pragma omp simd
-      for (std::size_t q = 0; q < straight; ++q) dst[q] = src[q + stride] - sign * src[q];
-      if (wraps)
-        for (std::size_t q = 0; q < stride; ++q) dst[straight + q] = src[q] - sign * src[straight + q];
-    }
-  }
-  /// out (+)= S_a^T g (difference: D_a^T g): vertex v takes the cells v - 1 and v.
-  void pair_transpose(const double* g, const std::array<std::size_t, 3>& shape, int a, double* out, bool difference,
-                      bool accumulate) const {
-    const std::size_t cells_a = grid_.cells(a), verts = vertices_[a];
-    const std::size_t stride = a == 0 ? 1 : a == 1 ? shape[0] : shape[0] * shape[1];
-    const std::size_t outer = a == 2 ? 1 : a == 1 ? shape[2] : shape[1] * shape[2];
-    const bool wraps = cells_a == verts;
-    const double sign = difference ? -1.0 : 1.0;  // D^T: g[v - 1] - g[v]
-    for (std::size_t o = 0; o < outer; ++o) {
-      const double* src = g + o * stride * cells_a;
-      double* dst = out + o * stride * verts;
-      // Vertex layer v < cells_a takes sign g[v]; layer v >= 1 takes g[v - 1]; on a
-      // periodic axis layer 0 takes the last cell instead of nothing.
-      const std::size_t span = cells_a * stride;
-      if (accumulate) {
-#pragma omp simd
-        for (std::size_t q = 0; q < span; ++q) dst[q] += sign * src[q];
-      } else {
-#pragma omp simd
-        for (std::size_t q = 0; q < span; ++q) dst[q] = sign * src[q];
-        if (!wraps) std::fill(dst + span, dst + span + stride, 0.0);
-      }
-#pragma omp simd
-      for (std::size_t q = stride; q < verts * stride; ++q) dst[q] += src[q - stride];
-      if (wraps)
-        for (std::size_t q = 0; q < stride; ++q) dst[q] += src[span - stride + q];
-    }
-  }
-
   std::size_t vertex(std::size_t i, std::size_t j, std::size_t k) const {
     return (k * vertices_[1] + j) * vertices_[0] + i;
   }
@@ -229,6 +244,12 @@ class VertexDiffusion final : public DiffusionOperator {
   };
   int face_corners_;
   std::vector<VacuumFace> vacuum_faces_;
+  // apply's layout: rows of row_ values (the vertices of a row, plus a copy of vertex 0
+  // on a periodic x), the cell weights sigma V / 4^d and D per [bin][layer][row][row_]
+  // (zero in the padding column), and 4 V / (4^d h_a^2) per axis.
+  std::size_t row_ = 0;
+  std::vector<double> removal_by_row_, diffusion_by_row_;
+  double diffusion_weight_[3] = {0.0, 0.0, 0.0};
 };
 
 }  // namespace

@@ -24,4 +24,10 @@ constexpr std::size_t kHugePage = std::size_t{2} << 20;
 /// `bytes` of memory released with std::free; nullptr when none is left.
 void* allocate(std::size_t bytes) noexcept;
 
+/// Zeroes a block; one of kLargeBlock and more is split in huge pages over the OpenMP
+/// threads (omp_get_max_threads: the run's --threads), since zeroing a fresh block is
+/// mostly its first-touch page faults, which every thread takes for its own pages:
+/// PETSc zeroes each new Krylov direction (the 2D bump's GMRES: ~15 of 26 MB each).
+void clear(void* block, std::size_t bytes) noexcept;
+
 }  // namespace ordinate::memory

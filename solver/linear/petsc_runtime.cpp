@@ -24,7 +24,7 @@ PetscErrorCode allocate(size_t bytes, PetscBool clear, int, const char[], const 
   }
   *result = memory::allocate(bytes);
   if (!*result) return PETSC_ERR_MEM;
-  if (clear) std::memset(*result, 0, bytes);
+  if (clear) memory::clear(*result, bytes);
   return 0;
 }
 

@@ -162,6 +162,7 @@ TransportSolver::TransportSolver(const TransportProblem& problem, const SolverOp
     t.repaired.assign(lanes, 0);
     if (problem.refraction) {
       t.inflow.assign(lanes * nc, 0.0);
+      t.row_psi.assign(lanes * problem.grid.cells(0), 0.0);
     }
     t.currents = {std::vector<double>(6 * m.bins, 0.0), std::vector<double>(6 * m.bins, 0.0)};
   }
@@ -790,6 +791,7 @@ void TransportSolver::sweep_refractive(std::size_t b, std::size_t g, bool output
   job.inflow = tb.inflow.data();
   for (int a = 0; a < 3; ++a) job.outflow_k[a] = coupling.outflow_k[static_cast<std::size_t>(a)].data();
   job.psi = tb.flux_rows.data();
+  job.row_psi = tb.row_psi.data();
   job.moments = tb.moments.data() + g * nc * static_cast<std::size_t>(K);
   job.moment_basis =
       output ? batch_bases_[b].output_moments.data() : batch_bases_[b].iterate_moments.data();

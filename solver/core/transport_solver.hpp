@@ -107,6 +107,7 @@ class TransportSolver {
     std::vector<const double*> sigma_rows, source_rows;
     std::vector<int> repaired;                  // [lane] the refracting kernel's fixup flags
     std::vector<double> inflow;                 // [cell][lane] a refracting batch's inflow
+    std::vector<double> row_psi;                // [x cell][lane] a refracting batch's psi of one row
     std::vector<double> rate;                   // [face] a refracting batch's coupling rates in a cell
     std::vector<double*> flux_rows;
     std::vector<double> padding_row;            // [cell] where padding lanes store psi

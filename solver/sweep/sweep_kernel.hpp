@@ -136,6 +136,7 @@ struct RefractiveBatch {
   /// outward and per unit solid angle (zero for a face a lane lacks, at a pole).
   const double* outflow_k[3] = {nullptr, nullptr, nullptr};
   double* const* psi = nullptr;               // [lane] -> [cell] previous sweep in, this sweep out
+  double* row_psi = nullptr;                  // [nx][stride] scratch: one x-row's psi
   double* moments = nullptr;                  // [cell][moment_terms]
   const double* moment_basis = nullptr;       // [moment_terms][stride]
   int moment_terms = 1;

@@ -51,11 +51,21 @@ SweepCounters refractive_impl(const Block& b, const RefractiveBatch& o) {
     for (std::ptrdiff_t jj = 0; jj < ny; ++jj) {
       const std::ptrdiff_t j = j0 + jj * dj;
       double* const xr = o.x_face + (k * ny + j) * stride;
+      // The row's previous psi, lane-innermost ([i][lane]): read and written per lane in
+      // runs of nx values, not 16-40 values a cell from rows nx ny nz doubles apart
+      // (multiples of 4 KiB on the usual grids: they fall in one L1 set and evict each
+      // other; RefractionCost 24^3 x 128: ~20 % of the refracting sweep).
+      const std::ptrdiff_t row = (k * ny + j) * nx;
+      for (int l = 0; l < L; ++l) {
+        const double* from = o.psi[l] + row;
+        for (std::ptrdiff_t i = 0; i < nx; ++i) o.row_psi[i * stride + l] = from[i];
+      }
       for (std::ptrdiff_t ii = 0; ii < nx; ++ii) {
         const std::ptrdiff_t i = i0 + ii * di;
         const std::ptrdiff_t c = (k * ny + j) * nx + i;
         const int slot = static_cast<int>(ii % kHarmonicGroup);
         double* const cell_psi = group_psi[slot];
+        double* const psi_of_cell = o.row_psi + i * stride;
         double* const yr = o.y_face + (k * nx + i) * stride;
         double* const zr = o.z_face + (j * nx + i) * stride;
         const double e2 = o.eta2_cell[c];
@@ -113,7 +123,7 @@ SweepCounters refractive_impl(const Block& b, const RefractiveBatch& o) {
           o.numerator[l] = num;
           o.denominator[l] = 1.0 / den;  // a reciprocal: the ordered solve below multiplies
           // The previous sweep's value, until pass 2 solves this lane in this cell.
-          cell_psi[l] = o.psi[l][c];
+          cell_psi[l] = psi_of_cell[l];
         }
         // Pass 2, lane by lane in upwind order: the angular inflow, then the cell value.
         // cell_psi holds this sweep's value of the lanes solved before in this cell
@@ -149,7 +159,7 @@ SweepCounters refractive_impl(const Block& b, const RefractiveBatch& o) {
           repair = negative != 0;
         }
         if (repair) {
-          for (int l = 0; l < L; ++l) cell_psi[l] = o.psi[l][c];
+          for (int l = 0; l < L; ++l) cell_psi[l] = psi_of_cell[l];
           for (int n = 0; n < L; ++n) {
             const int l = order[n];
             const double angular = inflow_of(l);
@@ -209,7 +219,7 @@ SweepCounters refractive_impl(const Block& b, const RefractiveBatch& o) {
 #pragma omp simd
           for (int l = 0; l < L; ++l) {
             const double p = cell_psi[l];
-            o.psi[l][c] = p;
+            psi_of_cell[l] = p;
             if constexpr (Scheme == SpatialScheme::step) {
               xr[l] = r_out[0] * p;
               if constexpr (Dim >= 2) yr[l] = r_out[1] * p;
@@ -223,7 +233,7 @@ SweepCounters refractive_impl(const Block& b, const RefractiveBatch& o) {
         } else {
           for (int l = 0; l < L; ++l) {  // diamond; the repaired lanes' faces are set
             const double p = cell_psi[l];
-            o.psi[l][c] = p;
+            psi_of_cell[l] = p;
             if (o.repaired[l] != 0) continue;
             xr[l] = 2.0 * r_out[0] * p - r_io[0] * xr[l];
             if constexpr (Dim >= 2) yr[l] = 2.0 * r_out[1] * p - r_io[1] * yr[l];
@@ -253,6 +263,10 @@ SweepCounters refractive_impl(const Block& b, const RefractiveBatch& o) {
             m[t] += lane_sum<W>(part);
           }
         }
+      }
+      for (int l = 0; l < L; ++l) {
+        double* to = o.psi[l] + row;
+        for (std::ptrdiff_t i = 0; i < nx; ++i) to[i] = o.row_psi[i * stride + l];
       }
     }
   }

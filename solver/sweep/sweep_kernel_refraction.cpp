@@ -60,6 +60,13 @@ SweepCounters refractive_impl(const Block& b, const RefractiveBatch& o) {
         const double* from = o.psi[l] + row;
         for (std::ptrdiff_t i = 0; i < nx; ++i) o.row_psi[i * stride + l] = from[i];
       }
+      // The next row's, on their way while this row is solved (each lane's run is a few
+      // lines, too short for the hardware's stream prefetch to find).
+      if (jj + 1 < ny) {
+        const std::ptrdiff_t next = row + dj * nx;
+        for (int l = 0; l < L; ++l)
+          for (std::ptrdiff_t i = 0; i < nx; i += 8) __builtin_prefetch(o.psi[l] + next + i, 1);
+      }
       for (std::ptrdiff_t ii = 0; ii < nx; ++ii) {
         const std::ptrdiff_t i = i0 + ii * di;
         const std::ptrdiff_t c = (k * ny + j) * nx + i;

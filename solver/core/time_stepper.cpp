@@ -170,16 +170,39 @@ SolveResult TimeStepper::run(const std::function<void(const StepReport&)>& on_st
       for (std::size_t d = 0; d < nd; ++d) {
         const std::size_t base = (g * nd + d) * nc;
         double storage = 0.0, loss = 0.0, gain = 0.0, leakage = 0.0, content = 0.0;
-        for (std::size_t c = 0; c < nc; ++c) {
-          const std::size_t gc = g * nc + c;
-          storage += a0 * m.group_index[gc] * next[base + c] - h1 * ng_now[gc] * psi_[base + c] -
-                     (bdf2 ? h2 * ng_before[gc] * psi_previous_[base + c] : 0.0);
-          content += std::abs(a0 * m.group_index[gc] * next[base + c]);
-          if (!shifting) continue;
-          loss += shift_loss[gc] * next[base + c];
-          if (leaking_[gc]) leakage += shift_loss[gc] * next[base + c];
-          if (g + 1 < nb) gain += term.gain_from_above[gc] * next[base + nd * nc + c];
-          if (g > 0) gain += term.gain_from_below[gc] * next[base - nd * nc + c];
+        if (!shifting) {
+          // The storage alone, in vector sums (a scalar sum's chain of adds was most of
+          // the stepper's own time on the line-source deck).
+          const double* ng_next = m.group_index.data() + g * nc;
+          const double* n_now = ng_now.data() + g * nc;
+          const double* level = next.data() + base;
+          const double* now = psi_.data() + base;
+          if (bdf2) {
+            const double* n_before = ng_before.data() + g * nc;
+            const double* before = psi_previous_.data() + base;
+#pragma omp simd reduction(+ : storage, content)
+            for (std::size_t c = 0; c < nc; ++c) {
+              storage += a0 * ng_next[c] * level[c] - h1 * n_now[c] * now[c] - h2 * n_before[c] * before[c];
+              content += std::abs(a0 * ng_next[c] * level[c]);
+            }
+          } else {
+#pragma omp simd reduction(+ : storage, content)
+            for (std::size_t c = 0; c < nc; ++c) {
+              storage += a0 * ng_next[c] * level[c] - h1 * n_now[c] * now[c];
+              content += std::abs(a0 * ng_next[c] * level[c]);
+            }
+          }
+        } else {
+          for (std::size_t c = 0; c < nc; ++c) {
+            const std::size_t gc = g * nc + c;
+            storage += a0 * m.group_index[gc] * next[base + c] - h1 * ng_now[gc] * psi_[base + c] -
+                       (bdf2 ? h2 * ng_before[gc] * psi_previous_[base + c] : 0.0);
+            content += std::abs(a0 * m.group_index[gc] * next[base + c]);
+            loss += shift_loss[gc] * next[base + c];
+            if (leaking_[gc]) leakage += shift_loss[gc] * next[base + c];
+            if (g + 1 < nb) gain += term.gain_from_above[gc] * next[base + nd * nc + c];
+            if (g > 0) gain += term.gain_from_below[gc] * next[base - nd * nc + c];
+          }
         }
         balance.storage += quad[d].weight * storage * volume * inv;
         balance.storage_scale += quad[d].weight * content * volume * inv;

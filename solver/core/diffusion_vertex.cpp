@@ -97,8 +97,7 @@ class VertexDiffusion final : public DiffusionOperator {
     double* const wx = w0 + layer + 1;
     double* const wy = wx + layer + 1;
     double* const wz = wy + layer + 1;
-    double ca[3] = {0.0, 0.0, 0.0};
-    for (int a = 0; a < d; ++a) ca[a] = diffusion_weight_[a];
+    const double* ca = diffusion_weight_;  // zero for the axes a grid lacks
     std::fill(y, y + unknowns(), 0.0);
     // Rows j .. j + rows of the layer's vertex planes, as one loop where their storage is
     // contiguous (R == nvx and no wrap in y), else row by row.

@@ -347,10 +347,7 @@ void TransportSolver::sweep(const AngularBasis& basis, const std::vector<double>
     job.moments = tb.moments.data() + (g * nc + c0) * K;
     job.moment_basis = output ? batch_bases_[b].output_moments.data() : batch_bases_[b].iterate_moments.data();
     job.moment_terms = static_cast<int>(K);
-    if (output)
-      job.moment_basis_by_term = batch_bases_[b].output_moments_by_term.data();
-    else if (!batch_bases_[b].iterate_moments_by_term.empty())
-      job.moment_basis_by_term = batch_bases_[b].iterate_moments_by_term.data();
+    job.moment_basis_by_term = batch_bases_[b].moments_by_term(output);
     double* face_of[3];
     for (int a = 0; a < 3; ++a)
       face_of[a] = a < dim && static_cast<std::size_t>(a) != last
@@ -796,10 +793,7 @@ void TransportSolver::sweep_refractive(std::size_t b, std::size_t g, bool output
   job.moment_basis =
       output ? batch_bases_[b].output_moments.data() : batch_bases_[b].iterate_moments.data();
   job.moment_terms = K;
-  if (output)
-    job.moment_basis_by_term = batch_bases_[b].output_moments_by_term.data();
-  else if (!batch_bases_[b].iterate_moments_by_term.empty())
-    job.moment_basis_by_term = batch_bases_[b].iterate_moments_by_term.data();
+  job.moment_basis_by_term = batch_bases_[b].moments_by_term(output);
   job.x_face = tb.faces[0].data();
   job.y_face = tb.faces[1].data();
   job.z_face = tb.faces[2].data();
@@ -809,12 +803,11 @@ void TransportSolver::sweep_refractive(std::size_t b, std::size_t g, bool output
   job.rate = tb.rate.data();
   job.order = upwind_orders_[g * layout_->batches().size() + b].data();
   job.repaired = tb.repaired.data();
-  static_assert(sweep::kScratchPerLane >= 4 + sweep::kHarmonicGroup, "the refracting kernel's scratch");
   job.numerator = tb.scratch.data();
   job.denominator = job.numerator + L;
   job.source_of = job.denominator + L;
-  job.removal_of = job.source_of + L;
-  job.cell_psi = job.removal_of + L;
+  job.cell_psi = job.source_of + L;
+  job.removal_of = job.cell_psi + L;
   tb.fixups += sweep::sweep_batch_refractive(
                    {grid.cells(0), grid.cells(1), grid.cells(2), grid.spacing(0), grid.spacing(1),
                     grid.spacing(2)},

@@ -119,6 +119,11 @@ class TransportSolver {
     std::vector<double> source, iterate_moments, output_moments;
     std::vector<double> iterate_moments_by_term;  // [lane][padded term], for many harmonics
     std::vector<double> output_moments_by_term;   // [lane][padded term]: G, F, P
+    /// The by-term basis a sweep's moments use, or null (few terms: sums by lane).
+    const double* moments_by_term(bool output) const {
+      if (output) return output_moments_by_term.data();
+      return iterate_moments_by_term.empty() ? nullptr : iterate_moments_by_term.data();
+    }
   };
 
   /// Batch `batch` of bin `bin` through the graded index (output: accumulate the output moments).

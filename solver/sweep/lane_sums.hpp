@@ -46,11 +46,12 @@ template <std::ptrdiff_t W, int Cells, int R>
 /// moments[n][t] += sum over lanes l < real of by_term[l][t] psi[n][l], for `Cells`
 /// cells at once: registers of terms, each lane's psi broadcast into them, so every
 /// multiply-add is independent of the other cells' and no sum runs across lanes.
-/// `by_term` is [lane][padded] (SweepBatch::by_term), `padded` a multiple of W. Inlined
+/// `by_term` is [lane][terms rounded up to whole registers] (SweepBatch::by_term). Inlined
 /// into the kernels (out of line it cost the output sweep ~20 %: measured).
 template <std::ptrdiff_t W, int Cells>
-[[gnu::always_inline]] inline void moments_by_term(const double* by_term, int padded, int terms, std::ptrdiff_t real,
+[[gnu::always_inline]] inline void moments_by_term(const double* by_term, int terms, std::ptrdiff_t real,
                                                    const double* const* psi, double* const* moments) {
+  const int padded = (terms + static_cast<int>(W) - 1) / static_cast<int>(W) * static_cast<int>(W);
   // Four registers of terms at a time (two for many cells, whose accumulators must still
   // fit the register file), the remainder in one block (not register by register: a
   // block of one is a chain of dependent multiply-adds).

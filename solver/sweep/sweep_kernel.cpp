@@ -260,11 +260,10 @@ SweepCounters batch_impl(const Block& b, const BatchSweep& o) {
         } else if (o.moment_basis_by_term) {
           // Registers of terms, each lane's psi broadcast into them: L independent
           // multiply-adds per register and no sum across lanes.
-          const int padded = (k_terms + static_cast<int>(W) - 1) / static_cast<int>(W) * static_cast<int>(W);
           double* m[kGroup];
           for (int n = 0; n < cells; ++n) m[n] = o.moments + cell[n] * k_terms;
           with_cells<kGroup>(cells, [&](auto count) {
-            moments_by_term<W, decltype(count)::value>(o.moment_basis_by_term, padded, k_terms, real, ps, m);
+            moments_by_term<W, decltype(count)::value>(o.moment_basis_by_term, k_terms, real, ps, m);
           });
         } else {
           for (int n = 0; n < cells; ++n) {

@@ -136,7 +136,7 @@ struct RefractiveBatch {
   /// outward and per unit solid angle (zero for a face a lane lacks, at a pole).
   const double* outflow_k[3] = {nullptr, nullptr, nullptr};
   double* const* psi = nullptr;               // [lane] -> [cell] previous sweep in, this sweep out
-  double* row_psi = nullptr;                  // [nx][stride] scratch: one x-row's psi
+  double* row_psi = nullptr;                  // [nx][stride] scratch: one x-row's psi, zero in the padding
   double* moments = nullptr;                  // [cell][moment_terms]
   const double* moment_basis = nullptr;       // [moment_terms][stride]
   int moment_terms = 1;
@@ -155,7 +155,7 @@ struct RefractiveBatch {
   double* denominator = nullptr;              // [lane] scratch
   double* source_of = nullptr;                // [lane] scratch
   double* removal_of = nullptr;               // [lane] scratch: sigma_t and the angular outflow
-  double* cell_psi = nullptr;                 // [kHarmonicGroup][stride] scratch: psi of a group of cells
+  double* cell_psi = nullptr;                 // [lane] scratch
   int* repaired = nullptr;                    // [lane] scratch
 };
 SweepCounters sweep_batch_refractive(const Block& block, const RefractiveBatch& batch, int dimension,

@@ -35,13 +35,6 @@ SweepCounters refractive_impl(const Block& b, const RefractiveBatch& o) {
   const auto nx = static_cast<std::ptrdiff_t>(b.nx), ny = static_cast<std::ptrdiff_t>(b.ny),
              nz = static_cast<std::ptrdiff_t>(b.nz);
   constexpr std::ptrdiff_t W = kLaneWidth;
-  // Each cell's psi stays in its own scratch row until its group of kHarmonicGroup cells
-  // along x has its moments summed together (by_term); the padding lanes stay zero, so
-  // the sums by lane may run over whole registers.
-  double* group_psi[kHarmonicGroup];
-  for (int n = 0; n < kHarmonicGroup; ++n) group_psi[n] = o.cell_psi + n * stride;
-  std::fill_n(o.cell_psi, kHarmonicGroup * stride, 0.0);
-  const int padded_terms = (K + static_cast<int>(W) - 1) / static_cast<int>(W) * static_cast<int>(W);
   const bool px = o.positive[0], py = Dim < 2 || o.positive[1], pz = Dim < 3 || o.positive[2];
   const std::ptrdiff_t i0 = px ? 0 : nx - 1, di = px ? 1 : -1;
   const std::ptrdiff_t j0 = py ? 0 : ny - 1, dj = py ? 1 : -1;
@@ -55,11 +48,16 @@ SweepCounters refractive_impl(const Block& b, const RefractiveBatch& o) {
       // runs of nx values, not 16-40 values a cell from rows nx ny nz doubles apart
       // (multiples of 4 KiB on the usual grids: they fall in one L1 set and evict each
       // other; RefractionCost 24^3 x 128: ~20 % of the refracting sweep).
+      // The row's cells keep their psi there until their group of kHarmonicGroup cells has
+      // its moments summed together; the padding lanes are zero, so that sums by lane may
+      // run over whole registers.
       const std::ptrdiff_t row = (k * ny + j) * nx;
       for (int l = 0; l < L; ++l) {
         const double* from = o.psi[l] + row;
         for (std::ptrdiff_t i = 0; i < nx; ++i) o.row_psi[i * stride + l] = from[i];
       }
+      if (L < stride)
+        for (std::ptrdiff_t i = 0; i < nx; ++i) std::fill(o.row_psi + i * stride + L, o.row_psi + (i + 1) * stride, 0.0);
       // The next row's, on their way while this row is solved (each lane's run is a few
       // lines, too short for the hardware's stream prefetch to find).
       if (jj + 1 < ny) {
@@ -70,8 +68,7 @@ SweepCounters refractive_impl(const Block& b, const RefractiveBatch& o) {
       for (std::ptrdiff_t ii = 0; ii < nx; ++ii) {
         const std::ptrdiff_t i = i0 + ii * di;
         const std::ptrdiff_t c = (k * ny + j) * nx + i;
-        const int slot = static_cast<int>(ii % kHarmonicGroup);
-        double* const cell_psi = group_psi[slot];
+        double* const cell_psi = o.cell_psi;
         double* const psi_of_cell = o.row_psi + i * stride;
         double* const yr = o.y_face + (k * nx + i) * stride;
         double* const zr = o.z_face + (j * nx + i) * stride;
@@ -249,13 +246,17 @@ SweepCounters refractive_impl(const Block& b, const RefractiveBatch& o) {
         }
         if (o.moment_basis_by_term) {
           // The group's moments together, once its last cell is solved.
-          const int cells = slot + 1;
+          const int cells = static_cast<int>(ii % kHarmonicGroup) + 1;
           if (cells == kHarmonicGroup || ii + 1 == nx) {
+            const double* psi[kHarmonicGroup];
             double* m[kHarmonicGroup];
-            for (int n = 0; n < cells; ++n) m[n] = o.moments + (c - (cells - 1 - n) * di) * K;
+            for (int n = 0; n < cells; ++n) {
+              const std::ptrdiff_t back = (cells - 1 - n) * di;
+              psi[n] = o.row_psi + (i - back) * stride;
+              m[n] = o.moments + (c - back) * K;
+            }
             with_cells<kHarmonicGroup>(cells, [&](auto count) {
-              moments_by_term<W, decltype(count)::value>(o.moment_basis_by_term, padded_terms, K, L,
-                                                         group_psi, m);
+              moments_by_term<W, decltype(count)::value>(o.moment_basis_by_term, K, L, psi, m);
             });
           }
         } else {
@@ -265,7 +266,7 @@ SweepCounters refractive_impl(const Block& b, const RefractiveBatch& o) {
             double part[W] = {};
             for (std::ptrdiff_t v = 0; v < stride; v += W) {
 #pragma omp simd
-              for (std::ptrdiff_t w = 0; w < W; ++w) part[w] += basis[v + w] * cell_psi[v + w];
+              for (std::ptrdiff_t w = 0; w < W; ++w) part[w] += basis[v + w] * psi_of_cell[v + w];
             }
             m[t] += lane_sum<W>(part);
           }

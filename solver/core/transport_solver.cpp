@@ -155,6 +155,7 @@ TransportSolver::TransportSolver(const TransportProblem& problem, const SolverOp
     }
     t.face_values.assign(widest_face, 0.0);
     t.scratch.assign(static_cast<std::size_t>(sweep::kScratchPerLane) * lanes, 0.0);
+    t.row_rows.assign(3 * (lanes + sweep::kRowBufferPad) * problem.grid.cells(0), 0.0);
     t.sigma_rows.assign(lanes, nullptr);
     t.source_rows.assign(lanes, nullptr);
     t.flux_rows.assign(lanes, nullptr);
@@ -162,7 +163,7 @@ TransportSolver::TransportSolver(const TransportProblem& problem, const SolverOp
     t.repaired.assign(lanes, 0);
     if (problem.refraction) {
       t.inflow.assign(lanes * nc, 0.0);
-      t.row_psi.assign(lanes * problem.grid.cells(0), 0.0);
+      t.row_psi.assign((lanes + sweep::kRowBufferPad) * problem.grid.cells(0), 0.0);
     }
     t.currents = {std::vector<double>(6 * m.bins, 0.0), std::vector<double>(6 * m.bins, 0.0)};
   }
@@ -372,6 +373,10 @@ void TransportSolver::sweep(const AngularBasis& basis, const std::vector<double>
         tb.flux_rows[l] = (l < real ? flux_out + phase_index(g, batch.ordinates[l], 0, nd, nc) : tb.padding_row.data()) + c0;
       job.angular_flux = tb.flux_rows.data();
     }
+    const std::size_t row_values = static_cast<std::size_t>(L + sweep::kRowBufferPad) * grid.cells(0);
+    job.row_source = tb.row_rows.data();
+    job.row_sigma = job.row_source + row_values;
+    job.row_flux = job.row_sigma + row_values;
     tb.fixups += sweep::sweep_batch(part, job, dim, options_.scheme,
                                     linearity == Linearity::linear ? sweep::Fixup::off : sweep::Fixup::on)
                      .negative_fixups;

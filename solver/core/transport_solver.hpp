@@ -104,6 +104,7 @@ class TransportSolver {
     std::array<std::vector<double>, 3> faces;   // per axis [face cell][lane]
     std::vector<double> face_values;            // one ordinate's face, [face cell]
     std::vector<double> scratch;                // the kernel's lane temporaries
+    std::vector<double> row_rows;               // [3][x cell][lane] the kernel's per-lane row buffers
     std::vector<const double*> sigma_rows, source_rows;
     std::vector<int> repaired;                  // [lane] the refracting kernel's fixup flags
     std::vector<double> inflow;                 // [cell][lane] a refracting batch's inflow

@@ -107,11 +107,17 @@ inline void harmonic_source(const double* const* value, int terms, const double*
 
 /// S, K: source and moment term counts known at compile time (0: read from the batch).
 /// Directional: per-lane sigma_t and angular source rows. Store: psi written back.
+/// Per-lane rows go through lane-innermost row buffers, an x-row at a time: the lanes'
+/// rows are a whole grid apart (a multiple of 4 KiB on the usual grids), so reading and
+/// writing them a value per lane per cell put every lane's line in one L1 set. The
+/// buffers' cells are kRowBufferPad doubles more than the lanes apart, so that copying a
+/// lane's row into them does not put every cell's line in a few sets either.
 template <int Dim, SpatialScheme Scheme, bool Repair, int S, int K, bool Directional, bool Store>
 SweepCounters batch_impl(const Block& b, const BatchSweep& o) {
   SweepCounters counters;
   constexpr std::ptrdiff_t W = kLaneWidth;
   const std::ptrdiff_t L = o.lanes;
+  const std::ptrdiff_t Ls = L + kRowBufferPad;  // the row buffers' cell stride
   // Padding lanes carry no moment (their basis is zero): sums by lane skip them.
   const std::ptrdiff_t real = o.real_lanes > 0 ? o.real_lanes : L;
   const int s_terms = S > 0 ? S : o.source_terms;
@@ -147,6 +153,15 @@ SweepCounters batch_impl(const Block& b, const BatchSweep& o) {
       const std::ptrdiff_t j = j0 + jj * dj;
       double* const xr = o.x_face + (k * ny + j) * L;
       const std::ptrdiff_t row = (k * ny + j) * nx;
+      if constexpr (Directional)
+        for (std::ptrdiff_t l = 0; l < L; ++l) {
+          const double* own = o.angular_source[l] + row;
+          const double* sigma = o.sigma_t_of[l] + row;
+          for (std::ptrdiff_t i = 0; i < nx; ++i) {
+            o.row_source[i * Ls + l] = own[i];
+            o.row_sigma[i * Ls + l] = sigma[i];
+          }
+        }
       // One cell: solve its lanes from the source qv (harmonics) into pv, write the
       // outflow, repair, store psi; returns the moment with one term (K == 1).
       const auto solve_cell = [&](std::ptrdiff_t c, const double* qv, double* pv) {
@@ -154,9 +169,11 @@ SweepCounters batch_impl(const Block& b, const BatchSweep& o) {
         double* const yr = o.y_face + (k * nx + i) * L;
         double* const zr = o.z_face + (j * nx + i) * L;
         const double src0 = o.source[c * s_terms];
+        [[maybe_unused]] const double* const own = Directional ? o.row_source + i * Ls : nullptr;
+        [[maybe_unused]] const double* const sigma_of = Directional ? o.row_sigma + i * Ls : nullptr;
         auto lane_source = [&](std::ptrdiff_t l) {
           double v = S == 1 ? src0 * o.source_basis[l] : qv[l];
-          if constexpr (Directional) v += o.angular_source[l][c];
+          if constexpr (Directional) v += own[l];
           return v;
         };
         const double shared_sigma = Directional ? 0.0 : o.sigma_t[c];
@@ -171,7 +188,7 @@ SweepCounters batch_impl(const Block& b, const BatchSweep& o) {
 #pragma omp simd
           for (std::ptrdiff_t w = 0; w < W; ++w) {
             const std::ptrdiff_t l = v + w;
-            const double sigma = Directional ? o.sigma_t_of[l][c] : shared_sigma;
+            const double sigma = Directional ? sigma_of[l] : shared_sigma;
             const double in_x = xr[l];
             const double in_y = Dim >= 2 ? yr[l] : 0.0;
             const double in_z = Dim >= 3 ? zr[l] : 0.0;
@@ -217,7 +234,7 @@ SweepCounters batch_impl(const Block& b, const BatchSweep& o) {
               const double in[3] = {xr[l], Dim >= 2 ? yr[l] : 0.0, Dim >= 3 ? zr[l] : 0.0};
               double out[3] = {0.0, 0.0, 0.0};
               pv[l] = diamond_fixup<Dim>(
-                  lane_source(l), Directional ? o.sigma_t_of[l][c] : shared_sigma, a, in, out);
+                  lane_source(l), Directional ? sigma_of[l] : shared_sigma, a, in, out);
               if constexpr (K == 1) sum += mb0[l] * (pv[l] - p);
               xr[l] = out[0];
               if constexpr (Dim >= 2) yr[l] = out[1];
@@ -226,8 +243,11 @@ SweepCounters batch_impl(const Block& b, const BatchSweep& o) {
             }
           }
         }
-        if constexpr (Store)
-          for (std::ptrdiff_t l = 0; l < L; ++l) o.angular_flux[l][c] = pv[l];
+        if constexpr (Store) {
+          double* const flux = o.row_flux + i * Ls;
+#pragma omp simd
+          for (std::ptrdiff_t l = 0; l < L; ++l) flux[l] = pv[l];
+        }
         return sum;
       };
       // Harmonic sources (S == 0: the term count read at run time) and the output
@@ -280,6 +300,11 @@ SweepCounters batch_impl(const Block& b, const BatchSweep& o) {
           }
         }
       }
+      if constexpr (Store)
+        for (std::ptrdiff_t l = 0; l < real; ++l) {
+          double* const out = o.angular_flux[l] + row;
+          for (std::ptrdiff_t i = 0; i < nx; ++i) out[i] = o.row_flux[i * Ls + l];
+        }
     }
   }
   return counters;

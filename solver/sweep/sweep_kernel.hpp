@@ -52,6 +52,8 @@ struct Block {
 /// basis register it loads feeds every one of them), and the kernels' scratch per lane:
 /// four lane factors, then a source and a psi per grouped cell.
 inline constexpr int kHarmonicGroup = 8;
+/// Doubles between one cell's lanes and the next's in the row buffers beyond the lanes.
+inline constexpr int kRowBufferPad = 8;
 inline constexpr int kScratchPerLane = 4 + 2 * kHarmonicGroup;
 
 struct BatchSweep {
@@ -72,6 +74,12 @@ struct BatchSweep {
   /// (SweepBatch::by_term); the kernel then accumulates registers of terms.
   const double* moment_basis_by_term = nullptr;
   double* const* angular_flux = nullptr;          // [lane] -> [cell] psi written back, or null
+  /// With per-lane rows (angular_source, angular_flux): [nx][lanes + kRowBufferPad]
+  /// scratch each, owned by the calling thread, through which the kernel reads and
+  /// writes them a row at a time.
+  double* row_source = nullptr;
+  double* row_sigma = nullptr;
+  double* row_flux = nullptr;
   double* x_face = nullptr;  // [nz * ny][lanes]: inflow on entry, outflow on return
   double* y_face = nullptr;  // [nz * nx][lanes]
   double* z_face = nullptr;  // [ny * nx][lanes]
@@ -136,7 +144,7 @@ struct RefractiveBatch {
   /// outward and per unit solid angle (zero for a face a lane lacks, at a pole).
   const double* outflow_k[3] = {nullptr, nullptr, nullptr};
   double* const* psi = nullptr;               // [lane] -> [cell] previous sweep in, this sweep out
-  double* row_psi = nullptr;                  // [nx][stride] scratch: one x-row's psi, zero in the padding
+  double* row_psi = nullptr;                  // [nx][stride + kRowBufferPad] scratch: one x-row's psi, zero in the padding
   double* moments = nullptr;                  // [cell][moment_terms]
   const double* moment_basis = nullptr;       // [moment_terms][stride]
   int moment_terms = 1;

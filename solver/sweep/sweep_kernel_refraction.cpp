@@ -32,6 +32,9 @@ template <int Dim, SpatialScheme Scheme, bool Repair>
 SweepCounters refractive_impl(const Block& b, const RefractiveBatch& o) {
   SweepCounters counters;
   const int L = o.lanes, stride = o.stride, S = o.source_terms, K = o.moment_terms;
+  // The row buffer's cells are a cache line more than the lanes apart: a run of one
+  // lane's values copied in or out at a power-of-two stride fell in a few sets.
+  const std::ptrdiff_t row_stride = stride + kRowBufferPad;
   const auto nx = static_cast<std::ptrdiff_t>(b.nx), ny = static_cast<std::ptrdiff_t>(b.ny),
              nz = static_cast<std::ptrdiff_t>(b.nz);
   constexpr std::ptrdiff_t W = kLaneWidth;
@@ -54,10 +57,11 @@ SweepCounters refractive_impl(const Block& b, const RefractiveBatch& o) {
       const std::ptrdiff_t row = (k * ny + j) * nx;
       for (int l = 0; l < L; ++l) {
         const double* from = o.psi[l] + row;
-        for (std::ptrdiff_t i = 0; i < nx; ++i) o.row_psi[i * stride + l] = from[i];
+        for (std::ptrdiff_t i = 0; i < nx; ++i) o.row_psi[i * row_stride + l] = from[i];
       }
       if (L < stride)
-        for (std::ptrdiff_t i = 0; i < nx; ++i) std::fill(o.row_psi + i * stride + L, o.row_psi + (i + 1) * stride, 0.0);
+        for (std::ptrdiff_t i = 0; i < nx; ++i)
+          std::fill(o.row_psi + i * row_stride + L, o.row_psi + i * row_stride + stride, 0.0);
       // The next row's, on their way while this row is solved (each lane's run is a few
       // lines, too short for the hardware's stream prefetch to find).
       if (jj + 1 < ny) {
@@ -69,7 +73,7 @@ SweepCounters refractive_impl(const Block& b, const RefractiveBatch& o) {
         const std::ptrdiff_t i = i0 + ii * di;
         const std::ptrdiff_t c = (k * ny + j) * nx + i;
         double* const cell_psi = o.cell_psi;
-        double* const psi_of_cell = o.row_psi + i * stride;
+        double* const psi_of_cell = o.row_psi + i * row_stride;
         double* const yr = o.y_face + (k * nx + i) * stride;
         double* const zr = o.z_face + (j * nx + i) * stride;
         const double e2 = o.eta2_cell[c];
@@ -252,7 +256,7 @@ SweepCounters refractive_impl(const Block& b, const RefractiveBatch& o) {
             double* m[kHarmonicGroup];
             for (int n = 0; n < cells; ++n) {
               const std::ptrdiff_t back = (cells - 1 - n) * di;
-              psi[n] = o.row_psi + (i - back) * stride;
+              psi[n] = o.row_psi + (i - back) * row_stride;
               m[n] = o.moments + (c - back) * K;
             }
             with_cells<kHarmonicGroup>(cells, [&](auto count) {
@@ -274,7 +278,7 @@ SweepCounters refractive_impl(const Block& b, const RefractiveBatch& o) {
       }
       for (int l = 0; l < L; ++l) {
         double* to = o.psi[l] + row;
-        for (std::ptrdiff_t i = 0; i < nx; ++i) to[i] = o.row_psi[i * stride + l];
+        for (std::ptrdiff_t i = 0; i < nx; ++i) to[i] = o.row_psi[i * row_stride + l];
       }
     }
   }

@@ -155,7 +155,6 @@ TransportSolver::TransportSolver(const TransportProblem& problem, const SolverOp
     }
     t.face_values.assign(widest_face, 0.0);
     t.scratch.assign(static_cast<std::size_t>(sweep::kScratchPerLane) * lanes, 0.0);
-    t.row_rows.assign(3 * (lanes + sweep::kRowBufferPad) * problem.grid.cells(0), 0.0);
     t.sigma_rows.assign(lanes, nullptr);
     t.source_rows.assign(lanes, nullptr);
     t.flux_rows.assign(lanes, nullptr);
@@ -373,7 +372,10 @@ void TransportSolver::sweep(const AngularBasis& basis, const std::vector<double>
         tb.flux_rows[l] = (l < real ? flux_out + phase_index(g, batch.ordinates[l], 0, nd, nc) : tb.padding_row.data()) + c0;
       job.angular_flux = tb.flux_rows.data();
     }
+    // The kernel's row buffers, where it reads or writes per-lane rows (sized on first use:
+    // most sweeps have none).
     const std::size_t row_values = static_cast<std::size_t>(L + sweep::kRowBufferPad) * grid.cells(0);
+    if ((directional || flux_out) && tb.row_rows.size() < 3 * row_values) tb.row_rows.resize(3 * row_values);
     job.row_source = tb.row_rows.data();
     job.row_sigma = job.row_source + row_values;
     job.row_flux = job.row_sigma + row_values;

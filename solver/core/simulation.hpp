@@ -77,6 +77,8 @@ class Simulation {
   /// takes its cells' share (G_u [bin][cell]) and the beams and walls it traces, and rank 0
   /// adds the uncollided part to the gathered collided result (add_first_collision).
   void trace_first_collision() const { first_collision_->compute(options_.threads, true); }
+  /// The run's threads (--threads).
+  int threads() const { return options_.threads; }
   void take_uncollided(std::vector<double> block_G, bool beams, bool walls);
   void add_first_collision(SolveResult& collided) const;
   /// True when a field depends on t: materials then follow the time levels.

@@ -118,6 +118,9 @@ SolveResult TimeStepper::run(const std::function<void(const StepReport&)>& on_st
     term.gain_from_below.assign(nb * nc, 0.0);
   }
   SolveResult result;
+  const int threads = std::max(1, sim_.threads());
+  const bool parallel = threads > 1 && psi_.size() >= (std::size_t{1} << 16);
+  std::vector<double> row_storage(nb * nd, 0.0), row_content(nb * nd, 0.0);
   for (int step = first_step_; step <= steps_; ++step) {
     const bool bdf2 = s.time.scheme == TimeScheme::bdf2 && step > 1;
     const double a0 = bdf2 ? 1.5 : 1.0, h1 = bdf2 ? 2.0 : 1.0, h2 = bdf2 ? -0.5 : 0.0;
@@ -147,30 +150,36 @@ SolveResult TimeStepper::run(const std::function<void(const StepReport&)>& on_st
     const double inv = 1.0 / (speed_ * dt_);
     for (std::size_t gc = 0; gc < nb * nc; ++gc) term.removal[gc] = a0 * inv * m.group_index[gc] + shift_loss[gc];
     // Per bin and ordinate, a run of cells (an index split per value by / and % cost
-    // ~15 % of a transient run's time, measured on the line-source deck).
-    for (std::size_t g = 0; g < nb; ++g)
-      for (std::size_t d = 0; d < nd; ++d) {
-        const std::size_t base = (g * nd + d) * nc;
-        const double* n_now = ng_now.data() + g * nc;
-        const double* now = psi_.data() + base;
-        double* out = term.source.data() + base;
-        if (bdf2) {
-          const double* n_before = ng_before.data() + g * nc;
-          const double* before = psi_previous_.data() + base;
+    // ~15 % of a transient run's time, measured on the line-source deck), the rows
+    // shared among the run's threads.
+    const auto rows = static_cast<std::ptrdiff_t>(nb * nd);
+#pragma omp parallel for schedule(static) num_threads(threads) if (parallel)
+    for (std::ptrdiff_t r = 0; r < rows; ++r) {
+      const std::size_t g = static_cast<std::size_t>(r) / nd;
+      const std::size_t base = static_cast<std::size_t>(r) * nc;
+      const double* n_now = ng_now.data() + g * nc;
+      const double* now = psi_.data() + base;
+      double* out = term.source.data() + base;
+      if (bdf2) {
+        const double* n_before = ng_before.data() + g * nc;
+        const double* before = psi_previous_.data() + base;
 #pragma omp simd
-          for (std::size_t c = 0; c < nc; ++c) out[c] = (h1 * n_now[c] * now[c] + h2 * n_before[c] * before[c]) * inv;
-        } else {
+        for (std::size_t c = 0; c < nc; ++c) out[c] = (h1 * n_now[c] * now[c] + h2 * n_before[c] * before[c]) * inv;
+      } else {
 #pragma omp simd
-          for (std::size_t c = 0; c < nc; ++c) out[c] = h1 * n_now[c] * now[c] * inv;
-        }
+        for (std::size_t c = 0; c < nc; ++c) out[c] = h1 * n_now[c] * now[c] * inv;
       }
+    }
     result = sim_.solve(&term, observer);
     Balance balance = compute_balance(result, m, sim_.grid(), quad);
-    for (std::size_t g = 0; g < nb; ++g)
-      for (std::size_t d = 0; d < nd; ++d) {
-        const std::size_t base = (g * nd + d) * nc;
-        double storage = 0.0, loss = 0.0, gain = 0.0, leakage = 0.0, content = 0.0;
-        if (!shifting) {
+    // Each row's sums in parallel (no frequency shift: storage alone), then added up in
+    // row order as before, so the balance is bitwise the serial one.
+    if (!shifting) {
+#pragma omp parallel for schedule(static) num_threads(threads) if (parallel)
+      for (std::ptrdiff_t r = 0; r < rows; ++r) {
+        const std::size_t g = static_cast<std::size_t>(r) / nd, base = static_cast<std::size_t>(r) * nc;
+        double storage = 0.0, content = 0.0;
+        {
           // The storage alone, in vector sums (a scalar sum's chain of adds was most of
           // the stepper's own time on the line-source deck).
           const double* ng_next = m.group_index.data() + g * nc;
@@ -192,6 +201,18 @@ SolveResult TimeStepper::run(const std::function<void(const StepReport&)>& on_st
               content += std::abs(a0 * ng_next[c] * level[c]);
             }
           }
+        }
+        row_storage[static_cast<std::size_t>(r)] = storage;
+        row_content[static_cast<std::size_t>(r)] = content;
+      }
+    }
+    for (std::size_t g = 0; g < nb; ++g)
+      for (std::size_t d = 0; d < nd; ++d) {
+        const std::size_t base = (g * nd + d) * nc;
+        double storage = 0.0, loss = 0.0, gain = 0.0, leakage = 0.0, content = 0.0;
+        if (!shifting) {
+          storage = row_storage[g * nd + d];
+          content = row_content[g * nd + d];
         } else {
           for (std::size_t c = 0; c < nc; ++c) {
             const std::size_t gc = g * nc + c;
@@ -211,7 +232,10 @@ SolveResult TimeStepper::run(const std::function<void(const StepReport&)>& on_st
         balance.frequency_leakage += quad[d].weight * leakage * volume;
       }
     std::swap(psi_previous_, psi_);
-    psi_ = next;
+    psi_.resize(next.size());
+    const auto values = static_cast<std::ptrdiff_t>(next.size());
+#pragma omp parallel for schedule(static) num_threads(threads) if (parallel)
+    for (std::ptrdiff_t i = 0; i < values; ++i) psi_[static_cast<std::size_t>(i)] = next[static_cast<std::size_t>(i)];
     ng_before = ng_now;
     ng_now = m.group_index;
     eta_now = m.eta;

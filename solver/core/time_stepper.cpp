@@ -179,27 +179,25 @@ SolveResult TimeStepper::run(const std::function<void(const StepReport&)>& on_st
       for (std::ptrdiff_t r = 0; r < rows; ++r) {
         const std::size_t g = static_cast<std::size_t>(r) / nd, base = static_cast<std::size_t>(r) * nc;
         double storage = 0.0, content = 0.0;
-        {
-          // The storage alone, in vector sums (a scalar sum's chain of adds was most of
-          // the stepper's own time on the line-source deck).
-          const double* ng_next = m.group_index.data() + g * nc;
-          const double* n_now = ng_now.data() + g * nc;
-          const double* level = next.data() + base;
-          const double* now = psi_.data() + base;
-          if (bdf2) {
-            const double* n_before = ng_before.data() + g * nc;
-            const double* before = psi_previous_.data() + base;
+        // The storage alone, in vector sums (a scalar sum's chain of adds was most of
+        // the stepper's own time on the line-source deck).
+        const double* ng_next = m.group_index.data() + g * nc;
+        const double* n_now = ng_now.data() + g * nc;
+        const double* level = next.data() + base;
+        const double* now = psi_.data() + base;
+        if (bdf2) {
+          const double* n_before = ng_before.data() + g * nc;
+          const double* before = psi_previous_.data() + base;
 #pragma omp simd reduction(+ : storage, content)
-            for (std::size_t c = 0; c < nc; ++c) {
-              storage += a0 * ng_next[c] * level[c] - h1 * n_now[c] * now[c] - h2 * n_before[c] * before[c];
-              content += std::abs(a0 * ng_next[c] * level[c]);
-            }
-          } else {
+          for (std::size_t c = 0; c < nc; ++c) {
+            storage += a0 * ng_next[c] * level[c] - h1 * n_now[c] * now[c] - h2 * n_before[c] * before[c];
+            content += std::abs(a0 * ng_next[c] * level[c]);
+          }
+        } else {
 #pragma omp simd reduction(+ : storage, content)
-            for (std::size_t c = 0; c < nc; ++c) {
-              storage += a0 * ng_next[c] * level[c] - h1 * n_now[c] * now[c];
-              content += std::abs(a0 * ng_next[c] * level[c]);
-            }
+          for (std::size_t c = 0; c < nc; ++c) {
+            storage += a0 * ng_next[c] * level[c] - h1 * n_now[c] * now[c];
+            content += std::abs(a0 * ng_next[c] * level[c]);
           }
         }
         row_storage[static_cast<std::size_t>(r)] = storage;

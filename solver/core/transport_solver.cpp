@@ -361,10 +361,12 @@ void TransportSolver::sweep(const AngularBasis& basis, const std::vector<double>
     if (directional) {
       for (int l = 0; l < L; ++l) {  // padding reads lane 0's rows
         const std::size_t row = phase_index(g, batch.ordinates[l < real ? l : 0], 0, nd, nc);
-        tb.sigma_rows[l] = (sigma_t_stride_ ? sigma_t_.data() + row : sigma_t_.data() + g * nc) + c0;
+        if (sigma_t_stride_) tb.sigma_rows[l] = sigma_t_.data() + row + c0;
         tb.source_rows[l] = own_source + row + c0;
       }
-      job.sigma_t_of = tb.sigma_rows.data();
+      // sigma_t per ordinate only where a removal depends on direction (the time term's
+      // does not): otherwise the kernel reads the shared job.sigma_t.
+      if (sigma_t_stride_) job.sigma_t_of = tb.sigma_rows.data();
       job.angular_source = tb.source_rows.data();
     }
     if (flux_out) {

@@ -105,14 +105,18 @@ inline void harmonic_source(const double* const* value, int terms, const double*
   }
 }
 
+/// Which per-lane rows a batch reads: none, its own angular source (a transient's history,
+/// a directional emission), or that and its own sigma_t (sigma_a(omega)).
+enum class LaneRows { none, source, source_and_sigma };
+
 /// S, K: source and moment term counts known at compile time (0: read from the batch).
-/// Directional: per-lane sigma_t and angular source rows. Store: psi written back.
+/// Rows: the per-lane rows read. Store: psi written back.
 /// Per-lane rows go through lane-innermost row buffers, an x-row at a time: the lanes'
 /// rows are a whole grid apart (a multiple of 4 KiB on the usual grids), so reading and
 /// writing them a value per lane per cell put every lane's line in one L1 set. The
 /// buffers' cells are kRowBufferPad doubles more than the lanes apart, so that copying a
 /// lane's row into them does not put every cell's line in a few sets either.
-template <int Dim, SpatialScheme Scheme, bool Repair, int S, int K, bool Directional, bool Store>
+template <int Dim, SpatialScheme Scheme, bool Repair, int S, int K, LaneRows Rows, bool Store>
 SweepCounters batch_impl(const Block& b, const BatchSweep& o) {
   SweepCounters counters;
   constexpr std::ptrdiff_t W = kLaneWidth;
@@ -153,13 +157,13 @@ SweepCounters batch_impl(const Block& b, const BatchSweep& o) {
       const std::ptrdiff_t j = j0 + jj * dj;
       double* const xr = o.x_face + (k * ny + j) * L;
       const std::ptrdiff_t row = (k * ny + j) * nx;
-      if constexpr (Directional)
+      if constexpr (Rows != LaneRows::none)
         for (std::ptrdiff_t l = 0; l < L; ++l) {
           const double* own = o.angular_source[l] + row;
-          const double* sigma = o.sigma_t_of[l] + row;
-          for (std::ptrdiff_t i = 0; i < nx; ++i) {
-            o.row_source[i * Ls + l] = own[i];
-            o.row_sigma[i * Ls + l] = sigma[i];
+          for (std::ptrdiff_t i = 0; i < nx; ++i) o.row_source[i * Ls + l] = own[i];
+          if constexpr (Rows == LaneRows::source_and_sigma) {
+            const double* sigma = o.sigma_t_of[l] + row;
+            for (std::ptrdiff_t i = 0; i < nx; ++i) o.row_sigma[i * Ls + l] = sigma[i];
           }
         }
       // One cell: solve its lanes from the source qv (harmonics) into pv, write the
@@ -169,14 +173,15 @@ SweepCounters batch_impl(const Block& b, const BatchSweep& o) {
         double* const yr = o.y_face + (k * nx + i) * L;
         double* const zr = o.z_face + (j * nx + i) * L;
         const double src0 = o.source[c * s_terms];
-        [[maybe_unused]] const double* const own = Directional ? o.row_source + i * Ls : nullptr;
-        [[maybe_unused]] const double* const sigma_of = Directional ? o.row_sigma + i * Ls : nullptr;
+        constexpr bool own_sigma = Rows == LaneRows::source_and_sigma;
+        [[maybe_unused]] const double* const own = Rows != LaneRows::none ? o.row_source + i * Ls : nullptr;
+        [[maybe_unused]] const double* const sigma_of = own_sigma ? o.row_sigma + i * Ls : nullptr;
         auto lane_source = [&](std::ptrdiff_t l) {
           double v = S == 1 ? src0 * o.source_basis[l] : qv[l];
-          if constexpr (Directional) v += own[l];
+          if constexpr (Rows != LaneRows::none) v += own[l];
           return v;
         };
-        const double shared_sigma = Directional ? 0.0 : o.sigma_t[c];
+        const double shared_sigma = own_sigma ? 0.0 : o.sigma_t[c];
         // One pass over the lanes, a register at a time: solve, write the outflow,
         // accumulate the moment. A diamond lane whose outflow would be negative keeps
         // its inflow in the face arrays for the repair below, which is rare and runs
@@ -188,7 +193,7 @@ SweepCounters batch_impl(const Block& b, const BatchSweep& o) {
 #pragma omp simd
           for (std::ptrdiff_t w = 0; w < W; ++w) {
             const std::ptrdiff_t l = v + w;
-            const double sigma = Directional ? sigma_of[l] : shared_sigma;
+            const double sigma = own_sigma ? sigma_of[l] : shared_sigma;
             const double in_x = xr[l];
             const double in_y = Dim >= 2 ? yr[l] : 0.0;
             const double in_z = Dim >= 3 ? zr[l] : 0.0;
@@ -234,7 +239,7 @@ SweepCounters batch_impl(const Block& b, const BatchSweep& o) {
               const double in[3] = {xr[l], Dim >= 2 ? yr[l] : 0.0, Dim >= 3 ? zr[l] : 0.0};
               double out[3] = {0.0, 0.0, 0.0};
               pv[l] = diamond_fixup<Dim>(
-                  lane_source(l), Directional ? sigma_of[l] : shared_sigma, a, in, out);
+                  lane_source(l), own_sigma ? sigma_of[l] : shared_sigma, a, in, out);
               if constexpr (K == 1) sum += mb0[l] * (pv[l] - p);
               xr[l] = out[0];
               if constexpr (Dim >= 2) yr[l] = out[1];
@@ -310,25 +315,29 @@ SweepCounters batch_impl(const Block& b, const BatchSweep& o) {
   return counters;
 }
 
-template <int Dim, SpatialScheme Scheme, bool Repair, bool Directional, bool Store>
+template <int Dim, SpatialScheme Scheme, bool Repair, LaneRows Rows, bool Store>
 SweepCounters dispatch_terms(const Block& b, const BatchSweep& o) {
   if (o.source_terms == 1 && o.moment_terms == 1)
-    return batch_impl<Dim, Scheme, Repair, 1, 1, Directional, Store>(b, o);
+    return batch_impl<Dim, Scheme, Repair, 1, 1, Rows, Store>(b, o);
   if (o.source_terms == 1 && o.moment_terms == 10)
-    return batch_impl<Dim, Scheme, Repair, 1, 10, Directional, Store>(b, o);
-  return batch_impl<Dim, Scheme, Repair, 0, 0, Directional, Store>(b, o);
+    return batch_impl<Dim, Scheme, Repair, 1, 10, Rows, Store>(b, o);
+  return batch_impl<Dim, Scheme, Repair, 0, 0, Rows, Store>(b, o);
+}
+
+template <int Dim, SpatialScheme Scheme, bool Repair, LaneRows Rows>
+SweepCounters dispatch_store(const Block& b, const BatchSweep& o) {
+  return o.angular_flux ? dispatch_terms<Dim, Scheme, Repair, Rows, true>(b, o)
+                        : dispatch_terms<Dim, Scheme, Repair, Rows, false>(b, o);
 }
 
 template <int Dim, SpatialScheme Scheme, bool Repair>
 SweepCounters dispatch_rows(const Block& b, const BatchSweep& o) {
   // Per-ordinate rows (sigma_a(omega), directional emission, the time history) are read
-  // lane by lane; a scene without them runs the kernel that never touches them.
-  const bool directional = o.sigma_t_of != nullptr;
-  if (o.angular_flux)
-    return directional ? dispatch_terms<Dim, Scheme, Repair, true, true>(b, o)
-                       : dispatch_terms<Dim, Scheme, Repair, false, true>(b, o);
-  return directional ? dispatch_terms<Dim, Scheme, Repair, true, false>(b, o)
-                     : dispatch_terms<Dim, Scheme, Repair, false, false>(b, o);
+  // row by row; a scene without them runs the kernel that never touches them, and one
+  // whose sigma_t is shared by the ordinates reads it once per cell.
+  if (!o.angular_source) return dispatch_store<Dim, Scheme, Repair, LaneRows::none>(b, o);
+  if (!o.sigma_t_of) return dispatch_store<Dim, Scheme, Repair, LaneRows::source>(b, o);
+  return dispatch_store<Dim, Scheme, Repair, LaneRows::source_and_sigma>(b, o);
 }
 
 template <int Dim>

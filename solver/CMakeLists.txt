@@ -8,6 +8,7 @@ add_library(ordinate_core
   sweep/sweep_kernel.cpp
   sweep/sweep_kernel_refraction.cpp
   terms/refraction.cpp
+  terms/angular_reconstruction.cpp
   terms/absorption.cpp
   terms/scattering.cpp
   terms/emission.cpp
@@ -17,6 +18,7 @@ add_library(ordinate_core
   terms/term_set.cpp
   core/transport_solver.cpp
   core/iterations.cpp
+  core/anderson.cpp
   linear/petsc_runtime.cpp
   linear/krylov.cpp
   linear/graph_poisson.cpp

@@ -123,7 +123,8 @@ std::vector<double> prolong(const mesh::StructuredGrid& coarse, const std::vecto
 
 /// The order each axis's error has under the run's schemes, as the verification tests
 /// measure it (docs/physics.md): space 1 (step) or 2 (diamond) in h; angle 2 in the
-/// angular cell size, 1 where refraction's first-order upwind redistribution is on;
+/// angular cell size, 1 where refraction's redistribution is on with first-order upwind
+/// values (solver.angular_scheme = "upwind");
 /// frequency 1 with the frequency shift's upwind fluxes, else 2 (bin-integrated fields);
 /// time 1 (backward Euler) or 2 (BDF2) in dt.
 double expected_order(const std::string& axis, const Simulation& sim) {
@@ -135,7 +136,7 @@ double expected_order(const std::string& axis, const Simulation& sim) {
       if (e.name == name) return e.on;
     return false;
   };
-  if (axis == "angle") return on("refraction") ? 1.0 : 2.0;
+  if (axis == "angle") return on("refraction") && s.angular_scheme == AngularScheme::upwind ? 1.0 : 2.0;
   return on("frequency_shift") ? 1.0 : 2.0;
 }
 

@@ -41,8 +41,14 @@ ProblemSize estimate_size(const Scene& scene, const mesh::StructuredGrid& grid, 
   // solve without scattering over to GMRES too.
   const bool shift = FrequencyShift::needed(scene);
   const bool stores_flux = m.directional_coefficients > 0 || m.refraction || shift;
-  const bool krylov = scene.acceleration == Acceleration::gmres ||
-                      (scene.acceleration == Acceleration::automatic && (m.scattering || m.refraction || m.lagged || shift));
+  // Refraction's reconstructed angles make the sweep nonlinear: Anderson mixing instead,
+  // its iterate, sweep, residual, their last two and kAndersonDepth differences of each.
+  const bool mixing = m.refraction && scene.angular_scheme == AngularScheme::second_order &&
+                      scene.acceleration != Acceleration::none;
+  const bool krylov = !mixing && (scene.acceleration == Acceleration::gmres ||
+                                  (scene.acceleration == Acceleration::automatic &&
+                                   (m.scattering || m.refraction || m.lagged || shift)));
+  if (mixing) doubles += (5 + 2 * 6) * (cb * terms + faces + angular);
   if (krylov) {
     const std::size_t restart = static_cast<std::size_t>(scene.krylov_restart);
     const std::size_t basis = restart + 1 + (m.scattering ? restart : 0) + 6;
@@ -62,9 +68,11 @@ ProblemSize estimate_size(const Scene& scene, const mesh::StructuredGrid& grid, 
   // Refraction: each thread's batch inflow, the index field's face values (its angular
   // outflow rates are recomputed per cell, not stored) and every cell's upwind order of
   // its ordinates (2 bytes per unknown).
+  // Reconstructed angles: each face slot's value ratio mu, four per unknown.
   if (m.refraction)
     doubles += static_cast<std::size_t>(threads) * (s.ordinates >> grid.dimension()) * s.cells +
-               2 * static_cast<std::size_t>(grid.dimension()) * cb + (angular + 3) / 4;
+               2 * static_cast<std::size_t>(grid.dimension()) * cb + (angular + 3) / 4 +
+               (scene.angular_scheme == AngularScheme::second_order ? 4 * angular : 0);
   s.memory_bytes = doubles * sizeof(double);
   return s;
 }

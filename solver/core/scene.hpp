@@ -28,6 +28,9 @@ struct PhysicalConstants {
 };
 
 enum class SpatialScheme { step, diamond };
+/// The value refraction's direction faces carry: reconstructed in the upwind direction
+/// cell (terms/angular_reconstruction.hpp), or the upwind cell's average (first order).
+enum class AngularScheme { second_order, upwind };
 
 /// How the scattering (and lagged-boundary) fixed point is solved: plain source
 /// iteration, source iteration with a diffusion correction (DSA), GMRES with the sweep
@@ -162,6 +165,7 @@ struct Scene {
   bool refraction_forced_off = false;  // [effects] refraction = "off"
 
   SpatialScheme scheme = SpatialScheme::step;
+  AngularScheme angular_scheme = AngularScheme::second_order;  // [solver] angular_scheme
   double tolerance = 1e-8;
   int max_iterations = 1000;
   int scattering_order = 8;  // Legendre order kept for Henyey–Greenstein phases

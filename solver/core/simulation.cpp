@@ -66,7 +66,8 @@ Simulation::Simulation(const Scene& scene, int threads, std::shared_ptr<FirstCol
       materials_(evaluate_materials(scene, grid_, bins_, quadrature_)),
       boundaries_(std::make_unique<BoundaryConditions>(scene, grid_, quadrature_, bins_, materials_.wall_eta)),
       refraction_(Refraction::needed(materials_, scene)
-                      ? std::make_unique<Refraction>(grid_, quadrature_, materials_.eta, materials_.wall_eta, bins_.count())
+                      ? std::make_unique<Refraction>(grid_, quadrature_, materials_.eta, materials_.wall_eta, bins_.count(),
+                                                     scene.angular_scheme)
                       : nullptr),
       options_{scene.scheme, scene.tolerance, scene.max_iterations, scene.scattering_order, std::max(1, threads),
                scene.acceleration, scene.krylov_restart, scene.redistribution} {
@@ -148,7 +149,8 @@ void Simulation::set_time(double t) {
   }
   boundaries_ = std::make_unique<BoundaryConditions>(scene_, grid_, quadrature_, bins_, materials_.wall_eta);
   refraction_ = Refraction::needed(materials_, scene_)
-                    ? std::make_unique<Refraction>(grid_, quadrature_, materials_.eta, materials_.wall_eta, bins_.count())
+                    ? std::make_unique<Refraction>(grid_, quadrature_, materials_.eta, materials_.wall_eta, bins_.count(),
+                                                   scene_.angular_scheme)
                     : nullptr;
 }
 

@@ -108,6 +108,7 @@ TransportSolver::TransportSolver(const TransportProblem& problem, const SolverOp
     }
     for (std::size_t b = 0; b < batches; ++b)
       crossings_.push_back(problem.refraction->cross_into(layout_->batches()[b].ordinates, batch_of_));
+    if (problem.refraction->reconstruction()) build_face_ratios();
     upwind_orders_.resize(m.bins * batches);
     if (layout_->max_lanes() > 65536) throw std::invalid_argument("a refracting batch of more than 65,536 ordinates");
     // Threads only where the sorts outweigh waking them (5-8 ms on this machine kind).
@@ -247,6 +248,7 @@ void TransportSolver::sweep(const AngularBasis& basis, const std::vector<double>
   inflow_is_zero_ = !(full && !external_inflow_.empty()) && !terms_.needs().couples_bins;
   // A refracting sweep reads angular_inflow_ only where it is not zero (sweep_refractive).
   if (coupled && !bins_in_turn && !(refraction && inflow_is_zero_)) prepare_inflow(0, nb);
+  if (!face_ratios_.empty()) update_face_ratios();
   // The per-ordinate rows a lane reads: its own source (the couplings' inflow, or the
   // emission and time history) and its sigma_t where absorption depends on direction.
   const double* own_source = coupled                             ? angular_inflow_.data()
@@ -770,14 +772,23 @@ void TransportSolver::sweep_refractive(std::size_t b, std::size_t g, bool output
   // (none unless a source, the time history or another bin gives one), then the
   // neighbouring batches'.
   const auto lanes = static_cast<std::size_t>(real);
-  if (inflow_is_zero_)
+  if (inflow_is_zero_) {
     std::fill_n(tb.inflow.begin(), lanes * nc, 0.0);
-  else
-    for (std::size_t l = 0; l < lanes; ++l) {
-      const double* own = angular_inflow_.data() + phase_index(g, batch.ordinates[l], 0, nd, nc);
-      for (std::size_t c = 0; c < nc; ++c) tb.inflow[c * lanes + l] = own[c];
-    }
-  problem_.refraction->batch_inflow(g, angular_state_.data() + g * nd * nc, crossings_[b], lanes, tb.inflow.data());
+  } else {
+    // Eight cells (a cache line of each lane's row) at a time: lane by lane over all
+    // cells, each write would touch a line of its own.
+    constexpr std::size_t kBlock = 8;
+    for (std::size_t c0 = 0; c0 < nc; c0 += kBlock)
+      for (std::size_t l = 0; l < lanes; ++l) {
+        const double* own = angular_inflow_.data() + phase_index(g, batch.ordinates[l], 0, nd, nc);
+        for (std::size_t c = c0; c < std::min(nc, c0 + kBlock); ++c) tb.inflow[c * lanes + l] = own[c];
+      }
+  }
+  const std::size_t item = g * layout_->batches().size() + b;
+  const bool second_order = !face_ratios_.empty();
+  problem_.refraction->batch_inflow(g, angular_state_.data() + g * nd * nc, crossings_[b], lanes, tb.inflow.data(),
+                                    second_order ? crossing_ratio_[item].data() : nullptr,
+                                    second_order ? crossing_ratio_stride_[b].data() : nullptr);
   for (int l = 0; l < real; ++l) {
     const std::size_t row = phase_index(g, batch.ordinates[l], 0, nd, nc);
     tb.sigma_rows[l] = sigma_t_.data() + (sigma_t_stride_ ? row : g * nc);
@@ -810,7 +821,11 @@ void TransportSolver::sweep_refractive(std::size_t b, std::size_t g, bool output
   job.coupling = coupling.view();
   if (tb.rate.size() < coupling.from.size()) tb.rate.resize(coupling.from.size());
   job.rate = tb.rate.data();
-  job.order = upwind_orders_[g * layout_->batches().size() + b].data();
+  job.order = upwind_orders_[item].data();
+  if (second_order) {
+    job.face_ratio = face_ratios_[item].data();
+    job.ratio_of_coupling = coupling.ratio_of_coupling.data();
+  }
   job.repaired = tb.repaired.data();
   job.numerator = tb.scratch.data();
   job.denominator = job.numerator + L;
@@ -823,6 +838,54 @@ void TransportSolver::sweep_refractive(std::size_t b, std::size_t g, bool output
                    job, grid.dimension(), options_.scheme,
                    linearity == Linearity::linear ? sweep::Fixup::off : sweep::Fixup::on)
                    .negative_fixups;
+}
+
+void TransportSolver::build_face_ratios() {
+  const Refraction& r = *problem_.refraction;
+  const auto& batches = layout_->batches();
+  const std::size_t nc = problem_.grid.cell_count(), nb = problem_.bins.count(), B = batches.size();
+  std::vector<std::size_t> lane_of(problem_.quadrature.size(), 0);
+  std::vector<std::size_t> lanes(B);  // the real lanes, as the coupling's slots count them
+  for (std::size_t b = 0; b < B; ++b) {
+    lanes[b] = couplings_[b].direction.size() / 3;
+    for (std::size_t l = 0; l < batches[b].ordinates.size(); ++l) lane_of[batches[b].ordinates[l]] = l;
+  }
+  // mu = 1 until a sweep has a psi to take it from (and in slots no face flows out of).
+  face_ratios_.resize(nb * B);
+  for (std::size_t g = 0; g < nb; ++g)
+    for (std::size_t b = 0; b < B; ++b)
+      face_ratios_[g * B + b].assign(nc * sweep::kOutflowFaces * lanes[b], 1.0);
+  const auto slot = [&](std::size_t g, std::size_t d, std::size_t face) {
+    const std::size_t b = static_cast<std::size_t>(batch_of_[d]);
+    return face_ratios_[g * B + b].data() + r.slot_of(d, face) * lanes[b] + lane_of[d];
+  };
+  const auto stride = [&](std::size_t d) { return sweep::kOutflowFaces * lanes[static_cast<std::size_t>(batch_of_[d])]; };
+  ratio_targets_.resize(nb);
+  for (std::size_t g = 0; g < nb; ++g) {
+    AngularReconstruction::RatioTargets& t = ratio_targets_[g];
+    for (std::size_t f = 0; f < r.face_count(); ++f) {
+      t.forward.push_back(slot(g, r.face_from(f), f));
+      t.forward_stride.push_back(stride(r.face_from(f)));
+      t.backward.push_back(slot(g, r.face_to(f), f));
+      t.backward_stride.push_back(stride(r.face_to(f)));
+    }
+  }
+  crossing_ratio_.resize(nb * B);
+  crossing_ratio_stride_.resize(B);
+  for (std::size_t b = 0; b < B; ++b) {
+    const Refraction::BatchCrossing& x = crossings_[b];
+    for (std::size_t e = 0; e < x.face.size(); ++e) {
+      crossing_ratio_stride_[b].push_back(stride(x.from[e]));
+      for (std::size_t g = 0; g < nb; ++g) crossing_ratio_[g * B + b].push_back(slot(g, x.from[e], x.face[e]));
+    }
+  }
+}
+
+void TransportSolver::update_face_ratios() {
+  const AngularReconstruction& r = *problem_.refraction->reconstruction();
+  const std::size_t nc = problem_.grid.cell_count(), nd = problem_.quadrature.size(), nb = problem_.bins.count();
+  for (std::size_t g = 0; g < nb; ++g)
+    r.ratios(angular_state_.data() + g * nd * nc, problem_.refraction->gradient(g), nc, ratio_targets_[g], threads_);
 }
 
 SolveResult TransportSolver::solve(const IterationObserver& observer, const std::vector<double>* initial) {
@@ -854,6 +917,10 @@ SolveResult TransportSolver::solve(const IterationObserver& observer, const std:
   } else if (!iterate) {
     result.method = "single sweep";
     result.converged = true;
+  } else if (!face_ratios_.empty() && options_.acceleration != Acceleration::none) {
+    // Second order in angle: its limiter makes the sweep nonlinear, which GMRES's operator
+    // must not be.
+    anderson_solve(scatter_moments, diffusion_ != nullptr && scattering, result, observer, t0);
   } else if (options_.acceleration == Acceleration::gmres ||
              (options_.acceleration == Acceleration::automatic && scattering)) {
     krylov_solve(scatter_moments, result, observer, t0, warm);

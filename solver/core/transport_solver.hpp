@@ -132,6 +132,11 @@ class TransportSolver {
                         ThreadBuffers& buffers, Linearity linearity);
   void sweep(const AngularBasis& basis, const std::vector<double>& source, std::vector<double>& moments, Drive drive,
              SolveResult& result, Linearity linearity = Linearity::repaired);
+  /// Second order in angle (Refraction::reconstruction): every face's value ratio mu
+  /// from angular_state_ into face_ratios_, at each sweep's start. The sweep is then
+  /// nonlinear, so solve() never hands it to GMRES (anderson_solve instead).
+  void update_face_ratios();
+  void build_face_ratios();
   void build_source(const double* scatter_moments, std::vector<double>& source, Drive drive) const;
   /// DSA: adds D^-1 (sigma_s r V) to the isotropic moment, r the isotropic part of `residual`.
   void diffusion_correction(const std::vector<double>& residual, std::vector<double>& moments, SolveResult& result) const;
@@ -168,6 +173,11 @@ class TransportSolver {
   void krylov_solve(std::vector<double>& scatter_moments, SolveResult& result, const IterationObserver& observer,
                     Clock::time_point t0, bool warm = false, Handover* handover = nullptr);
   static constexpr int kSwitchSweeps = 10;
+  /// Source iteration (with DSA where `dsa`) accelerated by Anderson mixing
+  /// (core/anderson.cpp): the solve of a nonlinear sweep, the second order in angle.
+  void anderson_solve(std::vector<double>& scatter_moments, bool dsa, SolveResult& result,
+                      const IterationObserver& observer, Clock::time_point t0);
+  static constexpr int kAndersonDepth = 6;
 
   TransportProblem problem_;
   SolverOptions options_;
@@ -205,7 +215,14 @@ class TransportSolver {
   // Where a term stores psi: the current angular flux, and the per-sweep inflow of the
   // coupling terms (other bins; refraction adds its own batch by batch) plus the external one.
   std::vector<double> angular_state_, angular_inflow_;
-  bool inflow_is_zero_ = false;  // this sweep's angular_inflow_ is zero (no own source, no other bin's)
+  bool inflow_is_zero_ = false;
+  // Second order in angle (empty: first order): each (bin, batch)'s face ratios mu
+  // [cell][face slot][lane] (RefractiveBatch::face_ratio), where the reconstruction
+  // writes each face's, and the crossing faces' pointers into the sending batch's.
+  std::vector<std::vector<double>> face_ratios_;                    // [bin * batches + batch]
+  std::vector<AngularReconstruction::RatioTargets> ratio_targets_;  // [bin]
+  std::vector<std::vector<const double*>> crossing_ratio_;          // [bin * batches + batch] -> [crossing]
+  std::vector<std::vector<std::size_t>> crossing_ratio_stride_;     // [batch] -> [crossing]  // this sweep's angular_inflow_ is zero (no own source, no other bin's)
   // A block of a distributed run: per face [bin][ordinate][face cell], the inflow received
   // from the rank across it and the outflow to send it (empty for the domain's own faces).
   std::array<std::vector<double>, 6> interface_inflow_, interface_outflow_;

@@ -653,9 +653,12 @@ void read_time(const toml::table& root, const DeckContext& file, Scene& s) {
 
 void read_solver(const toml::table& root, const DeckContext& file, Scene& s) {
   TableReader r(subtable(root, "solver", file), "solver.", file);
-  r.allow_only({"scheme", "tolerance", "max_iterations", "scattering_order", "acceleration", "krylov_restart",
+  r.allow_only({"scheme", "angular_scheme", "tolerance", "max_iterations", "scattering_order", "acceleration", "krylov_restart",
                 "first_collision", "first_collision_tolerance", "error_estimate", "petsc_options"});
   s.scheme = r.choice("scheme", "step", {"step", "diamond"}) == "diamond" ? SpatialScheme::diamond : SpatialScheme::step;
+  s.angular_scheme = r.choice("angular_scheme", "second_order", {"second_order", "upwind"}) == "upwind"
+                       ? AngularScheme::upwind
+                       : AngularScheme::second_order;
   s.tolerance = r.positive("tolerance", s.tolerance);
   s.max_iterations = static_cast<int>(r.integer("max_iterations", s.max_iterations, 1, 100000000));
   s.scattering_order = static_cast<int>(r.integer("scattering_order", s.scattering_order, 1, 32));

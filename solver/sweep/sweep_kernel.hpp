@@ -143,6 +143,12 @@ struct RefractiveBatch {
   /// kOutflowFaces) direction faces of max(0, k . g), k [component][face][lane] signed
   /// outward and per unit solid angle (zero for a face a lane lacks, at a pole).
   const double* outflow_k[3] = {nullptr, nullptr, nullptr};
+  /// Second order in angle (terms/angular_reconstruction.hpp): each face's value as a
+  /// multiple mu of its upwind lane's psi, [cell][face slot][lane] as outflow_k, and for
+  /// each coupling face where its sending lane's mu sits in a cell's block. Null: first
+  /// order (mu = 1).
+  const double* face_ratio = nullptr;
+  const int* ratio_of_coupling = nullptr;
   double* const* psi = nullptr;               // [lane] -> [cell] previous sweep in, this sweep out
   double* row_psi = nullptr;                  // [nx][stride + kRowBufferPad] scratch: one x-row's psi, zero in the padding
   double* moments = nullptr;                  // [cell][moment_terms]

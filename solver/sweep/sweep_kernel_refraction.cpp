@@ -28,7 +28,7 @@ void sort_by_key(int* order, const double* key, int n) {
   }
 }
 
-template <int Dim, SpatialScheme Scheme, bool Repair>
+template <int Dim, SpatialScheme Scheme, bool Repair, bool Scaled>
 SweepCounters refractive_impl(const Block& b, const RefractiveBatch& o) {
   SweepCounters counters;
   const int L = o.lanes, stride = o.stride, S = o.source_terms, K = o.moment_terms;
@@ -104,16 +104,29 @@ SweepCounters refractive_impl(const Block& b, const RefractiveBatch& o) {
           for (int l = 0; l < L; ++l) o.source_of[l] += q * basis[l];
         }
         const LaneCouplings& lc = o.coupling;
+        // Second order in angle: every face's rate times its value's ratio mu to the
+        // sending lane's psi, the same mu for the sender's removal and the receiver's gain.
+        [[maybe_unused]] const double* mu = Scaled ? o.face_ratio + c * kOutflowFaces * L : nullptr;
 #pragma omp simd
-        for (int e = 0; e < lc.faces; ++e)
-          o.rate[e] = std::max(lc.k[0][e] * g[0] + lc.k[1][e] * g[1] + lc.k[2][e] * g[2], 0.0);
+        for (int e = 0; e < lc.faces; ++e) {
+          const double rate = std::max(lc.k[0][e] * g[0] + lc.k[1][e] * g[1] + lc.k[2][e] * g[2], 0.0);
+          if constexpr (Scaled)
+            o.rate[e] = rate * mu[o.ratio_of_coupling[e]];
+          else
+            o.rate[e] = rate;
+        }
 #pragma omp simd
         for (int l = 0; l < L; ++l) {
           const double q = o.source_of[l];
           double outflow = 0.0;
           for (int s = 0; s < kOutflowFaces; ++s) {
             const std::ptrdiff_t at = s * L + l;
-            outflow += std::max(o.outflow_k[0][at] * g[0] + o.outflow_k[1][at] * g[1] + o.outflow_k[2][at] * g[2], 0.0);
+            const double rate =
+                std::max(o.outflow_k[0][at] * g[0] + o.outflow_k[1][at] * g[1] + o.outflow_k[2][at] * g[2], 0.0);
+            if constexpr (Scaled)
+              outflow += rate * mu[at];
+            else
+              outflow += rate;
           }
           o.removal_of[l] = o.sigma_t_of[l][c] + outflow;
           double num = q, den = o.removal_of[l];
@@ -285,12 +298,18 @@ SweepCounters refractive_impl(const Block& b, const RefractiveBatch& o) {
   return counters;
 }
 
-template <int Dim>
+template <int Dim, bool Scaled>
 SweepCounters refractive_scheme(const Block& b, const RefractiveBatch& o, SpatialScheme scheme,
                                 Fixup fixup) {
-  if (scheme == SpatialScheme::step) return refractive_impl<Dim, SpatialScheme::step, false>(b, o);
-  return fixup == Fixup::on ? refractive_impl<Dim, SpatialScheme::diamond, true>(b, o)
-                            : refractive_impl<Dim, SpatialScheme::diamond, false>(b, o);
+  if (scheme == SpatialScheme::step) return refractive_impl<Dim, SpatialScheme::step, false, Scaled>(b, o);
+  return fixup == Fixup::on ? refractive_impl<Dim, SpatialScheme::diamond, true, Scaled>(b, o)
+                            : refractive_impl<Dim, SpatialScheme::diamond, false, Scaled>(b, o);
+}
+
+template <int Dim>
+SweepCounters refractive_order(const Block& b, const RefractiveBatch& o, SpatialScheme scheme, Fixup fixup) {
+  return o.face_ratio ? refractive_scheme<Dim, true>(b, o, scheme, fixup)
+                      : refractive_scheme<Dim, false>(b, o, scheme, fixup);
 }
 
 }  // namespace
@@ -321,11 +340,11 @@ SweepCounters sweep_batch_refractive(const Block& block, const RefractiveBatch& 
                                      int dimension, SpatialScheme scheme, Fixup fixup) {
   switch (dimension) {
     case 1:
-      return refractive_scheme<1>(block, batch, scheme, fixup);
+      return refractive_order<1>(block, batch, scheme, fixup);
     case 2:
-      return refractive_scheme<2>(block, batch, scheme, fixup);
+      return refractive_order<2>(block, batch, scheme, fixup);
     default:
-      return refractive_scheme<3>(block, batch, scheme, fixup);
+      return refractive_order<3>(block, batch, scheme, fixup);
   }
 }
 

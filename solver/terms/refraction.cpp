@@ -19,7 +19,7 @@ std::array<double, 3> to_frame(const glm::dvec3& v, quadrature::PolarAxis axis) 
 
 Refraction::Refraction(const mesh::StructuredGrid& grid, const quadrature::ProductQuadrature& quad,
                        const std::vector<double>& eta, const std::array<std::vector<double>, 6>& wall_eta,
-                       std::size_t bins)
+                       std::size_t bins, AngularScheme scheme)
     : grid_(grid), quadrature_(quad) {
   const std::size_t nd = quad.size();
   // Direction faces with their exact flux integrals per unit component of g'.
@@ -81,9 +81,16 @@ Refraction::Refraction(const mesh::StructuredGrid& grid, const quadrature::Produ
     for (Face& f : faces_) f.k[comp] += p[f.from] - p[f.to];
   }
 
+  if (scheme == AngularScheme::second_order) {
+    std::vector<AngularReconstruction::FaceFlux> fluxes;
+    fluxes.reserve(faces_.size());
+    for (const Face& f : faces_) fluxes.push_back({f.from, f.to, f.k});
+    reconstruction_.emplace(quad, fluxes);
+  }
   const auto [lo, hi] = std::minmax_element(eta.begin(), eta.end());
   reason_ = "eta varies in space (" + std::to_string(*lo) + " to " + std::to_string(*hi) +
-            "): angular redistribution, well balanced in L / eta^2, solved upwind in each cell";
+            "): angular redistribution, well balanced in L / eta^2, solved upwind in each cell, " +
+            (reconstruction_ ? "second order in angle (limited reconstruction)" : "first order in angle (upwind)");
   fields_.resize(bins);
   for (std::size_t g = 0; g < bins; ++g)
     build_field(fields_[g], eta.data() + g * grid.cell_count(), wall_eta, g);
@@ -160,12 +167,14 @@ Refraction::BatchCoupling Refraction::couple_within(const std::vector<std::size_
       const double scale = (f.to == to ? 1.0 : -1.0) / quadrature_[to].weight;
       out.from.push_back(lane_of[other]);
       for (int a = 0; a < 3; ++a) out.k[static_cast<std::size_t>(a)].push_back(scale * f.k[a]);
+      out.ratio_of_coupling.push_back(static_cast<int>(slot_of(other, fi) * lanes.size()) + lane_of[other]);
     }
     // Padded to kOutflowFaces per lane (the lane itself, k = 0: it brings nothing), so
     // that the ordered solve's loop has a fixed trip count.
     while (out.from.size() < (l + 1) * static_cast<std::size_t>(sweep::kOutflowFaces)) {
       out.from.push_back(static_cast<int>(l));
       for (auto& k : out.k) k.push_back(0.0);
+      out.ratio_of_coupling.push_back(static_cast<int>(l));
     }
     if (out.from.size() != (l + 1) * static_cast<std::size_t>(sweep::kOutflowFaces))
       throw std::logic_error("an ordinate with more direction faces than the sweep's slots");
@@ -211,6 +220,7 @@ Refraction::BatchCrossing Refraction::cross_into(const std::vector<std::size_t>&
       out.from.push_back(other);
       // Flux toward `to` is positive F on a face it receives (to == f.to), negative else.
       out.sign.push_back(f.to == to ? 1.0 : -1.0);
+      out.sender_slot.push_back(slot_of(other, fi));
       out.inv_w.push_back(1.0 / quadrature_[to].weight);
     }
   }
@@ -218,16 +228,23 @@ Refraction::BatchCrossing Refraction::cross_into(const std::vector<std::size_t>&
 }
 
 void Refraction::batch_inflow(std::size_t bin, const double* L, const BatchCrossing& crossing, std::size_t stride,
-                              double* out) const {
+                              double* out, const double* const* ratio, const std::size_t* ratio_stride) const {
   const IndexField& field = fields_[bin];
   const std::size_t nc = grid_.cell_count(), n = crossing.face.size();
   for (std::size_t c = 0; c < nc; ++c) {
     double* row = out + c * stride;
     for (std::size_t e = 0; e < n; ++e) {
       const double toward = crossing.sign[e] * flux(field, faces_[crossing.face[e]], c);
-      if (toward > 0.0) row[crossing.lane[e]] += toward * crossing.inv_w[e] * L[crossing.from[e] * nc + c];
+      if (toward > 0.0)
+        row[crossing.lane[e]] += toward * crossing.inv_w[e] * L[crossing.from[e] * nc + c] *
+                                 (ratio ? ratio[e][c * ratio_stride[e]] : 1.0);
     }
   }
+}
+
+std::size_t Refraction::slot_of(std::size_t d, std::size_t face) const {
+  const auto& faces = faces_of_[d];
+  return static_cast<std::size_t>(std::find(faces.begin(), faces.end(), face) - faces.begin());
 }
 
 bool Refraction::couples(const std::vector<int>& batch_of, int a, int b) const {

@@ -12,6 +12,7 @@
 // vanishes to round-off.
 
 #include <array>
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -20,6 +21,7 @@
 #include "solver/core/materials.hpp"
 #include "solver/core/scene.hpp"
 #include "solver/sweep/sweep_kernel.hpp"
+#include "solver/terms/angular_reconstruction.hpp"
 #include "solver/terms/term.hpp"
 
 namespace ordinate {
@@ -35,7 +37,8 @@ class Refraction : public Term {
   /// `eta` per [bin][cell], > 0 (a dispersive index bends each bin differently);
   /// `wall_eta` at the boundary faces (MaterialFields::wall_eta).
   Refraction(const mesh::StructuredGrid& grid, const quadrature::ProductQuadrature& quadrature,
-             const std::vector<double>& eta, const std::array<std::vector<double>, 6>& wall_eta, std::size_t bins);
+             const std::vector<double>& eta, const std::array<std::vector<double>, 6>& wall_eta, std::size_t bins,
+             AngularScheme scheme = AngularScheme::second_order);
 
   /// The faces whose both ends are among `lanes` (ordinates), per receiving lane
   /// (sweep::LaneCouplings), and the lanes' directions in the quadrature's frame.
@@ -46,6 +49,9 @@ class Refraction : public Term {
     // Every face of each lane, signed outward and per unit solid angle, as
     // RefractiveBatch::outflow_k: [component][face slot][lane].
     std::array<std::vector<double>, 3> outflow_k;
+    /// [face] of `from`: where its sending lane's slot sits in a [face slot][lane] block
+    /// (RefractiveBatch::ratio_of_coupling).
+    std::vector<int> ratio_of_coupling;
     sweep::LaneCouplings view() const {
       return {from.data(), {k[0].data(), k[1].data(), k[2].data()}, static_cast<int>(from.size())};
     }
@@ -60,6 +66,7 @@ class Refraction : public Term {
   /// sweep's own.
   struct BatchCrossing {
     std::vector<std::size_t> face, lane, from;  // [crossing] face, receiving lane, sending ordinate
+    std::vector<std::size_t> sender_slot;       // [crossing] the face's slot among the sender's faces
     std::vector<double> sign, inv_w;            // toward the lane; 1 / its weight
   };
   BatchCrossing cross_into(const std::vector<std::size_t>& lanes, const std::vector<int>& batch_of) const;
@@ -67,8 +74,16 @@ class Refraction : public Term {
   /// unit solid angle: sum over inflow faces |F| / w_d L[d'][c] (bin `bin`, L
   /// [ordinate][cell] of that bin; out [cell][lane] with `stride` lanes, as the sweep
   /// reads it). Cell by cell, so that each cell's row of `out` is written once.
+  /// Second order in angle: `ratio` [crossing] the sending ordinate's mu of cell c at
+  /// ratio[e][c * ratio_stride[e]] (AngularReconstruction), scaling each inflow; null: 1.
   void batch_inflow(std::size_t bin, const double* L, const BatchCrossing& crossing, std::size_t stride,
-                    double* out) const;
+                    double* out, const double* const* ratio = nullptr, const std::size_t* ratio_stride = nullptr) const;
+  /// The slot of face `face` among ordinate d's faces (outflow_k's face slot).
+  std::size_t slot_of(std::size_t d, std::size_t face) const;
+  /// The faces as the reconstruction sees them: index i here is face i of slot_of.
+  std::size_t face_count() const { return faces_.size(); }
+  std::size_t face_from(std::size_t face) const { return faces_[face].from; }
+  std::size_t face_to(std::size_t face) const { return faces_[face].to; }
   /// Whether a direction face joins an ordinate of batch a to one of batch b.
   bool couples(const std::vector<int>& batch_of, int a, int b) const;
   std::string name() const override { return "refraction"; }
@@ -78,6 +93,10 @@ class Refraction : public Term {
     n.stores_flux = n.couples_ordinates = n.iterates = true;
     return n;
   }
+
+  /// The second-order values of the direction faces, or null where the deck asks for
+  /// first-order upwind ones (solver.angular_scheme = "upwind").
+  const AngularReconstruction* reconstruction() const { return reconstruction_ ? &*reconstruction_ : nullptr; }
 
   /// Largest |sum over directions of the angular fluxes| over cells (round-off check).
   double conservation_defect() const;
@@ -102,6 +121,7 @@ class Refraction : public Term {
   std::vector<Face> faces_;
   std::vector<std::vector<std::size_t>> faces_of_;  // [ordinate] -> face indices
   std::vector<IndexField> fields_;                  // [bin]
+  std::optional<AngularReconstruction> reconstruction_;
   std::string reason_;
 };
 

@@ -8,9 +8,11 @@
 //  - ConstantIndex: a constant eta = 1.5 must cost nothing (the straight-ray kernel runs).
 //  - Scattering: Henyey-Greenstein P8 against isotropic scattering, 16^3 x 288 x 8.
 //  - RefractionSweeps: sweeps to 1e-9 with a graded index and no scattering, at two
-//    angular resolutions: 1D slab, 2D Gaussian bump, Luneburg lens, 3D Gaussian bump.
-//  - RefractionCost: the graded-index sweep against the straight-ray sweep on the same
-//    grid and ordinates (3D bump deck), measured side by side.
+//    angular resolutions: 1D slab, 2D Gaussian bump, Luneburg lens, 3D Gaussian bump;
+//    with the reconstructed (second-order) angular values and with upwind ones.
+//  - RefractionCost: the graded-index sweep (second order in angle, and upwind) against
+//    the straight-ray sweep on the same grid and ordinates, measured side by side: the
+//    3D bump deck at 32^3 cells x 12 x 24 ordinates.
 #include <benchmark/benchmark.h>
 
 #include <algorithm>
@@ -95,25 +97,31 @@ void Scattering(benchmark::State& state, bool henyey_greenstein) {
   for (auto _ : state) report(state, measure(scene, 2), 2);
 }
 
-void RefractionSweeps(benchmark::State& state, const char* deck, int n_mu, int n_phi) {
+void RefractionSweeps(benchmark::State& state, const char* deck, int n_mu, int n_phi, const char* angular) {
   const ordinate::Scene scene = ordinate::io::read_deck(
       deck_path(deck), {"angles.n_mu=" + std::to_string(n_mu), "angles.n_phi=" + std::to_string(n_phi),
-                        "solver.tolerance=1e-9", "output.vtk=false"});
+                        "solver.tolerance=1e-9", "output.vtk=false", std::string("solver.angular_scheme=") + angular});
   for (auto _ : state) report(state, measure(scene, 2, 1), 2);
 }
 
 void RefractionCost(benchmark::State& state) {
-  const ordinate::Scene graded = ordinate::io::read_deck(deck_path("tests/bench/refraction_bump_3d.toml"));
+  const std::vector<std::string> size{"grid.cells=[32,32,32]", "angles.n_mu=12", "angles.n_phi=24"};
+  const ordinate::Scene graded = ordinate::io::read_deck(deck_path("tests/bench/refraction_bump_3d.toml"), size);
+  std::vector<std::string> first_order = size;
+  first_order.push_back("solver.angular_scheme=upwind");
+  const ordinate::Scene upwind = ordinate::io::read_deck(deck_path("tests/bench/refraction_bump_3d.toml"), first_order);
   ordinate::Scene straight = graded;
   ordinate::FieldSpec index;
   index.constant = 1.5;
   index.origin = "ordinate-bench";
   straight.regions[0].eta = index;
   for (auto _ : state) {
-    const Measured g = measure(graded, 2), s = measure(straight, 2);
+    const Measured g = measure(graded, 2, 1), u = measure(upwind, 2, 1), s = measure(straight, 2);
     report(state, g, 2);
+    state.counters["upwind_grind_ns"] = u.grind_ns;
     state.counters["straight_grind_ns"] = s.grind_ns;
     state.counters["ratio"] = g.grind_ns / s.grind_ns;
+    state.counters["upwind_ratio"] = u.grind_ns / s.grind_ns;
   }
 }
 
@@ -124,14 +132,22 @@ BENCHMARK(GrindSize)->Arg(16)->Arg(32)->Arg(64)->Unit(kUnit)->Iterations(1);
 BENCHMARK(ConstantIndex)->Unit(kUnit)->Iterations(1);
 BENCHMARK_CAPTURE(Scattering, isotropic, false)->Unit(kUnit)->Iterations(1);
 BENCHMARK_CAPTURE(Scattering, henyey_greenstein_p8, true)->Unit(kUnit)->Iterations(1);
-BENCHMARK_CAPTURE(RefractionSweeps, slab_1d_16x8, "tests/bench/refraction_slab_1d.toml", 16, 8)->Unit(kUnit)->Iterations(1);
-BENCHMARK_CAPTURE(RefractionSweeps, slab_1d_32x16, "tests/bench/refraction_slab_1d.toml", 32, 16)->Unit(kUnit)->Iterations(1);
-BENCHMARK_CAPTURE(RefractionSweeps, bump_2d_16x32, "tests/bench/refraction_bump_2d.toml", 16, 32)->Unit(kUnit)->Iterations(1);
-BENCHMARK_CAPTURE(RefractionSweeps, bump_2d_32x64, "tests/bench/refraction_bump_2d.toml", 32, 64)->Unit(kUnit)->Iterations(1);
-BENCHMARK_CAPTURE(RefractionSweeps, luneburg_8x32, "examples/benchmarks/luneburg_lens.toml", 8, 32)->Unit(kUnit)->Iterations(1);
-BENCHMARK_CAPTURE(RefractionSweeps, luneburg_16x64, "examples/benchmarks/luneburg_lens.toml", 16, 64)->Unit(kUnit)->Iterations(1);
-BENCHMARK_CAPTURE(RefractionSweeps, bump_3d_8x16, "tests/bench/refraction_bump_3d.toml", 8, 16)->Unit(kUnit)->Iterations(1);
-BENCHMARK_CAPTURE(RefractionSweeps, bump_3d_16x32, "tests/bench/refraction_bump_3d.toml", 16, 32)->Unit(kUnit)->Iterations(1);
+BENCHMARK_CAPTURE(RefractionSweeps, slab_1d_16x8, "tests/bench/refraction_slab_1d.toml", 16, 8, "second_order")->Unit(kUnit)->Iterations(1);
+BENCHMARK_CAPTURE(RefractionSweeps, slab_1d_16x8_upwind, "tests/bench/refraction_slab_1d.toml", 16, 8, "upwind")->Unit(kUnit)->Iterations(1);
+BENCHMARK_CAPTURE(RefractionSweeps, slab_1d_32x16, "tests/bench/refraction_slab_1d.toml", 32, 16, "second_order")->Unit(kUnit)->Iterations(1);
+BENCHMARK_CAPTURE(RefractionSweeps, slab_1d_32x16_upwind, "tests/bench/refraction_slab_1d.toml", 32, 16, "upwind")->Unit(kUnit)->Iterations(1);
+BENCHMARK_CAPTURE(RefractionSweeps, bump_2d_16x32, "tests/bench/refraction_bump_2d.toml", 16, 32, "second_order")->Unit(kUnit)->Iterations(1);
+BENCHMARK_CAPTURE(RefractionSweeps, bump_2d_16x32_upwind, "tests/bench/refraction_bump_2d.toml", 16, 32, "upwind")->Unit(kUnit)->Iterations(1);
+BENCHMARK_CAPTURE(RefractionSweeps, bump_2d_32x64, "tests/bench/refraction_bump_2d.toml", 32, 64, "second_order")->Unit(kUnit)->Iterations(1);
+BENCHMARK_CAPTURE(RefractionSweeps, bump_2d_32x64_upwind, "tests/bench/refraction_bump_2d.toml", 32, 64, "upwind")->Unit(kUnit)->Iterations(1);
+BENCHMARK_CAPTURE(RefractionSweeps, luneburg_8x32, "examples/benchmarks/luneburg_lens.toml", 8, 32, "second_order")->Unit(kUnit)->Iterations(1);
+BENCHMARK_CAPTURE(RefractionSweeps, luneburg_8x32_upwind, "examples/benchmarks/luneburg_lens.toml", 8, 32, "upwind")->Unit(kUnit)->Iterations(1);
+BENCHMARK_CAPTURE(RefractionSweeps, luneburg_16x64, "examples/benchmarks/luneburg_lens.toml", 16, 64, "second_order")->Unit(kUnit)->Iterations(1);
+BENCHMARK_CAPTURE(RefractionSweeps, luneburg_16x64_upwind, "examples/benchmarks/luneburg_lens.toml", 16, 64, "upwind")->Unit(kUnit)->Iterations(1);
+BENCHMARK_CAPTURE(RefractionSweeps, bump_3d_8x16, "tests/bench/refraction_bump_3d.toml", 8, 16, "second_order")->Unit(kUnit)->Iterations(1);
+BENCHMARK_CAPTURE(RefractionSweeps, bump_3d_8x16_upwind, "tests/bench/refraction_bump_3d.toml", 8, 16, "upwind")->Unit(kUnit)->Iterations(1);
+BENCHMARK_CAPTURE(RefractionSweeps, bump_3d_16x32, "tests/bench/refraction_bump_3d.toml", 16, 32, "second_order")->Unit(kUnit)->Iterations(1);
+BENCHMARK_CAPTURE(RefractionSweeps, bump_3d_16x32_upwind, "tests/bench/refraction_bump_3d.toml", 16, 32, "upwind")->Unit(kUnit)->Iterations(1);
 BENCHMARK(RefractionCost)->Unit(kUnit)->Iterations(1);
 
 }  // namespace

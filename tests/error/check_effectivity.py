@@ -53,9 +53,14 @@ cases = [
     # The deck key rather than the flag (the run is the same).
     (f"{bench}/hot_wall_slab.toml", ["solver.error_estimate=companions"], None),
     (f"{bench}/graded_index_box.toml", [], None),
-    # Refraction's first-order angular redistribution dominates at 400 cells: refined in
-    # angle so that the coarsest companion (8 polar cells) is still asymptotic.
-    (f"{mms}/mms_refraction_1d.toml", ["angles.n_mu=32"], lambda summary: {"absorption": 8.0}),
+    # Refraction's first-order (upwind) angular redistribution dominates at 400 cells:
+    # refined in angle so that the coarsest companion (8 polar cells) is still asymptotic.
+    (f"{mms}/mms_refraction_1d.toml", ["angles.n_mu=32", "solver.angular_scheme=upwind"],
+     lambda summary: {"absorption": 8.0}),
+    # The reconstructed (second-order) values on an angular part that varies over the
+    # whole sphere. (On mms_refraction_1d's, linear in mu, they converge at order ~3, so
+    # an order-2 bar is 2.5-9 times the error there: safe, not sharp.)
+    (f"{mms}/mms_refraction_sphere.toml", ["angles.n_mu=16", "angles.n_phi=32"], None),
 ]
 for scheme in ("step", "diamond"):
     cases += [

@@ -90,28 +90,82 @@ INSTANTIATE_TEST_SUITE_P(
 namespace {
 
 // The angular redistribution term alone in angle: a fine diamond mesh keeps the spatial
-// error far below the angular one, so refining n_mu measures the first-order upwind
-// fluxes between (mu, phi) cells.
-TEST(ManufacturedRefraction, AngularTermIsFirstOrderInAngle) {
-  double errors[3];
-  const int n_mu[3] = {8, 16, 32};
-  for (int level = 0; level < 3; ++level) {
-    const auto run = ordinate::testing::run_deck(ordinate::testing::source_path("tests/mms/mms_refraction_1d.toml"),
-                                                 {"angles.n_mu=" + std::to_string(n_mu[level]), "grid.cells=[2000]"});
-    ASSERT_TRUE(run.result.converged) << run.result.diagnosis;
-    ASSERT_NE(run.sim->refraction(), nullptr);
-    const auto& grid = run.sim->grid();
-    double e = 0.0;
-    for (std::size_t i = grid.cells(0) / 10; i < grid.cells(0) - grid.cells(0) / 10; ++i) {
-      const double x = grid.cell_center(i, 0, 0).x, exact = 4.0 * std::numbers::pi * std::sin(std::numbers::pi * x);
-      e = std::max(e, std::abs(run.moments.incident_radiation[i] / exact - 1.0));
-    }
-    errors[level] = e;
+// error far below the angular one, so refining n_mu measures the fluxes between (mu, phi)
+// cells: first order for the upwind values, second for the reconstructed ones.
+double slab_refraction_error(int n_mu, const std::string& angular_scheme) {
+  const auto run = ordinate::testing::run_deck(ordinate::testing::source_path("tests/mms/mms_refraction_1d.toml"),
+                                               {"angles.n_mu=" + std::to_string(n_mu), "grid.cells=[2000]",
+                                                "solver.angular_scheme=" + angular_scheme});
+  EXPECT_TRUE(run.result.converged) << run.result.diagnosis;
+  EXPECT_NE(run.sim->refraction(), nullptr);
+  const auto& grid = run.sim->grid();
+  double e = 0.0;
+  for (std::size_t i = grid.cells(0) / 10; i < grid.cells(0) - grid.cells(0) / 10; ++i) {
+    const double x = grid.cell_center(i, 0, 0).x, exact = 4.0 * std::numbers::pi * std::sin(std::numbers::pi * x);
+    e = std::max(e, std::abs(run.moments.incident_radiation[i] / exact - 1.0));
   }
-  const double order = std::log2(errors[1] / errors[2]);
-  std::printf("refraction angular term: errors %.3e %.3e %.3e, order %.3f\n", errors[0], errors[1], errors[2], order);
+  return e;
+}
+
+TEST(ManufacturedRefraction, UpwindAngularTermIsFirstOrderInAngle) {
+  const double e[3] = {slab_refraction_error(8, "upwind"), slab_refraction_error(16, "upwind"),
+                       slab_refraction_error(32, "upwind")};
+  const double order = std::log2(e[1] / e[2]);
+  std::printf("refraction angular term, upwind: errors %.3e %.3e %.3e, order %.3f\n", e[0], e[1], e[2], order);
   EXPECT_GT(order, 0.85);
   EXPECT_LT(order, 1.15);
+}
+
+TEST(ManufacturedRefraction, ReconstructedAngularTermIsSecondOrderInAngle) {
+  const double e[3] = {slab_refraction_error(8, "second_order"), slab_refraction_error(16, "second_order"),
+                       slab_refraction_error(32, "second_order")};
+  const double order = std::log2(e[1] / e[2]);
+  std::printf("refraction angular term, second order: errors %.3e %.3e %.3e, order %.3f\n", e[0], e[1], e[2], order);
+  EXPECT_GT(order, 1.8);
+}
+
+// tests/mms/mms_refraction_sphere.toml: an angular part exp(a . w) that varies over the
+// whole sphere, so mu and phi faces, the poles and the cell around -grad eta all carry
+// the solution. G's largest relative error over the inner 80 % of the slab.
+double sphere_refraction_error(int n_mu, int n_phi, int cells, const std::string& angular_scheme) {
+  const auto run = ordinate::testing::run_deck(
+      ordinate::testing::source_path("tests/mms/mms_refraction_sphere.toml"),
+      {"angles.n_mu=" + std::to_string(n_mu), "angles.n_phi=" + std::to_string(n_phi),
+       "grid.cells=[" + std::to_string(cells) + "]", "solver.angular_scheme=" + angular_scheme});
+  EXPECT_TRUE(run.result.converged) << run.result.diagnosis;
+  const double a = std::sqrt(0.8 * 0.8 + 0.4 * 0.4 + 0.3 * 0.3), mean = std::sinh(a) / a;
+  const auto& grid = run.sim->grid();
+  double e = 0.0;
+  for (std::size_t i = grid.cells(0) / 10; i < grid.cells(0) - grid.cells(0) / 10; ++i) {
+    const double x = grid.cell_center(i, 0, 0).x;
+    const double exact = 4.0 * std::numbers::pi * std::sin(std::numbers::pi * x) * mean;
+    e = std::max(e, std::abs(run.moments.incident_radiation[i] / exact - 1.0));
+  }
+  return e;
+}
+
+TEST(ManufacturedRefraction, SmoothOverTheSphereConvergesAtSecondOrderInAngle) {
+  // Space fixed and fine (diamond, 1000 cells: spatial error ~1e-7), n_mu x n_phi doubled.
+  double e[2][3];
+  const char* schemes[2] = {"upwind", "second_order"};
+  for (int s = 0; s < 2; ++s)
+    for (int level = 0; level < 3; ++level)
+      e[s][level] = sphere_refraction_error(4 << level, 8 << level, 1000, schemes[s]);
+  const double upwind = std::log2(e[0][1] / e[0][2]), second = std::log2(e[1][1] / e[1][2]);
+  std::printf("sphere MMS in angle: upwind %.3e %.3e %.3e (order %.3f); second order %.3e %.3e %.3e (order %.3f)\n",
+              e[0][0], e[0][1], e[0][2], upwind, e[1][0], e[1][1], e[1][2], second);
+  EXPECT_LT(upwind, 1.3);  // a wrong (first-order) scheme fails the bound below
+  EXPECT_GT(second, 1.8);
+  EXPECT_LT(e[1][2], 0.25 * e[0][2]);
+}
+
+TEST(ManufacturedRefraction, SmoothOverTheSphereConvergesAtSecondOrderInSpaceAndAngleTogether) {
+  // Diamond in space, cells and n_mu x n_phi doubled together.
+  double e[3];
+  for (int level = 0; level < 3; ++level) e[level] = sphere_refraction_error(4 << level, 8 << level, 50 << level, "second_order");
+  const double order = std::log2(e[1] / e[2]);
+  std::printf("sphere MMS in space and angle: %.3e %.3e %.3e (order %.3f)\n", e[0], e[1], e[2], order);
+  EXPECT_GT(order, 1.8);
 }
 
 }  // namespace

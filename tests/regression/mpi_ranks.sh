@@ -111,9 +111,10 @@ same_as_serial moving_index_in_part "$root/tests/regression/decks/mpi_time_refra
 same_as_serial graded_index "$root/tests/bench/refraction_bump_3d.toml" --set 'grid.cells=[12,12,12]' --set angles.n_mu=4 \
   --set angles.n_phi=8 --set solver.tolerance=1e-12 --set output.vtk=true
 # Gauss-Seidel sweeps handed over to GMRES from their last sweep (no sweep for b or the
-# first residual), every rank the same way: the Luneburg lens, coarse.
+# first residual), every rank the same way: the Luneburg lens, coarse, with first-order
+# angles (the reconstructed ones are nonlinear and mix sweeps instead: graded_index above).
 same_as_serial handover "$root/examples/benchmarks/luneburg_lens.toml" --set 'grid.cells=[30,30]' \
-  --set angles.n_phi=16 --set output.vtk=true
+  --set angles.n_phi=16 --set output.vtk=true --set solver.angular_scheme='"upwind"'
 grep -q '"method": "source iteration, then GMRES(30)"' "$work/handover_2/summary.json" ||
   { echo "FAIL handover: the lens did not hand over to GMRES"; status=1; }
 # Output in pieces (output.pieces = "per_rank"): each rank writes its block as a piece of

@@ -116,11 +116,17 @@ scheme = ")" + std::string(scheme) + "\"\n");
 INSTANTIATE_TEST_SUITE_P(Dimensions, WallInGradedIndex, ::testing::Values(1, 2, 3),
                          [](const auto& p) { return std::to_string(p.param) + "D"; });
 
-TEST(Refraction, HotWallSlabHasNoReturningPhotonsAndGApproachesTheCriticalAngleLaw) {
+class HotWallSlab : public ::testing::TestWithParam<const char*> {};
+
+TEST_P(HotWallSlab, HasNoReturningPhotonsAndGApproachesTheCriticalAngleLaw) {
   // Transparent slab, eta = 1 + x, black wall at T on x = 0, cold far side: L = eta^2 B
   // for mu > mu_c = sqrt(1 - (eta0/eta)^2), zero below; net flux pi eta0^2 B everywhere.
+  // The jump at mu_c is a discontinuity in angle: both angular schemes converge at first
+  // order there, the reconstructed one from a smaller error.
   const double b = planck_bin(0.5, 1.5, 1.0, Units::natural);
+  const std::string scheme = GetParam();
   double previous = 1.0;
+  std::vector<double> errors;
   for (int n_mu : {16, 32, 64}) {
     const auto run = run_deck_text(R"(
 [grid]
@@ -140,7 +146,7 @@ max_iterations = 500
 [output]
 probes = [[0.505]]
 )",
-                                   {"angles.n_mu=" + std::to_string(n_mu)});
+                                   {"angles.n_mu=" + std::to_string(n_mu), "solver.angular_scheme=" + scheme});
     ASSERT_TRUE(run.result.converged) << run.result.diagnosis;
     double current = 0.0;  // sum over mu > 0 of w mu B: the discrete pi eta0^2 B
     for (const auto& o : run.sim->quadrature().ordinates())
@@ -156,11 +162,17 @@ probes = [[0.505]]
     const std::size_t c = grid.locate({0.505, 0, 0}).value()[0];
     const double g_exact = 2 * kPi * eta * eta * b * (1 - mu_c);
     const double error = std::abs(run.moments.incident_radiation[c] / g_exact - 1.0);
-    EXPECT_LT(error, previous) << n_mu;
+    errors.push_back(error);
+    std::printf("%s, n_mu %d: G error %.3e\n", scheme.c_str(), n_mu, error);
     previous = error;
   }
-  EXPECT_LT(previous, 0.03);  // first order in angle across the critical-angle jump
+  // At first order in angle across the critical-angle jump (halving per refinement, give or
+  // take the jump's place in its cell).
+  EXPECT_LT(errors[2], 0.6 * errors[0]);
+  EXPECT_LT(previous, 0.03);
 }
+
+INSTANTIATE_TEST_SUITE_P(AngularSchemes, HotWallSlab, ::testing::Values("upwind", "second_order"));
 
 TEST(Refraction, ConstantIndexRunsTheStraightRayKernelAndScalesTheEnergyDensity) {
   const std::string deck = R"(
@@ -272,19 +284,19 @@ Spot focal_spot(const ordinate::testing::DeckRun& run) {
           std::sin(angle)};
 }
 
-TEST(Refraction, BeamCurvatureErrorFallsUnderAngularRefinement) {
-  // The beam of examples/bending_beam.toml, eta^2 = 1 + G y: its centroid bends as
-  // y0 + kappa x^2 with kappa = G / (4 eta^2(y0)) for a ray leaving along x. Refining the
-  // directions (n_mu and n_phi doubled together) must shrink the curvature error, at an
-  // observed order near one (the angular flux is upwinded, first order in the cell size).
+/// The beam of examples/bending_beam.toml, eta^2 = 1 + G y: its centroid bends as
+/// y0 + kappa x^2 with kappa = G / (4 eta^2(y0)) for a ray leaving along x. The relative
+/// curvature errors with n_mu x n_phi = 4 x 16, 8 x 32, 16 x 64.
+std::vector<double> beam_curvature_errors(const std::string& angular_scheme) {
   const double gradient = 0.3, y0 = 1.0, exact = gradient / (4.0 * (1.0 + gradient * y0));
   std::vector<double> errors;
   for (int level = 0; level < 3; ++level) {
     const int n_mu = 4 << level, n_phi = 16 << level;
     const auto run = ordinate::testing::run_deck(
         ordinate::testing::source_path("examples/bending_beam.toml"),
-        {"grid.cells=[100, 100]", "angles.n_mu=" + std::to_string(n_mu), "angles.n_phi=" + std::to_string(n_phi)});
-    ASSERT_TRUE(run.result.converged) << run.result.diagnosis;
+        {"grid.cells=[100, 100]", "angles.n_mu=" + std::to_string(n_mu), "angles.n_phi=" + std::to_string(n_phi),
+         "solver.angular_scheme=" + angular_scheme});
+    EXPECT_TRUE(run.result.converged) << run.result.diagnosis;
     const auto& grid = run.sim->grid();
     double xx = 0.0, xy = 0.0;  // least squares of (centroid - y0) = kappa x^2
     for (std::size_t i = 0; i < grid.cells(0); ++i) {
@@ -301,16 +313,33 @@ TEST(Refraction, BeamCurvatureErrorFallsUnderAngularRefinement) {
     }
     const double kappa = xy / xx;
     errors.push_back(std::abs(kappa / exact - 1.0));
-    std::printf("%d x %d directions: curvature %.5f (exact %.5f), relative error %.3e\n", n_mu, n_phi, kappa, exact,
-                errors.back());
+    std::printf("%s, %d x %d directions: curvature %.5f (exact %.5f), relative error %.3e\n",
+                angular_scheme.c_str(), n_mu, n_phi, kappa, exact, errors.back());
   }
+  return errors;
+}
+
+TEST(Refraction, BeamCurvatureErrorFallsAtFirstOrderWithUpwindAngles) {
+  const std::vector<double> errors = beam_curvature_errors("upwind");
   for (std::size_t k = 1; k < errors.size(); ++k) {
     const double order = std::log2(errors[k - 1] / errors[k]);
     std::printf("observed order %.3f\n", order);
-    EXPECT_LT(errors[k], errors[k - 1]);
     EXPECT_GT(order, 0.8);  // measured 1.11 and 1.08 (errors 55 %, 25 %, 12 %)
     EXPECT_LT(order, 1.5);
   }
+}
+
+TEST(Refraction, BeamCurvatureErrorFallsFasterWithReconstructedAngles) {
+  // The beam rides one or two ordinates (a jump in angle at its edges), so the order is
+  // below two; it is measured 1.76 and 1.55 (errors 46 %, 14 %, 4.7 %), against 1.1 for
+  // the upwind values, and each level's error is below the upwind one's.
+  const std::vector<double> errors = beam_curvature_errors("second_order");
+  for (std::size_t k = 1; k < errors.size(); ++k) {
+    const double order = std::log2(errors[k - 1] / errors[k]);
+    std::printf("observed order %.3f\n", order);
+    EXPECT_GT(order, 1.4);
+  }
+  EXPECT_LT(errors.back(), 0.06);  // upwind: 12 %
 }
 
 TEST(Refraction, LuneburgLensFocusesTheBeamOnTheFarRim) {
@@ -328,13 +357,16 @@ TEST(Refraction, LuneburgLensFocusesTheBeamOnTheFarRim) {
   }
   EXPECT_GT(b.peak_value, a.peak_value);  // refinement sharpens the focus
   EXPECT_GT(b.peak_value, 1.3);           // concentrated above the incoming beam's G of about 1
-  // Slow lagged convergence (rate ~0.98): the balance closes to ~tolerance / (1 - rate).
   EXPECT_LT(std::abs(fine.balance.relative_imbalance()), 1e-6);
-  // Gauss-Seidel sweeps hand over to GMRES, which starts from their last sweep without
-  // sweeping again for its right-hand side or first residual: one sweep per iteration,
-  // plus the output sweep.
-  EXPECT_NE(fine.result.method.find("then GMRES"), std::string::npos) << fine.result.method;
+  // The reconstructed angles make the sweep nonlinear: Anderson-mixed sweeps, one per
+  // iteration, plus the output sweep.
+  EXPECT_NE(fine.result.method.find("Anderson"), std::string::npos) << fine.result.method;
   EXPECT_EQ(fine.result.sweeps, fine.result.iterations + 1);
+  // With upwind values, Gauss-Seidel sweeps hand over to GMRES, which starts from their
+  // last sweep without sweeping again for its right-hand side or first residual.
+  const auto upwind = ordinate::testing::run_deck(deck, {"solver.angular_scheme=upwind"});
+  EXPECT_NE(upwind.result.method.find("then GMRES"), std::string::npos) << upwind.result.method;
+  EXPECT_EQ(upwind.result.sweeps, upwind.result.iterations + 1);
 }
 
 }  // namespace

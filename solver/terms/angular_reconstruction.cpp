@@ -66,21 +66,28 @@ void AngularReconstruction::ratios_of_cells(const double* psi, const double* gra
     double* const to_f = targets.forward[f];
     double* const to_b = targets.backward[f];
     const std::size_t stride_f = targets.forward_stride[f], stride_b = targets.backward_stride[f];
+    // Every row read and both slots written unconditionally, the divisions made in every
+    // lane (by 1 where they are not needed): conditional loads, stores or divisions keep
+    // the loop from vectorizing. The slot of the orientation a cell does not have is read
+    // only with a zero rate there, so it may take this mu too.
+#pragma omp simd
     for (std::size_t c = first; c < first + count; ++c) {
       const double* g = gradient + 3 * c;
       const bool forward = k0 * g[0] + k1 * g[1] + k2 * g[2] > 0.0;
-      const double up = forward ? L_from[c] : L_to[c], across = forward ? L_to[c] : L_from[c];
-      const double far = forward ? L_far_f[c] : L_far_b[c];
+      const double l_from = L_from[c], l_to = L_to[c], far_f = L_far_f[c], far_b = L_far_b[c];
+      const double up = forward ? l_from : l_to, across = forward ? l_to : l_from;
+      const double far = forward ? far_f : far_b;
       const double num = (forward ? far_ratio_f : far_ratio_b) * (up - far), den = across - up;
       // num den > 0 implies num + den has their sign: the ratio is positive and finite.
       const bool slope = num * den > 0.0;
-      const double theta = slope ? std::min(1.0, (forward ? two_dx_f : two_dx_b) * num / (num + den)) : 0.0;
-      // A negative or zero upwind value (an iterate of GMRES) carries itself.
-      const double mu = up > 0.0 ? std::clamp(1.0 + theta * den / up, 0.0, forward ? largest_f : largest_b) : 1.0;
-      if (forward)
-        to_f[c * stride_f] = mu;
-      else
-        to_b[c * stride_b] = mu;
+      const double slope_theta = (forward ? two_dx_f : two_dx_b) * num / (slope ? num + den : 1.0);
+      const double theta = slope ? (slope_theta < 1.0 ? slope_theta : 1.0) : 0.0;
+      // A zero upwind value carries itself (mu = 1).
+      const bool positive = up > 0.0;
+      const double ratio = 1.0 + theta * den / (positive ? up : 1.0), largest = forward ? largest_f : largest_b;
+      const double bounded = ratio < 0.0 ? 0.0 : ratio > largest ? largest : ratio;
+      to_f[c * stride_f] = positive ? bounded : 1.0;
+      to_b[c * stride_b] = positive ? bounded : 1.0;
     }
   }
 }

@@ -310,7 +310,10 @@ struct RefractiveCase {
 class RefractiveStability : public ::testing::TestWithParam<RefractiveCase> {};
 
 TEST_P(RefractiveStability, BeamsThroughSharpAndSteepIndexChangesStayPositiveAndBalanced) {
+  // Both spatial schemes, with the reconstructed (limited, second-order) angular values
+  // and with upwind ones: non-negative, finite and balanced to the tolerance.
   const auto c = GetParam();
+  for (const char* angular : {"second_order", "upwind"})
   for (const char* scheme : {"step", "diamond"}) {
     const auto run = run_deck_text(std::string(R"(
 [grid]
@@ -330,10 +333,11 @@ xmin = { beam = { direction = )" + c.beam + R"(, flux = 1.0 } }
 tolerance = 1e-10
 max_iterations = 2000
 )",
-                                   {std::string("solver.scheme=") + scheme});
-    ASSERT_TRUE(run.result.converged) << c.name << " " << scheme << ": " << run.result.diagnosis;
+                                   {std::string("solver.scheme=") + scheme, std::string("solver.angular_scheme=") + angular});
+    ASSERT_TRUE(run.result.converged) << c.name << " " << scheme << " " << angular << ": " << run.result.diagnosis;
+    EXPECT_EQ(run.sim->refraction()->reconstruction() != nullptr, std::string(angular) == "second_order");
     expect_finite_and_non_negative(run);
-    EXPECT_LT(std::abs(run.balance.relative_imbalance()), 1e-8) << c.name << " " << scheme;
+    EXPECT_LT(std::abs(run.balance.relative_imbalance()), 1e-8) << c.name << " " << scheme << " " << angular;
     EXPECT_LT(run.sim->refraction()->conservation_defect(), 1e-12);
   }
 }

@@ -89,6 +89,11 @@ add_test(NAME deck_fuzz COMMAND deck_fuzz --inputs 20000 --seed 1 ${PROJECT_SOUR
          ${PROJECT_SOURCE_DIR}/tests/regression/decks ${PROJECT_SOURCE_DIR}/tests/bench)
 set_tests_properties(deck_fuzz PROPERTIES LABELS reliability TIMEOUT 600)
 
+# Refraction's G against exact curved rays (scripts/reference/curved_rays.py).
+add_test(NAME curved_rays COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/regression/check_curved_rays.py
+         $<TARGET_FILE:ordinate> ${PROJECT_SOURCE_DIR})
+set_tests_properties(curved_rays PROPERTIES LABELS regression)
+
 # Line-outs, probe spectra and time series against answers known independently of them.
 add_test(NAME output_files COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/regression/check_output_files.py
          $<TARGET_FILE:ordinate>)

@@ -62,7 +62,7 @@ int main(int argc, char** argv) {
   CLI::App* study = cli.add_subcommand("study", "refine axes and schemes; tables and work-precision plots");
   study->add_option("deck", study_args.deck, "input deck (TOML)")->required()->check(CLI::ExistingFile);
   study->add_option("--refine", study_args.axes, "axes: space,angle,frequency,time")->delimiter(',')->required();
-  study->add_option("--schemes", study_args.schemes, "schemes to compare: step,diamond")->delimiter(',');
+  study->add_option("--schemes", study_args.schemes, "schemes to compare: step,diamond (space) or second_order,upwind (refraction's angular values)")->delimiter(',');
   study->add_option("--levels", study_args.levels, "refinement levels per axis (default 4)");
   study->add_option("--coarsen", study_args.coarsen, "start this many halvings below the deck (default 0)");
   study->add_option("--out", study_args.out_dir, "output directory (default: runs/<name>_study)");

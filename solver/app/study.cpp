@@ -124,7 +124,9 @@ int study_command(const StudyArguments& args) {
                             "time refinement needs a transient deck");
     }
     for (const auto& s : args.schemes)
-      if (s != "step" && s != "diamond") throw io::DeckError("--schemes: unknown scheme '" + s + "' (step, diamond)");
+      if (s != "step" && s != "diamond" && s != "second_order" && s != "upwind")
+        throw io::DeckError("--schemes: unknown scheme '" + s +
+                            "' (step, diamond in space; second_order, upwind for refraction's angular values)");
     if (args.levels < 2) throw io::DeckError("--levels must be at least 2");
     // The coarsest and finest level of every axis must be valid decks: refused here,
     // before the first run, rather than after hours of the coarser ones.
@@ -169,7 +171,9 @@ int study_command(const StudyArguments& args) {
         for (int l = -args.coarsen; l < args.levels - args.coarsen; ++l) {
           StudyRun r{axis, scheme, "", l, 0.0, 0, 0, 0.0, 0, 0, false, {}};
           auto overrides = args.overrides;
-          overrides.push_back("solver.scheme=" + scheme);
+          // A spatial scheme, or refraction's angular one (with the deck's spatial scheme).
+          const bool angular = scheme == "second_order" || scheme == "upwind";
+          overrides.push_back((angular ? "solver.angular_scheme=" : "solver.scheme=") + scheme);
           const Refinement level = refine(base, axis, l);
           r.resolution = level.resolution;
           r.spacing = level.spacing;

@@ -81,12 +81,7 @@ Refraction::Refraction(const mesh::StructuredGrid& grid, const quadrature::Produ
     for (Face& f : faces_) f.k[comp] += p[f.from] - p[f.to];
   }
 
-  if (scheme == AngularScheme::second_order) {
-    std::vector<AngularReconstruction::FaceFlux> fluxes;
-    fluxes.reserve(faces_.size());
-    for (const Face& f : faces_) fluxes.push_back({f.from, f.to, f.k});
-    reconstruction_.emplace(quad, fluxes);
-  }
+  if (scheme == AngularScheme::second_order) reconstruction_.emplace(quad, face_fluxes());
   const auto [lo, hi] = std::minmax_element(eta.begin(), eta.end());
   reason_ = "eta varies in space (" + std::to_string(*lo) + " to " + std::to_string(*hi) +
             "): angular redistribution, well balanced in L / eta^2, solved upwind in each cell, " +
@@ -240,6 +235,13 @@ void Refraction::batch_inflow(std::size_t bin, const double* L, const BatchCross
                                  (ratio ? ratio[e][c * ratio_stride[e]] : 1.0);
     }
   }
+}
+
+std::vector<AngularReconstruction::FaceFlux> Refraction::face_fluxes() const {
+  std::vector<AngularReconstruction::FaceFlux> fluxes;
+  fluxes.reserve(faces_.size());
+  for (const Face& f : faces_) fluxes.push_back({f.from, f.to, f.k});
+  return fluxes;
 }
 
 std::size_t Refraction::slot_of(std::size_t d, std::size_t face) const {

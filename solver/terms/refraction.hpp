@@ -84,6 +84,8 @@ class Refraction : public Term {
   std::size_t face_count() const { return faces_.size(); }
   std::size_t face_from(std::size_t face) const { return faces_[face].from; }
   std::size_t face_to(std::size_t face) const { return faces_[face].to; }
+  /// Every face with its flux integral (what AngularReconstruction is built from).
+  std::vector<AngularReconstruction::FaceFlux> face_fluxes() const;
   /// Whether a direction face joins an ordinate of batch a to one of batch b.
   bool couples(const std::vector<int>& batch_of, int a, int b) const;
   std::string name() const override { return "refraction"; }

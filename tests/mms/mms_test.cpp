@@ -107,21 +107,24 @@ double slab_refraction_error(int n_mu, const std::string& angular_scheme) {
   return e;
 }
 
-TEST(ManufacturedRefraction, UpwindAngularTermIsFirstOrderInAngle) {
-  const double e[3] = {slab_refraction_error(8, "upwind"), slab_refraction_error(16, "upwind"),
-                       slab_refraction_error(32, "upwind")};
+/// The slab's observed order between n_mu = 16 and 32 (errors at 8, 16, 32 printed).
+double slab_refraction_order(const std::string& angular_scheme) {
+  const double e[3] = {slab_refraction_error(8, angular_scheme), slab_refraction_error(16, angular_scheme),
+                       slab_refraction_error(32, angular_scheme)};
   const double order = std::log2(e[1] / e[2]);
-  std::printf("refraction angular term, upwind: errors %.3e %.3e %.3e, order %.3f\n", e[0], e[1], e[2], order);
+  std::printf("refraction angular term, %s: errors %.3e %.3e %.3e, order %.3f\n", angular_scheme.c_str(), e[0], e[1],
+              e[2], order);
+  return order;
+}
+
+TEST(ManufacturedRefraction, UpwindAngularTermIsFirstOrderInAngle) {
+  const double order = slab_refraction_order("upwind");
   EXPECT_GT(order, 0.85);
   EXPECT_LT(order, 1.15);
 }
 
 TEST(ManufacturedRefraction, ReconstructedAngularTermIsSecondOrderInAngle) {
-  const double e[3] = {slab_refraction_error(8, "second_order"), slab_refraction_error(16, "second_order"),
-                       slab_refraction_error(32, "second_order")};
-  const double order = std::log2(e[1] / e[2]);
-  std::printf("refraction angular term, second order: errors %.3e %.3e %.3e, order %.3f\n", e[0], e[1], e[2], order);
-  EXPECT_GT(order, 1.8);
+  EXPECT_GT(slab_refraction_order("second_order"), 1.8);  // measured 2.9: L is linear in mu here
 }
 
 // tests/mms/mms_refraction_sphere.toml: an angular part exp(a . w) that varies over the

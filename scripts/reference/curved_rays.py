@@ -91,7 +91,8 @@ class Lens(Scene):
         self.kappa_expr = "exp(-((x + 1.25)/0.1)^2)" if sheet else "0.5"
 
     def eta0(self, P):
-        return math.sqrt(2.0 - float(np.sum(np.asarray(P[:self.dim]) ** 2))) if np.sum(np.asarray(P[:self.dim]) ** 2) < 1 else 1.0
+        rho2 = float(np.sum(np.asarray(P[:self.dim], float) ** 2))
+        return math.sqrt(2.0 - rho2) if rho2 < 1 else 1.0
 
     def eta_grad(self, r):  # the inner branch, continued past the rim (steps are cut there)
         e2 = np.maximum(2.0 - self.rho2(r), 1e-12)
@@ -210,7 +211,8 @@ def integrate(scene, r, p, tau, h=None, t_max=np.inf, tau_stop=np.inf):
     """Advance rays until they cross a boundary of scene.boundaries() (the state there is
     returned), reach tau_stop, or run past t_max. status: 0 crossed, 1 past t_max, 2 tau_stop.
     A crossing inside a step, also a graze (f < 0 at both ends, a maximum > 0 between), is
-    found on the RK4 step itself as a function of its length."""
+    found on the RK4 step itself as a function of its length: grazes at once (the ray may
+    go on), plain crossings all together at the end."""
     h = h or scene.h
     n = len(r)
     r_out, p_out, tau_out = r.copy(), p.copy(), tau.copy()
@@ -218,13 +220,15 @@ def integrate(scene, r, p, tau, h=None, t_max=np.inf, tau_stop=np.inf):
     bnds = scene.boundaries()
     idx = np.arange(n)
     t = 0.0
+    fin = []  # (ray ids, state before the step, step to a graze or inf, crossed-boundary flags)
     while len(idx) and t < t_max:
         r1, p1, tau1 = rk4(scene, r, p, tau, h)
-        hx = np.full(len(idx), np.inf)  # length of the step to the first crossing
-        for fb in bnds:
+        hx = np.full(len(idx), np.inf)  # step to a graze exit
+        over = np.zeros((len(bnds), len(idx)), bool)
+        for j, fb in enumerate(bnds):
             (f0, d0), (f1, d1) = fb(r, p), fb(r1, p1)
-            over = f1 > 0
-            graze = ~over & (d0 > 0) & (d1 < 0) & (np.maximum(f0, f1) > -0.5 * h * (d0 - d1))
+            over[j] = f1 > 0
+            graze = ~over[j] & (d0 > 0) & (d1 < 0) & (np.maximum(f0, f1) > -0.5 * h * (d0 - d1))
             if graze.any():  # the maximum of f in the step: where df/dt = 0
                 c = np.nonzero(graze)[0]
                 rc, pc, tc = r[c], p[c], tau[c]
@@ -239,18 +243,9 @@ def integrate(scene, r, p, tau, h=None, t_max=np.inf, tau_stop=np.inf):
                     rc, pc, tc = r[c], p[c], tau[c]
                     x, _ = illinois(lambda x: fb(*rk4(scene, rc, pc, tc, x)[:2])[0], np.zeros(len(c)), tp, f0[c], fp)
                     hx[c] = np.minimum(hx[c], x)
-            if over.any():
-                c = np.nonzero(over)[0]
-                rc, pc, tc = r[c], p[c], tau[c]
-                x, _ = illinois(lambda x: fb(*rk4(scene, rc, pc, tc, x)[:2])[0], np.zeros(len(c)), np.full(len(c), h),
-                                f0[c], f1[c])
-                hx[c] = np.minimum(hx[c], x)
-        crossed = np.isfinite(hx)
-        c = np.nonzero(crossed)[0]
-        if len(c):
-            rr, pp, tt = rk4(scene, r[c], p[c], tau[c], hx[c])
-            gi = idx[c]
-            r_out[gi], p_out[gi], tau_out[gi], status[gi] = rr, pp, tt, 0
+        crossed = np.isfinite(hx) | over.any(axis=0)
+        if crossed.any():
+            fin.append((idx[crossed], r[crossed], p[crossed], tau[crossed], hx[crossed], over[:, crossed]))
         stop = ~crossed & (tau1 >= tau_stop)
         gi = idx[stop]
         r_out[gi], p_out[gi], tau_out[gi], status[gi] = r1[stop], p1[stop], tau1[stop], 2
@@ -258,6 +253,19 @@ def integrate(scene, r, p, tau, h=None, t_max=np.inf, tau_stop=np.inf):
         idx, r, p, tau = idx[keep], r1[keep], p1[keep], tau1[keep]
         t += h
     r_out[idx], p_out[idx], tau_out[idx] = r, p, tau
+    if fin:
+        gi, rc, pc, tc, hx, over = (np.concatenate(x, axis=-1 if k == 5 else 0) for k, x in enumerate(zip(*fin)))
+        for j, fb in enumerate(bnds):
+            c = np.nonzero(over[j])[0]
+            if len(c):
+                rj, pj, tj = rc[c], pc[c], tc[c]
+                f0 = fb(rj, pj)[0]
+                f1 = fb(*rk4(scene, rj, pj, tj, h)[:2])[0]
+                x, _ = illinois(lambda x: fb(*rk4(scene, rj, pj, tj, x)[:2])[0], np.zeros(len(c)), np.full(len(c), h),
+                                f0, f1)
+                hx[c] = np.minimum(hx[c], x)
+        rr, pp, tt = rk4(scene, rc, pc, tc, hx)
+        r_out[gi], p_out[gi], tau_out[gi], status[gi] = rr, pp, tt, 0
     return r_out, p_out, tau_out, status
 
 
@@ -512,7 +520,7 @@ def incident(scene, P0, n, h=None):
     return float(np.sum(W * L) + e2 * trapped_w), e2 * trapped_w, float(np.sum(W[trapped])), err
 
 
-LADDERS = {"lens": [24, 48, 96, 192, 384], "nested": [32, 64, 128]}  # angular resolutions n, doubling
+LADDERS = {"lens": [24, 48, 96, 192, 384], "nested": [32, 64, 128, 256]}  # angular resolutions n, doubling
 
 
 def point_task(args):
@@ -639,7 +647,7 @@ def main():
                          "RK4 in dt = ds/eta (step 0.01, cut exactly at the lens rim and walls, |p| = eta to 1e-11; closed-form "
                          "straight rays outside the lens), over angular rules split at the lens silhouette, the trapping "
                          "threshold and the corners (lenses: Gauss-Legendre x Gauss/trapezoid, n up to 384; bump: Gauss-Legendre "
-                         "in w_z x adaptive Gauss-Kronrod in phi, n up to 128); G_error = the larger of the last two changes "
+                         "in w_z x adaptive Gauss-Kronrod in phi, n up to 256); G_error = the larger of the last two changes "
                          "on doubling n",
                "definition": "G = Int over the unit sphere of L dw, B = 1, cold walls; 2D scenes are z-invariant with 3D rays "
                              "(eta w_z conserved, a ray leaves when (x, y) leaves the square). G_trapped: the part of G from "

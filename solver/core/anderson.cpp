@@ -137,7 +137,13 @@ void TransportSolver::anderson_solve(std::vector<double>& phi, bool dsa, SolveRe
       previous_g.clear();
     }
     f.resize(n);
-    for (std::size_t i = 0; i < n; ++i) f[i] = g[i] - x[i];
+    {
+      const double* gi = g.data();
+      const double* xi = x.data();
+      double* fi = f.data();
+#pragma omp parallel for num_threads(threads_) if (parallel)
+      for (std::size_t i = 0; i < n; ++i) fi[i] = gi[i] - xi[i];
+    }
     if (!previous_g.empty()) {
       const std::size_t j = next_slot;
       dg[j].resize(n);
@@ -162,7 +168,7 @@ void TransportSolver::anderson_solve(std::vector<double>& phi, bool dsa, SolveRe
     }
     previous_g.swap(g);  // g is rebuilt by the next sweep
     previous_f.swap(f);
-    x = previous_g;
+    if (stored == 0) x = previous_g;
     if (stored > 0) {
       std::vector<double> rhs(stored, 0.0);
       for (std::size_t k = 0; k < stored; ++k) {
@@ -178,9 +184,10 @@ void TransportSolver::anderson_solve(std::vector<double>& phi, bool dsa, SolveRe
       std::vector<const double*> columns(stored);
       for (std::size_t k = 0; k < stored; ++k) columns[k] = dg[k].data();
       const bool non_negative = flux_non_negative_;
+      const double* gi = previous_g.data();
 #pragma omp parallel for num_threads(threads_) if (parallel)
       for (std::size_t i = 0; i < n; ++i) {
-        double v = x[i];
+        double v = gi[i];
         for (std::size_t k = 0; k < stored; ++k) v -= gamma[k] * columns[k][i];
         x[i] = non_negative ? std::max(v, 0.0) : v;
       }

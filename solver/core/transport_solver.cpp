@@ -825,6 +825,7 @@ void TransportSolver::sweep_refractive(std::size_t b, std::size_t g, bool output
   if (second_order) {
     job.face_ratio = face_ratios_[item].data();
     job.ratio_of_coupling = coupling.ratio_of_coupling.data();
+    job.ratio_stride = static_cast<std::ptrdiff_t>(sweep::ratio_block(static_cast<std::size_t>(real)));
   }
   job.repaired = tb.repaired.data();
   job.numerator = tb.scratch.data();
@@ -854,12 +855,12 @@ void TransportSolver::build_face_ratios() {
   face_ratios_.resize(nb * B);
   for (std::size_t g = 0; g < nb; ++g)
     for (std::size_t b = 0; b < B; ++b)
-      face_ratios_[g * B + b].assign(nc * sweep::kOutflowFaces * lanes[b], 1.0);
+      face_ratios_[g * B + b].assign(nc * sweep::ratio_block(lanes[b]), 1.0);
   const auto slot = [&](std::size_t g, std::size_t d, std::size_t face) {
     const std::size_t b = static_cast<std::size_t>(batch_of_[d]);
     return face_ratios_[g * B + b].data() + r.slot_of(d, face) * lanes[b] + lane_of[d];
   };
-  const auto stride = [&](std::size_t d) { return sweep::kOutflowFaces * lanes[static_cast<std::size_t>(batch_of_[d])]; };
+  const auto stride = [&](std::size_t d) { return sweep::ratio_block(lanes[static_cast<std::size_t>(batch_of_[d])]); };
   ratio_targets_.resize(nb);
   for (std::size_t g = 0; g < nb; ++g) {
     AngularReconstruction::RatioTargets& t = ratio_targets_[g];

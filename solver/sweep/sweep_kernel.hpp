@@ -149,6 +149,7 @@ struct RefractiveBatch {
   /// order (mu = 1).
   const double* face_ratio = nullptr;
   const int* ratio_of_coupling = nullptr;
+  std::ptrdiff_t ratio_stride = 0;  // doubles from one cell's block to the next's (ratio_block)
   double* const* psi = nullptr;               // [lane] -> [cell] previous sweep in, this sweep out
   double* row_psi = nullptr;                  // [nx][stride + kRowBufferPad] scratch: one x-row's psi, zero in the padding
   double* moments = nullptr;                  // [cell][moment_terms]
@@ -172,6 +173,11 @@ struct RefractiveBatch {
   double* cell_psi = nullptr;                 // [lane] scratch
   int* repaired = nullptr;                    // [lane] scratch
 };
+/// The doubles of a cell's face_ratio block for `lanes` lanes: a cache line more than its
+/// values, so that writing one slot of every cell (as the ratios are computed, face by
+/// face) does not step through memory at a power of two, whose lines share a cache set.
+inline std::size_t ratio_block(std::size_t lanes) { return kOutflowFaces * lanes + kRowBufferPad; }
+
 SweepCounters sweep_batch_refractive(const Block& block, const RefractiveBatch& batch, int dimension,
                                      SpatialScheme scheme, Fixup fixup = Fixup::on);
 

@@ -106,7 +106,7 @@ SweepCounters refractive_impl(const Block& b, const RefractiveBatch& o) {
         const LaneCouplings& lc = o.coupling;
         // Second order in angle: every face's rate times its value's ratio mu to the
         // sending lane's psi, the same mu for the sender's removal and the receiver's gain.
-        [[maybe_unused]] const double* mu = Scaled ? o.face_ratio + c * kOutflowFaces * L : nullptr;
+        [[maybe_unused]] const double* mu = Scaled ? o.face_ratio + c * o.ratio_stride : nullptr;
 #pragma omp simd
         for (int e = 0; e < lc.faces; ++e) {
           const double rate = std::max(lc.k[0][e] * g[0] + lc.k[1][e] * g[1] + lc.k[2][e] * g[2], 0.0);

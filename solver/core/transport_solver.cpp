@@ -824,7 +824,6 @@ void TransportSolver::sweep_refractive(std::size_t b, std::size_t g, bool output
   job.order = upwind_orders_[item].data();
   if (second_order) {
     job.face_ratio = face_ratios_[item].data();
-    job.ratio_of_coupling = coupling.ratio_of_coupling.data();
     job.ratio_stride = static_cast<std::ptrdiff_t>(sweep::ratio_block(static_cast<std::size_t>(real)));
   }
   job.repaired = tb.repaired.data();

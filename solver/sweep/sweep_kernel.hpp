@@ -102,8 +102,8 @@ SweepCounters sweep_batch(const Block& block, const BatchSweep& batch, int dimen
                           Fixup fixup = Fixup::on);
 
 /// The direction faces between the lanes of a batch, seen from their receiving lanes
-/// (the faces into lane l are l kOutflowFaces .. (l + 1) kOutflowFaces, padded with
-/// faces of k = 0), as arrays over faces so
+/// ([face slot][lane]: the faces into lane l are s lanes + l for its kOutflowFaces slots,
+/// a slot without a face inside the batch with k = 0), as arrays over faces so
 /// that one cell's coefficients are one vector loop: face e brings
 /// max(0, k_e . g) psi_from[e] per unit solid angle, g = grad ln eta of the cell in the
 /// quadrature's frame, k_e the face's flux integral signed toward the receiving lane and
@@ -144,11 +144,9 @@ struct RefractiveBatch {
   /// outward and per unit solid angle (zero for a face a lane lacks, at a pole).
   const double* outflow_k[3] = {nullptr, nullptr, nullptr};
   /// Second order in angle (terms/angular_reconstruction.hpp): each face's value as a
-  /// multiple mu of its upwind lane's psi, [cell][face slot][lane] as outflow_k, and for
-  /// each coupling face where its sending lane's mu sits in a cell's block. Null: first
-  /// order (mu = 1).
+  /// multiple mu of its upwind lane's psi, [cell][face slot][lane] as outflow_k and the
+  /// couplings (both ends of a face hold its mu). Null: first order (mu = 1).
   const double* face_ratio = nullptr;
-  const int* ratio_of_coupling = nullptr;
   std::ptrdiff_t ratio_stride = 0;  // doubles from one cell's block to the next's (ratio_block)
   double* const* psi = nullptr;               // [lane] -> [cell] previous sweep in, this sweep out
   double* row_psi = nullptr;                  // [nx][stride + kRowBufferPad] scratch: one x-row's psi, zero in the padding

@@ -111,7 +111,7 @@ SweepCounters refractive_impl(const Block& b, const RefractiveBatch& o) {
         for (int e = 0; e < lc.faces; ++e) {
           const double rate = std::max(lc.k[0][e] * g[0] + lc.k[1][e] * g[1] + lc.k[2][e] * g[2], 0.0);
           if constexpr (Scaled)
-            o.rate[e] = rate * mu[o.ratio_of_coupling[e]];
+            o.rate[e] = rate * mu[e];  // the couplings' [slot][lane] is the ratios'
           else
             o.rate[e] = rate;
         }
@@ -153,10 +153,10 @@ SweepCounters refractive_impl(const Block& b, const RefractiveBatch& o) {
         // the extremes of omega . g), so the inflow needs no test of which.
         const std::uint16_t* order = o.order + c * L;
         const auto inflow_of = [&](int l) {
-          const int e = l * kOutflowFaces;
+          const int s0 = l, s1 = L + l, s2 = 2 * L + l, s3 = 3 * L + l;  // its four slots
           static_assert(kOutflowFaces == 4, "the inflow below sums four faces in two pairs");
-          return (o.rate[e] * cell_psi[lc.from[e]] + o.rate[e + 1] * cell_psi[lc.from[e + 1]]) +
-                 (o.rate[e + 2] * cell_psi[lc.from[e + 2]] + o.rate[e + 3] * cell_psi[lc.from[e + 3]]);
+          return (o.rate[s0] * cell_psi[lc.from[s0]] + o.rate[s1] * cell_psi[lc.from[s1]]) +
+                 (o.rate[s2] * cell_psi[lc.from[s2]] + o.rate[s3] * cell_psi[lc.from[s3]]);
         };
         for (int n = 0; n < L; ++n) {
           const int l = order[n];

@@ -152,34 +152,34 @@ Refraction::BatchCoupling Refraction::couple_within(const std::vector<std::size_
   BatchCoupling out;
   std::vector<int> lane_of(quadrature_.size(), -1);
   for (std::size_t l = 0; l < lanes.size(); ++l) lane_of[lanes[l]] = static_cast<int>(l);
-  for (std::size_t l = 0; l < lanes.size(); ++l) {
+  // [face slot][lane], the slot a face has among the receiving lane's faces (as
+  // outflow_k's): a face and its value ratio mu then sit at the same index in the rates
+  // and in RefractiveBatch::face_ratio. A slot without a face inside the batch (none
+  // there, at a pole, or one crossing to another batch) brings nothing: the lane itself,
+  // k = 0, so that the ordered solve's sums have a fixed trip count.
+  const std::size_t L = lanes.size(), slots = static_cast<std::size_t>(sweep::kOutflowFaces);
+  out.from.assign(slots * L, 0);
+  for (auto& k : out.k) k.assign(slots * L, 0.0);
+  for (std::size_t l = 0; l < L; ++l) {
     const std::size_t to = lanes[l];
-    for (std::size_t fi : faces_of_[to]) {
-      const Face& f = faces_[fi];
+    if (faces_of_[to].size() > slots) throw std::logic_error("an ordinate with more direction faces than the sweep's slots");
+    for (std::size_t s = 0; s < slots; ++s) {
+      out.from[s * L + l] = static_cast<int>(l);
+      if (s >= faces_of_[to].size()) continue;
+      const Face& f = faces_[faces_of_[to][s]];
       const std::size_t other = f.to == to ? f.from : f.to;
       if (lane_of[other] < 0) continue;
       // Signed toward `to` and per unit solid angle of it (1 / w > 0 keeps max's sign).
       const double scale = (f.to == to ? 1.0 : -1.0) / quadrature_[to].weight;
-      out.from.push_back(lane_of[other]);
-      for (int a = 0; a < 3; ++a) out.k[static_cast<std::size_t>(a)].push_back(scale * f.k[a]);
-      out.ratio_of_coupling.push_back(static_cast<int>(slot_of(other, fi) * lanes.size()) + lane_of[other]);
+      out.from[s * L + l] = lane_of[other];
+      for (int a = 0; a < 3; ++a) out.k[static_cast<std::size_t>(a)][s * L + l] = scale * f.k[a];
     }
-    // Padded to kOutflowFaces per lane (the lane itself, k = 0: it brings nothing), so
-    // that the ordered solve's loop has a fixed trip count.
-    while (out.from.size() < (l + 1) * static_cast<std::size_t>(sweep::kOutflowFaces)) {
-      out.from.push_back(static_cast<int>(l));
-      for (auto& k : out.k) k.push_back(0.0);
-      out.ratio_of_coupling.push_back(static_cast<int>(l));
-    }
-    if (out.from.size() != (l + 1) * static_cast<std::size_t>(sweep::kOutflowFaces))
-      throw std::logic_error("an ordinate with more direction faces than the sweep's slots");
     const auto w = to_frame(quadrature_[to].omega, quadrature_.polar_axis());
     out.direction.insert(out.direction.end(), w.begin(), w.end());
   }
   // The outflow removal of the sweep (the flux leaving `d` through each face, positive
   // from -> to), recomputed per cell from g: it costs a few lane-wide multiplies, where a
   // stored rate per ordinate and cell would cost as much memory as psi and its traffic.
-  const std::size_t L = lanes.size();
   for (auto& k : out.outflow_k) k.assign(static_cast<std::size_t>(sweep::kOutflowFaces) * L, 0.0);
   for (std::size_t l = 0; l < L; ++l) {
     const std::size_t d = lanes[l];

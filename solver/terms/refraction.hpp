@@ -43,15 +43,12 @@ class Refraction : public Term {
   /// The faces whose both ends are among `lanes` (ordinates), per receiving lane
   /// (sweep::LaneCouplings), and the lanes' directions in the quadrature's frame.
   struct BatchCoupling {
-    std::vector<int> from;  // [lane][kOutflowFaces]
+    std::vector<int> from;  // [kOutflowFaces][lane]
     std::array<std::vector<double>, 3> k;
     std::vector<double> direction;  // [lane][3]
     // Every face of each lane, signed outward and per unit solid angle, as
     // RefractiveBatch::outflow_k: [component][face slot][lane].
     std::array<std::vector<double>, 3> outflow_k;
-    /// [face] of `from`: where its sending lane's slot sits in a [face slot][lane] block
-    /// (RefractiveBatch::ratio_of_coupling).
-    std::vector<int> ratio_of_coupling;
     sweep::LaneCouplings view() const {
       return {from.data(), {k[0].data(), k[1].data(), k[2].data()}, static_cast<int>(from.size())};
     }

@@ -48,7 +48,8 @@ class Scene:
     """dim: 2 (z-invariant, box in x, y) or 3. lens: eta = 1 outside the unit circle/sphere at
     the origin, and the curved part is traced only inside it."""
     lens = False
-    h = 0.01  # RK4 step in t (= s / eta): G moves < 2e-7 relative when halved
+    h = 0.01  # RK4 step in t (= s / eta)
+    step_rel = 1e-9  # bound on G's relative change when h is halved (--selftest)
 
     def __init__(self, name, dim, lo, hi):
         self.name, self.dim = name, dim
@@ -165,6 +166,7 @@ SCENES = {
     "lens_2d_thick": Lens("lens_2d_thick", 2, sheet=False),
 }
 LENS_POINTS = [(-0.5, 0.0), (0.0, 0.0), (0.5, 0.0), (1.0, 0.0), (1.2, 0.0), (1.4, 0.0), (1.0, 0.3), (0.0, 0.5), (1.2, -0.4)]
+SCENES["bump_2d"].step_rel = 2e-7
 POINTS = {
     "lens_2d": LENS_POINTS,
     "bump_2d": [(0.5, 0.5), (0.25, 0.5), (0.1, 0.1), (0.75, 0.6), (0.5, 0.9), (0.3, 0.7)],
@@ -532,8 +534,8 @@ def point_task(args):
         g, gt, extra, err = incident(scene, P0, n)
         gs.append(g)
     # the larger of the last two changes on doubling (convergence can be erratic), plus,
-    # for the adaptive rule, its kept Kronrod estimates
-    error = max(abs(gs[-1] - gs[-2]), abs(gs[-2] - gs[-3])) + (0.0 if scene.lens else extra)
+    # for the adaptive rule, its kept Kronrod estimates, plus the RK4 step's bound
+    error = max(abs(gs[-1] - gs[-2]), abs(gs[-2] - gs[-3])) + (0.0 if scene.lens else extra) + scene.step_rel * abs(gs[-1])
     return {"scene": name, "point": list(P0), "G": gs[-1], "G_error": error, "G_ladder": gs, "G_trapped": gt,
             "stray_trapped_weight": extra if scene.lens else 0.0, "invariant_error": err, "seconds": time.time() - t0}
 
@@ -611,6 +613,14 @@ def selftest():
     return ok
 
 
+def dumps(obj, indent=""):
+    """JSON with each list on one line."""
+    if isinstance(obj, dict):
+        inner = indent + " "
+        return "{\n" + ",\n".join(f"{inner}{json.dumps(k)}: {dumps(v, inner)}" for k, v in obj.items()) + "\n" + indent + "}"
+    return json.dumps(obj)
+
+
 def main():
     ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
     ap.add_argument("--selftest", action="store_true")
@@ -648,16 +658,16 @@ def main():
                          "straight rays outside the lens), over angular rules split at the lens silhouette, the trapping "
                          "threshold and the corners (lenses: Gauss-Legendre x Gauss/trapezoid, n up to 384; bump: Gauss-Legendre "
                          "in w_z x adaptive Gauss-Kronrod in phi, n up to 256); G_error = the larger of the last two changes "
-                         "on doubling n",
+                         "on doubling n, plus the step-halving bound (1e-9 of G; bump 2e-7)",
                "definition": "G = Int over the unit sphere of L dw, B = 1, cold walls; 2D scenes are z-invariant with 3D rays "
                              "(eta w_z conserved, a ray leaves when (x, y) leaves the square). G_trapped: the part of G from "
-                             "rays that never leave a 2D lens (those with (eta w_z)^2 > 2 - rho_max^2); L = eta^2 there because "
-                             "tau is infinite for any kappa > 0. In lens_2d kappa is ~1e-68 to 1e-3 on those orbits, so a "
+                             "rays that never leave a 2D lens (steep ones: with eta w_z conserved, the in-plane orbit, an "
+                             "ellipse about the axis, stays inside rho < 1); L = eta^2 there because tau is infinite for any "
+                             "kappa > 0. In lens_2d kappa is ~1e-68 to 1e-3 on those orbits, so a "
                              "solver reaches that only at infinite path length: compare G - G_trapped there as well",
                "scenes": scenes}
         with open(args.out, "w") as f:
-            json.dump(out, f, indent=1)
-            f.write("\n")
+            f.write(dumps(out) + "\n")
 
 
 if __name__ == "__main__":

@@ -10,7 +10,7 @@
 // the last G(x), a sweep's output like source iteration's, so the balance closes as it
 // does there. Two safeguards: a mixed iterate is projected onto psi >= 0 where the exact
 // solution is non-negative (an extrapolated negative psi sends the limiter and the
-// diamond fixup astray: the Luneburg beam with diamond diverged without it), and the
+// diamond fixup astray), and the
 // history is dropped when the change grows tenfold (a plain sweep restarts the mixing).
 #include <algorithm>
 #include <cmath>

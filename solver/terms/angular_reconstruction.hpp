@@ -38,11 +38,10 @@
 // 2 (dx / h_far) (L_up - L_far)). With mu taken from the last iterate, the sweep is the
 // first-order one with every face's rate F scaled by mu: the same upwind order in each
 // cell, every coefficient non-negative, so every iterate stays non-negative, and the
-// fixed point is the second-order solution. A lagged increment F theta (L_across - L_up)
-// as a source instead converged at 0.85 per sweep on the 2D bump (first order: 0.59),
-// could turn an ordinate's source negative, and cycled with diamond on the Luneburg
-// beam. mu depends on psi, so GMRES, whose operator must be linear, keeps mu frozen per
-// round (docs/physics.md).
+// fixed point is the second-order solution. (A lagged increment F theta (L_across - L_up)
+// as a source instead can turn an ordinate's source negative, and converged more slowly:
+// docs/refraction.md.) mu depends on psi, so the sweep is nonlinear and the solve mixes
+// sweeps (core/anderson.cpp) instead of handing a linear operator to GMRES.
 
 #include <array>
 #include <cstddef>
@@ -73,7 +72,6 @@ class AngularReconstruction {
   /// as it is: its rate is zero there).
   void ratios(const double* psi, const double* gradient, std::size_t cells, const RatioTargets& targets,
               int threads) const;
-  std::size_t face_count() const { return faces_.size(); }
 
  private:
   /// One face seen with one of its ends upwind: the ordinates up, across and far, the

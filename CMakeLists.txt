@@ -60,6 +60,9 @@ add_subdirectory(solver)
 if(ORDINATE_BUILD_TESTS)
   enable_testing()
   add_subdirectory(tests)
+  # Formatting is part of the suite: a source that differs from .clang-format fails it.
+  add_test(NAME clang_format COMMAND ${PROJECT_SOURCE_DIR}/scripts/check-format)
+  set_tests_properties(clang_format PROPERTIES LABELS lint)
 endif()
 
 if(ORDINATE_BUILD_BENCHMARKS)

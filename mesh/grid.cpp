@@ -9,7 +9,8 @@ namespace ordinate::mesh {
 StructuredGrid::StructuredGrid(int dimension, std::array<std::size_t, 3> cells,
                                std::array<double, 3> lower, std::array<double, 3> upper)
     : dimension_(dimension), cells_(cells), lower_(lower), upper_(upper) {
-  if (dimension < 1 || dimension > 3) throw std::invalid_argument("grid dimension must be 1, 2 or 3");
+  if (dimension < 1 || dimension > 3)
+    throw std::invalid_argument("grid dimension must be 1, 2 or 3");
   for (int a = 0; a < 3; ++a) {
     if (a >= dimension) {
       cells_[a] = 1;

@@ -3,9 +3,8 @@
 
 #include <array>
 #include <cstddef>
-#include <optional>
-
 #include <glm/vec3.hpp>
+#include <optional>
 
 namespace ordinate::mesh {
 

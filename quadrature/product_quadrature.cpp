@@ -24,8 +24,10 @@ ProductQuadrature::ProductQuadrature(int n_mu, int n_phi, PolarAxis polar_axis)
     for (int b = 0; b < n_phi; ++b) {
       const double phi = (b + 0.5) * dphi;
       const double c = sin_theta * std::cos(phi), s = sin_theta * std::sin(phi);
-      const glm::dvec3 omega = polar_axis == PolarAxis::z ? glm::dvec3(c, s, mu) : glm::dvec3(mu, c, s);
-      ordinates_.push_back({mu, phi, mu_lo, mu_hi, b * dphi, (b + 1) * dphi, omega, gl.weights[a] * dphi});
+      const glm::dvec3 omega =
+          polar_axis == PolarAxis::z ? glm::dvec3(c, s, mu) : glm::dvec3(mu, c, s);
+      ordinates_.push_back(
+          {mu, phi, mu_lo, mu_hi, b * dphi, (b + 1) * dphi, omega, gl.weights[a] * dphi});
     }
     mu_lo = mu_hi;
   }
@@ -33,10 +35,13 @@ ProductQuadrature::ProductQuadrature(int n_mu, int n_phi, PolarAxis polar_axis)
   // a to n_mu - 1 - a (Gauss nodes are symmetric); negating sin(theta) cos(phi) maps phi
   // to pi - phi, cell b to n_phi / 2 - 1 - b; negating sin(theta) sin(phi) maps phi to
   // -phi, cell b to n_phi - 1 - b. Each partner is checked against the negated direction.
-  auto index = [n_phi](int a, int b) { return static_cast<std::size_t>(a * n_phi + ((b % n_phi) + n_phi) % n_phi); };
+  auto index = [n_phi](int a, int b) {
+    return static_cast<std::size_t>(a * n_phi + ((b % n_phi) + n_phi) % n_phi);
+  };
   for (int axis = 0; axis < 3; ++axis) {
     // Which component of the polar frame (mu, cos part, sin part) this Cartesian axis is.
-    const int component = polar_axis == PolarAxis::z ? (axis == 2 ? 0 : axis + 1) : (axis == 0 ? 0 : axis);
+    const int component =
+        polar_axis == PolarAxis::z ? (axis == 2 ? 0 : axis + 1) : (axis == 0 ? 0 : axis);
     reflection_[axis].resize(size());
     for (int a = 0; a < n_mu; ++a)
       for (int b = 0; b < n_phi; ++b) {
@@ -48,7 +53,8 @@ ProductQuadrature::ProductQuadrature(int n_mu, int n_phi, PolarAxis polar_axis)
         target[axis] = -target[axis];
         const glm::dvec3 diff = ordinates_[e].omega - target;
         if (std::abs(diff.x) + std::abs(diff.y) + std::abs(diff.z) > 1e-12)
-          throw std::logic_error("quadrature lacks a reflection partner on axis " + std::to_string(axis));
+          throw std::logic_error("quadrature lacks a reflection partner on axis " +
+                                 std::to_string(axis));
         reflection_[axis][d] = e;
       }
   }

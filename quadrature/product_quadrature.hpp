@@ -4,9 +4,8 @@
 
 #include <array>
 #include <cstddef>
-#include <vector>
-
 #include <glm/vec3.hpp>
+#include <vector>
 
 namespace ordinate::quadrature {
 

@@ -31,8 +31,8 @@
 #include "solver/io/summary_writer.hpp"
 #include "solver/io/vtk_writer.hpp"
 #include "solver/linear/decomposition.hpp"
-#include "solver/linear/ranks.hpp"
 #include "solver/linear/petsc_runtime.hpp"
+#include "solver/linear/ranks.hpp"
 
 namespace ordinate::app {
 
@@ -42,11 +42,12 @@ namespace ordinate::app {
 int thread_count(int requested) {
   const int hardware = omp_get_num_procs();
   if (requested > hardware) {
-    std::fprintf(stderr, "warning: --threads %d exceeds the %d hardware threads; using %d%s\n", requested, hardware,
-                 hardware,
-                 linear::launched_by_mpi() ? " (mpirun binds each rank to a core: mpirun --bind-to none gives it the "
-                                             "machine's)"
-                                           : "");
+    std::fprintf(stderr, "warning: --threads %d exceeds the %d hardware threads; using %d%s\n",
+                 requested, hardware, hardware,
+                 linear::launched_by_mpi()
+                     ? " (mpirun binds each rank to a core: mpirun --bind-to none gives it the "
+                       "machine's)"
+                     : "");
     return hardware;
   }
   return requested > 0 ? requested : omp_get_max_threads();
@@ -55,17 +56,22 @@ int thread_count(int requested) {
 namespace {
 
 using Clock = std::chrono::steady_clock;
-double since(Clock::time_point t) { return std::chrono::duration<double>(Clock::now() - t).count(); }
-
+double since(Clock::time_point t) {
+  return std::chrono::duration<double>(Clock::now() - t).count();
+}
 
 void print_size_and_effects(const Simulation& sim) {
   const ProblemSize s = sim.size();
-  std::printf("problem %s: %dD, %zu cells x %zu ordinates x %zu bins = %zu unknowns, ~%.1f MiB, %d thread(s)\n",
-              sim.scene().name.c_str(), sim.scene().dimension, s.cells, s.ordinates, s.bins, s.unknowns(),
-              static_cast<double>(s.memory_bytes) / (1024.0 * 1024.0), sim.options().threads);
-  for (const Effect& e : sim.effects()) std::printf("  %-3s %-22s %s\n", e.on ? "on" : "off", e.name.c_str(), e.reason.c_str());
+  std::printf(
+      "problem %s: %dD, %zu cells x %zu ordinates x %zu bins = %zu unknowns, ~%.1f MiB, %d "
+      "thread(s)\n",
+      sim.scene().name.c_str(), sim.scene().dimension, s.cells, s.ordinates, s.bins, s.unknowns(),
+      static_cast<double>(s.memory_bytes) / (1024.0 * 1024.0), sim.options().threads);
+  for (const Effect& e : sim.effects())
+    std::printf("  %-3s %-22s %s\n", e.on ? "on" : "off", e.name.c_str(), e.reason.c_str());
   for (const std::string& b : sim.beams()) std::printf("  %s\n", b.c_str());
-  for (const std::string& w : sim.warnings()) std::fprintf(stderr, "warning: %s: %s\n", sim.scene().deck_path.c_str(), w.c_str());
+  for (const std::string& w : sim.warnings())
+    std::fprintf(stderr, "warning: %s: %s\n", sim.scene().deck_path.c_str(), w.c_str());
 }
 
 /// Under mpirun: the process grid and each rank's share of the cells and memory.
@@ -80,44 +86,60 @@ void print_decomposition(const Simulation& sim, const linear::Decomposition& d) 
   const std::array<std::size_t, 3> b = d.largest_block();
   std::array<double, 3> upper{};
   for (int a = 0; a < 3; ++a)
-    upper[static_cast<std::size_t>(a)] = scene.lower[static_cast<std::size_t>(a)] +
-                                         (scene.upper[static_cast<std::size_t>(a)] - scene.lower[static_cast<std::size_t>(a)]) *
-                                             static_cast<double>(b[static_cast<std::size_t>(a)]) /
-                                             static_cast<double>(scene.cells[static_cast<std::size_t>(a)]);
+    upper[static_cast<std::size_t>(a)] =
+        scene.lower[static_cast<std::size_t>(a)] +
+        (scene.upper[static_cast<std::size_t>(a)] - scene.lower[static_cast<std::size_t>(a)]) *
+            static_cast<double>(b[static_cast<std::size_t>(a)]) /
+            static_cast<double>(scene.cells[static_cast<std::size_t>(a)]);
   const mesh::StructuredGrid block(scene.dimension, b, scene.lower, upper);
   const ProblemSize per_rank = sim.size_of_block(block);
   // Every rank also evaluates the whole scene's coefficient fields (RankBlock builds its
   // block from them): said, not hidden in the per-rank figure.
-  const double whole_fields = static_cast<double>(field_bytes_at_most(scene, sim.grid().cell_count(), sim.quadrature().size()));
-  std::printf("decomposition: %d MPI ranks as a %s process grid (%s); cells per rank %s; largest block %zu cells, "
-              "~%.1f MiB per rank (and up to %.1f MiB more: the whole scene's coefficient fields, which every rank "
-              "evaluates)\n",
-              linear::rank_count(), grid_text.c_str(),
-              !d.chosen_by_petsc                                        ? "parallel.ranks"
-              : scene.dimension > 1 && d.ranks[static_cast<std::size_t>(scene.dimension - 1)] == 1 ? "chosen by PETSc's DMDA, the last axis kept whole"
-                                                                                                   : "chosen by PETSc's DMDA", shares.c_str(), block.cell_count(),
-              static_cast<double>(per_rank.memory_bytes) / (1024.0 * 1024.0), whole_fields / (1024.0 * 1024.0));
+  const double whole_fields = static_cast<double>(
+      field_bytes_at_most(scene, sim.grid().cell_count(), sim.quadrature().size()));
+  std::printf(
+      "decomposition: %d MPI ranks as a %s process grid (%s); cells per rank %s; largest block %zu "
+      "cells, "
+      "~%.1f MiB per rank (and up to %.1f MiB more: the whole scene's coefficient fields, which "
+      "every rank "
+      "evaluates)\n",
+      linear::rank_count(), grid_text.c_str(),
+      !d.chosen_by_petsc ? "parallel.ranks"
+      : scene.dimension > 1 && d.ranks[static_cast<std::size_t>(scene.dimension - 1)] == 1
+          ? "chosen by PETSc's DMDA, the last axis kept whole"
+          : "chosen by PETSc's DMDA",
+      shares.c_str(), block.cell_count(),
+      static_cast<double>(per_rank.memory_bytes) / (1024.0 * 1024.0),
+      whole_fields / (1024.0 * 1024.0));
   if (scene.write_vtk)
-    std::printf("output: %s\n", writes_pieces(scene) ? "each time level as NAME_NNNN.pvti, one .vti piece written by each rank"
-                                                      : "each time level as one .vti, gathered on rank 0");
+    std::printf("output: %s\n",
+                writes_pieces(scene)
+                    ? "each time level as NAME_NNNN.pvti, one .vti piece written by each rank"
+                    : "each time level as one .vti, gathered on rank 0");
 }
 
 /// The time a run will take, from a pilot of the scene (cost_estimate.hpp), and what
 /// the scattering order costs.
 void print_cost_estimate(const Simulation& sim) {
   const Scene& scene = sim.scene();
-  const TimeStepper::Steps steps = scene.time.transient ? TimeStepper::steps_of(sim) : TimeStepper::Steps{1, 0.0};
-  const CostEstimate e = estimate_cost(scene, sim.options().threads, sim.size().unknowns(), steps.count, steps.length);
-  std::printf("time estimate: ~%.3g s = %.3g ns x %zu unknowns x %.0f sweeps%s%s (whole-solve time per unknown and sweep, measured on a %zu-cell "
-              "pilot of this scene: %s%s)\n",
-              e.seconds, e.grind_ns, sim.size().unknowns(), e.sweeps, scene.time.transient ? " per step x " : "",
-              scene.time.transient ? (std::to_string(e.solves) + " steps").c_str() : "", e.pilot_cells, e.method.c_str(),
-              e.pilot_converged ? "" : ", not converged: the count is a lower bound");
+  const TimeStepper::Steps steps =
+      scene.time.transient ? TimeStepper::steps_of(sim) : TimeStepper::Steps{1, 0.0};
+  const CostEstimate e =
+      estimate_cost(scene, sim.options().threads, sim.size().unknowns(), steps.count, steps.length);
+  std::printf(
+      "time estimate: ~%.3g s = %.3g ns x %zu unknowns x %.0f sweeps%s%s (whole-solve time per "
+      "unknown and sweep, measured on a %zu-cell "
+      "pilot of this scene: %s%s)\n",
+      e.seconds, e.grind_ns, sim.size().unknowns(), e.sweeps,
+      scene.time.transient ? " per step x " : "",
+      scene.time.transient ? (std::to_string(e.solves) + " steps").c_str() : "", e.pilot_cells,
+      e.method.c_str(), e.pilot_converged ? "" : ", not converged: the count is a lower bound");
   if (e.orders.size() > 1) {
     std::string line = "scattering order cost (time per unknown and sweep):";
     for (const OrderCost& o : e.orders) {
       char buf[96];
-      std::snprintf(buf, sizeof buf, " %s %.3g ns%s", o.order == 0 ? "isotropic" : ("P" + std::to_string(o.order)).c_str(),
+      std::snprintf(buf, sizeof buf, " %s %.3g ns%s",
+                    o.order == 0 ? "isotropic" : ("P" + std::to_string(o.order)).c_str(),
                     o.grind_ns, &o == &e.orders.front() ? " (chosen)" : "");
       line += buf;
     }
@@ -147,7 +169,8 @@ void check_memory(const Simulation& sim) {
   if (available == 0 || needed <= available) return;
   char buf[320];
   std::snprintf(buf, sizeof buf,
-                "needs about %.2f GiB (the estimate printed by check, Krylov basis included) but %.2f GiB are "
+                "needs about %.2f GiB (the estimate printed by check, Krylov basis included) but "
+                "%.2f GiB are "
                 "available: coarsen the grid, angles or bins, or lower solver.krylov_restart",
                 gib(needed), gib(available));
   throw MaterialError(sim.scene().deck_path + ": " + buf);
@@ -162,7 +185,8 @@ struct MemoryBounds {
 
 MemoryBounds memory_bounds(const Scene& scene, int threads) {
   const mesh::StructuredGrid grid(scene.dimension, scene.cells, scene.lower, scene.upper);
-  const std::size_t ordinates = static_cast<std::size_t>(scene.n_mu) * static_cast<std::size_t>(scene.n_phi);
+  const std::size_t ordinates =
+      static_cast<std::size_t>(scene.n_mu) * static_cast<std::size_t>(scene.n_phi);
   return {estimate_size(scene, grid, ordinates, threads, drivers_at_least(scene)),
           estimate_size(scene, grid, ordinates, threads, drivers_at_most(scene)),
           field_bytes_at_most(scene, grid.cell_count(), ordinates)};
@@ -174,7 +198,8 @@ void check_least_memory(const Scene& scene, const MemoryBounds& b) {
   if (available == 0 || b.least.memory_bytes <= available) return;
   char buf[320];
   std::snprintf(buf, sizeof buf,
-                "needs at least %.2f GiB (%zu unknowns; the arrays every solve of this size holds) but %.2f GiB "
+                "needs at least %.2f GiB (%zu unknowns; the arrays every solve of this size holds) "
+                "but %.2f GiB "
                 "are available: coarsen the grid, angles or bins",
                 gib(b.least.memory_bytes), b.least.unknowns(), gib(available));
   throw MaterialError(scene.deck_path + ": " + buf);
@@ -185,26 +210,34 @@ void check_least_memory(const Scene& scene, const MemoryBounds& b) {
 std::size_t check_field_limit(const RunArguments& args) {
   if (args.field_memory_mib > 0) return args.field_memory_mib << 20;
   const std::size_t available = available_memory();
-  return std::min<std::size_t>(std::size_t{1} << 30, available ? available / 4 : std::size_t{1} << 30);
+  return std::min<std::size_t>(std::size_t{1} << 30,
+                               available ? available / 4 : std::size_t{1} << 30);
 }
 
 /// check for a scene whose fields are too large to hold: every field is evaluated (and
 /// refused where invalid) one slab at a time; memory is reported as the deck's bounds.
-int check_in_slabs(const RunArguments& args, const Scene& scene, const MemoryBounds& b, int threads) {
+int check_in_slabs(const RunArguments& args, const Scene& scene, const MemoryBounds& b,
+                   int threads) {
   validate_fields(scene, kTimeSamples);
   std::printf("%s: valid\n", args.deck.c_str());
-  std::printf("problem %s: %dD, %zu cells x %zu ordinates x %zu bins = %zu unknowns, ~%.1f to ~%.1f MiB, %d thread(s)\n",
-              scene.name.c_str(), scene.dimension, b.most.cells, b.most.ordinates, b.most.bins, b.most.unknowns(),
-              static_cast<double>(b.least.memory_bytes) / (1 << 20), static_cast<double>(b.most.memory_bytes) / (1 << 20),
-              threads);
-  std::printf("  the fields alone take up to %.1f MiB, more than check keeps (%.1f MiB): they were evaluated and\n"
-              "  checked slab by slab without being kept, so the memory above is the range the deck allows and the\n"
-              "  effects are decided (and reported) by the run\n",
-              static_cast<double>(b.fields) / (1 << 20), static_cast<double>(check_field_limit(args)) / (1 << 20));
+  std::printf(
+      "problem %s: %dD, %zu cells x %zu ordinates x %zu bins = %zu unknowns, ~%.1f to ~%.1f MiB, "
+      "%d thread(s)\n",
+      scene.name.c_str(), scene.dimension, b.most.cells, b.most.ordinates, b.most.bins,
+      b.most.unknowns(), static_cast<double>(b.least.memory_bytes) / (1 << 20),
+      static_cast<double>(b.most.memory_bytes) / (1 << 20), threads);
+  std::printf(
+      "  the fields alone take up to %.1f MiB, more than check keeps (%.1f MiB): they were "
+      "evaluated and\n"
+      "  checked slab by slab without being kept, so the memory above is the range the deck allows "
+      "and the\n"
+      "  effects are decided (and reported) by the run\n",
+      static_cast<double>(b.fields) / (1 << 20),
+      static_cast<double>(check_field_limit(args)) / (1 << 20));
   const std::size_t available = available_memory();
   if (available && b.most.memory_bytes > available)
-    std::fprintf(stderr, "warning: %s: may need up to %.2f GiB but %.2f GiB are available\n", args.deck.c_str(),
-                 gib(b.most.memory_bytes), gib(available));
+    std::fprintf(stderr, "warning: %s: may need up to %.2f GiB but %.2f GiB are available\n",
+                 args.deck.c_str(), gib(b.most.memory_bytes), gib(available));
   return 0;
 }
 
@@ -216,13 +249,15 @@ int check_command(const RunArguments& args) {
     const int threads = thread_count(args.threads);
     const MemoryBounds bounds = memory_bounds(scene, threads);
     check_least_memory(scene, bounds);
-    if (bounds.fields > check_field_limit(args)) return check_in_slabs(args, scene, bounds, threads);
+    if (bounds.fields > check_field_limit(args))
+      return check_in_slabs(args, scene, bounds, threads);
     apply_order_choice(scene, threads);
     const Simulation sim(scene, threads);
     sim.check_fields_over_time(kTimeSamples);
     std::optional<linear::Decomposition> decomposition;
     if (linear::rank_count() > 1)
-      decomposition = linear::decompose(scene.dimension, scene.cells, scene.process_grid, scene.process_grid_where);
+      decomposition = linear::decompose(scene.dimension, scene.cells, scene.process_grid,
+                                        scene.process_grid_where);
     std::printf("%s: valid\n", args.deck.c_str());
     print_size_and_effects(sim);
     if (decomposition) print_decomposition(sim, *decomposition);
@@ -233,7 +268,8 @@ int check_command(const RunArguments& args) {
     std::fprintf(stderr, "error: %s\n", e.what());
   } catch (const MaterialError& e) {
     std::fprintf(stderr, "error: %s\n", e.what());
-  } catch (const std::invalid_argument& e) {  // the decomposition: names the deck's line where it has one
+  } catch (const std::invalid_argument&
+               e) {  // the decomposition: names the deck's line where it has one
     const std::string message = e.what();
     if (message.rfind(args.deck, 0) == 0)
       std::fprintf(stderr, "error: %s\n", message.c_str());
@@ -270,11 +306,13 @@ bool is_time_level(const std::string& file, const std::string& name) {
                                                 [](char c) { return c >= '0' && c <= '9'; });
   };
   return digits(0, 4) && (rest.substr(4) == ".vti" || rest.substr(4) == ".pvti" ||
-                          (rest.size() == 14 && rest.substr(4, 2) == "_p" && digits(6, 4) && rest.ends_with(".vti")));
+                          (rest.size() == 14 && rest.substr(4, 2) == "_p" && digits(6, 4) &&
+                           rest.ends_with(".vti")));
 }
 
 /// The values of attribute `key` (file=", Source=") in an XML file this program wrote.
-std::vector<std::string> attribute_values(const std::filesystem::path& xml, const std::string& key) {
+std::vector<std::string> attribute_values(const std::filesystem::path& xml,
+                                          const std::string& key) {
   std::vector<std::string> values;
   std::ifstream in(xml);
   const std::string text((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
@@ -313,7 +351,8 @@ std::vector<std::string> csv_files(const Scene& scene) {
   std::vector<std::string> files;
   for (const LineSpec& line : scene.lines) files.push_back(io::line_file(scene.name, line));
   if (!scene.probes.empty()) files.push_back(io::probe_spectra_file(scene.name));
-  if (!scene.probes.empty() && scene.time.transient) files.push_back(io::probe_series_file(scene.name));
+  if (!scene.probes.empty() && scene.time.transient)
+    files.push_back(io::probe_series_file(scene.name));
   return files;
 }
 
@@ -342,7 +381,8 @@ std::vector<std::string> files_listed_in(const std::filesystem::path& summary) {
 /// no run listed: that file may be the user's.
 /// `kept`: time levels a restart continues from (the checkpoint's), left in place with
 /// their pieces.
-std::filesystem::path output_dir(const RunArguments& args, const Scene& scene, const std::vector<std::string>& kept = {}) {
+std::filesystem::path output_dir(const RunArguments& args, const Scene& scene,
+                                 const std::vector<std::string>& kept = {}) {
   namespace fs = std::filesystem;
   const fs::path dir = run_directory(args, scene);
   fs::create_directories(dir);
@@ -353,7 +393,8 @@ std::filesystem::path output_dir(const RunArguments& args, const Scene& scene, c
     if (std::find(keep.begin(), keep.end(), f) == keep.end()) fs::remove(dir / f);
   const std::vector<std::string> ours = csv_files(scene);
   for (const std::string& f : files_listed_in(dir / "summary.json"))
-    if (f.find('/') == std::string::npos && f.ends_with(".csv") && f.rfind(scene.name + "_", 0) == 0)
+    if (f.find('/') == std::string::npos && f.ends_with(".csv") &&
+        f.rfind(scene.name + "_", 0) == 0)
       fs::remove(dir / f);
   // A checkpoint this program wrote (its magic says so) belongs to the run it continues:
   // a fresh run removes it, so that it can never be mixed with new output; a restart
@@ -368,7 +409,8 @@ std::filesystem::path output_dir(const RunArguments& args, const Scene& scene, c
     if (!foreign_checkpoint && args.restart_dir.empty()) fs::remove(checkpoint);
   }
   if (foreign_checkpoint)
-    throw OutputRefused(checkpoint.string() + " exists and is not an Ordinate checkpoint: a run would overwrite it; "
+    throw OutputRefused(checkpoint.string() +
+                        " exists and is not an Ordinate checkpoint: a run would overwrite it; "
                         "move it or choose another --out");
   if (std::ifstream old(dir / "summary.json"); old) {
     std::string head(256, '\0');
@@ -379,19 +421,22 @@ std::filesystem::path output_dir(const RunArguments& args, const Scene& scene, c
   for (const auto& entry : fs::directory_iterator(dir)) {
     const std::string f = entry.path().filename().string();
     if (is_time_level(f, scene.name) && std::find(keep.begin(), keep.end(), f) == keep.end())
-      throw OutputRefused((dir / f).string() + " exists and no earlier run of this deck listed it in " + scene.name +
+      throw OutputRefused((dir / f).string() +
+                          " exists and no earlier run of this deck listed it in " + scene.name +
                           ".pvd: a run would overwrite it; move it or choose another --out");
     if (std::find(ours.begin(), ours.end(), f) != ours.end())
-      throw OutputRefused((dir / f).string() + " exists and no earlier run of this deck listed it in its " +
-                          "summary.json: a run would overwrite it; move it or choose another --out");
+      throw OutputRefused(
+          (dir / f).string() + " exists and no earlier run of this deck listed it in its " +
+          "summary.json: a run would overwrite it; move it or choose another --out");
   }
   return dir;
 }
 
 /// Line-outs and probe spectra of the final state, and in transients the probe series;
 /// each file's name is appended to `files`.
-void write_csv_files(const std::filesystem::path& dir, const Simulation& sim, const std::vector<double>& raw,
-                     const std::vector<io::ProbeSample>* series, std::vector<std::string>& files) {
+void write_csv_files(const std::filesystem::path& dir, const Simulation& sim,
+                     const std::vector<double>& raw, const std::vector<io::ProbeSample>* series,
+                     std::vector<std::string>& files) {
   const Scene& scene = sim.scene();
   if (scene.lines.empty() && scene.probes.empty()) return;
   const MomentFields binned = sim.moments(raw, true);
@@ -413,8 +458,9 @@ MomentFields moments_of(const Simulation& sim, const std::vector<double>& raw) {
 
 /// Error bars when the deck or --estimate-error asks for them and the run converged
 /// (an unconverged run's differences would measure the iteration, not the resolution).
-std::optional<ErrorEstimate> error_estimate(const RunArguments& args, const Simulation& sim, const SolveResult& result,
-                                            const MomentFields& moments, const Balance& balance, double solve_seconds) {
+std::optional<ErrorEstimate> error_estimate(const RunArguments& args, const Simulation& sim,
+                                            const SolveResult& result, const MomentFields& moments,
+                                            const Balance& balance, double solve_seconds) {
   if (!result.converged) return std::nullopt;
   if (args.estimate) {
     std::optional<ErrorEstimate> e = args.estimate(sim, moments, balance, solve_seconds);
@@ -433,15 +479,16 @@ std::vector<io::ExtraArray> error_arrays(const std::optional<ErrorEstimate>& e, 
   if (!e || e->cell_error.empty()) return {};
   return {{"incident_radiation_error", &e->cell_error,
            io::unit_names(units).radiance_integrated +
-               " (estimated |error| of incident_radiation from the companion runs: summary.json error_estimate)"}};
+               " (estimated |error| of incident_radiation from the companion runs: summary.json "
+               "error_estimate)"}};
 }
 
 /// What a run ends with: where the output went, then one line saying whether it
 /// converged, the method that actually ran, its cost and, where the deck has reference
 /// values, the worst error against them.
-int finish(const RunArguments& args, const Simulation& sim, const SolveResult& result, const Balance& balance,
-           const std::filesystem::path& dir, const MomentFields& moments, const io::RunTimings& timings,
-           const io::TransientRecord* transient) {
+int finish(const RunArguments& args, const Simulation& sim, const SolveResult& result,
+           const Balance& balance, const std::filesystem::path& dir, const MomentFields& moments,
+           const io::RunTimings& timings, const io::TransientRecord* transient) {
   const int sweeps = transient ? transient->sweeps : result.sweeps;
   if (!args.quiet) {
     SolveResult all;
@@ -450,35 +497,42 @@ int finish(const RunArguments& args, const Simulation& sim, const SolveResult& r
     std::printf("output: %s (grind time %.2f ns/unknown/sweep, imbalance %.2e)\n",
                 std::filesystem::absolute(dir).string().c_str(), io::grind_time_ns(all, sim.size()),
                 balance.relative_imbalance());
-    std::string line = result.converged ? "converged" : result.interrupted ? "interrupted" : "NOT converged";
+    std::string line = result.converged     ? "converged"
+                       : result.interrupted ? "interrupted"
+                                            : "NOT converged";
     line += ": " + (result.method.empty() ? std::string("none") : result.method);
     char buf[256];
     if (transient) {
       const int done = static_cast<int>(transient->history.size());
-      std::snprintf(buf, sizeof buf, "; %d of %d steps to t = %.6g, %d sweeps", done, transient->steps,
-                    done ? transient->history.back().time : transient->start, sweeps);
+      std::snprintf(buf, sizeof buf, "; %d of %d steps to t = %.6g, %d sweeps", done,
+                    transient->steps, done ? transient->history.back().time : transient->start,
+                    sweeps);
     } else {
       std::snprintf(buf, sizeof buf, "; %d iterations, %d sweeps", result.iterations, sweeps);
     }
     line += buf;
-    std::snprintf(buf, sizeof buf, ", %.3g s", timings.setup_seconds + timings.solve_seconds + timings.output_seconds);
+    std::snprintf(buf, sizeof buf, ", %.3g s",
+                  timings.setup_seconds + timings.solve_seconds + timings.output_seconds);
     line += buf;
     const ReferenceComparison ref = compare_with_references(sim.scene(), sim.grid(), moments);
     if (ref.compared) {
-      std::snprintf(buf, sizeof buf, "; references: worst %.2e at %s, %zu of %zu within %.0e", ref.worst,
-                    ref.worst_at.c_str(), ref.within, ref.compared, sim.scene().reference_tolerance);
+      std::snprintf(buf, sizeof buf, "; references: worst %.2e at %s, %zu of %zu within %.0e",
+                    ref.worst, ref.worst_at.c_str(), ref.within, ref.compared,
+                    sim.scene().reference_tolerance);
       line += buf;
     }
     std::printf("%s\n", line.c_str());
   }
   if (result.input_invalid) {  // the deck's fault, found mid-run: a deck error with partial output
-    std::fprintf(stderr, "error: %s (output up to the last completed step written, summary labelled input_invalid)\n",
+    std::fprintf(stderr,
+                 "error: %s (output up to the last completed step written, summary labelled "
+                 "input_invalid)\n",
                  result.diagnosis.c_str());
     return 1;
   }
   if (!result.converged) {
-    std::fprintf(stderr, "error: %s: %s (output written, labelled unconverged)\n", args.deck.c_str(),
-                 result.diagnosis.c_str());
+    std::fprintf(stderr, "error: %s: %s (output written, labelled unconverged)\n",
+                 args.deck.c_str(), result.diagnosis.c_str());
     return 2;
   }
   return 0;
@@ -486,10 +540,13 @@ int finish(const RunArguments& args, const Simulation& sim, const SolveResult& r
 
 /// output_dir, checked by rank 0 alone (it alone writes); every rank of a distributed
 /// run learns whether to go on. Rank 0 rethrows a refusal; the others return nullopt.
-std::optional<std::filesystem::path> output_dir_on_root(const RunArguments& args, const Scene& scene,
+std::optional<std::filesystem::path> output_dir_on_root(const RunArguments& args,
+                                                        const Scene& scene,
                                                         const std::vector<std::string>& keep = {}) {
   const bool distributed = linear::rank_count() > 1;
-  if (linear::rank() != 0) return linear::broadcast_from_root(true) ? std::optional(run_directory(args, scene)) : std::nullopt;
+  if (linear::rank() != 0)
+    return linear::broadcast_from_root(true) ? std::optional(run_directory(args, scene))
+                                             : std::nullopt;
   try {
     std::filesystem::path dir = output_dir(args, scene, keep);
     if (distributed) linear::broadcast_from_root(true);
@@ -502,14 +559,18 @@ std::optional<std::filesystem::path> output_dir_on_root(const RunArguments& args
 
 /// The summary's extra records: the caller's, and for a distributed run how the ranks
 /// shared the work.
-std::function<void(io::JsonWriter&)> summary_records(const RunArguments& args, const RanksRecord* ranks, int dimension) {
+std::function<void(io::JsonWriter&)> summary_records(const RunArguments& args,
+                                                     const RanksRecord* ranks, int dimension) {
   return [&args, ranks, dimension](io::JsonWriter& j) {
     if (args.summary_record) args.summary_record(j);
     if (!ranks) return;
     j.key("parallel").begin_object().field("ranks", ranks->ranks).key("process_grid").begin_array();
     for (int a = 0; a < dimension; ++a) j.value(ranks->process_grid[static_cast<std::size_t>(a)]);
-    j.end_array().field("cells_per_rank", ranks->cells).field("sweep_seconds_per_rank", ranks->sweep_seconds)
-        .field("solve_seconds_per_rank", ranks->solve_seconds).field("load_imbalance", ranks->load_imbalance())
+    j.end_array()
+        .field("cells_per_rank", ranks->cells)
+        .field("sweep_seconds_per_rank", ranks->sweep_seconds)
+        .field("solve_seconds_per_rank", ranks->solve_seconds)
+        .field("load_imbalance", ranks->load_imbalance())
         .end_object();
   };
 }
@@ -533,7 +594,8 @@ int run_steady(const RunArguments& args, Simulation& sim, io::RunTimings timings
     // Pieces: each rank writes its block's as the solve ends (rank 0 the .pvti); their
     // seconds count as output, not as solve.
     std::string level;
-    const BlockMoments write_piece = [&](const RankBlock& block, const std::vector<double>& moments) {
+    const BlockMoments write_piece = [&](const RankBlock& block,
+                                         const std::vector<double>& moments) {
       const auto t_pieces = Clock::now();
       if (scene.write_vtk) level = block.write_pieces(dir, 0, 0.0, moments);
       pieces_seconds = since(t_pieces);
@@ -549,14 +611,17 @@ int run_steady(const RunArguments& args, Simulation& sim, io::RunTimings timings
   const auto t_out = Clock::now();
   const MomentFields moments = moments_of(sim, result.moments);
   const Balance balance = compute_balance(result, sim.materials(), sim.grid(), sim.quadrature());
-  const std::optional<ErrorEstimate> estimate = error_estimate(args, sim, result, moments, balance, timings.setup_seconds + timings.solve_seconds);
+  const std::optional<ErrorEstimate> estimate = error_estimate(
+      args, sim, result, moments, balance, timings.setup_seconds + timings.solve_seconds);
   std::vector<std::string> files;
   if (scene.write_vtk) {
-    const std::string level = !pieces_file.empty() ? pieces_file
-                                                   : io::write_vti(dir, scene.name, 0, 0.0, sim.grid(), moments, sim.materials(),
-                                                                   sim.bins(), scene.units, error_arrays(estimate, scene.units))
-                                                         .filename()
-                                                         .string();
+    const std::string level =
+        !pieces_file.empty()
+            ? pieces_file
+            : io::write_vti(dir, scene.name, 0, 0.0, sim.grid(), moments, sim.materials(),
+                            sim.bins(), scene.units, error_arrays(estimate, scene.units))
+                  .filename()
+                  .string();
     io::write_pvd(dir, scene.name, {{0.0, level}});
     files = {scene.name + ".pvd"};
     for (const std::string& f : levels_listed(dir, scene.name, {level})) files.push_back(f);
@@ -576,28 +641,43 @@ int run_transient(const RunArguments& args, Simulation& sim, io::RunTimings timi
   std::unique_ptr<RankBlock> block;
   if (distributed) block = std::make_unique<RankBlock>(sim, sim.options().threads);
   TimeStepper stepper(distributed ? block->simulation() : sim);
-  io::TransientRecord record{scene.time.scheme == TimeScheme::bdf2 ? "bdf2" : "backward_euler", stepper.step_length(),
-                             scene.time.start, scene.time.end, stepper.step_count(), {}, {}, 0.0, 0, 0};
-  const std::string fingerprint = io::run_fingerprint(args.deck, args.overrides, sim.size().unknowns(),
-                                                      stepper.step_count(), stepper.step_length(), sim.options().threads);
+  io::TransientRecord record{scene.time.scheme == TimeScheme::bdf2 ? "bdf2" : "backward_euler",
+                             stepper.step_length(),
+                             scene.time.start,
+                             scene.time.end,
+                             stepper.step_count(),
+                             {},
+                             {},
+                             0.0,
+                             0,
+                             0};
+  const std::string fingerprint =
+      io::run_fingerprint(args.deck, args.overrides, sim.size().unknowns(), stepper.step_count(),
+                          stepper.step_length(), sim.options().threads);
   std::vector<std::pair<double, std::string>> pvd;
   std::vector<io::ProbeSample> series;  // the probes at every time level: a time series
-  std::vector<double> last_moments =  // until a step completes
-      distributed ? block->gather(stepper.initial_moments(), static_cast<std::size_t>(kOutputMoments)) : stepper.initial_moments();
+  std::vector<double> last_moments =    // until a step completes
+      distributed
+          ? block->gather(stepper.initial_moments(), static_cast<std::size_t>(kOutputMoments))
+          : stepper.initial_moments();
   Balance last_balance;
   std::vector<std::string> keep;
   if (!args.restart_dir.empty()) {  // continue where the checkpoint left off
-    if (!args.out_dir.empty() && std::filesystem::path(args.out_dir) != std::filesystem::path(args.restart_dir))
-      throw RestartRefused("--restart writes into the checkpoint's directory " + args.restart_dir + "; drop --out");
+    if (!args.out_dir.empty() &&
+        std::filesystem::path(args.out_dir) != std::filesystem::path(args.restart_dir))
+      throw RestartRefused("--restart writes into the checkpoint's directory " + args.restart_dir +
+                           "; drop --out");
     io::Checkpoint c;
     try {
-      c = io::read_checkpoint(std::filesystem::path(args.restart_dir) / (scene.name + ".checkpoint"));
+      c = io::read_checkpoint(std::filesystem::path(args.restart_dir) /
+                              (scene.name + ".checkpoint"));
     } catch (const std::runtime_error& e) {
       throw RestartRefused(e.what());
     }
     if (c.fingerprint != fingerprint)
-      throw RestartRefused("the checkpoint in " + args.restart_dir + " is of another run (" + c.fingerprint +
-                           "; this one: " + fingerprint + "): restart with the same deck, --set options and --threads");
+      throw RestartRefused("the checkpoint in " + args.restart_dir + " is of another run (" +
+                           c.fingerprint + "; this one: " + fingerprint +
+                           "): restart with the same deck, --set options and --threads");
     const int from = c.state.step;
     if (distributed) {  // each rank continues its block
       c.state.psi = block->block_of(c.state.psi, 1);
@@ -618,7 +698,9 @@ int run_transient(const RunArguments& args, Simulation& sim, io::RunTimings timi
     last_moments = std::move(c.last_moments);
     last_balance = c.last_balance;
     for (const auto& level : pvd) keep.push_back(level.second);
-    if (!args.quiet) std::printf("restart: from step %d of %d (t = %.6g)\n", from, stepper.step_count(), record.history.back().time);
+    if (!args.quiet)
+      std::printf("restart: from step %d of %d (t = %.6g)\n", from, stepper.step_count(),
+                  record.history.back().time);
   }
   const std::optional<std::filesystem::path> dir_or_refused = output_dir_on_root(args, scene, keep);
   if (!dir_or_refused) return 1;
@@ -634,24 +716,28 @@ int run_transient(const RunArguments& args, Simulation& sim, io::RunTimings timi
     if (root) record.output_times.push_back(t);
     if (scene.write_vtk) {
       const int level = static_cast<int>(pvd.size());
-      pvd.push_back({t, pieces ? block->write_pieces(dir, level, t, block_raw)
-                               : io::write_vti(dir, scene.name, level, t, sim.grid(), moments_of(sim, raw), sim.materials(),
-                                               sim.bins(), scene.units)
-                                     .filename()
-                                     .string()});
+      pvd.push_back(
+          {t, pieces ? block->write_pieces(dir, level, t, block_raw)
+                     : io::write_vti(dir, scene.name, level, t, sim.grid(), moments_of(sim, raw),
+                                     sim.materials(), sim.bins(), scene.units)
+                           .filename()
+                           .string()});
       if (root) io::write_pvd(dir, scene.name, pvd);
     }
     output_seconds += since(t0);
   };
   if (args.restart_dir.empty()) {
     write(scene.time.start, last_moments, stepper.initial_moments());
-    if (root && !scene.probes.empty()) series.push_back(io::sample_probes(scene.time.start, scene.probes, sim.grid(), moments_of(sim, last_moments)));
+    if (root && !scene.probes.empty())
+      series.push_back(io::sample_probes(scene.time.start, scene.probes, sim.grid(),
+                                         moments_of(sim, last_moments)));
   }
   const int every = scene.time.checkpoint_every;
   auto checkpoint = [&](TimeStepper::State state) {
     const auto t0 = Clock::now();
-    io::write_checkpoint(dir / (scene.name + ".checkpoint"),
-                         {fingerprint, std::move(state), record, pvd, series, last_moments, last_balance});
+    io::write_checkpoint(
+        dir / (scene.name + ".checkpoint"),
+        {fingerprint, std::move(state), record, pvd, series, last_moments, last_balance});
     output_seconds += since(t0);
   };
   const auto t_solve = Clock::now();
@@ -659,28 +745,35 @@ int run_transient(const RunArguments& args, Simulation& sim, io::RunTimings timi
   SolveResult result = stepper.run([&](const StepReport& r) {
     own_sweep_seconds += r.result.sweep_seconds;
     const Balance balance = distributed ? sum_over_ranks(r.balance) : r.balance;
-    std::vector<double> raw = distributed ? block->gather(r.result.moments, static_cast<std::size_t>(kOutputMoments)) : r.result.moments;
+    std::vector<double> raw =
+        distributed ? block->gather(r.result.moments, static_cast<std::size_t>(kOutputMoments))
+                    : r.result.moments;
     // After the step's output, so that a restart neither repeats nor misses a time level.
-    const bool checkpoint_now = every > 0 && r.result.converged && r.step % every == 0 && r.step < stepper.step_count();
+    const bool checkpoint_now =
+        every > 0 && r.result.converged && r.step % every == 0 && r.step < stepper.step_count();
     TimeStepper::State state;
     if (checkpoint_now) state = stepper.state(r.step);
-    if (checkpoint_now && distributed)  // in the whole grid's layout: any rank count can continue it
+    if (checkpoint_now &&
+        distributed)  // in the whole grid's layout: any rank count can continue it
       state = {r.step, block->gather(state.psi, 1), block->gather(state.psi_previous, 1)};
-    const bool output_now = r.step % scene.time.output_every == 0 || r.step == stepper.step_count() || !r.result.converged;
+    const bool output_now = r.step % scene.time.output_every == 0 ||
+                            r.step == stepper.step_count() || !r.result.converged;
     if (!root) {
       if (output_now) write(r.time, {}, r.result.moments);
       return;
     }
-    record.history.push_back({r.time, r.result.iterations, r.result.converged, balance.relative_imbalance(),
-                              balance.storage});
+    record.history.push_back({r.time, r.result.iterations, r.result.converged,
+                              balance.relative_imbalance(), balance.storage});
     record.sweeps += r.result.sweeps;
     record.sweep_seconds += r.result.sweep_seconds;
     last_moments = std::move(raw);
     last_balance = balance;
-    if (!scene.probes.empty()) series.push_back(io::sample_probes(r.time, scene.probes, sim.grid(), moments_of(sim, last_moments)));
+    if (!scene.probes.empty())
+      series.push_back(
+          io::sample_probes(r.time, scene.probes, sim.grid(), moments_of(sim, last_moments)));
     if (!args.quiet && isatty(fileno(stderr)))
-      std::fprintf(stderr, "\r  step %d/%d  t = %.6g  iterations %d      ", r.step, stepper.step_count(), r.time,
-                   r.result.iterations);
+      std::fprintf(stderr, "\r  step %d/%d  t = %.6g  iterations %d      ", r.step,
+                   stepper.step_count(), r.time, r.result.iterations);
     if (output_now) write(r.time, last_moments, r.result.moments);
     if (checkpoint_now) checkpoint(std::move(state));
   });
@@ -690,7 +783,8 @@ int run_transient(const RunArguments& args, Simulation& sim, io::RunTimings timi
     sum_faces_over_ranks(result);
     ranks.ranks = linear::rank_count();
     ranks.process_grid = block->decomposition().ranks;
-    ranks.cells = linear::gather_on_root({static_cast<double>(block->simulation().grid().cell_count())});
+    ranks.cells =
+        linear::gather_on_root({static_cast<double>(block->simulation().grid().cell_count())});
     ranks.sweep_seconds = linear::gather_on_root({own_sweep_seconds});
     ranks.solve_seconds = linear::gather_on_root({since(t_solve)});
     if (!root) return result.converged ? 0 : 2;
@@ -699,9 +793,11 @@ int run_transient(const RunArguments& args, Simulation& sim, io::RunTimings timi
   if (scene.write_vtk) {
     files.push_back(scene.name + ".pvd");
     for (const auto& level : pvd)
-      for (const std::string& f : levels_listed(dir, scene.name, {level.second})) files.push_back(f);
+      for (const std::string& f : levels_listed(dir, scene.name, {level.second}))
+        files.push_back(f);
   }
-  if (std::filesystem::exists(dir / (scene.name + ".checkpoint"))) files.push_back(scene.name + ".checkpoint");
+  if (std::filesystem::exists(dir / (scene.name + ".checkpoint")))
+    files.push_back(scene.name + ".checkpoint");
   const auto t_csv = Clock::now();
   write_csv_files(dir, sim, last_moments, &series, files);
   output_seconds += since(t_csv);
@@ -710,12 +806,17 @@ int run_transient(const RunArguments& args, Simulation& sim, io::RunTimings timi
   const MomentFields final_moments = moments_of(sim, last_moments);
   const bool completed = static_cast<int>(record.history.size()) == stepper.step_count();
   const std::optional<ErrorEstimate> estimate =
-      completed ? error_estimate(args, sim, result, final_moments, last_balance, timings.setup_seconds + timings.solve_seconds) : std::nullopt;
-  if (estimate && !estimate->cell_error.empty() && scene.write_vtk)  // the final time level again, now with its error (this run wrote it)
-    io::write_vti(dir, scene.name, static_cast<int>(pvd.size()) - 1, pvd.back().first, sim.grid(), final_moments,
-                  sim.materials(), sim.bins(), scene.units, error_arrays(estimate, scene.units));
-  io::write_summary(dir / "summary.json", sim, result, final_moments, last_balance, timings, &record, files,
-                    estimate ? &*estimate : nullptr, summary_records(args, distributed ? &ranks : nullptr, scene.dimension));
+      completed ? error_estimate(args, sim, result, final_moments, last_balance,
+                                 timings.setup_seconds + timings.solve_seconds)
+                : std::nullopt;
+  if (estimate && !estimate->cell_error.empty() &&
+      scene.write_vtk)  // the final time level again, now with its error (this run wrote it)
+    io::write_vti(dir, scene.name, static_cast<int>(pvd.size()) - 1, pvd.back().first, sim.grid(),
+                  final_moments, sim.materials(), sim.bins(), scene.units,
+                  error_arrays(estimate, scene.units));
+  io::write_summary(dir / "summary.json", sim, result, final_moments, last_balance, timings,
+                    &record, files, estimate ? &*estimate : nullptr,
+                    summary_records(args, distributed ? &ranks : nullptr, scene.dimension));
   return finish(args, sim, result, last_balance, dir, final_moments, timings, &record);
 }
 
@@ -749,20 +850,24 @@ int run_command(const RunArguments& args) {
     if (!args.restart_dir.empty() && !sim->scene().time.transient)
       throw RestartRefused("--restart continues transient runs; " + args.deck + " is steady");
     if (linear::rank_count() > 1) {
-      if (args.estimate_error) throw DistributedRefused("--estimate-error is not yet distributed across ranks: run it as one process");
+      if (args.estimate_error)
+        throw DistributedRefused(
+            "--estimate-error is not yet distributed across ranks: run it as one process");
       // A process grid that does not fit, or that the scene cannot run on, is refused
       // here, before anything is written.
       const Scene& scene = sim->scene();
       std::optional<linear::Decomposition> decomposition;
       try {
-        decomposition = linear::decompose(scene.dimension, scene.cells, scene.process_grid, scene.process_grid_where);
+        decomposition = linear::decompose(scene.dimension, scene.cells, scene.process_grid,
+                                          scene.process_grid_where);
       } catch (const std::invalid_argument& e) {
         std::fprintf(stderr, "error: %s\n", e.what());
         return 1;
       }
       check_distributable(*sim, *decomposition);
     }
-    return sim->scene().time.transient ? run_transient(args, *sim, timings) : run_steady(args, *sim, timings);
+    return sim->scene().time.transient ? run_transient(args, *sim, timings)
+                                       : run_steady(args, *sim, timings);
   } catch (const OutputRefused& e) {
     std::fprintf(stderr, "error: %s\n", e.what());
     return 1;

@@ -22,7 +22,8 @@ struct RunArguments {
   int threads = 0;      // 0: OpenMP's default
   std::vector<std::string> overrides;
   bool quiet = false;
-  bool estimate_error = false;  // run: error bars from companions (or the deck's solver.error_estimate)
+  bool estimate_error =
+      false;                // run: error bars from companions (or the deck's solver.error_estimate)
   std::string restart_dir;  // run: continue from DIR/NAME.checkpoint, writing into DIR
   /// check: the most field memory (MiB) it evaluates and keeps for an exact report;
   /// 0: min(1 GiB, a quarter of the memory available). Larger scenes are validated
@@ -33,7 +34,8 @@ struct RunArguments {
   /// Set by --target-error for the runs it chooses: called after a converged solve in
   /// place of the companions' estimate (what it returns is reported and written as the
   /// run's error estimate), and a record added to summary.json.
-  std::function<std::optional<ErrorEstimate>(const Simulation&, const MomentFields&, const Balance&, double seconds)>
+  std::function<std::optional<ErrorEstimate>(const Simulation&, const MomentFields&, const Balance&,
+                                             double seconds)>
       estimate;
   std::function<void(io::JsonWriter&)> summary_record;
 };

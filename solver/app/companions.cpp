@@ -47,8 +47,9 @@ CompanionResult solve_companion(const Scene& scene, int threads, const std::vect
 /// Scattering moments [bin][cell][term] of a fine grid averaged onto a grid with half its
 /// cells along every axis it resolves: a companion's starting point. Empty where the
 /// grids do not nest that way.
-std::vector<double> restrict_moments(const mesh::StructuredGrid& fine, const std::vector<double>& moments,
-                                     std::size_t bins, const Scene& coarse) {
+std::vector<double> restrict_moments(const mesh::StructuredGrid& fine,
+                                     const std::vector<double>& moments, std::size_t bins,
+                                     const Scene& coarse) {
   const mesh::StructuredGrid grid(coarse.dimension, coarse.cells, coarse.lower, coarse.upper);
   std::array<std::size_t, 3> ratio{1, 1, 1};
   for (int a = 0; a < 3; ++a) {
@@ -66,7 +67,8 @@ std::vector<double> restrict_moments(const mesh::StructuredGrid& fine, const std
       for (std::size_t j = 0; j < fine.cells(1); ++j)
         for (std::size_t i = 0; i < fine.cells(0); ++i) {
           const std::size_t from = (g * cells_f + fine.index(i, j, k)) * terms;
-          const std::size_t to = (g * cells_c + grid.index(i / ratio[0], j / ratio[1], k / ratio[2])) * terms;
+          const std::size_t to =
+              (g * cells_c + grid.index(i / ratio[0], j / ratio[1], k / ratio[2])) * terms;
           for (std::size_t t = 0; t < terms; ++t) out[to + t] += weight * moments[from + t];
         }
   return out;
@@ -94,14 +96,17 @@ std::vector<double> prolong(const mesh::StructuredGrid& coarse, const std::vecto
       for (std::size_t a = 0; a < m; ++a) {
         double w = 1.0;
         for (std::size_t b = 0; b < m; ++b)
-          if (b != a) w *= (pos - (start + static_cast<double>(b))) / static_cast<double>(static_cast<long>(a) - static_cast<long>(b));
+          if (b != a)
+            w *= (pos - (start + static_cast<double>(b))) /
+                 static_cast<double>(static_cast<long>(a) - static_cast<long>(b));
         weight[i][a] = w;
       }
     }
     std::array<std::size_t, 3> out_n = n;
     out_n[static_cast<std::size_t>(axis)] = nf;
     std::vector<double> next(out_n[0] * out_n[1] * out_n[2], 0.0);
-    const std::array<std::size_t, 3> in_stride{1, n[0], n[0] * n[1]}, out_stride{1, out_n[0], out_n[0] * out_n[1]};
+    const std::array<std::size_t, 3> in_stride{1, n[0], n[0] * n[1]},
+        out_stride{1, out_n[0], out_n[0] * out_n[1]};
     for (std::size_t k = 0; k < out_n[2]; ++k)
       for (std::size_t j = 0; j < out_n[1]; ++j)
         for (std::size_t i = 0; i < out_n[0]; ++i) {
@@ -112,7 +117,8 @@ std::vector<double> prolong(const mesh::StructuredGrid& coarse, const std::vecto
             if (static_cast<int>(d) != axis) base += at[d] * in_stride[d];
           double v = 0.0;
           for (std::size_t a = 0; a < m; ++a)
-            v += weight[t][a] * current[base + (first[t] + a) * in_stride[static_cast<std::size_t>(axis)]];
+            v += weight[t][a] *
+                 current[base + (first[t] + a) * in_stride[static_cast<std::size_t>(axis)]];
           next[i * out_stride[0] + j * out_stride[1] + k * out_stride[2]] = v;
         }
     current = std::move(next);
@@ -136,19 +142,22 @@ double expected_order(const std::string& axis, const Simulation& sim) {
       if (e.name == name) return e.on;
     return false;
   };
-  if (axis == "angle") return on("refraction") && s.angular_scheme == AngularScheme::upwind ? 1.0 : 2.0;
+  if (axis == "angle")
+    return on("refraction") && s.angular_scheme == AngularScheme::upwind ? 1.0 : 2.0;
   return on("frequency_shift") ? 1.0 : 2.0;
 }
 
 /// The axes this run resolves, finest first.
-std::vector<std::string> resolved_axes(const Simulation& run, std::vector<std::string>& not_estimated) {
+std::vector<std::string> resolved_axes(const Simulation& run,
+                                       std::vector<std::string>& not_estimated) {
   const Scene& s = run.scene();
   std::vector<std::string> axes{"space", "angle"};
   if (s.frequency_edges.size() > 2) {
     if (s.redistribution.empty())
       axes.push_back("frequency");
     else
-      not_estimated.push_back("frequency: frequency.redistribution is a matrix over this deck's bins");
+      not_estimated.push_back(
+          "frequency: frequency.redistribution is a matrix over this deck's bins");
   }
   if (s.time.transient) axes.push_back("time");
   // With a first-collision source the uncollided part (exact at probes and line points)
@@ -158,15 +167,17 @@ std::vector<std::string> resolved_axes(const Simulation& run, std::vector<std::s
   // points of line 1A, whose error only falls at 6.25e-4), so coarser companions would
   // report no error where there is one.
   if (run.first_collision())
-    not_estimated.push_back("rays: the first-collision quadrature's error (adaptive: coarser tolerances often repeat "
-                            "its subdivisions); measure it with ordinate study --refine rays");
+    not_estimated.push_back(
+        "rays: the first-collision quadrature's error (adaptive: coarser tolerances often repeat "
+        "its subdivisions); measure it with ordinate study --refine rays");
   return axes;
 }
 
 /// The ratio of a coarser level's spacing to a finer one's, in the length the axis's
 /// order refers to: cell width, angular cell size (per direction: the square root of
 /// the ordinate count's ratio unless only mu moves), bin width, time step.
-double spacing_ratio(const std::string& axis, const Scene& s, const Refinement& finer, const Refinement& coarser) {
+double spacing_ratio(const std::string& axis, const Scene& s, const Refinement& finer,
+                     const Refinement& coarser) {
   const double ratio = coarser.spacing / finer.spacing;
   const bool slab = s.dimension == 1 && s.polar_axis == quadrature::PolarAxis::x;
   return axis == "angle" && !slab ? std::sqrt(ratio) : ratio;
@@ -200,8 +211,8 @@ SolvedScene solve_scene(const Scene& scene, int threads, const std::vector<doubl
   return out;
 }
 
-std::vector<NamedOutput> named_outputs(const Simulation& sim, const MomentFields& moments, const Balance& balance,
-                                       bool every) {
+std::vector<NamedOutput> named_outputs(const Simulation& sim, const MomentFields& moments,
+                                       const Balance& balance, bool every) {
   const Scene& s = sim.scene();
   std::vector<NamedOutput> out;
   for (std::size_t i = 0; i < s.probes.size(); ++i) {
@@ -214,27 +225,31 @@ std::vector<NamedOutput> named_outputs(const Simulation& sim, const MomentFields
     name += ") G";
     std::optional<double> ref;
     if (i < s.probe_references.size()) ref = s.probe_references[i];
-    out.push_back({name, "probe " + std::to_string(i + 1), sample(sim.grid(), moments, s.probes[i]).incident_radiation[0], ref});
+    out.push_back({name, "probe " + std::to_string(i + 1),
+                   sample(sim.grid(), moments, s.probes[i]).incident_radiation[0], ref});
   }
   for (const AverageSpec& a : s.averages)
-    out.push_back({"average '" + a.name + "' G", "average " + a.name, box_average(sim.grid(), moments.incident_radiation, a.lower, a.upper, nullptr),
+    out.push_back({"average '" + a.name + "' G", "average " + a.name,
+                   box_average(sim.grid(), moments.incident_radiation, a.lower, a.upper, nullptr),
                    a.reference});
   // Balance terms that are negligible beside the balance's own size (a face nothing
   // reaches, no absorber) have no relative error worth a bar: left out.
-  const double scale = balance.emission + balance.total_inflow() + balance.absorption + balance.total_outflow() +
-                       balance.storage_scale;
+  const double scale = balance.emission + balance.total_inflow() + balance.absorption +
+                       balance.total_outflow() + balance.storage_scale;
   auto add = [&](const std::string& name, double v) {
     if (every || std::abs(v) > 1e-12 * scale) out.push_back({name, name, v, std::nullopt});
   };
   add("absorption", balance.absorption);
   for (int f = 0; f < 2 * s.dimension; ++f)
-    add(std::string("outflow ") + kFaceNames[static_cast<std::size_t>(f)], balance.outflow[static_cast<std::size_t>(f)]);
+    add(std::string("outflow ") + kFaceNames[static_cast<std::size_t>(f)],
+        balance.outflow[static_cast<std::size_t>(f)]);
   return out;
 }
 
-ErrorEstimate estimate_errors(const std::string& deck, const std::vector<std::string>& overrides, const Simulation& run,
-                              const MomentFields& run_moments, const Balance& run_balance, double run_seconds,
-                              int threads, bool progress, const std::vector<double>* run_scatter_moments) {
+ErrorEstimate estimate_errors(const std::string& deck, const std::vector<std::string>& overrides,
+                              const Simulation& run, const MomentFields& run_moments,
+                              const Balance& run_balance, double run_seconds, int threads,
+                              bool progress, const std::vector<double>* run_scatter_moments) {
   ErrorEstimate e;
   e.run_seconds = run_seconds;
   const Scene& base = run.scene();
@@ -245,7 +260,8 @@ ErrorEstimate estimate_errors(const std::string& deck, const std::vector<std::st
   pinned.push_back(std::string("solver.first_collision=") + (run.first_collision() ? "on" : "off"));
 
   const std::vector<NamedOutput> outputs = named_outputs(run, run_moments, run_balance);
-  for (const NamedOutput& o : outputs) e.outputs.push_back({o.name, o.key, o.value, {}, o.reference});
+  for (const NamedOutput& o : outputs)
+    e.outputs.push_back({o.name, o.key, o.value, {}, o.reference});
   std::vector<double> cell_sum(run.grid().cell_count(), 0.0);
 
   for (const std::string& axis : resolved_axes(run, e.axes_not_estimated)) {
@@ -258,7 +274,8 @@ ErrorEstimate estimate_errors(const std::string& deck, const std::vector<std::st
     // Each companion starts from the next finer level's converged scattering moments:
     // as they are on the same grid (angle), or averaged onto the coarser one (space).
     // Bins and steps change the moments' layout or meaning: those start cold.
-    const std::vector<double>* warm = axis == "angle" || axis == "space" ? run_scatter_moments : nullptr;
+    const std::vector<double>* warm =
+        axis == "angle" || axis == "space" ? run_scatter_moments : nullptr;
     const mesh::StructuredGrid* warm_grid = &run.grid();
     for (int level = 1; level <= 2; ++level) {
       Refinement coarse;
@@ -272,20 +289,24 @@ ErrorEstimate estimate_errors(const std::string& deck, const std::vector<std::st
         why_not = "the deck's " + at_run.resolution + " cannot be coarsened further";
         break;
       }
-      if (axis == "angle" && !(base.dimension == 1 && base.polar_axis == quadrature::PolarAxis::x) &&
+      if (axis == "angle" &&
+          !(base.dimension == 1 && base.polar_axis == quadrature::PolarAxis::x) &&
           std::llround(base.n_phi / std::pow(2.0, level)) < 4) {
         // Two azimuths leave a multi-dimensional scene two directions per polar level:
         // no longer a quadrature whose error behaves like a power of the angular cell size.
-        why_not = "a coarser quadrature than " + finer.resolution + " would have fewer than 4 azimuths";
+        why_not =
+            "a coarser quadrature than " + finer.resolution + " would have fewer than 4 azimuths";
         break;
       }
       if (axis == "space") {  // every resolved axis keeps at least two cells
         const mesh::StructuredGrid& g = run.grid();
         bool enough = true;
         for (int a = 0; a < base.dimension; ++a)
-          enough = enough && (g.cells(a) < 2 || std::llround(static_cast<double>(g.cells(a)) / std::pow(2.0, level)) >= 2);
+          enough = enough && (g.cells(a) < 2 || std::llround(static_cast<double>(g.cells(a)) /
+                                                             std::pow(2.0, level)) >= 2);
         if (!enough) {
-          why_not = "a coarser grid than " + finer.resolution + " would leave an axis with one cell";
+          why_not =
+              "a coarser grid than " + finer.resolution + " would leave an axis with one cell";
           break;
         }
       }
@@ -296,7 +317,8 @@ ErrorEstimate estimate_errors(const std::string& deck, const std::vector<std::st
         Scene scene = io::read_deck(deck, o);
         std::vector<double> start;
         if (warm && !scene.time.transient)
-          start = axis == "space" ? restrict_moments(*warm_grid, *warm, run.bins().count(), scene) : *warm;
+          start = axis == "space" ? restrict_moments(*warm_grid, *warm, run.bins().count(), scene)
+                                  : *warm;
         // Angles keep the run's grid: its traced uncollided flux serves them unchanged.
         r = solve_companion(scene, threads, start.empty() ? nullptr : &start,
                             axis == "angle" ? run.shared_first_collision() : nullptr);
@@ -310,7 +332,8 @@ ErrorEstimate estimate_errors(const std::string& deck, const std::vector<std::st
       r.record.ratio = spacing_ratio(axis, base, finer, coarse);
       e.companion_seconds += r.record.seconds;
       if (progress)
-        std::fprintf(stderr, "  companion %-9s %-26s %8.3f s%s\n", axis.c_str(), coarse.resolution.c_str(), r.record.seconds,
+        std::fprintf(stderr, "  companion %-9s %-26s %8.3f s%s\n", axis.c_str(),
+                     coarse.resolution.c_str(), r.record.seconds,
                      r.record.converged ? "" : "  NOT converged");
       e.companions.push_back(r.record);
       if (!r.record.converged) {
@@ -318,7 +341,8 @@ ErrorEstimate estimate_errors(const std::string& deck, const std::vector<std::st
         break;
       }
       levels.push_back(std::move(r));
-      warm = warm && !levels.back().scatter_moments.empty() ? &levels.back().scatter_moments : nullptr;
+      warm =
+          warm && !levels.back().scatter_moments.empty() ? &levels.back().scatter_moments : nullptr;
       warm_grid = levels.back().grid.get();
       finer = coarse;
     }
@@ -337,14 +361,17 @@ ErrorEstimate estimate_errors(const std::string& deck, const std::vector<std::st
       s.expected_order = order;
       s.noise = 10.0 * base.tolerance * std::max(std::abs(s.run), std::abs(s.first));
       AxisError a = estimate_axis_error(s);
-      if (levels.size() == 1 && !why_not.empty()) a.note += " (no second companion: " + why_not + ")";
+      if (levels.size() == 1 && !why_not.empty())
+        a.note += " (no second companion: " + why_not + ")";
       e.outputs[i].axes.push_back(a);
     }
     // G per cell: the first companion on the run's grid, at the scheme's order.
     const std::vector<double> coarse =
-        axis == "space" ? prolong(*levels[0].grid, levels[0].incident_radiation, run.grid()) : levels[0].incident_radiation;
+        axis == "space" ? prolong(*levels[0].grid, levels[0].incident_radiation, run.grid())
+                        : levels[0].incident_radiation;
     const double scale = std::pow(levels[0].record.ratio, order) - 1.0;
-    for (std::size_t c = 0; c < cell_sum.size(); ++c) cell_sum[c] += (run_moments.incident_radiation[c] - coarse[c]) / scale;
+    for (std::size_t c = 0; c < cell_sum.size(); ++c)
+      cell_sum[c] += (run_moments.incident_radiation[c] - coarse[c]) / scale;
   }
   e.cell_error.resize(cell_sum.size());
   for (std::size_t c = 0; c < cell_sum.size(); ++c) e.cell_error[c] = std::abs(cell_sum[c]);
@@ -353,19 +380,25 @@ ErrorEstimate estimate_errors(const std::string& deck, const std::vector<std::st
 
 void print_error_estimate(const ErrorEstimate& e) {
   std::string list;
-  for (const Companion& c : e.companions) list += (list.empty() ? "" : "; ") + c.axis + " " + c.resolution;
+  for (const Companion& c : e.companions)
+    list += (list.empty() ? "" : "; ") + c.axis + " " + c.resolution;
   if (e.companions.empty())
-    std::printf("error estimate from the pilot's companions, scaled by the measured pilot-to-run difference:\n");
+    std::printf(
+        "error estimate from the pilot's companions, scaled by the measured pilot-to-run "
+        "difference:\n");
   else
-    std::printf("error estimate from %zu companions (%s): %.3g s, %.2f of the run (setup and solve)\n", e.companions.size(),
-              list.c_str(), e.companion_seconds, e.run_seconds > 0.0 ? e.companion_seconds / e.run_seconds : 0.0);
+    std::printf(
+        "error estimate from %zu companions (%s): %.3g s, %.2f of the run (setup and solve)\n",
+        e.companions.size(), list.c_str(), e.companion_seconds,
+        e.run_seconds > 0.0 ? e.companion_seconds / e.run_seconds : 0.0);
   for (const std::string& n : e.axes_not_estimated) std::printf("  not estimated: %s\n", n.c_str());
   for (const OutputError& o : e.outputs) {
     std::printf("  %-34s %.7g +- %.2e (%.1e relative)", o.name.c_str(), o.value, o.error(),
                 o.value != 0.0 ? o.error() / std::abs(o.value) : 0.0);
     for (const AxisError& a : o.axes) std::printf("  %s %+.1e", a.axis.c_str(), a.error);
     if (o.reference)
-      std::printf("  | reference %.7g: error %.2e, effectivity %.2f", *o.reference, o.true_error(), o.effectivity());
+      std::printf("  | reference %.7g: error %.2e, effectivity %.2f", *o.reference, o.true_error(),
+                  o.effectivity());
     std::printf("\n");
     for (const AxisError& a : o.axes)
       if (a.flagged) std::printf("      FLAGGED %s: %s\n", a.axis.c_str(), a.note.c_str());

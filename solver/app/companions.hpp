@@ -25,21 +25,22 @@ struct NamedOutput {
   double value;
   std::optional<double> reference;
 };
-std::vector<NamedOutput> named_outputs(const Simulation& sim, const MomentFields& moments, const Balance& balance,
-                                       bool every = false);
+std::vector<NamedOutput> named_outputs(const Simulation& sim, const MomentFields& moments,
+                                       const Balance& balance, bool every = false);
 
 /// A scene solved the way a run solves it (steady, or stepped to its end), without output.
 struct SolvedScene {
   std::unique_ptr<Simulation> sim;
-  SolveResult result;      // the last step's in a transient, with iterations summed and
-                           // converged only if every step converged
-  Balance balance;         // the last step's in a transient
-  MomentFields moments;    // bins summed
-  double seconds = 0.0;    // setup and solve
+  SolveResult result;    // the last step's in a transient, with iterations summed and
+                         // converged only if every step converged
+  Balance balance;       // the last step's in a transient
+  MomentFields moments;  // bins summed
+  double seconds = 0.0;  // setup and solve
 };
 /// `initial`: scattering moments a steady solve starts from (Simulation::solve).
 /// `traced`: a computed first-collision source to reuse (Simulation's constructor).
-SolvedScene solve_scene(const Scene& scene, int threads, const std::vector<double>* initial = nullptr,
+SolvedScene solve_scene(const Scene& scene, int threads,
+                        const std::vector<double>* initial = nullptr,
                         std::shared_ptr<FirstCollision> traced = nullptr);
 
 /// Runs the companions of `run` (the deck and overrides it was read from) and estimates
@@ -47,9 +48,11 @@ SolvedScene solve_scene(const Scene& scene, int threads, const std::vector<doubl
 /// out (axes_not_estimated says why); `progress` prints one line per companion.
 /// `run_scatter_moments` (the run's SolveResult::scatter_moments, when given) warm-starts
 /// the companions on the run's grid, and restricted to theirs the space companions.
-ErrorEstimate estimate_errors(const std::string& deck, const std::vector<std::string>& overrides, const Simulation& run,
-                              const MomentFields& run_moments, const Balance& run_balance, double run_seconds,
-                              int threads, bool progress, const std::vector<double>* run_scatter_moments = nullptr);
+ErrorEstimate estimate_errors(const std::string& deck, const std::vector<std::string>& overrides,
+                              const Simulation& run, const MomentFields& run_moments,
+                              const Balance& run_balance, double run_seconds, int threads,
+                              bool progress,
+                              const std::vector<double>* run_scatter_moments = nullptr);
 
 /// Terminal report: one line per output, flags spelled out.
 void print_error_estimate(const ErrorEstimate& e);

@@ -15,19 +15,20 @@
 namespace ordinate::app {
 
 struct OrderCost {
-  int order;       // 0: isotropic
+  int order;  // 0: isotropic
   double grind_ns;
 };
 
 struct CostEstimate {
   std::size_t pilot_cells = 0;
-  double grind_ns = 0.0;     // whole-solve seconds per unknown per sweep (ns), at pilot size
-  double sweeps = 0.0;       // per solve (steady) or per step (transient), as the pilot needed
-  int solves = 1;            // 1, or the number of time steps
-  double seconds = 0.0;      // grind x unknowns x sweeps x solves
-  std::string method;        // what the pilot ran
+  double grind_ns = 0.0;  // whole-solve seconds per unknown per sweep (ns), at pilot size
+  double sweeps = 0.0;    // per solve (steady) or per step (transient), as the pilot needed
+  int solves = 1;         // 1, or the number of time steps
+  double seconds = 0.0;   // grind x unknowns x sweeps x solves
+  std::string method;     // what the pilot ran
   bool pilot_converged = false;
-  std::vector<OrderCost> orders;  // chosen order first, then lower ones (anisotropic scattering only)
+  std::vector<OrderCost>
+      orders;  // chosen order first, then lower ones (anisotropic scattering only)
 };
 
 /// The Henyey–Greenstein order a deck that does not set solver.scattering_order runs
@@ -40,13 +41,15 @@ struct OrderChoice {
   std::string reason;
 };
 /// Only for scenes with a Henyey–Greenstein phase and no solver.scattering_order.
-std::optional<OrderChoice> choose_scattering_order(const Scene& scene, int threads, double step_length);
+std::optional<OrderChoice> choose_scattering_order(const Scene& scene, int threads,
+                                                   double step_length);
 
 /// Sets scene.scattering_order (and the note the effects report shows) where
 /// choose_scattering_order applies; run, check and study call it before building.
 void apply_order_choice(Scene& scene, int threads);
 
 /// `unknowns` and `steps`, `step_length` are the full run's.
-CostEstimate estimate_cost(const Scene& scene, int threads, std::size_t unknowns, int steps, double step_length);
+CostEstimate estimate_cost(const Scene& scene, int threads, std::size_t unknowns, int steps,
+                           double step_length);
 
 }  // namespace ordinate::app

@@ -1,8 +1,8 @@
 #include "solver/app/distributed.hpp"
 
 #include <algorithm>
-#include <cmath>
 #include <chrono>
+#include <cmath>
 
 #include "solver/io/vtk_writer.hpp"
 #include "solver/linear/decomposition.hpp"
@@ -41,23 +41,27 @@ void check_distributable(const Simulation& sim, const linear::Decomposition& d) 
   if (scene.acceleration != Acceleration::none && sim.materials().any_scattering())
     for (int a = 0; a < dim; ++a)
       if (d.ranks[static_cast<std::size_t>(a)] > 1 &&
-          *std::min_element(d.cells[static_cast<std::size_t>(a)].begin(), d.cells[static_cast<std::size_t>(a)].end()) < 2)
-        throw DistributedRefused("DSA on blocks narrower than 2 cells (" + std::string("xyz").substr(static_cast<std::size_t>(a), 1) +
-                                 " has a rank row of 1 cell) is not yet distributed: use fewer ranks along that axis, "
-                                 "or solver.acceleration = \"none\"");
+          *std::min_element(d.cells[static_cast<std::size_t>(a)].begin(),
+                            d.cells[static_cast<std::size_t>(a)].end()) < 2)
+        throw DistributedRefused(
+            "DSA on blocks narrower than 2 cells (" +
+            std::string("xyz").substr(static_cast<std::size_t>(a), 1) +
+            " has a rank row of 1 cell) is not yet distributed: use fewer ranks along that axis, "
+            "or solver.acceleration = \"none\"");
 }
 
 double RanksRecord::load_imbalance() const {
   if (sweep_seconds.empty()) return 0.0;
   double mean = 0.0, most = 0.0;
-  for (double t : sweep_seconds) mean += t / static_cast<double>(sweep_seconds.size()), most = std::max(most, t);
+  for (double t : sweep_seconds)
+    mean += t / static_cast<double>(sweep_seconds.size()), most = std::max(most, t);
   return mean > 0.0 ? most / mean - 1.0 : 0.0;
 }
 
 RankBlock::RankBlock(const Simulation& sim, int threads)
     : whole_(sim),
-      decomposition_(linear::decompose(sim.scene().dimension, sim.scene().cells, sim.scene().process_grid,
-                                       sim.scene().process_grid_where)) {
+      decomposition_(linear::decompose(sim.scene().dimension, sim.scene().cells,
+                                       sim.scene().process_grid, sim.scene().process_grid_where)) {
   const Scene& scene = sim.scene();
   const int dim = scene.dimension;
   const linear::Decomposition& d = decomposition_;
@@ -74,19 +78,23 @@ RankBlock::RankBlock(const Simulation& sim, int threads)
   faces.pipeline_items = scene.pipeline_items;
   faces.pipeline_slabs = scene.pipeline_slabs;
   for (int a = 0; a < dim; ++a)
-    faces.domain_extent = std::max(faces.domain_extent, scene.upper[static_cast<std::size_t>(a)] - scene.lower[static_cast<std::size_t>(a)]);
+    faces.domain_extent =
+        std::max(faces.domain_extent, scene.upper[static_cast<std::size_t>(a)] -
+                                          scene.lower[static_cast<std::size_t>(a)]);
   for (int a = 0; a < dim; ++a) {
     const auto i = static_cast<std::size_t>(a);
     faces.periodic[i] = scene.boundaries[2 * i].kind == FaceKind::periodic;
     const double h = (scene.upper[i] - scene.lower[i]) / static_cast<double>(scene.cells[i]);
     block.cells[i] = count[i];
     block.lower[i] = scene.lower[i] + h * static_cast<double>(first[i]);
-    block.upper[i] = first[i] + count[i] == scene.cells[i] ? scene.upper[i]
-                                                           : scene.lower[i] + h * static_cast<double>(first[i] + count[i]);
+    block.upper[i] = first[i] + count[i] == scene.cells[i]
+                         ? scene.upper[i]
+                         : scene.lower[i] + h * static_cast<double>(first[i] + count[i]);
     for (int side = 0; side < 2; ++side) {
       std::array<int, 3> next = faces.coordinate;
       next[i] += side ? 1 : -1;
-      if (d.ranks[i] > 1 && scene.boundaries[static_cast<std::size_t>(2 * a + side)].kind == FaceKind::periodic &&
+      if (d.ranks[i] > 1 &&
+          scene.boundaries[static_cast<std::size_t>(2 * a + side)].kind == FaceKind::periodic &&
           (next[i] < 0 || next[i] >= d.ranks[i])) {
         next[i] = side ? 0 : d.ranks[i] - 1;  // the rank at the axis's other end
         faces.wrap[static_cast<std::size_t>(2 * a + side)] = rank_at(next, d.ranks);
@@ -95,7 +103,8 @@ RankBlock::RankBlock(const Simulation& sim, int threads)
       if (next[i] < 0 || next[i] >= d.ranks[i]) continue;
       const int f = 2 * a + side;
       faces.neighbour[static_cast<std::size_t>(f)] = rank_at(next, d.ranks);
-      block.boundaries[static_cast<std::size_t>(f)] = BoundarySpec{};  // its inflow comes from that rank
+      block.boundaries[static_cast<std::size_t>(f)] =
+          BoundarySpec{};  // its inflow comes from that rank
     }
   }
   // A graded index: the faces shared with another block carry the two cells' mean eta^2,
@@ -111,11 +120,14 @@ RankBlock::RankBlock(const Simulation& sim, int threads)
       for (std::size_t j = 0; j < count[1]; ++j)
         for (std::size_t i = 0; i < count[0]; ++i) {
           std::array<std::size_t, 3> at{i, j, k};
-          if (at[static_cast<std::size_t>(axis)] != (f % 2 ? count[static_cast<std::size_t>(axis)] - 1 : 0)) continue;
+          if (at[static_cast<std::size_t>(axis)] !=
+              (f % 2 ? count[static_cast<std::size_t>(axis)] - 1 : 0))
+            continue;
           std::array<std::size_t, 3> own{first[0] + i, first[1] + j, first[2] + k}, other = own;
           other[static_cast<std::size_t>(axis)] = f % 2 ? own[static_cast<std::size_t>(axis)] + 1
                                                         : own[static_cast<std::size_t>(axis)] - 1;
-          pairs.push_back({whole.index(own[0], own[1], own[2]), whole.index(other[0], other[1], other[2])});
+          pairs.push_back(
+              {whole.index(own[0], own[1], own[2]), whole.index(other[0], other[1], other[2])});
         }
     std::vector<double>& shared = block.shared_face_eta[static_cast<std::size_t>(f)];
     shared.resize(bins * pairs.size());
@@ -144,9 +156,11 @@ RankBlock::RankBlock(const Simulation& sim, int threads)
   // above), so each has to be on in every block or none.
   for (const Effect& e : part_->effects()) {
     if (e.name != "scattering" && e.name != "refraction") continue;
-    const bool somewhere = linear::any_over_ranks(e.on), everywhere = !linear::any_over_ranks(!e.on);
+    const bool somewhere = linear::any_over_ranks(e.on),
+               everywhere = !linear::any_over_ranks(!e.on);
     if (somewhere != everywhere)
-      throw DistributedRefused("the effect '" + e.name + "' is on in some ranks' blocks and off in others': such "
+      throw DistributedRefused("the effect '" + e.name +
+                               "' is on in some ranks' blocks and off in others': such "
                                "scenes are not yet distributed; run it as one process");
   }
 }
@@ -164,7 +178,8 @@ std::pair<std::array<std::size_t, 3>, std::array<std::size_t, 3>> RankBlock::ext
   return {first, count};
 }
 
-std::vector<double> RankBlock::gather(const std::vector<double>& block_field, std::size_t inner) const {
+std::vector<double> RankBlock::gather(const std::vector<double>& block_field,
+                                      std::size_t inner) const {
   const std::vector<double> all = linear::gather_on_root(block_field);
   if (linear::rank() != 0) return {};
   const mesh::StructuredGrid& grid = whole_.grid();
@@ -185,7 +200,8 @@ std::vector<double> RankBlock::gather(const std::vector<double>& block_field, st
   return field;
 }
 
-std::vector<double> RankBlock::block_of(const std::vector<double>& whole_field, std::size_t inner) const {
+std::vector<double> RankBlock::block_of(const std::vector<double>& whole_field,
+                                        std::size_t inner) const {
   const mesh::StructuredGrid& grid = whole_.grid();
   const std::size_t outer = whole_field.size() / (grid.cell_count() * inner);
   const auto [f0, n] = extent(linear::rank());
@@ -195,7 +211,9 @@ std::vector<double> RankBlock::block_of(const std::vector<double>& whole_field, 
     for (std::size_t k = 0; k < n[2]; ++k)
       for (std::size_t j = 0; j < n[1]; ++j)
         for (std::size_t i = 0; i < n[0]; ++i) {
-          const double* v = whole_field.data() + (o * grid.cell_count() + grid.index(f0[0] + i, f0[1] + j, f0[2] + k)) * inner;
+          const double* v =
+              whole_field.data() +
+              (o * grid.cell_count() + grid.index(f0[0] + i, f0[1] + j, f0[2] + k)) * inner;
           field.insert(field.end(), v, v + inner);
         }
   return field;
@@ -206,18 +224,19 @@ void sum_faces_over_ranks(SolveResult& result) {
     linear::sum_over_ranks(f.inflow);
     linear::sum_over_ranks(f.outflow);
   }
-  result.negative_fixups = static_cast<std::size_t>(linear::sum_over_ranks(static_cast<double>(result.negative_fixups)));
+  result.negative_fixups =
+      static_cast<std::size_t>(linear::sum_over_ranks(static_cast<double>(result.negative_fixups)));
 }
 
 Balance sum_over_ranks(const Balance& b) {
-  std::vector<double> v{b.emission, b.absorption, b.storage, b.frequency_gain, b.frequency_loss, b.frequency_leakage,
-                        b.storage_scale};
+  std::vector<double> v{b.emission,       b.absorption,        b.storage,      b.frequency_gain,
+                        b.frequency_loss, b.frequency_leakage, b.storage_scale};
   v.insert(v.end(), b.inflow.begin(), b.inflow.end());
   v.insert(v.end(), b.outflow.begin(), b.outflow.end());
   linear::sum_over_ranks(v);
   Balance s;
-  s.emission = v[0], s.absorption = v[1], s.storage = v[2], s.frequency_gain = v[3], s.frequency_loss = v[4],
-  s.frequency_leakage = v[5], s.storage_scale = v[6];
+  s.emission = v[0], s.absorption = v[1], s.storage = v[2], s.frequency_gain = v[3],
+  s.frequency_loss = v[4], s.frequency_leakage = v[5], s.storage_scale = v[6];
   std::copy_n(v.begin() + 7, 6, s.inflow.begin());
   std::copy_n(v.begin() + 13, 6, s.outflow.begin());
   return s;
@@ -235,10 +254,10 @@ std::string RankBlock::write_pieces(const std::filesystem::path& dir, int step, 
   const Scene& scene = whole_.scene();
   const Simulation& part = *part_;
   const int me = linear::rank();
-  const io::PieceFile mine =
-      io::write_vti_piece(dir, scene.name, step, me, time, part.grid(), extent(me).first, part.moments(block_moments),
-                          part.materials(), io::binned_fields(whole_.materials(), whole_.bins()), whole_.bins(),
-                          scene.units);
+  const io::PieceFile mine = io::write_vti_piece(
+      dir, scene.name, step, me, time, part.grid(), extent(me).first, part.moments(block_moments),
+      part.materials(), io::binned_fields(whole_.materials(), whole_.bins()), whole_.bins(),
+      scene.units);
   linear::any_over_ranks(false);  // every piece is on disk before the .pvti lists it
   if (me != 0) return io::level_file(scene.name, step, "pvti");
   std::vector<io::PieceExtent> pieces;
@@ -246,7 +265,9 @@ std::string RankBlock::write_pieces(const std::filesystem::path& dir, int step, 
     const auto [first, count] = extent(r);
     pieces.push_back({first, count, io::piece_file(scene.name, step, r)});
   }
-  return io::write_pvti(dir, scene.name, step, whole_.grid(), pieces, mine.arrays).filename().string();
+  return io::write_pvti(dir, scene.name, step, whole_.grid(), pieces, mine.arrays)
+      .filename()
+      .string();
 }
 
 SolveResult solve_distributed(const Simulation& sim, int threads, const IterationObserver& observer,
@@ -258,11 +279,13 @@ SolveResult solve_distributed(const Simulation& sim, int threads, const Iteratio
   const auto t0 = std::chrono::steady_clock::now();
   if (sim.first_collision()) {  // every rank traces the whole scene, each keeps its cells
     sim.trace_first_collision();
-    part.take_uncollided(block.block_of(sim.first_collision()->cell_G(), 1), sim.first_collision()->traces_beams(),
+    part.take_uncollided(block.block_of(sim.first_collision()->cell_G(), 1),
+                         sim.first_collision()->traces_beams(),
                          sim.first_collision()->traces_walls());
   }
   SolveResult result = part.solve(nullptr, observer);
-  const double seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  const double seconds =
+      std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
   record.ranks = size;
   record.process_grid = d.ranks;
   record.cells = linear::gather_on_root({static_cast<double>(part.grid().cell_count())});
@@ -275,7 +298,8 @@ SolveResult solve_distributed(const Simulation& sim, int threads, const Iteratio
   if (with_block) {
     std::vector<double> total = result.moments;
     if (sim.first_collision()) {
-      const std::vector<double> uncollided = block.block_of(sim.first_collision()->cell_moments(), kOutputMoments);
+      const std::vector<double> uncollided =
+          block.block_of(sim.first_collision()->cell_moments(), kOutputMoments);
       for (std::size_t i = 0; i < total.size(); ++i) total[i] += uncollided[i];
     }
     with_block(block, total);

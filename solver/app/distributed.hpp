@@ -10,9 +10,9 @@
 #include <filesystem>
 #include <functional>
 #include <memory>
-#include <utility>
 #include <stdexcept>
 #include <string>
+#include <utility>
 #include <vector>
 
 #include "solver/core/simulation.hpp"

@@ -1,7 +1,6 @@
 // ordinate: command line entry point. The only file that includes CLI11.
 
 #include <CLI/CLI.hpp>
-
 #include <csignal>
 #include <cstdio>
 
@@ -32,45 +31,67 @@ int main(int argc, char** argv) {
   auto add_common = [&args](CLI::App* sub) {
     sub->add_option("deck", args.deck, "input deck (TOML)")->required()->check(CLI::ExistingFile);
     sub->add_option("--set", args.overrides, "override a deck key: key.path=value (repeatable)");
-    sub->add_option("--threads", args.threads, "OpenMP threads (default: all)")->check(CLI::NonNegativeNumber);
+    sub->add_option("--threads", args.threads, "OpenMP threads (default: all)")
+        ->check(CLI::NonNegativeNumber);
   };
   CLI::App* run = cli.add_subcommand("run", "solve a deck and write its output");
   add_common(run);
   run->add_option("--out", args.out_dir, "output directory (default: runs/<problem.name>)");
   run->add_flag("--quiet", args.quiet, "no progress or summary on the terminal");
-  run->add_option("--target-error", args.target_error,
-                  "choose the resolution whose estimated relative error on the target outputs (probes and averages, "
-                  "or output.target) meets EPS: pilot = the deck, then the cheapest predicted resolution")
+  run->add_option(
+         "--target-error", args.target_error,
+         "choose the resolution whose estimated relative error on the target outputs (probes and "
+         "averages, "
+         "or output.target) meets EPS: pilot = the deck, then the cheapest predicted resolution")
       ->check(CLI::Range(1e-12, 0.5));
   run->add_flag("--estimate-error", args.estimate_error,
-                "error bars from coarser companion runs along each axis (as solver.error_estimate = \"companions\")");
+                "error bars from coarser companion runs along each axis (as solver.error_estimate "
+                "= \"companions\")");
   run->add_option("--restart", args.restart_dir,
-                  "continue a transient run from DIR/NAME.checkpoint (output.checkpoint_every), writing into DIR")
+                  "continue a transient run from DIR/NAME.checkpoint (output.checkpoint_every), "
+                  "writing into DIR")
       ->check(CLI::ExistingDirectory);
   CLI::App* check = cli.add_subcommand("check", "validate a deck and print its size and effects");
   add_common(check);
-  check->add_option("--field-memory", args.field_memory_mib,
-                    "MiB of fields check may hold for an exact report (default: min(1024, a quarter of the free "
-                    "memory)); larger scenes are checked slab by slab")
+  check
+      ->add_option("--field-memory", args.field_memory_mib,
+                   "MiB of fields check may hold for an exact report (default: min(1024, a quarter "
+                   "of the free "
+                   "memory)); larger scenes are checked slab by slab")
       ->check(CLI::PositiveNumber);
-  check->add_option("--target-error", args.target_error,
-                    "solve the pilot (the deck) with its companions and print the resolution run --target-error "
-                    "would choose, its predicted error, time and memory")
+  check
+      ->add_option("--target-error", args.target_error,
+                   "solve the pilot (the deck) with its companions and print the resolution run "
+                   "--target-error "
+                   "would choose, its predicted error, time and memory")
       ->check(CLI::Range(1e-12, 0.5));
 
   ordinate::app::StudyArguments study_args;
-  CLI::App* study = cli.add_subcommand("study", "refine axes and schemes; tables and work-precision plots");
-  study->add_option("deck", study_args.deck, "input deck (TOML)")->required()->check(CLI::ExistingFile);
-  study->add_option("--refine", study_args.axes, "axes: space,angle,frequency,time")->delimiter(',')->required();
-  study->add_option("--schemes", study_args.schemes, "schemes to compare: step,diamond (space) or second_order,upwind (refraction's angular values)")->delimiter(',');
+  CLI::App* study =
+      cli.add_subcommand("study", "refine axes and schemes; tables and work-precision plots");
+  study->add_option("deck", study_args.deck, "input deck (TOML)")
+      ->required()
+      ->check(CLI::ExistingFile);
+  study->add_option("--refine", study_args.axes, "axes: space,angle,frequency,time")
+      ->delimiter(',')
+      ->required();
+  study
+      ->add_option("--schemes", study_args.schemes,
+                   "schemes to compare: step,diamond (space) or second_order,upwind (refraction's "
+                   "angular values)")
+      ->delimiter(',');
   study->add_option("--levels", study_args.levels, "refinement levels per axis (default 4)");
-  study->add_option("--coarsen", study_args.coarsen, "start this many halvings below the deck (default 0)");
+  study->add_option("--coarsen", study_args.coarsen,
+                    "start this many halvings below the deck (default 0)");
   study->add_option("--out", study_args.out_dir, "output directory (default: runs/<name>_study)");
   study->add_option("--threads", study_args.threads, "OpenMP threads (default: all)");
-  study->add_option("--set", study_args.overrides, "override a deck key: key.path=value (repeatable)");
+  study->add_option("--set", study_args.overrides,
+                    "override a deck key: key.path=value (repeatable)");
   study->add_flag("--quiet", study_args.quiet, "no per-run progress");
-  study->add_option("--repeats", study_args.repeats,
-                    "time each level as the minimum of N runs (default 3; a level past 10 s runs once)")
+  study
+      ->add_option(
+          "--repeats", study_args.repeats,
+          "time each level as the minimum of N runs (default 3; a level past 10 s runs once)")
       ->check(CLI::Range(1, 100));
 
   // Command-line errors exit 1 like deck errors (CLI11's own codes are 105-114); --help 0.
@@ -93,15 +114,20 @@ int main(int argc, char** argv) {
     const int ranks = ordinate::linear::rank_count();
     const bool whole_run = (run->parsed() || study->parsed()) && args.target_error <= 0.0;
     if (ranks > 1 && !check->parsed() && !whole_run) {
-      std::fprintf(stderr,
-                   "ordinate: error: started on %d MPI ranks, but %s is not yet distributed across ranks: run it "
-                   "as one process (without mpirun, or mpirun -np 1) and give it the machine's cores with "
-                   "--threads\n",
-                   ranks, "--target-error");
+      std::fprintf(
+          stderr,
+          "ordinate: error: started on %d MPI ranks, but %s is not yet distributed across ranks: "
+          "run it "
+          "as one process (without mpirun, or mpirun -np 1) and give it the machine's cores with "
+          "--threads\n",
+          ranks, "--target-error");
       return 1;
     }
   }
   if (study->parsed()) return ordinate::app::study_command(study_args);
-  if (run->parsed()) return args.target_error > 0.0 ? ordinate::app::run_to_target(args) : ordinate::app::run_command(args);
-  return args.target_error > 0.0 ? ordinate::app::plan_to_target(args) : ordinate::app::check_command(args);
+  if (run->parsed())
+    return args.target_error > 0.0 ? ordinate::app::run_to_target(args)
+                                   : ordinate::app::run_command(args);
+  return args.target_error > 0.0 ? ordinate::app::plan_to_target(args)
+                                 : ordinate::app::check_command(args);
 }

@@ -20,8 +20,8 @@ void ProgressLine::operator()(const IterationReport& r) {
     const double remaining = std::log(tolerance_ / r.change) / std::log(r.spectral_radius);
     std::snprintf(left, sizeof left, "%.1f s", remaining * r.elapsed_seconds / r.iteration);
   }
-  std::fprintf(stderr, "\r  iteration %5d  change %.3e  rate %.4f  elapsed %.1f s  left %s      ", r.iteration,
-               r.change, r.spectral_radius, r.elapsed_seconds, left);
+  std::fprintf(stderr, "\r  iteration %5d  change %.3e  rate %.4f  elapsed %.1f s  left %s      ",
+               r.iteration, r.change, r.spectral_radius, r.elapsed_seconds, left);
   std::fflush(stderr);
   printed_ = true;
 }

@@ -1,11 +1,5 @@
 #include "solver/app/study.hpp"
 
-#include "solver/app/commands.hpp"
-#include "solver/app/companions.hpp"
-#include "solver/app/cost_estimate.hpp"
-#include "solver/app/distributed.hpp"
-#include "solver/app/refinement.hpp"
-
 #include <omp.h>
 
 #include <chrono>
@@ -16,14 +10,19 @@
 #include <memory>
 #include <optional>
 
+#include "solver/app/commands.hpp"
+#include "solver/app/companions.hpp"
+#include "solver/app/cost_estimate.hpp"
+#include "solver/app/distributed.hpp"
+#include "solver/app/refinement.hpp"
 #include "solver/core/moments.hpp"
 #include "solver/core/probes.hpp"
 #include "solver/core/simulation.hpp"
 #include "solver/core/time_stepper.hpp"
 #include "solver/io/deck_reader.hpp"
 #include "solver/io/json_writer.hpp"
-#include "solver/linear/ranks.hpp"
 #include "solver/linear/petsc_runtime.hpp"
+#include "solver/linear/ranks.hpp"
 
 namespace ordinate::app {
 namespace {
@@ -88,19 +87,24 @@ CurveErrors assign_errors(std::vector<StudyRun*>& curve, const std::vector<doubl
     const auto& c1 = curve[0]->functionals;
     const auto& c2 = curve[1]->functionals;
     const auto& c3 = curve[2]->functionals;
-    out.order = std::log(std::abs((c2[0] - c1[0]) / (c3[0] - c2[0]))) / std::log(curve[0]->spacing / curve[1]->spacing);
-    out.order_from = curve.size() >= 4 ? "differences of the three coarsest levels (independent of the extrapolation)"
-                                       : "differences of the same three levels the extrapolation used (not independent)";
+    out.order = std::log(std::abs((c2[0] - c1[0]) / (c3[0] - c2[0]))) /
+                std::log(curve[0]->spacing / curve[1]->spacing);
+    out.order_from =
+        curve.size() >= 4
+            ? "differences of the three coarsest levels (independent of the extrapolation)"
+            : "differences of the same three levels the extrapolation used (not independent)";
   }
   for (StudyRun* r : curve) {
     double e = 0.0;
     for (std::size_t i = 0; i < nf; ++i)
-      e = std::max(e, std::abs(r->functionals[i] - target[i]) / std::max(std::abs(target[i]), 1e-300));
+      e = std::max(e,
+                   std::abs(r->functionals[i] - target[i]) / std::max(std::abs(target[i]), 1e-300));
     r->error = e;
   }
   if (out.against == "reference") {
     for (std::size_t l = 1; l < curve.size(); ++l)
-      curve[l]->order = std::log(curve[l - 1]->error / curve[l]->error) / std::log(curve[l - 1]->spacing / curve[l]->spacing);
+      curve[l]->order = std::log(curve[l - 1]->error / curve[l]->error) /
+                        std::log(curve[l - 1]->spacing / curve[l]->spacing);
     out.order = curve.back()->order;
     out.order_from = "errors of the two finest levels against the references";
   }
@@ -114,19 +118,24 @@ int study_command(const StudyArguments& args) {
   try {
     base = io::read_deck(args.deck, args.overrides);
     for (const auto& axis : args.axes) {
-      if (axis != "space" && axis != "angle" && axis != "frequency" && axis != "time" && axis != "rays")
-        throw io::DeckError("--refine: unknown axis '" + axis + "' (space, angle, frequency, time, rays)");
+      if (axis != "space" && axis != "angle" && axis != "frequency" && axis != "time" &&
+          axis != "rays")
+        throw io::DeckError("--refine: unknown axis '" + axis +
+                            "' (space, angle, frequency, time, rays)");
       if (axis == "rays" && base.first_collision == FirstCollisionMode::off)
-        throw io::DeckError("--refine rays: " + args.deck + " turns the first-collision source off "
+        throw io::DeckError("--refine rays: " + args.deck +
+                            " turns the first-collision source off "
                             "(solver.first_collision = \"off\"); rays are what it traces");
       if (axis == "time" && !base.time.transient)
-        throw io::DeckError("--refine time: " + args.deck + " is a steady problem (problem.mode = \"steady\"); "
+        throw io::DeckError("--refine time: " + args.deck +
+                            " is a steady problem (problem.mode = \"steady\"); "
                             "time refinement needs a transient deck");
     }
     for (const auto& s : args.schemes)
       if (s != "step" && s != "diamond" && s != "second_order" && s != "upwind")
-        throw io::DeckError("--schemes: unknown scheme '" + s +
-                            "' (step, diamond in space; second_order, upwind for refraction's angular values)");
+        throw io::DeckError(
+            "--schemes: unknown scheme '" + s +
+            "' (step, diamond in space; second_order, upwind for refraction's angular values)");
     if (args.levels < 2) throw io::DeckError("--levels must be at least 2");
     // The coarsest and finest level of every axis must be valid decks: refused here,
     // before the first run, rather than after hours of the coarser ones.
@@ -140,8 +149,9 @@ int study_command(const StudyArguments& args) {
           for (const auto& o : level.overrides) overrides.push_back(o);
           io::read_deck(args.deck, overrides);
         } catch (const io::DeckError& e) {
-          throw io::DeckError("--refine " + axis + " --levels " + std::to_string(args.levels) + " --coarsen " +
-                              std::to_string(args.coarsen) + ": level " + std::to_string(l) + " (" + resolution +
+          throw io::DeckError("--refine " + axis + " --levels " + std::to_string(args.levels) +
+                              " --coarsen " + std::to_string(args.coarsen) + ": level " +
+                              std::to_string(l) + " (" + resolution +
                               ") is not a valid deck: " + e.what());
         }
       }
@@ -159,7 +169,9 @@ int study_command(const StudyArguments& args) {
   }
   if (!all_referenced || references.empty()) references.clear();
   const std::vector<std::string> schemes =
-      args.schemes.empty() ? std::vector<std::string>{base.scheme == SpatialScheme::step ? "step" : "diamond"} : args.schemes;
+      args.schemes.empty()
+          ? std::vector<std::string>{base.scheme == SpatialScheme::step ? "step" : "diamond"}
+          : args.schemes;
 
   std::vector<StudyRun> runs;
   std::vector<std::pair<std::string, CurveErrors>> curves_method;
@@ -182,12 +194,17 @@ int study_command(const StudyArguments& args) {
           apply_order_choice(scene, threads);  // as a run of this level would
           Simulation sim(scene, threads);
           if (distributed) {  // each level split across the ranks as a run of it would be
-            if (scene.time.transient) throw DistributedRefused("a study of a transient deck is not yet distributed across ranks: run it as one process");
-            check_distributable(sim, linear::decompose(scene.dimension, scene.cells, scene.process_grid,
-                                                       scene.process_grid_where));
+            if (scene.time.transient)
+              throw DistributedRefused(
+                  "a study of a transient deck is not yet distributed across ranks: run it as one "
+                  "process");
+            check_distributable(sim,
+                                linear::decompose(scene.dimension, scene.cells, scene.process_grid,
+                                                  scene.process_grid_where));
           }
           if (axis == "rays" && !sim.first_collision())
-            throw io::DeckError("--refine rays: " + args.deck + " has no first-collision source (its effects report "
+            throw io::DeckError("--refine rays: " + args.deck +
+                                " has no first-collision source (its effects report "
                                 "says why: solver.first_collision)");
           // Timed as the minimum of repeated solves (machines are noisy; the minimum is the
           // least disturbed), each from scratch; a level past 10 s is not repeated.
@@ -216,10 +233,13 @@ int study_command(const StudyArguments& args) {
           r.iterations = result.iterations;
           r.converged = result.converged;
           all_converged = all_converged && r.converged;
-          if (root) r.functionals = functionals(sim, sim.moments(result.moments));  // rank 0 holds the moments
+          if (root)
+            r.functionals =
+                functionals(sim, sim.moments(result.moments));  // rank 0 holds the moments
           if (!args.quiet)
-            std::fprintf(stderr, "  %-9s %-7s level %2d  %-22s %10zu unknowns  %8.3f s\n", axis.c_str(), scheme.c_str(), l,
-                         r.resolution.c_str(), r.unknowns, r.wall_seconds);
+            std::fprintf(stderr, "  %-9s %-7s level %2d  %-22s %10zu unknowns  %8.3f s\n",
+                         axis.c_str(), scheme.c_str(), l, r.resolution.c_str(), r.unknowns,
+                         r.wall_seconds);
           runs.push_back(std::move(r));
         }
         std::vector<StudyRun*> curve;
@@ -233,31 +253,37 @@ int study_command(const StudyArguments& args) {
   } catch (const DistributedRefused& e) {
     std::fprintf(stderr, "error: %s: %s\n", args.deck.c_str(), e.what());
     return 1;
-  } catch (const std::invalid_argument& e) {  // a level the ranks cannot split: the same on every rank
+  } catch (
+      const std::invalid_argument& e) {  // a level the ranks cannot split: the same on every rank
     std::fprintf(stderr, "error: %s: %s\n", args.deck.c_str(), e.what());
     return 1;
   } catch (const std::exception& e) {
     std::fprintf(stderr, "error: %s\n", e.what());
-    if (distributed) linear::abort_all_ranks(3);  // one rank's failure mid-solve would leave the others waiting
+    if (distributed)
+      linear::abort_all_ranks(3);  // one rank's failure mid-solve would leave the others waiting
     return 1;
   }
   if (!root) return all_converged ? 0 : 2;  // rank 0 writes and prints
 
-  const std::filesystem::path dir = args.out_dir.empty() ? std::filesystem::path("runs") / (base.name + "_study")
-                                                         : std::filesystem::path(args.out_dir);
+  const std::filesystem::path dir = args.out_dir.empty()
+                                        ? std::filesystem::path("runs") / (base.name + "_study")
+                                        : std::filesystem::path(args.out_dir);
   std::filesystem::create_directories(dir);
   {
     std::ofstream csv(dir / "study.csv");
-    csv << "axis,scheme,level,resolution,spacing,unknowns,memory_bytes,wall_seconds,repeats,iterations,converged,error,"
+    csv << "axis,scheme,level,resolution,spacing,unknowns,memory_bytes,wall_seconds,repeats,"
+           "iterations,converged,error,"
            "observed_order,error_against,curve_order\n";
     for (const auto& r : runs) {
       CurveErrors method;
       for (const auto& [k, v] : curves_method)
         if (k == r.axis + "/" + r.scheme) method = v;
-      csv << r.axis << ',' << r.scheme << ',' << r.level << ",\"" << r.resolution << "\"," << exact_number(r.spacing) << ','
-          << r.unknowns << ',' << r.memory_bytes << ',' << exact_number(r.wall_seconds) << ',' << r.repeats << ','
-          << r.iterations << ',' << (r.converged ? "true" : "false") << ',' << exact_number(r.error) << ','
-          << exact_number(r.order) << ',' << method.against << ',' << exact_number(method.order) << '\n';
+      csv << r.axis << ',' << r.scheme << ',' << r.level << ",\"" << r.resolution << "\","
+          << exact_number(r.spacing) << ',' << r.unknowns << ',' << r.memory_bytes << ','
+          << exact_number(r.wall_seconds) << ',' << r.repeats << ',' << r.iterations << ','
+          << (r.converged ? "true" : "false") << ',' << exact_number(r.error) << ','
+          << exact_number(r.order) << ',' << method.against << ',' << exact_number(method.order)
+          << '\n';
     }
   }
   {
@@ -265,13 +291,16 @@ int study_command(const StudyArguments& args) {
     io::JsonWriter j(out);
     j.begin_object().field("deck", args.deck).field("name", base.name).field("threads", threads);
     j.field("ranks", linear::rank_count());
-    j.field("functionals", references.empty() ? "probe and average G (or mean G), max relative error"
-                                              : "probe and average G against the deck's reference values");
+    j.field("functionals", references.empty()
+                               ? "probe and average G (or mean G), max relative error"
+                               : "probe and average G against the deck's reference values");
     j.key("runs").begin_array();
     for (const auto& r : runs) {
       j.begin_object().field("axis", r.axis).field("scheme", r.scheme).field("level", r.level);
       j.field("resolution", r.resolution).field("spacing", r.spacing).field("unknowns", r.unknowns);
-      j.field("memory_bytes_estimate", r.memory_bytes).field("wall_seconds", r.wall_seconds).field("repeats", r.repeats);
+      j.field("memory_bytes_estimate", r.memory_bytes)
+          .field("wall_seconds", r.wall_seconds)
+          .field("repeats", r.repeats);
       j.field("iterations", r.iterations).field("converged", r.converged).field("error", r.error);
       j.field("observed_order", r.order).field("functionals", r.functionals).end_object();
     }
@@ -280,24 +309,27 @@ int study_command(const StudyArguments& args) {
     for (const auto& [k, v] : curves_method) j.field(k, v.against);
     j.end_object();
     j.key("observed_order").begin_object();  // per curve, and what it was computed from
-    for (const auto& [k, v] : curves_method) j.key(k).begin_object().field("order", v.order).field("from", v.order_from).end_object();
+    for (const auto& [k, v] : curves_method)
+      j.key(k).begin_object().field("order", v.order).field("from", v.order_from).end_object();
     j.end_object();
-    j.field("timing", "minimum of up to " + std::to_string(args.repeats) + " runs per level (a level past 10 s runs once)");
+    j.field("timing", "minimum of up to " + std::to_string(args.repeats) +
+                          " runs per level (a level past 10 s runs once)");
     j.end_object();
     out << '\n';
   }
 
-  std::printf("%-9s %-7s %5s  %-22s %10s %9s %11s %7s\n", "axis", "scheme", "level", "resolution", "unknowns", "wall s",
-              "error", "order");
+  std::printf("%-9s %-7s %5s  %-22s %10s %9s %11s %7s\n", "axis", "scheme", "level", "resolution",
+              "unknowns", "wall s", "error", "order");
   for (const auto& r : runs)
-    std::printf("%-9s %-7s %5d  %-22s %10zu %9.3f %11.3e %7.2f\n", r.axis.c_str(), r.scheme.c_str(), r.level,
-                r.resolution.c_str(), r.unknowns, r.wall_seconds, r.error, r.order);
+    std::printf("%-9s %-7s %5d  %-22s %10zu %9.3f %11.3e %7.2f\n", r.axis.c_str(), r.scheme.c_str(),
+                r.level, r.resolution.c_str(), r.unknowns, r.wall_seconds, r.error, r.order);
   for (const auto& [k, v] : curves_method)
-    std::printf("  %s: error against %s; observed order %.2f from the %s\n", k.c_str(), v.against.c_str(), v.order,
-                v.order_from.c_str());
+    std::printf("  %s: error against %s; observed order %.2f from the %s\n", k.c_str(),
+                v.against.c_str(), v.order, v.order_from.c_str());
   std::printf("  wall time: the minimum of up to %d runs per level\n", args.repeats);
 
-  const std::string plot = std::string("/usr/bin/python3 \"") + ORDINATE_SCRIPTS_DIR + "/plot_study.py\" \"" + dir.string() + "\"";
+  const std::string plot = std::string("/usr/bin/python3 \"") + ORDINATE_SCRIPTS_DIR +
+                           "/plot_study.py\" \"" + dir.string() + "\"";
   if (std::system(plot.c_str()) != 0) {
     std::fprintf(stderr, "error: the plots failed (%s)\n", plot.c_str());
     return 3;

@@ -15,10 +15,10 @@ struct StudyArguments {
   std::vector<std::string> axes;     // space, angle, frequency, time
   std::vector<std::string> schemes;  // empty: the deck's own
   int levels = 4;
-  int coarsen = 0;                   // start this many halvings below the deck
-  std::string out_dir;               // empty: runs/<name>_study
+  int coarsen = 0;      // start this many halvings below the deck
+  std::string out_dir;  // empty: runs/<name>_study
   int threads = 0;
-  int repeats = 3;                   // each level timed as the minimum of this many runs (fewer past 10 s)
+  int repeats = 3;  // each level timed as the minimum of this many runs (fewer past 10 s)
   bool quiet = false;
 };
 

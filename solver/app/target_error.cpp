@@ -36,14 +36,14 @@ struct Model {
   std::vector<std::size_t> targets;   // indices into outputs
   double seconds = 0.0;               // setup and solve of this resolution
   double tolerance = 0.0;
-  std::string flagged;                // target outputs whose estimate is flagged, for messages
+  std::string flagged;  // target outputs whose estimate is flagged, for messages
 };
 
 struct Plan {
-  std::vector<double> factor;           // per model axis, as rounded resolutions give it
-  std::vector<std::string> overrides;   // on top of the model's
+  std::vector<double> factor;          // per model axis, as rounded resolutions give it
+  std::vector<std::string> overrides;  // on top of the model's
   std::string resolution;
-  double predicted_error = 0.0;         // worst relative error over the targets
+  double predicted_error = 0.0;  // worst relative error over the targets
   std::string worst;
   double predicted_seconds = 0.0;
   std::size_t memory_bytes = 0;
@@ -53,14 +53,16 @@ struct Plan {
 std::vector<std::string> target_keys(const Scene& s) {
   if (!s.targets.empty()) return s.targets;
   std::vector<std::string> keys;
-  for (std::size_t i = 0; i < s.probes.size(); ++i) keys.push_back("probe " + std::to_string(i + 1));
+  for (std::size_t i = 0; i < s.probes.size(); ++i)
+    keys.push_back("probe " + std::to_string(i + 1));
   for (const AverageSpec& a : s.averages) keys.push_back("average " + a.name);
   return keys;
 }
 
 bool slab(const Scene& s) { return s.dimension == 1 && s.polar_axis == quadrature::PolarAxis::x; }
 
-Model make_model(const Scene& scene, const std::vector<std::string>& overrides, const ErrorEstimate& e, double seconds) {
+Model make_model(const Scene& scene, const std::vector<std::string>& overrides,
+                 const ErrorEstimate& e, double seconds) {
   Model m;
   m.overrides = overrides;
   m.scene = scene;
@@ -74,7 +76,9 @@ Model make_model(const Scene& scene, const std::vector<std::string>& overrides, 
   // thickens cells), the measured exponent, up to 2 more. A measured slower growth is
   // set-up and noise in a small run, not a cheaper refinement.
   for (const std::string& a : m.axes) {
-    const double unknowns = a == "space" ? scene.dimension : a == "angle" ? (slab(scene) ? 1.0 : 2.0) : 1.0;
+    const double unknowns = a == "space"   ? scene.dimension
+                            : a == "angle" ? (slab(scene) ? 1.0 : 2.0)
+                                           : 1.0;
     double k = unknowns;
     for (const Companion& c : e.companions)
       if (c.axis == a && c.level == 1 && c.seconds > 0.0 && c.ratio > 1.0) {
@@ -84,9 +88,11 @@ Model make_model(const Scene& scene, const std::vector<std::string>& overrides, 
     m.cost_exponent.push_back(k);
   }
   for (const OutputError& o : e.outputs) {
-    OutputModel om{o.key, o.name, o.value, std::vector<double>(m.axes.size(), 0.0), std::vector<double>(m.axes.size(), 1.0)};
+    OutputModel om{o.key, o.name, o.value, std::vector<double>(m.axes.size(), 0.0),
+                   std::vector<double>(m.axes.size(), 1.0)};
     for (const AxisError& a : o.axes) {
-      const auto at = static_cast<std::size_t>(std::find(m.axes.begin(), m.axes.end(), a.axis) - m.axes.begin());
+      const auto at = static_cast<std::size_t>(std::find(m.axes.begin(), m.axes.end(), a.axis) -
+                                               m.axes.begin());
       if (at < m.axes.size()) {
         // A flagged axis is extrapolated at the scheme's order: finer resolutions are the
         // likelier to be asymptotic, and the run that follows checks the prediction.
@@ -108,8 +114,10 @@ Model make_model(const Scene& scene, const std::vector<std::string>& overrides, 
       if (o.key == key && o.flagged()) m.flagged += (m.flagged.empty() ? "" : ", ") + key;
   }
   if (m.targets.empty())
-    throw io::DeckError(scene.deck_path + ": --target-error needs outputs to bound: output.probes, [[output.average]] "
-                        "or output.target (\"absorption\", \"outflow xmax\", ...)");
+    throw io::DeckError(
+        scene.deck_path +
+        ": --target-error needs outputs to bound: output.probes, [[output.average]] "
+        "or output.target (\"absorption\", \"outflow xmax\", ...)");
   return m;
 }
 
@@ -142,7 +150,8 @@ std::vector<std::pair<double, Refinement>> ladder(const Scene& s, const std::str
       }
       if (!fits) continue;
     }
-    if (axis == "frequency" && f < 1.0 && (s.frequency_edges.size() - 1) % static_cast<std::size_t>(std::llround(1.0 / f)) != 0)
+    if (axis == "frequency" && f < 1.0 &&
+        (s.frequency_edges.size() - 1) % static_cast<std::size_t>(std::llround(1.0 / f)) != 0)
       continue;
     if (axis == "angle" && !slab(s) && std::llround(s.n_phi * f) < 4) continue;
     if (!out.empty() && std::abs(out.back().first - actual) < 1e-12) continue;
@@ -152,8 +161,10 @@ std::vector<std::pair<double, Refinement>> ladder(const Scene& s, const std::str
 }
 
 double predicted_relative(const OutputModel& o, const std::vector<double>& f) {
-  double e = 0.0;  // the axes' magnitudes add: errors that cancel at one resolution need not at another
-  for (std::size_t a = 0; a < f.size(); ++a) e += std::abs(o.error[a]) * std::pow(f[a], -o.order[a]);
+  double e =
+      0.0;  // the axes' magnitudes add: errors that cancel at one resolution need not at another
+  for (std::size_t a = 0; a < f.size(); ++a)
+    e += std::abs(o.error[a]) * std::pow(f[a], -o.order[a]);
   return e / std::max(std::abs(o.value), 1e-300);
 }
 
@@ -207,20 +218,25 @@ Plan choose(const Model& m, double target, int threads) {
   for (const std::string& o : best.overrides) all.push_back(o);
   const Scene chosen = io::read_deck(m.scene.deck_path, all);
   const mesh::StructuredGrid grid(chosen.dimension, chosen.cells, chosen.lower, chosen.upper);
-  best.memory_bytes = estimate_size(chosen, grid, static_cast<std::size_t>(chosen.n_mu) * static_cast<std::size_t>(chosen.n_phi),
-                                    threads, drivers_at_most(chosen))
-                          .memory_bytes;
+  best.memory_bytes =
+      estimate_size(chosen, grid,
+                    static_cast<std::size_t>(chosen.n_mu) * static_cast<std::size_t>(chosen.n_phi),
+                    threads, drivers_at_most(chosen))
+          .memory_bytes;
   return best;
 }
 
 void print_plan(const char* stage, const Plan& p, double target) {
-  std::printf("%s: %s: predicted worst error %.2e (%s; aimed at %.2g of the target %.2g), ~%.3g s, ~%.1f MiB\n", stage,
-              p.resolution.c_str(), p.predicted_error, p.worst.c_str(), kSafety, target, p.predicted_seconds,
-              static_cast<double>(p.memory_bytes) / (1 << 20));
+  std::printf(
+      "%s: %s: predicted worst error %.2e (%s; aimed at %.2g of the target %.2g), ~%.3g s, ~%.1f "
+      "MiB\n",
+      stage, p.resolution.c_str(), p.predicted_error, p.worst.c_str(), kSafety, target,
+      p.predicted_seconds, static_cast<double>(p.memory_bytes) / (1 << 20));
 }
 
 /// Worst relative estimated error over the model's targets in an estimate.
-std::pair<double, std::string> worst_estimated(const ErrorEstimate& e, const std::vector<std::string>& keys) {
+std::pair<double, std::string> worst_estimated(const ErrorEstimate& e,
+                                               const std::vector<std::string>& keys) {
   std::pair<double, std::string> worst{0.0, ""};
   for (const OutputError& o : e.outputs)
     if (std::find(keys.begin(), keys.end(), o.key) != keys.end()) {
@@ -250,17 +266,20 @@ struct TargetState {
 /// measured difference from the pilot against the model's prediction of it,
 /// sum_a e_a (1 - f_a^(-p_a)). Their ratio k must lie in [0.5, 2] (it rescales the
 /// predicted error); an output whose k does not, or that is not in the model, is flagged.
-ErrorEstimate estimate_from_pilot(const Model& m, const Plan& p, double target, const Simulation& sim,
-                                  const MomentFields& moments, const Balance& balance, double seconds, bool& verified) {
+ErrorEstimate estimate_from_pilot(const Model& m, const Plan& p, double target,
+                                  const Simulation& sim, const MomentFields& moments,
+                                  const Balance& balance, double seconds, bool& verified) {
   ErrorEstimate e;
   e.run_seconds = seconds;
   verified = true;
   const std::vector<NamedOutput> outputs = named_outputs(sim, moments, balance);
   for (const NamedOutput& o : outputs) {
     OutputError out{o.name, o.key, o.value, {}, o.reference};
-    const auto model = std::find_if(m.outputs.begin(), m.outputs.end(), [&](const OutputModel& x) { return x.key == o.key; });
-    const bool is_target = std::find(m.targets.begin(), m.targets.end(),
-                                     static_cast<std::size_t>(model - m.outputs.begin())) != m.targets.end();
+    const auto model = std::find_if(m.outputs.begin(), m.outputs.end(),
+                                    [&](const OutputModel& x) { return x.key == o.key; });
+    const bool is_target =
+        std::find(m.targets.begin(), m.targets.end(),
+                  static_cast<std::size_t>(model - m.outputs.begin())) != m.targets.end();
     if (model == m.outputs.end()) {
       e.outputs.push_back(out);
       continue;
@@ -284,11 +303,14 @@ ErrorEstimate estimate_from_pilot(const Model& m, const Plan& p, double target, 
     ok = ok || (std::abs(difference) <= negligible && pilot_error <= negligible);
     if (is_target) verified = verified && ok;
     char note[160];
-    std::snprintf(note, sizeof note, "the pilot's estimate at this resolution, scaled by k = %.3g (measured / predicted "
-                  "difference from the pilot)%s", k, ok ? "" : ": outside [0.5, 2], the model does not hold");
+    std::snprintf(
+        note, sizeof note,
+        "the pilot's estimate at this resolution, scaled by k = %.3g (measured / predicted "
+        "difference from the pilot)%s",
+        k, ok ? "" : ": outside [0.5, 2], the model does not hold");
     for (std::size_t a = 0; a < m.axes.size(); ++a)
-      out.axes.push_back({m.axes[a], k * model->error[a] * std::pow(p.factor[a], -model->order[a]), model->order[a], NAN,
-                          model->order[a], !ok, note});
+      out.axes.push_back({m.axes[a], k * model->error[a] * std::pow(p.factor[a], -model->order[a]),
+                          model->order[a], NAN, model->order[a], !ok, note});
     e.outputs.push_back(out);
   }
   return e;
@@ -316,25 +338,35 @@ int with_exit_codes(const std::string& deck, Body body) {
 }
 
 /// The pilot (the deck as given) solved with its companions, and its model.
-std::optional<Model> pilot_model(const RunArguments& args, int threads, TargetState& state, int& code) {
+std::optional<Model> pilot_model(const RunArguments& args, int threads, TargetState& state,
+                                 int& code) {
   Scene scene = io::read_deck(args.deck, args.overrides);
   apply_order_choice(scene, threads);
   if (!args.quiet) std::printf("pilot: %s as given\n", args.deck.c_str());
   std::fflush(stdout);
   SolvedScene pilot = solve_scene(scene, threads);
   if (!pilot.result.converged) {
-    std::fprintf(stderr, "error: %s: the pilot did not converge (%s): no error model to plan from\n", args.deck.c_str(),
-                 pilot.result.diagnosis.c_str());
+    std::fprintf(stderr,
+                 "error: %s: the pilot did not converge (%s): no error model to plan from\n",
+                 args.deck.c_str(), pilot.result.diagnosis.c_str());
     code = 2;
     return std::nullopt;
   }
-  const ErrorEstimate e = estimate_errors(args.deck, args.overrides, *pilot.sim, pilot.moments, pilot.balance,
-                                          pilot.seconds, threads, !args.quiet, &pilot.result.scatter_moments);
+  const ErrorEstimate e =
+      estimate_errors(args.deck, args.overrides, *pilot.sim, pilot.moments, pilot.balance,
+                      pilot.seconds, threads, !args.quiet, &pilot.result.scatter_moments);
   if (!args.quiet) print_error_estimate(e);
   Model m = make_model(pilot.sim->scene(), args.overrides, e, pilot.seconds);
   state.keys = target_keys(scene);
-  Stage s{"pilot", "", pilot.seconds, e.companion_seconds, NAN, worst_estimated(e, state.keys).first, "its companions"};
-  for (const std::string& a : m.axes) s.resolution += (s.resolution.empty() ? "" : "; ") + refine_by(scene, a, 1.0).resolution;
+  Stage s{"pilot",
+          "",
+          pilot.seconds,
+          e.companion_seconds,
+          NAN,
+          worst_estimated(e, state.keys).first,
+          "its companions"};
+  for (const std::string& a : m.axes)
+    s.resolution += (s.resolution.empty() ? "" : "; ") + refine_by(scene, a, 1.0).resolution;
   state.stages.push_back(s);
   return m;
 }
@@ -349,14 +381,17 @@ int plan_to_target(const RunArguments& args) {
     const std::optional<Model> m = pilot_model(args, threads, state, code);
     if (!m) return code;
     const Plan p = choose(*m, args.target_error, threads);
-    print_plan(p.reachable ? "plan" : "plan (target NOT reachable within 64x per axis)", p, args.target_error);
+    print_plan(p.reachable ? "plan" : "plan (target NOT reachable within 64x per axis)", p,
+               args.target_error);
     return p.reachable ? 0 : 1;
   });
 }
 
 int run_to_target(const RunArguments& args) {
   if (!args.restart_dir.empty())
-    return target_failure("", "--target-error chooses its own resolutions and cannot continue a checkpoint (--restart)");
+    return target_failure(
+        "",
+        "--target-error chooses its own resolutions and cannot continue a checkpoint (--restart)");
   const int threads = thread_count(args.threads);
   TargetState state;
   state.target = args.target_error;
@@ -373,11 +408,17 @@ int run_to_target(const RunArguments& args) {
     if (!plan.reachable) {
       print_plan("plan", plan, args.target_error);
       std::fflush(stdout);
-      std::fprintf(stderr, "error: %s: a target error of %.2g is not reachable within 64x the resolution of %s along "
-                   "each axis%s\n", args.deck.c_str(), args.target_error, attempt == 1 ? "the pilot" : "the first run",
-                   model->flagged.empty() ? "" : (" by its error model; the estimates of " + model->flagged +
-                                                  " are flagged as not asymptotic: give the deck a finer resolution")
-                                                     .c_str());
+      std::fprintf(stderr,
+                   "error: %s: a target error of %.2g is not reachable within 64x the resolution "
+                   "of %s along "
+                   "each axis%s\n",
+                   args.deck.c_str(), args.target_error,
+                   attempt == 1 ? "the pilot" : "the first run",
+                   model->flagged.empty()
+                       ? ""
+                       : (" by its error model; the estimates of " + model->flagged +
+                          " are flagged as not asymptotic: give the deck a finer resolution")
+                             .c_str());
       return 1;
     }
     if (!args.quiet) print_plan(attempt == 1 ? "plan" : "plan again", plan, args.target_error);
@@ -386,22 +427,32 @@ int run_to_target(const RunArguments& args) {
     run.estimate_error = false;
     run.overrides = model->overrides;
     // The pilot's scattering order, so that the run does not choose it again on pilots of its own.
-    run.overrides.push_back("solver.scattering_order=" + std::to_string(model->scene.scattering_order));
+    run.overrides.push_back("solver.scattering_order=" +
+                            std::to_string(model->scene.scattering_order));
     for (const std::string& o : plan.overrides) run.overrides.push_back(o);
     const Model used = *model;
     const Plan chosen = plan;
     state.refit.reset();
     run.estimate = [&, used, chosen, run_overrides = run.overrides, attempt](
-                       const Simulation& sim, const MomentFields& m, const Balance& b, double seconds) {
+                       const Simulation& sim, const MomentFields& m, const Balance& b,
+                       double seconds) {
       bool verified = false;
-      ErrorEstimate e = estimate_from_pilot(used, chosen, args.target_error, sim, m, b, seconds, verified);
-      Stage s{"run " + std::to_string(attempt), chosen.resolution, seconds, 0.0, chosen.predicted_error,
-              worst_estimated(e, state.keys).first, "the pilot as its companion"};
+      ErrorEstimate e =
+          estimate_from_pilot(used, chosen, args.target_error, sim, m, b, seconds, verified);
+      Stage s{"run " + std::to_string(attempt),
+              chosen.resolution,
+              seconds,
+              0.0,
+              chosen.predicted_error,
+              worst_estimated(e, state.keys).first,
+              "the pilot as its companion"};
       state.met = verified && s.estimated_error <= args.target_error;
       if (!state.met) {  // the model did not hold or the estimate misses: the run's own companions
         if (!args.quiet)
-          std::printf("%s: the estimate from the pilot %s: solving this run's companions\n", s.name.c_str(),
-                      verified ? "misses the target" : "does not hold (pilot-to-run difference off by over 2x)");
+          std::printf("%s: the estimate from the pilot %s: solving this run's companions\n",
+                      s.name.c_str(),
+                      verified ? "misses the target"
+                               : "does not hold (pilot-to-run difference off by over 2x)");
         std::fflush(stdout);
         e = estimate_errors(args.deck, run_overrides, sim, m, b, seconds, threads, !args.quiet);
         s.companion_seconds = e.companion_seconds;
@@ -421,17 +472,24 @@ int run_to_target(const RunArguments& args) {
       j.field("met", state.met).field("safety", kSafety);
       j.key("stages").begin_array();
       for (const Stage& s : state.stages)
-        j.begin_object().field("stage", s.name).field("resolution", s.resolution).field("seconds", s.seconds)
-            .field("companion_seconds", s.companion_seconds).field("predicted_error", s.predicted_error)
-            .field("estimated_error", s.estimated_error).field("estimate_from", s.estimate_from).end_object();
+        j.begin_object()
+            .field("stage", s.name)
+            .field("resolution", s.resolution)
+            .field("seconds", s.seconds)
+            .field("companion_seconds", s.companion_seconds)
+            .field("predicted_error", s.predicted_error)
+            .field("estimated_error", s.estimated_error)
+            .field("estimate_from", s.estimate_from)
+            .end_object();
       j.end_array().end_object();
     };
     const int code = run_command(run);
     if (code != 0) return code;
     const Stage& last = state.stages.back();
     if (!args.quiet)
-      std::printf("%s: worst estimated error %.2e (from %s) %s the target %.2g\n", last.name.c_str(), last.estimated_error,
-                  last.estimate_from.c_str(), state.met ? "meets" : "MISSES", args.target_error);
+      std::printf("%s: worst estimated error %.2e (from %s) %s the target %.2g\n",
+                  last.name.c_str(), last.estimated_error, last.estimate_from.c_str(),
+                  state.met ? "meets" : "MISSES", args.target_error);
     if (state.met) return 0;
     if (attempt == 2 || !state.refit) break;
     model = *state.refit;
@@ -441,9 +499,11 @@ int run_to_target(const RunArguments& args) {
         }))
       return failed;
   }
-  std::fprintf(stderr, "error: %s: the estimated error %.2e misses the target %.2g after one refinement (output "
-               "written; summary.json target_error says how each stage went)\n", args.deck.c_str(),
-               state.stages.back().estimated_error, args.target_error);
+  std::fprintf(
+      stderr,
+      "error: %s: the estimated error %.2e misses the target %.2g after one refinement (output "
+      "written; summary.json target_error says how each stage went)\n",
+      args.deck.c_str(), state.stages.back().estimated_error, args.target_error);
   return 2;
 }
 

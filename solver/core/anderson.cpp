@@ -68,8 +68,8 @@ void TransportSolver::anderson_solve(std::vector<double>& phi, bool dsa, SolveRe
   const std::size_t S = static_cast<std::size_t>(source_terms_), np = phi.size(), n_flux = np / S;
   BoundaryConditions& bc = problem_.boundaries;
   const std::size_t nf = bc.state_size();
-  result.method = std::string("source iteration") + (dsa ? " + DSA" : "") + ", Anderson-accelerated (depth " +
-                  std::to_string(kAndersonDepth) + ")";
+  result.method = std::string("source iteration") + (dsa ? " + DSA" : "") +
+                  ", Anderson-accelerated (depth " + std::to_string(kAndersonDepth) + ")";
   std::vector<double> x, g, f, source(np), half(np), residual(np);
   pack_unknowns(phi, x);
   const std::size_t n = x.size();
@@ -100,15 +100,19 @@ void TransportSolver::anderson_solve(std::vector<double>& phi, bool dsa, SolveRe
     if (problem_.ranks ? linear::any_over_ranks(stop_requested()) : stop_requested()) {
       phi = half;
       result.interrupted = true;
-      result.diagnosis = "interrupted (SIGINT or SIGTERM) after iteration " + std::to_string(it) + ", not converged";
+      result.diagnosis = "interrupted (SIGINT or SIGTERM) after iteration " + std::to_string(it) +
+                         ", not converged";
       return;
     }
     std::string where = non_finite(half, S, source);
-    if (problem_.ranks && linear::any_over_ranks(!where.empty()) && where.empty()) where = "a cell of another rank";
+    if (problem_.ranks && linear::any_over_ranks(!where.empty()) && where.empty())
+      where = "a cell of another rank";
     if (!where.empty()) {
       phi = half;
-      result.diagnosis = "the solution is not finite (NaN or overflow) at " + where + " after iteration " +
-                         std::to_string(it) + "; check the deck's sources, coefficients and time step for extreme values";
+      result.diagnosis =
+          "the solution is not finite (NaN or overflow) at " + where + " after iteration " +
+          std::to_string(it) +
+          "; check the deck's sources, coefficients and time step for extreme values";
       return;
     }
     // The change of the scalar flux, as source iteration measures it.
@@ -124,7 +128,9 @@ void TransportSolver::anderson_solve(std::vector<double>& phi, bool dsa, SolveRe
     last = change;
     if (observer) observer({it, change, result.spectral_radius, seconds_since(t0)});
     if (!std::isfinite(change)) {
-      result.diagnosis = "the iteration produced a non-finite value (NaN or overflow) at iteration " + std::to_string(it);
+      result.diagnosis =
+          "the iteration produced a non-finite value (NaN or overflow) at iteration " +
+          std::to_string(it);
       return;
     }
     if (change <= options_.tolerance) {  // G(x) is the answer: its psi and faces are current
@@ -151,7 +157,8 @@ void TransportSolver::anderson_solve(std::vector<double>& phi, bool dsa, SolveRe
       double* dgj = dg[j].data();
       double* dfj = df[j].data();
 #pragma omp parallel for num_threads(threads_) if (parallel)
-      for (std::size_t i = 0; i < n; ++i) dgj[i] = g[i] - previous_g[i], dfj[i] = f[i] - previous_f[i];
+      for (std::size_t i = 0; i < n; ++i)
+        dgj[i] = g[i] - previous_g[i], dfj[i] = f[i] - previous_f[i];
       next_slot = (next_slot + 1) % depth;
       stored = std::min(stored + 1, depth);
       // The new slot's row of the Gram matrix.
@@ -164,7 +171,8 @@ void TransportSolver::anderson_solve(std::vector<double>& phi, bool dsa, SolveRe
         row[k] = sum;
       }
       if (across_ranks) linear::sum_over_ranks(row);
-      for (std::size_t k = 0; k < stored; ++k) gram[std::max(j, k) * depth + std::min(j, k)] = row[k];
+      for (std::size_t k = 0; k < stored; ++k)
+        gram[std::max(j, k) * depth + std::min(j, k)] = row[k];
     }
     previous_g.swap(g);  // g is rebuilt by the next sweep
     previous_f.swap(f);
@@ -194,8 +202,9 @@ void TransportSolver::anderson_solve(std::vector<double>& phi, bool dsa, SolveRe
     }
   }
   phi = half;
-  result.diagnosis = "not converged after " + std::to_string(options_.max_iterations) + " iterations: change " +
-                     three_digits(last) + " > tolerance " + three_digits(options_.tolerance);
+  result.diagnosis = "not converged after " + std::to_string(options_.max_iterations) +
+                     " iterations: change " + three_digits(last) + " > tolerance " +
+                     three_digits(options_.tolerance);
 }
 
 }  // namespace ordinate

@@ -25,7 +25,8 @@ double Balance::relative_imbalance() const {
   return scale > 0.0 ? (gain - loss) / scale : 0.0;
 }
 
-Balance compute_balance(const SolveResult& result, const MaterialFields& materials, const mesh::StructuredGrid& grid,
+Balance compute_balance(const SolveResult& result, const MaterialFields& materials,
+                        const mesh::StructuredGrid& grid,
                         const quadrature::ProductQuadrature& quadrature) {
   std::vector<double> weights;
   for (const auto& o : quadrature.ordinates()) weights.push_back(o.weight);
@@ -37,9 +38,11 @@ Balance compute_balance(const SolveResult& result, const MaterialFields& materia
       b.emission += 4.0 * std::numbers::pi * materials.source[gc] * volume;
       b.absorption += materials.sigma_a[gc] * result.moments[gc * kOutputMoments + kG] * volume;
     }
-  for (std::size_t gd = 0; !materials.angular_source.empty() && gd < materials.bins * materials.ordinates; ++gd) {
+  for (std::size_t gd = 0;
+       !materials.angular_source.empty() && gd < materials.bins * materials.ordinates; ++gd) {
     const double w = weights[gd % materials.ordinates];
-    for (std::size_t c = 0; c < materials.cells; ++c) b.emission += w * materials.angular_source[gd * materials.cells + c] * volume;
+    for (std::size_t c = 0; c < materials.cells; ++c)
+      b.emission += w * materials.angular_source[gd * materials.cells + c] * volume;
   }
   if (result.absorption) b.absorption = *result.absorption;
   for (int f = 0; f < 6; ++f) {

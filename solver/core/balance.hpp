@@ -14,17 +14,19 @@ struct Balance {
   double emission = 0.0;    // sum 4 pi Q V (+ sum_d w_d Q_d V for directional sources)
   double absorption = 0.0;  // sum sigma_a G V
   std::array<double, 6> inflow{}, outflow{};
-  double storage = 0.0;     // rate of change of the photon content (transient steps)
+  double storage = 0.0;  // rate of change of the photon content (transient steps)
   double frequency_gain = 0.0, frequency_loss = 0.0;  // frequency shift into and out of bins
   double frequency_leakage = 0.0;  // part of the loss shifted past the first or last edge
-  double storage_scale = 0.0;      // |a0 content / dt|: the size of the storage terms, for the relative measure
+  double storage_scale =
+      0.0;  // |a0 content / dt|: the size of the storage terms, for the relative measure
   double total_inflow() const;
   double total_outflow() const;
   /// (emission + inflow - absorption - outflow - storage) over the larger side.
   double relative_imbalance() const;
 };
 
-Balance compute_balance(const SolveResult& result, const MaterialFields& materials, const mesh::StructuredGrid& grid,
+Balance compute_balance(const SolveResult& result, const MaterialFields& materials,
+                        const mesh::StructuredGrid& grid,
                         const quadrature::ProductQuadrature& quadrature);
 
 }  // namespace ordinate

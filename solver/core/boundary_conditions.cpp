@@ -4,10 +4,9 @@
 #include <bit>
 #include <cmath>
 #include <cstdio>
+#include <glm/geometric.hpp>
 #include <limits>
 #include <numbers>
-
-#include <glm/geometric.hpp>
 
 #include "solver/core/planck.hpp"
 
@@ -18,9 +17,13 @@ std::size_t BoundaryConditions::face_cells(const mesh::StructuredGrid& grid, int
 }
 
 BoundaryConditions::BoundaryConditions(const Scene& scene, const mesh::StructuredGrid& grid,
-                                       const quadrature::ProductQuadrature& quadrature, const FrequencyBins& bins,
+                                       const quadrature::ProductQuadrature& quadrature,
+                                       const FrequencyBins& bins,
                                        const std::array<std::vector<double>, 6>& wall_eta)
-    : specs_(scene.boundaries), quadrature_(quadrature), ordinates_(quadrature.size()), dimension_(grid.dimension()) {
+    : specs_(scene.boundaries),
+      quadrature_(quadrature),
+      ordinates_(quadrature.size()),
+      dimension_(grid.dimension()) {
   const int dim = grid.dimension();
   for (int f = 0; f < 6; ++f) {
     face_cells_[f] = face_cells(grid, f / 2);
@@ -28,16 +31,19 @@ BoundaryConditions::BoundaryConditions(const Scene& scene, const mesh::Structure
   for (std::size_t g = 0; g < bins.count(); ++g) bin_width_.push_back(bins.width(g));
   for (int f = 0; f < 6; ++f)
     for (std::size_t g = 0; g < bins.count(); ++g)
-      isotropic_[f].push_back(specs_[f].temperature
-                                  ? planck_bin(bins.edges[g], bins.edges[g + 1], *specs_[f].temperature, scene.units)
-                                  : specs_[f].radiance * bins.width(g));
+      isotropic_[f].push_back(
+          specs_[f].temperature
+              ? planck_bin(bins.edges[g], bins.edges[g + 1], *specs_[f].temperature, scene.units)
+              : specs_[f].radiance * bins.width(g));
 
   // Black walls in contact with a medium of index eta_w emit eta_w^2 B (face cells in the
   // kernel's order: x faces [k][j], y faces [k][i], z faces [j][i]).
   const auto n = grid.cell_counts();
   for (int f = 0; f < 2 * dim; ++f) {
     const std::vector<double>& w = wall_eta[static_cast<std::size_t>(f)];
-    if (!specs_[f].temperature || std::all_of(w.begin(), w.end(), [](double e) { return e == 1.0; })) continue;
+    if (!specs_[f].temperature ||
+        std::all_of(w.begin(), w.end(), [](double e) { return e == 1.0; }))
+      continue;
     for (double e : w) wall_eta2_[f].push_back(e * e);
   }
 
@@ -83,10 +89,14 @@ BoundaryConditions::BoundaryConditions(const Scene& scene, const mesh::Structure
       std::size_t below = ordinates_, above = ordinates_;
       for (std::size_t d = 0; d < ordinates_; ++d) {
         const glm::dvec3& w = quadrature[d].omega;
-        if (inward * w[axis] <= 0.0 || quadrature[d].mu != quadrature[nearest].mu || glm::dot(w, t) <= 0.0) continue;
+        if (inward * w[axis] <= 0.0 || quadrature[d].mu != quadrature[nearest].mu ||
+            glm::dot(w, t) <= 0.0)
+          continue;
         const double a = glm::dot(w, across);
-        if (a <= 0.0 && (below == ordinates_ || a > glm::dot(quadrature[below].omega, across))) below = d;
-        if (a >= 0.0 && (above == ordinates_ || a < glm::dot(quadrature[above].omega, across))) above = d;
+        if (a <= 0.0 && (below == ordinates_ || a > glm::dot(quadrature[below].omega, across)))
+          below = d;
+        if (a >= 0.0 && (above == ordinates_ || a < glm::dot(quadrature[above].omega, across)))
+          above = d;
       }
       if (below != ordinates_ && above != ordinates_ && below != above) {
         const double lb = lateral(below), la = lateral(above);
@@ -101,7 +111,8 @@ BoundaryConditions::BoundaryConditions(const Scene& scene, const mesh::Structure
       for (int unresolved = dim; unresolved < 3; ++unresolved)
         for (std::size_t i = 0, n_before = images.size(); i < n_before; ++i) {
           const std::size_t mirror = quadrature.reflected(unresolved, images[i]);
-          if (std::find(images.begin(), images.end(), mirror) == images.end()) images.push_back(mirror);
+          if (std::find(images.begin(), images.end(), mirror) == images.end())
+            images.push_back(mirror);
         }
       // Mirror images share the weight and the face-normal cosine: equal radiances.
       for (std::size_t d : images) {
@@ -131,13 +142,15 @@ BoundaryConditions::BoundaryConditions(const Scene& scene, const mesh::Structure
   // "first" sign the one travelling toward a face reflective on one side only.
   std::array<double, 3> first_sign{1.0, 1.0, 1.0};
   for (int axis = 0; axis < dim; ++axis) {
-    const bool lo = specs_[2 * axis].kind == FaceKind::reflective, hi = specs_[2 * axis + 1].kind == FaceKind::reflective;
+    const bool lo = specs_[2 * axis].kind == FaceKind::reflective,
+               hi = specs_[2 * axis + 1].kind == FaceKind::reflective;
     const bool periodic = specs_[2 * axis].kind == FaceKind::periodic;
     if (lo && !hi) first_sign[axis] = -1.0;
     if (lo && hi) lagged_ = true, lag_reason_ = "reflective faces on both sides of an axis";
     if (periodic) lagged_ = true, lag_reason_ = "periodic faces";
     for (int f = 2 * axis; f < 2 * axis + 2; ++f)
-      if (specs_[f].kind != FaceKind::reflective && specs_[f].kind != FaceKind::periodic) closed_ = false;
+      if (specs_[f].kind != FaceKind::reflective && specs_[f].kind != FaceKind::periodic)
+        closed_ = false;
   }
   // A block's solve must take the whole domain's path (whether it iterates, whether the
   // domain is closed) on every rank.
@@ -159,7 +172,8 @@ BoundaryConditions::BoundaryConditions(const Scene& scene, const mesh::Structure
   // axes the group travels away from the first sign along.
   std::size_t reflective_axes = 0;
   for (int axis = 0; axis < dim; ++axis)
-    if (specs_[2 * axis].kind == FaceKind::reflective || specs_[2 * axis + 1].kind == FaceKind::reflective)
+    if (specs_[2 * axis].kind == FaceKind::reflective ||
+        specs_[2 * axis + 1].kind == FaceKind::reflective)
       reflective_axes |= std::size_t{1} << axis;
   stages_.assign(static_cast<std::size_t>(std::popcount(reflective_axes)) + 1, {});
   for (std::size_t key = 0; key < groups_.size(); ++key)
@@ -185,16 +199,20 @@ void BoundaryConditions::inflow(int face, std::size_t bin, std::size_t d, std::s
                                 bool homogeneous) const {
   const BoundarySpec& s = specs_[face];
   if ((homogeneous && (s.kind == FaceKind::isotropic || s.kind == FaceKind::beam)) ||
-      (beams_traced_ && s.kind == FaceKind::beam) || (walls_traced_ && s.kind == FaceKind::isotropic)) {
+      (beams_traced_ && s.kind == FaceKind::beam) ||
+      (walls_traced_ && s.kind == FaceKind::isotropic)) {
     std::fill(values.begin(), values.end(), 0.0);
     return;
   }
   switch (s.kind) {
-    case FaceKind::vacuum: std::fill(values.begin(), values.end(), 0.0); return;
+    case FaceKind::vacuum:
+      std::fill(values.begin(), values.end(), 0.0);
+      return;
     case FaceKind::isotropic:
       std::fill(values.begin(), values.end(), isotropic_[face][bin]);
       if (!wall_eta2_[face].empty())
-        for (std::size_t i = 0; i < values.size(); ++i) values[i] *= wall_eta2_[face][bin * values.size() + i];
+        for (std::size_t i = 0; i < values.size(); ++i)
+          values[i] *= wall_eta2_[face][bin * values.size() + i];
       return;
     case FaceKind::beam:
       std::fill(values.begin(), values.end(), beam_radiance_[face][d] * bin_width_[bin]);
@@ -216,7 +234,8 @@ void BoundaryConditions::inflow(int face, std::size_t bin, std::size_t d, std::s
   }
 }
 
-double BoundaryConditions::record_outflow(int face, std::size_t bin, std::size_t d, std::span<const double> values) {
+double BoundaryConditions::record_outflow(int face, std::size_t bin, std::size_t d,
+                                          std::span<const double> values) {
   if (stored_[face].empty()) return 0.0;
   double* dst = stored_[face].data() + stored_index(bin, d) * face_cells_[face];
   double change = 0.0;
@@ -234,10 +253,11 @@ std::vector<std::string> BoundaryConditions::describe_beams() const {
     if (beams_traced_) {
       const glm::dvec3 d = glm::normalize(specs_[f].direction);
       char buf[200];
-      std::snprintf(buf, sizeof buf,
-                    "beam on %s: traced exactly along (%.4f, %.4f, %.4f) by the first-collision source; its "
-                    "scattered photons go to the ordinates",
-                    kFaceNames[static_cast<std::size_t>(f)], d.x, d.y, d.z);
+      std::snprintf(
+          buf, sizeof buf,
+          "beam on %s: traced exactly along (%.4f, %.4f, %.4f) by the first-collision source; its "
+          "scattered photons go to the ordinates",
+          kFaceNames[static_cast<std::size_t>(f)], d.x, d.y, d.z);
       out.emplace_back(buf);
       continue;
     }
@@ -247,7 +267,8 @@ std::vector<std::string> BoundaryConditions::describe_beams() const {
       const quadrature::Ordinate& o = quadrature_[d];
       net += o.weight * beam_radiance_[f][d] * o.omega;
       char buf[96];
-      std::snprintf(buf, sizeof buf, "%s%zu (mu %.4f, phi %.4f)", list.empty() ? "" : ", ", d, o.mu, o.phi);
+      std::snprintf(buf, sizeof buf, "%s%zu (mu %.4f, phi %.4f)", list.empty() ? "" : ", ", d, o.mu,
+                    o.phi);
       list += buf;
     }
     // Compared where the grid resolves directions: in 1D and 2D the unresolved
@@ -255,14 +276,17 @@ std::vector<std::string> BoundaryConditions::describe_beams() const {
     // cancel them in the net flux by design.
     glm::dvec3 asked = specs_[f].direction, resolved_net = net;
     for (int a = dimension_; a < 3; ++a) asked[a] = 0.0, resolved_net[a] = 0.0;
-    const double cosine = glm::dot(resolved_net, asked) / (glm::length(resolved_net) * glm::length(asked));
+    const double cosine =
+        glm::dot(resolved_net, asked) / (glm::length(resolved_net) * glm::length(asked));
     const int axis = f / 2;
     char buf[320];
     std::snprintf(buf, sizeof buf,
-                  "beam on %s: ordinate%s %s; net direction (%.4f, %.4f, %.4f), %.2f deg from the direction asked "
+                  "beam on %s: ordinate%s %s; net direction (%.4f, %.4f, %.4f), %.2f deg from the "
+                  "direction asked "
                   "for in the resolved %dD space; normal cosine %.4f (asked %.4f)",
-                  kFaceNames[static_cast<std::size_t>(f)], beam_ordinates_[f].size() > 1 ? "s" : "", list.c_str(),
-                  net.x / glm::length(net), net.y / glm::length(net), net.z / glm::length(net),
+                  kFaceNames[static_cast<std::size_t>(f)], beam_ordinates_[f].size() > 1 ? "s" : "",
+                  list.c_str(), net.x / glm::length(net), net.y / glm::length(net),
+                  net.z / glm::length(net),
                   std::acos(std::clamp(cosine, -1.0, 1.0)) * 180.0 / std::numbers::pi, dimension_,
                   std::abs(quadrature_[beam_ordinates_[f].front()].omega[axis]),
                   std::abs(specs_[f].direction[axis]) / glm::length(specs_[f].direction));

@@ -17,8 +17,12 @@ namespace ordinate {
 
 /// The face an ordinate enters through along `axis`: 2 axis (min side) when it travels
 /// in +axis, 2 axis + 1 otherwise.
-inline int inflow_face(int axis, const glm::dvec3& omega) { return 2 * axis + (omega[axis] > 0.0 ? 0 : 1); }
-inline int outflow_face(int axis, const glm::dvec3& omega) { return 2 * axis + (omega[axis] > 0.0 ? 1 : 0); }
+inline int inflow_face(int axis, const glm::dvec3& omega) {
+  return 2 * axis + (omega[axis] > 0.0 ? 0 : 1);
+}
+inline int outflow_face(int axis, const glm::dvec3& omega) {
+  return 2 * axis + (omega[axis] > 0.0 ? 1 : 0);
+}
 
 /// Face boundary conditions. Reflective faces read the outflow of the reflected ordinate
 /// at the same face; periodic faces read the same ordinate's outflow at the opposite
@@ -35,7 +39,8 @@ class BoundaryConditions {
 
   /// Fills `values` with ordinate d's inflow through `face` in bin `bin`. Homogeneous:
   /// isotropic and beam faces give nothing (the error equations of the iterations).
-  void inflow(int face, std::size_t bin, std::size_t d, std::span<double> values, bool homogeneous) const;
+  void inflow(int face, std::size_t bin, std::size_t d, std::span<double> values,
+              bool homogeneous) const;
   /// The stored outflows that lagged and reflective faces read, as one flat vector, so
   /// that a Krylov solve can treat them as unknowns.
   std::size_t state_size() const;
@@ -89,12 +94,14 @@ class BoundaryConditions {
   std::array<std::size_t, 6> face_cells_{};
   bool beams_traced_ = false, walls_traced_ = false;
   std::array<std::vector<std::size_t>, 6> beam_ordinates_;
-  std::array<std::vector<double>, 6> beam_radiance_;  // [ordinate] radiance per unit bin width, 0 off the beam
+  std::array<std::vector<double>, 6>
+      beam_radiance_;  // [ordinate] radiance per unit bin width, 0 off the beam
   std::vector<double> bin_width_;
-  std::array<std::vector<double>, 6> stored_;         // [bin][ordinate][face cell], empty when unread
-  std::array<std::vector<double>, 6> isotropic_;      // [bin] incoming radiance of isotropic faces
-  std::array<std::vector<double>, 6> wall_eta2_;      // [bin][face cell] eta^2 of black walls, empty when 1
-  std::array<std::vector<char>, 6> beam_lit_;         // [face cell] inside a beam's window, empty: all
+  std::array<std::vector<double>, 6> stored_;     // [bin][ordinate][face cell], empty when unread
+  std::array<std::vector<double>, 6> isotropic_;  // [bin] incoming radiance of isotropic faces
+  std::array<std::vector<double>, 6>
+      wall_eta2_;  // [bin][face cell] eta^2 of black walls, empty when 1
+  std::array<std::vector<char>, 6> beam_lit_;  // [face cell] inside a beam's window, empty: all
   const quadrature::ProductQuadrature& quadrature_;
   std::size_t ordinates_;
   int dimension_;

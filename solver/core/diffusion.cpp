@@ -34,7 +34,8 @@ struct DiffusionOperator::KrylovSolver {
     void* raw = nullptr;
     PetscCall(MatShellGetContext(A, &raw));
     const auto* b = static_cast<const Bin*>(raw);
-    return linear::with_arrays(in, out, [b](const double* x, double* y) { b->op->apply(b->bin, x, y); });
+    return linear::with_arrays(in, out,
+                               [b](const double* x, double* y) { b->op->apply(b->bin, x, y); });
   }
   static PetscErrorCode diagonal(Mat A, Vec d) {
     void* raw = nullptr;
@@ -55,10 +56,12 @@ struct DiffusionOperator::KrylovSolver {
       Bin& b = bins[g];
       b.op = &op;
       b.bin = g;
-      b.cg = linear::make_shell_cg(PETSC_COMM_SELF, n, n, &b, multiply, diagonal, "diffusion_", kSolve);
+      b.cg = linear::make_shell_cg(PETSC_COMM_SELF, n, n, &b, multiply, diagonal, "diffusion_",
+                                   kSolve);
     }
     check(VecCreateSeqWithArray(PETSC_COMM_SELF, 1, n, nullptr, &rhs), "VecCreateSeqWithArray");
-    check(VecCreateSeqWithArray(PETSC_COMM_SELF, 1, n, nullptr, &solution), "VecCreateSeqWithArray");
+    check(VecCreateSeqWithArray(PETSC_COMM_SELF, 1, n, nullptr, &solution),
+          "VecCreateSeqWithArray");
   }
   ~KrylovSolver() {
     if (!linear::petsc_running()) return;  // finalized at exit already: nothing left to free
@@ -89,7 +92,8 @@ struct DiffusionOperator::KrylovSolver {
 DiffusionSolver::~DiffusionSolver() = default;
 DiffusionOperator::~DiffusionOperator() = default;
 
-DiffusionCoefficients DiffusionCoefficients::of(const MaterialFields& m, const std::vector<double>* extra_removal,
+DiffusionCoefficients DiffusionCoefficients::of(const MaterialFields& m,
+                                                const std::vector<double>* extra_removal,
                                                 double extent) {
   const double sigma_floor = 1.0 / (3.0 * extent);
   DiffusionCoefficients k;
@@ -107,20 +111,22 @@ DiffusionCoefficients DiffusionCoefficients::of(const MaterialFields& m, const s
   return k;
 }
 
-std::unique_ptr<DiffusionOperator> DiffusionOperator::make(SpatialScheme scheme, const mesh::StructuredGrid& grid,
-                                                           const MaterialFields& materials,
-                                                           const std::array<BoundarySpec, 6>& boundaries,
-                                                           const std::vector<double>* extra_removal) {
+std::unique_ptr<DiffusionOperator> DiffusionOperator::make(
+    SpatialScheme scheme, const mesh::StructuredGrid& grid, const MaterialFields& materials,
+    const std::array<BoundarySpec, 6>& boundaries, const std::vector<double>* extra_removal) {
   double extent = 0.0;
-  for (int a = 0; a < grid.dimension(); ++a) extent = std::max(extent, grid.upper(a) - grid.lower(a));
-  return make(scheme, grid, DiffusionCoefficients::of(materials, extra_removal, extent), boundaries);
+  for (int a = 0; a < grid.dimension(); ++a)
+    extent = std::max(extent, grid.upper(a) - grid.lower(a));
+  return make(scheme, grid, DiffusionCoefficients::of(materials, extra_removal, extent),
+              boundaries);
 }
 
-std::unique_ptr<DiffusionOperator> DiffusionOperator::make(SpatialScheme scheme, const mesh::StructuredGrid& grid,
-                                                           DiffusionCoefficients coefficients,
-                                                           const std::array<BoundarySpec, 6>& boundaries) {
-  return scheme == SpatialScheme::diamond ? make_vertex_diffusion(grid, std::move(coefficients), boundaries)
-                                          : make_upwind_diffusion(grid, std::move(coefficients), boundaries);
+std::unique_ptr<DiffusionOperator> DiffusionOperator::make(
+    SpatialScheme scheme, const mesh::StructuredGrid& grid, DiffusionCoefficients coefficients,
+    const std::array<BoundarySpec, 6>& boundaries) {
+  return scheme == SpatialScheme::diamond
+             ? make_vertex_diffusion(grid, std::move(coefficients), boundaries)
+             : make_upwind_diffusion(grid, std::move(coefficients), boundaries);
 }
 
 DiffusionOperator::DiffusionOperator(const mesh::StructuredGrid& grid, DiffusionCoefficients k,
@@ -130,8 +136,10 @@ DiffusionOperator::DiffusionOperator(const mesh::StructuredGrid& grid, Diffusion
       bins_(k.bins),
       removal_(std::move(k.removal)),
       diffusion_(std::move(k.diffusion)) {
-  for (int a = 0; a < 3; ++a) periodic_[a] = a < grid.dimension() && boundaries[2 * a].kind == FaceKind::periodic;
-  for (int f = 0; f < 6; ++f) reflective_[f] = f < 2 * grid.dimension() && boundaries[f].kind == FaceKind::reflective;
+  for (int a = 0; a < 3; ++a)
+    periodic_[a] = a < grid.dimension() && boundaries[2 * a].kind == FaceKind::periodic;
+  for (int f = 0; f < 6; ++f)
+    reflective_[f] = f < 2 * grid.dimension() && boundaries[f].kind == FaceKind::reflective;
 }
 
 void DiffusionOperator::finish(std::size_t unknowns, int half_bandwidth) {
@@ -162,7 +170,8 @@ void DiffusionOperator::finish(std::size_t unknowns, int half_bandwidth) {
       for (std::size_t r = i + 1; r < std::min(nu, i + k + 1); ++r) {
         const double l = band[r * w + (i + k - r)] / band[i * w + k];
         band[r * w + (i + k - r)] = l;
-        for (std::size_t c = i + 1; c < std::min(nu, i + k + 1); ++c) band[r * w + (c + k - r)] -= l * band[i * w + (c + k - i)];
+        for (std::size_t c = i + 1; c < std::min(nu, i + k + 1); ++c)
+          band[r * w + (c + k - r)] -= l * band[i * w + (c + k - i)];
       }
   }
 }
@@ -173,7 +182,8 @@ void DiffusionOperator::banded_solve(std::size_t bin, double* x) const {
   for (std::size_t r = 0; r < nu; ++r)
     for (std::size_t i = r >= k ? r - k : 0; i < r; ++i) x[r] -= band[r * w + (i + k - r)] * x[i];
   for (std::size_t i = nu; i-- > 0;) {
-    for (std::size_t c = i + 1; c < std::min(nu, i + k + 1); ++c) x[i] -= band[i * w + (c + k - i)] * x[c];
+    for (std::size_t c = i + 1; c < std::min(nu, i + k + 1); ++c)
+      x[i] -= band[i * w + (c + k - i)] * x[c];
     x[i] /= band[i * w + k];
   }
 }
@@ -189,7 +199,8 @@ int DiffusionOperator::solve(const double* cell_rhs, double* cell_e, double tole
     iterations = static_cast<int>(bins_);
   } else {
     if (!krylov_) krylov_ = std::make_unique<KrylovSolver>(*this);
-    for (std::size_t g = 0; g < bins_; ++g) iterations += krylov_->solve(g, rhs.data() + g * n, e.data() + g * n, tolerance);
+    for (std::size_t g = 0; g < bins_; ++g)
+      iterations += krylov_->solve(g, rhs.data() + g * n, e.data() + g * n, tolerance);
   }
   for (std::size_t g = 0; g < bins_; ++g) prolong(e.data() + g * n, cell_e + g * cells_);
   return iterations;

@@ -41,8 +41,8 @@ struct DiffusionCoefficients {
   /// sigma_t, e.g. the 1/(v dt) of a time step. In voids D is capped at `extent` (the
   /// domain's largest side: sigma_tr >= 1 / (3 L)), so that the operator stays finite
   /// where the diffusion picture does not hold anyway.
-  static DiffusionCoefficients of(const MaterialFields& materials, const std::vector<double>* extra_removal,
-                                  double extent);
+  static DiffusionCoefficients of(const MaterialFields& materials,
+                                  const std::vector<double>* extra_removal, double extent);
 };
 
 /// Solves the error equation for the cells of one grid or of one rank's block.
@@ -59,11 +59,12 @@ class DiffusionSolver {
 class DiffusionOperator : public DiffusionSolver {
  public:
   /// The form consistent with `scheme` on the whole grid (D capped at its extent).
-  static std::unique_ptr<DiffusionOperator> make(SpatialScheme scheme, const mesh::StructuredGrid& grid,
-                                                 const MaterialFields& materials,
-                                                 const std::array<BoundarySpec, 6>& boundaries,
-                                                 const std::vector<double>* extra_removal = nullptr);
-  static std::unique_ptr<DiffusionOperator> make(SpatialScheme scheme, const mesh::StructuredGrid& grid,
+  static std::unique_ptr<DiffusionOperator> make(
+      SpatialScheme scheme, const mesh::StructuredGrid& grid, const MaterialFields& materials,
+      const std::array<BoundarySpec, 6>& boundaries,
+      const std::vector<double>* extra_removal = nullptr);
+  static std::unique_ptr<DiffusionOperator> make(SpatialScheme scheme,
+                                                 const mesh::StructuredGrid& grid,
                                                  DiffusionCoefficients coefficients,
                                                  const std::array<BoundarySpec, 6>& boundaries);
   ~DiffusionOperator() override;
@@ -116,9 +117,11 @@ class DiffusionOperator : public DiffusionSolver {
 };
 
 /// The two forms (diffusion_vertex.cpp, diffusion_upwind.cpp); make() picks one.
-std::unique_ptr<DiffusionOperator> make_vertex_diffusion(const mesh::StructuredGrid& grid, DiffusionCoefficients coefficients,
-                                                         const std::array<BoundarySpec, 6>& boundaries);
-std::unique_ptr<DiffusionOperator> make_upwind_diffusion(const mesh::StructuredGrid& grid, DiffusionCoefficients coefficients,
-                                                         const std::array<BoundarySpec, 6>& boundaries);
+std::unique_ptr<DiffusionOperator> make_vertex_diffusion(
+    const mesh::StructuredGrid& grid, DiffusionCoefficients coefficients,
+    const std::array<BoundarySpec, 6>& boundaries);
+std::unique_ptr<DiffusionOperator> make_upwind_diffusion(
+    const mesh::StructuredGrid& grid, DiffusionCoefficients coefficients,
+    const std::array<BoundarySpec, 6>& boundaries);
 
 }  // namespace ordinate

@@ -28,7 +28,8 @@ struct Box {
   std::size_t size() const { return count[0] * count[1] * count[2]; }
   std::ptrdiff_t end(int a) const { return first[a] + static_cast<std::ptrdiff_t>(count[a]); }
   std::size_t at(std::ptrdiff_t i, std::ptrdiff_t j, std::ptrdiff_t k) const {
-    const auto nx = static_cast<std::ptrdiff_t>(count[0]), ny = static_cast<std::ptrdiff_t>(count[1]);
+    const auto nx = static_cast<std::ptrdiff_t>(count[0]),
+               ny = static_cast<std::ptrdiff_t>(count[1]);
     return static_cast<std::size_t>(((k - first[2]) * ny + (j - first[1])) * nx + (i - first[0]));
   }
   bool contains(const Box& b) const {
@@ -42,14 +43,15 @@ struct Box {
 void copy_box(const double* src, const Box& from, double* dst, const Box& to, const Box& region) {
   for (std::ptrdiff_t k = region.first[2]; k < region.end(2); ++k)
     for (std::ptrdiff_t j = region.first[1]; j < region.end(1); ++j)
-      std::copy_n(src + from.at(region.first[0], j, k), region.count[0], dst + to.at(region.first[0], j, k));
+      std::copy_n(src + from.at(region.first[0], j, k), region.count[0],
+                  dst + to.at(region.first[0], j, k));
 }
 
 class BlockDiffusion final : public DiffusionSolver {
  public:
-  BlockDiffusion(SpatialScheme scheme, const mesh::StructuredGrid& grid, const MaterialFields& materials,
-                 const std::array<BoundarySpec, 6>& boundaries, const std::vector<double>* extra_removal,
-                 const RankFaces& ranks);
+  BlockDiffusion(SpatialScheme scheme, const mesh::StructuredGrid& grid,
+                 const MaterialFields& materials, const std::array<BoundarySpec, 6>& boundaries,
+                 const std::vector<double>* extra_removal, const RankFaces& ranks);
   ~BlockDiffusion() override;
   BlockDiffusion(const BlockDiffusion&) = delete;
   BlockDiffusion& operator=(const BlockDiffusion&) = delete;
@@ -62,29 +64,34 @@ class BlockDiffusion final : public DiffusionSolver {
     linear::ShellCg cg;
   };
   /// A DMDA over `sizes` split as `split` (the counts of each rank row per axis).
-  DM make_dm(const std::array<std::size_t, 3>& sizes, const std::array<std::vector<std::size_t>, 3>& split,
-             int stencil) const;
+  DM make_dm(const std::array<std::size_t, 3>& sizes,
+             const std::array<std::vector<std::size_t>, 3>& split, int stencil) const;
   static std::pair<Box, Box> corners(DM dm);
   /// The ghosted values of `dm` (its ghost box) from the values this rank owns (null:
   /// those already in `global`).
-  void fill_ghosts(DM dm, Vec global, Vec local, const double* owned, std::vector<double>& ghosted) const;
+  void fill_ghosts(DM dm, Vec global, Vec local, const double* owned,
+                   std::vector<double>& ghosted) const;
   static PetscErrorCode multiply(Mat A, Vec in, Vec out);
   static PetscErrorCode diagonal(Mat A, Vec d);
 
   int dimension_;
   std::size_t bins_;
-  std::array<bool, 3> wraps_{false, false, false};  // periodic axes split across ranks: the DMDA's ghosts wrap
-  Box block_, grown_;                     // this rank's cells; grown by the operator's reach
-  Box owned_, grown_unknowns_, ghosts_;   // unknowns: this rank's, the grown block's, the DMDA's ghosted
+  std::array<bool, 3> wraps_{false, false,
+                             false};  // periodic axes split across ranks: the DMDA's ghosts wrap
+  Box block_, grown_;                 // this rank's cells; grown by the operator's reach
+  Box owned_, grown_unknowns_,
+      ghosts_;  // unknowns: this rank's, the grown block's, the DMDA's ghosted
   std::unique_ptr<mesh::StructuredGrid> grown_grid_;
-  std::unique_ptr<DiffusionOperator> op_;  // on the grown block
+  std::unique_ptr<DiffusionOperator> op_;    // on the grown block
   DM cells_ = nullptr, unknowns_ = nullptr;  // unknowns_ == cells_ for the cell form
-  Vec cell_global_ = nullptr, cell_local_ = nullptr, rhs_ = nullptr, solution_ = nullptr, local_ = nullptr;
+  Vec cell_global_ = nullptr, cell_local_ = nullptr, rhs_ = nullptr, solution_ = nullptr,
+      local_ = nullptr;
   std::vector<Bin> solvers_;
   mutable std::vector<double> grown_cells_, grown_values_, ghost_values_, grown_product_;
 };
 
-DM BlockDiffusion::make_dm(const std::array<std::size_t, 3>& sizes, const std::array<std::vector<std::size_t>, 3>& split,
+DM BlockDiffusion::make_dm(const std::array<std::size_t, 3>& sizes,
+                           const std::array<std::vector<std::size_t>, 3>& split,
                            int stencil) const {
   std::array<std::vector<PetscInt>, 3> own;
   for (int a = 0; a < 3; ++a) own[a].assign(split[a].begin(), split[a].end());
@@ -93,14 +100,16 @@ DM BlockDiffusion::make_dm(const std::array<std::size_t, 3>& sizes, const std::a
   const auto kind = [&](int a) { return wraps_[a] ? DM_BOUNDARY_PERIODIC : DM_BOUNDARY_NONE; };
   DM dm = nullptr;
   if (dimension_ == 1)
-    check(DMDACreate1d(PETSC_COMM_WORLD, kind(0), n(0), 1, stencil, own[0].data(), &dm), "DMDACreate1d");
+    check(DMDACreate1d(PETSC_COMM_WORLD, kind(0), n(0), 1, stencil, own[0].data(), &dm),
+          "DMDACreate1d");
   else if (dimension_ == 2)
-    check(DMDACreate2d(PETSC_COMM_WORLD, kind(0), kind(1), DMDA_STENCIL_BOX, n(0), n(1), p(0), p(1), 1, stencil,
-                       own[0].data(), own[1].data(), &dm),
+    check(DMDACreate2d(PETSC_COMM_WORLD, kind(0), kind(1), DMDA_STENCIL_BOX, n(0), n(1), p(0), p(1),
+                       1, stencil, own[0].data(), own[1].data(), &dm),
           "DMDACreate2d");
   else
-    check(DMDACreate3d(PETSC_COMM_WORLD, kind(0), kind(1), kind(2), DMDA_STENCIL_BOX, n(0), n(1), n(2), p(0), p(1),
-                       p(2), 1, stencil, own[0].data(), own[1].data(), own[2].data(), &dm),
+    check(DMDACreate3d(PETSC_COMM_WORLD, kind(0), kind(1), kind(2), DMDA_STENCIL_BOX, n(0), n(1),
+                       n(2), p(0), p(1), p(2), 1, stencil, own[0].data(), own[1].data(),
+                       own[2].data(), &dm),
           "DMDACreate3d");
   check(DMSetUp(dm), "DMSetUp");
   return dm;
@@ -109,18 +118,21 @@ DM BlockDiffusion::make_dm(const std::array<std::size_t, 3>& sizes, const std::a
 std::pair<Box, Box> BlockDiffusion::corners(DM dm) {
   PetscInt f[3] = {0, 0, 0}, c[3] = {1, 1, 1}, gf[3] = {0, 0, 0}, gc[3] = {1, 1, 1};
   check(DMDAGetCorners(dm, &f[0], &f[1], &f[2], &c[0], &c[1], &c[2]), "DMDAGetCorners");
-  check(DMDAGetGhostCorners(dm, &gf[0], &gf[1], &gf[2], &gc[0], &gc[1], &gc[2]), "DMDAGetGhostCorners");
+  check(DMDAGetGhostCorners(dm, &gf[0], &gf[1], &gf[2], &gc[0], &gc[1], &gc[2]),
+        "DMDAGetGhostCorners");
   Box owned, ghosted;
   for (int a = 0; a < 3; ++a) {
     owned.first[a] = f[a], owned.count[a] = static_cast<std::size_t>(std::max<PetscInt>(c[a], 1));
-    ghosted.first[a] = gf[a], ghosted.count[a] = static_cast<std::size_t>(std::max<PetscInt>(gc[a], 1));
+    ghosted.first[a] = gf[a],
+    ghosted.count[a] = static_cast<std::size_t>(std::max<PetscInt>(gc[a], 1));
   }
   return {owned, ghosted};
 }
 
-BlockDiffusion::BlockDiffusion(SpatialScheme scheme, const mesh::StructuredGrid& grid, const MaterialFields& materials,
-                               const std::array<BoundarySpec, 6>& boundaries, const std::vector<double>* extra_removal,
-                               const RankFaces& ranks)
+BlockDiffusion::BlockDiffusion(SpatialScheme scheme, const mesh::StructuredGrid& grid,
+                               const MaterialFields& materials,
+                               const std::array<BoundarySpec, 6>& boundaries,
+                               const std::vector<double>* extra_removal, const RankFaces& ranks)
     : dimension_(grid.dimension()), bins_(materials.bins) {
   linear::ensure_petsc();
   const bool vertices = scheme == SpatialScheme::diamond;
@@ -132,21 +144,29 @@ BlockDiffusion::BlockDiffusion(SpatialScheme scheme, const mesh::StructuredGrid&
     domain[a] = 0;
     for (std::size_t n : split[a]) domain[a] += n;
     const auto place = static_cast<std::size_t>(ranks.coordinate[a]);
-    for (std::size_t q = 0; q < place; ++q) block_.first[a] += static_cast<std::ptrdiff_t>(split[a][q]);
+    for (std::size_t q = 0; q < place; ++q)
+      block_.first[a] += static_cast<std::ptrdiff_t>(split[a][q]);
     block_.count[a] = split[a][place];
     wraps_[a] = a < dimension_ && ranks.periodic[a] && split[a].size() > 1;
-    if (a < dimension_ && split[a].size() > 1 && *std::min_element(split[a].begin(), split[a].end()) < 2)
-      throw std::invalid_argument("DSA across ranks needs at least 2 cells per rank along every split axis");
+    if (a < dimension_ && split[a].size() > 1 &&
+        *std::min_element(split[a].begin(), split[a].end()) < 2)
+      throw std::invalid_argument(
+          "DSA across ranks needs at least 2 cells per rank along every split axis");
   }
   // The grown block and its grid (the block's spacing, extended by whole cells).
   std::array<double, 3> lower{}, upper{};
   for (int a = 0; a < 3; ++a) {
-    const auto r = static_cast<std::ptrdiff_t>(a < dimension_ ? reach : 0), n = static_cast<std::ptrdiff_t>(domain[a]);
+    const auto r = static_cast<std::ptrdiff_t>(a < dimension_ ? reach : 0),
+               n = static_cast<std::ptrdiff_t>(domain[a]);
     // Clipped at the domain's ends, except around a periodic axis, where they wrap.
-    grown_.first[a] = wraps_[a] ? block_.first[a] - r : std::max<std::ptrdiff_t>(block_.first[a] - r, 0);
-    grown_.count[a] = static_cast<std::size_t>((wraps_[a] ? block_.end(a) + r : std::min(n, block_.end(a) + r)) - grown_.first[a]);
+    grown_.first[a] =
+        wraps_[a] ? block_.first[a] - r : std::max<std::ptrdiff_t>(block_.first[a] - r, 0);
+    grown_.count[a] = static_cast<std::size_t>(
+        (wraps_[a] ? block_.end(a) + r : std::min(n, block_.end(a) + r)) - grown_.first[a]);
     const double h = grid.spacing(a);
-    lower[a] = a < dimension_ ? grid.lower(a) - h * static_cast<double>(block_.first[a] - grown_.first[a]) : grid.lower(a);
+    lower[a] = a < dimension_
+                   ? grid.lower(a) - h * static_cast<double>(block_.first[a] - grown_.first[a])
+                   : grid.lower(a);
     upper[a] = a < dimension_ ? lower[a] + h * static_cast<double>(grown_.count[a]) : grid.upper(a);
   }
   grown_grid_ = std::make_unique<mesh::StructuredGrid>(dimension_, grown_.count, lower, upper);
@@ -161,23 +181,29 @@ BlockDiffusion::BlockDiffusion(SpatialScheme scheme, const mesh::StructuredGrid&
       throw std::logic_error("the DMDA's blocks differ from the transport's decomposition");
   check(DMCreateGlobalVector(cells_, &cell_global_), "DMCreateGlobalVector");
   check(DMCreateLocalVector(cells_, &cell_local_), "DMCreateLocalVector");
-  DiffusionCoefficients own = DiffusionCoefficients::of(materials, extra_removal, ranks.domain_extent), grown;
+  DiffusionCoefficients own = DiffusionCoefficients::of(materials, extra_removal,
+                                                        ranks.domain_extent),
+                        grown;
   grown.bins = bins_;
   const std::size_t nc = block_.size(), ng = grown_.size();
   grown.removal.resize(bins_ * ng);
   grown.diffusion.resize(bins_ * ng);
   for (std::size_t g = 0; g < bins_; ++g) {
     fill_ghosts(cells_, cell_global_, cell_local_, own.removal.data() + g * nc, grown_cells_);
-    std::copy(grown_cells_.begin(), grown_cells_.end(), grown.removal.begin() + static_cast<std::ptrdiff_t>(g * ng));
+    std::copy(grown_cells_.begin(), grown_cells_.end(),
+              grown.removal.begin() + static_cast<std::ptrdiff_t>(g * ng));
     fill_ghosts(cells_, cell_global_, cell_local_, own.diffusion.data() + g * nc, grown_cells_);
-    std::copy(grown_cells_.begin(), grown_cells_.end(), grown.diffusion.begin() + static_cast<std::ptrdiff_t>(g * ng));
+    std::copy(grown_cells_.begin(), grown_cells_.end(),
+              grown.diffusion.begin() + static_cast<std::ptrdiff_t>(g * ng));
   }
   // Faces across ranks are vacuum in `boundaries`: the grown block's outer layer is read
   // by no owned row, so its boundary terms there do not matter; so are the ends of a
   // split periodic axis (the DMDA's ghosts wrap it).
   std::array<BoundarySpec, 6> grown_faces = boundaries;
   for (int a = 0; a < dimension_; ++a)
-    if (wraps_[a]) grown_faces[static_cast<std::size_t>(2 * a)] = grown_faces[static_cast<std::size_t>(2 * a + 1)] = BoundarySpec{};
+    if (wraps_[a])
+      grown_faces[static_cast<std::size_t>(2 * a)] =
+          grown_faces[static_cast<std::size_t>(2 * a + 1)] = BoundarySpec{};
   op_ = DiffusionOperator::make(scheme, *grown_grid_, std::move(grown), grown_faces);
 
   // The unknowns: the cells, or the vertices (each rank row owns its block's low layer,
@@ -214,7 +240,8 @@ BlockDiffusion::BlockDiffusion(SpatialScheme scheme, const mesh::StructuredGrid&
     Bin& b = solvers_[g];
     b.self = this;
     b.bin = g;
-    b.cg = linear::make_shell_cg(PETSC_COMM_WORLD, local, global, &b, multiply, diagonal, "diffusion_", kSolve);
+    b.cg = linear::make_shell_cg(PETSC_COMM_WORLD, local, global, &b, multiply, diagonal,
+                                 "diffusion_", kSolve);
   }
 }
 
@@ -230,7 +257,8 @@ BlockDiffusion::~BlockDiffusion() {
   DMDestroy(&cells_);
 }
 
-void BlockDiffusion::fill_ghosts(DM dm, Vec global, Vec local, const double* owned, std::vector<double>& ghosted) const {
+void BlockDiffusion::fill_ghosts(DM dm, Vec global, Vec local, const double* owned,
+                                 std::vector<double>& ghosted) const {
   PetscInt n = 0;
   if (owned) {
     PetscScalar* g = nullptr;
@@ -303,11 +331,14 @@ int BlockDiffusion::solve(const double* rhs, double* e, double tolerance) const 
 
 }  // namespace
 
-std::unique_ptr<DiffusionSolver> make_block_diffusion(SpatialScheme scheme, const mesh::StructuredGrid& grid,
+std::unique_ptr<DiffusionSolver> make_block_diffusion(SpatialScheme scheme,
+                                                      const mesh::StructuredGrid& grid,
                                                       const MaterialFields& materials,
                                                       const std::array<BoundarySpec, 6>& boundaries,
-                                                      const std::vector<double>* extra_removal, const RankFaces& ranks) {
-  return std::make_unique<BlockDiffusion>(scheme, grid, materials, boundaries, extra_removal, ranks);
+                                                      const std::vector<double>* extra_removal,
+                                                      const RankFaces& ranks) {
+  return std::make_unique<BlockDiffusion>(scheme, grid, materials, boundaries, extra_removal,
+                                          ranks);
 }
 
 }  // namespace ordinate

@@ -21,9 +21,11 @@ namespace ordinate {
 
 /// The correction solve of the block `grid` (this rank's cells) of a run split as
 /// `ranks` says. Every rank builds it together, and calls solve() together.
-std::unique_ptr<DiffusionSolver> make_block_diffusion(SpatialScheme scheme, const mesh::StructuredGrid& grid,
+std::unique_ptr<DiffusionSolver> make_block_diffusion(SpatialScheme scheme,
+                                                      const mesh::StructuredGrid& grid,
                                                       const MaterialFields& materials,
                                                       const std::array<BoundarySpec, 6>& boundaries,
-                                                      const std::vector<double>* extra_removal, const RankFaces& ranks);
+                                                      const std::vector<double>* extra_removal,
+                                                      const RankFaces& ranks);
 
 }  // namespace ordinate

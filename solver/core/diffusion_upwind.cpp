@@ -27,7 +27,10 @@ class UpwindDiffusion final : public DiffusionOperator {
     boundary_.assign(cells_, 0.0);
     for (int a = 0; a < dimension_; ++a) {
       for (int side = 0; side < 2; ++side) neighbour_[a][side].resize(cells_);
-      const std::size_t stride = a == 0 ? 1 : a == 1 ? n[0] : n[0] * n[1], count = n[static_cast<std::size_t>(a)];
+      const std::size_t stride = a == 0   ? 1
+                                 : a == 1 ? n[0]
+                                          : n[0] * n[1],
+                        count = n[static_cast<std::size_t>(a)];
       for (std::size_t c = 0; c < cells_; ++c) {
         const std::size_t at = (c / stride) % count;
         for (int side = 0; side < 2; ++side) {
@@ -37,7 +40,7 @@ class UpwindDiffusion final : public DiffusionOperator {
           if (edge)
             other = periodic(a) ? (side ? c - (count - 1) * stride : c + (count - 1) * stride)
                     : reflective(2 * a + side) ? c
-                    : kNone;
+                                               : kNone;
           neighbour_[a][side][c] = other;
           if (vacuum) boundary_[c] += grid.face_area(a) / 4.0;
         }
@@ -89,14 +92,21 @@ class UpwindDiffusion final : public DiffusionOperator {
   }
 
   bool on_vertices() const override { return false; }
-  void restrict_rhs(const double* cell_rhs, double* rhs) const override { std::copy(cell_rhs, cell_rhs + cells_, rhs); }
-  void prolong(const double* solution, double* cell_e) const override { std::copy(solution, solution + cells_, cell_e); }
+  void restrict_rhs(const double* cell_rhs, double* rhs) const override {
+    std::copy(cell_rhs, cell_rhs + cells_, rhs);
+  }
+  void prolong(const double* solution, double* cell_e) const override {
+    std::copy(solution, solution + cells_, cell_e);
+  }
+
  protected:
   void diagonal(std::size_t bin, double* d) const override {
     const double volume = grid_.cell_volume();
-    for (std::size_t c = 0; c < cells_; ++c) d[c] = volume * removal_[bin * cells_ + c] + boundary_[c];
+    for (std::size_t c = 0; c < cells_; ++c)
+      d[c] = volume * removal_[bin * cells_ + c] + boundary_[c];
     for (int a = 0; a < dimension_; ++a) {
-      const double partial = grid_.face_area(a) / 4.0, h2 = 4.0 * grid_.spacing(a) * grid_.spacing(a);
+      const double partial = grid_.face_area(a) / 4.0,
+                   h2 = 4.0 * grid_.spacing(a) * grid_.spacing(a);
       for (std::size_t c = 0; c < cells_; ++c) {
         const std::size_t p = neighbour_[a][1][c], m = neighbour_[a][0][c];
         if (p != kNone && p != c) {
@@ -113,15 +123,16 @@ class UpwindDiffusion final : public DiffusionOperator {
 
  private:
   int dimension_;
-  std::vector<double> boundary_;  // [cell] partial currents out through vacuum faces
+  std::vector<double> boundary_;                // [cell] partial currents out through vacuum faces
   std::array<std::vector<double>, 3> current_;  // [axis][bin][cell] D of the current along the axis
   std::array<std::array<std::vector<std::size_t>, 2>, 3> neighbour_;  // [axis][side][cell]
 };
 
 }  // namespace
 
-std::unique_ptr<DiffusionOperator> make_upwind_diffusion(const mesh::StructuredGrid& grid, DiffusionCoefficients coefficients,
-                                                         const std::array<BoundarySpec, 6>& boundaries) {
+std::unique_ptr<DiffusionOperator> make_upwind_diffusion(
+    const mesh::StructuredGrid& grid, DiffusionCoefficients coefficients,
+    const std::array<BoundarySpec, 6>& boundaries) {
   return std::make_unique<UpwindDiffusion>(grid, std::move(coefficients), boundaries);
 }
 

@@ -33,7 +33,8 @@ class VertexDiffusion final : public DiffusionOperator {
           for (int q = 0; q < corners_; ++q) {
             std::size_t v[3] = {0, 0, 0};
             for (int a = 0; a < dimension_; ++a) v[a] = (ijk[a] + ((q >> a) & 1)) % vertices_[a];
-            corner_[c * static_cast<std::size_t>(corners_) + static_cast<std::size_t>(q)] = vertex(v[0], v[1], v[2]);
+            corner_[c * static_cast<std::size_t>(corners_) + static_cast<std::size_t>(q)] =
+                vertex(v[0], v[1], v[2]);
           }
         }
     // Marshak on vacuum-type faces, e_face the mean of the face's corners (a lumped
@@ -43,13 +44,15 @@ class VertexDiffusion final : public DiffusionOperator {
       const int a = f / 2;
       if (periodic(a) || reflective(f)) continue;
       for (std::size_t c = 0; c < cells_; ++c) {
-        const std::size_t i = c % n[0], j = (c / n[0]) % n[1], k = c / (n[0] * n[1]), ijk[3] = {i, j, k};
+        const std::size_t i = c % n[0], j = (c / n[0]) % n[1], k = c / (n[0] * n[1]),
+                          ijk[3] = {i, j, k};
         if (ijk[a] != (f % 2 ? n[a] - 1 : 0)) continue;
         VacuumFace face{0.5 * grid.face_area(a) / (face_corners_ * face_corners_), {}};
         int q_face = 0;
         for (int q = 0; q < corners_; ++q)
           if (((q >> a) & 1) == f % 2)
-            face.vertex[q_face++] = corner_[c * static_cast<std::size_t>(corners_) + static_cast<std::size_t>(q)];
+            face.vertex[q_face++] =
+                corner_[c * static_cast<std::size_t>(corners_) + static_cast<std::size_t>(q)];
         vacuum_faces_.push_back(face);
       }
     }
@@ -82,7 +85,8 @@ class VertexDiffusion final : public DiffusionOperator {
     // loop stops at a row's end (loops of one row, 33 values, spent most of their time
     // in loop overhead).
     const int d = dimension_;
-    const std::size_t nx = grid_.cells(0), ny = d >= 2 ? grid_.cells(1) : 1, nz = d >= 3 ? grid_.cells(2) : 1;
+    const std::size_t nx = grid_.cells(0), ny = d >= 2 ? grid_.cells(1) : 1,
+                      nz = d >= 3 ? grid_.cells(2) : 1;
     const std::size_t nvx = vertices_[0], nvy = vertices_[1], nvz = vertices_[2];
     const std::size_t R = row_, layer = ny * R;
     const bool padded = R != nvx;  // periodic x: rows copied in and out
@@ -103,7 +107,8 @@ class VertexDiffusion final : public DiffusionOperator {
     // contiguous (R == nvx and no wrap in y), else row by row.
     const auto row_blocks = [&](auto&& block) {
       if (!padded) {
-        const std::size_t straight = d >= 2 && nvy == ny ? ny - 1 : ny;  // periodic y: the last row wraps
+        const std::size_t straight =
+            d >= 2 && nvy == ny ? ny - 1 : ny;  // periodic y: the last row wraps
         if (straight > 0) block(std::size_t{0}, straight);
         if (straight < ny) block(straight, std::size_t{1});
       } else {
@@ -167,7 +172,8 @@ class VertexDiffusion final : public DiffusionOperator {
         const std::size_t n = padded ? nvx : rows * nvx, at = j * R;
         const auto add = [&](double* target, double sy, double sz) {
 #pragma omp simd
-          for (std::size_t q = 0; q < n; ++q) target[q] += ss[at + q] + sy * ds[at + q] + sz * sd[at + q];
+          for (std::size_t q = 0; q < n; ++q)
+            target[q] += ss[at + q] + sy * ds[at + q] + sz * sd[at + q];
           if (padded) target[0] += ss[at + nx] + sy * ds[at + nx] + sz * sd[at + nx];
         };
         add(yk + j * nvx, -1.0, -1.0);
@@ -200,6 +206,7 @@ class VertexDiffusion final : public DiffusionOperator {
       cell_e[c] = sum / corners_;
     }
   }
+
  protected:
   void diagonal(std::size_t bin, double* d) const override {
     // Corner coefficients merged first: on a periodic axis of one cell both corners
@@ -223,7 +230,8 @@ class VertexDiffusion final : public DiffusionOperator {
             g_coefficient[a] += ((p >> a) & 1 ? 2.0 : -2.0) / corners_ / grid_.spacing(a);
         }
         double sum = removal_[bin * cells_ + c] * p_coefficient * p_coefficient;
-        for (int a = 0; a < dimension_; ++a) sum += diffusion_[bin * cells_ + c] * g_coefficient[a] * g_coefficient[a];
+        for (int a = 0; a < dimension_; ++a)
+          sum += diffusion_[bin * cells_ + c] * g_coefficient[a] * g_coefficient[a];
         d[v[q]] += volume * sum;
       }
     }
@@ -238,7 +246,7 @@ class VertexDiffusion final : public DiffusionOperator {
   std::array<std::size_t, 3> vertices_{};
   std::vector<std::size_t> corner_;  // [cell][corner], corner bit a = + side along axis a
   struct VacuumFace {
-    double weight;                     // (area / 2) / corners^2
+    double weight;                      // (area / 2) / corners^2
     std::array<std::size_t, 4> vertex;  // the face's corners (face_corners_ of them)
   };
   int face_corners_;
@@ -253,8 +261,9 @@ class VertexDiffusion final : public DiffusionOperator {
 
 }  // namespace
 
-std::unique_ptr<DiffusionOperator> make_vertex_diffusion(const mesh::StructuredGrid& grid, DiffusionCoefficients coefficients,
-                                                         const std::array<BoundarySpec, 6>& boundaries) {
+std::unique_ptr<DiffusionOperator> make_vertex_diffusion(
+    const mesh::StructuredGrid& grid, DiffusionCoefficients coefficients,
+    const std::array<BoundarySpec, 6>& boundaries) {
   return std::make_unique<VertexDiffusion>(grid, std::move(coefficients), boundaries);
 }
 

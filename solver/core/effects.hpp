@@ -19,7 +19,7 @@ struct Effect {
 
 /// The report of every effect, on or off with the reason: the operator terms' own
 /// (built for the scene's steady problem), and the scene-level choices beside them.
-std::vector<Effect> decide_effects(const Scene& scene, const MaterialFields& materials, const BoundaryConditions& bc,
-                                   const TermSet& terms);
+std::vector<Effect> decide_effects(const Scene& scene, const MaterialFields& materials,
+                                   const BoundaryConditions& bc, const TermSet& terms);
 
 }  // namespace ordinate

@@ -52,8 +52,9 @@ AxisError estimate_axis_error(const AxisSamples& s) {
     // The coarser pair barely moves or moves the other way: not yet asymptotic.
     e.error = with_order(e.expected_order);
     e.flagged = true;
-    e.note = std::abs(d_coarse) <= s.noise ? "the coarser companions agree while the finer pair differs: not asymptotic"
-                                           : "the companions' differences change sign: not asymptotic";
+    e.note = std::abs(d_coarse) <= s.noise
+                 ? "the coarser companions agree while the finer pair differs: not asymptotic"
+                 : "the companions' differences change sign: not asymptotic";
     return e;
   }
   e.observed_order = observed_order(d_fine, d_coarse, s.ratio1, s.ratio2);
@@ -63,13 +64,16 @@ AxisError estimate_axis_error(const AxisSamples& s) {
   if (!std::isfinite(p) || p < 0.5 * expected || p > 2.0 * expected) {
     e.order_used = std::isfinite(p) ? std::clamp(p, 0.5 * expected, expected) : expected;
     e.flagged = true;
-    e.note = "observed order " + (std::isfinite(p) ? format_order(p) : std::string("outside [0.05, 12]")) +
+    e.note = "observed order " +
+             (std::isfinite(p) ? format_order(p) : std::string("outside [0.05, 12]")) +
              " is far from the scheme's " + format_order(expected) + ": not asymptotic";
   } else if (p < 0.75 * expected) {
     e.order_used = p;
-    e.note = "observed order " + format_order(p) + " used (below the scheme's " + format_order(expected) + ")";
+    e.note = "observed order " + format_order(p) + " used (below the scheme's " +
+             format_order(expected) + ")";
   } else {
-    e.note = "observed order " + format_order(p) + ": the scheme's " + format_order(expected) + " used";
+    e.note =
+        "observed order " + format_order(p) + ": the scheme's " + format_order(expected) + " used";
   }
   e.error = with_order(e.order_used);
   return e;

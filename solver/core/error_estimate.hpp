@@ -14,13 +14,14 @@ namespace ordinate {
 
 /// One output's error along one axis.
 struct AxisError {
-  std::string axis;             // space, angle, frequency, time
-  double error = 0.0;           // signed: converged value minus this run's
-  double expected_order = 0.0;  // the scheme's order along the axis (what the verification tests show)
+  std::string axis;    // space, angle, frequency, time
+  double error = 0.0;  // signed: converged value minus this run's
+  double expected_order =
+      0.0;  // the scheme's order along the axis (what the verification tests show)
   double observed_order = 0.0;  // from the second companion; NaN without one or where undefined
   double order_used = 0.0;
-  bool flagged = false;         // not asymptotic: the estimate cannot be trusted
-  std::string note;             // why the order used is what it is, or why it is flagged
+  bool flagged = false;  // not asymptotic: the estimate cannot be trusted
+  std::string note;      // why the order used is what it is, or why it is flagged
 };
 
 /// The values of one output at the run and its companions along one axis.
@@ -44,7 +45,8 @@ double observed_order(double d_fine, double d_coarse, double r1, double r2);
 /// An output of a run with its error bar.
 struct OutputError {
   std::string name;  // "probe 1 (0.5) G", "average 'core' G", "absorption", "outflow xmax"
-  std::string key;   // what output.target calls it: "probe 1", "average core", "absorption", "outflow xmax"
+  std::string
+      key;  // what output.target calls it: "probe 1", "average core", "absorption", "outflow xmax"
   double value = 0.0;
   std::vector<AxisError> axes;
   std::optional<double> reference;  // the deck's (or a caller's) reference value

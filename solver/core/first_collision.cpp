@@ -6,10 +6,9 @@
 #include <chrono>
 #include <cmath>
 #include <cstdio>
+#include <glm/geometric.hpp>
 #include <limits>
 #include <numbers>
-
-#include <glm/geometric.hpp>
 
 #include "solver/core/format.hpp"
 #include "solver/core/transport_solver.hpp"
@@ -20,10 +19,11 @@ namespace ordinate {
 
 namespace {
 
-
 std::array<bool, 6> mirrors(const Scene& scene) {
   std::array<bool, 6> m{};
-  for (int f = 0; f < 6; ++f) m[static_cast<std::size_t>(f)] = scene.boundaries[static_cast<std::size_t>(f)].kind == FaceKind::reflective;
+  for (int f = 0; f < 6; ++f)
+    m[static_cast<std::size_t>(f)] =
+        scene.boundaries[static_cast<std::size_t>(f)].kind == FaceKind::reflective;
   return m;
 }
 
@@ -33,7 +33,8 @@ std::vector<UncollidedWall> isotropic_walls(const Scene& scene, const FrequencyB
   for (int f = 0; f < 2 * scene.dimension; ++f) {
     if (scene.boundaries[static_cast<std::size_t>(f)].kind != FaceKind::isotropic) continue;
     UncollidedWall w{f, {}};
-    for (std::size_t g = 0; g < bins.count(); ++g) w.radiance.push_back(boundaries.wall_radiance(f, g, 0));
+    for (std::size_t g = 0; g < bins.count(); ++g)
+      w.radiance.push_back(boundaries.wall_radiance(f, g, 0));
     walls.push_back(w);
   }
   return walls;
@@ -47,7 +48,8 @@ std::vector<double> total_sigma(const MaterialFields& m) {
 
 }  // namespace
 
-FirstCollisionDecision decide_first_collision(const Scene& scene, const MaterialFields& m, bool graded_index) {
+FirstCollisionDecision decide_first_collision(const Scene& scene, const MaterialFields& m,
+                                              bool graded_index) {
   FirstCollisionDecision d;
   const std::string mode = scene.first_collision == FirstCollisionMode::on    ? "on"
                            : scene.first_collision == FirstCollisionMode::off ? "off"
@@ -56,29 +58,40 @@ FirstCollisionDecision decide_first_collision(const Scene& scene, const Material
     d.reason = why;
     return d;
   };
-  if (scene.first_collision == FirstCollisionMode::off) return excluded("solver.first_collision = \"off\"");
+  if (scene.first_collision == FirstCollisionMode::off)
+    return excluded("solver.first_collision = \"off\"");
   const bool beams = std::any_of(scene.boundaries.begin(), scene.boundaries.end(),
                                  [](const BoundarySpec& b) { return b.kind == FaceKind::beam; });
-  const bool walls = std::any_of(scene.boundaries.begin(), scene.boundaries.begin() + 2 * scene.dimension,
-                                 [](const BoundarySpec& b) { return b.kind == FaceKind::isotropic; });
-  if (!m.any_source() && !beams && !walls) return excluded("no volume source, beam or isotropic wall to trace");
+  const bool walls =
+      std::any_of(scene.boundaries.begin(), scene.boundaries.begin() + 2 * scene.dimension,
+                  [](const BoundarySpec& b) { return b.kind == FaceKind::isotropic; });
+  if (!m.any_source() && !beams && !walls)
+    return excluded("no volume source, beam or isotropic wall to trace");
   if (scene.dimension != 3)
-    return excluded("a " + std::to_string(scene.dimension) +
-                    "D grid: its cells extend without end along the unresolved axes, and the uncollided "
-                    "integral is implemented for 3D grids");
-  if (scene.time.transient) return excluded("transient: uncollided photons arrive late; steady scenes only");
-  if (graded_index) return excluded("graded index: rays bend, so the straight-ray integral does not hold");
+    return excluded(
+        "a " + std::to_string(scene.dimension) +
+        "D grid: its cells extend without end along the unresolved axes, and the uncollided "
+        "integral is implemented for 3D grids");
+  if (scene.time.transient)
+    return excluded("transient: uncollided photons arrive late; steady scenes only");
+  if (graded_index)
+    return excluded("graded index: rays bend, so the straight-ray integral does not hold");
   if (!m.angular_source.empty() || !m.sigma_a_angular.empty() || !m.sigma_s_angular.empty())
     return excluded("a coefficient or the emission depends on direction");
-  if (m.any_anisotropy()) return excluded("Henyey-Greenstein scattering needs the uncollided harmonics (not implemented)");
-  if (!scene.redistribution.empty()) return excluded("inelastic scattering: its collided balance is not implemented");
+  if (m.any_anisotropy())
+    return excluded(
+        "Henyey-Greenstein scattering needs the uncollided harmonics (not implemented)");
+  if (!scene.redistribution.empty())
+    return excluded("inelastic scattering: its collided balance is not implemented");
   for (int a = 0; a < 3; ++a) {
     const FaceKind lo = scene.boundaries[static_cast<std::size_t>(2 * a)].kind,
                    hi = scene.boundaries[static_cast<std::size_t>(2 * a + 1)].kind;
     if (lo == FaceKind::periodic || hi == FaceKind::periodic)
-      return excluded(std::string("periodic faces on ") + "xyz"[a] + ": the images would never end");
+      return excluded(std::string("periodic faces on ") + "xyz"[a] +
+                      ": the images would never end");
     if (lo == FaceKind::reflective && hi == FaceKind::reflective)
-      return excluded(std::string("reflective faces on both sides of ") + "xyz"[a] + ": the images would never end");
+      return excluded(std::string("reflective faces on both sides of ") + "xyz"[a] +
+                      ": the images would never end");
   }
   d.possible = true;
   if (scene.first_collision == FirstCollisionMode::on) {
@@ -88,14 +101,17 @@ FirstCollisionDecision decide_first_collision(const Scene& scene, const Material
     d.on = true;
     d.reason = "a beam: one direction, which ordinates can only approximate by their own";
   } else if (!m.any_source()) {
-    d.reason = "isotropic walls only: extended sources, no ray effects expected (\"on\" traces them)";
+    d.reason =
+        "isotropic walls only: extended sources, no ray effects expected (\"on\" traces them)";
   } else {
     // Ray effects: localized sources seen across optically thin cells.
     std::size_t emitting = 0;
     std::vector<double> thickness(m.cells);
     double h = 1e300;
-    for (int a = 0; a < 3; ++a) h = std::min(h, (scene.upper[static_cast<std::size_t>(a)] - scene.lower[static_cast<std::size_t>(a)]) /
-                                                 static_cast<double>(scene.cells[static_cast<std::size_t>(a)]));
+    for (int a = 0; a < 3; ++a)
+      h = std::min(
+          h, (scene.upper[static_cast<std::size_t>(a)] - scene.lower[static_cast<std::size_t>(a)]) /
+                 static_cast<double>(scene.cells[static_cast<std::size_t>(a)]));
     for (std::size_t c = 0; c < m.cells; ++c) {
       bool emits = false;
       double sigma = 1e300;
@@ -106,23 +122,29 @@ FirstCollisionDecision decide_first_collision(const Scene& scene, const Material
       emitting += emits;
       thickness[c] = sigma * h;
     }
-    std::nth_element(thickness.begin(), thickness.begin() + static_cast<std::ptrdiff_t>(m.cells / 2), thickness.end());
+    std::nth_element(thickness.begin(),
+                     thickness.begin() + static_cast<std::ptrdiff_t>(m.cells / 2), thickness.end());
     const double fraction = static_cast<double>(emitting) / static_cast<double>(m.cells);
     const double median = thickness[m.cells / 2];
     d.on = fraction <= kLocalizedFraction && median <= kThinCell;
-    d.reason = std::string(d.on ? "ray effects expected: " : "no ray effects expected: ") + "sources in " +
-               three_digits(100.0 * fraction) + " % of the cells (localized at <= " + three_digits(100.0 * kLocalizedFraction) +
-               " %), median cell sigma_t dx = " + three_digits(median) + " (thin at <= " + three_digits(kThinCell) + ")";
+    d.reason = std::string(d.on ? "ray effects expected: " : "no ray effects expected: ") +
+               "sources in " + three_digits(100.0 * fraction) +
+               " % of the cells (localized at <= " + three_digits(100.0 * kLocalizedFraction) +
+               " %), median cell sigma_t dx = " + three_digits(median) +
+               " (thin at <= " + three_digits(kThinCell) + ")";
   }
   if (d.on)
-    d.reason += "; uncollided flux of the volume sources, beams and isotropic walls by ray tracing, discrete "
-                "ordinates from the first collision on";
+    d.reason +=
+        "; uncollided flux of the volume sources, beams and isotropic walls by ray tracing, "
+        "discrete "
+        "ordinates from the first collision on";
   d.reason += " [solver.first_collision = \"" + mode + "\"]";
   return d;
 }
 
-FirstCollision::FirstCollision(const Scene& scene, const mesh::StructuredGrid& grid, const MaterialFields& m,
-                               const FrequencyBins& bins, const BoundaryConditions& boundaries)
+FirstCollision::FirstCollision(const Scene& scene, const mesh::StructuredGrid& grid,
+                               const MaterialFields& m, const FrequencyBins& bins,
+                               const BoundaryConditions& boundaries)
     : grid_(grid),
       bins_(bins.count()),
       sigma_t_(total_sigma(m)),
@@ -134,7 +156,8 @@ FirstCollision::FirstCollision(const Scene& scene, const mesh::StructuredGrid& g
   for (std::size_t g = 0; g < bins.count(); ++g) bin_width_.push_back(bins.width(g));
   for (int f = 0; f < 6; ++f) {
     const BoundarySpec& b = scene.boundaries[static_cast<std::size_t>(f)];
-    if (b.kind == FaceKind::beam) beams_.push_back({f, glm::normalize(b.direction), b.normal_flux, b.window});
+    if (b.kind == FaceKind::beam)
+      beams_.push_back({f, glm::normalize(b.direction), b.normal_flux, b.window});
   }
 }
 
@@ -150,7 +173,9 @@ void FirstCollision::add_beams_at(const glm::dvec3& x, double* out, int skip_inw
       bool valid = true;
       for (int a = 0; a < 3; ++a)
         if (mask >> a & 1) {
-          valid = valid && (mirror_[static_cast<std::size_t>(2 * a)] || mirror_[static_cast<std::size_t>(2 * a + 1)]) &&
+          valid = valid &&
+                  (mirror_[static_cast<std::size_t>(2 * a)] ||
+                   mirror_[static_cast<std::size_t>(2 * a + 1)]) &&
                   forward[a] != 0.0;
           forward[a] = -forward[a];
         }
@@ -166,8 +191,10 @@ void FirstCollision::add_beams_at(const glm::dvec3& x, double* out, int skip_inw
         double t = std::numeric_limits<double>::infinity();
         int face = -1;
         for (int a = 0; a < 3; ++a) {
-          if (w[a] > 0.0 && (p[a] - grid_.lower(a)) / w[a] < t) t = (p[a] - grid_.lower(a)) / w[a], face = 2 * a;
-          if (w[a] < 0.0 && (grid_.upper(a) - p[a]) / -w[a] < t) t = (grid_.upper(a) - p[a]) / -w[a], face = 2 * a + 1;
+          if (w[a] > 0.0 && (p[a] - grid_.lower(a)) / w[a] < t)
+            t = (p[a] - grid_.lower(a)) / w[a], face = 2 * a;
+          if (w[a] < 0.0 && (grid_.upper(a) - p[a]) / -w[a] < t)
+            t = (grid_.upper(a) - p[a]) / -w[a], face = 2 * a + 1;
         }
         if (face < 0) break;
         const glm::dvec3 y = p - std::max(t, 0.0) * w;
@@ -182,7 +209,8 @@ void FirstCollision::add_beams_at(const glm::dvec3& x, double* out, int skip_inw
         bool lit = true;
         if (beam.window)
           for (int a = 0; a < 3; ++a)
-            if (a != face / 2) lit = lit && y[a] >= beam.window->first[a] && y[a] <= beam.window->second[a];
+            if (a != face / 2)
+              lit = lit && y[a] >= beam.window->first[a] && y[a] <= beam.window->second[a];
         if (!lit) break;
         const double normal = std::abs(beam.direction[face / 2]);
         for (std::size_t g = 0; g < bins_; ++g) {
@@ -190,8 +218,10 @@ void FirstCollision::add_beams_at(const glm::dvec3& x, double* out, int skip_inw
           double* o = out + g * K;
           o[0] += c;
           o[1] += c * forward.x, o[2] += c * forward.y, o[3] += c * forward.z;
-          o[4] += c * forward.x * forward.x, o[5] += c * forward.x * forward.y, o[6] += c * forward.x * forward.z;
-          o[7] += c * forward.y * forward.y, o[8] += c * forward.y * forward.z, o[9] += c * forward.z * forward.z;
+          o[4] += c * forward.x * forward.x, o[5] += c * forward.x * forward.y,
+              o[6] += c * forward.x * forward.z;
+          o[7] += c * forward.y * forward.y, o[8] += c * forward.y * forward.z,
+              o[9] += c * forward.z * forward.z;
         }
         break;
       }
@@ -202,15 +232,17 @@ void FirstCollision::add_beams_at(const glm::dvec3& x, double* out, int skip_inw
 double FirstCollision::inflow(int face, std::size_t bin) const {
   double total = 0.0;
   for (const UncollidedWall& w : walls_)  // an isotropic radiance L brings pi L per unit area
-    if (w.face == face) total += std::numbers::pi * w.radiance[bin] * grid_.face_area(face / 2) *
-                                 static_cast<double>(grid_.cell_count() / grid_.cells(face / 2));
+    if (w.face == face)
+      total += std::numbers::pi * w.radiance[bin] * grid_.face_area(face / 2) *
+               static_cast<double>(grid_.cell_count() / grid_.cells(face / 2));
   for (const Beam& beam : beams_) {
     if (beam.face != face) continue;
     double area = 1.0;
     for (int a = 0; a < 3; ++a) {
       if (a == face / 2) continue;
       double lo = grid_.lower(a), hi = grid_.upper(a);
-      if (beam.window) lo = std::max(lo, beam.window->first[a]), hi = std::min(hi, beam.window->second[a]);
+      if (beam.window)
+        lo = std::max(lo, beam.window->first[a]), hi = std::min(hi, beam.window->second[a]);
       area *= std::max(0.0, hi - lo);
     }
     total += beam.flux * bin_width_[bin] * area;
@@ -268,13 +300,15 @@ void FirstCollision::compute(int threads, bool across_ranks) {
         std::fill(local.begin(), local.end(), 0.0);
         integrator_.add_moments_at(x, tolerance_, local.data());
         add_beams_at(x, local.data(), f);
-        for (std::size_t g = 0; g < bins_; ++g) sum[g] += sign * local[g * K + 1 + static_cast<std::size_t>(a)];
+        for (std::size_t g = 0; g < bins_; ++g)
+          sum[g] += sign * local[g * K + 1 + static_cast<std::size_t>(a)];
       }
 #pragma omp critical
       for (std::size_t g = 0; g < bins_; ++g) per_bin[g] += sum[g];
     }
     if (across_ranks) linear::sum_over_ranks(per_bin);
-    for (std::size_t g = 0; g < bins_; ++g) outflow_[static_cast<std::size_t>(f)][g] = per_bin[g] * grid_.face_area(a);
+    for (std::size_t g = 0; g < bins_; ++g)
+      outflow_[static_cast<std::size_t>(f)][g] = per_bin[g] * grid_.face_area(a);
   }
   rays_ = integrator_.rays() - rays_before;
   seconds_ = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();

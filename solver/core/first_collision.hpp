@@ -17,15 +17,14 @@
 // median cell optically thin (sigma_t dx <= kThinCell), with the numbers in the report.
 
 #include <array>
-#include <map>
 #include <cstddef>
+#include <glm/vec3.hpp>
+#include <map>
 #include <memory>
 #include <optional>
-#include <utility>
 #include <string>
+#include <utility>
 #include <vector>
-
-#include <glm/vec3.hpp>
 
 #include "mesh/grid.hpp"
 #include "solver/core/boundary_conditions.hpp"
@@ -47,7 +46,8 @@ inline constexpr double kLocalizedFraction = 0.01;
 inline constexpr double kPointToleranceFactor = 0.1;
 inline constexpr double kThinCell = 1.0;
 
-FirstCollisionDecision decide_first_collision(const Scene& scene, const MaterialFields& m, bool graded_index);
+FirstCollisionDecision decide_first_collision(const Scene& scene, const MaterialFields& m,
+                                              bool graded_index);
 
 class FirstCollision {
  public:
@@ -67,7 +67,9 @@ class FirstCollision {
   const mesh::StructuredGrid& grid() const { return grid_; }
   std::size_t bins() const { return bins_; }
   /// Uncollided photons leaving through face f in bin g (face-centre rule).
-  double outflow(int face, std::size_t bin) const { return outflow_[static_cast<std::size_t>(face)][bin]; }
+  double outflow(int face, std::size_t bin) const {
+    return outflow_[static_cast<std::size_t>(face)][bin];
+  }
   /// Raw moments at a point, [bin][10].
   std::vector<double> moments_at(const glm::dvec3& x) const;
   /// Photons the traced beams and walls bring in through face f in bin g.

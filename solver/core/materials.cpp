@@ -1,11 +1,11 @@
 #include "solver/core/materials.hpp"
 
+#include <muParser.h>
+
 #include <algorithm>
 #include <cmath>
 #include <numbers>
 #include <string>
-
-#include <muParser.h>
 
 #include "solver/core/planck.hpp"
 
@@ -28,7 +28,9 @@ class FieldEvaluator {
     if (spec_.sampled) return spec_.sampled->at(p);
     if (!spec_.is_expression()) return spec_.constant;
     vars_[0] = p.x, vars_[1] = p.y, vars_[2] = p.z, vars_[3] = nu;
-    if (o) vars_[4] = o->mu, vars_[5] = o->phi, vars_[6] = o->omega.x, vars_[7] = o->omega.y, vars_[8] = o->omega.z;
+    if (o)
+      vars_[4] = o->mu, vars_[5] = o->phi, vars_[6] = o->omega.x, vars_[7] = o->omega.y,
+      vars_[8] = o->omega.z;
     try {
       return parser_.Eval();
     } catch (const mu::Parser::exception_type& e) {
@@ -46,7 +48,8 @@ class FieldEvaluator {
 /// eta at the centre of every boundary face cell (MaterialFields::wall_eta): the region of
 /// the cell next to the wall, its expression evaluated at the wall itself.
 std::array<std::vector<double>, 6> wall_index(const Scene& scene, const mesh::StructuredGrid& grid,
-                                              const FrequencyBins& bins, const std::vector<double>& eta, double time) {
+                                              const FrequencyBins& bins,
+                                              const std::vector<double>& eta, double time) {
   std::array<std::vector<double>, 6> wall;
   const auto n = grid.cell_counts();
   const std::size_t nc = grid.cell_count();
@@ -64,9 +67,11 @@ std::array<std::vector<double>, 6> wall_index(const Scene& scene, const mesh::St
     std::vector<double>& w = wall[static_cast<std::size_t>(f)];
     w.resize(bins.count() * cells.size());
     for (std::size_t g = 0; g < bins.count(); ++g)
-      for (std::size_t i = 0; i < cells.size(); ++i) w[g * cells.size() + i] = eta[g * nc + cells[i]];
+      for (std::size_t i = 0; i < cells.size(); ++i)
+        w[g * cells.size() + i] = eta[g * nc + cells[i]];
     for (const RegionSpec& r : scene.regions) {
-      if (!r.eta || (!r.eta->is_expression() && !r.eta->sampled)) continue;  // a constant: the cell's value
+      if (!r.eta || (!r.eta->is_expression() && !r.eta->sampled))
+        continue;  // a constant: the cell's value
       FieldEvaluator eval(*r.eta, time);
       for (std::size_t i = 0; i < cells.size(); ++i) {
         const std::size_t c = cells[i];
@@ -77,14 +82,16 @@ std::array<std::vector<double>, 6> wall_index(const Scene& scene, const mesh::St
         for (std::size_t g = 0; g < bins.count(); ++g) {
           const double e = eval(p, bins.center(g));
           if (!(e > 0.0) || !std::isfinite(e))
-            throw MaterialError(r.eta->origin + ": index " + std::to_string(e) + " at the wall point (" +
-                                std::to_string(p.x) + ", " + std::to_string(p.y) + ", " + std::to_string(p.z) +
-                                "), nu = " + std::to_string(bins.center(g)) + " must be finite and > 0");
+            throw MaterialError(
+                r.eta->origin + ": index " + std::to_string(e) + " at the wall point (" +
+                std::to_string(p.x) + ", " + std::to_string(p.y) + ", " + std::to_string(p.z) +
+                "), nu = " + std::to_string(bins.center(g)) + " must be finite and > 0");
           w[g * cells.size() + i] = e;
         }
       }
     }
-    if (const auto& shared = scene.shared_face_eta[static_cast<std::size_t>(f)]; !shared.empty()) w = shared;
+    if (const auto& shared = scene.shared_face_eta[static_cast<std::size_t>(f)]; !shared.empty())
+      w = shared;
   }
   return wall;
 }
@@ -95,10 +102,12 @@ struct FieldTarget {
   bool times_width;  // bin-integrated quantities (sources) carry the bin width
 };
 
-void check_value(double v, const FieldSpec& spec, const glm::dvec3& p, double nu, bool non_negative) {
+void check_value(double v, const FieldSpec& spec, const glm::dvec3& p, double nu,
+                 bool non_negative) {
   if (std::isfinite(v) && (!non_negative || v >= 0.0)) return;
-  throw MaterialError(spec.origin + ": value " + std::to_string(v) + " at (" + std::to_string(p.x) + ", " +
-                      std::to_string(p.y) + ", " + std::to_string(p.z) + "), nu = " + std::to_string(nu) +
+  throw MaterialError(spec.origin + ": value " + std::to_string(v) + " at (" + std::to_string(p.x) +
+                      ", " + std::to_string(p.y) + ", " + std::to_string(p.z) +
+                      "), nu = " + std::to_string(nu) +
                       (non_negative ? " must be finite and >= 0" : " must be finite"));
 }
 
@@ -125,9 +134,9 @@ void apply(const FieldSpec& spec, const RegionSpec& region, const mesh::Structur
   });
 }
 
-void apply_directional(const FieldSpec& spec, const RegionSpec& region, const mesh::StructuredGrid& grid,
-                       const FrequencyBins& bins, const quadrature::ProductQuadrature& quad, MaterialFields& m,
-                       double time) {
+void apply_directional(const FieldSpec& spec, const RegionSpec& region,
+                       const mesh::StructuredGrid& grid, const FrequencyBins& bins,
+                       const quadrature::ProductQuadrature& quad, MaterialFields& m, double time) {
   FieldEvaluator eval(spec, time);
   const std::size_t nc = grid.cell_count(), nd = quad.size();
   for_region_cells(region, grid, [&](std::size_t c, const glm::dvec3& p) {
@@ -144,8 +153,9 @@ void apply_directional(const FieldSpec& spec, const RegionSpec& region, const me
 
 /// A coefficient per [bin][ordinate][cell] where the region holds, and its average over
 /// the sphere per [bin][cell].
-void apply_per_direction(const FieldSpec& spec, const RegionSpec& region, const mesh::StructuredGrid& grid,
-                         const FrequencyBins& bins, const quadrature::ProductQuadrature& quad, double time,
+void apply_per_direction(const FieldSpec& spec, const RegionSpec& region,
+                         const mesh::StructuredGrid& grid, const FrequencyBins& bins,
+                         const quadrature::ProductQuadrature& quad, double time,
                          std::vector<double>& per_direction, std::vector<double>& mean_out) {
   FieldEvaluator eval(spec, time);
   const std::size_t nd = quad.size(), nc = grid.cell_count();
@@ -166,7 +176,8 @@ void apply_per_direction(const FieldSpec& spec, const RegionSpec& region, const 
 }  // namespace
 
 std::vector<double> evaluate_radiance_field(const FieldSpec& spec, const mesh::StructuredGrid& grid,
-                                            const FrequencyBins& bins, const quadrature::ProductQuadrature& quad) {
+                                            const FrequencyBins& bins,
+                                            const quadrature::ProductQuadrature& quad) {
   FieldEvaluator eval(spec);
   const std::size_t nc = grid.cell_count(), nd = quad.size();
   std::vector<double> out(bins.count() * nd * nc);
@@ -184,7 +195,8 @@ std::vector<double> evaluate_radiance_field(const FieldSpec& spec, const mesh::S
 
 bool MaterialFields::graded_index() const {
   for (std::size_t g = 0; g < bins; ++g) {
-    const auto [lo, hi] = std::minmax_element(eta.begin() + g * cells, eta.begin() + (g + 1) * cells);
+    const auto [lo, hi] =
+        std::minmax_element(eta.begin() + g * cells, eta.begin() + (g + 1) * cells);
     if (*hi - *lo > 1e-14 * *hi) return true;
   }
   return false;
@@ -216,7 +228,8 @@ bool MaterialFields::any_anisotropy() const {
   return false;
 }
 
-MaterialFields evaluate_materials(const Scene& scene, const mesh::StructuredGrid& grid, const FrequencyBins& bins,
+MaterialFields evaluate_materials(const Scene& scene, const mesh::StructuredGrid& grid,
+                                  const FrequencyBins& bins,
                                   const quadrature::ProductQuadrature& quadrature, double time) {
   MaterialFields m;
   m.cells = grid.cell_count();
@@ -229,30 +242,35 @@ MaterialFields evaluate_materials(const Scene& scene, const mesh::StructuredGrid
   m.hg_g.assign(m.cells, 0.0);
   m.eta.assign(m.cells * m.bins, 1.0);
   m.group_index.assign(m.cells * m.bins, 1.0);
-  const bool directional = std::any_of(scene.regions.begin(), scene.regions.end(),
-                                       [](const RegionSpec& r) { return r.source && r.source->directional; });
+  const bool directional =
+      std::any_of(scene.regions.begin(), scene.regions.end(),
+                  [](const RegionSpec& r) { return r.source && r.source->directional; });
   if (directional) {
     m.ordinates = quadrature.size();
     m.angular_source.assign(m.bins * m.ordinates * m.cells, 0.0);
   }
-  const bool directional_absorption = std::any_of(scene.regions.begin(), scene.regions.end(),
-                                                  [](const RegionSpec& r) { return r.sigma_a && r.sigma_a->directional; });
+  const bool directional_absorption =
+      std::any_of(scene.regions.begin(), scene.regions.end(),
+                  [](const RegionSpec& r) { return r.sigma_a && r.sigma_a->directional; });
   if (directional_absorption) {
     m.ordinates = quadrature.size();
     m.sigma_a_angular.assign(m.bins * m.ordinates * m.cells, 0.0);
     if (m.angular_source.empty()) m.angular_source.assign(m.bins * m.ordinates * m.cells, 0.0);
   }
-  const bool directional_scattering = std::any_of(scene.regions.begin(), scene.regions.end(),
-                                                  [](const RegionSpec& r) { return r.sigma_s && r.sigma_s->directional; });
+  const bool directional_scattering =
+      std::any_of(scene.regions.begin(), scene.regions.end(),
+                  [](const RegionSpec& r) { return r.sigma_s && r.sigma_s->directional; });
   if (directional_scattering) {
     m.ordinates = quadrature.size();
     m.sigma_s_angular.assign(m.bins * m.ordinates * m.cells, 0.0);
   }
   for (const RegionSpec& r : scene.regions) {
     if (r.sigma_s && directional_scattering)
-      apply_per_direction(*r.sigma_s, r, grid, bins, quadrature, time, m.sigma_s_angular, m.sigma_s);
+      apply_per_direction(*r.sigma_s, r, grid, bins, quadrature, time, m.sigma_s_angular,
+                          m.sigma_s);
     if (r.sigma_a && directional_absorption) {
-      apply_per_direction(*r.sigma_a, r, grid, bins, quadrature, time, m.sigma_a_angular, m.sigma_a);
+      apply_per_direction(*r.sigma_a, r, grid, bins, quadrature, time, m.sigma_a_angular,
+                          m.sigma_a);
     } else if (r.sigma_a) {
       apply(*r.sigma_a, r, grid, bins, {m.sigma_a, true, false}, time);
       for (std::size_t gd = 0; gd < m.bins * m.ordinates && directional_absorption; ++gd) {
@@ -262,18 +280,21 @@ MaterialFields evaluate_materials(const Scene& scene, const mesh::StructuredGrid
         });
       }
     }
-    if (r.sigma_s && !directional_scattering) apply(*r.sigma_s, r, grid, bins, {m.sigma_s, true, false}, time);
+    if (r.sigma_s && !directional_scattering)
+      apply(*r.sigma_s, r, grid, bins, {m.sigma_s, true, false}, time);
     if (r.source && r.source->directional) {
       apply_directional(*r.source, r, grid, bins, quadrature, m, time);
     } else if (r.source) {
       apply(*r.source, r, grid, bins, {m.source, false, true}, time);
       if (directional)  // an isotropic region overrides an earlier directional one
         for_region_cells(r, grid, [&](std::size_t c, const glm::dvec3&) {
-          for (std::size_t gd = 0; gd < m.bins * m.ordinates; ++gd) m.angular_source[gd * m.cells + c] = 0.0;
+          for (std::size_t gd = 0; gd < m.bins * m.ordinates; ++gd)
+            m.angular_source[gd * m.cells + c] = 0.0;
         });
     }
     if (r.henyey_greenstein_g)
-      for_region_cells(r, grid, [&](std::size_t c, const glm::dvec3&) { m.hg_g[c] = *r.henyey_greenstein_g; });
+      for_region_cells(
+          r, grid, [&](std::size_t c, const glm::dvec3&) { m.hg_g[c] = *r.henyey_greenstein_g; });
     if (r.eta) {
       FieldEvaluator eval(*r.eta, time);
       for_region_cells(r, grid, [&](std::size_t c, const glm::dvec3& p) {
@@ -283,9 +304,10 @@ MaterialFields evaluate_materials(const Scene& scene, const mesh::StructuredGrid
           const double h = 1e-5 * nu, slope = (eval(p, nu + h) - eval(p, nu - h)) / (2.0 * h);
           const double ng = e + nu * slope;
           if (!(e > 0.0) || !std::isfinite(e) || !(ng > 0.0) || !std::isfinite(ng))
-            throw MaterialError(r.eta->origin + ": index " + std::to_string(e) + " (group index " + std::to_string(ng) +
-                                ") at (" + std::to_string(p.x) + ", " + std::to_string(p.y) + ", " +
-                                std::to_string(p.z) + "), nu = " + std::to_string(nu) + " must be finite and > 0");
+            throw MaterialError(r.eta->origin + ": index " + std::to_string(e) + " (group index " +
+                                std::to_string(ng) + ") at (" + std::to_string(p.x) + ", " +
+                                std::to_string(p.y) + ", " + std::to_string(p.z) +
+                                "), nu = " + std::to_string(nu) + " must be finite and > 0");
           m.eta[g * m.cells + c] = e;
           // A constant or frequency-free expression has no dispersion: keep it exact.
           m.group_index[g * m.cells + c] = std::abs(slope) < 1e-9 * e ? e : ng;
@@ -310,8 +332,9 @@ MaterialFields evaluate_materials(const Scene& scene, const mesh::StructuredGrid
     for (std::size_t c = 0; c < m.cells; ++c) {
       if (std::isnan(m.temperature[c])) continue;
       for (std::size_t g = 0; g < m.bins; ++g) {
-        const double e2b = m.eta[g * m.cells + c] * m.eta[g * m.cells + c] *
-                           planck_bin(bins.edges[g], bins.edges[g + 1], m.temperature[c], scene.units);
+        const double e2b =
+            m.eta[g * m.cells + c] * m.eta[g * m.cells + c] *
+            planck_bin(bins.edges[g], bins.edges[g + 1], m.temperature[c], scene.units);
         if (!directional_absorption) {
           m.source[g * m.cells + c] += m.sigma_a[g * m.cells + c] * e2b;
           continue;

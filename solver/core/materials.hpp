@@ -49,8 +49,9 @@ struct MaterialFields {
   /// out-scattering of each direction; in-scattering is (1/4 pi) sum_d' w sigma_s(d') psi_d'
   /// (isotropic phase), so photons are conserved. `sigma_s` holds the sphere average.
   std::vector<double> sigma_s_angular;
-  std::vector<double> eta;          // [bin][cell] phase index of refraction, 1 by default
-  std::vector<double> group_index;  // [bin][cell] eta + nu d(eta)/d(nu): group speed c / group_index
+  std::vector<double> eta;  // [bin][cell] phase index of refraction, 1 by default
+  std::vector<double>
+      group_index;  // [bin][cell] eta + nu d(eta)/d(nu): group speed c / group_index
   /// eta at the centre of each boundary face cell, [face][bin][face cell] (face cells in
   /// the sweep's order: x faces [k][j], y faces [k][i], z faces [j][i]): what a wall
   /// sees, so that a black wall emits eta_wall^2 B and the index's boundary faces carry
@@ -64,9 +65,11 @@ struct MaterialFields {
   /// block: refraction is built here too (its cells next to another block's may bend
   /// rays, through the faces' shared eta^2), so that every rank iterates alike.
   bool graded_elsewhere = false;
-  bool dispersive() const;    // eta varies with frequency
+  bool dispersive() const;  // eta varies with frequency
 
-  double at(const std::vector<double>& f, std::size_t bin, std::size_t cell) const { return f[bin * cells + cell]; }
+  double at(const std::vector<double>& f, std::size_t bin, std::size_t cell) const {
+    return f[bin * cells + cell];
+  }
   bool any_scattering() const;
   bool any_anisotropy() const;
   bool any_absorption() const;
@@ -76,12 +79,15 @@ struct MaterialFields {
 /// A spectral radiance field (constant or expression, possibly directional) on every
 /// [bin][ordinate][cell], times the bin width: initial conditions of transient runs.
 std::vector<double> evaluate_radiance_field(const FieldSpec& spec, const mesh::StructuredGrid& grid,
-                                            const FrequencyBins& bins, const quadrature::ProductQuadrature& quadrature);
+                                            const FrequencyBins& bins,
+                                            const quadrature::ProductQuadrature& quadrature);
 
 /// Applies the regions in order; throws MaterialError naming the field's deck line if
 /// an expression evaluates to a negative cross section or a non-finite value.
 /// `time`: where the index depends on t (transient problems), its value at that time.
-MaterialFields evaluate_materials(const Scene& scene, const mesh::StructuredGrid& grid, const FrequencyBins& bins,
-                                  const quadrature::ProductQuadrature& quadrature, double time = 0.0);
+MaterialFields evaluate_materials(const Scene& scene, const mesh::StructuredGrid& grid,
+                                  const FrequencyBins& bins,
+                                  const quadrature::ProductQuadrature& quadrature,
+                                  double time = 0.0);
 
 }  // namespace ordinate

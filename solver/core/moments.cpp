@@ -3,7 +3,8 @@
 namespace ordinate {
 
 MomentFields compute_moments(const std::vector<double>& raw, const std::vector<double>& group_index,
-                             const FrequencyBins& bins, const PhysicalConstants& constants, bool per_bin) {
+                             const FrequencyBins& bins, const PhysicalConstants& constants,
+                             bool per_bin) {
   const std::size_t cells = group_index.size() / bins.count();
   MomentFields m;
   m.cells = cells;

@@ -17,11 +17,11 @@ struct ExactPart;
 
 struct MomentFields {
   std::size_t cells = 0;
-  std::vector<double> incident_radiation;  // [cell]
-  std::vector<double> energy_density;      // [cell]
-  std::vector<double> photon_density;      // [cell]
-  std::vector<double> irradiance;          // [cell][3]
-  std::vector<double> pressure;            // [cell][9] XX XY XZ YX YY YZ ZX ZY ZZ
+  std::vector<double> incident_radiation;      // [cell]
+  std::vector<double> energy_density;          // [cell]
+  std::vector<double> photon_density;          // [cell]
+  std::vector<double> irradiance;              // [cell][3]
+  std::vector<double> pressure;                // [cell][9] XX XY XZ YX YY YZ ZX ZY ZZ
   std::vector<double> bin_incident_radiation;  // [bin][cell], filled on request
   std::vector<double> bin_energy_density;      // [bin][cell], filled on request
   /// A part of the totals known exactly at any point (the uncollided flux of a
@@ -32,6 +32,7 @@ struct MomentFields {
 /// `group_index` per [bin][cell]: the group speed is c / n_g, so u = n_g G / c and n, P
 /// likewise.
 MomentFields compute_moments(const std::vector<double>& raw, const std::vector<double>& group_index,
-                             const FrequencyBins& bins, const PhysicalConstants& constants, bool per_bin);
+                             const FrequencyBins& bins, const PhysicalConstants& constants,
+                             bool per_bin);
 
 }  // namespace ordinate

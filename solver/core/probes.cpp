@@ -7,8 +7,8 @@
 
 namespace ordinate {
 
-double interpolate(const mesh::StructuredGrid& grid, const std::vector<double>& field, std::size_t stride,
-                   std::size_t component, const glm::dvec3& p) {
+double interpolate(const mesh::StructuredGrid& grid, const std::vector<double>& field,
+                   std::size_t stride, std::size_t component, const glm::dvec3& p) {
   std::size_t lo[3] = {0, 0, 0};
   double t[3] = {0.0, 0.0, 0.0};
   for (int a = 0; a < grid.dimension(); ++a) {
@@ -39,8 +39,8 @@ double interpolate(const mesh::StructuredGrid& grid, const std::vector<double>& 
   return value;
 }
 
-double box_average(const mesh::StructuredGrid& grid, const std::vector<double>& field, const glm::dvec3& lower,
-                   const glm::dvec3& upper, std::size_t* cells_used) {
+double box_average(const mesh::StructuredGrid& grid, const std::vector<double>& field,
+                   const glm::dvec3& lower, const glm::dvec3& upper, std::size_t* cells_used) {
   double sum = 0.0;
   std::size_t n = 0;
   for (std::size_t k = 0; k < grid.cells(2); ++k)
@@ -48,7 +48,8 @@ double box_average(const mesh::StructuredGrid& grid, const std::vector<double>& 
       for (std::size_t i = 0; i < grid.cells(0); ++i) {
         const glm::dvec3 c = grid.cell_center(i, j, k);
         bool inside = true;
-        for (int a = 0; a < grid.dimension(); ++a) inside = inside && c[a] >= lower[a] && c[a] <= upper[a];
+        for (int a = 0; a < grid.dimension(); ++a)
+          inside = inside && c[a] >= lower[a] && c[a] <= upper[a];
         if (!inside) continue;
         sum += field[grid.index(i, j, k)];
         ++n;
@@ -61,13 +62,15 @@ MomentFields sample(const mesh::StructuredGrid& grid, const MomentFields& m, con
   MomentFields s;
   s.cells = 1;
   auto add = [&](const MomentFields& f, double sign) {
-    auto field = [&](const std::vector<double>& from, std::vector<double>& to, std::size_t stride, std::size_t rows,
-                     std::size_t cells) {
+    auto field = [&](const std::vector<double>& from, std::vector<double>& to, std::size_t stride,
+                     std::size_t rows, std::size_t cells) {
       if (from.empty()) return;
       to.resize(stride * rows, 0.0);
       for (std::size_t r = 0; r < rows; ++r)
         for (std::size_t k = 0; k < stride; ++k)
-          to[r * stride + k] += sign * (cells == 1 ? from[r * stride + k] : interpolate(grid, from, stride, k + r * cells * stride, p));
+          to[r * stride + k] +=
+              sign * (cells == 1 ? from[r * stride + k]
+                                 : interpolate(grid, from, stride, k + r * cells * stride, p));
     };
     const std::size_t bins = f.cells ? f.bin_incident_radiation.size() / f.cells : 0;
     field(f.incident_radiation, s.incident_radiation, 1, 1, f.cells);

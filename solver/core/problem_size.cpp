@@ -19,19 +19,23 @@ bool varies(const std::optional<FieldSpec>& f) { return f && (f->is_expression()
 
 }  // namespace
 
-ProblemSize estimate_size(const Scene& scene, const mesh::StructuredGrid& grid, std::size_t ordinates, int threads,
-                          const MemoryDrivers& m) {
+ProblemSize estimate_size(const Scene& scene, const mesh::StructuredGrid& grid,
+                          std::size_t ordinates, int threads, const MemoryDrivers& m) {
   ProblemSize s{grid.cell_count(), ordinates, scene.frequency_edges.size() - 1, 0};
   const std::size_t cb = s.cells * s.bins;
   const std::size_t terms =
-      m.scattering && m.anisotropic ? static_cast<std::size_t>(quadrature::harmonic_count(scene.scattering_order)) : 1;
+      m.scattering && m.anisotropic
+          ? static_cast<std::size_t>(quadrature::harmonic_count(scene.scattering_order))
+          : 1;
   // materials (4) + sigma_t + source, scatter moments, previous G + output moments + the
   // per-thread moment buffers of the widest sweep + stored boundary faces.
-  std::size_t doubles = cb * 5 + cb * terms * 2 + cb + cb * kOutputMoments +
-                        static_cast<std::size_t>(threads) * cb * std::max<std::size_t>(terms, kOutputMoments);
+  std::size_t doubles =
+      cb * 5 + cb * terms * 2 + cb + cb * kOutputMoments +
+      static_cast<std::size_t>(threads) * cb * std::max<std::size_t>(terms, kOutputMoments);
   std::size_t faces = 0;
   for (int f = 0; f < 2 * grid.dimension(); ++f)
-    if (scene.boundaries[f].kind == FaceKind::reflective || scene.boundaries[f].kind == FaceKind::periodic)
+    if (scene.boundaries[f].kind == FaceKind::reflective ||
+        scene.boundaries[f].kind == FaceKind::periodic)
       faces += s.bins * s.ordinates * BoundaryConditions::face_cells(grid, f / 2);
   doubles += faces;
   const std::size_t angular = s.unknowns();
@@ -56,11 +60,12 @@ ProblemSize estimate_size(const Scene& scene, const mesh::StructuredGrid& grid, 
   }
   // A term that reads psi: the solver's stored psi and its inflow rows, which a steady
   // refracting sweep without a frequency shift or per-direction terms never reads.
-  const bool inflow_rows = !m.refraction || shift || m.directional_coefficients > 0 || m.angular_source ||
-                           scene.time.transient;
+  const bool inflow_rows = !m.refraction || shift || m.directional_coefficients > 0 ||
+                           m.angular_source || scene.time.transient;
   if (stores_flux) doubles += (inflow_rows ? 2 : 1) * angular;
   // sigma(omega): the coefficients and the removal of every ordinate.
-  if (m.directional_coefficients > 0) doubles += (static_cast<std::size_t>(m.directional_coefficients) + 1) * angular;
+  if (m.directional_coefficients > 0)
+    doubles += (static_cast<std::size_t>(m.directional_coefficients) + 1) * angular;
   // Directional emission and the solver's external inflow it fills.
   if (m.angular_source) doubles += 2 * angular;
   // psi^n, psi^{n-1}, psi^{n+1}, the history source and the solver's external inflow.
@@ -91,7 +96,8 @@ MemoryDrivers drivers_at_most(const Scene& scene) {
                                     (varies(r.eta) || r.shape.kind != ShapeKind::everywhere));
   }
   m.directional_coefficients = int(directional_absorption) + int(directional_scattering);
-  m.angular_source = m.angular_source || (directional_absorption && temperature);  // sigma_a(omega) B
+  m.angular_source =
+      m.angular_source || (directional_absorption && temperature);  // sigma_a(omega) B
   for (const BoundarySpec& b : scene.boundaries)
     m.lagged = m.lagged || b.kind == FaceKind::reflective || b.kind == FaceKind::periodic;
   return m;
@@ -105,7 +111,8 @@ std::size_t field_bytes_at_most(const Scene& scene, std::size_t cells, std::size
   // sigma_a, sigma_s, source, eta, group index per bin; hg_g and temperature per cell;
   // the directional arrays per ordinate; refraction's per-face index coefficients.
   std::size_t doubles = 5 * cb + 2 * cells;
-  doubles += static_cast<std::size_t>(m.directional_coefficients + int(m.angular_source)) * cb * ordinates;
+  doubles +=
+      static_cast<std::size_t>(m.directional_coefficients + int(m.angular_source)) * cb * ordinates;
   if (m.refraction) doubles += 2 * static_cast<std::size_t>(scene.dimension) * cb;
   return doubles * sizeof(double);
 }

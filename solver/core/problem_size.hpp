@@ -20,16 +20,16 @@ struct ProblemSize {
 /// switches (transient, frequency shift, acceleration): decided by the evaluated fields.
 struct MemoryDrivers {
   bool scattering = false;
-  bool anisotropic = false;     // a Henyey–Greenstein phase: scattering_order's harmonics
+  bool anisotropic = false;          // a Henyey–Greenstein phase: scattering_order's harmonics
   int directional_coefficients = 0;  // sigma_a(omega), sigma_s(omega): [bin][ordinate][cell] each
-  bool angular_source = false;  // emission that depends on the direction
+  bool angular_source = false;       // emission that depends on the direction
   bool refraction = false;
-  bool lagged = false;          // faces whose inflow is lagged between passes
+  bool lagged = false;  // faces whose inflow is lagged between passes
 };
 
 /// The working set of a solve with these drivers (every array, Krylov basis included).
-ProblemSize estimate_size(const Scene& scene, const mesh::StructuredGrid& grid, std::size_t ordinates, int threads,
-                          const MemoryDrivers& drivers);
+ProblemSize estimate_size(const Scene& scene, const mesh::StructuredGrid& grid,
+                          std::size_t ordinates, int threads, const MemoryDrivers& drivers);
 
 /// Drivers that hold whatever the fields turn out to be (an upper bound from the deck:
 /// sigma_s given anywhere counts as scattering, a non-constant index as refraction, any

@@ -14,10 +14,10 @@
 namespace ordinate {
 
 struct ReferenceComparison {
-  std::size_t compared = 0;   // reference values the deck gives
-  double worst = 0.0;         // largest relative error |G - ref| / |ref|
-  std::string worst_at;       // "probe 3" or "average 'core'"
-  std::size_t within = 0;     // how many lie within scene.reference_tolerance
+  std::size_t compared = 0;  // reference values the deck gives
+  double worst = 0.0;        // largest relative error |G - ref| / |ref|
+  std::string worst_at;      // "probe 3" or "average 'core'"
+  std::size_t within = 0;    // how many lie within scene.reference_tolerance
 };
 
 /// G per cell (incident_radiation) against every reference value of the deck.

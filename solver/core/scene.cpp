@@ -35,7 +35,8 @@ double SampledField::at(const glm::dvec3& p) const {
 
 bool ShapeSpec::contains(const glm::dvec3& p, int dimension) const {
   switch (kind) {
-    case ShapeKind::everywhere: return true;
+    case ShapeKind::everywhere:
+      return true;
     case ShapeKind::box:
       for (int a = 0; a < dimension; ++a)
         if (p[a] < lower[a] || p[a] > upper[a]) return false;

@@ -3,13 +3,12 @@
 // everything downstream reads it.
 
 #include <array>
-#include <memory>
 #include <cstddef>
+#include <glm/vec3.hpp>
+#include <memory>
 #include <optional>
 #include <string>
 #include <vector>
-
-#include <glm/vec3.hpp>
 
 #include "quadrature/product_quadrature.hpp"
 
@@ -62,8 +61,8 @@ struct FieldSpec {
   double constant = 0.0;
   std::string expression;  // empty: the constant applies
   std::string origin;
-  bool directional = false;     // uses mu, phi, ox, oy or oz (only `source` and `initial` may)
-  bool time_dependent = false;  // uses t (transient problems)
+  bool directional = false;          // uses mu, phi, ox, oy or oz (only `source` and `initial` may)
+  bool time_dependent = false;       // uses t (transient problems)
   bool frequency_dependent = false;  // uses nu
   std::shared_ptr<const SampledField> sampled;  // set: values from an image file
   bool is_expression() const { return !expression.empty(); }
@@ -85,25 +84,27 @@ struct ShapeSpec {
 struct RegionSpec {
   ShapeSpec shape;
   std::optional<FieldSpec> sigma_a, sigma_s, source;
-  std::optional<FieldSpec> temperature;  // thermal emission sigma_a eta^2 B_nu(T)
-  std::optional<FieldSpec> eta;          // index of refraction (x, y, z)
+  std::optional<FieldSpec> temperature;       // thermal emission sigma_a eta^2 B_nu(T)
+  std::optional<FieldSpec> eta;               // index of refraction (x, y, z)
   std::optional<double> henyey_greenstein_g;  // set: phase named; 0 = isotropic
-  std::string origin;       // "region 2"
-  std::string origin_line;  // "deck.toml:14"
+  std::string origin;                         // "region 2"
+  std::string origin_line;                    // "deck.toml:14"
 };
 
 enum class FaceKind { vacuum, reflective, periodic, isotropic, beam };
 
 /// Face order used everywhere: xmin, xmax, ymin, ymax, zmin, zmax (face = 2 axis + side).
-inline constexpr std::array<const char*, 6> kFaceNames{"xmin", "xmax", "ymin", "ymax", "zmin", "zmax"};
+inline constexpr std::array<const char*, 6> kFaceNames{"xmin", "xmax", "ymin",
+                                                       "ymax", "zmin", "zmax"};
 
 struct BoundarySpec {
   FaceKind kind = FaceKind::vacuum;
-  double radiance = 0.0;          // isotropic: incoming spectral radiance L_in
+  double radiance = 0.0;              // isotropic: incoming spectral radiance L_in
   std::optional<double> temperature;  // isotropic: a black wall at T instead of L_in
-  double normal_flux = 0.0;       // beam: spectral flux F through the face
-  glm::dvec3 direction{0.0};      // beam: unit direction, pointing into the domain
-  std::optional<std::pair<glm::dvec3, glm::dvec3>> window;  // beam: lit part of the face (box corners)
+  double normal_flux = 0.0;           // beam: spectral flux F through the face
+  glm::dvec3 direction{0.0};          // beam: unit direction, pointing into the domain
+  std::optional<std::pair<glm::dvec3, glm::dvec3>>
+      window;  // beam: lit part of the face (box corners)
 };
 
 enum class TimeScheme { backward_euler, bdf2 };
@@ -168,7 +169,7 @@ struct Scene {
   AngularScheme angular_scheme = AngularScheme::second_order;  // [solver] angular_scheme
   double tolerance = 1e-8;
   int max_iterations = 1000;
-  int scattering_order = 8;  // Legendre order kept for Henyey–Greenstein phases
+  int scattering_order = 8;             // Legendre order kept for Henyey–Greenstein phases
   bool scattering_order_given = false;  // false: chosen by accuracy (app/cost_estimate.hpp)
   std::string scattering_order_note;    // why the order is what it is, when it was chosen
   Acceleration acceleration = Acceleration::automatic;
@@ -176,13 +177,15 @@ struct Scene {
   std::string petsc_options;
   std::array<int, 3> process_grid{0, 0, 0};  // [parallel] ranks per axis; 0: PETSc decides
   int pipeline_items = -1;  // [parallel] sweep items between messages; 0: a whole group; -1: chosen
-  int pipeline_slabs = -1;  // [parallel] slabs of the last axis swept and sent on in turn; -1: chosen
+  int pipeline_slabs =
+      -1;  // [parallel] slabs of the last axis swept and sent on in turn; -1: chosen
   /// A block of a distributed run (solver/app/distributed.cpp): eta [bin][face cell] at
   /// the faces it shares with another rank's block, such that eta^2 is the two cells'
   /// mean, as the whole grid's interior faces have it; empty: a wall of the scene's own.
   std::array<std::vector<double>, 6> shared_face_eta;
-  bool scattering_elsewhere = false;  // a block whose scene scatters in other blocks (MaterialFields)
-  bool graded_elsewhere = false;      // a block whose scene's index varies in space (MaterialFields)
+  bool scattering_elsewhere =
+      false;                      // a block whose scene scatters in other blocks (MaterialFields)
+  bool graded_elsewhere = false;  // a block whose scene's index varies in space (MaterialFields)
   /// A block of a distributed run: what the whole domain's faces imply, which a block's
   /// own faces (some of them faces between ranks) cannot tell.
   struct DomainFaces {
@@ -190,11 +193,13 @@ struct Scene {
     bool closed = false;     // no face of the domain lets photons in or out
   };
   std::optional<DomainFaces> domain_faces;
-  std::string process_grid_where;           // "deck:line: key 'parallel.ranks'" when the deck sets it  // PETSc's own options for its solvers ("-transport_ksp_monitor")
+  std::string process_grid_where;  // "deck:line: key 'parallel.ranks'" when the deck sets it  //
+                                   // PETSc's own options for its solvers ("-transport_ksp_monitor")
   FirstCollisionMode first_collision = FirstCollisionMode::automatic;
   std::string first_collision_where;  // "deck:line: solver.first_collision" when the deck sets it
   double first_collision_tolerance = 1e-2;  // relative quadrature tolerance of G_u at cell centres
-  bool error_estimate = false;  // [solver] error_estimate = "companions": error bars from coarser runs
+  bool error_estimate =
+      false;  // [solver] error_estimate = "companions": error bars from coarser runs
 
   bool write_vtk = true;
   OutputPieces pieces = OutputPieces::automatic;

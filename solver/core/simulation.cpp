@@ -19,7 +19,8 @@ namespace {
 
 /// A warning for each extreme temperature (coldest and hottest emitting cell or wall)
 /// whose black-body emission the bins capture less than 1 % of.
-std::vector<std::string> emission_warnings(const Scene& scene, const MaterialFields& m, const FrequencyBins& bins) {
+std::vector<std::string> emission_warnings(const Scene& scene, const MaterialFields& m,
+                                           const FrequencyBins& bins) {
   double lo = std::numeric_limits<double>::infinity(), hi = 0.0;
   auto include = [&](double t) {
     if (t > 0.0) lo = std::min(lo, t), hi = std::max(hi, t);
@@ -33,14 +34,16 @@ std::vector<std::string> emission_warnings(const Scene& scene, const MaterialFie
   const PhysicalConstants pc = PhysicalConstants::of(scene.units);
   for (double t : hi > lo ? std::vector<double>{lo, hi} : std::vector<double>{hi}) {
     double captured = 0.0;
-    for (std::size_t g = 0; g < bins.count(); ++g) captured += planck_fraction(bins.edges[g], bins.edges[g + 1], t, scene.units);
+    for (std::size_t g = 0; g < bins.count(); ++g)
+      captured += planck_fraction(bins.edges[g], bins.edges[g + 1], t, scene.units);
     if (captured >= 0.01) continue;
     const double peak = boltzmann(scene.units) * t / pc.h;  // k T / h
     char buf[400];
-    std::snprintf(buf, sizeof buf,
-                  "the bins (%g to %g) hold %.2g %% of the black-body emission at T = %g: most of what that "
-                  "temperature emits is outside them; 0.05 to 20 k T / h = %.3g to %.3g holds all but ~1e-5",
-                  bins.edges.front(), bins.edges.back(), 100.0 * captured, t, 0.05 * peak, 20.0 * peak);
+    std::snprintf(
+        buf, sizeof buf,
+        "the bins (%g to %g) hold %.2g %% of the black-body emission at T = %g: most of what that "
+        "temperature emits is outside them; 0.05 to 20 k T / h = %.3g to %.3g holds all but ~1e-5",
+        bins.edges.front(), bins.edges.back(), 100.0 * captured, t, 0.05 * peak, 20.0 * peak);
     out.emplace_back(buf);
   }
   return out;
@@ -49,8 +52,10 @@ std::vector<std::string> emission_warnings(const Scene& scene, const MaterialFie
 /// A field uses t (the reader allows it in transient decks only).
 bool uses_time(const Scene& scene) {
   auto timed = [](const std::optional<FieldSpec>& f) { return f && f->time_dependent; };
-  return scene.time.transient && std::any_of(scene.regions.begin(), scene.regions.end(), [&](const RegionSpec& r) {
-           return timed(r.eta) || timed(r.sigma_a) || timed(r.sigma_s) || timed(r.source) || timed(r.temperature);
+  return scene.time.transient &&
+         std::any_of(scene.regions.begin(), scene.regions.end(), [&](const RegionSpec& r) {
+           return timed(r.eta) || timed(r.sigma_a) || timed(r.sigma_s) || timed(r.source) ||
+                  timed(r.temperature);
          });
 }
 
@@ -64,30 +69,38 @@ Simulation::Simulation(const Scene& scene, int threads, std::shared_ptr<FirstCol
       quadrature_(scene.n_mu, scene.n_phi, scene.polar_axis),
       bins_{scene.frequency_edges},
       materials_(evaluate_materials(scene, grid_, bins_, quadrature_)),
-      boundaries_(std::make_unique<BoundaryConditions>(scene, grid_, quadrature_, bins_, materials_.wall_eta)),
+      boundaries_(std::make_unique<BoundaryConditions>(scene, grid_, quadrature_, bins_,
+                                                       materials_.wall_eta)),
       refraction_(Refraction::needed(materials_, scene)
-                      ? std::make_unique<Refraction>(grid_, quadrature_, materials_.eta, materials_.wall_eta, bins_.count(),
+                      ? std::make_unique<Refraction>(grid_, quadrature_, materials_.eta,
+                                                     materials_.wall_eta, bins_.count(),
                                                      scene.angular_scheme)
                       : nullptr),
-      options_{scene.scheme, scene.tolerance, scene.max_iterations, scene.scattering_order, std::max(1, threads),
-               scene.acceleration, scene.krylov_restart, scene.redistribution} {
-  const FirstCollisionDecision first = decide_first_collision(scene, materials_, refraction_ != nullptr);
+      options_{scene.scheme,           scene.tolerance,      scene.max_iterations,
+               scene.scattering_order, std::max(1, threads), scene.acceleration,
+               scene.krylov_restart,   scene.redistribution} {
+  const FirstCollisionDecision first =
+      decide_first_collision(scene, materials_, refraction_ != nullptr);
   if (scene.first_collision == FirstCollisionMode::on && !first.possible)
-    throw MaterialError(scene.first_collision_where + " = \"on\": not possible for this scene: " + first.reason);
+    throw MaterialError(scene.first_collision_where +
+                        " = \"on\": not possible for this scene: " + first.reason);
   if (first.on) {
     bool same = traced && !traced->cell_moments().empty() && traced->bins() == bins_.count();
     for (int a = 0; a < 3 && same; ++a)
-      same = traced->grid().cells(a) == grid_.cells(a) && traced->grid().lower(a) == grid_.lower(a) &&
+      same = traced->grid().cells(a) == grid_.cells(a) &&
+             traced->grid().lower(a) == grid_.lower(a) &&
              traced->grid().spacing(a) == grid_.spacing(a);
-    first_collision_ = same ? std::move(traced) : std::make_shared<FirstCollision>(scene_, grid_, materials_, bins_, *boundaries_);
+    first_collision_ =
+        same ? std::move(traced)
+             : std::make_shared<FirstCollision>(scene_, grid_, materials_, bins_, *boundaries_);
     first_collision_traced_ = same;
     if (first_collision_->traces_beams()) boundaries_->leave_beams_to_first_collision();
     if (first_collision_->traces_walls()) boundaries_->leave_walls_to_first_collision();
   }
   // The effects report comes from the terms a steady solve of this scene builds.
   const std::vector<double> no_uncollided(first.on ? materials_.bins * materials_.cells : 0, 0.0);
-  const TermSet terms({grid_, quadrature_, bins_, materials_, *boundaries_, nullptr, refraction_.get(),
-                       first.on ? &no_uncollided : nullptr},
+  const TermSet terms({grid_, quadrature_, bins_, materials_, *boundaries_, nullptr,
+                       refraction_.get(), first.on ? &no_uncollided : nullptr},
                       options_);
   effects_ = decide_effects(scene, materials_, *boundaries_, terms);
   effects_.push_back({"first_collision", first.on, first.reason});
@@ -101,10 +114,11 @@ Simulation::Simulation(const Scene& scene, int threads, std::shared_ptr<FirstCol
   omp_set_num_threads(options_.threads);
 }
 
-
 void validate_fields(const Scene& scene, int samples, std::size_t slab_bytes) {
-  const std::size_t ordinates = static_cast<std::size_t>(scene.n_mu) * static_cast<std::size_t>(scene.n_phi);
-  const std::size_t slab_cells = std::max<std::size_t>(1, slab_bytes / field_bytes_at_most(scene, 1, ordinates));
+  const std::size_t ordinates =
+      static_cast<std::size_t>(scene.n_mu) * static_cast<std::size_t>(scene.n_phi);
+  const std::size_t slab_cells =
+      std::max<std::size_t>(1, slab_bytes / field_bytes_at_most(scene, 1, ordinates));
   const int axis = scene.dimension - 1;  // the slowest axis of the [cell] layout
   const std::size_t n = scene.cells[static_cast<std::size_t>(axis)];
   std::size_t layer = 1;
@@ -114,23 +128,28 @@ void validate_fields(const Scene& scene, int samples, std::size_t slab_bytes) {
   const FrequencyBins bins{scene.frequency_edges};
   const bool timed = uses_time(scene);
   const int times = timed ? samples + 1 : 1;
-  const double lo = scene.lower[static_cast<std::size_t>(axis)], hi = scene.upper[static_cast<std::size_t>(axis)];
+  const double lo = scene.lower[static_cast<std::size_t>(axis)],
+               hi = scene.upper[static_cast<std::size_t>(axis)];
   for (std::size_t k0 = 0; k0 < n; k0 += layers) {
     const std::size_t k1 = std::min(n, k0 + layers);
     auto cells = scene.cells;
     auto lower = scene.lower, upper = scene.upper;
     cells[static_cast<std::size_t>(axis)] = k1 - k0;
-    lower[static_cast<std::size_t>(axis)] = lo + (hi - lo) * static_cast<double>(k0) / static_cast<double>(n);
-    upper[static_cast<std::size_t>(axis)] = k1 == n ? hi : lo + (hi - lo) * static_cast<double>(k1) / static_cast<double>(n);
+    lower[static_cast<std::size_t>(axis)] =
+        lo + (hi - lo) * static_cast<double>(k0) / static_cast<double>(n);
+    upper[static_cast<std::size_t>(axis)] =
+        k1 == n ? hi : lo + (hi - lo) * static_cast<double>(k1) / static_cast<double>(n);
     const mesh::StructuredGrid slab(scene.dimension, cells, lower, upper);
     for (int k = 0; k < times; ++k) {
-      const double t = timed ? scene.time.start + (scene.time.end - scene.time.start) * k / samples : 0.0;
+      const double t =
+          timed ? scene.time.start + (scene.time.end - scene.time.start) * k / samples : 0.0;
       try {
         evaluate_materials(scene, slab, bins, quadrature, t);
       } catch (const MaterialError& e) {
         if (!timed) throw;
-        throw MaterialError(std::string(e.what()) + " at t = " + std::to_string(t) + " (fields checked at " +
-                            std::to_string(samples + 1) + " times across the run)");
+        throw MaterialError(std::string(e.what()) + " at t = " + std::to_string(t) +
+                            " (fields checked at " + std::to_string(samples + 1) +
+                            " times across the run)");
       }
     }
   }
@@ -147,11 +166,13 @@ void Simulation::set_time(double t) {
     share_face_index();
     materials_.graded_elsewhere = index_graded_across_ranks();
   }
-  boundaries_ = std::make_unique<BoundaryConditions>(scene_, grid_, quadrature_, bins_, materials_.wall_eta);
-  refraction_ = Refraction::needed(materials_, scene_)
-                    ? std::make_unique<Refraction>(grid_, quadrature_, materials_.eta, materials_.wall_eta, bins_.count(),
-                                                   scene_.angular_scheme)
-                    : nullptr;
+  boundaries_ =
+      std::make_unique<BoundaryConditions>(scene_, grid_, quadrature_, bins_, materials_.wall_eta);
+  refraction_ =
+      Refraction::needed(materials_, scene_)
+          ? std::make_unique<Refraction>(grid_, quadrature_, materials_.eta, materials_.wall_eta,
+                                         bins_.count(), scene_.angular_scheme)
+          : nullptr;
 }
 
 bool Simulation::index_graded_across_ranks() const {
@@ -159,7 +180,8 @@ bool Simulation::index_graded_across_ranks() const {
   bool graded = false;
   for (std::size_t g = 0; g < materials_.bins; ++g) {
     const auto first = materials_.eta.begin() + static_cast<std::ptrdiff_t>(g * materials_.cells);
-    const auto [lo, hi] = std::minmax_element(first, first + static_cast<std::ptrdiff_t>(materials_.cells));
+    const auto [lo, hi] =
+        std::minmax_element(first, first + static_cast<std::ptrdiff_t>(materials_.cells));
     const double top = linear::max_over_ranks(*hi), bottom = -linear::max_over_ranks(-*lo);
     graded = graded || top - bottom > 1e-14 * top;
   }
@@ -192,9 +214,11 @@ void Simulation::share_face_index() {
   for (int f = 0; f < 2 * grid_.dimension(); ++f) {
     if (!rank_faces_->interface(f)) continue;
     std::vector<double>& other = theirs[static_cast<std::size_t>(f)];
-    linear::receive_from(rank_faces_->neighbour[static_cast<std::size_t>(f)], kIndexTag + f / 2, other);
+    linear::receive_from(rank_faces_->neighbour[static_cast<std::size_t>(f)], kIndexTag + f / 2,
+                         other);
     std::vector<double>& wall = materials_.wall_eta[static_cast<std::size_t>(f)];
-    for (std::size_t p = 0; p < wall.size(); ++p) wall[p] = std::sqrt(0.5 * (wall[p] * wall[p] + other[p] * other[p]));
+    for (std::size_t p = 0; p < wall.size(); ++p)
+      wall[p] = std::sqrt(0.5 * (wall[p] * wall[p] + other[p] * other[p]));
   }
   linear::wait_for_sends();
 }
@@ -208,7 +232,8 @@ MomentFields Simulation::moments(const std::vector<double>& raw, bool per_bin) c
   MomentFields m = compute_moments(raw, materials_.group_index, bins_, constants, per_bin);
   if (first_collision_ && !first_collision_->cell_moments().empty()) {
     auto exact = std::make_shared<ExactPart>();
-    exact->at_cells = compute_moments(first_collision_->cell_moments(), materials_.group_index, bins_, constants, per_bin);
+    exact->at_cells = compute_moments(first_collision_->cell_moments(), materials_.group_index,
+                                      bins_, constants, per_bin);
     exact->source = first_collision_;
     exact->group_index = materials_.group_index;
     exact->bins = &bins_;
@@ -225,21 +250,23 @@ ProblemSize Simulation::size_of_block(const mesh::StructuredGrid& block) const {
   MemoryDrivers m;
   m.scattering = materials_.any_scattering();
   m.anisotropic = materials_.any_anisotropy();
-  m.directional_coefficients = int(!materials_.sigma_a_angular.empty()) + int(!materials_.sigma_s_angular.empty());
+  m.directional_coefficients =
+      int(!materials_.sigma_a_angular.empty()) + int(!materials_.sigma_s_angular.empty());
   m.angular_source = !materials_.angular_source.empty();
   m.refraction = refraction_ != nullptr;
   m.lagged = boundaries_->lagged();
   return estimate_size(scene_, block, quadrature_.size(), options_.threads, m);
 }
 
-SolveResult Simulation::solve(const TimeTerm* time, const IterationObserver& observer, const std::vector<double>* initial) {
+SolveResult Simulation::solve(const TimeTerm* time, const IterationObserver& observer,
+                              const std::vector<double>* initial) {
   const bool first = first_collision_ && !time;  // steady scenes only (first_collision.hpp)
   if (first && !first_collision_traced_) first_collision_->compute(options_.threads);
-  const std::vector<double>* uncollided = first                                 ? &first_collision_->cell_G()
+  const std::vector<double>* uncollided = first ? &first_collision_->cell_G()
                                           : !time && !block_uncollided_.empty() ? &block_uncollided_
                                                                                 : nullptr;
-  TransportSolver solver({grid_, quadrature_, bins_, materials_, *boundaries_, time, refraction_.get(), uncollided,
-                          rank_faces_ ? &*rank_faces_ : nullptr},
+  TransportSolver solver({grid_, quadrature_, bins_, materials_, *boundaries_, time,
+                          refraction_.get(), uncollided, rank_faces_ ? &*rank_faces_ : nullptr},
                          options_);
   SolveResult result = solver.solve(observer, initial);
   if (first) add_first_collision(result);
@@ -260,7 +287,8 @@ void Simulation::add_first_collision(SolveResult& result) const {
   const double volume = grid_.cell_volume();
   double collided_gain = 0.0, collided_loss = 0.0, uncollided_gain = 0.0, uncollided_loss = 0.0;
   for (std::size_t gc = 0; gc < bins_.count() * nc; ++gc) {
-    const double g_u = uncollided[gc * kOutputMoments + kG], g_c = result.moments[gc * kOutputMoments + kG];
+    const double g_u = uncollided[gc * kOutputMoments + kG],
+                 g_c = result.moments[gc * kOutputMoments + kG];
     collided_gain += materials_.sigma_s[gc] * g_u * volume;
     collided_loss += materials_.sigma_a[gc] * g_c * volume;
     uncollided_gain += 4.0 * std::numbers::pi * materials_.source[gc] * volume;
@@ -274,7 +302,8 @@ void Simulation::add_first_collision(SolveResult& result) const {
       uncollided_gain += first_collision_->inflow(f, g);
     }
   // The totals: the collided solution plus the traced uncollided flux and its leakage.
-  for (std::size_t i = 0; i < result.moments.size() && i < uncollided.size(); ++i) result.moments[i] += uncollided[i];
+  for (std::size_t i = 0; i < result.moments.size() && i < uncollided.size(); ++i)
+    result.moments[i] += uncollided[i];
   for (int f = 0; f < 6; ++f)
     for (std::size_t g = 0; g < bins_.count() && g < result.faces[f].outflow.size(); ++g)
       result.faces[f].outflow[g] += first_collision_->outflow(f, g),

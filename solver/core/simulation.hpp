@@ -16,9 +16,9 @@
 #include "solver/core/materials.hpp"
 #include "solver/core/moments.hpp"
 #include "solver/core/problem_size.hpp"
-#include "solver/terms/refraction.hpp"
 #include "solver/core/scene.hpp"
 #include "solver/core/transport_solver.hpp"
+#include "solver/terms/refraction.hpp"
 
 namespace ordinate {
 
@@ -27,7 +27,8 @@ namespace ordinate {
 /// one slab's memory whatever its size: once, or, where a transient's field uses t, at
 /// `samples` + 1 times across the run. Throws MaterialError naming the deck line and
 /// value (and the time).
-void validate_fields(const Scene& scene, int samples, std::size_t slab_bytes = std::size_t{64} << 20);
+void validate_fields(const Scene& scene, int samples,
+                     std::size_t slab_bytes = std::size_t{64} << 20);
 
 class Simulation {
  public:
@@ -64,7 +65,9 @@ class Simulation {
 
   SolveResult solve(const IterationObserver& observer = {}) { return solve(nullptr, observer); }
   /// Physical moments (G, u, n, F, P) of a solve's raw output moments.
-  MomentFields moments(const std::vector<double>& raw) const { return moments(raw, scene_.per_bin_moments); }
+  MomentFields moments(const std::vector<double>& raw) const {
+    return moments(raw, scene_.per_bin_moments);
+  }
   /// The same with each bin's G and u kept (line-outs and spectra) or not.
   MomentFields moments(const std::vector<double>& raw, bool per_bin) const;
   const Refraction* refraction() const { return refraction_.get(); }
@@ -91,7 +94,8 @@ class Simulation {
   void check_fields_over_time(int samples) const;
   /// One solve with the implicit time term of a step (null: steady), from `initial`
   /// scattering moments where given (TransportSolver::solve).
-  SolveResult solve(const TimeTerm* time, const IterationObserver& observer, const std::vector<double>* initial = nullptr);
+  SolveResult solve(const TimeTerm* time, const IterationObserver& observer,
+                    const std::vector<double>* initial = nullptr);
 
  private:
   Scene scene_;
@@ -100,9 +104,9 @@ class Simulation {
   FrequencyBins bins_;
   MaterialFields materials_;
   std::unique_ptr<BoundaryConditions> boundaries_;
-  std::unique_ptr<Refraction> refraction_;  // only for a graded index
+  std::unique_ptr<Refraction> refraction_;           // only for a graded index
   std::shared_ptr<FirstCollision> first_collision_;  // traced uncollided flux, when on
-  bool first_collision_traced_ = false;  // given already computed: solves do not trace again
+  bool first_collision_traced_ = false;   // given already computed: solves do not trace again
   std::vector<double> block_uncollided_;  // a block's G_u [bin][cell] (take_uncollided)
   std::optional<RankFaces> rank_faces_;
   /// A block of a distributed run whose index moves: the faces shared with other ranks'

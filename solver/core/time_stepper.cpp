@@ -1,13 +1,13 @@
 #include "solver/core/time_stepper.hpp"
 
-#include "solver/linear/ranks.hpp"
-#include "solver/terms/frequency_shift.hpp"
-
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
 #include <stdexcept>
 #include <utility>
+
+#include "solver/linear/ranks.hpp"
+#include "solver/terms/frequency_shift.hpp"
 
 namespace ordinate {
 
@@ -21,8 +21,9 @@ TimeStepper::Steps TimeStepper::steps_of(const Simulation& sim) {
   const double wanted = s.time.step > 0.0 ? s.time.step : s.time.cfl * h * eta_min / c;
   const double steps = std::ceil((s.time.end - s.time.start) / wanted - 1e-9);
   if (!(steps <= kMaxTimeSteps))  // also catches a step that is not finite
-    throw MaterialError("time.cfl gives " + std::to_string(steps) + " steps, more than the limit of " +
-                        std::to_string(static_cast<long long>(kMaxTimeSteps)) + ": raise cfl or shorten the run");
+    throw MaterialError(
+        "time.cfl gives " + std::to_string(steps) + " steps, more than the limit of " +
+        std::to_string(static_cast<long long>(kMaxTimeSteps)) + ": raise cfl or shorten the run");
   const int count = std::max(1, static_cast<int>(steps));
   return {count, (s.time.end - s.time.start) / count};
 }
@@ -34,8 +35,9 @@ TimeStepper::TimeStepper(Simulation& sim) : sim_(sim) {
   steps_ = steps.count;
   dt_ = steps.length;
   const std::size_t n = sim.bins().count() * sim.quadrature().size() * sim.grid().cell_count();
-  psi_ = s.time.initial ? evaluate_radiance_field(*s.time.initial, sim.grid(), sim.bins(), sim.quadrature())
-                        : std::vector<double>(n, 0.0);
+  psi_ = s.time.initial
+             ? evaluate_radiance_field(*s.time.initial, sim.grid(), sim.bins(), sim.quadrature())
+             : std::vector<double>(n, 0.0);
 }
 
 std::vector<double> TimeStepper::initial_moments() const {
@@ -45,17 +47,20 @@ std::vector<double> TimeStepper::initial_moments() const {
   for (std::size_t g = 0; g < nb; ++g)
     for (std::size_t d = 0; d < nd; ++d) {
       const glm::dvec3 w = quad[d].omega;
-      const double basis[kOutputMoments] = {1.0, w.x, w.y, w.z, w.x * w.x, w.x * w.y, w.x * w.z, w.y * w.y, w.y * w.z, w.z * w.z};
+      const double basis[kOutputMoments] = {1.0,       w.x,       w.y,       w.z,       w.x * w.x,
+                                            w.x * w.y, w.x * w.z, w.y * w.y, w.y * w.z, w.z * w.z};
       for (std::size_t c = 0; c < nc; ++c) {
         const double psi = quad[d].weight * psi_[(g * nd + d) * nc + c];
-        for (int k = 0; k < kOutputMoments; ++k) raw[(g * nc + c) * kOutputMoments + k] += basis[k] * psi;
+        for (int k = 0; k < kOutputMoments; ++k)
+          raw[(g * nc + c) * kOutputMoments + k] += basis[k] * psi;
       }
     }
   return raw;
 }
 
-void TimeStepper::frequency_shift(const std::vector<double>& eta_old, const std::vector<double>& eta_new,
-                                  TimeTerm& term, std::vector<double>& loss) const {
+void TimeStepper::frequency_shift(const std::vector<double>& eta_old,
+                                  const std::vector<double>& eta_new, TimeTerm& term,
+                                  std::vector<double>& loss) const {
   // nu-dot = -(nu v / c) d(eta)/dt, upwind: photons leave bin a for its downwind neighbour
   // b at the rate nu_a |nu-dot / nu| / |nu_a - nu_b|, so that the mean photon energy
   // drifts at exactly nu-dot (nu eta constant; exact in rate for any bins). In the
@@ -70,30 +75,36 @@ void TimeStepper::frequency_shift(const std::vector<double>& eta_old, const std:
   leaking_.assign(nb * nc, 0);
   for (std::size_t g = 0; g < nb; ++g)
     for (std::size_t c = 0; c < nc; ++c) {
-      const double rate = (eta_new[g * nc + c] - eta_old[g * nc + c]) / (dt_ * speed_);  // d(eta)/dt / c
+      const double rate =
+          (eta_new[g * nc + c] - eta_old[g * nc + c]) / (dt_ * speed_);  // d(eta)/dt / c
       if (rate == 0.0) continue;
       const bool red = rate > 0.0;  // rising index: photons move down in frequency
       const bool last = red ? g == 0 : g + 1 == nb;
       const double out =
           last ? (red ? bins.edges[g] : bins.edges[g + 1]) * std::abs(rate) / bins.width(g)
-               : bins.center(g) * std::abs(rate) / std::abs(bins.center(g) - bins.center(red ? g - 1 : g + 1));
+               : bins.center(g) * std::abs(rate) /
+                     std::abs(bins.center(g) - bins.center(red ? g - 1 : g + 1));
       loss[g * nc + c] = out;
       leaking_[g * nc + c] = (red && g == 0) || (!red && g + 1 == nb);
-      if (red && g > 0) term.gain_from_above[(g - 1) * nc + c] = bins.center(g - 1) / bins.center(g) * out;
-      if (!red && g + 1 < nb) term.gain_from_below[(g + 1) * nc + c] = bins.center(g + 1) / bins.center(g) * out;
+      if (red && g > 0)
+        term.gain_from_above[(g - 1) * nc + c] = bins.center(g - 1) / bins.center(g) * out;
+      if (!red && g + 1 < nb)
+        term.gain_from_below[(g + 1) * nc + c] = bins.center(g + 1) / bins.center(g) * out;
     }
 }
 
 void TimeStepper::resume(State state) {
-  if (state.psi.size() != psi_.size() || (state.step > 1 && state.psi_previous.size() != psi_.size()) ||
-      state.step < 0 || state.step >= steps_)
+  if (state.psi.size() != psi_.size() ||
+      (state.step > 1 && state.psi_previous.size() != psi_.size()) || state.step < 0 ||
+      state.step >= steps_)
     throw std::invalid_argument("checkpoint does not fit this problem (sizes or step)");
   first_step_ = state.step + 1;
   psi_ = std::move(state.psi);
   psi_previous_ = std::move(state.psi_previous);
 }
 
-SolveResult TimeStepper::run(const std::function<void(const StepReport&)>& on_step, const IterationObserver& observer) {
+SolveResult TimeStepper::run(const std::function<void(const StepReport&)>& on_step,
+                             const IterationObserver& observer) {
   const Scene& s = sim_.scene();
   const auto& quad = sim_.quadrature();
   const MaterialFields& m = sim_.materials();  // follows set_time
@@ -140,7 +151,8 @@ SolveResult TimeStepper::run(const std::function<void(const StepReport&)>& on_st
         result.input_invalid = true;
         char when[96];
         std::snprintf(when, sizeof when, " at t = %.9g (step %d of %d)", t, step, steps_);
-        result.diagnosis = invalid + when + "; the run stopped after step " + std::to_string(step - 1);
+        result.diagnosis =
+            invalid + when + "; the run stopped after step " + std::to_string(step - 1);
         return result;
       }
     }
@@ -148,7 +160,8 @@ SolveResult TimeStepper::run(const std::function<void(const StepReport&)>& on_st
     // d(L / v)/dt with v = c / n_g at each time level: removal a0 n_g^{n+1} / (c dt),
     // history (h1 n_g^n L^n + h2 n_g^{n-1} L^{n-1}) / (c dt).
     const double inv = 1.0 / (speed_ * dt_);
-    for (std::size_t gc = 0; gc < nb * nc; ++gc) term.removal[gc] = a0 * inv * m.group_index[gc] + shift_loss[gc];
+    for (std::size_t gc = 0; gc < nb * nc; ++gc)
+      term.removal[gc] = a0 * inv * m.group_index[gc] + shift_loss[gc];
     // Per bin and ordinate, a run of cells (an index split per value by / and % cost
     // ~15 % of a transient run's time, measured on the line-source deck), the rows
     // shared among the run's threads.
@@ -164,7 +177,8 @@ SolveResult TimeStepper::run(const std::function<void(const StepReport&)>& on_st
         const double* n_before = ng_before.data() + g * nc;
         const double* before = psi_previous_.data() + base;
 #pragma omp simd
-        for (std::size_t c = 0; c < nc; ++c) out[c] = (h1 * n_now[c] * now[c] + h2 * n_before[c] * before[c]) * inv;
+        for (std::size_t c = 0; c < nc; ++c)
+          out[c] = (h1 * n_now[c] * now[c] + h2 * n_before[c] * before[c]) * inv;
       } else {
 #pragma omp simd
         for (std::size_t c = 0; c < nc; ++c) out[c] = h1 * n_now[c] * now[c] * inv;
@@ -177,7 +191,8 @@ SolveResult TimeStepper::run(const std::function<void(const StepReport&)>& on_st
     if (!shifting) {
 #pragma omp parallel for schedule(static) num_threads(threads) if (parallel)
       for (std::ptrdiff_t r = 0; r < rows; ++r) {
-        const std::size_t g = static_cast<std::size_t>(r) / nd, base = static_cast<std::size_t>(r) * nc;
+        const std::size_t g = static_cast<std::size_t>(r) / nd,
+                          base = static_cast<std::size_t>(r) * nc;
         double storage = 0.0, content = 0.0;
         // The storage alone, in vector sums (a scalar sum's chain of adds was most of
         // the stepper's own time on the line-source deck).
@@ -190,7 +205,8 @@ SolveResult TimeStepper::run(const std::function<void(const StepReport&)>& on_st
           const double* before = psi_previous_.data() + base;
 #pragma omp simd reduction(+ : storage, content)
           for (std::size_t c = 0; c < nc; ++c) {
-            storage += a0 * ng_next[c] * level[c] - h1 * n_now[c] * now[c] - h2 * n_before[c] * before[c];
+            storage +=
+                a0 * ng_next[c] * level[c] - h1 * n_now[c] * now[c] - h2 * n_before[c] * before[c];
             content += std::abs(a0 * ng_next[c] * level[c]);
           }
         } else {
@@ -233,7 +249,8 @@ SolveResult TimeStepper::run(const std::function<void(const StepReport&)>& on_st
     psi_.resize(next.size());
     const auto values = static_cast<std::ptrdiff_t>(next.size());
 #pragma omp parallel for schedule(static) num_threads(threads) if (parallel)
-    for (std::ptrdiff_t i = 0; i < values; ++i) psi_[static_cast<std::size_t>(i)] = next[static_cast<std::size_t>(i)];
+    for (std::ptrdiff_t i = 0; i < values; ++i)
+      psi_[static_cast<std::size_t>(i)] = next[static_cast<std::size_t>(i)];
     ng_before = ng_now;
     ng_now = m.group_index;
     eta_now = m.eta;

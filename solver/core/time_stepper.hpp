@@ -50,21 +50,22 @@ class TimeStepper {
   /// turns invalid at a step's time (found between the samples Simulation checked before
   /// the run) ends it there: converged = false, input_invalid, the diagnosis naming deck
   /// line, value and time; the moments are those of the last completed step.
-  SolveResult run(const std::function<void(const StepReport&)>& on_step, const IterationObserver& observer = {});
+  SolveResult run(const std::function<void(const StepReport&)>& on_step,
+                  const IterationObserver& observer = {});
 
  private:
   /// The frequency-shift couplings of a step from the index at its two ends; `loss`
   /// ([bin][cell]) is added to the removal.
-  void frequency_shift(const std::vector<double>& eta_old, const std::vector<double>& eta_new, TimeTerm& term,
-                       std::vector<double>& loss) const;
+  void frequency_shift(const std::vector<double>& eta_old, const std::vector<double>& eta_new,
+                       TimeTerm& term, std::vector<double>& loss) const;
 
   Simulation& sim_;
   double dt_;
   int steps_;
-  double speed_;  // speed of light; the group speed of a cell is c / eta
+  double speed_;                            // speed of light; the group speed of a cell is c / eta
   std::vector<double> psi_, psi_previous_;  // [bin][ordinate][cell]
   int first_step_ = 1;
-  mutable std::vector<char> leaking_;       // [bin][cell] shifting past the first or last edge
+  mutable std::vector<char> leaking_;  // [bin][cell] shifting past the first or last edge
 };
 
 }  // namespace ordinate

@@ -30,7 +30,8 @@ struct SolverOptions {
 struct TimeTerm {
   std::vector<double> removal;  // [bin][cell] a0 / (v dt), plus the frequency-shift loss
   std::vector<double> source;   // [bin][ordinate][cell] history / (v dt), plus directional emission
-  std::vector<double>* angular_flux = nullptr;  // [bin][ordinate][cell] psi^{n+1}, written by the output sweep
+  std::vector<double>* angular_flux =
+      nullptr;  // [bin][ordinate][cell] psi^{n+1}, written by the output sweep
   /// Frequency shift (a time-dependent index): bin g gains gain_from_above[g][c] psi of
   /// bin g+1 and gain_from_below[g][c] psi of bin g-1 (same direction and cell); the
   /// matching losses are part of `removal`. Empty: no shift.
@@ -52,8 +53,10 @@ struct RankFaces {
   // side, for the solves that span the ranks (solver/core/diffusion_ranks.hpp).
   std::array<std::vector<std::size_t>, 3> cells_per_rank;
   double domain_extent = 0.0;
-  int pipeline_items = -1;  // the sweep's (bin, batch) items between messages (Scene::pipeline_items)
-  int pipeline_slabs = -1;  // slabs of cells along the last axis, each sent on (Scene::pipeline_slabs)
+  int pipeline_items =
+      -1;  // the sweep's (bin, batch) items between messages (Scene::pipeline_items)
+  int pipeline_slabs =
+      -1;  // slabs of cells along the last axis, each sent on (Scene::pipeline_slabs)
   // A periodic face of the domain on an axis split across ranks: the rank at the axis's
   // other end, whose outflow through the opposite face is this face's inflow one pass
   // late, as the whole grid's periodic inflow is; -1: none.

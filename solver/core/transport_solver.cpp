@@ -63,8 +63,10 @@ TransportSolver::TransportSolver(const TransportProblem& problem, const SolverOp
       output_basis_.moment_basis.push_back(o.weight * b);
   }
   output_basis_.source_basis = iterate_basis_.source_basis;
-  output_holds_iterate_ = S == 1 && std::all_of(harmonics.begin(), harmonics.end(), [](double h) { return h == 1.0; }) &&
-                          !(scattering && scattering->directional());
+  output_holds_iterate_ =
+      S == 1 &&
+      std::all_of(harmonics.begin(), harmonics.end(), [](double h) { return h == 1.0; }) &&
+      !(scattering && scattering->directional());
   if (needs.stores_flux) {
     angular_state_.assign(m.bins * nd * nc, 0.0);
     // A refracting sweep with no own source and no other bin's inflow reads no inflow
@@ -76,7 +78,8 @@ TransportSolver::TransportSolver(const TransportProblem& problem, const SolverOp
   // Batches: split each direction group so that every thread has a (bin, batch) item
   // even in the smallest stage.
   threads_ = std::max(1, options.threads);
-  const auto& stages = problem.ranks ? problem.ranks->sweep_stages : problem.boundaries.sweep_stages();
+  const auto& stages =
+      problem.ranks ? problem.ranks->sweep_stages : problem.boundaries.sweep_stages();
   std::size_t smallest = quad.size();
   for (const auto& stage : stages) smallest = std::min(smallest, stage.size());
   // Bins coupled through psi sweep one at a time (see sweep), so only batches share out.
@@ -89,16 +92,18 @@ TransportSolver::TransportSolver(const TransportProblem& problem, const SolverOp
           ? 1
           : static_cast<int>((static_cast<std::size_t>(threads_) + per_stage - 1) / per_stage);
   layout_ = std::make_unique<SweepLayout>(
-      problem.grid, quad, problem.ranks ? problem.ranks->sweep_groups : problem.boundaries.sweep_groups(), stages,
+      problem.grid, quad,
+      problem.ranks ? problem.ranks->sweep_groups : problem.boundaries.sweep_groups(), stages,
       chunks);
   for (const SweepBatch& batch : layout_->batches())
-    batch_bases_.push_back({batch.by_lane(iterate_basis_.source_basis, iterate_basis_.source_terms),
-                            batch.by_lane(iterate_basis_.moment_basis, iterate_basis_.moment_terms),
-                            batch.by_lane(output_basis_.moment_basis, output_basis_.moment_terms),
-                            iterate_basis_.moment_terms >= kTermsByRegister
-                                ? batch.by_term(iterate_basis_.moment_basis, iterate_basis_.moment_terms)
-                                : std::vector<double>{},
-                            batch.by_term(output_basis_.moment_basis, output_basis_.moment_terms)});
+    batch_bases_.push_back(
+        {batch.by_lane(iterate_basis_.source_basis, iterate_basis_.source_terms),
+         batch.by_lane(iterate_basis_.moment_basis, iterate_basis_.moment_terms),
+         batch.by_lane(output_basis_.moment_basis, output_basis_.moment_terms),
+         iterate_basis_.moment_terms >= kTermsByRegister
+             ? batch.by_term(iterate_basis_.moment_basis, iterate_basis_.moment_terms)
+             : std::vector<double>{},
+         batch.by_term(output_basis_.moment_basis, output_basis_.moment_terms)});
   if (problem.refraction) {
     const std::size_t batches = layout_->batches().size();
     batch_of_.assign(quad.size(), -1);
@@ -107,17 +112,20 @@ TransportSolver::TransportSolver(const TransportProblem& problem, const SolverOp
       for (std::size_t d : layout_->batches()[b].ordinates) batch_of_[d] = static_cast<int>(b);
     }
     for (std::size_t b = 0; b < batches; ++b)
-      crossings_.push_back(problem.refraction->cross_into(layout_->batches()[b].ordinates, batch_of_));
+      crossings_.push_back(
+          problem.refraction->cross_into(layout_->batches()[b].ordinates, batch_of_));
     if (problem.refraction->reconstruction()) build_face_ratios();
     upwind_orders_.resize(m.bins * batches);
-    if (layout_->max_lanes() > 65536) throw std::invalid_argument("a refracting batch of more than 65,536 ordinates");
+    if (layout_->max_lanes() > 65536)
+      throw std::invalid_argument("a refracting batch of more than 65,536 ordinates");
     // Threads only where the sorts outweigh waking them (5-8 ms on this machine kind).
     const bool worth_threads = m.bins * nd * nc >= 64 * kParallelUnknowns;
 #pragma omp parallel for schedule(dynamic) num_threads(threads_) if (worth_threads)
     for (std::size_t item = 0; item < upwind_orders_.size(); ++item) {
       const std::size_t g = item / batches, b = item % batches;
-      upwind_orders_[item] = sweep::upwind_orders(couplings_[b].direction.data(), layout_->batches()[b].real_lanes(),
-                                                  problem.refraction->gradient(g), nc, problem.grid.cells(0));
+      upwind_orders_[item] =
+          sweep::upwind_orders(couplings_[b].direction.data(), layout_->batches()[b].real_lanes(),
+                               problem.refraction->gradient(g), nc, problem.grid.cells(0));
     }
   }
   // Sweep order: the layout's stages; with refraction each stage is split further into
@@ -168,8 +176,10 @@ TransportSolver::TransportSolver(const TransportProblem& problem, const SolverOp
     t.currents = {std::vector<double>(6 * m.bins, 0.0), std::vector<double>(6 * m.bins, 0.0)};
   }
   flux_non_negative_ =
-      !problem.time && std::all_of(m.source.begin(), m.source.end(), [](double q) { return q >= 0.0; }) &&
-      std::all_of(m.angular_source.begin(), m.angular_source.end(), [](double q) { return q >= 0.0; }) &&
+      !problem.time &&
+      std::all_of(m.source.begin(), m.source.end(), [](double q) { return q >= 0.0; }) &&
+      std::all_of(m.angular_source.begin(), m.angular_source.end(),
+                  [](double q) { return q >= 0.0; }) &&
       std::all_of(problem.boundaries.specs().begin(), problem.boundaries.specs().end(),
                   [](const BoundarySpec& b) { return b.radiance >= 0.0 && b.normal_flux >= 0.0; });
   // A block of a distributed run: each face across ranks gets its exchange buffers.
@@ -186,14 +196,16 @@ TransportSolver::TransportSolver(const TransportProblem& problem, const SolverOp
     flux_non_negative_ = !linear::any_over_ranks(!flux_non_negative_);
     // The same pipeline on every rank: from the widest rank's threads and largest block.
     widest_threads_ = static_cast<std::size_t>(linear::max_over_ranks(threads_));
-    largest_block_cells_ = static_cast<std::size_t>(linear::max_over_ranks(static_cast<double>(nc)));
+    largest_block_cells_ =
+        static_cast<std::size_t>(linear::max_over_ranks(static_cast<double>(nc)));
   }
   if (scattering && options.acceleration != Acceleration::none) {
     const std::vector<double>* time_removal = problem.time ? &problem.time->removal : nullptr;
-    diffusion_ = problem.ranks ? make_block_diffusion(options.scheme, problem.grid, m, problem.boundaries.specs(),
-                                                      time_removal, *problem.ranks)
-                               : DiffusionOperator::make(options.scheme, problem.grid, m, problem.boundaries.specs(),
-                                                         time_removal);
+    diffusion_ = problem.ranks ? make_block_diffusion(options.scheme, problem.grid, m,
+                                                      problem.boundaries.specs(), time_removal,
+                                                      *problem.ranks)
+                               : DiffusionOperator::make(options.scheme, problem.grid, m,
+                                                         problem.boundaries.specs(), time_removal);
   }
 }
 
@@ -282,7 +294,8 @@ void TransportSolver::sweep(const AngularBasis& basis, const std::vector<double>
   // copied in, the sweep, the faces across ranks copied out (cross, sweep_slab), then the
   // domain's outflow (leave). A serial run has one slab and runs the phases back to back.
   using Faces = std::array<double*, 3>;
-  const auto enter = [&](std::size_t g, const SweepBatch& batch, const Faces& faces, ThreadBuffers& tb) {
+  const auto enter = [&](std::size_t g, const SweepBatch& batch, const Faces& faces,
+                         ThreadBuffers& tb) {
     const int L = batch.lanes(), real = batch.real_lanes();
     for (int a = 0; a < dim; ++a) {
       const int f = 2 * a + (batch.positive[a] ? 0 : 1);
@@ -299,11 +312,13 @@ void TransportSolver::sweep(const AngularBasis& basis, const std::vector<double>
           faces[a][SweepLayout::face_index(i, l, L)] = values[i];
           sum += values[i];
         }
-        tb.currents[0][f * nb + g] += quad[d].weight * std::abs(quad[d].omega[a]) * grid.face_area(a) * sum;
+        tb.currents[0][f * nb + g] +=
+            quad[d].weight * std::abs(quad[d].omega[a]) * grid.face_area(a) * sum;
       }
     }
   };
-  const auto cross = [&](std::size_t g, const SweepBatch& batch, const Faces& faces, const Slab& slab, bool in) {
+  const auto cross = [&](std::size_t g, const SweepBatch& batch, const Faces& faces,
+                         const Slab& slab, bool in) {
     const int L = batch.lanes(), real = batch.real_lanes();
     for (int a = 0; a < dim; ++a) {
       const int f = 2 * a + (batch.positive[a] == in ? 0 : 1);
@@ -322,7 +337,8 @@ void TransportSolver::sweep(const AngularBasis& basis, const std::vector<double>
       }
     }
   };
-  const auto sweep_slab = [&](std::size_t g, std::size_t b, const Faces& faces, ThreadBuffers& tb, const Slab& slab) {
+  const auto sweep_slab = [&](std::size_t g, std::size_t b, const Faces& faces, ThreadBuffers& tb,
+                              const Slab& slab) {
     if (refraction) {  // one slab, on the thread's faces
       sweep_refractive(b, g, output, source, tb, linearity);
       return;
@@ -347,15 +363,18 @@ void TransportSolver::sweep(const AngularBasis& basis, const std::vector<double>
     job.source_basis = batch_bases_[b].source.data();
     job.source_terms = static_cast<int>(S);
     job.moments = tb.moments.data() + (g * nc + c0) * K;
-    job.moment_basis = output ? batch_bases_[b].output_moments.data() : batch_bases_[b].iterate_moments.data();
+    job.moment_basis =
+        output ? batch_bases_[b].output_moments.data() : batch_bases_[b].iterate_moments.data();
     job.moment_terms = static_cast<int>(K);
     job.moment_basis_by_term = batch_bases_[b].moments_by_term(output);
     double* face_of[3];
     for (int a = 0; a < 3; ++a)
-      face_of[a] = a < dim && static_cast<std::size_t>(a) != last
-                       ? faces[a] + slab.first * (BoundaryConditions::face_cells(grid, a) / grid.cells(dim - 1)) *
-                                        static_cast<std::size_t>(L)
-                       : faces[a];
+      face_of[a] =
+          a < dim && static_cast<std::size_t>(a) != last
+              ? faces[a] + slab.first *
+                               (BoundaryConditions::face_cells(grid, a) / grid.cells(dim - 1)) *
+                               static_cast<std::size_t>(L)
+              : faces[a];
     job.x_face = face_of[0];
     job.y_face = face_of[1];
     job.z_face = face_of[2];
@@ -373,21 +392,27 @@ void TransportSolver::sweep(const AngularBasis& basis, const std::vector<double>
     }
     if (flux_out) {
       for (int l = 0; l < L; ++l)  // padding writes to a row of its own
-        tb.flux_rows[l] = (l < real ? flux_out + phase_index(g, batch.ordinates[l], 0, nd, nc) : tb.padding_row.data()) + c0;
+        tb.flux_rows[l] = (l < real ? flux_out + phase_index(g, batch.ordinates[l], 0, nd, nc)
+                                    : tb.padding_row.data()) +
+                          c0;
       job.angular_flux = tb.flux_rows.data();
     }
     // The kernel's row buffers, where it reads or writes per-lane rows (sized on first use:
     // most sweeps have none).
-    const std::size_t row_values = static_cast<std::size_t>(L + sweep::kRowBufferPad) * grid.cells(0);
-    if ((directional || flux_out) && tb.row_rows.size() < 3 * row_values) tb.row_rows.resize(3 * row_values);
+    const std::size_t row_values =
+        static_cast<std::size_t>(L + sweep::kRowBufferPad) * grid.cells(0);
+    if ((directional || flux_out) && tb.row_rows.size() < 3 * row_values)
+      tb.row_rows.resize(3 * row_values);
     job.row_source = tb.row_rows.data();
     job.row_sigma = job.row_source + row_values;
     job.row_flux = job.row_sigma + row_values;
-    tb.fixups += sweep::sweep_batch(part, job, dim, options_.scheme,
-                                    linearity == Linearity::linear ? sweep::Fixup::off : sweep::Fixup::on)
-                     .negative_fixups;
+    tb.fixups +=
+        sweep::sweep_batch(part, job, dim, options_.scheme,
+                           linearity == Linearity::linear ? sweep::Fixup::off : sweep::Fixup::on)
+            .negative_fixups;
   };
-  const auto leave = [&](std::size_t g, const SweepBatch& batch, const Faces& faces, ThreadBuffers& tb) {
+  const auto leave = [&](std::size_t g, const SweepBatch& batch, const Faces& faces,
+                         ThreadBuffers& tb) {
     const int L = batch.lanes(), real = batch.real_lanes();
     for (int a = 0; a < dim; ++a) {
       const int f = 2 * a + (batch.positive[a] ? 1 : 0);
@@ -401,14 +426,18 @@ void TransportSolver::sweep(const AngularBasis& basis, const std::vector<double>
           values[i] = faces[a][SweepLayout::face_index(i, l, L)];
           sum += values[i];
         }
-        tb.currents[1][f * nb + g] += quad[d].weight * std::abs(quad[d].omega[a]) * grid.face_area(a) * sum;
+        tb.currents[1][f * nb + g] +=
+            quad[d].weight * std::abs(quad[d].omega[a]) * grid.face_area(a) * sum;
         problem_.boundaries.record_outflow(f, g, d, values);
         if (problem_.ranks && problem_.ranks->wrapped(f))
-          std::copy(values.begin(), values.end(), wrap_outflow_[static_cast<std::size_t>(f)].data() + (g * nd + d) * n);
+          std::copy(values.begin(), values.end(),
+                    wrap_outflow_[static_cast<std::size_t>(f)].data() + (g * nd + d) * n);
       }
     }
   };
-  const auto thread_faces = [](ThreadBuffers& tb) { return Faces{tb.faces[0].data(), tb.faces[1].data(), tb.faces[2].data()}; };
+  const auto thread_faces = [](ThreadBuffers& tb) {
+    return Faces{tb.faces[0].data(), tb.faces[1].data(), tb.faces[2].data()};
+  };
   const Slab whole{0, grid.cells(dim - 1)};
   for (std::size_t turn = 0; turn < (bins_in_turn ? nb : 1); ++turn) {
     const std::size_t g_begin = !bins_in_turn ? 0 : bin_direction < 0 ? nb - 1 - turn : turn;
@@ -426,7 +455,8 @@ void TransportSolver::sweep(const AngularBasis& basis, const std::vector<double>
         // in the order they were sent, as the tasks and slabs of one group rely on.
         const int tag = static_cast<int>((turn % 4000) * 8) + octant_code(batches[stage[0]]);
         const Pipeline pipeline = pipeline_of(stage, g_end - g_begin);
-        const std::size_t items = pipeline.items, per_task = pipeline.per_task, slabs = pipeline.slabs;
+        const std::size_t items = pipeline.items, per_task = pipeline.per_task,
+                          slabs = pipeline.slabs;
         if (problem_.ranks) post_interface_receives(stage, g_begin, pipeline, tag);
         // Waking threads costs microseconds: a stage of a few thousand unknowns runs alone.
         std::size_t lanes = 0;
@@ -541,7 +571,8 @@ int TransportSolver::octant_code(const SweepBatch& batch) {
   return (batch.positive[0] ? 1 : 0) | (batch.positive[1] ? 2 : 0) | (batch.positive[2] ? 4 : 0);
 }
 
-std::vector<std::vector<std::size_t>> TransportSolver::interface_groups(const std::vector<std::size_t>& stage) const {
+std::vector<std::vector<std::size_t>> TransportSolver::interface_groups(
+    const std::vector<std::size_t>& stage) const {
   if (!problem_.ranks) return {stage};
   // One group per sweep direction, in the order this rank's upwind ranks finish them:
   // by the number of ranks upwind of it (then by direction, the same on every rank). A
@@ -550,7 +581,8 @@ std::vector<std::vector<std::size_t>> TransportSolver::interface_groups(const st
   const auto& batches = layout_->batches();
   const int dim = problem_.grid.dimension();
   std::vector<std::vector<std::size_t>> groups(8);
-  for (std::size_t b : stage) groups[static_cast<std::size_t>(octant_code(batches[b]))].push_back(b);
+  for (std::size_t b : stage)
+    groups[static_cast<std::size_t>(octant_code(batches[b]))].push_back(b);
   std::vector<std::pair<int, int>> order;  // (ranks upwind, direction)
   for (int o = 0; o < 8; ++o) {
     if (groups[static_cast<std::size_t>(o)].empty()) continue;
@@ -563,7 +595,8 @@ std::vector<std::vector<std::size_t>> TransportSolver::interface_groups(const st
   }
   std::sort(order.begin(), order.end());
   std::vector<std::vector<std::size_t>> sorted;
-  for (const auto& [upwind, o] : order) sorted.push_back(std::move(groups[static_cast<std::size_t>(o)]));
+  for (const auto& [upwind, o] : order)
+    sorted.push_back(std::move(groups[static_cast<std::size_t>(o)]));
   return sorted;
 }
 
@@ -576,14 +609,17 @@ std::size_t TransportSolver::pipeline_tasks(std::size_t group_unknowns) const {
   // rank: w from the largest block.
   const RankFaces& r = *problem_.ranks;
   int fill = -1;
-  for (int a = 0; a < problem_.grid.dimension(); ++a) fill += r.ranks[static_cast<std::size_t>(a)] - 1;
+  for (int a = 0; a < problem_.grid.dimension(); ++a)
+    fill += r.ranks[static_cast<std::size_t>(a)] - 1;
   if (fill <= 0) return 1;
-  const double work = static_cast<double>(group_unknowns) * static_cast<double>(largest_block_cells_) * kGrindSeconds;
+  const double work = static_cast<double>(group_unknowns) *
+                      static_cast<double>(largest_block_cells_) * kGrindSeconds;
   const double best = std::sqrt(static_cast<double>(fill) * work / (8.0 * kTaskSeconds));
   return static_cast<std::size_t>(std::clamp(std::round(best), 1.0, 64.0));
 }
 
-TransportSolver::Pipeline TransportSolver::pipeline_of(const std::vector<std::size_t>& group, std::size_t bins) const {
+TransportSolver::Pipeline TransportSolver::pipeline_of(const std::vector<std::size_t>& group,
+                                                       std::size_t bins) const {
   const SweepBatch& first = layout_->batches()[group[0]];
   Pipeline p;
   p.items = group.size() * bins;
@@ -606,44 +642,52 @@ std::size_t TransportSolver::items_per_task(std::size_t items, std::size_t group
 
 std::size_t TransportSolver::slab_count(std::size_t items, std::size_t group_unknowns) const {
   const int dim = problem_.grid.dimension();
-  if (!problem_.ranks || problem_.refraction || dim == 1) return 1;  // a refracting batch sweeps whole
+  if (!problem_.ranks || problem_.refraction || dim == 1)
+    return 1;  // a refracting batch sweeps whole
   const std::size_t cells = problem_.grid.cells(dim - 1);
   const int asked = problem_.ranks->pipeline_slabs;
   if (asked > 0) return std::min(cells, static_cast<std::size_t>(asked));
   // The tasks the items do not make, in slabs at least kSlabCells thick.
-  const std::size_t per_task = items_per_task(items, group_unknowns), tasks = (items + per_task - 1) / per_task;
+  const std::size_t per_task = items_per_task(items, group_unknowns),
+                    tasks = (items + per_task - 1) / per_task;
   const std::size_t wanted = (pipeline_tasks(group_unknowns) + tasks - 1) / tasks;
   return std::max<std::size_t>(1, std::min(cells / kSlabCells, wanted));
 }
 
-TransportSolver::Slab TransportSolver::slab_of(std::size_t s, std::size_t slabs, bool ascending) const {
-  const std::size_t cells = problem_.grid.cells(problem_.grid.dimension() - 1), k = ascending ? s : slabs - 1 - s;
+TransportSolver::Slab TransportSolver::slab_of(std::size_t s, std::size_t slabs,
+                                               bool ascending) const {
+  const std::size_t cells = problem_.grid.cells(problem_.grid.dimension() - 1),
+                    k = ascending ? s : slabs - 1 - s;
   return {k * cells / slabs, (k + 1) * cells / slabs - k * cells / slabs};
 }
 
-std::pair<std::size_t, std::size_t> TransportSolver::face_portion(int axis, const Slab& slab, bool in,
-                                                                   bool ascending) const {
+std::pair<std::size_t, std::size_t> TransportSolver::face_portion(int axis, const Slab& slab,
+                                                                  bool in, bool ascending) const {
   const mesh::StructuredGrid& grid = problem_.grid;
   const int last = grid.dimension() - 1;
   const std::size_t cells = grid.cells(last), n = BoundaryConditions::face_cells(grid, axis);
-  if (axis != last) return {slab.first * (n / cells), slab.count * (n / cells)};  // the slab's layers
+  if (axis != last)
+    return {slab.first * (n / cells), slab.count * (n / cells)};  // the slab's layers
   // The last axis's face: whole, into the first slab swept and out of the last.
   const bool low = slab.first == 0, high = slab.first + slab.count == cells;
-  return (in ? (ascending ? low : high) : (ascending ? high : low)) ? std::pair<std::size_t, std::size_t>{0, n}
-                                                                   : std::pair<std::size_t, std::size_t>{0, 0};
+  return (in ? (ascending ? low : high) : (ascending ? high : low))
+             ? std::pair<std::size_t, std::size_t>{0, n}
+             : std::pair<std::size_t, std::size_t>{0, 0};
 }
 
 template <class F>
-void TransportSolver::for_each_task_slot(const std::vector<std::size_t>& group, std::size_t g_begin, const Pipeline& p,
-                                         std::size_t task, F&& f) const {
+void TransportSolver::for_each_task_slot(const std::vector<std::size_t>& group, std::size_t g_begin,
+                                         const Pipeline& p, std::size_t task, F&& f) const {
   // Items are (bin, batch) pairs, bin-major, as the sweep takes them; the same order on
   // both sides of a face.
-  for (std::size_t item = task * p.per_task; item < std::min(p.items, (task + 1) * p.per_task); ++item)
-    for (std::size_t d : layout_->batches()[group[item % group.size()]].ordinates) f(g_begin + item / group.size(), d);
+  for (std::size_t item = task * p.per_task; item < std::min(p.items, (task + 1) * p.per_task);
+       ++item)
+    for (std::size_t d : layout_->batches()[group[item % group.size()]].ordinates)
+      f(g_begin + item / group.size(), d);
 }
 
-void TransportSolver::post_interface_receives(const std::vector<std::size_t>& group, std::size_t g_begin,
-                                              const Pipeline& p, int tag) {
+void TransportSolver::post_interface_receives(const std::vector<std::size_t>& group,
+                                              std::size_t g_begin, const Pipeline& p, int tag) {
   const RankFaces& r = *problem_.ranks;
   const mesh::StructuredGrid& grid = problem_.grid;
   const SweepBatch& first = layout_->batches()[group[0]];
@@ -654,7 +698,8 @@ void TransportSolver::post_interface_receives(const std::vector<std::size_t>& gr
     for (std::size_t s = 0; s < p.slabs; ++s)
       for (int a = 0; a < grid.dimension(); ++a) {
         const int f = 2 * a + (first.positive[a] ? 0 : 1);
-        const std::size_t count = face_portion(a, slab_of(s, p.slabs, p.ascending), true, p.ascending).second;
+        const std::size_t count =
+            face_portion(a, slab_of(s, p.slabs, p.ascending), true, p.ascending).second;
         if (!r.interface(f) || count == 0) continue;
         if (posted == inbox_.size()) inbox_.emplace_back();
         Inbox& in = inbox_[posted++];
@@ -668,8 +713,8 @@ void TransportSolver::post_interface_receives(const std::vector<std::size_t>& gr
   inbox_.resize(posted);
 }
 
-void TransportSolver::receive_task(const std::vector<std::size_t>& group, std::size_t g_begin, const Pipeline& p,
-                                   std::size_t task, std::size_t s) {
+void TransportSolver::receive_task(const std::vector<std::size_t>& group, std::size_t g_begin,
+                                   const Pipeline& p, std::size_t task, std::size_t s) {
   const mesh::StructuredGrid& grid = problem_.grid;
   const std::size_t nd = problem_.quadrature.size();
   const Slab slab = slab_of(s, p.slabs, p.ascending);
@@ -687,8 +732,8 @@ void TransportSolver::receive_task(const std::vector<std::size_t>& group, std::s
   }
 }
 
-void TransportSolver::send_task(const std::vector<std::size_t>& group, std::size_t g_begin, const Pipeline& p,
-                                std::size_t task, std::size_t s, int tag) {
+void TransportSolver::send_task(const std::vector<std::size_t>& group, std::size_t g_begin,
+                                const Pipeline& p, std::size_t task, std::size_t s, int tag) {
   const RankFaces& r = *problem_.ranks;
   const mesh::StructuredGrid& grid = problem_.grid;
   const std::size_t nd = problem_.quadrature.size();
@@ -727,7 +772,8 @@ void TransportSolver::exchange_wrapped_faces() {
     for (std::size_t d = 0; d < nd; ++d) entering += inflow_face(f / 2, quad[d].omega) == f;
     auto& in = inbox[static_cast<std::size_t>(f)];
     in.resize(nb * entering * BoundaryConditions::face_cells(grid, f / 2));
-    handle[static_cast<std::size_t>(f)] = linear::post_receive(r.wrap[static_cast<std::size_t>(f)], kWrapTag + (f ^ 1), in);
+    handle[static_cast<std::size_t>(f)] =
+        linear::post_receive(r.wrap[static_cast<std::size_t>(f)], kWrapTag + (f ^ 1), in);
   }
   for (int f = 0; f < 2 * grid.dimension(); ++f) {
     if (!r.wrapped(f)) continue;
@@ -781,12 +827,14 @@ void TransportSolver::sweep_refractive(std::size_t b, std::size_t g, bool output
     for (std::size_t c0 = 0; c0 < nc; c0 += kBlock)
       for (std::size_t l = 0; l < lanes; ++l) {
         const double* own = angular_inflow_.data() + phase_index(g, batch.ordinates[l], 0, nd, nc);
-        for (std::size_t c = c0; c < std::min(nc, c0 + kBlock); ++c) tb.inflow[c * lanes + l] = own[c];
+        for (std::size_t c = c0; c < std::min(nc, c0 + kBlock); ++c)
+          tb.inflow[c * lanes + l] = own[c];
       }
   }
   const std::size_t item = g * layout_->batches().size() + b;
   const bool second_order = !face_ratios_.empty();
-  problem_.refraction->batch_inflow(g, angular_state_.data() + g * nd * nc, crossings_[b], lanes, tb.inflow.data(),
+  problem_.refraction->batch_inflow(g, angular_state_.data() + g * nd * nc, crossings_[b], lanes,
+                                    tb.inflow.data(),
                                     second_order ? crossing_ratio_[item].data() : nullptr,
                                     second_order ? crossing_ratio_stride_[b].data() : nullptr);
   for (int l = 0; l < real; ++l) {
@@ -806,7 +854,8 @@ void TransportSolver::sweep_refractive(std::size_t b, std::size_t g, bool output
   job.source_basis = batch_bases_[b].source.data();
   job.source_terms = S;
   job.inflow = tb.inflow.data();
-  for (int a = 0; a < 3; ++a) job.outflow_k[a] = coupling.outflow_k[static_cast<std::size_t>(a)].data();
+  for (int a = 0; a < 3; ++a)
+    job.outflow_k[a] = coupling.outflow_k[static_cast<std::size_t>(a)].data();
   job.psi = tb.flux_rows.data();
   job.row_psi = tb.row_psi.data();
   job.moments = tb.moments.data() + g * nc * static_cast<std::size_t>(K);
@@ -824,7 +873,8 @@ void TransportSolver::sweep_refractive(std::size_t b, std::size_t g, bool output
   job.order = upwind_orders_[item].data();
   if (second_order) {
     job.face_ratio = face_ratios_[item].data();
-    job.ratio_stride = static_cast<std::ptrdiff_t>(sweep::ratio_block(static_cast<std::size_t>(real)));
+    job.ratio_stride =
+        static_cast<std::ptrdiff_t>(sweep::ratio_block(static_cast<std::size_t>(real)));
   }
   job.repaired = tb.repaired.data();
   job.numerator = tb.scratch.data();
@@ -848,7 +898,8 @@ void TransportSolver::build_face_ratios() {
   std::vector<std::size_t> lanes(B);  // the real lanes, as the coupling's slots count them
   for (std::size_t b = 0; b < B; ++b) {
     lanes[b] = couplings_[b].direction.size() / 3;
-    for (std::size_t l = 0; l < batches[b].ordinates.size(); ++l) lane_of[batches[b].ordinates[l]] = l;
+    for (std::size_t l = 0; l < batches[b].ordinates.size(); ++l)
+      lane_of[batches[b].ordinates[l]] = l;
   }
   // mu = 1 until a sweep has a psi to take it from (and in slots no face flows out of).
   face_ratios_.resize(nb * B);
@@ -859,7 +910,9 @@ void TransportSolver::build_face_ratios() {
     const std::size_t b = static_cast<std::size_t>(batch_of_[d]);
     return face_ratios_[g * B + b].data() + r.slot_of(d, face) * lanes[b] + lane_of[d];
   };
-  const auto stride = [&](std::size_t d) { return sweep::ratio_block(lanes[static_cast<std::size_t>(batch_of_[d])]); };
+  const auto stride = [&](std::size_t d) {
+    return sweep::ratio_block(lanes[static_cast<std::size_t>(batch_of_[d])]);
+  };
   ratio_targets_.resize(nb);
   for (std::size_t g = 0; g < nb; ++g) {
     AngularReconstruction::RatioTargets& t = ratio_targets_[g];
@@ -876,19 +929,23 @@ void TransportSolver::build_face_ratios() {
     const Refraction::BatchCrossing& x = crossings_[b];
     for (std::size_t e = 0; e < x.face.size(); ++e) {
       crossing_ratio_stride_[b].push_back(stride(x.from[e]));
-      for (std::size_t g = 0; g < nb; ++g) crossing_ratio_[g * B + b].push_back(slot(g, x.from[e], x.face[e]));
+      for (std::size_t g = 0; g < nb; ++g)
+        crossing_ratio_[g * B + b].push_back(slot(g, x.from[e], x.face[e]));
     }
   }
 }
 
 void TransportSolver::update_face_ratios() {
   const AngularReconstruction& r = *problem_.refraction->reconstruction();
-  const std::size_t nc = problem_.grid.cell_count(), nd = problem_.quadrature.size(), nb = problem_.bins.count();
+  const std::size_t nc = problem_.grid.cell_count(), nd = problem_.quadrature.size(),
+                    nb = problem_.bins.count();
   for (std::size_t g = 0; g < nb; ++g)
-    r.ratios(angular_state_.data() + g * nd * nc, problem_.refraction->gradient(g), nc, ratio_targets_[g], threads_);
+    r.ratios(angular_state_.data() + g * nd * nc, problem_.refraction->gradient(g), nc,
+             ratio_targets_[g], threads_);
 }
 
-SolveResult TransportSolver::solve(const IterationObserver& observer, const std::vector<double>* initial) {
+SolveResult TransportSolver::solve(const IterationObserver& observer,
+                                   const std::vector<double>* initial) {
   const auto t0 = Clock::now();
   const std::size_t nc = problem_.grid.cell_count(), nb = problem_.bins.count();
   const std::size_t S = static_cast<std::size_t>(source_terms_);
@@ -944,12 +1001,14 @@ SolveResult TransportSolver::solve(const IterationObserver& observer, const std:
   if (!angular_state_.empty() && problem_.time && problem_.time->angular_flux)
     *problem_.time->angular_flux = angular_state_;
   std::string where = non_finite(result.moments, kOutputMoments, source);
-  if (problem_.ranks && linear::any_over_ranks(!where.empty()) && where.empty()) where = "a cell of another rank";
+  if (problem_.ranks && linear::any_over_ranks(!where.empty()) && where.empty())
+    where = "a cell of another rank";
   if (!where.empty() && (result.converged || result.diagnosis.empty())) {
     result.converged = false;
-    result.diagnosis = "the solution is not finite (NaN or overflow) at " + where + " (method " + result.method +
-                       ", " + std::to_string(result.iterations) +
-                       " iterations); check the deck's sources, coefficients and time step for extreme values";
+    result.diagnosis =
+        "the solution is not finite (NaN or overflow) at " + where + " (method " + result.method +
+        ", " + std::to_string(result.iterations) +
+        " iterations); check the deck's sources, coefficients and time step for extreme values";
   }
   if (const Absorption* absorption = terms_.absorption())
     result.absorption =
@@ -960,7 +1019,8 @@ SolveResult TransportSolver::solve(const IterationObserver& observer, const std:
 void TransportSolver::project_non_negative(std::vector<double>& moments) const {
   if (!flux_non_negative_) return;
   const std::size_t S = static_cast<std::size_t>(source_terms_);
-  for (std::size_t gc = 0; gc < moments.size() / S; ++gc) moments[gc * S] = std::max(moments[gc * S], 0.0);
+  for (std::size_t gc = 0; gc < moments.size() / S; ++gc)
+    moments[gc * S] = std::max(moments[gc * S], 0.0);
 }
 
 }  // namespace ordinate

@@ -4,10 +4,10 @@
 
 #include <array>
 #include <chrono>
-#include <memory>
-#include <optional>
 #include <cstddef>
 #include <functional>
+#include <memory>
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -17,8 +17,8 @@
 #include "solver/core/diffusion.hpp"
 #include "solver/core/materials.hpp"
 #include "solver/core/scene.hpp"
-#include "solver/sweep/sweep_layout.hpp"
 #include "solver/core/transport_problem.hpp"
+#include "solver/sweep/sweep_layout.hpp"
 #include "solver/terms/term_set.hpp"
 
 namespace ordinate {
@@ -50,21 +50,21 @@ struct SolveResult {
   /// start for a related solve (the error estimate's companions).
   std::vector<double> scatter_moments;
   std::array<FaceCurrents, 6> faces;
-  int iterations = 0;           // source (or boundary) iterations before the output sweep
-  int sweeps = 0;               // full-phase-space sweeps, output sweep included
+  int iterations = 0;  // source (or boundary) iterations before the output sweep
+  int sweeps = 0;      // full-phase-space sweeps, output sweep included
   std::vector<double> change_history;
-  double spectral_radius = 0.0; // measured convergence factor per iteration; 0 when not iterated
-  std::string method;           // how the fixed point was solved
-  int diffusion_iterations = 0; // conjugate-gradient iterations of the DSA solves
+  double spectral_radius = 0.0;  // measured convergence factor per iteration; 0 when not iterated
+  std::string method;            // how the fixed point was solved
+  int diffusion_iterations = 0;  // conjugate-gradient iterations of the DSA solves
   bool converged = false;
-  std::string diagnosis;        // why it stopped when not converged
-  bool interrupted = false;     // stopped early on request (SIGINT, SIGTERM)
-  bool input_invalid = false;   // a deck field became invalid mid-run (a transient's t): exit 1
+  std::string diagnosis;       // why it stopped when not converged
+  bool interrupted = false;    // stopped early on request (SIGINT, SIGTERM)
+  bool input_invalid = false;  // a deck field became invalid mid-run (a transient's t): exit 1
   double sweep_seconds = 0.0;
-  std::size_t negative_fixups = 0;  // diamond cells repaired in the output sweep
-  std::string scattering_kernel;    // "none", "isotropic" or "P<L> Henyey-Greenstein"
-  std::vector<std::string> terms;   // "name: reason" of each operator term the solve built
-  std::optional<double> absorption; // set when absorption depends on the direction
+  std::size_t negative_fixups = 0;   // diamond cells repaired in the output sweep
+  std::string scattering_kernel;     // "none", "isotropic" or "P<L> Henyey-Greenstein"
+  std::vector<std::string> terms;    // "name: reason" of each operator term the solve built
+  std::optional<double> absorption;  // set when absorption depends on the direction
   /// First-collision runs: what tracing the uncollided flux cost.
   struct FirstCollisionCost {
     double seconds = 0.0;
@@ -82,7 +82,8 @@ class TransportSolver {
   TransportSolver(const TransportProblem& problem, const SolverOptions& options);
   /// `initial`: scattering moments to start from ([bin][cell][term], as a SolveResult
   /// returns them); ignored where its size does not match this solve's.
-  SolveResult solve(const IterationObserver& observer = {}, const std::vector<double>* initial = nullptr);
+  SolveResult solve(const IterationObserver& observer = {},
+                    const std::vector<double>* initial = nullptr);
 
  private:
   /// Basis values per ordinate: the source is expanded in `source_basis` and the sweep
@@ -100,18 +101,18 @@ class TransportSolver {
 
   /// What one thread sweeps with, allocated once per solver.
   struct ThreadBuffers {
-    std::vector<double> moments;                // [bin][cell][term] this thread's share
-    std::array<std::vector<double>, 3> faces;   // per axis [face cell][lane]
-    std::vector<double> face_values;            // one ordinate's face, [face cell]
-    std::vector<double> scratch;                // the kernel's lane temporaries
-    std::vector<double> row_rows;               // [3][x cell][lane] the kernel's per-lane row buffers
+    std::vector<double> moments;               // [bin][cell][term] this thread's share
+    std::array<std::vector<double>, 3> faces;  // per axis [face cell][lane]
+    std::vector<double> face_values;           // one ordinate's face, [face cell]
+    std::vector<double> scratch;               // the kernel's lane temporaries
+    std::vector<double> row_rows;  // [3][x cell][lane] the kernel's per-lane row buffers
     std::vector<const double*> sigma_rows, source_rows;
-    std::vector<int> repaired;                  // [lane] the refracting kernel's fixup flags
-    std::vector<double> inflow;                 // [cell][lane] a refracting batch's inflow
-    std::vector<double> row_psi;                // [x cell][lane] a refracting batch's psi of one row
-    std::vector<double> rate;                   // [face] a refracting batch's coupling rates in a cell
+    std::vector<int> repaired;    // [lane] the refracting kernel's fixup flags
+    std::vector<double> inflow;   // [cell][lane] a refracting batch's inflow
+    std::vector<double> row_psi;  // [x cell][lane] a refracting batch's psi of one row
+    std::vector<double> rate;     // [face] a refracting batch's coupling rates in a cell
     std::vector<double*> flux_rows;
-    std::vector<double> padding_row;            // [cell] where padding lanes store psi
+    std::vector<double> padding_row;              // [cell] where padding lanes store psi
     std::array<std::vector<double>, 2> currents;  // [in/out][face * bins + bin]
     std::size_t fixups = 0;
   };
@@ -128,10 +129,12 @@ class TransportSolver {
   };
 
   /// Batch `batch` of bin `bin` through the graded index (output: accumulate the output moments).
-  void sweep_refractive(std::size_t batch, std::size_t bin, bool output, const std::vector<double>& source,
-                        ThreadBuffers& buffers, Linearity linearity);
-  void sweep(const AngularBasis& basis, const std::vector<double>& source, std::vector<double>& moments, Drive drive,
-             SolveResult& result, Linearity linearity = Linearity::repaired);
+  void sweep_refractive(std::size_t batch, std::size_t bin, bool output,
+                        const std::vector<double>& source, ThreadBuffers& buffers,
+                        Linearity linearity);
+  void sweep(const AngularBasis& basis, const std::vector<double>& source,
+             std::vector<double>& moments, Drive drive, SolveResult& result,
+             Linearity linearity = Linearity::repaired);
   /// Second order in angle (Refraction::reconstruction): every face's value ratio mu
   /// from angular_state_ into face_ratios_, at each sweep's start. The sweep is then
   /// nonlinear, so solve() never hands it to GMRES (anderson_solve instead).
@@ -139,7 +142,8 @@ class TransportSolver {
   void build_face_ratios();
   void build_source(const double* scatter_moments, std::vector<double>& source, Drive drive) const;
   /// DSA: adds D^-1 (sigma_s r V) to the isotropic moment, r the isotropic part of `residual`.
-  void diffusion_correction(const std::vector<double>& residual, std::vector<double>& moments, SolveResult& result) const;
+  void diffusion_correction(const std::vector<double>& residual, std::vector<double>& moments,
+                            SolveResult& result) const;
   /// What source iteration hands GMRES so that taking over costs no sweep. In GMRES's
   /// unknowns x = [moments; stored faces; angular flux] a full sweep from x is A x + b:
   /// the first sweep from a zero state gives b (only its norm is kept), and the last one,
@@ -159,19 +163,22 @@ class TransportSolver {
   /// on) predicts to be the last accumulates the output moments as well: when it does
   /// converge, solve() needs no separate output sweep (output_swept_).
   bool source_iteration(std::vector<double>& scatter_moments, bool dsa, SolveResult& result,
-                        const IterationObserver& observer, Clock::time_point t0, bool may_switch = false,
-                        Handover* handover = nullptr, bool last_expected = false);
+                        const IterationObserver& observer, Clock::time_point t0,
+                        bool may_switch = false, Handover* handover = nullptr,
+                        bool last_expected = false);
   /// Where the first non-finite value of moments [bin][cell][stride] sits ("cell (i, j,
   /// k), bin g, ordinate d (mu, phi)"), or empty when all are finite. The ordinate comes
   /// from the stored psi or, where none is kept, from one diagnostic sweep of `source`
   /// (the source the moments were swept from) that stores it, up to kDiagnosticUnknowns.
-  std::string non_finite(const std::vector<double>& moments, std::size_t stride, const std::vector<double>& source);
+  std::string non_finite(const std::vector<double>& moments, std::size_t stride,
+                         const std::vector<double>& source);
   static constexpr std::size_t kDiagnosticUnknowns = std::size_t{1} << 25;
   /// warm: start from the current moments, stored faces and angular flux, or from
   /// `handover` where it is exact (then without sweeping for b or the first residual;
   /// its vectors are used up).
-  void krylov_solve(std::vector<double>& scatter_moments, SolveResult& result, const IterationObserver& observer,
-                    Clock::time_point t0, bool warm = false, Handover* handover = nullptr);
+  void krylov_solve(std::vector<double>& scatter_moments, SolveResult& result,
+                    const IterationObserver& observer, Clock::time_point t0, bool warm = false,
+                    Handover* handover = nullptr);
   static constexpr int kSwitchSweeps = 10;
   /// Source iteration (with DSA where `dsa`) accelerated by Anderson mixing
   /// (core/anderson.cpp): the solve of a nonlinear sweep, the second order in angle.
@@ -183,15 +190,16 @@ class TransportSolver {
   SolverOptions options_;
   TermSet terms_;
   PhaseShape shape_;
-  int source_terms_ = 1;         // moments of the scattering source: 1, or the harmonics kept
-  std::vector<double> sigma_t_;  // [bin][cell], or [bin][ordinate][cell]
+  int source_terms_ = 1;            // moments of the scattering source: 1, or the harmonics kept
+  std::vector<double> sigma_t_;     // [bin][cell], or [bin][ordinate][cell]
   std::size_t sigma_t_stride_ = 0;  // cells when sigma_t is per ordinate
   AngularBasis iterate_basis_, output_basis_;
   // The output moments' G is the iterate's only moment (one isotropic source term whose
   // in-scatter needs no psi), so an output sweep can serve as an iteration.
   bool output_holds_iterate_ = false;
   bool output_swept_ = false;  // this solve's last iteration accumulated result.moments
-  std::vector<double> external_inflow_;  // [bin][ordinate][cell] emission and history, when a term has them
+  std::vector<double>
+      external_inflow_;  // [bin][ordinate][cell] emission and history, when a term has them
   int threads_ = 1;
   static constexpr std::size_t kParallelUnknowns = 1 << 15;  // fewer run on one thread
   std::unique_ptr<SweepLayout> layout_;
@@ -200,18 +208,20 @@ class TransportSolver {
   // Each stage as the groups swept in turn: itself, or in a block of a distributed run
   // its direction groups in the order the upwind ranks finish them (interface_groups).
   std::vector<std::vector<std::vector<std::size_t>>> stage_groups_;
-  std::vector<ThreadBuffers> thread_buffers_;     // [thread]
+  std::vector<ThreadBuffers> thread_buffers_;         // [thread]
   std::vector<Refraction::BatchCoupling> couplings_;  // [batch], graded index only
   std::vector<Refraction::BatchCrossing> crossings_;  // [batch], graded index only
-  std::vector<int> batch_of_;                     // [ordinate] its batch, graded index only
-  std::vector<std::vector<std::uint16_t>> upwind_orders_;  // [bin][batch] -> [cell][lane], graded index only
-  std::unique_ptr<DiffusionSolver> diffusion_;  // only when DSA is in use (across ranks: diffusion_ranks.hpp)
+  std::vector<int> batch_of_;                         // [ordinate] its batch, graded index only
+  std::vector<std::vector<std::uint16_t>>
+      upwind_orders_;  // [bin][batch] -> [cell][lane], graded index only
+  std::unique_ptr<DiffusionSolver>
+      diffusion_;  // only when DSA is in use (across ranks: diffusion_ranks.hpp)
   /// Steady, with no negative emission or inflow: the exact scalar flux is non-negative,
   /// so a negative iterate is iteration error and is set to zero (a projection that
   /// never moves the iterate away from the solution).
   bool flux_non_negative_ = false;
   void project_non_negative(std::vector<double>& moments) const;
-  const std::vector<double>* angular_source_;     // [bin][ordinate][cell] or null
+  const std::vector<double>* angular_source_;  // [bin][ordinate][cell] or null
   // Where a term stores psi: the current angular flux, and the per-sweep inflow of the
   // coupling terms (other bins; refraction adds its own batch by batch) plus the external one.
   std::vector<double> angular_state_, angular_inflow_;
@@ -221,8 +231,10 @@ class TransportSolver {
   // writes each face's, and the crossing faces' pointers into the sending batch's.
   std::vector<std::vector<double>> face_ratios_;                    // [bin * batches + batch]
   std::vector<AngularReconstruction::RatioTargets> ratio_targets_;  // [bin]
-  std::vector<std::vector<const double*>> crossing_ratio_;          // [bin * batches + batch] -> [crossing]
-  std::vector<std::vector<std::size_t>> crossing_ratio_stride_;     // [batch] -> [crossing]  // this sweep's angular_inflow_ is zero (no own source, no other bin's)
+  std::vector<std::vector<const double*>> crossing_ratio_;  // [bin * batches + batch] -> [crossing]
+  std::vector<std::vector<std::size_t>>
+      crossing_ratio_stride_;  // [batch] -> [crossing]  // this sweep's angular_inflow_ is zero (no
+                               // own source, no other bin's)
   // A block of a distributed run: per face [bin][ordinate][face cell], the inflow received
   // from the rank across it and the outflow to send it (empty for the domain's own faces).
   std::array<std::vector<double>, 6> interface_inflow_, interface_outflow_;
@@ -231,17 +243,18 @@ class TransportSolver {
   std::array<std::vector<double>, 6> wrap_outflow_;
   void exchange_wrapped_faces();
   static int octant_code(const SweepBatch& batch);
-  std::vector<std::vector<std::size_t>> interface_groups(const std::vector<std::size_t>& stage) const;
+  std::vector<std::vector<std::size_t>> interface_groups(
+      const std::vector<std::size_t>& stage) const;
   // KBA pipelining: a direction group's (bin, batch) items are swept in tasks and, in a
   // distributed straight-ray run, slab by slab of cells along the last axis; each (task,
   // slab)'s outflow across ranks is sent as soon as it is swept, and all the group's
   // receives are posted when it starts, so the faces of later slabs and tasks arrive
   // while earlier ones are swept. How many tasks: pipeline_tasks.
-  static constexpr std::size_t kSlabCells = 4;      // the thinnest slab chosen
-  static constexpr double kGrindSeconds = 1.5e-9;   // per unknown, the sweep (ordinate-bench)
-  static constexpr double kTaskSeconds = 5e-5;      // per task besides its sweep (bench-ranks)
-  std::size_t widest_threads_ = 1;       // the most threads of any rank
-  std::size_t largest_block_cells_ = 0;  // the largest block's cells
+  static constexpr std::size_t kSlabCells = 4;     // the thinnest slab chosen
+  static constexpr double kGrindSeconds = 1.5e-9;  // per unknown, the sweep (ordinate-bench)
+  static constexpr double kTaskSeconds = 5e-5;     // per task besides its sweep (bench-ranks)
+  std::size_t widest_threads_ = 1;                 // the most threads of any rank
+  std::size_t largest_block_cells_ = 0;            // the largest block's cells
   struct Slab {
     std::size_t first = 0, count = 0;  // cells along the last axis
   };
@@ -259,23 +272,26 @@ class TransportSolver {
   /// The face cells [first, first + count) of the face on `axis` that a slab's sweep
   /// takes in (or gives out): its layers of the other axes' faces; the last axis's face
   /// whole in the first slab swept (out: the last), else none.
-  std::pair<std::size_t, std::size_t> face_portion(int axis, const Slab& slab, bool in, bool ascending) const;
+  std::pair<std::size_t, std::size_t> face_portion(int axis, const Slab& slab, bool in,
+                                                   bool ascending) const;
   struct Inbox {
     int face = 0;
     std::size_t task = 0, slab = 0, handle = 0;
     std::vector<double> values;
   };
   std::vector<Inbox> inbox_;  // the group's posted receives (buffers kept from sweep to sweep)
-  std::vector<std::array<std::vector<double>, 3>> item_faces_;  // [item of a task][axis] faces kept between slabs
+  std::vector<std::array<std::vector<double>, 3>>
+      item_faces_;  // [item of a task][axis] faces kept between slabs
   /// f(g, d) for every bin and ordinate of task `task` of a group, in the messages' order.
   template <class F>
-  void for_each_task_slot(const std::vector<std::size_t>& group, std::size_t g_begin, const Pipeline& p,
-                          std::size_t task, F&& f) const;
-  void post_interface_receives(const std::vector<std::size_t>& group, std::size_t g_begin, const Pipeline& p, int tag);
-  void receive_task(const std::vector<std::size_t>& group, std::size_t g_begin, const Pipeline& p, std::size_t task,
-                    std::size_t slab);
-  void send_task(const std::vector<std::size_t>& group, std::size_t g_begin, const Pipeline& p, std::size_t task,
-                 std::size_t slab, int tag);
+  void for_each_task_slot(const std::vector<std::size_t>& group, std::size_t g_begin,
+                          const Pipeline& p, std::size_t task, F&& f) const;
+  void post_interface_receives(const std::vector<std::size_t>& group, std::size_t g_begin,
+                               const Pipeline& p, int tag);
+  void receive_task(const std::vector<std::size_t>& group, std::size_t g_begin, const Pipeline& p,
+                    std::size_t task, std::size_t slab);
+  void send_task(const std::vector<std::size_t>& group, std::size_t g_begin, const Pipeline& p,
+                 std::size_t task, std::size_t slab, int tag);
   double* diagnostic_flux_ = nullptr;  // set: a sweep also stores psi here (non_finite)
 };
 

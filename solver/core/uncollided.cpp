@@ -2,10 +2,9 @@
 
 #include <algorithm>
 #include <cmath>
+#include <glm/geometric.hpp>
 #include <limits>
 #include <numbers>
-
-#include <glm/geometric.hpp>
 
 #include "quadrature/gauss_legendre.hpp"
 
@@ -13,9 +12,9 @@ namespace ordinate {
 
 namespace {
 
-constexpr double kFar = 2.0;           // a box this many sizes away gets a Gauss rule
-constexpr int kOutwardPolar = 8, kOutwardAzimuthal = 16;       // tolerance >= kFineBelow
-constexpr int kFinePolar = 16, kFineAzimuthal = 32;           // below it
+constexpr double kFar = 2.0;  // a box this many sizes away gets a Gauss rule
+constexpr int kOutwardPolar = 8, kOutwardAzimuthal = 16;  // tolerance >= kFineBelow
+constexpr int kFinePolar = 16, kFineAzimuthal = 32;       // below it
 constexpr double kFineBelow = 5e-3;
 constexpr long kNear = 1;  // the neighbourhood integrated outward: x's cell +- this many
 
@@ -45,7 +44,12 @@ void accumulate(double* out, double c, const glm::dvec3& w) {
 }  // namespace
 
 UncollidedIntegrator::UncollidedIntegrator(const UncollidedSources& s)
-    : grid_(s.grid), bins_(s.bins), sigma_t_(s.sigma_t), source_(s.source), mirror_(s.mirror), walls_(s.walls) {
+    : grid_(s.grid),
+      bins_(s.bins),
+      sigma_t_(s.sigma_t),
+      source_(s.source),
+      mirror_(s.mirror),
+      walls_(s.walls) {
   for (int a = 0; a < 3; ++a) n_[a] = static_cast<long>(grid_.cells(a));
   for (int n = 2; n <= 3; ++n) {
     const quadrature::GaussLegendre g = quadrature::gauss_legendre(n);
@@ -55,7 +59,8 @@ UncollidedIntegrator::UncollidedIntegrator(const UncollidedSources& s)
     }
   }
   // Outward directions: Gauss in mu times equal steps in phi, weights summing to 4 pi.
-  auto product = [](int polar, int azimuthal, std::vector<glm::dvec3>& dirs, std::vector<double>& weights) {
+  auto product = [](int polar, int azimuthal, std::vector<glm::dvec3>& dirs,
+                    std::vector<double>& weights) {
     const quadrature::GaussLegendre mu = quadrature::gauss_legendre(polar);
     for (int i = 0; i < polar; ++i)
       for (int j = 0; j < azimuthal; ++j) {
@@ -77,7 +82,8 @@ std::size_t UncollidedIntegrator::real_cell(long i, long j, long k) const {
     if (r[a] >= n_[a]) r[a] = 2 * n_[a] - 1 - r[a];
     r[a] = std::clamp(r[a], 0L, n_[a] - 1);
   }
-  return grid_.index(static_cast<std::size_t>(r[0]), static_cast<std::size_t>(r[1]), static_cast<std::size_t>(r[2]));
+  return grid_.index(static_cast<std::size_t>(r[0]), static_cast<std::size_t>(r[1]),
+                     static_cast<std::size_t>(r[2]));
 }
 
 void UncollidedIntegrator::build_boxes() {
@@ -99,9 +105,11 @@ void UncollidedIntegrator::build_boxes() {
   for (long k = 0; k < n_[2]; ++k)
     for (long j = 0; j < n_[1]; ++j)
       for (long i = 0; i < n_[0]; ++i)
-        if (emits(grid_.index(static_cast<std::size_t>(i), static_cast<std::size_t>(j), static_cast<std::size_t>(k)))) {
+        if (emits(grid_.index(static_cast<std::size_t>(i), static_cast<std::size_t>(j),
+                              static_cast<std::size_t>(k)))) {
           const long at[3] = {i, j, k};
-          for (int a = 0; a < 3; ++a) low[a] = std::min(low[a], at[a]), high[a] = std::max(high[a], at[a] + 1);
+          for (int a = 0; a < 3; ++a)
+            low[a] = std::min(low[a], at[a]), high[a] = std::max(high[a], at[a] + 1);
         }
   std::vector<Box> real;
   using Range = std::array<std::array<long, 3>, 2>;
@@ -115,8 +123,9 @@ void UncollidedIntegrator::build_boxes() {
     for (long k = first[2]; k < last[2]; ++k)
       for (long j = first[1]; j < last[1]; ++j)
         for (long i = first[0]; i < last[0]; ++i) {
-          const std::size_t c = grid_.index(static_cast<std::size_t>(i), static_cast<std::size_t>(j),
-                                            static_cast<std::size_t>(k));
+          const std::size_t c =
+              grid_.index(static_cast<std::size_t>(i), static_cast<std::size_t>(j),
+                          static_cast<std::size_t>(k));
           if (!emits(c)) {
             all = false;
           } else if (!any) {
@@ -154,7 +163,11 @@ void UncollidedIntegrator::build_boxes() {
     if (!valid) continue;
     for (std::size_t w = 0; w < walls_.size(); ++w) {
       const int f = walls_[w].face, axis = f / 2;
-      Patch p{{grid_.lower(0), grid_.lower(1), grid_.lower(2)}, {grid_.upper(0), grid_.upper(1), grid_.upper(2)}, axis, w, 0};
+      Patch p{{grid_.lower(0), grid_.lower(1), grid_.lower(2)},
+              {grid_.upper(0), grid_.upper(1), grid_.upper(2)},
+              axis,
+              w,
+              0};
       p.lo[axis] = p.hi[axis] = f % 2 ? grid_.upper(axis) : grid_.lower(axis);
       for (int a = 0; a < 3; ++a) {
         if (!(mask >> a & 1)) continue;
@@ -180,7 +193,8 @@ void UncollidedIntegrator::build_boxes() {
   }
 }
 
-void UncollidedIntegrator::add_moments_at(const glm::dvec3& x, double tolerance, double* out) const {
+void UncollidedIntegrator::add_moments_at(const glm::dvec3& x, double tolerance,
+                                          double* out) const {
   std::size_t rays = 0;
   // The scale the tolerance refers to: G at x from a 2-point rule on every box at least
   // its size away, and q times the size (the order of G inside a box) for the others.
@@ -211,12 +225,14 @@ void UncollidedIntegrator::add_moments_at(const glm::dvec3& x, double tolerance,
       rays += 4;
       for (std::size_t g = 0; g < bins_; ++g) scale += scratch[g * kMoments];
     } else {
-      for (std::size_t g = 0; g < bins_; ++g) scale += 2.0 * std::numbers::pi * walls_[p.wall].radiance[g];
+      for (std::size_t g = 0; g < bins_; ++g)
+        scale += 2.0 * std::numbers::pi * walls_[p.wall].radiance[g];
     }
   }
   Accuracy accuracy{tolerance * scale, {}, {}, tolerance < kFineBelow};
   for (int a = 0; a < 3; ++a) {  // x's cell and its neighbours, within the unfolded grid
-    const long c = std::clamp(static_cast<long>(std::floor((x[a] - grid_.lower(a)) / grid_.spacing(a))), 0L, n_[a] - 1);
+    const long c = std::clamp(
+        static_cast<long>(std::floor((x[a] - grid_.lower(a)) / grid_.spacing(a))), 0L, n_[a] - 1);
     const long lowest = mirror_[static_cast<std::size_t>(2 * a)] ? -n_[a] : 0;
     const long highest = mirror_[static_cast<std::size_t>(2 * a + 1)] ? 2 * n_[a] : n_[a];
     accuracy.near_first[a] = std::max(c - kNear, lowest);
@@ -224,7 +240,8 @@ void UncollidedIntegrator::add_moments_at(const glm::dvec3& x, double tolerance,
   }
   if (!boxes_.empty()) near_field(x, accuracy, out, rays);
   for (std::size_t i = 0; i < boxes_.size(); ++i)
-    integrate(boxes_[i], x, accuracy, out, rays, has_coarse[i] ? coarse.data() + i * bins_ * kMoments : nullptr);
+    integrate(boxes_[i], x, accuracy, out, rays,
+              has_coarse[i] ? coarse.data() + i * bins_ * kMoments : nullptr);
   for (const Patch& p : patches_) integrate(p, x, accuracy, out, rays);
   rays_ += rays;
 }
@@ -232,20 +249,24 @@ void UncollidedIntegrator::add_moments_at(const glm::dvec3& x, double tolerance,
 bool UncollidedIntegrator::kept(const std::vector<double>& coarse, const std::vector<double>& fine,
                                 const Accuracy& accuracy, bool last_level, double* out) const {
   double difference = 0.0;
-  for (std::size_t g = 0; g < bins_; ++g) difference += std::abs(fine[g * kMoments] - coarse[g * kMoments]);
+  for (std::size_t g = 0; g < bins_; ++g)
+    difference += std::abs(fine[g * kMoments] - coarse[g * kMoments]);
   if (difference > accuracy.absolute && !last_level) return false;
   for (std::size_t i = 0; i < fine.size(); ++i) out[i] += fine[i];
   return true;
 }
 
-void UncollidedIntegrator::integrate(const Box& box, const glm::dvec3& x, const Accuracy& accuracy, double* out,
-                                     std::size_t& rays, const double* known_coarse) const {
+void UncollidedIntegrator::integrate(const Box& box, const glm::dvec3& x, const Accuracy& accuracy,
+                                     double* out, std::size_t& rays,
+                                     const double* known_coarse) const {
   // Cells of the neighbourhood of x are integrated outward from x (near_field): a block
   // inside it is skipped, one across its edge split along cell faces.
   bool inside = box.depth == 0, overlaps = box.depth == 0;
   for (int a = 0; a < 3 && box.depth == 0; ++a) {
-    inside = inside && box.first[a] >= accuracy.near_first[a] && box.last[a] <= accuracy.near_last[a];
-    overlaps = overlaps && box.first[a] < accuracy.near_last[a] && box.last[a] > accuracy.near_first[a];
+    inside =
+        inside && box.first[a] >= accuracy.near_first[a] && box.last[a] <= accuracy.near_last[a];
+    overlaps =
+        overlaps && box.first[a] < accuracy.near_last[a] && box.last[a] > accuracy.near_first[a];
   }
   if (inside) return;
   const double size = box_size(box.lo, box.hi), distance = distance_to_box(x, box.lo, box.hi);
@@ -264,7 +285,9 @@ void UncollidedIntegrator::integrate(const Box& box, const glm::dvec3& x, const 
     rays += 27;
     if (kept(coarse, fine, accuracy, box.depth == kMaxDepth, out)) return;
   }
-  if (box.depth == 0 && (box.last[0] - box.first[0]) * (box.last[1] - box.first[1]) * (box.last[2] - box.first[2]) > 1) {
+  if (box.depth == 0 &&
+      (box.last[0] - box.first[0]) * (box.last[1] - box.first[1]) * (box.last[2] - box.first[2]) >
+          1) {
     // A block of cells: into (up to) eight blocks along cell faces, halving its size.
     std::array<long, 3> mid;
     for (int a = 0; a < 3; ++a) mid[a] = box.first[a] + (box.last[a] - box.first[a]) / 2;
@@ -314,9 +337,11 @@ void UncollidedIntegrator::near_field(const glm::dvec3& x, const Accuracy& accur
       const double h = grid_.spacing(a), lo = grid_.lower(a);
       cell[a] = std::clamp(static_cast<long>(std::floor((x[a] - lo) / h)), 0L, n_[a] - 1);
       if (w[a] > 0.0) {
-        step[a] = 1, t_max[a] = (lo + static_cast<double>(cell[a] + 1) * h - x[a]) / w[a], t_delta[a] = h / w[a];
+        step[a] = 1, t_max[a] = (lo + static_cast<double>(cell[a] + 1) * h - x[a]) / w[a],
+        t_delta[a] = h / w[a];
       } else if (w[a] < 0.0) {
-        step[a] = -1, t_max[a] = (lo + static_cast<double>(cell[a]) * h - x[a]) / w[a], t_delta[a] = -h / w[a];
+        step[a] = -1, t_max[a] = (lo + static_cast<double>(cell[a]) * h - x[a]) / w[a],
+        t_delta[a] = -h / w[a];
       } else {
         step[a] = 0, t_max[a] = t_delta[a] = std::numeric_limits<double>::infinity();
       }
@@ -325,16 +350,19 @@ void UncollidedIntegrator::near_field(const glm::dvec3& x, const Accuracy& accur
     double t = 0.0;
     for (;;) {
       bool within = true;
-      for (int a = 0; a < 3; ++a) within = within && cell[a] >= accuracy.near_first[a] && cell[a] < accuracy.near_last[a];
+      for (int a = 0; a < 3; ++a)
+        within = within && cell[a] >= accuracy.near_first[a] && cell[a] < accuracy.near_last[a];
       if (!within) break;
-      const int a = t_max[0] < t_max[1] ? (t_max[0] < t_max[2] ? 0 : 2) : (t_max[1] < t_max[2] ? 1 : 2);
+      const int a =
+          t_max[0] < t_max[1] ? (t_max[0] < t_max[2] ? 0 : 2) : (t_max[1] < t_max[2] ? 1 : 2);
       const double length = std::max(t_max[a] - t, 0.0);
       const std::size_t c = real_cell(cell[0], cell[1], cell[2]);
       for (std::size_t g = 0; g < bins_; ++g) {
         const double sigma = sigma_t_[g * nc + c], q = source_[g * nc + c];
         if (q != 0.0)
-          accumulate(out + g * kMoments,
-                     q * weights[d] * std::exp(-tau[g]) * length * attenuated_length(sigma * length), -w);
+          accumulate(
+              out + g * kMoments,
+              q * weights[d] * std::exp(-tau[g]) * length * attenuated_length(sigma * length), -w);
         tau[g] += sigma * length;
       }
       t = t_max[a];
@@ -355,21 +383,26 @@ void UncollidedIntegrator::gauss(const Box& box, int n, const glm::dvec3& x, dou
   for (int k = 0; k < n; ++k)
     for (int j = 0; j < n; ++j)
       for (int i = 0; i < n; ++i) {
-        const glm::dvec3 y = box.lo + extent * glm::dvec3(gauss_nodes_[n][i], gauss_nodes_[n][j], gauss_nodes_[n][k]);
+        const glm::dvec3 y = box.lo + extent * glm::dvec3(gauss_nodes_[n][i], gauss_nodes_[n][j],
+                                                          gauss_nodes_[n][k]);
         const glm::dvec3 d = x - y;
         const double r2 = glm::dot(d, d);
         if (r2 == 0.0) continue;
-        const double weight = gauss_weights_[n][i] * gauss_weights_[n][j] * gauss_weights_[n][k] * volume / r2;
+        const double weight =
+            gauss_weights_[n][i] * gauss_weights_[n][j] * gauss_weights_[n][k] * volume / r2;
         const glm::dvec3 w = d / std::sqrt(r2);
         optical_depth(y, x, t);
         for (std::size_t g = 0; g < bins_; ++g)
-          accumulate(out + g * kMoments, source_[g * nc + box.emission] * weight * std::exp(-t[g]), w);
+          accumulate(out + g * kMoments, source_[g * nc + box.emission] * weight * std::exp(-t[g]),
+                     w);
       }
 }
 
-void UncollidedIntegrator::integrate(const Patch& patch, const glm::dvec3& x, const Accuracy& accuracy, double* out,
+void UncollidedIntegrator::integrate(const Patch& patch, const glm::dvec3& x,
+                                     const Accuracy& accuracy, double* out,
                                      std::size_t& rays) const {
-  const double size = box_size(patch.lo, patch.hi), distance = distance_to_box(x, patch.lo, patch.hi);
+  const double size = box_size(patch.lo, patch.hi),
+               distance = distance_to_box(x, patch.lo, patch.hi);
   if (distance >= kFar * size || patch.depth == kMaxPatchDepth) {
     std::vector<double> coarse(bins_ * kMoments, 0.0), fine(bins_ * kMoments, 0.0);
     gauss(patch, 2, x, coarse.data());
@@ -388,7 +421,8 @@ void UncollidedIntegrator::integrate(const Patch& patch, const glm::dvec3& x, co
   }
 }
 
-void UncollidedIntegrator::gauss(const Patch& patch, int n, const glm::dvec3& x, double* out) const {
+void UncollidedIntegrator::gauss(const Patch& patch, int n, const glm::dvec3& x,
+                                 double* out) const {
   const int b = (patch.axis + 1) % 3, e = (patch.axis + 2) % 3;
   const double area = (patch.hi[b] - patch.lo[b]) * (patch.hi[e] - patch.lo[e]);
   double tau[64];
@@ -403,15 +437,18 @@ void UncollidedIntegrator::gauss(const Patch& patch, int n, const glm::dvec3& x,
       const double r2 = glm::dot(d, d);
       if (r2 == 0.0) continue;
       const double r = std::sqrt(r2);
-      const double weight = gauss_weights_[n][i] * gauss_weights_[n][j] * area * std::abs(d[patch.axis]) / (r2 * r);
+      const double weight =
+          gauss_weights_[n][i] * gauss_weights_[n][j] * area * std::abs(d[patch.axis]) / (r2 * r);
       if (weight == 0.0) continue;
       optical_depth(y, x, t);
       for (std::size_t g = 0; g < bins_; ++g)
-        accumulate(out + g * kMoments, walls_[patch.wall].radiance[g] * weight * std::exp(-t[g]), d / r);
+        accumulate(out + g * kMoments, walls_[patch.wall].radiance[g] * weight * std::exp(-t[g]),
+                   d / r);
     }
 }
 
-void UncollidedIntegrator::optical_depth(const glm::dvec3& y, const glm::dvec3& x, double* tau) const {
+void UncollidedIntegrator::optical_depth(const glm::dvec3& y, const glm::dvec3& x,
+                                         double* tau) const {
   const std::size_t nc = grid_.cell_count();
   std::fill(tau, tau + bins_, 0.0);
   const glm::dvec3 d = x - y;

@@ -1,7 +1,8 @@
 #pragma once
 // The uncollided radiation of volume sources, by ray tracing through the structured grid
 // (the first-collision method, solver/core/first_collision.hpp). At a point x:
-//   G_u(x) = ∫ q(y) exp(-tau(y, x)) / |x - y|^2 dy,   F_u = ∫ (...) omega,   P-moments ∫ (...) omega omega,
+//   G_u(x) = ∫ q(y) exp(-tau(y, x)) / |x - y|^2 dy,   F_u = ∫ (...) omega,   P-moments ∫ (...)
+//   omega omega,
 // omega = (x - y) / |x - y|, q the isotropic emission per steradian, tau the optical depth
 // of the segment: exact for the grid's piecewise-constant sigma_t (each cell crossed adds
 // sigma_t times the length inside it, a walk from cell to cell).
@@ -13,8 +14,8 @@
 // about (size / 2 distance)^(2n), ~1e-4); a nearer box is split (a block of cells into
 // halves, a cell into eighths, at most kMaxDepth times). The cells next to x (its cell and
 // its neighbours) are integrated from x outward along a fixed set of directions, exactly
-// along each, where r^2 dOmega dr = dy absorbs the singularity: q e^(-tau)(1 - e^(-sigma l)) / sigma
-// per cell crossed.
+// along each, where r^2 dOmega dr = dy absorbs the singularity: q e^(-tau)(1 - e^(-sigma l)) /
+// sigma per cell crossed.
 //
 // Isotropic walls: G_u(x) = ∫_wall L e^(-tau) |cos| / r^2 dA, on the same adaptive Gauss
 // rules over rectangles of the wall (split in four where the 2- and 3-point rules differ).
@@ -25,9 +26,8 @@
 #include <array>
 #include <atomic>
 #include <cstddef>
-#include <vector>
-
 #include <glm/vec3.hpp>
+#include <vector>
 
 #include "mesh/grid.hpp"
 
@@ -69,24 +69,26 @@ class UncollidedIntegrator {
 
  private:
   struct Box {
-    glm::dvec3 lo, hi;                     // unfolded coordinates
-    std::array<long, 3> first, last;       // unfolded cell index range [first, last)
-    std::size_t emission;                  // a cell whose q the box shares (real index)
-    int depth;                             // 0: cells; > 0: a part of one cell
+    glm::dvec3 lo, hi;                // unfolded coordinates
+    std::array<long, 3> first, last;  // unfolded cell index range [first, last)
+    std::size_t emission;             // a cell whose q the box shares (real index)
+    int depth;                        // 0: cells; > 0: a part of one cell
   };
   struct Accuracy {
     double absolute;  // of G, summed over the bins
-    std::array<long, 3> near_first, near_last;  // x's neighbourhood, unfolded cell indices [first, last)
-    bool fine;                                  // the finer outward direction set
+    std::array<long, 3> near_first,
+        near_last;  // x's neighbourhood, unfolded cell indices [first, last)
+    bool fine;      // the finer outward direction set
   };
-  void near_field(const glm::dvec3& x, const Accuracy& accuracy, double* out, std::size_t& rays) const;
+  void near_field(const glm::dvec3& x, const Accuracy& accuracy, double* out,
+                  std::size_t& rays) const;
   /// Adds the finer of two rules to out where they agree to the tolerance (or at the last
   /// level of splitting) and says so; otherwise the caller splits.
-  bool kept(const std::vector<double>& coarse, const std::vector<double>& fine, const Accuracy& accuracy,
-            bool last_level, double* out) const;
+  bool kept(const std::vector<double>& coarse, const std::vector<double>& fine,
+            const Accuracy& accuracy, bool last_level, double* out) const;
   /// known_coarse: the box's 2-point rule at x when already computed.
-  void integrate(const Box& box, const glm::dvec3& x, const Accuracy& accuracy, double* out, std::size_t& rays,
-                 const double* known_coarse = nullptr) const;
+  void integrate(const Box& box, const glm::dvec3& x, const Accuracy& accuracy, double* out,
+                 std::size_t& rays, const double* known_coarse = nullptr) const;
   struct Patch {
     glm::dvec3 lo, hi;  // lo[axis] == hi[axis]: the wall's plane (unfolded)
     int axis;
@@ -107,10 +109,11 @@ class UncollidedIntegrator {
   const std::vector<double>& source_;
   std::array<bool, 6> mirror_;
   std::array<long, 3> n_{};
-  std::vector<Box> boxes_;                 // real boxes and their images
+  std::vector<Box> boxes_;  // real boxes and their images
   std::vector<UncollidedWall> walls_;
-  std::vector<Patch> patches_;             // each wall and its images
-  std::vector<glm::dvec3> directions_, fine_directions_;  // outward sets (near field), weights sum to 4 pi
+  std::vector<Patch> patches_;  // each wall and its images
+  std::vector<glm::dvec3> directions_,
+      fine_directions_;  // outward sets (near field), weights sum to 4 pi
   std::vector<double> direction_weights_, fine_direction_weights_;
   std::array<std::vector<double>, 4> gauss_nodes_, gauss_weights_;  // n = 2, 3 on [0, 1]
   mutable std::atomic<std::size_t> rays_{0};

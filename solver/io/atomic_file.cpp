@@ -17,7 +17,9 @@ void write_file_atomically(const std::filesystem::path& file, std::string_view c
   std::vector<char> name(pattern.begin(), pattern.end());
   name.push_back('\0');
   const int fd = ::mkstemp(name.data());
-  if (fd < 0) throw std::runtime_error("cannot create a temporary file for " + file.string() + ": " + std::strerror(errno));
+  if (fd < 0)
+    throw std::runtime_error("cannot create a temporary file for " + file.string() + ": " +
+                             std::strerror(errno));
   const std::string temp(name.data());
   auto fail = [&](const char* what) {
     const std::string reason = std::strerror(errno);

@@ -120,8 +120,11 @@ void write_checkpoint(const std::filesystem::path& file, const Checkpoint& c) {
 
 Checkpoint read_checkpoint(const std::filesystem::path& file) {
   std::ifstream in(file, std::ios::binary);
-  if (!in) throw std::runtime_error("no checkpoint " + file.string() + " (output.checkpoint_every writes one)");
-  Reader r(std::string((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>()), file.string());
+  if (!in)
+    throw std::runtime_error("no checkpoint " + file.string() +
+                             " (output.checkpoint_every writes one)");
+  Reader r(std::string((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>()),
+           file.string());
   for (char m : kMagic)
     if (r.value<char>() != m) r.fail("not written by this version of Ordinate");
   Checkpoint c;

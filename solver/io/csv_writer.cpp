@@ -1,9 +1,8 @@
 #include "solver/io/csv_writer.hpp"
 
 #include <cstdio>
-#include <string>
-
 #include <glm/geometric.hpp>
+#include <string>
 
 #include "solver/core/probes.hpp"
 #include "solver/io/atomic_file.hpp"
@@ -22,8 +21,9 @@ constexpr const char* kTensor[9] = {"xx", "xy", "xz", "yx", "yy", "yz", "zx", "z
 
 }  // namespace
 
-void write_line(const std::filesystem::path& file, const LineSpec& line, const mesh::StructuredGrid& grid,
-                const MomentFields& m, const FrequencyBins& bins) {
+void write_line(const std::filesystem::path& file, const LineSpec& line,
+                const mesh::StructuredGrid& grid, const MomentFields& m,
+                const FrequencyBins& bins) {
   std::string out = "s,x,y,z,incident_radiation,energy_density,photon_density,F_x,F_y,F_z";
   for (const char* t : kTensor) out += std::string(",P_") + t;
   if (line.per_bin)
@@ -56,9 +56,11 @@ void write_line(const std::filesystem::path& file, const LineSpec& line, const m
 }
 
 void write_probe_spectra(const std::filesystem::path& file, const std::vector<glm::dvec3>& probes,
-                         const mesh::StructuredGrid& grid, const MomentFields& m, const FrequencyBins& bins) {
-  std::string out = "probe,x,y,z,bin,nu_low,nu_high,nu_center,incident_radiation,energy_density,"
-                    "incident_radiation_per_frequency\n";
+                         const mesh::StructuredGrid& grid, const MomentFields& m,
+                         const FrequencyBins& bins) {
+  std::string out =
+      "probe,x,y,z,bin,nu_low,nu_high,nu_center,incident_radiation,energy_density,"
+      "incident_radiation_per_frequency\n";
   for (std::size_t p = 0; p < probes.size(); ++p) {
     const MomentFields at = sample(grid, m, probes[p]);
     for (std::size_t g = 0; g < bins.count(); ++g) {
@@ -78,8 +80,8 @@ void write_probe_spectra(const std::filesystem::path& file, const std::vector<gl
   write_file_atomically(file, out);
 }
 
-ProbeSample sample_probes(double time, const std::vector<glm::dvec3>& probes, const mesh::StructuredGrid& grid,
-                          const MomentFields& m) {
+ProbeSample sample_probes(double time, const std::vector<glm::dvec3>& probes,
+                          const mesh::StructuredGrid& grid, const MomentFields& m) {
   ProbeSample s{time, {}};
   s.values.reserve(5 * probes.size());
   for (const glm::dvec3& p : probes) {
@@ -91,7 +93,8 @@ ProbeSample sample_probes(double time, const std::vector<glm::dvec3>& probes, co
   return s;
 }
 
-void write_probe_series(const std::filesystem::path& file, std::size_t probes, const std::vector<ProbeSample>& rows) {
+void write_probe_series(const std::filesystem::path& file, std::size_t probes,
+                        const std::vector<ProbeSample>& rows) {
   std::string out = "t";
   for (std::size_t p = 1; p <= probes; ++p)
     for (const char* q : {"incident_radiation", "energy_density", "F_x", "F_y", "F_z"})

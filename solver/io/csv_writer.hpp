@@ -18,29 +18,36 @@ namespace ordinate::io {
 inline std::string line_file(const std::string& problem, const LineSpec& line) {
   return problem + "_line_" + line.name + ".csv";
 }
-inline std::string probe_spectra_file(const std::string& problem) { return problem + "_probe_spectra.csv"; }
-inline std::string probe_series_file(const std::string& problem) { return problem + "_probe_series.csv"; }
+inline std::string probe_spectra_file(const std::string& problem) {
+  return problem + "_probe_spectra.csv";
+}
+inline std::string probe_series_file(const std::string& problem) {
+  return problem + "_probe_series.csv";
+}
 
 /// NAME_line_LINE.csv: per point the distance s from `from`, x, y, z, and G, u, n, F, P
 /// interpolated there (multilinear between cell centres), then G and u of each bin
 /// when the line asks (`moments` must then hold the per-bin fields).
-void write_line(const std::filesystem::path& file, const LineSpec& line, const mesh::StructuredGrid& grid,
-                const MomentFields& moments, const FrequencyBins& bins);
+void write_line(const std::filesystem::path& file, const LineSpec& line,
+                const mesh::StructuredGrid& grid, const MomentFields& moments,
+                const FrequencyBins& bins);
 
 /// NAME_probe_spectra.csv: per probe and bin the bin's edges and centre, its G and u at
 /// the probe, and G per unit frequency (G / bin width).
 void write_probe_spectra(const std::filesystem::path& file, const std::vector<glm::dvec3>& probes,
-                         const mesh::StructuredGrid& grid, const MomentFields& moments, const FrequencyBins& bins);
+                         const mesh::StructuredGrid& grid, const MomentFields& moments,
+                         const FrequencyBins& bins);
 
 /// One time level of the probe series: G, u and F at each probe.
 struct ProbeSample {
   double time;
   std::vector<double> values;  // per probe: G, u, F_x, F_y, F_z
 };
-ProbeSample sample_probes(double time, const std::vector<glm::dvec3>& probes, const mesh::StructuredGrid& grid,
-                          const MomentFields& moments);
+ProbeSample sample_probes(double time, const std::vector<glm::dvec3>& probes,
+                          const mesh::StructuredGrid& grid, const MomentFields& moments);
 
 /// NAME_probe_series.csv: one row per time level (the initial state and every step).
-void write_probe_series(const std::filesystem::path& file, std::size_t probes, const std::vector<ProbeSample>& rows);
+void write_probe_series(const std::filesystem::path& file, std::size_t probes,
+                        const std::vector<ProbeSample>& rows);
 
 }  // namespace ordinate::io

@@ -1,5 +1,14 @@
 #include "solver/io/deck_reader.hpp"
 
+#include <muParser.h>
+#include <toml++/toml.h>
+#include <vtkCellData.h>
+#include <vtkDataArray.h>
+#include <vtkImageData.h>
+#include <vtkNew.h>
+#include <vtkPointData.h>
+#include <vtkXMLImageDataReader.h>
+
 #include <algorithm>
 #include <cctype>
 #include <cmath>
@@ -9,15 +18,6 @@
 #include <map>
 #include <set>
 #include <sstream>
-
-#include <muParser.h>
-#include <toml++/toml.h>
-#include <vtkCellData.h>
-#include <vtkDataArray.h>
-#include <vtkImageData.h>
-#include <vtkNew.h>
-#include <vtkPointData.h>
-#include <vtkXMLImageDataReader.h>
 
 namespace ordinate::io {
 namespace {
@@ -51,7 +51,8 @@ struct DeckContext {
       std::string key, segment;
       std::stringstream parts(o.substr(0, o.find('=')));
       while (std::getline(parts, segment, '.'))
-        if (segment.empty() || !std::all_of(segment.begin(), segment.end(), [](char c) { return c >= '0' && c <= '9'; }))
+        if (segment.empty() || !std::all_of(segment.begin(), segment.end(),
+                                            [](char c) { return c >= '0' && c <= '9'; }))
           key += (key.empty() ? "" : ".") + segment;
       if (key == full_key || full_key.rfind(key, 0) == 0) return "--set " + o;
     }
@@ -65,17 +66,22 @@ class TableReader {
   TableReader(const toml::table& t, std::string prefix, const DeckContext& file)
       : table_(t), prefix_(std::move(prefix)), file_(file) {}
 
-  [[noreturn]] void fail(const toml::node& n, const std::string& key, const std::string& msg) const {
-    throw DeckError(file_.where(n.source(), prefix_ + key) + ": key '" + prefix_ + key + "': " + msg);
+  [[noreturn]] void fail(const toml::node& n, const std::string& key,
+                         const std::string& msg) const {
+    throw DeckError(file_.where(n.source(), prefix_ + key) + ": key '" + prefix_ + key +
+                    "': " + msg);
   }
   /// For a key that may be absent (its default then failed a check against another key):
   /// the message names the table's line instead.
-  [[noreturn]] void fail(const toml::node* n, const std::string& key, const std::string& msg) const {
+  [[noreturn]] void fail(const toml::node* n, const std::string& key,
+                         const std::string& msg) const {
     if (n) fail(*n, key, msg);
-    throw DeckError(file_.where(table_.source(), prefix_ + key) + ": key '" + prefix_ + key + "' (not set, default used): " + msg);
+    throw DeckError(file_.where(table_.source(), prefix_ + key) + ": key '" + prefix_ + key +
+                    "' (not set, default used): " + msg);
   }
   [[noreturn]] void fail_table(const std::string& msg) const {
-    throw DeckError(file_.where(table_.source(), prefix_) + ": [" + prefix_.substr(0, prefix_.size() ? prefix_.size() - 1 : 0) + "]: " + msg);
+    throw DeckError(file_.where(table_.source(), prefix_) + ": [" +
+                    prefix_.substr(0, prefix_.size() ? prefix_.size() - 1 : 0) + "]: " + msg);
   }
 
   /// Rejects any key outside `allowed`, suggesting the nearest valid one.
@@ -91,8 +97,9 @@ class TableReader {
       }
       std::string msg = "unknown key";
       if (!best.empty()) msg += "; did you mean '" + prefix_ + best + "'?";
-      throw DeckError(file_.where(key.source().begin.line ? key.source() : node.source(), prefix_ + k) +
-                      ": key '" + prefix_ + k + "': " + msg);
+      throw DeckError(
+          file_.where(key.source().begin.line ? key.source() : node.source(), prefix_ + k) +
+          ": key '" + prefix_ + k + "': " + msg);
     }
   }
 
@@ -103,7 +110,8 @@ class TableReader {
   /// written, never carried into a run.
   double number(const toml::node& n, const std::string& key) const {
     if (auto v = n.as_floating_point()) {
-      if (!std::isfinite(v->get())) fail(n, key, "must be a finite number, got " + std::to_string(v->get()));
+      if (!std::isfinite(v->get()))
+        fail(n, key, "must be a finite number, got " + std::to_string(v->get()));
       return v->get();
     }
     if (auto v = n.as_integer()) return static_cast<double>(v->get());
@@ -124,7 +132,9 @@ class TableReader {
     auto v = n->as_integer();
     if (!v) fail(*n, key, "expected an integer, got " + type_name(*n));
     if (v->get() < lo || v->get() > hi)
-      fail(*n, key, "value " + std::to_string(v->get()) + " out of range [" + std::to_string(lo) + ", " + std::to_string(hi) + "]");
+      fail(*n, key,
+           "value " + std::to_string(v->get()) + " out of range [" + std::to_string(lo) + ", " +
+               std::to_string(hi) + "]");
     return v->get();
   }
   bool boolean(const std::string& key, bool fallback) const {
@@ -141,7 +151,8 @@ class TableReader {
     if (!v) fail(*n, key, "expected a string, got " + type_name(*n));
     return v->get();
   }
-  std::string choice(const std::string& key, const std::string& fallback, const std::vector<std::string>& options) const {
+  std::string choice(const std::string& key, const std::string& fallback,
+                     const std::vector<std::string>& options) const {
     const std::string v = string(key, fallback);
     if (std::find(options.begin(), options.end(), v) != options.end()) return v;
     std::string list;
@@ -164,7 +175,9 @@ class TableReader {
   glm::dvec3 point(const toml::node& n, const std::string& key, int dimension) const {
     const auto v = numbers(n, key);
     if (static_cast<int>(v.size()) != dimension)
-      fail(n, key, "expected " + std::to_string(dimension) + " components (the grid is " + std::to_string(dimension) + "D), got " + std::to_string(v.size()));
+      fail(n, key,
+           "expected " + std::to_string(dimension) + " components (the grid is " +
+               std::to_string(dimension) + "D), got " + std::to_string(v.size()));
     glm::dvec3 p(0.0);
     for (int a = 0; a < dimension; ++a) p[a] = v[a];
     return p;
@@ -190,18 +203,21 @@ class TableReader {
   const DeckContext& file_;
 };
 
-const toml::table& subtable(const toml::table& root, const std::string& name, const DeckContext& file) {
+const toml::table& subtable(const toml::table& root, const std::string& name,
+                            const DeckContext& file) {
   static const toml::table empty;
   const toml::node* n = root.get(name);
   if (!n) return empty;
   if (auto t = n->as_table()) return *t;
-  throw DeckError(file.where(n->source(), name) + ": key '" + name + "': expected a table [" + name + "]");
+  throw DeckError(file.where(n->source(), name) + ": key '" + name + "': expected a table [" +
+                  name + "]");
 }
 
 /// Checks that an expression compiles and evaluates with the variables a field may use
 /// (x, y, z, nu and `extra`); returns the variables it uses.
-std::set<std::string> check_expression(const std::string& expr, const TableReader& r, const toml::node& n,
-                                       const std::string& key, const std::vector<std::string>& extra) {
+std::set<std::string> check_expression(const std::string& expr, const TableReader& r,
+                                       const toml::node& n, const std::string& key,
+                                       const std::vector<std::string>& extra) {
   std::vector<std::string> names{"x", "y", "z", "nu"};
   names.insert(names.end(), extra.begin(), extra.end());
   try {
@@ -241,17 +257,20 @@ void check_image_header(const std::filesystem::path& path, Fail&& fail) {
   double points = 1.0;
   for (int a = 0; a < 3; ++a) {
     long long lo = 0, hi = 0;
-    if (!(extent >> lo >> hi) || hi < lo) fail(path.string() + ": malformed WholeExtent in its header");
+    if (!(extent >> lo >> hi) || hi < lo)
+      fail(path.string() + ": malformed WholeExtent in its header");
     points *= static_cast<double>(hi - lo) + 1.0;
   }
   if (points > kMaxImagePoints)
-    fail(path.string() + ": its header claims " + std::to_string(points) + " points, more than the limit of " +
+    fail(path.string() + ": its header claims " + std::to_string(points) +
+         " points, more than the limit of " +
          std::to_string(static_cast<long long>(kMaxImagePoints)));
 }
 
 /// { vti = "file.vti", array = "name", sampling = "nearest" | "trilinear" }: an image's
 /// cell data (sampled at cell centres) or point data, the path relative to the deck.
-std::shared_ptr<const SampledField> sampled_field(const TableReader& r, const toml::table& t, const std::string& key) {
+std::shared_ptr<const SampledField> sampled_field(const TableReader& r, const toml::table& t,
+                                                  const std::string& key) {
   TableReader s(t, r.prefix() + key + ".", r.file());
   s.allow_only({"vti", "array", "sampling"});
   const std::string file = s.string("vti", "");
@@ -263,34 +282,43 @@ std::shared_ptr<const SampledField> sampled_field(const TableReader& r, const to
   // exist on the machine; inside it, the message says exactly what is wrong.
   namespace fs = std::filesystem;
   std::error_code dir_error, path_error, ec;
-  const fs::path deck_dir = fs::weakly_canonical(fs::absolute(fs::path(r.file().path)).parent_path(), dir_error);
+  const fs::path deck_dir =
+      fs::weakly_canonical(fs::absolute(fs::path(r.file().path)).parent_path(), dir_error);
   const fs::path path = fs::path(r.file().path).parent_path() / file;
   const fs::path resolved = fs::weakly_canonical(fs::absolute(path), path_error);
-  const bool inside = !dir_error && !path_error &&
-                      std::mismatch(deck_dir.begin(), deck_dir.end(), resolved.begin(), resolved.end()).first ==
-                          deck_dir.end();
+  const bool inside =
+      !dir_error && !path_error &&
+      std::mismatch(deck_dir.begin(), deck_dir.end(), resolved.begin(), resolved.end()).first ==
+          deck_dir.end();
   auto fail_image = [&](const toml::node& at, const std::string& which, const std::string& why) {
-    s.fail(at, which,
-           inside ? why
-                  : "'" + file + "' is outside the deck's directory and cannot be used as a field image (missing, "
-                    "unreadable, not a regular file, or not a VTK ImageData within the limits); images in the "
-                    "deck's directory or below get a precise diagnosis");
+    s.fail(
+        at, which,
+        inside
+            ? why
+            : "'" + file +
+                  "' is outside the deck's directory and cannot be used as a field image (missing, "
+                  "unreadable, not a regular file, or not a VTK ImageData within the limits); "
+                  "images in the "
+                  "deck's directory or below get a precise diagnosis");
   };
   const toml::node& vti = *s.get("vti");
   if (!fs::exists(path, ec)) fail_image(vti, "vti", "no such file: " + path.string());
   if (!fs::is_regular_file(path, ec))
-    fail_image(vti, "vti", path.string() + " is not a regular file (a FIFO, device or directory is refused)");
+    fail_image(vti, "vti",
+               path.string() + " is not a regular file (a FIFO, device or directory is refused)");
   check_image_header(path, [&](const std::string& why) { fail_image(vti, "vti", why); });
   vtkNew<vtkXMLImageDataReader> reader;
   reader->SetFileName(path.string().c_str());
   reader->Update();
   vtkImageData* image = reader->GetOutput();
-  if (!image || image->GetNumberOfPoints() == 0) fail_image(vti, "vti", "cannot read " + path.string() + " as image data");
+  if (!image || image->GetNumberOfPoints() == 0)
+    fail_image(vti, "vti", "cannot read " + path.string() + " as image data");
   vtkDataArray* cells = image->GetCellData()->GetArray(name.c_str());
   vtkDataArray* points = cells ? nullptr : image->GetPointData()->GetArray(name.c_str());
   vtkDataArray* array = cells ? cells : points;
   if (!array || array->GetNumberOfComponents() != 1)
-    fail_image(s.get("array") ? *s.get("array") : vti, "array", "no scalar array '" + name + "' in " + path.string());
+    fail_image(s.get("array") ? *s.get("array") : vti, "array",
+               "no scalar array '" + name + "' in " + path.string());
   auto out = std::make_shared<SampledField>();
   int dims[3];
   double origin[3], spacing[3];
@@ -310,7 +338,8 @@ std::shared_ptr<const SampledField> sampled_field(const TableReader& r, const to
   for (vtkIdType i = 0; i < array->GetNumberOfTuples(); ++i) {
     out->values.push_back(array->GetComponent(i, 0));
     if (!std::isfinite(out->values.back()))
-      fail_image(vti, "vti", path.string() + ": array '" + name + "' holds a value that is not finite");
+      fail_image(vti, "vti",
+                 path.string() + ": array '" + name + "' holds a value that is not finite");
   }
   return out;
 }
@@ -327,7 +356,8 @@ FieldSpec field(const TableReader& r, const std::string& key, const std::string&
   if (auto s = n.as_string()) {
     f.expression = s->get();
     const auto used = check_expression(f.expression, r, n, key, extra);
-    f.directional = std::any_of(kDirection.begin(), kDirection.end(), [&](const std::string& v) { return used.count(v); });
+    f.directional = std::any_of(kDirection.begin(), kDirection.end(),
+                                [&](const std::string& v) { return used.count(v); });
     f.time_dependent = used.count("t") > 0;
     f.frequency_dependent = used.count("nu") > 0;
   } else {
@@ -342,7 +372,9 @@ void read_problem(const toml::table& root, const DeckContext& file, Scene& s) {
   r.allow_only({"name", "mode", "units"});
   // The name becomes file names (NAME.pvd, NAME_0000.vti) and XML attributes: a name
   // taken from the deck's file name keeps only plain characters, a given one must be plain.
-  auto plain_char = [](char c) { return std::isalnum(static_cast<unsigned char>(c)) || c == '_' || c == '-' || c == '.'; };
+  auto plain_char = [](char c) {
+    return std::isalnum(static_cast<unsigned char>(c)) || c == '_' || c == '-' || c == '.';
+  };
   for (char& c : s.name)
     if (!plain_char(c)) c = '_';
   s.name = r.string("name", s.name);
@@ -350,7 +382,8 @@ void read_problem(const toml::table& root, const DeckContext& file, Scene& s) {
                      std::all_of(s.name.begin(), s.name.end(), plain_char);
   if (!plain && r.has("name"))
     r.fail(r.get("name"), "name",
-           "\"" + s.name.substr(0, 100) + "\" is not a plain file name: use 1 to 100 letters, digits, '_', '-' or '.'");
+           "\"" + s.name.substr(0, 100) +
+               "\" is not a plain file name: use 1 to 100 letters, digits, '_', '-' or '.'");
   if (s.name.empty() || s.name.find_first_of("/\\") != std::string::npos)
     r.fail(r.get("name"), "name", "must be a non-empty file stem without slashes");
   s.time.transient = r.choice("mode", "steady", {"steady", "transient"}) == "transient";
@@ -364,16 +397,19 @@ void read_grid(const toml::table& root, const DeckContext& file, Scene& s) {
   const toml::node* cn = r.get("cells");
   if (!cn) r.fail_table("missing key 'cells'");
   auto arr = cn->as_array();
-  if (!arr || arr->empty() || arr->size() > 3) r.fail(*cn, "cells", "expected an array of 1, 2 or 3 integers");
+  if (!arr || arr->empty() || arr->size() > 3)
+    r.fail(*cn, "cells", "expected an array of 1, 2 or 3 integers");
   s.dimension = static_cast<int>(arr->size());
   for (int a = 0; a < s.dimension; ++a) {
     auto v = (*arr)[a].as_integer();
-    if (!v || v->get() < 1 || v->get() > 100000) r.fail(*cn, "cells", "entries must be integers in [1, 100000]");
+    if (!v || v->get() < 1 || v->get() > 100000)
+      r.fail(*cn, "cells", "entries must be integers in [1, 100000]");
     s.cells[a] = static_cast<std::size_t>(v->get());
   }
   const glm::dvec3 lo = r.point("lower", s.dimension), hi = r.point("upper", s.dimension);
   for (int a = 0; a < s.dimension; ++a) {
-    if (!(hi[a] > lo[a])) r.fail(r.get("upper"), "upper", "each component must exceed grid.lower's");
+    if (!(hi[a] > lo[a]))
+      r.fail(r.get("upper"), "upper", "each component must exceed grid.lower's");
     s.lower[a] = lo[a];
     s.upper[a] = hi[a];
   }
@@ -390,7 +426,8 @@ void read_parallel(const toml::table& root, const DeckContext& file, Scene& s) {
   if (const toml::node* p = r.get("pipeline_items")) {
     auto v = p->as_integer();
     if (!v || v->get() < 0 || v->get() > 1000000)
-      r.fail(*p, "pipeline_items", "expected an integer from 0 (a whole direction group per message) to 1000000");
+      r.fail(*p, "pipeline_items",
+             "expected an integer from 0 (a whole direction group per message) to 1000000");
     s.pipeline_items = static_cast<int>(v->get());
   }
   if (const toml::node* p = r.get("pipeline_slabs")) {
@@ -403,12 +440,16 @@ void read_parallel(const toml::table& root, const DeckContext& file, Scene& s) {
   if (!n) return;
   auto arr = n->as_array();
   if (!arr || static_cast<int>(arr->size()) != s.dimension)
-    r.fail(*n, "ranks", "expected an array of " + std::to_string(s.dimension) + " integer(s), one per grid axis");
+    r.fail(
+        *n, "ranks",
+        "expected an array of " + std::to_string(s.dimension) + " integer(s), one per grid axis");
   for (int a = 0; a < s.dimension; ++a) {
     auto v = (*arr)[static_cast<std::size_t>(a)].as_integer();
-    if (!v || v->get() < 1 || static_cast<std::size_t>(v->get()) > s.cells[static_cast<std::size_t>(a)])
-      r.fail(*n, "ranks", "entry " + std::to_string(a) + " must be an integer from 1 to grid.cells's (" +
-                             std::to_string(s.cells[static_cast<std::size_t>(a)]) + ")");
+    if (!v || v->get() < 1 ||
+        static_cast<std::size_t>(v->get()) > s.cells[static_cast<std::size_t>(a)])
+      r.fail(*n, "ranks",
+             "entry " + std::to_string(a) + " must be an integer from 1 to grid.cells's (" +
+                 std::to_string(s.cells[static_cast<std::size_t>(a)]) + ")");
     s.process_grid[static_cast<std::size_t>(a)] = static_cast<int>(v->get());
   }
   s.process_grid_where = file.where(n->source(), "parallel.ranks") + ": key 'parallel.ranks'";
@@ -421,7 +462,8 @@ void read_angles(const toml::table& root, const DeckContext& file, Scene& s) {
   s.n_phi = static_cast<int>(r.integer("n_phi", s.n_phi, 2, 1024));
   if (s.n_mu % 2) r.fail(r.get("n_mu"), "n_mu", "must be even (symmetric quadrature)");
   if (s.n_phi % 2) r.fail(r.get("n_phi"), "n_phi", "must be even (reflection partners)");
-  s.polar_axis = r.choice("polar_axis", "z", {"z", "x"}) == "x" ? quadrature::PolarAxis::x : quadrature::PolarAxis::z;
+  s.polar_axis = r.choice("polar_axis", "z", {"z", "x"}) == "x" ? quadrature::PolarAxis::x
+                                                                : quadrature::PolarAxis::z;
 }
 
 void read_frequency(const toml::table& root, const DeckContext& file, Scene& s) {
@@ -451,17 +493,22 @@ void read_frequency(const toml::table& root, const DeckContext& file, Scene& s) 
     const std::size_t bins = s.frequency_edges.size() - 1;
     auto rows = n->as_array();
     if (!rows || rows->size() != bins)
-      r.fail(*n, "redistribution", "expected " + std::to_string(bins) + " rows (one per bin) of " + std::to_string(bins) + " numbers");
+      r.fail(*n, "redistribution",
+             "expected " + std::to_string(bins) + " rows (one per bin) of " + std::to_string(bins) +
+                 " numbers");
     for (const auto& row : *rows) {
       const auto values = r.numbers(row, "redistribution");
-      if (values.size() != bins) r.fail(row, "redistribution", "each row needs " + std::to_string(bins) + " numbers");
+      if (values.size() != bins)
+        r.fail(row, "redistribution", "each row needs " + std::to_string(bins) + " numbers");
       double sum = 0.0;
       for (double v : values) {
         if (!(v >= 0.0)) r.fail(row, "redistribution", "probabilities must be >= 0");
         sum += v;
       }
       if (std::abs(sum - 1.0) > 1e-12)
-        r.fail(row, "redistribution", "each row must sum to 1 (photons are conserved); this one sums to " + std::to_string(sum));
+        r.fail(row, "redistribution",
+               "each row must sum to 1 (photons are conserved); this one sums to " +
+                   std::to_string(sum));
       s.redistribution.insert(s.redistribution.end(), values.begin(), values.end());
     }
   }
@@ -469,7 +516,8 @@ void read_frequency(const toml::table& root, const DeckContext& file, Scene& s) 
 
 ShapeSpec read_shape(const TableReader& r, int dimension) {
   ShapeSpec sh;
-  const std::string kind = r.choice("shape", "everywhere", {"everywhere", "box", "sphere", "cylinder"});
+  const std::string kind =
+      r.choice("shape", "everywhere", {"everywhere", "box", "sphere", "cylinder"});
   auto forbid = [&](std::initializer_list<const char*> keys) {
     for (const char* k : keys)
       if (r.has(k)) r.fail(r.get(k), k, "not used by shape \"" + kind + "\"");
@@ -500,21 +548,26 @@ void read_regions(const toml::table& root, const DeckContext& file, Scene& s) {
   const toml::node* n = root.get("region");
   if (!n) return;
   auto arr = n->as_array();
-  if (!arr) throw DeckError(file.where(n->source(), "region") + ": key 'region': expected [[region]] tables");
+  if (!arr)
+    throw DeckError(file.where(n->source(), "region") +
+                    ": key 'region': expected [[region]] tables");
   int index = 0;
   for (const auto& el : *arr) {
     ++index;
     auto t = el.as_table();
-    if (!t) throw DeckError(file.where(el.source(), "region") + ": key 'region': expected [[region]] tables");
+    if (!t)
+      throw DeckError(file.where(el.source(), "region") +
+                      ": key 'region': expected [[region]] tables");
     TableReader r(*t, "region.", file);
-    r.allow_only({"shape", "lower", "upper", "center", "radius", "axis", "sigma_a", "sigma_s", "phase", "source",
-                  "temperature", "eta"});
+    r.allow_only({"shape", "lower", "upper", "center", "radius", "axis", "sigma_a", "sigma_s",
+                  "phase", "source", "temperature", "eta"});
     RegionSpec reg;
     reg.origin = "region " + std::to_string(index);
     reg.origin_line = file.where(t->source(), "region");
     reg.shape = read_shape(r, s.dimension);
     // Transient problems may make any field depend on t.
-    const std::vector<std::string> time = s.time.transient ? std::vector<std::string>{"t"} : std::vector<std::string>{};
+    const std::vector<std::string> time =
+        s.time.transient ? std::vector<std::string>{"t"} : std::vector<std::string>{};
     std::vector<std::string> source_vars = kDirection;
     source_vars.insert(source_vars.end(), time.begin(), time.end());
     // Direction-dependent absorption (anisotropic media); scattering stays isotropic in it.
@@ -526,7 +579,8 @@ void read_regions(const toml::table& root, const DeckContext& file, Scene& s) {
       // A temperature belongs to the matter, not to a frequency: B_nu(T) supplies the nu.
       if (reg.temperature->frequency_dependent)
         r.fail(r.get("temperature"), "temperature",
-               "may not depend on nu: a temperature belongs to the matter, and B_nu(T) over each bin supplies "
+               "may not depend on nu: a temperature belongs to the matter, and B_nu(T) over each "
+               "bin supplies "
                "the frequency dependence");
     }
     if (r.has("eta")) {
@@ -537,14 +591,17 @@ void read_regions(const toml::table& root, const DeckContext& file, Scene& s) {
     }
     if (const toml::node* ph = r.get("phase")) {
       if (auto str = ph->as_string()) {
-        if (str->get() != "isotropic") r.fail(*ph, "phase", "expected \"isotropic\" or { henyey_greenstein = g }");
+        if (str->get() != "isotropic")
+          r.fail(*ph, "phase", "expected \"isotropic\" or { henyey_greenstein = g }");
         reg.henyey_greenstein_g = 0.0;
       } else if (auto pt = ph->as_table()) {
         TableReader pr(*pt, "region.phase.", file);
         pr.allow_only({"henyey_greenstein"});
-        if (!pr.has("henyey_greenstein")) r.fail(*ph, "phase", "expected { henyey_greenstein = g }");
+        if (!pr.has("henyey_greenstein"))
+          r.fail(*ph, "phase", "expected { henyey_greenstein = g }");
         const double g = pr.number(*pr.get("henyey_greenstein"), "henyey_greenstein");
-        if (!(g > -1.0 && g < 1.0)) pr.fail(*pr.get("henyey_greenstein"), "henyey_greenstein", "g must lie in (-1, 1)");
+        if (!(g > -1.0 && g < 1.0))
+          pr.fail(*pr.get("henyey_greenstein"), "henyey_greenstein", "g must lie in (-1, 1)");
         reg.henyey_greenstein_g = g;
       } else {
         r.fail(*ph, "phase", "expected \"isotropic\" or { henyey_greenstein = g }");
@@ -561,45 +618,62 @@ void read_boundary(const toml::table& root, const DeckContext& file, Scene& s) {
     const std::string key = kFaceNames[f];
     const toml::node* n = r.get(key);
     if (!n) continue;
-    if (f / 2 >= s.dimension) r.fail(*n, key, "the grid is " + std::to_string(s.dimension) + "D: it has no " + key + " face");
+    if (f / 2 >= s.dimension)
+      r.fail(*n, key,
+             "the grid is " + std::to_string(s.dimension) + "D: it has no " + key + " face");
     BoundarySpec& b = s.boundaries[f];
-    const std::string expected = "expected \"vacuum\", \"reflective\", \"periodic\", { isotropic = L }, { temperature = T } or { beam = { direction = [...], flux = F } }";
+    const std::string expected =
+        "expected \"vacuum\", \"reflective\", \"periodic\", { isotropic = L }, { temperature = T } "
+        "or { beam = { direction = [...], flux = F } }";
     if (auto str = n->as_string()) {
       const std::string v = str->get();
-      if (v == "vacuum") b.kind = FaceKind::vacuum;
-      else if (v == "reflective") b.kind = FaceKind::reflective;
-      else if (v == "periodic") b.kind = FaceKind::periodic;
-      else r.fail(*n, key, "\"" + v + "\": " + expected);
+      if (v == "vacuum")
+        b.kind = FaceKind::vacuum;
+      else if (v == "reflective")
+        b.kind = FaceKind::reflective;
+      else if (v == "periodic")
+        b.kind = FaceKind::periodic;
+      else
+        r.fail(*n, key, "\"" + v + "\": " + expected);
     } else if (auto t = n->as_table()) {
       TableReader br(*t, "boundary." + key + ".", file);
       br.allow_only({"isotropic", "beam", "temperature"});
-      if (static_cast<int>(br.has("isotropic")) + br.has("beam") + br.has("temperature") != 1) r.fail(*n, key, expected);
+      if (static_cast<int>(br.has("isotropic")) + br.has("beam") + br.has("temperature") != 1)
+        r.fail(*n, key, expected);
       if (br.has("temperature")) {
         b.kind = FaceKind::isotropic;
         b.temperature = br.number(*br.get("temperature"), "temperature");
-        if (!(*b.temperature >= 0.0)) br.fail(*br.get("temperature"), "temperature", "must be >= 0");
+        if (!(*b.temperature >= 0.0))
+          br.fail(*br.get("temperature"), "temperature", "must be >= 0");
       } else if (br.has("isotropic")) {
         b.kind = FaceKind::isotropic;
         b.radiance = br.number(*br.get("isotropic"), "isotropic");
-        if (!(b.radiance >= 0.0)) br.fail(*br.get("isotropic"), "isotropic", "radiance must be >= 0");
+        if (!(b.radiance >= 0.0))
+          br.fail(*br.get("isotropic"), "isotropic", "radiance must be >= 0");
       } else {
         auto bt = br.get("beam")->as_table();
         if (!bt) br.fail(*br.get("beam"), "beam", "expected { direction = [...], flux = F }");
         TableReader beam(*bt, "boundary." + key + ".beam.", file);
         beam.allow_only({"direction", "flux", "lower", "upper"});
-        if (beam.has("lower") != beam.has("upper")) beam.fail_table("give both 'lower' and 'upper' of the lit window, or neither");
-        if (beam.has("lower")) b.window = std::make_pair(beam.point("lower", s.dimension), beam.point("upper", s.dimension));
+        if (beam.has("lower") != beam.has("upper"))
+          beam.fail_table("give both 'lower' and 'upper' of the lit window, or neither");
+        if (beam.has("lower"))
+          b.window =
+              std::make_pair(beam.point("lower", s.dimension), beam.point("upper", s.dimension));
         b.kind = FaceKind::beam;
         b.normal_flux = beam.number("flux", 0.0);
         if (!(b.normal_flux >= 0.0)) beam.fail(*beam.get("flux"), "flux", "must be >= 0");
         const auto d = beam.numbers("direction");
-        if (d.size() != 3) beam.fail(*beam.get("direction"), "direction", "expected three components");
+        if (d.size() != 3)
+          beam.fail(*beam.get("direction"), "direction", "expected three components");
         glm::dvec3 dir(d[0], d[1], d[2]);
         const double len = std::sqrt(dir.x * dir.x + dir.y * dir.y + dir.z * dir.z);
         if (!(len > 0.0)) beam.fail(*beam.get("direction"), "direction", "must be non-zero");
         dir /= len;
         const double inward = (f % 2 == 0 ? 1.0 : -1.0) * dir[f / 2];
-        if (!(inward > 0.0)) beam.fail(*beam.get("direction"), "direction", "must point into the domain through " + key);
+        if (!(inward > 0.0))
+          beam.fail(*beam.get("direction"), "direction",
+                    "must point into the domain through " + key);
         b.direction = dir;
       }
     } else {
@@ -607,21 +681,26 @@ void read_boundary(const toml::table& root, const DeckContext& file, Scene& s) {
     }
   }
   for (int axis = 0; axis < s.dimension; ++axis) {
-    const bool lo = s.boundaries[2 * axis].kind == FaceKind::periodic, hi = s.boundaries[2 * axis + 1].kind == FaceKind::periodic;
+    const bool lo = s.boundaries[2 * axis].kind == FaceKind::periodic,
+               hi = s.boundaries[2 * axis + 1].kind == FaceKind::periodic;
     if (lo != hi) {
       const std::string key = kFaceNames[lo ? 2 * axis : 2 * axis + 1];
-      r.fail(r.get(key), key, "periodic faces come in pairs: set both " + std::string(kFaceNames[2 * axis]) + " and " + kFaceNames[2 * axis + 1]);
+      r.fail(r.get(key), key,
+             "periodic faces come in pairs: set both " + std::string(kFaceNames[2 * axis]) +
+                 " and " + kFaceNames[2 * axis + 1]);
     }
   }
 }
 
 void read_time(const toml::table& root, const DeckContext& file, Scene& s) {
   if (!root.contains("time")) {
-    if (s.time.transient) throw DeckError(file.path + ":1: problem.mode = \"transient\" needs a [time] table");
+    if (s.time.transient)
+      throw DeckError(file.path + ":1: problem.mode = \"transient\" needs a [time] table");
     return;
   }
   TableReader r(subtable(root, "time", file), "time.", file);
-  if (!s.time.transient) r.fail_table("only transient problems have a [time] table (set problem.mode = \"transient\")");
+  if (!s.time.transient)
+    r.fail_table("only transient problems have a [time] table (set problem.mode = \"transient\")");
   r.allow_only({"start", "end", "step", "cfl", "scheme", "initial", "output_every"});
   s.time.start = r.number("start", 0.0);
   if (!r.has("end")) r.fail_table("missing key 'end'");
@@ -633,12 +712,14 @@ void read_time(const toml::table& root, const DeckContext& file, Scene& s) {
     const double steps = (s.time.end - s.time.start) / s.time.step;
     if (!(steps <= kMaxTimeSteps))
       r.fail(r.get("step"), "step",
-             "gives " + std::to_string(steps) + " steps over [start, end], more than the limit of " +
+             "gives " + std::to_string(steps) +
+                 " steps over [start, end], more than the limit of " +
                  std::to_string(static_cast<long long>(kMaxTimeSteps)));
   }
   if (r.has("cfl")) s.time.cfl = r.positive("cfl", 0.0);
-  s.time.scheme = r.choice("scheme", "backward_euler", {"backward_euler", "bdf2"}) == "bdf2" ? TimeScheme::bdf2
-                                                                                          : TimeScheme::backward_euler;
+  s.time.scheme = r.choice("scheme", "backward_euler", {"backward_euler", "bdf2"}) == "bdf2"
+                      ? TimeScheme::bdf2
+                      : TimeScheme::backward_euler;
   s.time.output_every = static_cast<int>(r.integer("output_every", 1, 1, 1000000000));
   if (const toml::node* n = r.get("initial")) {
     if (auto str = n->as_string(); str && str->get() == "vacuum") {
@@ -653,12 +734,15 @@ void read_time(const toml::table& root, const DeckContext& file, Scene& s) {
 
 void read_solver(const toml::table& root, const DeckContext& file, Scene& s) {
   TableReader r(subtable(root, "solver", file), "solver.", file);
-  r.allow_only({"scheme", "angular_scheme", "tolerance", "max_iterations", "scattering_order", "acceleration", "krylov_restart",
-                "first_collision", "first_collision_tolerance", "error_estimate", "petsc_options"});
-  s.scheme = r.choice("scheme", "step", {"step", "diamond"}) == "diamond" ? SpatialScheme::diamond : SpatialScheme::step;
-  s.angular_scheme = r.choice("angular_scheme", "second_order", {"second_order", "upwind"}) == "upwind"
-                       ? AngularScheme::upwind
-                       : AngularScheme::second_order;
+  r.allow_only({"scheme", "angular_scheme", "tolerance", "max_iterations", "scattering_order",
+                "acceleration", "krylov_restart", "first_collision", "first_collision_tolerance",
+                "error_estimate", "petsc_options"});
+  s.scheme = r.choice("scheme", "step", {"step", "diamond"}) == "diamond" ? SpatialScheme::diamond
+                                                                          : SpatialScheme::step;
+  s.angular_scheme =
+      r.choice("angular_scheme", "second_order", {"second_order", "upwind"}) == "upwind"
+          ? AngularScheme::upwind
+          : AngularScheme::second_order;
   s.tolerance = r.positive("tolerance", s.tolerance);
   s.max_iterations = static_cast<int>(r.integer("max_iterations", s.max_iterations, 1, 100000000));
   s.scattering_order = static_cast<int>(r.integer("scattering_order", s.scattering_order, 1, 32));
@@ -670,53 +754,69 @@ void read_solver(const toml::table& root, const DeckContext& file, Scene& s) {
                                     : Acceleration::automatic;
   s.krylov_restart = static_cast<int>(r.integer("krylov_restart", s.krylov_restart, 2, 500));
   const std::string fc = r.choice("first_collision", "auto", {"auto", "on", "off"});
-  s.first_collision = fc == "on" ? FirstCollisionMode::on : fc == "off" ? FirstCollisionMode::off : FirstCollisionMode::automatic;
-  s.first_collision_tolerance = r.positive("first_collision_tolerance", s.first_collision_tolerance);
+  s.first_collision = fc == "on"    ? FirstCollisionMode::on
+                      : fc == "off" ? FirstCollisionMode::off
+                                    : FirstCollisionMode::automatic;
+  s.first_collision_tolerance =
+      r.positive("first_collision_tolerance", s.first_collision_tolerance);
   if (s.first_collision_tolerance > 0.5)
-    r.fail(*r.get("first_collision_tolerance"), "first_collision_tolerance", "must be at most 0.5 (a relative error)");
+    r.fail(*r.get("first_collision_tolerance"), "first_collision_tolerance",
+           "must be at most 0.5 (a relative error)");
   s.error_estimate = r.choice("error_estimate", "off", {"off", "companions"}) == "companions";
   s.petsc_options = r.string("petsc_options", "");
   // PETSc takes "-name [value] -name ...": a first word without its dash would be
   // ignored without a word, so it is refused here.
-  if (const auto first = s.petsc_options.find_first_not_of(" \t"); first != std::string::npos && s.petsc_options[first] != '-')
+  if (const auto first = s.petsc_options.find_first_not_of(" \t");
+      first != std::string::npos && s.petsc_options[first] != '-')
     r.fail(*r.get("petsc_options"), "petsc_options",
-           "must be PETSc options, each starting with '-' (e.g. \"-transport_ksp_monitor -diffusion_pc_type gamg\")");
+           "must be PETSc options, each starting with '-' (e.g. \"-transport_ksp_monitor "
+           "-diffusion_pc_type gamg\")");
   if (r.has("first_collision"))
-    s.first_collision_where = file.where(r.get("first_collision")->source(), "solver.first_collision") +
-                              ": key 'solver.first_collision'";
+    s.first_collision_where =
+        file.where(r.get("first_collision")->source(), "solver.first_collision") +
+        ": key 'solver.first_collision'";
 }
 
 void read_output(const toml::table& root, const DeckContext& file, Scene& s) {
   TableReader r(subtable(root, "output", file), "output.", file);
-  r.allow_only({"vtk", "per_bin", "probes", "probe_references", "average", "reference_tolerance", "line",
-                "checkpoint_every", "target", "pieces"});
+  r.allow_only({"vtk", "per_bin", "probes", "probe_references", "average", "reference_tolerance",
+                "line", "checkpoint_every", "target", "pieces"});
   s.time.checkpoint_every = static_cast<int>(r.integer("checkpoint_every", 0, 0, 1000000000));
   if (s.time.checkpoint_every > 0 && !s.time.transient)
-    r.fail(r.get("checkpoint_every"), "checkpoint_every", "checkpoints are for transient runs (problem.mode = \"transient\")");
+    r.fail(r.get("checkpoint_every"), "checkpoint_every",
+           "checkpoints are for transient runs (problem.mode = \"transient\")");
   // Points where the solution is sampled must lie in the domain (interpolation would
   // otherwise clamp them silently to the nearest boundary value).
-  auto inside = [&s](const TableReader& t, const toml::node& n, const std::string& key, const glm::dvec3& p) {
+  auto inside = [&s](const TableReader& t, const toml::node& n, const std::string& key,
+                     const glm::dvec3& p) {
     for (int a = 0; a < s.dimension; ++a)
-      if (!(p[a] >= s.lower[static_cast<std::size_t>(a)] && p[a] <= s.upper[static_cast<std::size_t>(a)]))
-        t.fail(n, key, "point outside the grid (axis " + std::to_string(a) + ": " + std::to_string(p[a]) +
-                           " not in [" + std::to_string(s.lower[static_cast<std::size_t>(a)]) + ", " +
-                           std::to_string(s.upper[static_cast<std::size_t>(a)]) + "])");
+      if (!(p[a] >= s.lower[static_cast<std::size_t>(a)] &&
+            p[a] <= s.upper[static_cast<std::size_t>(a)]))
+        t.fail(n, key,
+               "point outside the grid (axis " + std::to_string(a) + ": " + std::to_string(p[a]) +
+                   " not in [" + std::to_string(s.lower[static_cast<std::size_t>(a)]) + ", " +
+                   std::to_string(s.upper[static_cast<std::size_t>(a)]) + "])");
     return p;
   };
   s.reference_tolerance = r.positive("reference_tolerance", s.reference_tolerance);
   s.write_vtk = r.boolean("vtk", s.write_vtk);
   const std::string pieces = r.choice("pieces", "auto", {"auto", "gathered", "per_rank"});
-  s.pieces = pieces == "gathered" ? OutputPieces::gathered : pieces == "per_rank" ? OutputPieces::per_rank : OutputPieces::automatic;
+  s.pieces = pieces == "gathered"   ? OutputPieces::gathered
+             : pieces == "per_rank" ? OutputPieces::per_rank
+                                    : OutputPieces::automatic;
   s.per_bin_moments = r.boolean("per_bin", s.per_bin_moments);
   if (const toml::node* n = r.get("probes")) {
     auto arr = n->as_array();
     if (!arr) r.fail(*n, "probes", "expected an array of points");
-    for (const auto& p : *arr) s.probes.push_back(inside(r, p, "probes", r.point(p, "probes", s.dimension)));
+    for (const auto& p : *arr)
+      s.probes.push_back(inside(r, p, "probes", r.point(p, "probes", s.dimension)));
   }
   if (const toml::node* n = r.get("probe_references")) {
     s.probe_references = r.numbers(*n, "probe_references");
     if (s.probe_references.size() != s.probes.size())
-      r.fail(*n, "probe_references", "needs one value per entry of output.probes (" + std::to_string(s.probes.size()) + ")");
+      r.fail(
+          *n, "probe_references",
+          "needs one value per entry of output.probes (" + std::to_string(s.probes.size()) + ")");
   }
   // [[output.KEY]] entries, each read by `entry` with a reader for its own keys.
   auto for_each_table = [&](const std::string& key, const auto& entry) {
@@ -732,8 +832,8 @@ void read_output(const toml::table& root, const DeckContext& file, Scene& s) {
   };
   for_each_table("average", [&](const TableReader& a) {
     a.allow_only({"name", "lower", "upper", "reference"});
-    AverageSpec spec{a.string("name", "average_" + std::to_string(s.averages.size())), a.point("lower", s.dimension),
-                     a.point("upper", s.dimension), std::nullopt};
+    AverageSpec spec{a.string("name", "average_" + std::to_string(s.averages.size())),
+                     a.point("lower", s.dimension), a.point("upper", s.dimension), std::nullopt};
     if (a.has("reference")) spec.reference = a.number(*a.get("reference"), "reference");
     s.averages.push_back(spec);
   });
@@ -742,14 +842,22 @@ void read_output(const toml::table& root, const DeckContext& file, Scene& s) {
     if (!arr || arr->empty()) r.fail(*n, "target", "expected a non-empty array of output names");
     for (const auto& el : *arr) {
       const auto name = el.value<std::string>();
-      if (!name) r.fail(el, "target", "expected a string such as \"probe 1\", \"average NAME\", \"absorption\" or \"outflow xmax\"");
+      if (!name)
+        r.fail(el, "target",
+               "expected a string such as \"probe 1\", \"average NAME\", \"absorption\" or "
+               "\"outflow xmax\"");
       bool known = *name == "absorption";
-      for (std::size_t i = 1; i <= s.probes.size(); ++i) known = known || *name == "probe " + std::to_string(i);
+      for (std::size_t i = 1; i <= s.probes.size(); ++i)
+        known = known || *name == "probe " + std::to_string(i);
       for (const AverageSpec& a : s.averages) known = known || *name == "average " + a.name;
-      for (int f = 0; f < 2 * s.dimension; ++f) known = known || *name == std::string("outflow ") + kFaceNames[static_cast<std::size_t>(f)];
+      for (int f = 0; f < 2 * s.dimension; ++f)
+        known = known || *name == std::string("outflow ") + kFaceNames[static_cast<std::size_t>(f)];
       if (!known)
-        r.fail(el, "target", "'" + *name + "' names no output of this deck: \"probe N\" (1 to " + std::to_string(s.probes.size()) +
-                                 "), \"average NAME\" of an [[output.average]], \"absorption\" or \"outflow FACE\"");
+        r.fail(
+            el, "target",
+            "'" + *name + "' names no output of this deck: \"probe N\" (1 to " +
+                std::to_string(s.probes.size()) +
+                "), \"average NAME\" of an [[output.average]], \"absorption\" or \"outflow FACE\"");
       s.targets.push_back(*name);
     }
   }
@@ -761,9 +869,12 @@ void read_output(const toml::table& root, const DeckContext& file, Scene& s) {
                        std::all_of(line.name.begin(), line.name.end(), [](char c) {
                          return std::isalnum(static_cast<unsigned char>(c)) || c == '_' || c == '-';
                        });
-    if (!plain) l.fail(l.get("name"), "name", "must be 1 to 64 letters, digits, '_' or '-' (it names the CSV file)");
+    if (!plain)
+      l.fail(l.get("name"), "name",
+             "must be 1 to 64 letters, digits, '_' or '-' (it names the CSV file)");
     for (const LineSpec& other : s.lines)
-      if (other.name == line.name) l.fail(l.get("name"), "name", "another [[output.line]] is named \"" + line.name + "\"");
+      if (other.name == line.name)
+        l.fail(l.get("name"), "name", "another [[output.line]] is named \"" + line.name + "\"");
     const glm::dvec3 from = l.point("from", s.dimension), to = l.point("to", s.dimension);
     line.from = inside(l, *l.get("from"), "from", from);
     line.to = inside(l, *l.get("to"), "to", to);
@@ -775,7 +886,8 @@ void read_output(const toml::table& root, const DeckContext& file, Scene& s) {
 
 void apply_override(toml::table& root, const std::string& text) {
   const auto eq = text.find('=');
-  if (eq == std::string::npos || eq == 0) throw DeckError("--set " + text + ": expected key.path=value");
+  if (eq == std::string::npos || eq == 0)
+    throw DeckError("--set " + text + ": expected key.path=value");
   const std::string path = text.substr(0, eq);
   std::vector<std::string> keys;
   std::stringstream ss(path);
@@ -787,7 +899,9 @@ void apply_override(toml::table& root, const std::string& text) {
   } catch (const toml::parse_error& e) {
     // A bare word (scheme=diamond) is taken as a string; anything else is an error.
     const bool bare = !value.empty() && value.find_first_of("\"'[]{}=,#") == std::string::npos;
-    if (!bare) throw DeckError("--set " + text + ": value is not valid TOML: " + std::string(e.description()));
+    if (!bare)
+      throw DeckError("--set " + text +
+                      ": value is not valid TOML: " + std::string(e.description()));
     parsed.insert("value", value);
   }
   // An array of tables takes a 1-based index, as messages number them ("region 2"):
@@ -801,13 +915,14 @@ void apply_override(toml::table& root, const std::string& text) {
     }
     if (toml::array* a = n->as_array()) {
       const std::string& index = keys[i + 1];
-      const bool number = !index.empty() && index.size() < 10 &&
-                          std::all_of(index.begin(), index.end(), [](char c) { return c >= '0' && c <= '9'; });
+      const bool number =
+          !index.empty() && index.size() < 10 &&
+          std::all_of(index.begin(), index.end(), [](char c) { return c >= '0' && c <= '9'; });
       const std::size_t k = number ? std::stoul(index) : 0;
       if (!number || k < 1 || k > a->size() || !(*a)[k - 1].is_table() || i + 2 >= keys.size())
-        throw DeckError("--set " + text + ": '" + keys[i] + "' is a list of " + std::to_string(a->size()) +
-                        " tables: name one by its number, 1 to " + std::to_string(a->size()) + ", and a key in it (" +
-                        keys[i] + ".1.KEY)");
+        throw DeckError("--set " + text + ": '" + keys[i] + "' is a list of " +
+                        std::to_string(a->size()) + " tables: name one by its number, 1 to " +
+                        std::to_string(a->size()) + ", and a key in it (" + keys[i] + ".1.KEY)");
       n = &(*a)[k - 1];
       ++i;
     }
@@ -818,11 +933,13 @@ void apply_override(toml::table& root, const std::string& text) {
 }
 
 /// Validates a parsed deck into a Scene; `path` names it in messages.
-Scene scene_of(toml::table root, const std::string& path, const std::vector<std::string>& overrides) {
+Scene scene_of(toml::table root, const std::string& path,
+               const std::vector<std::string>& overrides) {
   for (const auto& o : overrides) apply_override(root, o);
   const DeckContext context{path, overrides};
   TableReader top(root, "", context);
-  top.allow_only({"problem", "grid", "angles", "frequency", "region", "boundary", "time", "solver", "output", "effects", "parallel"});
+  top.allow_only({"problem", "grid", "angles", "frequency", "region", "boundary", "time", "solver",
+                  "output", "effects", "parallel"});
   Scene s;
   s.deck_path = path;
   read_problem(root, context, s);
@@ -849,13 +966,15 @@ Scene scene_of(toml::table root, const std::string& path, const std::vector<std:
     for (const RegionSpec& reg : s.regions)
       if (reg.temperature) {
         if (where.empty()) where = reg.origin_line + ": key 'region.temperature'";
-        if (!reg.temperature->is_expression() && !reg.temperature->sampled) hottest = std::max(hottest, reg.temperature->constant);
+        if (!reg.temperature->is_expression() && !reg.temperature->sampled)
+          hottest = std::max(hottest, reg.temperature->constant);
       }
     for (int f = 0; f < 6; ++f)
       if (s.boundaries[static_cast<std::size_t>(f)].temperature) {
         const std::string key = std::string("boundary.") + kFaceNames[static_cast<std::size_t>(f)];
         const toml::node* face = root.at_path(key).node();
-        if (where.empty()) where = (face ? context.where(face->source(), key) : path) + ": key '" + key + "'";
+        if (where.empty())
+          where = (face ? context.where(face->source(), key) : path) + ": key '" + key + "'";
         hottest = std::max(hottest, *s.boundaries[static_cast<std::size_t>(f)].temperature);
       }
     if (!where.empty()) {
@@ -863,29 +982,36 @@ Scene scene_of(toml::table root, const std::string& path, const std::vector<std:
       if (hottest > 0.0) {
         const double kt_h = 1.380649e-23 * hottest / 6.62607015e-34;  // Hz
         std::snprintf(hint, sizeof hint,
-                      " (for T = %g K, say min = %.2g, max = %.2g, bins = 16, spacing = \"log\": 0.05 to 20 k T / h, "
+                      " (for T = %g K, say min = %.2g, max = %.2g, bins = 16, spacing = \"log\": "
+                      "0.05 to 20 k T / h, "
                       "which holds all but ~1e-5 of the emission)",
                       hottest, 0.05 * kt_h, 20.0 * kt_h);
       }
-      throw DeckError(where + ": problem.units = \"si\" with a temperature needs a [frequency] table: the default "
-                      "bin 0.5 to 1.5 Hz holds essentially none of a black body's emission" + std::string(hint));
+      throw DeckError(
+          where +
+          ": problem.units = \"si\" with a temperature needs a [frequency] table: the default "
+          "bin 0.5 to 1.5 Hz holds essentially none of a black body's emission" +
+          std::string(hint));
     }
   }
-  const bool directional_scattering = std::any_of(s.regions.begin(), s.regions.end(), [](const RegionSpec& reg) {
-    return reg.sigma_s && reg.sigma_s->directional;
-  });
+  const bool directional_scattering =
+      std::any_of(s.regions.begin(), s.regions.end(),
+                  [](const RegionSpec& reg) { return reg.sigma_s && reg.sigma_s->directional; });
   for (const RegionSpec& reg : s.regions)
-    if (directional_scattering && ((reg.henyey_greenstein_g && *reg.henyey_greenstein_g != 0.0) || !s.redistribution.empty()))
-      throw DeckError(reg.origin_line + ": key 'region.sigma_s': a direction-dependent sigma_s is available with an "
-                      "isotropic, elastic phase only (no Henyey-Greenstein, no frequency.redistribution)");
+    if (directional_scattering &&
+        ((reg.henyey_greenstein_g && *reg.henyey_greenstein_g != 0.0) || !s.redistribution.empty()))
+      throw DeckError(
+          reg.origin_line +
+          ": key 'region.sigma_s': a direction-dependent sigma_s is available with an "
+          "isotropic, elastic phase only (no Henyey-Greenstein, no frequency.redistribution)");
   if (!s.redistribution.empty())
     for (const RegionSpec& reg : s.regions)
       if (reg.henyey_greenstein_g && *reg.henyey_greenstein_g != 0.0)
-        throw DeckError(reg.origin_line + ": key 'region.phase': inelastic redistribution (frequency.redistribution) "
+        throw DeckError(reg.origin_line +
+                        ": key 'region.phase': inelastic redistribution (frequency.redistribution) "
                         "with a Henyey-Greenstein phase is not available in this version");
   return s;
 }
-
 
 }  // namespace
 
@@ -894,20 +1020,22 @@ Scene read_deck(const std::string& path, const std::vector<std::string>& overrid
   try {
     root = toml::parse_file(path);
   } catch (const toml::parse_error& e) {
-    throw DeckError(path + ":" + std::to_string(e.source().begin.line) + ": " + std::string(e.description()));
+    throw DeckError(path + ":" + std::to_string(e.source().begin.line) + ": " +
+                    std::string(e.description()));
   }
   return scene_of(std::move(root), path, overrides);
 }
 
-Scene read_deck_text(std::string_view text, const std::string& path, const std::vector<std::string>& overrides) {
+Scene read_deck_text(std::string_view text, const std::string& path,
+                     const std::vector<std::string>& overrides) {
   toml::table root;
   try {
     root = toml::parse(text, path);
   } catch (const toml::parse_error& e) {
-    throw DeckError(path + ":" + std::to_string(e.source().begin.line) + ": " + std::string(e.description()));
+    throw DeckError(path + ":" + std::to_string(e.source().begin.line) + ": " +
+                    std::string(e.description()));
   }
   return scene_of(std::move(root), path, overrides);
 }
-
 
 }  // namespace ordinate::io

@@ -22,6 +22,7 @@ Scene read_deck(const std::string& path, const std::vector<std::string>& overrid
 
 /// The same for a deck's text as if it were the file `path` (messages name it; images
 /// resolve beside it): the fuzz target reads mutated decks this way without writing them.
-Scene read_deck_text(std::string_view text, const std::string& path, const std::vector<std::string>& overrides = {});
+Scene read_deck_text(std::string_view text, const std::string& path,
+                     const std::vector<std::string>& overrides = {});
 
 }  // namespace ordinate::io

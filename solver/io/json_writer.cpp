@@ -85,10 +85,18 @@ void JsonWriter::write_string(std::string_view v) {
   out_ << '"';
   for (char ch : v) {
     switch (ch) {
-      case '"': out_ << "\\\""; break;
-      case '\\': out_ << "\\\\"; break;
-      case '\n': out_ << "\\n"; break;
-      case '\t': out_ << "\\t"; break;
+      case '"':
+        out_ << "\\\"";
+        break;
+      case '\\':
+        out_ << "\\\\";
+        break;
+      case '\n':
+        out_ << "\\n";
+        break;
+      case '\t':
+        out_ << "\\t";
+        break;
       default:
         if (static_cast<unsigned char>(ch) < 0x20) {
           char buf[8];
@@ -108,8 +116,10 @@ JsonWriter& JsonWriter::value(const std::vector<double>& v) {
   for (std::size_t i = 0; i < v.size(); ++i) {
     if (i) out_ << ", ";
     char buf[32];
-    if (std::isfinite(v[i])) std::snprintf(buf, sizeof buf, "%.17g", v[i]);
-    else std::snprintf(buf, sizeof buf, "null");
+    if (std::isfinite(v[i]))
+      std::snprintf(buf, sizeof buf, "%.17g", v[i]);
+    else
+      std::snprintf(buf, sizeof buf, "null");
     out_ << buf;
   }
   out_ << ']';

@@ -28,9 +28,15 @@ void write_error_estimate(JsonWriter& j, const ErrorEstimate& e) {
   j.field("companion_fraction", e.run_seconds > 0.0 ? e.companion_seconds / e.run_seconds : 0.0);
   j.key("companions").begin_array();
   for (const Companion& c : e.companions)
-    j.begin_object().field("axis", c.axis).field("level", c.level).field("resolution", c.resolution)
-        .field("ratio", c.ratio).field("seconds", c.seconds).field("iterations", c.iterations)
-        .field("converged", c.converged).end_object();
+    j.begin_object()
+        .field("axis", c.axis)
+        .field("level", c.level)
+        .field("resolution", c.resolution)
+        .field("ratio", c.ratio)
+        .field("seconds", c.seconds)
+        .field("iterations", c.iterations)
+        .field("converged", c.converged)
+        .end_object();
   j.end_array();
   j.key("axes_not_estimated").begin_array();
   for (const std::string& n : e.axes_not_estimated) j.value(n);
@@ -38,13 +44,23 @@ void write_error_estimate(JsonWriter& j, const ErrorEstimate& e) {
   j.key("outputs").begin_array();
   for (const OutputError& o : e.outputs) {
     j.begin_object().field("name", o.name).field("value", o.value).field("error", o.error());
-    j.field("relative_error", o.value != 0.0 ? o.error() / std::abs(o.value) : 0.0).field("flagged", o.flagged());
-    if (o.reference) j.field("reference", *o.reference).field("true_error", o.true_error()).field("effectivity", o.effectivity());
+    j.field("relative_error", o.value != 0.0 ? o.error() / std::abs(o.value) : 0.0)
+        .field("flagged", o.flagged());
+    if (o.reference)
+      j.field("reference", *o.reference)
+          .field("true_error", o.true_error())
+          .field("effectivity", o.effectivity());
     j.key("by_axis").begin_array();
     for (const AxisError& a : o.axes)
-      j.begin_object().field("axis", a.axis).field("error", a.error).field("expected_order", a.expected_order)
-          .field("observed_order", a.observed_order).field("order_used", a.order_used).field("flagged", a.flagged)
-          .field("note", a.note).end_object();
+      j.begin_object()
+          .field("axis", a.axis)
+          .field("error", a.error)
+          .field("expected_order", a.expected_order)
+          .field("observed_order", a.observed_order)
+          .field("order_used", a.order_used)
+          .field("flagged", a.flagged)
+          .field("note", a.note)
+          .end_object();
     j.end_array().end_object();
   }
   j.end_array().end_object();
@@ -54,13 +70,15 @@ void write_error_estimate(JsonWriter& j, const ErrorEstimate& e) {
 
 double grind_time_ns(const SolveResult& result, const ProblemSize& size) {
   if (result.sweeps == 0 || size.unknowns() == 0) return 0.0;
-  return 1e9 * result.sweep_seconds / (static_cast<double>(result.sweeps) * static_cast<double>(size.unknowns()));
+  return 1e9 * result.sweep_seconds /
+         (static_cast<double>(result.sweeps) * static_cast<double>(size.unknowns()));
 }
 
-void write_summary(const std::filesystem::path& file, const Simulation& sim, const SolveResult& result,
-                   const MomentFields& moments, const Balance& balance, const RunTimings& timings,
-                   const TransientRecord* transient, const std::vector<std::string>& files,
-                   const ErrorEstimate* estimate, const std::function<void(JsonWriter&)>& extra_record) {
+void write_summary(const std::filesystem::path& file, const Simulation& sim,
+                   const SolveResult& result, const MomentFields& moments, const Balance& balance,
+                   const RunTimings& timings, const TransientRecord* transient,
+                   const std::vector<std::string>& files, const ErrorEstimate* estimate,
+                   const std::function<void(JsonWriter&)>& extra_record) {
   const Scene& scene = sim.scene();
   const ProblemSize size = sim.size();
   const mesh::StructuredGrid& grid = sim.grid();
@@ -87,7 +105,12 @@ void write_summary(const std::filesystem::path& file, const Simulation& sim, con
     j.end_object();
     j.field("scheme", scene.scheme == SpatialScheme::step ? "step" : "diamond");
     j.key("effects").begin_array();
-    for (const Effect& e : sim.effects()) j.begin_object().field("name", e.name).field("on", e.on).field("reason", e.reason).end_object();
+    for (const Effect& e : sim.effects())
+      j.begin_object()
+          .field("name", e.name)
+          .field("on", e.on)
+          .field("reason", e.reason)
+          .end_object();
     j.end_array();
 
     j.key("files").begin_array();  // what this run wrote in its directory
@@ -131,31 +154,48 @@ void write_summary(const std::filesystem::path& file, const Simulation& sim, con
       j.field("grind_time_ns", grind_time_ns(result, size));
     }
     j.end_object();
-    if (result.first_collision) {  // what tracing the uncollided flux cost (solve_seconds includes it)
+    if (result.first_collision) {  // what tracing the uncollided flux cost (solve_seconds includes
+                                   // it)
       const SolveResult::FirstCollisionCost& fc = *result.first_collision;
       j.key("first_collision").begin_object();
-      j.field("ray_tracing_seconds", fc.seconds).field("rays", fc.rays).field("targets", fc.targets);
-      j.field("rays_per_target", fc.targets ? static_cast<double>(fc.rays) / static_cast<double>(fc.targets) : 0.0);
+      j.field("ray_tracing_seconds", fc.seconds)
+          .field("rays", fc.rays)
+          .field("targets", fc.targets);
+      j.field("rays_per_target",
+              fc.targets ? static_cast<double>(fc.rays) / static_cast<double>(fc.targets) : 0.0);
       j.field("source_boxes", fc.source_boxes);
-      j.field("collided_imbalance", fc.collided_imbalance).field("uncollided_imbalance", fc.uncollided_imbalance);
+      j.field("collided_imbalance", fc.collided_imbalance)
+          .field("uncollided_imbalance", fc.uncollided_imbalance);
       j.field("cell_tolerance", fc.cell_tolerance).field("point_tolerance", fc.point_tolerance);
       j.end_object();
     }
     if (transient) {
       j.key("time").begin_object();
-      j.field("scheme", transient->scheme).field("step", transient->step).field("steps", transient->steps);
-      j.field("start", transient->start).field("end", transient->end).field("output_times", transient->output_times);
+      j.field("scheme", transient->scheme)
+          .field("step", transient->step)
+          .field("steps", transient->steps);
+      j.field("start", transient->start)
+          .field("end", transient->end)
+          .field("output_times", transient->output_times);
       j.field("restarted_from_step", transient->restarted_from);
       j.key("history").begin_array();
       for (const auto& h : transient->history)
-        j.begin_object().field("time", h.time).field("iterations", h.iterations).field("converged", h.converged)
-            .field("relative_imbalance", h.relative_imbalance).field("storage", h.storage).end_object();
+        j.begin_object()
+            .field("time", h.time)
+            .field("iterations", h.iterations)
+            .field("converged", h.converged)
+            .field("relative_imbalance", h.relative_imbalance)
+            .field("storage", h.storage)
+            .end_object();
       j.end_array().end_object();
     }
 
     j.key("balance").begin_object();
-    j.field("emission", balance.emission).field("absorption", balance.absorption).field("storage", balance.storage);
-    j.field("frequency_shift_gain", balance.frequency_gain).field("frequency_shift_loss", balance.frequency_loss);
+    j.field("emission", balance.emission)
+        .field("absorption", balance.absorption)
+        .field("storage", balance.storage);
+    j.field("frequency_shift_gain", balance.frequency_gain)
+        .field("frequency_shift_loss", balance.frequency_loss);
     j.field("frequency_leakage", balance.frequency_leakage);
     j.key("inflow").begin_object();
     for (int f = 0; f < 2 * scene.dimension; ++f) j.field(kFaceNames[f], balance.inflow[f]);
@@ -174,8 +214,11 @@ void write_summary(const std::filesystem::path& file, const Simulation& sim, con
       j.field("worst_relative_error", ref.worst).field("worst_at", ref.worst_at);
       j.end_object();
     }
-    j.field("probe_interpolation", moments.exact ? "uncollided part at the point itself; the collided part multilinear between cell centres"
-                                                   : "multilinear between cell centres; constant within half a cell of the boundary");
+    j.field("probe_interpolation",
+            moments.exact
+                ? "uncollided part at the point itself; the collided part multilinear between cell "
+                  "centres"
+                : "multilinear between cell centres; constant within half a cell of the boundary");
     j.key("probes").begin_array();
     for (const glm::dvec3& p : scene.probes) {
       j.begin_object();
@@ -186,11 +229,13 @@ void write_summary(const std::filesystem::path& file, const Simulation& sim, con
       j.field("photon_density", at.photon_density[0]);
       j.field("vector_irradiance", at.irradiance).field("pressure_tensor", at.pressure);
       const std::size_t index = static_cast<std::size_t>(&p - scene.probes.data());
-      if (index < scene.probe_references.size()) j.field("reference", scene.probe_references[index]);
+      if (index < scene.probe_references.size())
+        j.field("reference", scene.probe_references[index]);
       j.end_object();
     }
     j.end_array();
-    if (!moments.bin_incident_radiation.empty()) {  // per-bin centroid of G: where each bin's light is
+    if (!moments.bin_incident_radiation
+             .empty()) {  // per-bin centroid of G: where each bin's light is
       j.key("bin_centroids").begin_array();
       const std::size_t nc = moments.cells;
       for (std::size_t g = 0; g < sim.bins().count(); ++g) {
@@ -212,7 +257,9 @@ void write_summary(const std::filesystem::path& file, const Simulation& sim, con
       std::size_t used = 0;
       const double g = box_average(grid, moments.incident_radiation, a.lower, a.upper, &used);
       j.begin_object().field("name", a.name).field("lower", components(a.lower, scene.dimension));
-      j.field("upper", components(a.upper, scene.dimension)).field("incident_radiation", g).field("cells", used);
+      j.field("upper", components(a.upper, scene.dimension))
+          .field("incident_radiation", g)
+          .field("cells", used);
       if (a.reference) j.field("reference", *a.reference);
       j.end_object();
     }

@@ -36,7 +36,7 @@ struct TransientRecord {
   std::vector<StepSummary> history;
   double sweep_seconds = 0.0;  // over all steps
   int sweeps = 0;
-  int restarted_from = 0;      // the checkpoint's step when the run was restarted, else 0
+  int restarted_from = 0;  // the checkpoint's step when the run was restarted, else 0
 };
 
 /// Grind time: sweep seconds per phase-space unknown per sweep, in nanoseconds.
@@ -45,9 +45,10 @@ double grind_time_ns(const SolveResult& result, const ProblemSize& size);
 /// `transient` is null for steady runs; for transient runs result and balance are the
 /// last step's. `files`: every file the run wrote beside the summary (a later run of the
 /// deck removes the ones it would write again, and only those).
-void write_summary(const std::filesystem::path& file, const Simulation& sim, const SolveResult& result,
-                   const MomentFields& moments, const Balance& balance, const RunTimings& timings,
-                   const TransientRecord* transient = nullptr, const std::vector<std::string>& files = {},
+void write_summary(const std::filesystem::path& file, const Simulation& sim,
+                   const SolveResult& result, const MomentFields& moments, const Balance& balance,
+                   const RunTimings& timings, const TransientRecord* transient = nullptr,
+                   const std::vector<std::string>& files = {},
                    const ErrorEstimate* estimate = nullptr,
                    const std::function<void(JsonWriter&)>& extra_record = {});
 

@@ -1,11 +1,5 @@
 #include "solver/io/vtk_writer.hpp"
 
-#include "solver/io/atomic_file.hpp"
-
-#include <algorithm>
-#include <cstdio>
-#include <sstream>
-
 #include <vtkCellData.h>
 #include <vtkDoubleArray.h>
 #include <vtkFieldData.h>
@@ -14,16 +8,23 @@
 #include <vtkStringArray.h>
 #include <vtkXMLImageDataWriter.h>
 
+#include <algorithm>
+#include <cstdio>
+#include <sstream>
+
+#include "solver/io/atomic_file.hpp"
+
 namespace ordinate::io {
 namespace {
 
-void add_array(vtkImageData* image, const char* name, const double* data, std::size_t cells, int components,
-               const char* const* component_names = nullptr) {
+void add_array(vtkImageData* image, const char* name, const double* data, std::size_t cells,
+               int components, const char* const* component_names = nullptr) {
   vtkNew<vtkDoubleArray> a;
   a->SetName(name);
   a->SetNumberOfComponents(components);
   a->SetNumberOfTuples(static_cast<vtkIdType>(cells));
-  for (int c = 0; c < components && component_names; ++c) a->SetComponentName(c, component_names[c]);
+  for (int c = 0; c < components && component_names; ++c)
+    a->SetComponentName(c, component_names[c]);
   for (std::size_t i = 0; i < cells * static_cast<std::size_t>(components); ++i)
     a->SetValue(static_cast<vtkIdType>(i), data[i]);
   image->GetCellData()->AddArray(a);
@@ -49,7 +50,8 @@ BinnedFields binned_fields(const MaterialFields& m, const FrequencyBins& bins) {
   for (std::size_t i = 0; i < sigma_t.size(); ++i) sigma_t[i] = m.sigma_a[i] + m.sigma_s[i];
   const std::vector<double>* fields[5] = {&m.sigma_a, &m.sigma_s, &sigma_t, &m.eta, &m.source};
   BinnedFields binned{};
-  for (int f = 0; f < 5; ++f) binned[f] = bins.count() > 1 && !same_in_every_bin(*fields[f], m.cells);
+  for (int f = 0; f < 5; ++f)
+    binned[f] = bins.count() > 1 && !same_in_every_bin(*fields[f], m.cells);
   return binned;
 }
 
@@ -57,9 +59,11 @@ namespace {
 
 /// One time level's image: the cells of `grid`, whose first is cell `first` of the whole
 /// grid (a piece's extent starts there; zeros for the whole grid).
-vtkNew<vtkImageData> image_of(double time, const mesh::StructuredGrid& grid, const std::array<std::size_t, 3>& first,
-                              const MomentFields& m, const MaterialFields& materials, const BinnedFields& binned,
-                              const FrequencyBins& bins, Units units, const std::vector<ExtraArray>& extra) {
+vtkNew<vtkImageData> image_of(double time, const mesh::StructuredGrid& grid,
+                              const std::array<std::size_t, 3>& first, const MomentFields& m,
+                              const MaterialFields& materials, const BinnedFields& binned,
+                              const FrequencyBins& bins, Units units,
+                              const std::vector<ExtraArray>& extra) {
   // Every axis is written as cells: an axis a 1D or 2D grid does not resolve is one cell
   // of unit width, as the solver treats it. A 2D run is then a slab one cell thick, and
   // filters that need a thickness (a z-normal slice, a volume integral) see its cells.
@@ -85,10 +89,14 @@ vtkNew<vtkImageData> image_of(double time, const mesh::StructuredGrid& grid, con
   // Material fields: one array where a field is the same in every bin, else one per bin
   // (sigma_t_bin003): a single array never stands for bins it does not describe.
   std::vector<double> sigma_t(materials.sigma_a.size());
-  for (std::size_t i = 0; i < sigma_t.size(); ++i) sigma_t[i] = materials.sigma_a[i] + materials.sigma_s[i];
+  for (std::size_t i = 0; i < sigma_t.size(); ++i)
+    sigma_t[i] = materials.sigma_a[i] + materials.sigma_s[i];
   const std::pair<const char*, const std::vector<double>*> per_bin[5]{
-      {"sigma_a", &materials.sigma_a}, {"sigma_s", &materials.sigma_s}, {"sigma_t", &sigma_t},
-      {"eta", &materials.eta},         {"emission", &materials.source}};
+      {"sigma_a", &materials.sigma_a},
+      {"sigma_s", &materials.sigma_s},
+      {"sigma_t", &sigma_t},
+      {"eta", &materials.eta},
+      {"emission", &materials.source}};
   for (int f = 0; f < 5; ++f) {
     const auto& [label, field] = per_bin[f];
     if (!binned[static_cast<std::size_t>(f)]) {
@@ -120,14 +128,17 @@ vtkNew<vtkImageData> image_of(double time, const mesh::StructuredGrid& grid, con
   vtkNew<vtkStringArray> unit_array;
   unit_array->SetName("units");
   for (const std::string& s :
-       {"length: " + u.length, "incident_radiation: " + u.radiance_integrated, "energy_density: " + u.energy_density,
-        "photon_density: " + u.photon_density, "vector_irradiance: " + u.radiance_integrated,
-        "pressure_tensor: " + u.energy_density, "sigma_a: " + u.inverse_length, "sigma_s: " + u.inverse_length,
+       {"length: " + u.length, "incident_radiation: " + u.radiance_integrated,
+        "energy_density: " + u.energy_density, "photon_density: " + u.photon_density,
+        "vector_irradiance: " + u.radiance_integrated, "pressure_tensor: " + u.energy_density,
+        "sigma_a: " + u.inverse_length, "sigma_s: " + u.inverse_length,
         "sigma_t: " + u.inverse_length, std::string("eta: dimensionless"),
-        "emission: " + u.radiance_integrated + " per sr per " + u.length + " (bin-integrated, radiance form)",
+        "emission: " + u.radiance_integrated + " per sr per " + u.length +
+            " (bin-integrated, radiance form)",
         std::string(units == Units::si ? "temperature: K" : "temperature: energy (k = 1)") +
             " (NaN where a cell does not emit)",
-        std::string("*_binNNN: the field in frequency bin NNN (frequency_edges, frequency_centers)")})
+        std::string(
+            "*_binNNN: the field in frequency bin NNN (frequency_edges, frequency_centers)")})
     unit_array->InsertNextValue(s);
   for (const ExtraArray& a : extra) unit_array->InsertNextValue(a.name + ": " + a.units);
   image->GetFieldData()->AddArray(unit_array);
@@ -146,7 +157,8 @@ void write_image(vtkImageData* image, const std::filesystem::path& path) {
   writer->WriteToOutputStringOn();
   writer->SetInputData(image);
   writer->SetDataModeToBinary();
-  if (writer->Write() != 1) throw std::runtime_error("cannot write " + path.string() + ": VTK could not encode it");
+  if (writer->Write() != 1)
+    throw std::runtime_error("cannot write " + path.string() + ": VTK could not encode it");
   write_file_atomically(path, writer->GetOutputString());
 }
 
@@ -158,12 +170,15 @@ std::string level_file(const std::string& name, int step, const char* extension)
   return file;
 }
 
-std::filesystem::path write_vti(const std::filesystem::path& dir, const std::string& name, int step, double time,
-                                const mesh::StructuredGrid& grid, const MomentFields& m,
-                                const MaterialFields& materials, const FrequencyBins& bins, Units units,
+std::filesystem::path write_vti(const std::filesystem::path& dir, const std::string& name, int step,
+                                double time, const mesh::StructuredGrid& grid,
+                                const MomentFields& m, const MaterialFields& materials,
+                                const FrequencyBins& bins, Units units,
                                 const std::vector<ExtraArray>& extra) {
   const std::filesystem::path path = dir / level_file(name, step, "vti");
-  write_image(image_of(time, grid, {0, 0, 0}, m, materials, binned_fields(materials, bins), bins, units, extra), path);
+  write_image(image_of(time, grid, {0, 0, 0}, m, materials, binned_fields(materials, bins), bins,
+                       units, extra),
+              path);
   return path;
 }
 
@@ -173,9 +188,10 @@ std::string piece_file(const std::string& name, int step, int rank) {
   return file;
 }
 
-PieceFile write_vti_piece(const std::filesystem::path& dir, const std::string& name, int step, int rank, double time,
-                          const mesh::StructuredGrid& grid, const std::array<std::size_t, 3>& first,
-                          const MomentFields& moments, const MaterialFields& materials, const BinnedFields& binned,
+PieceFile write_vti_piece(const std::filesystem::path& dir, const std::string& name, int step,
+                          int rank, double time, const mesh::StructuredGrid& grid,
+                          const std::array<std::size_t, 3>& first, const MomentFields& moments,
+                          const MaterialFields& materials, const BinnedFields& binned,
                           const FrequencyBins& bins, Units units) {
   PieceFile piece{piece_file(name, step, rank), {}};
   const auto image = image_of(time, grid, first, moments, materials, binned, bins, units, {});
@@ -184,7 +200,8 @@ PieceFile write_vti_piece(const std::filesystem::path& dir, const std::string& n
     vtkDataArray* a = cells->GetArray(i);
     CellArray info{a->GetName(), {}};
     for (int c = 0; c < a->GetNumberOfComponents() && a->GetNumberOfComponents() > 1; ++c)
-      info.components.push_back(a->GetComponentName(c) ? a->GetComponentName(c) : std::to_string(c));
+      info.components.push_back(a->GetComponentName(c) ? a->GetComponentName(c)
+                                                       : std::to_string(c));
     piece.arrays.push_back(std::move(info));
   }
   write_image(image, dir / piece.file);
@@ -199,12 +216,23 @@ std::string xml_attribute(const std::string& text) {
   std::string out;
   for (char c : text) {
     switch (c) {
-      case '&': out += "&amp;"; break;
-      case '<': out += "&lt;"; break;
-      case '>': out += "&gt;"; break;
-      case '"': out += "&quot;"; break;
-      case '\'': out += "&apos;"; break;
-      default: out += c;
+      case '&':
+        out += "&amp;";
+        break;
+      case '<':
+        out += "&lt;";
+        break;
+      case '>':
+        out += "&gt;";
+        break;
+      case '"':
+        out += "&quot;";
+        break;
+      case '\'':
+        out += "&apos;";
+        break;
+      default:
+        out += c;
     }
   }
   return out;
@@ -216,43 +244,50 @@ void write_pvd(const std::filesystem::path& dir, const std::string& name,
                const std::vector<std::pair<double, std::string>>& steps) {
   std::ostringstream out;
   {
-    out << "<?xml version=\"1.0\"?>\n<VTKFile type=\"Collection\" version=\"0.1\" byte_order=\"LittleEndian\">\n"
+    out << "<?xml version=\"1.0\"?>\n<VTKFile type=\"Collection\" version=\"0.1\" "
+           "byte_order=\"LittleEndian\">\n"
            "  <Collection>\n";
     for (const auto& [t, f] : steps) {
       char buf[64];
       std::snprintf(buf, sizeof buf, "%.17g", t);
-      out << "    <DataSet timestep=\"" << buf << "\" group=\"\" part=\"0\" file=\"" << xml_attribute(f) << "\"/>\n";
+      out << "    <DataSet timestep=\"" << buf << "\" group=\"\" part=\"0\" file=\""
+          << xml_attribute(f) << "\"/>\n";
     }
     out << "  </Collection>\n</VTKFile>\n";
   }
   write_file_atomically(dir / (name + ".pvd"), out.str());
 }
 
-std::filesystem::path write_pvti(const std::filesystem::path& dir, const std::string& name, int step,
-                                 const mesh::StructuredGrid& whole, const std::vector<PieceExtent>& pieces,
+std::filesystem::path write_pvti(const std::filesystem::path& dir, const std::string& name,
+                                 int step, const mesh::StructuredGrid& whole,
+                                 const std::vector<PieceExtent>& pieces,
                                  const std::vector<CellArray>& arrays) {
-  const auto extent = [](const std::array<std::size_t, 3>& first, const std::array<std::size_t, 3>& count) {
+  const auto extent = [](const std::array<std::size_t, 3>& first,
+                         const std::array<std::size_t, 3>& count) {
     std::ostringstream e;
     for (int a = 0; a < 3; ++a) e << (a ? " " : "") << first[a] << " " << first[a] + count[a];
     return e.str();
   };
   std::ostringstream out;
   out.precision(17);
-  out << "<?xml version=\"1.0\"?>\n<VTKFile type=\"PImageData\" version=\"1.0\" byte_order=\"LittleEndian\" "
+  out << "<?xml version=\"1.0\"?>\n<VTKFile type=\"PImageData\" version=\"1.0\" "
+         "byte_order=\"LittleEndian\" "
          "header_type=\"UInt64\">\n  <PImageData WholeExtent=\""
-      << extent({0, 0, 0}, whole.cell_counts()) << "\" GhostLevel=\"0\" Origin=\"" << whole.lower(0) << " "
-      << whole.lower(1) << " " << whole.lower(2) << "\" Spacing=\"" << whole.spacing(0) << " " << whole.spacing(1)
-      << " " << whole.spacing(2) << "\" Direction=\"1 0 0 0 1 0 0 0 1\">\n    <PCellData>\n";
+      << extent({0, 0, 0}, whole.cell_counts()) << "\" GhostLevel=\"0\" Origin=\"" << whole.lower(0)
+      << " " << whole.lower(1) << " " << whole.lower(2) << "\" Spacing=\"" << whole.spacing(0)
+      << " " << whole.spacing(1) << " " << whole.spacing(2)
+      << "\" Direction=\"1 0 0 0 1 0 0 0 1\">\n    <PCellData>\n";
   for (const CellArray& a : arrays) {
-    out << "      <PDataArray type=\"Float64\" Name=\"" << xml_attribute(a.name) << "\" NumberOfComponents=\""
-        << std::max<std::size_t>(1, a.components.size()) << "\"";
+    out << "      <PDataArray type=\"Float64\" Name=\"" << xml_attribute(a.name)
+        << "\" NumberOfComponents=\"" << std::max<std::size_t>(1, a.components.size()) << "\"";
     for (std::size_t c = 0; c < a.components.size(); ++c)
       out << " ComponentName" << c << "=\"" << xml_attribute(a.components[c]) << "\"";
     out << "/>\n";
   }
   out << "    </PCellData>\n";
   for (const PieceExtent& p : pieces)
-    out << "    <Piece Extent=\"" << extent(p.first, p.count) << "\" Source=\"" << xml_attribute(p.file) << "\"/>\n";
+    out << "    <Piece Extent=\"" << extent(p.first, p.count) << "\" Source=\""
+        << xml_attribute(p.file) << "\"/>\n";
   out << "  </PImageData>\n</VTKFile>\n";
   const std::filesystem::path path = dir / level_file(name, step, "pvti");
   write_file_atomically(path, out.str());

@@ -23,9 +23,10 @@ struct ExtraArray {
 };
 
 /// Writes the moments and material fields of one time level; returns the .vti path.
-std::filesystem::path write_vti(const std::filesystem::path& dir, const std::string& name, int step, double time,
-                                const mesh::StructuredGrid& grid, const MomentFields& moments,
-                                const MaterialFields& materials, const FrequencyBins& bins, Units units,
+std::filesystem::path write_vti(const std::filesystem::path& dir, const std::string& name, int step,
+                                double time, const mesh::StructuredGrid& grid,
+                                const MomentFields& moments, const MaterialFields& materials,
+                                const FrequencyBins& bins, Units units,
                                 const std::vector<ExtraArray>& extra = {});
 
 /// Which material fields are written one array per bin (they differ between bins
@@ -44,9 +45,10 @@ struct PieceFile {
   std::string file;
   std::vector<CellArray> arrays;
 };
-PieceFile write_vti_piece(const std::filesystem::path& dir, const std::string& name, int step, int rank, double time,
-                          const mesh::StructuredGrid& grid, const std::array<std::size_t, 3>& first,
-                          const MomentFields& moments, const MaterialFields& materials, const BinnedFields& binned,
+PieceFile write_vti_piece(const std::filesystem::path& dir, const std::string& name, int step,
+                          int rank, double time, const mesh::StructuredGrid& grid,
+                          const std::array<std::size_t, 3>& first, const MomentFields& moments,
+                          const MaterialFields& materials, const BinnedFields& binned,
                           const FrequencyBins& bins, Units units);
 /// DIR/NAME_NNNN.pvti over `whole`, listing the pieces (their first cell, their cell
 /// counts, their files) and the arrays they carry; returns its path.
@@ -54,8 +56,9 @@ struct PieceExtent {
   std::array<std::size_t, 3> first, count;
   std::string file;
 };
-std::filesystem::path write_pvti(const std::filesystem::path& dir, const std::string& name, int step,
-                                 const mesh::StructuredGrid& whole, const std::vector<PieceExtent>& pieces,
+std::filesystem::path write_pvti(const std::filesystem::path& dir, const std::string& name,
+                                 int step, const mesh::StructuredGrid& whole,
+                                 const std::vector<PieceExtent>& pieces,
                                  const std::vector<CellArray>& arrays);
 /// NAME_NNNN.EXT: a time level's file ("vti", or "pvti" for one in pieces).
 std::string level_file(const std::string& name, int step, const char* extension);

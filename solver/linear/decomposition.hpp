@@ -11,9 +11,9 @@
 namespace ordinate::linear {
 
 struct Decomposition {
-  std::array<int, 3> ranks{1, 1, 1};               // the process grid
-  std::array<std::vector<std::size_t>, 3> cells;   // the cells of each rank row along each axis
-  bool chosen_by_petsc = true;                     // false: the deck's parallel.ranks
+  std::array<int, 3> ranks{1, 1, 1};              // the process grid
+  std::array<std::vector<std::size_t>, 3> cells;  // the cells of each rank row along each axis
+  bool chosen_by_petsc = true;                    // false: the deck's parallel.ranks
   /// The cells of the largest block along each axis (every axis's largest share).
   std::array<std::size_t, 3> largest_block() const;
 };
@@ -22,7 +22,7 @@ struct Decomposition {
 /// `requested[a]` ranks along axis a where > 0 and PETSc's choice where 0. Throws
 /// std::invalid_argument, saying why, when the request cannot split the ranks or cells
 /// (`where` names the deck key in the message).
-Decomposition decompose(int dimension, const std::array<std::size_t, 3>& cells, const std::array<int, 3>& requested,
-                        const std::string& where);
+Decomposition decompose(int dimension, const std::array<std::size_t, 3>& cells,
+                        const std::array<int, 3>& requested, const std::string& where);
 
 }  // namespace ordinate::linear

@@ -2,18 +2,20 @@
 
 #include <petscksp.h>
 
-
 #include "solver/linear/petsc_runtime.hpp"
 #include "solver/linear/petsc_util.hpp"
 
 namespace ordinate::linear {
 namespace {
 
-void check(PetscErrorCode code, const char* call) { linear::check(code, call, "graph Poisson solve"); }
+void check(PetscErrorCode code, const char* call) {
+  linear::check(code, call, "graph Poisson solve");
+}
 
 }  // namespace
 
-void solve_graph_poisson(std::size_t nodes, const std::vector<std::pair<std::size_t, std::size_t>>& edges,
+void solve_graph_poisson(std::size_t nodes,
+                         const std::vector<std::pair<std::size_t, std::size_t>>& edges,
                          std::vector<std::vector<double>>& rhs) {
   if (nodes < 2) {
     for (auto& r : rhs) r.assign(nodes, 0.0);

@@ -14,7 +14,8 @@ namespace ordinate::linear {
 
 /// Solves L p = r for each right-hand side in `rhs` (each of length `nodes`, summing to
 /// zero), replacing it by its p with p_0 = 0.
-void solve_graph_poisson(std::size_t nodes, const std::vector<std::pair<std::size_t, std::size_t>>& edges,
+void solve_graph_poisson(std::size_t nodes,
+                         const std::vector<std::pair<std::size_t, std::size_t>>& edges,
                          std::vector<std::vector<double>>& rhs);
 
 }  // namespace ordinate::linear

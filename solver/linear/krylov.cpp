@@ -39,7 +39,8 @@ PetscErrorCode apply_preconditioner(PC pc, Vec in, Vec out) {
 // The stopping rule and the per-iteration report in one place: ||r|| / ||b|| <= tolerance
 // (the unpreconditioned residual: right preconditioning keeps it), the observer's veto,
 // and a non-finite residual.
-PetscErrorCode converged(KSP, PetscInt iteration, PetscReal residual_norm, KSPConvergedReason* reason, void* raw) {
+PetscErrorCode converged(KSP, PetscInt iteration, PetscReal residual_norm,
+                         KSPConvergedReason* reason, void* raw) {
   auto* ctx = static_cast<Context*>(raw);
   const double relative = residual_norm / ctx->b_norm;
   *reason = KSP_CONVERGED_ITERATING;
@@ -67,8 +68,9 @@ PetscErrorCode converged(KSP, PetscInt iteration, PetscReal residual_norm, KSPCo
 
 }  // namespace
 
-GmresResult gmres(const VectorMap& system, const VectorMap& preconditioner, const std::vector<double>& b,
-                  std::vector<double>& x, double tolerance, int max_iterations, int restart,
+GmresResult gmres(const VectorMap& system, const VectorMap& preconditioner,
+                  const std::vector<double>& b, std::vector<double>& x, double tolerance,
+                  int max_iterations, int restart,
                   const std::function<bool(const GmresReport&)>& observer, bool across_ranks,
                   double reference_norm) {
   GmresResult result;
@@ -93,7 +95,8 @@ GmresResult gmres(const VectorMap& system, const VectorMap& preconditioner, cons
   check(VecCreateMPIWithArray(comm, 1, n, global, b.data(), &vb), "VecCreateMPIWithArray");
   check(VecCreateMPIWithArray(comm, 1, n, global, x.data(), &vx), "VecCreateMPIWithArray");
   check(MatCreateShell(comm, n, n, global, global, &ctx, &A), "MatCreateShell");
-  check(MatShellSetOperation(A, MATOP_MULT, reinterpret_cast<void (*)(void)>(apply_system)), "MatShellSetOperation");
+  check(MatShellSetOperation(A, MATOP_MULT, reinterpret_cast<void (*)(void)>(apply_system)),
+        "MatShellSetOperation");
   check(KSPCreate(comm, &ksp), "KSPCreate");
   check(KSPSetOperators(ksp, A, A), "KSPSetOperators");
   PC pc = nullptr;
@@ -105,7 +108,8 @@ GmresResult gmres(const VectorMap& system, const VectorMap& preconditioner, cons
     check(PCShellSetApply(pc, apply_preconditioner), "PCShellSetApply");
   } else {
     check(KSPSetType(ksp, KSPGMRES), "KSPSetType");
-    check(KSPGMRESSetOrthogonalization(ksp, KSPGMRESModifiedGramSchmidtOrthogonalization), "KSPGMRESSetOrthogonalization");
+    check(KSPGMRESSetOrthogonalization(ksp, KSPGMRESModifiedGramSchmidtOrthogonalization),
+          "KSPGMRESSetOrthogonalization");
     check(PCSetType(pc, PCNONE), "PCSetType");
   }
   check(KSPGMRESSetRestart(ksp, restart), "KSPGMRESSetRestart");
@@ -116,7 +120,8 @@ GmresResult gmres(const VectorMap& system, const VectorMap& preconditioner, cons
   // A zero start needs no residual product: r = b (one sweep fewer for every cold solve).
   bool zero_start = std::all_of(x.begin(), x.end(), [](double v) { return v == 0.0; });
   if (across_ranks) zero_start = !linear::any_over_ranks(!zero_start);
-  check(KSPSetInitialGuessNonzero(ksp, zero_start ? PETSC_FALSE : PETSC_TRUE), "KSPSetInitialGuessNonzero");
+  check(KSPSetInitialGuessNonzero(ksp, zero_start ? PETSC_FALSE : PETSC_TRUE),
+        "KSPSetInitialGuessNonzero");
   // The user's PETSc options (solver.petsc_options, prefix "transport_") come last.
   check(KSPSetOptionsPrefix(ksp, "transport_"), "KSPSetOptionsPrefix");
   check(KSPSetFromOptions(ksp), "KSPSetFromOptions");

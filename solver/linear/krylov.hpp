@@ -23,7 +23,8 @@ struct GmresReport {
 struct GmresResult {
   int iterations = 0;
   bool converged = false;
-  std::vector<double> residual_history;  // relative residual ||b - (I - A) x|| / ||b|| after each iteration
+  std::vector<double>
+      residual_history;  // relative residual ||b - (I - A) x|| / ||b|| after each iteration
 };
 
 /// `system` applies I - A; `preconditioner` (may be empty) applies P^-1. x holds the
@@ -33,9 +34,10 @@ struct GmresResult {
 /// (every rank calls it together; the maps apply this rank's part).
 /// `reference_norm` > 0: residuals are relative to it instead of ||b|| (a correction
 /// equation whose right-hand side is a residual, measured against the original ||b||).
-GmresResult gmres(const VectorMap& system, const VectorMap& preconditioner, const std::vector<double>& b,
-                  std::vector<double>& x, double tolerance, int max_iterations, int restart,
-                  const std::function<bool(const GmresReport&)>& observer = {}, bool across_ranks = false,
-                  double reference_norm = 0.0);
+GmresResult gmres(const VectorMap& system, const VectorMap& preconditioner,
+                  const std::vector<double>& b, std::vector<double>& x, double tolerance,
+                  int max_iterations, int restart,
+                  const std::function<bool(const GmresReport&)>& observer = {},
+                  bool across_ranks = false, double reference_norm = 0.0);
 
 }  // namespace ordinate

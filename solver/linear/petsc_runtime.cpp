@@ -16,7 +16,8 @@ bool started = false;
 // PETSc's vectors (GMRES directions, DSA and diffusion vectors) are fields too: they take
 // the same memory as the C++ side (solver/core/memory.hpp says why). PETSc needs
 // PETSC_MEMALIGN (16) bytes of alignment, which malloc and the 2 MiB blocks give.
-PetscErrorCode allocate(size_t bytes, PetscBool clear, int, const char[], const char[], void** result) {
+PetscErrorCode allocate(size_t bytes, PetscBool clear, int, const char[], const char[],
+                        void** result) {
   // Zero bytes are no block, as PETSc's own allocator has it (PETSc keeps no pointer to free).
   if (bytes == 0) {
     *result = nullptr;
@@ -78,8 +79,8 @@ void ensure_petsc(const std::string& options) {
   // options it sees there; one given in the deck arrives later and needs the log started
   // here (PETSc would otherwise fail at exit, where it prints the log).
   PetscBool log_view = PETSC_FALSE;
-  if (!options.empty() && PetscOptionsHasName(nullptr, nullptr, "-log_view", &log_view) == 0 && log_view &&
-      PetscLogDefaultBegin() != 0)
+  if (!options.empty() && PetscOptionsHasName(nullptr, nullptr, "-log_view", &log_view) == 0 &&
+      log_view && PetscLogDefaultBegin() != 0)
     throw std::runtime_error("PETSc could not start the log that -log_view prints");
 }
 

@@ -10,7 +10,8 @@ namespace ordinate::linear {
 
 /// A PETSc call that failed becomes an exception naming the call and the solve.
 inline void check(PetscErrorCode code, const char* call, const char* solve) {
-  if (code != 0) throw std::runtime_error(std::string("PETSc failed in ") + call + " (" + solve + ")");
+  if (code != 0)
+    throw std::runtime_error(std::string("PETSc failed in ") + call + " (" + solve + ")");
 }
 
 /// Runs f(in's values, out's values) between PETSc's array accessors: the body of a

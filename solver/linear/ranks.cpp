@@ -16,7 +16,7 @@ struct PendingSend {
   std::vector<double> data;
   MPI_Request request;
 };
-std::list<PendingSend> pending;  // a list: a buffer must not move while its send is in flight
+std::list<PendingSend> pending;   // a list: a buffer must not move while its send is in flight
 std::vector<MPI_Request> posted;  // receives, by handle; cleared once all are complete
 std::size_t completed = 0;
 
@@ -45,7 +45,8 @@ bool any_over_ranks(bool value) {
 
 void sum_over_ranks(std::vector<double>& values) {
   if (!distributed() || values.empty()) return;
-  MPI_Allreduce(MPI_IN_PLACE, values.data(), static_cast<int>(values.size()), MPI_DOUBLE, MPI_SUM, PETSC_COMM_WORLD);
+  MPI_Allreduce(MPI_IN_PLACE, values.data(), static_cast<int>(values.size()), MPI_DOUBLE, MPI_SUM,
+                PETSC_COMM_WORLD);
 }
 
 bool broadcast_from_root(bool value) {
@@ -58,16 +59,19 @@ bool broadcast_from_root(bool value) {
 void send_to(int rank, int tag, const std::vector<double>& values) {
   pending.push_back({values, MPI_REQUEST_NULL});
   PendingSend& s = pending.back();
-  MPI_Isend(s.data.data(), static_cast<int>(s.data.size()), MPI_DOUBLE, rank, tag, PETSC_COMM_WORLD, &s.request);
+  MPI_Isend(s.data.data(), static_cast<int>(s.data.size()), MPI_DOUBLE, rank, tag, PETSC_COMM_WORLD,
+            &s.request);
 }
 
 void receive_from(int rank, int tag, std::vector<double>& values) {
-  MPI_Recv(values.data(), static_cast<int>(values.size()), MPI_DOUBLE, rank, tag, PETSC_COMM_WORLD, MPI_STATUS_IGNORE);
+  MPI_Recv(values.data(), static_cast<int>(values.size()), MPI_DOUBLE, rank, tag, PETSC_COMM_WORLD,
+           MPI_STATUS_IGNORE);
 }
 
 std::size_t post_receive(int rank, int tag, std::vector<double>& values) {
   posted.push_back(MPI_REQUEST_NULL);
-  MPI_Irecv(values.data(), static_cast<int>(values.size()), MPI_DOUBLE, rank, tag, PETSC_COMM_WORLD, &posted.back());
+  MPI_Irecv(values.data(), static_cast<int>(values.size()), MPI_DOUBLE, rank, tag, PETSC_COMM_WORLD,
+            &posted.back());
   return posted.size() - 1;
 }
 
@@ -85,16 +89,18 @@ std::vector<double> gather_on_root(const std::vector<double>& local) {
   if (!distributed()) return local;
   const int size = rank_count();
   int count = static_cast<int>(local.size());
-  std::vector<int> counts(static_cast<std::size_t>(size)), offsets(static_cast<std::size_t>(size), 0);
+  std::vector<int> counts(static_cast<std::size_t>(size)),
+      offsets(static_cast<std::size_t>(size), 0);
   MPI_Gather(&count, 1, MPI_INT, counts.data(), 1, MPI_INT, 0, PETSC_COMM_WORLD);
   std::vector<double> all;
   if (rank() == 0) {
     for (int r = 1; r < size; ++r)
-      offsets[static_cast<std::size_t>(r)] = offsets[static_cast<std::size_t>(r - 1)] + counts[static_cast<std::size_t>(r - 1)];
+      offsets[static_cast<std::size_t>(r)] =
+          offsets[static_cast<std::size_t>(r - 1)] + counts[static_cast<std::size_t>(r - 1)];
     all.resize(static_cast<std::size_t>(offsets.back() + counts.back()));
   }
-  MPI_Gatherv(local.data(), count, MPI_DOUBLE, all.data(), counts.data(), offsets.data(), MPI_DOUBLE, 0,
-              PETSC_COMM_WORLD);
+  MPI_Gatherv(local.data(), count, MPI_DOUBLE, all.data(), counts.data(), offsets.data(),
+              MPI_DOUBLE, 0, PETSC_COMM_WORLD);
   return all;
 }
 

@@ -19,8 +19,9 @@ using ShellDiagonal = PetscErrorCode (*)(Mat, Vec);      // d = diag(A)
 
 /// A solver of `local` rows on this rank, `global` over `comm`; `context` is what the
 /// operations get from MatShellGetContext. Options prefix `prefix` ("diffusion_").
-ShellCg make_shell_cg(MPI_Comm comm, PetscInt local, PetscInt global, void* context, ShellProduct multiply,
-                      ShellDiagonal diagonal, const char* prefix, const char* solve);
+ShellCg make_shell_cg(MPI_Comm comm, PetscInt local, PetscInt global, void* context,
+                      ShellProduct multiply, ShellDiagonal diagonal, const char* prefix,
+                      const char* solve);
 /// Solves from x = 0 (x's values are overwritten) to `tolerance`; returns the iterations.
 int solve_shell_cg(const ShellCg& cg, Vec b, Vec x, double tolerance, const char* solve);
 void destroy(ShellCg& cg);

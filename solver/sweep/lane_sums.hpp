@@ -23,8 +23,9 @@ inline double lane_sum(const double (&v)[W]) {
 
 /// One block of R registers of terms from t0 for `Cells` cells (moments_by_term).
 template <std::ptrdiff_t W, int Cells, int R>
-[[gnu::always_inline]] inline void moment_block(const double* by_term, int padded, int terms, std::ptrdiff_t real,
-                                                const double* const* psi, double* const* moments, int t0) {
+[[gnu::always_inline]] inline void moment_block(const double* by_term, int padded, int terms,
+                                                std::ptrdiff_t real, const double* const* psi,
+                                                double* const* moments, int t0) {
   double acc[Cells][R][W] = {};
   for (std::ptrdiff_t l = 0; l < real; ++l) {
     const double* row = by_term + l * padded + t0;
@@ -49,8 +50,9 @@ template <std::ptrdiff_t W, int Cells, int R>
 /// `by_term` is [lane][terms rounded up to whole registers] (SweepBatch::by_term). Inlined
 /// into the kernels (out of line it cost the output sweep ~20 %: measured).
 template <std::ptrdiff_t W, int Cells>
-[[gnu::always_inline]] inline void moments_by_term(const double* by_term, int terms, std::ptrdiff_t real,
-                                                   const double* const* psi, double* const* moments) {
+[[gnu::always_inline]] inline void moments_by_term(const double* by_term, int terms,
+                                                   std::ptrdiff_t real, const double* const* psi,
+                                                   double* const* moments) {
   const int padded = (terms + static_cast<int>(W) - 1) / static_cast<int>(W) * static_cast<int>(W);
   // Four registers of terms at a time (two for many cells, whose accumulators must still
   // fit the register file), the remainder in one block (not register by register: a
@@ -60,10 +62,17 @@ template <std::ptrdiff_t W, int Cells>
   for (; t0 + kTermBlock * static_cast<int>(W) <= padded; t0 += kTermBlock * static_cast<int>(W))
     moment_block<W, Cells, kTermBlock>(by_term, padded, terms, real, psi, moments, t0);
   switch ((padded - t0) / static_cast<int>(W)) {
-    case 3: moment_block<W, Cells, 3>(by_term, padded, terms, real, psi, moments, t0); break;
-    case 2: moment_block<W, Cells, 2>(by_term, padded, terms, real, psi, moments, t0); break;
-    case 1: moment_block<W, Cells, 1>(by_term, padded, terms, real, psi, moments, t0); break;
-    default: break;
+    case 3:
+      moment_block<W, Cells, 3>(by_term, padded, terms, real, psi, moments, t0);
+      break;
+    case 2:
+      moment_block<W, Cells, 2>(by_term, padded, terms, real, psi, moments, t0);
+      break;
+    case 1:
+      moment_block<W, Cells, 1>(by_term, padded, terms, real, psi, moments, t0);
+      break;
+    default:
+      break;
   }
 }
 

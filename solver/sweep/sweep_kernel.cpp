@@ -52,8 +52,8 @@ constexpr int kSourceRegisters = 8;
 constexpr int kGroup = kHarmonicGroup;
 
 template <std::ptrdiff_t W, int R, int Cells>
-inline void source_block(const double* const* value, int terms, const double* basis, std::ptrdiff_t stride,
-                         double* const* q) {
+inline void source_block(const double* const* value, int terms, const double* basis,
+                         std::ptrdiff_t stride, double* const* q) {
   double acc[Cells][R][W] = {};
   for (int s = 0; s < terms; ++s) {
     const double* row = basis + s * stride;
@@ -76,23 +76,31 @@ inline void source_block(const double* const* value, int terms, const double* ba
 /// basis values, loaded once, feeds every cell's multiply-add, so a pair of cells needs
 /// half the loads per multiply-add (a matrix-vector product is bound by its loads).
 template <std::ptrdiff_t W, int Cells>
-inline void source_registers(const double* const* value, int terms, const double* basis, std::ptrdiff_t stride,
-                             double* const* q, int registers) {
+inline void source_registers(const double* const* value, int terms, const double* basis,
+                             std::ptrdiff_t stride, double* const* q, int registers) {
   switch (registers) {
-    case 1: return source_block<W, 1, Cells>(value, terms, basis, stride, q);
-    case 2: return source_block<W, 2, Cells>(value, terms, basis, stride, q);
-    case 3: return source_block<W, 3, Cells>(value, terms, basis, stride, q);
-    case 4: return source_block<W, 4, Cells>(value, terms, basis, stride, q);
-    case 5: return source_block<W, 5, Cells>(value, terms, basis, stride, q);
-    case 6: return source_block<W, 6, Cells>(value, terms, basis, stride, q);
-    case 7: return source_block<W, 7, Cells>(value, terms, basis, stride, q);
-    default: return source_block<W, 8, Cells>(value, terms, basis, stride, q);
+    case 1:
+      return source_block<W, 1, Cells>(value, terms, basis, stride, q);
+    case 2:
+      return source_block<W, 2, Cells>(value, terms, basis, stride, q);
+    case 3:
+      return source_block<W, 3, Cells>(value, terms, basis, stride, q);
+    case 4:
+      return source_block<W, 4, Cells>(value, terms, basis, stride, q);
+    case 5:
+      return source_block<W, 5, Cells>(value, terms, basis, stride, q);
+    case 6:
+      return source_block<W, 6, Cells>(value, terms, basis, stride, q);
+    case 7:
+      return source_block<W, 7, Cells>(value, terms, basis, stride, q);
+    default:
+      return source_block<W, 8, Cells>(value, terms, basis, stride, q);
   }
 }
 
 template <std::ptrdiff_t W, int Cells>
-inline void harmonic_source(const double* const* value, int terms, const double* basis, std::ptrdiff_t lanes,
-                            double* const* q) {
+inline void harmonic_source(const double* const* value, int terms, const double* basis,
+                            std::ptrdiff_t lanes, double* const* q) {
   // Up to eight registers of lanes at a time: a pair's 16 accumulators still fit the 32
   // vector registers (measured: four at a time for a pair was 10 % slower, its last
   // block of one register a latency-bound chain).
@@ -100,8 +108,9 @@ inline void harmonic_source(const double* const* value, int terms, const double*
   for (std::ptrdiff_t v = 0; v < lanes; v += kRegisters * W) {
     double* part[Cells];
     for (int c = 0; c < Cells; ++c) part[c] = q[c] + v;
-    source_registers<W, Cells>(value, terms, basis + v, lanes, part,
-                               static_cast<int>(std::min<std::ptrdiff_t>(kRegisters, (lanes - v) / W)));
+    source_registers<W, Cells>(
+        value, terms, basis + v, lanes, part,
+        static_cast<int>(std::min<std::ptrdiff_t>(kRegisters, (lanes - v) / W)));
   }
 }
 
@@ -174,7 +183,8 @@ SweepCounters batch_impl(const Block& b, const BatchSweep& o) {
         double* const zr = o.z_face + (j * nx + i) * L;
         const double src0 = o.source[c * s_terms];
         constexpr bool own_sigma = Rows == LaneRows::source_and_sigma;
-        [[maybe_unused]] const double* const own = Rows != LaneRows::none ? o.row_source + i * Ls : nullptr;
+        [[maybe_unused]] const double* const own =
+            Rows != LaneRows::none ? o.row_source + i * Ls : nullptr;
         [[maybe_unused]] const double* const sigma_of = own_sigma ? o.row_sigma + i * Ls : nullptr;
         auto lane_source = [&](std::ptrdiff_t l) {
           double v = S == 1 ? src0 * o.source_basis[l] : qv[l];
@@ -238,8 +248,8 @@ SweepCounters batch_impl(const Block& b, const BatchSweep& o) {
                                    Dim >= 3 ? o.coefficient[2][l] : 0.0};
               const double in[3] = {xr[l], Dim >= 2 ? yr[l] : 0.0, Dim >= 3 ? zr[l] : 0.0};
               double out[3] = {0.0, 0.0, 0.0};
-              pv[l] = diamond_fixup<Dim>(
-                  lane_source(l), own_sigma ? sigma_of[l] : shared_sigma, a, in, out);
+              pv[l] = diamond_fixup<Dim>(lane_source(l), own_sigma ? sigma_of[l] : shared_sigma, a,
+                                         in, out);
               if constexpr (K == 1) sum += mb0[l] * (pv[l] - p);
               xr[l] = out[0];
               if constexpr (Dim >= 2) yr[l] = out[1];
@@ -288,7 +298,8 @@ SweepCounters batch_impl(const Block& b, const BatchSweep& o) {
           double* m[kGroup];
           for (int n = 0; n < cells; ++n) m[n] = o.moments + cell[n] * k_terms;
           with_cells<kGroup>(cells, [&](auto count) {
-            moments_by_term<W, decltype(count)::value>(o.moment_basis_by_term, k_terms, real, ps, m);
+            moments_by_term<W, decltype(count)::value>(o.moment_basis_by_term, k_terms, real, ps,
+                                                       m);
           });
         } else {
           for (int n = 0; n < cells; ++n) {

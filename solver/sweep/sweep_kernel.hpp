@@ -37,7 +37,6 @@ inline constexpr int kLaneWidth = 4;
 inline constexpr int kLaneWidth = 2;
 #endif
 
-
 /// A block of nx x ny x nz cells, x fastest, with uniform spacing.
 struct Block {
   std::size_t nx, ny, nz;
@@ -57,33 +56,34 @@ inline constexpr int kRowBufferPad = 8;
 inline constexpr int kScratchPerLane = 4 + 2 * kHarmonicGroup;
 
 struct BatchSweep {
-  int lanes = 0;  // a multiple of kLaneWidth
+  int lanes = 0;       // a multiple of kLaneWidth
   int real_lanes = 0;  // lanes before the padding (0: all)
   bool positive[3] = {true, true, true};
   const double* coefficient[3] = {nullptr, nullptr, nullptr};  // [lane] |omega_a| / d_a
-  const double* sigma_t = nullptr;                // [cell], shared by the lanes
-  const double* const* sigma_t_of = nullptr;      // [lane] -> [cell]: per-ordinate sigma_t, or null
-  const double* source = nullptr;                 // [cell][source_terms]
-  const double* source_basis = nullptr;           // [source_terms][lane]
+  const double* sigma_t = nullptr;                             // [cell], shared by the lanes
+  const double* const* sigma_t_of = nullptr;  // [lane] -> [cell]: per-ordinate sigma_t, or null
+  const double* source = nullptr;             // [cell][source_terms]
+  const double* source_basis = nullptr;       // [source_terms][lane]
   int source_terms = 1;
-  const double* const* angular_source = nullptr;  // [lane] -> [cell] the ordinate's own source, or null
-  double* moments = nullptr;                      // [cell][moment_terms]
-  const double* moment_basis = nullptr;           // [moment_terms][lane]
+  const double* const* angular_source =
+      nullptr;                           // [lane] -> [cell] the ordinate's own source, or null
+  double* moments = nullptr;             // [cell][moment_terms]
+  const double* moment_basis = nullptr;  // [moment_terms][lane]
   int moment_terms = 1;
   /// Optional, for many moment terms: the basis as [lane][padded terms]
   /// (SweepBatch::by_term); the kernel then accumulates registers of terms.
   const double* moment_basis_by_term = nullptr;
-  double* const* angular_flux = nullptr;          // [lane] -> [cell] psi written back, or null
+  double* const* angular_flux = nullptr;  // [lane] -> [cell] psi written back, or null
   /// With per-lane rows (angular_source, angular_flux): [nx][lanes + kRowBufferPad]
   /// scratch each, owned by the calling thread, through which the kernel reads and
   /// writes them a row at a time.
   double* row_source = nullptr;
   double* row_sigma = nullptr;
   double* row_flux = nullptr;
-  double* x_face = nullptr;  // [nz * ny][lanes]: inflow on entry, outflow on return
-  double* y_face = nullptr;  // [nz * nx][lanes]
-  double* z_face = nullptr;  // [ny * nx][lanes]
-  double* scratch = nullptr; // kScratchPerLane * lanes doubles, owned by the calling thread
+  double* x_face = nullptr;   // [nz * ny][lanes]: inflow on entry, outflow on return
+  double* y_face = nullptr;   // [nz * nx][lanes]
+  double* z_face = nullptr;   // [ny * nx][lanes]
+  double* scratch = nullptr;  // kScratchPerLane * lanes doubles, owned by the calling thread
 };
 
 /// Counts what the sweep had to repair.
@@ -98,8 +98,8 @@ enum class Fixup { on, off };
 /// Dispatches to a kernel specialised for the dimension, the scheme and the common term
 /// counts (1 and 10 moments, isotropic source), so the lane loop has no branch on what
 /// the scene leaves out.
-SweepCounters sweep_batch(const Block& block, const BatchSweep& batch, int dimension, SpatialScheme scheme,
-                          Fixup fixup = Fixup::on);
+SweepCounters sweep_batch(const Block& block, const BatchSweep& batch, int dimension,
+                          SpatialScheme scheme, Fixup fixup = Fixup::on);
 
 /// The direction faces between the lanes of a batch, seen from their receiving lanes
 /// ([face slot][lane]: the faces into lane l are s lanes + l for its kOutflowFaces slots,
@@ -112,7 +112,7 @@ SweepCounters sweep_batch(const Block& block, const BatchSweep& batch, int dimen
 inline constexpr int kOutflowFaces = 4;
 
 struct LaneCouplings {
-  const int* from = nullptr;   // [face] the sending lane
+  const int* from = nullptr;                         // [face] the sending lane
   const double* k[3] = {nullptr, nullptr, nullptr};  // [face] per component
   int faces = 0;
 };
@@ -133,12 +133,12 @@ struct RefractiveBatch {
   int lanes = 0;  // real lanes only: this kernel runs lane by lane
   bool positive[3] = {true, true, true};
   const double* coefficient[3] = {nullptr, nullptr, nullptr};  // [lane] |omega_a| / d_a
-  const double* const* sigma_t_of = nullptr;  // [lane] -> [cell]
-  const double* source = nullptr;             // [cell][source_terms]
-  const double* source_basis = nullptr;       // [source_terms][stride]
+  const double* const* sigma_t_of = nullptr;                   // [lane] -> [cell]
+  const double* source = nullptr;                              // [cell][source_terms]
+  const double* source_basis = nullptr;                        // [source_terms][stride]
   int source_terms = 1;
-  int stride = 0;                             // lane stride of the bases and faces
-  const double* inflow = nullptr;             // [cell][lane] lagged angular inflow + own source
+  int stride = 0;                  // lane stride of the bases and faces
+  const double* inflow = nullptr;  // [cell][lane] lagged angular inflow + own source
   /// The angular outflow rate, computed per cell: sum over a lane's (at most
   /// kOutflowFaces) direction faces of max(0, k . g), k [component][face][lane] signed
   /// outward and per unit solid angle (zero for a face a lane lacks, at a pole).
@@ -148,36 +148,38 @@ struct RefractiveBatch {
   /// couplings (both ends of a face hold its mu). Null: first order (mu = 1).
   const double* face_ratio = nullptr;
   std::ptrdiff_t ratio_stride = 0;  // doubles from one cell's block to the next's (ratio_block)
-  double* const* psi = nullptr;               // [lane] -> [cell] previous sweep in, this sweep out
-  double* row_psi = nullptr;                  // [nx][stride + kRowBufferPad] scratch: one x-row's psi, zero in the padding
-  double* moments = nullptr;                  // [cell][moment_terms]
-  const double* moment_basis = nullptr;       // [moment_terms][stride]
+  double* const* psi = nullptr;     // [lane] -> [cell] previous sweep in, this sweep out
+  double* row_psi =
+      nullptr;  // [nx][stride + kRowBufferPad] scratch: one x-row's psi, zero in the padding
+  double* moments = nullptr;             // [cell][moment_terms]
+  const double* moment_basis = nullptr;  // [moment_terms][stride]
   int moment_terms = 1;
   /// Optional, for many moment terms: the basis as [lane][padded terms] (as BatchSweep's).
   const double* moment_basis_by_term = nullptr;
-  double* x_face = nullptr;  // [nz * ny][stride]
-  double* y_face = nullptr;  // [nz * nx][stride]
-  double* z_face = nullptr;  // [ny * nx][stride]
-  const double* eta2_cell = nullptr;          // [cell]
-  const double* eta2_face[3] = {nullptr, nullptr, nullptr};  // x [nz][ny][nx+1], y [nz][ny+1][nx], z [nz+1][ny][nx]
-  const double* gradient = nullptr;           // [cell][3] grad ln eta, quadrature frame
+  double* x_face = nullptr;           // [nz * ny][stride]
+  double* y_face = nullptr;           // [nz * nx][stride]
+  double* z_face = nullptr;           // [ny * nx][stride]
+  const double* eta2_cell = nullptr;  // [cell]
+  const double* eta2_face[3] = {nullptr, nullptr,
+                                nullptr};  // x [nz][ny][nx+1], y [nz][ny+1][nx], z [nz+1][ny][nx]
+  const double* gradient = nullptr;        // [cell][3] grad ln eta, quadrature frame
   LaneCouplings coupling;
-  double* rate = nullptr;                     // [face] scratch: this cell's max(0, k . g)
-  const std::uint16_t* order = nullptr;       // [cell][lane] upwind_orders
-  double* numerator = nullptr;                // [lane] scratch
-  double* denominator = nullptr;              // [lane] scratch
-  double* source_of = nullptr;                // [lane] scratch
-  double* removal_of = nullptr;               // [lane] scratch: sigma_t and the angular outflow
-  double* cell_psi = nullptr;                 // [lane] scratch
-  int* repaired = nullptr;                    // [lane] scratch
+  double* rate = nullptr;                // [face] scratch: this cell's max(0, k . g)
+  const std::uint16_t* order = nullptr;  // [cell][lane] upwind_orders
+  double* numerator = nullptr;           // [lane] scratch
+  double* denominator = nullptr;         // [lane] scratch
+  double* source_of = nullptr;           // [lane] scratch
+  double* removal_of = nullptr;          // [lane] scratch: sigma_t and the angular outflow
+  double* cell_psi = nullptr;            // [lane] scratch
+  int* repaired = nullptr;               // [lane] scratch
 };
 /// The doubles of a cell's face_ratio block for `lanes` lanes: a cache line more than its
 /// values, so that writing one slot of every cell (as the ratios are computed, face by
 /// face) does not step through memory at a power of two, whose lines share a cache set.
 inline std::size_t ratio_block(std::size_t lanes) { return kOutflowFaces * lanes + kRowBufferPad; }
 
-SweepCounters sweep_batch_refractive(const Block& block, const RefractiveBatch& batch, int dimension,
-                                     SpatialScheme scheme, Fixup fixup = Fixup::on);
+SweepCounters sweep_batch_refractive(const Block& block, const RefractiveBatch& batch,
+                                     int dimension, SpatialScheme scheme, Fixup fixup = Fixup::on);
 
 /// Each cell's lanes in increasing omega . g ([cell][lane], cells in index order): the
 /// order RefractiveBatch solves them in. It depends only on the index field, so it is

@@ -6,8 +6,8 @@
 #include <cstdint>
 #include <vector>
 
-#include "solver/sweep/sweep_kernel.hpp"
 #include "solver/sweep/lane_sums.hpp"
+#include "solver/sweep/sweep_kernel.hpp"
 
 namespace ordinate::sweep {
 
@@ -109,7 +109,8 @@ SweepCounters refractive_impl(const Block& b, const RefractiveBatch& o) {
         [[maybe_unused]] const double* mu = Scaled ? o.face_ratio + c * o.ratio_stride : nullptr;
 #pragma omp simd
         for (int e = 0; e < lc.faces; ++e) {
-          const double rate = std::max(lc.k[0][e] * g[0] + lc.k[1][e] * g[1] + lc.k[2][e] * g[2], 0.0);
+          const double rate =
+              std::max(lc.k[0][e] * g[0] + lc.k[1][e] * g[1] + lc.k[2][e] * g[2], 0.0);
           if constexpr (Scaled)
             o.rate[e] = rate * mu[e];  // the couplings' [slot][lane] is the ratios'
           else
@@ -121,8 +122,9 @@ SweepCounters refractive_impl(const Block& b, const RefractiveBatch& o) {
           double outflow = 0.0;
           for (int s = 0; s < kOutflowFaces; ++s) {
             const std::ptrdiff_t at = s * L + l;
-            const double rate =
-                std::max(o.outflow_k[0][at] * g[0] + o.outflow_k[1][at] * g[1] + o.outflow_k[2][at] * g[2], 0.0);
+            const double rate = std::max(
+                o.outflow_k[0][at] * g[0] + o.outflow_k[1][at] * g[1] + o.outflow_k[2][at] * g[2],
+                0.0);
             if constexpr (Scaled)
               outflow += rate * mu[at];
             else
@@ -194,8 +196,7 @@ SweepCounters refractive_impl(const Block& b, const RefractiveBatch& o) {
               // Zero the negative outflows and rebalance, until none is negative.
               const double a[3] = {o.coefficient[0][l], Dim >= 2 ? o.coefficient[1][l] : 0.0,
                                    Dim >= 3 ? o.coefficient[2][l] : 0.0};
-              const double q = o.source_of[l] + angular,
-                           removal = o.removal_of[l];
+              const double q = o.source_of[l] + angular, removal = o.removal_of[l];
               bool zeroed[3] = {false, false, false};
               double out[3] = {0.0, 0.0, 0.0};
               for (int pass = 0; pass <= Dim; ++pass) {
@@ -301,13 +302,15 @@ SweepCounters refractive_impl(const Block& b, const RefractiveBatch& o) {
 template <int Dim, bool Scaled>
 SweepCounters refractive_scheme(const Block& b, const RefractiveBatch& o, SpatialScheme scheme,
                                 Fixup fixup) {
-  if (scheme == SpatialScheme::step) return refractive_impl<Dim, SpatialScheme::step, false, Scaled>(b, o);
+  if (scheme == SpatialScheme::step)
+    return refractive_impl<Dim, SpatialScheme::step, false, Scaled>(b, o);
   return fixup == Fixup::on ? refractive_impl<Dim, SpatialScheme::diamond, true, Scaled>(b, o)
                             : refractive_impl<Dim, SpatialScheme::diamond, false, Scaled>(b, o);
 }
 
 template <int Dim>
-SweepCounters refractive_order(const Block& b, const RefractiveBatch& o, SpatialScheme scheme, Fixup fixup) {
+SweepCounters refractive_order(const Block& b, const RefractiveBatch& o, SpatialScheme scheme,
+                               Fixup fixup) {
   return o.face_ratio ? refractive_scheme<Dim, true>(b, o, scheme, fixup)
                       : refractive_scheme<Dim, false>(b, o, scheme, fixup);
 }

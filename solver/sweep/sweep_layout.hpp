@@ -43,7 +43,9 @@ struct SweepBatch {
   /// (harmonics), the moments of a cell accumulate a register of terms per lane with no
   /// reduction across lanes.
   std::vector<double> by_term(const std::vector<double>& per_ordinate, int terms) const;
-  static int padded_terms(int terms) { return (terms + sweep::kLaneWidth - 1) / sweep::kLaneWidth * sweep::kLaneWidth; }
+  static int padded_terms(int terms) {
+    return (terms + sweep::kLaneWidth - 1) / sweep::kLaneWidth * sweep::kLaneWidth;
+  }
 };
 
 class SweepLayout {

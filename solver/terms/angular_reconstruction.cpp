@@ -11,7 +11,9 @@ AngularReconstruction::AngularReconstruction(const quadrature::ProductQuadrature
                                              const std::vector<FaceFlux>& faces)
     : ordinates_(quad.size()) {
   const int nm = quad.n_mu(), np = quad.n_phi();
-  const auto at = [np](int a, int b) { return static_cast<std::size_t>(a * np + (b % np + np) % np); };
+  const auto at = [np](int a, int b) {
+    return static_cast<std::size_t>(a * np + (b % np + np) % np);
+  };
   const auto latitude = [&](int a) { return std::asin(quad[at(a, 0)].mu); };
   const double half_pi = 0.5 * std::numbers::pi;
   faces_.reserve(faces.size());
@@ -22,31 +24,43 @@ AngularReconstruction::AngularReconstruction(const quadrature::ProductQuadrature
     if (a_from == a_to) {
       // phi face at phi_hi of `from` (toward b + 1, periodic): uniform cells.
       const double dphi = quad[f.from].phi_hi - quad[f.from].phi_lo;
-      const double dx_from = quad[f.from].phi_hi - quad[f.from].phi, dx_to = quad[f.to].phi - quad[f.to].phi_lo;
-      face.forward = {f.from, f.to, at(a_from, b_from - 1), 2.0 * dx_from / dphi, 1.0, 1.0 + 2.0 * dx_from / dphi};
-      face.backward = {f.to, f.from, at(a_to, b_to + 1), 2.0 * dx_to / dphi, 1.0, 1.0 + 2.0 * dx_to / dphi};
+      const double dx_from = quad[f.from].phi_hi - quad[f.from].phi,
+                   dx_to = quad[f.to].phi - quad[f.to].phi_lo;
+      face.forward = {f.from,
+                      f.to,
+                      at(a_from, b_from - 1),
+                      2.0 * dx_from / dphi,
+                      1.0,
+                      1.0 + 2.0 * dx_from / dphi};
+      face.backward = {
+          f.to, f.from, at(a_to, b_to + 1), 2.0 * dx_to / dphi, 1.0, 1.0 + 2.0 * dx_to / dphi};
     } else if (b_from == b_to && a_to == a_from + 1) {
       // mu face at mu_hi of `from`, in latitude; past a polar cap, across the pole.
-      const double xi_from = latitude(a_from), xi_to = latitude(a_to), xi_face = std::asin(quad[f.from].mu_hi);
+      const double xi_from = latitude(a_from), xi_to = latitude(a_to),
+                   xi_face = std::asin(quad[f.from].mu_hi);
       const double h = xi_to - xi_from;
       const bool cap_below = a_from == 0, cap_above = a_to == nm - 1;
       const std::size_t far_from = cap_below ? at(0, b_from + np / 2) : at(a_from - 1, b_from);
       const std::size_t far_to = cap_above ? at(nm - 1, b_to + np / 2) : at(a_to + 1, b_to);
-      const double h_far_from = cap_below ? 2.0 * (xi_from + half_pi) : xi_from - latitude(a_from - 1);
+      const double h_far_from =
+          cap_below ? 2.0 * (xi_from + half_pi) : xi_from - latitude(a_from - 1);
       const double h_far_to = cap_above ? 2.0 * (half_pi - xi_to) : latitude(a_to + 1) - xi_to;
-      face.forward = {f.from, f.to, far_from, 2.0 * (xi_face - xi_from) / h, h / h_far_from,
-                      1.0 + 2.0 * (xi_face - xi_from) / h_far_from};
-      face.backward = {f.to, f.from, far_to, 2.0 * (xi_to - xi_face) / h, h / h_far_to,
-                       1.0 + 2.0 * (xi_to - xi_face) / h_far_to};
+      face.forward = {f.from,         f.to,
+                      far_from,       2.0 * (xi_face - xi_from) / h,
+                      h / h_far_from, 1.0 + 2.0 * (xi_face - xi_from) / h_far_from};
+      face.backward = {f.to,         f.from,
+                       far_to,       2.0 * (xi_to - xi_face) / h,
+                       h / h_far_to, 1.0 + 2.0 * (xi_to - xi_face) / h_far_to};
     } else {
-      throw std::logic_error("a refraction face that is neither a mu nor a phi face of the product quadrature");
+      throw std::logic_error(
+          "a refraction face that is neither a mu nor a phi face of the product quadrature");
     }
     faces_.push_back(face);
   }
 }
 
-void AngularReconstruction::ratios_of_cells(const double* psi, const double* gradient, std::size_t cells,
-                                            std::size_t first, std::size_t count,
+void AngularReconstruction::ratios_of_cells(const double* psi, const double* gradient,
+                                            std::size_t cells, std::size_t first, std::size_t count,
                                             const RatioTargets& targets) const {
   for (std::size_t f = 0; f < faces_.size(); ++f) {
     const Face& face = faces_[f];
@@ -84,7 +98,8 @@ void AngularReconstruction::ratios_of_cells(const double* psi, const double* gra
       const double theta = slope ? (slope_theta < 1.0 ? slope_theta : 1.0) : 0.0;
       // A zero upwind value carries itself (mu = 1).
       const bool positive = up > 0.0;
-      const double ratio = 1.0 + theta * den / (positive ? up : 1.0), largest = forward ? largest_f : largest_b;
+      const double ratio = 1.0 + theta * den / (positive ? up : 1.0),
+                   largest = forward ? largest_f : largest_b;
       const double bounded = ratio < 0.0 ? 0.0 : ratio > largest ? largest : ratio;
       to_f[c * stride_f] = positive ? bounded : 1.0;
       to_b[c * stride_b] = positive ? bounded : 1.0;
@@ -96,7 +111,8 @@ void AngularReconstruction::ratios(const double* psi, const double* gradient, st
                                    const RatioTargets& targets, int threads) const {
   // Cells in chunks whose ordinates' psi stays in cache while every face passes over
   // them (a face reads four rows).
-  const std::size_t chunk = std::clamp<std::size_t>(16384 / std::max<std::size_t>(ordinates_, 1), 8, 1024);
+  const std::size_t chunk =
+      std::clamp<std::size_t>(16384 / std::max<std::size_t>(ordinates_, 1), 8, 1024);
   const std::size_t chunks = (cells + chunk - 1) / chunk;
   const bool parallel = threads > 1 && cells * ordinates_ >= 65536;
 #pragma omp parallel for schedule(static) num_threads(threads) if (parallel)

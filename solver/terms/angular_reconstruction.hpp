@@ -58,7 +58,8 @@ class AngularReconstruction {
     std::size_t from, to;
     std::array<double, 3> k;
   };
-  AngularReconstruction(const quadrature::ProductQuadrature& quadrature, const std::vector<FaceFlux>& faces);
+  AngularReconstruction(const quadrature::ProductQuadrature& quadrature,
+                        const std::vector<FaceFlux>& faces);
 
   /// Where mu of a face goes, per orientation: cell c's value at base[c * stride] (the
   /// upwind ordinate's slot in the sweep's layout). [face] forward (from upwind), backward.
@@ -70,8 +71,8 @@ class AngularReconstruction {
   /// grad ln eta in the quadrature's frame), written where `targets` say, for the
   /// orientation the flux k . g has in that cell (the other orientation's slot is left
   /// as it is: its rate is zero there).
-  void ratios(const double* psi, const double* gradient, std::size_t cells, const RatioTargets& targets,
-              int threads) const;
+  void ratios(const double* psi, const double* gradient, std::size_t cells,
+              const RatioTargets& targets, int threads) const;
 
  private:
   /// One face seen with one of its ends upwind: the ordinates up, across and far, the
@@ -84,8 +85,8 @@ class AngularReconstruction {
     std::array<double, 3> k;
     Upwind forward, backward;  // from upwind (k . g > 0), to upwind
   };
-  void ratios_of_cells(const double* psi, const double* gradient, std::size_t cells, std::size_t first,
-                       std::size_t count, const RatioTargets& targets) const;
+  void ratios_of_cells(const double* psi, const double* gradient, std::size_t cells,
+                       std::size_t first, std::size_t count, const RatioTargets& targets) const;
 
   std::size_t ordinates_ = 0;
   std::vector<Face> faces_;

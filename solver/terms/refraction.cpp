@@ -18,8 +18,9 @@ std::array<double, 3> to_frame(const glm::dvec3& v, quadrature::PolarAxis axis) 
 }  // namespace
 
 Refraction::Refraction(const mesh::StructuredGrid& grid, const quadrature::ProductQuadrature& quad,
-                       const std::vector<double>& eta, const std::array<std::vector<double>, 6>& wall_eta,
-                       std::size_t bins, AngularScheme scheme)
+                       const std::vector<double>& eta,
+                       const std::array<std::vector<double>, 6>& wall_eta, std::size_t bins,
+                       AngularScheme scheme)
     : grid_(grid), quadrature_(quad) {
   const std::size_t nd = quad.size();
   // Direction faces with their exact flux integrals per unit component of g'.
@@ -85,14 +86,15 @@ Refraction::Refraction(const mesh::StructuredGrid& grid, const quadrature::Produ
   const auto [lo, hi] = std::minmax_element(eta.begin(), eta.end());
   reason_ = "eta varies in space (" + std::to_string(*lo) + " to " + std::to_string(*hi) +
             "): angular redistribution, well balanced in L / eta^2, solved upwind in each cell, " +
-            (reconstruction_ ? "second order in angle (limited reconstruction)" : "first order in angle (upwind)");
+            (reconstruction_ ? "second order in angle (limited reconstruction)"
+                             : "first order in angle (upwind)");
   fields_.resize(bins);
   for (std::size_t g = 0; g < bins; ++g)
     build_field(fields_[g], eta.data() + g * grid.cell_count(), wall_eta, g);
 }
 
-void Refraction::build_field(IndexField& field, const double* eta, const std::array<std::vector<double>, 6>& wall_eta,
-                             std::size_t bin) {
+void Refraction::build_field(IndexField& field, const double* eta,
+                             const std::array<std::vector<double>, 6>& wall_eta, std::size_t bin) {
   const std::size_t nc = grid_.cell_count();
   const auto n = grid_.cell_counts();
   field.eta2.resize(nc);
@@ -116,7 +118,8 @@ void Refraction::build_field(IndexField& field, const double* eta, const std::ar
                        e_hi = field.eta2[grid_.index(hi[0], hi[1], hi[2])];
           field.eta2_face[a][f] = first ? e_hi : last ? e_lo : 0.5 * (e_lo + e_hi);
           if ((first || last) && a < grid_.dimension()) {
-            const std::vector<double>& w = wall_eta[static_cast<std::size_t>(2 * a + (last ? 1 : 0))];
+            const std::vector<double>& w =
+                wall_eta[static_cast<std::size_t>(2 * a + (last ? 1 : 0))];
             // Face cells in the sweep's order: x faces [k][j], y faces [k][i], z faces [j][i].
             const std::size_t cell = a == 0 ? k * n[1] + j : a == 1 ? k * n[0] + i : j * n[0] + i;
             const double e = w[bin * (nc / n[a]) + cell];
@@ -162,7 +165,8 @@ Refraction::BatchCoupling Refraction::couple_within(const std::vector<std::size_
   for (auto& k : out.k) k.assign(slots * L, 0.0);
   for (std::size_t l = 0; l < L; ++l) {
     const std::size_t to = lanes[l];
-    if (faces_of_[to].size() > slots) throw std::logic_error("an ordinate with more direction faces than the sweep's slots");
+    if (faces_of_[to].size() > slots)
+      throw std::logic_error("an ordinate with more direction faces than the sweep's slots");
     for (std::size_t s = 0; s < slots; ++s) {
       out.from[s * L + l] = static_cast<int>(l);
       if (s >= faces_of_[to].size()) continue;
@@ -184,11 +188,13 @@ Refraction::BatchCoupling Refraction::couple_within(const std::vector<std::size_
   for (std::size_t l = 0; l < L; ++l) {
     const std::size_t d = lanes[l];
     if (faces_of_[d].size() > static_cast<std::size_t>(sweep::kOutflowFaces))
-      throw std::logic_error("an ordinate with more direction faces than the sweep's outflow slots");
+      throw std::logic_error(
+          "an ordinate with more direction faces than the sweep's outflow slots");
     for (std::size_t s = 0; s < faces_of_[d].size(); ++s) {
       const Face& f = faces_[faces_of_[d][s]];
       const double scale = (f.from == d ? 1.0 : -1.0) / quadrature_[d].weight;
-      for (int a = 0; a < 3; ++a) out.outflow_k[static_cast<std::size_t>(a)][s * L + l] = scale * f.k[a];
+      for (int a = 0; a < 3; ++a)
+        out.outflow_k[static_cast<std::size_t>(a)][s * L + l] = scale * f.k[a];
     }
   }
   return out;
@@ -222,8 +228,9 @@ Refraction::BatchCrossing Refraction::cross_into(const std::vector<std::size_t>&
   return out;
 }
 
-void Refraction::batch_inflow(std::size_t bin, const double* L, const BatchCrossing& crossing, std::size_t stride,
-                              double* out, const double* const* ratio, const std::size_t* ratio_stride) const {
+void Refraction::batch_inflow(std::size_t bin, const double* L, const BatchCrossing& crossing,
+                              std::size_t stride, double* out, const double* const* ratio,
+                              const std::size_t* ratio_stride) const {
   const IndexField& field = fields_[bin];
   const std::size_t nc = grid_.cell_count(), n = crossing.face.size();
   for (std::size_t c = 0; c < nc; ++c) {
@@ -267,8 +274,10 @@ double Refraction::conservation_defect() const {
           const Face& f = faces_[fi];
           const double outward = (f.from == d ? 1.0 : -1.0) / quadrature_[d].weight;
           const double* g = field.g_frame.data() + 3 * c;
-          net += quadrature_[d].weight *
-                 std::max(outward * f.k[0] * g[0] + outward * f.k[1] * g[1] + outward * f.k[2] * g[2], 0.0);
+          net +=
+              quadrature_[d].weight *
+              std::max(outward * f.k[0] * g[0] + outward * f.k[1] * g[1] + outward * f.k[2] * g[2],
+                       0.0);
         }
       for (const Face& f : faces_) {
         const double F = std::abs(flux(field, f, c));

@@ -37,8 +37,8 @@ class Refraction : public Term {
   /// `eta` per [bin][cell], > 0 (a dispersive index bends each bin differently);
   /// `wall_eta` at the boundary faces (MaterialFields::wall_eta).
   Refraction(const mesh::StructuredGrid& grid, const quadrature::ProductQuadrature& quadrature,
-             const std::vector<double>& eta, const std::array<std::vector<double>, 6>& wall_eta, std::size_t bins,
-             AngularScheme scheme = AngularScheme::second_order);
+             const std::vector<double>& eta, const std::array<std::vector<double>, 6>& wall_eta,
+             std::size_t bins, AngularScheme scheme = AngularScheme::second_order);
 
   /// The faces whose both ends are among `lanes` (ordinates), per receiving lane
   /// (sweep::LaneCouplings), and the lanes' directions in the quadrature's frame.
@@ -63,18 +63,20 @@ class Refraction : public Term {
   /// sweep's own.
   struct BatchCrossing {
     std::vector<std::size_t> face, lane, from;  // [crossing] face, receiving lane, sending ordinate
-    std::vector<std::size_t> sender_slot;       // [crossing] the face's slot among the sender's faces
-    std::vector<double> sign, inv_w;            // toward the lane; 1 / its weight
+    std::vector<std::size_t> sender_slot;  // [crossing] the face's slot among the sender's faces
+    std::vector<double> sign, inv_w;       // toward the lane; 1 / its weight
   };
-  BatchCrossing cross_into(const std::vector<std::size_t>& lanes, const std::vector<int>& batch_of) const;
+  BatchCrossing cross_into(const std::vector<std::size_t>& lanes,
+                           const std::vector<int>& batch_of) const;
   /// out[c][l] += inflow into lane l from neighbouring directions outside its batch, per
   /// unit solid angle: sum over inflow faces |F| / w_d L[d'][c] (bin `bin`, L
   /// [ordinate][cell] of that bin; out [cell][lane] with `stride` lanes, as the sweep
   /// reads it). Cell by cell, so that each cell's row of `out` is written once.
   /// Second order in angle: `ratio` [crossing] the sending ordinate's mu of cell c at
   /// ratio[e][c * ratio_stride[e]] (AngularReconstruction), scaling each inflow; null: 1.
-  void batch_inflow(std::size_t bin, const double* L, const BatchCrossing& crossing, std::size_t stride,
-                    double* out, const double* const* ratio = nullptr, const std::size_t* ratio_stride = nullptr) const;
+  void batch_inflow(std::size_t bin, const double* L, const BatchCrossing& crossing,
+                    std::size_t stride, double* out, const double* const* ratio = nullptr,
+                    const std::size_t* ratio_stride = nullptr) const;
   /// The slot of face `face` among ordinate d's faces (outflow_k's face slot).
   std::size_t slot_of(std::size_t d, std::size_t face) const;
   /// The faces as the reconstruction sees them: index i here is face i of slot_of.
@@ -95,7 +97,9 @@ class Refraction : public Term {
 
   /// The second-order values of the direction faces, or null where the deck asks for
   /// first-order upwind ones (solver.angular_scheme = "upwind").
-  const AngularReconstruction* reconstruction() const { return reconstruction_ ? &*reconstruction_ : nullptr; }
+  const AngularReconstruction* reconstruction() const {
+    return reconstruction_ ? &*reconstruction_ : nullptr;
+  }
 
   /// Largest |sum over directions of the angular fluxes| over cells (round-off check).
   double conservation_defect() const;
@@ -112,8 +116,8 @@ class Refraction : public Term {
     std::vector<double> g_frame;  // [cell][3] grad ln eta in the quadrature's frame
   };
   double flux(const IndexField& field, const Face& f, std::size_t c) const;
-  void build_field(IndexField& field, const double* eta, const std::array<std::vector<double>, 6>& wall_eta,
-                   std::size_t bin);
+  void build_field(IndexField& field, const double* eta,
+                   const std::array<std::vector<double>, 6>& wall_eta, std::size_t bin);
 
   const mesh::StructuredGrid& grid_;
   const quadrature::ProductQuadrature& quadrature_;

@@ -9,7 +9,10 @@
 namespace ordinate {
 
 Scattering::Scattering(const TransportProblem& problem, const SolverOptions& options)
-    : bins_(problem.bins), quadrature_(problem.quadrature), m_(problem.materials), redistribution_(options.redistribution) {
+    : bins_(problem.bins),
+      quadrature_(problem.quadrature),
+      m_(problem.materials),
+      redistribution_(options.redistribution) {
   order_ = m_.any_anisotropy() ? options.scattering_order : 0;
   if (order_ > kMaxOrder)
     throw std::invalid_argument("scattering_order above " + std::to_string(kMaxOrder) +
@@ -70,8 +73,8 @@ void Scattering::in_scatter(const double* phi, std::vector<double>& source) cons
       // Photons are conserved; the radiance (energy) picks up nu_g / nu_g'.
       double in = 0.0;
       for (std::size_t from = 0; from < nb; ++from)
-        in += redistribution_[from * nb + g] * bins_.center(g) /
-              bins_.center(from) * m_.sigma_s[from * nc + c] * phi[from * nc + c];
+        in += redistribution_[from * nb + g] * bins_.center(g) / bins_.center(from) *
+              m_.sigma_s[from * nc + c] * phi[from * nc + c];
       source[gc] = in * inv4pi;
     } else if (S == 1) {
       source[gc] = m_.sigma_s[gc] * phi[gc] * inv4pi;

@@ -22,7 +22,9 @@ namespace ordinate {
 class Scattering : public Term {
  public:
   Scattering(const TransportProblem& problem, const SolverOptions& options);
-  static bool needed(const MaterialFields& m) { return m.any_scattering() || m.scattering_elsewhere; }
+  static bool needed(const MaterialFields& m) {
+    return m.any_scattering() || m.scattering_elsewhere;
+  }
 
   std::string name() const override { return "scattering"; }
   std::string reason() const override;

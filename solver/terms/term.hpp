@@ -33,8 +33,9 @@ struct PhaseShape {
 
 /// sigma_t += a coefficient given per [bin][cell] (`mean`) or, when `directional` is not
 /// empty, per [bin][ordinate][cell], into sigma_t's own layout (per ordinate or not).
-inline void add_coefficient(const PhaseShape& shape, bool per_ordinate, const std::vector<double>& mean,
-                            const std::vector<double>& directional, std::vector<double>& sigma_t) {
+inline void add_coefficient(const PhaseShape& shape, bool per_ordinate,
+                            const std::vector<double>& mean, const std::vector<double>& directional,
+                            std::vector<double>& sigma_t) {
   const std::size_t nc = shape.cells, nd = shape.ordinates;
   if (!per_ordinate) {
     for (std::size_t i = 0; i < sigma_t.size(); ++i) sigma_t[i] += mean[i];

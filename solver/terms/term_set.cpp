@@ -15,7 +15,8 @@ TermSet::TermSet(const TransportProblem& problem, const SolverOptions& options) 
   if (Scattering::needed(m)) scattering_ = std::make_unique<Scattering>(problem, options);
   // With the uncollided flux traced, the emission enters as its first collisions.
   if (problem.uncollided)
-    owned_.push_back(std::make_unique<FirstCollisionSource>(*problem.uncollided, scattering_.get()));
+    owned_.push_back(
+        std::make_unique<FirstCollisionSource>(*problem.uncollided, scattering_.get()));
   else if (Emission::needed(m))
     owned_.push_back(std::make_unique<Emission>(m));
   if (problem.time) {

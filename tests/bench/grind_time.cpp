@@ -25,7 +25,9 @@
 
 namespace {
 
-std::string deck_path(const std::string& relative) { return std::string(ORDINATE_SOURCE_DIR) + "/" + relative; }
+std::string deck_path(const std::string& relative) {
+  return std::string(ORDINATE_SOURCE_DIR) + "/" + relative;
+}
 
 struct Measured {
   double grind_ns = 1e300, solve_ns = 1e300;
@@ -42,7 +44,8 @@ Measured measure(const ordinate::Scene& scene, int threads, int repeats = 3) {
   for (int r = 0; r < repeats; ++r) {
     const auto t0 = std::chrono::steady_clock::now();
     const ordinate::SolveResult result = sim.solve();
-    const double wall = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+    const double wall =
+        std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
     const double per = 1e9 / (static_cast<double>(result.sweeps) * m.unknowns);
     m.grind_ns = std::min(m.grind_ns, result.sweep_seconds * per);
     m.solve_ns = std::min(m.solve_ns, wall * per);
@@ -65,9 +68,10 @@ void report(benchmark::State& state, const Measured& m, int threads) {
 
 ordinate::Scene grind_deck(const std::string& scheme, int cells) {
   const std::string n = std::to_string(cells), upper = std::to_string(0.1 * cells);
-  return ordinate::io::read_deck(deck_path("tests/bench/grind_3d.toml"),
-                                 {"solver.scheme=" + scheme, "grid.cells=[" + n + "," + n + "," + n + "]",
-                                  "grid.upper=[" + upper + "," + upper + "," + upper + "]"});
+  return ordinate::io::read_deck(
+      deck_path("tests/bench/grind_3d.toml"),
+      {"solver.scheme=" + scheme, "grid.cells=[" + n + "," + n + "," + n + "]",
+       "grid.upper=[" + upper + "," + upper + "," + upper + "]"});
 }
 
 void GrindTime(benchmark::State& state, const char* scheme) {
@@ -97,19 +101,23 @@ void Scattering(benchmark::State& state, bool henyey_greenstein) {
   for (auto _ : state) report(state, measure(scene, 2), 2);
 }
 
-void RefractionSweeps(benchmark::State& state, const char* deck, int n_mu, int n_phi, const char* angular) {
+void RefractionSweeps(benchmark::State& state, const char* deck, int n_mu, int n_phi,
+                      const char* angular) {
   const ordinate::Scene scene = ordinate::io::read_deck(
-      deck_path(deck), {"angles.n_mu=" + std::to_string(n_mu), "angles.n_phi=" + std::to_string(n_phi),
-                        "solver.tolerance=1e-9", "output.vtk=false", std::string("solver.angular_scheme=") + angular});
+      deck_path(deck), {"angles.n_mu=" + std::to_string(n_mu),
+                        "angles.n_phi=" + std::to_string(n_phi), "solver.tolerance=1e-9",
+                        "output.vtk=false", std::string("solver.angular_scheme=") + angular});
   for (auto _ : state) report(state, measure(scene, 2, 1), 2);
 }
 
 void RefractionCost(benchmark::State& state) {
   const std::vector<std::string> size{"grid.cells=[32,32,32]", "angles.n_mu=12", "angles.n_phi=24"};
-  const ordinate::Scene graded = ordinate::io::read_deck(deck_path("tests/bench/refraction_bump_3d.toml"), size);
+  const ordinate::Scene graded =
+      ordinate::io::read_deck(deck_path("tests/bench/refraction_bump_3d.toml"), size);
   std::vector<std::string> first_order = size;
   first_order.push_back("solver.angular_scheme=upwind");
-  const ordinate::Scene upwind = ordinate::io::read_deck(deck_path("tests/bench/refraction_bump_3d.toml"), first_order);
+  const ordinate::Scene upwind =
+      ordinate::io::read_deck(deck_path("tests/bench/refraction_bump_3d.toml"), first_order);
   ordinate::Scene straight = graded;
   ordinate::FieldSpec index;
   index.constant = 1.5;
@@ -132,22 +140,70 @@ BENCHMARK(GrindSize)->Arg(16)->Arg(32)->Arg(64)->Unit(kUnit)->Iterations(1);
 BENCHMARK(ConstantIndex)->Unit(kUnit)->Iterations(1);
 BENCHMARK_CAPTURE(Scattering, isotropic, false)->Unit(kUnit)->Iterations(1);
 BENCHMARK_CAPTURE(Scattering, henyey_greenstein_p8, true)->Unit(kUnit)->Iterations(1);
-BENCHMARK_CAPTURE(RefractionSweeps, slab_1d_16x8, "tests/bench/refraction_slab_1d.toml", 16, 8, "second_order")->Unit(kUnit)->Iterations(1);
-BENCHMARK_CAPTURE(RefractionSweeps, slab_1d_16x8_upwind, "tests/bench/refraction_slab_1d.toml", 16, 8, "upwind")->Unit(kUnit)->Iterations(1);
-BENCHMARK_CAPTURE(RefractionSweeps, slab_1d_32x16, "tests/bench/refraction_slab_1d.toml", 32, 16, "second_order")->Unit(kUnit)->Iterations(1);
-BENCHMARK_CAPTURE(RefractionSweeps, slab_1d_32x16_upwind, "tests/bench/refraction_slab_1d.toml", 32, 16, "upwind")->Unit(kUnit)->Iterations(1);
-BENCHMARK_CAPTURE(RefractionSweeps, bump_2d_16x32, "tests/bench/refraction_bump_2d.toml", 16, 32, "second_order")->Unit(kUnit)->Iterations(1);
-BENCHMARK_CAPTURE(RefractionSweeps, bump_2d_16x32_upwind, "tests/bench/refraction_bump_2d.toml", 16, 32, "upwind")->Unit(kUnit)->Iterations(1);
-BENCHMARK_CAPTURE(RefractionSweeps, bump_2d_32x64, "tests/bench/refraction_bump_2d.toml", 32, 64, "second_order")->Unit(kUnit)->Iterations(1);
-BENCHMARK_CAPTURE(RefractionSweeps, bump_2d_32x64_upwind, "tests/bench/refraction_bump_2d.toml", 32, 64, "upwind")->Unit(kUnit)->Iterations(1);
-BENCHMARK_CAPTURE(RefractionSweeps, luneburg_8x32, "examples/benchmarks/luneburg_lens.toml", 8, 32, "second_order")->Unit(kUnit)->Iterations(1);
-BENCHMARK_CAPTURE(RefractionSweeps, luneburg_8x32_upwind, "examples/benchmarks/luneburg_lens.toml", 8, 32, "upwind")->Unit(kUnit)->Iterations(1);
-BENCHMARK_CAPTURE(RefractionSweeps, luneburg_16x64, "examples/benchmarks/luneburg_lens.toml", 16, 64, "second_order")->Unit(kUnit)->Iterations(1);
-BENCHMARK_CAPTURE(RefractionSweeps, luneburg_16x64_upwind, "examples/benchmarks/luneburg_lens.toml", 16, 64, "upwind")->Unit(kUnit)->Iterations(1);
-BENCHMARK_CAPTURE(RefractionSweeps, bump_3d_8x16, "tests/bench/refraction_bump_3d.toml", 8, 16, "second_order")->Unit(kUnit)->Iterations(1);
-BENCHMARK_CAPTURE(RefractionSweeps, bump_3d_8x16_upwind, "tests/bench/refraction_bump_3d.toml", 8, 16, "upwind")->Unit(kUnit)->Iterations(1);
-BENCHMARK_CAPTURE(RefractionSweeps, bump_3d_16x32, "tests/bench/refraction_bump_3d.toml", 16, 32, "second_order")->Unit(kUnit)->Iterations(1);
-BENCHMARK_CAPTURE(RefractionSweeps, bump_3d_16x32_upwind, "tests/bench/refraction_bump_3d.toml", 16, 32, "upwind")->Unit(kUnit)->Iterations(1);
+BENCHMARK_CAPTURE(RefractionSweeps, slab_1d_16x8, "tests/bench/refraction_slab_1d.toml", 16, 8,
+                  "second_order")
+    ->Unit(kUnit)
+    ->Iterations(1);
+BENCHMARK_CAPTURE(RefractionSweeps, slab_1d_16x8_upwind, "tests/bench/refraction_slab_1d.toml", 16,
+                  8, "upwind")
+    ->Unit(kUnit)
+    ->Iterations(1);
+BENCHMARK_CAPTURE(RefractionSweeps, slab_1d_32x16, "tests/bench/refraction_slab_1d.toml", 32, 16,
+                  "second_order")
+    ->Unit(kUnit)
+    ->Iterations(1);
+BENCHMARK_CAPTURE(RefractionSweeps, slab_1d_32x16_upwind, "tests/bench/refraction_slab_1d.toml", 32,
+                  16, "upwind")
+    ->Unit(kUnit)
+    ->Iterations(1);
+BENCHMARK_CAPTURE(RefractionSweeps, bump_2d_16x32, "tests/bench/refraction_bump_2d.toml", 16, 32,
+                  "second_order")
+    ->Unit(kUnit)
+    ->Iterations(1);
+BENCHMARK_CAPTURE(RefractionSweeps, bump_2d_16x32_upwind, "tests/bench/refraction_bump_2d.toml", 16,
+                  32, "upwind")
+    ->Unit(kUnit)
+    ->Iterations(1);
+BENCHMARK_CAPTURE(RefractionSweeps, bump_2d_32x64, "tests/bench/refraction_bump_2d.toml", 32, 64,
+                  "second_order")
+    ->Unit(kUnit)
+    ->Iterations(1);
+BENCHMARK_CAPTURE(RefractionSweeps, bump_2d_32x64_upwind, "tests/bench/refraction_bump_2d.toml", 32,
+                  64, "upwind")
+    ->Unit(kUnit)
+    ->Iterations(1);
+BENCHMARK_CAPTURE(RefractionSweeps, luneburg_8x32, "examples/benchmarks/luneburg_lens.toml", 8, 32,
+                  "second_order")
+    ->Unit(kUnit)
+    ->Iterations(1);
+BENCHMARK_CAPTURE(RefractionSweeps, luneburg_8x32_upwind, "examples/benchmarks/luneburg_lens.toml",
+                  8, 32, "upwind")
+    ->Unit(kUnit)
+    ->Iterations(1);
+BENCHMARK_CAPTURE(RefractionSweeps, luneburg_16x64, "examples/benchmarks/luneburg_lens.toml", 16,
+                  64, "second_order")
+    ->Unit(kUnit)
+    ->Iterations(1);
+BENCHMARK_CAPTURE(RefractionSweeps, luneburg_16x64_upwind, "examples/benchmarks/luneburg_lens.toml",
+                  16, 64, "upwind")
+    ->Unit(kUnit)
+    ->Iterations(1);
+BENCHMARK_CAPTURE(RefractionSweeps, bump_3d_8x16, "tests/bench/refraction_bump_3d.toml", 8, 16,
+                  "second_order")
+    ->Unit(kUnit)
+    ->Iterations(1);
+BENCHMARK_CAPTURE(RefractionSweeps, bump_3d_8x16_upwind, "tests/bench/refraction_bump_3d.toml", 8,
+                  16, "upwind")
+    ->Unit(kUnit)
+    ->Iterations(1);
+BENCHMARK_CAPTURE(RefractionSweeps, bump_3d_16x32, "tests/bench/refraction_bump_3d.toml", 16, 32,
+                  "second_order")
+    ->Unit(kUnit)
+    ->Iterations(1);
+BENCHMARK_CAPTURE(RefractionSweeps, bump_3d_16x32_upwind, "tests/bench/refraction_bump_3d.toml", 16,
+                  32, "upwind")
+    ->Unit(kUnit)
+    ->Iterations(1);
 BENCHMARK(RefractionCost)->Unit(kUnit)->Iterations(1);
 
 }  // namespace

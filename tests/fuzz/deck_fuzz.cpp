@@ -12,14 +12,14 @@
 //
 // Input K of seed S is the same on every machine (std::mt19937_64, no other randomness):
 // `--only K --dump DIR` writes it to DIR/input_K.toml to reproduce a failure.
-#include <csignal>
-#include <cstdio>
-#include <cstdlib>
-#include <cstring>
 #include <unistd.h>
 
 #include <algorithm>
 #include <chrono>
+#include <csignal>
+#include <cstdio>
+#include <cstdlib>
+#include <cstring>
 #include <filesystem>
 #include <fstream>
 #include <random>
@@ -40,14 +40,53 @@ using Rng = std::mt19937_64;
 // only measure the machine.
 constexpr double kMaxBuiltUnknowns = 2e5;
 
-const char* const kNumbers[] = {"inf", "-inf", "nan", "1e308", "-1e308", "1e-320", "0", "-0.0", "-1", "2147483648",
-                                "9223372036854775807", "-9223372036854775808", "1e10", "3", "0.5", "1e-9", "65536"};
-const char* const kStrings[] = {"", "../../etc/passwd", "/dev/zero", "a/b", "..", "<x>&\"'", "\x01\x02", "nan",
-                                "t", "1/0", "x*y*z*nu*t", "sqrt(-1)", "1e308*1e308", "_pi", "mu + phi + ox",
-                                "sin(1e300)", "((((((((((x))))))))))", "step", "diamond", "gmres", "transient",
-                                "si", "box", "sphere", "reflective", "periodic", "vacuum"};
-const char* const kHeaders[] = {"[problem]", "[grid]", "[angles]", "[frequency]", "[[region]]", "[boundary]",
-                                "[time]", "[solver]", "[output]", "[effects]", "[[output.probe]]", "[x]", "[[grid]]"};
+const char* const kNumbers[] = {"inf",
+                                "-inf",
+                                "nan",
+                                "1e308",
+                                "-1e308",
+                                "1e-320",
+                                "0",
+                                "-0.0",
+                                "-1",
+                                "2147483648",
+                                "9223372036854775807",
+                                "-9223372036854775808",
+                                "1e10",
+                                "3",
+                                "0.5",
+                                "1e-9",
+                                "65536"};
+const char* const kStrings[] = {"",
+                                "../../etc/passwd",
+                                "/dev/zero",
+                                "a/b",
+                                "..",
+                                "<x>&\"'",
+                                "\x01\x02",
+                                "nan",
+                                "t",
+                                "1/0",
+                                "x*y*z*nu*t",
+                                "sqrt(-1)",
+                                "1e308*1e308",
+                                "_pi",
+                                "mu + phi + ox",
+                                "sin(1e300)",
+                                "((((((((((x))))))))))",
+                                "step",
+                                "diamond",
+                                "gmres",
+                                "transient",
+                                "si",
+                                "box",
+                                "sphere",
+                                "reflective",
+                                "periodic",
+                                "vacuum"};
+const char* const kHeaders[] = {
+    "[problem]", "[grid]",   "[angles]",  "[frequency]",      "[[region]]", "[boundary]", "[time]",
+    "[solver]",  "[output]", "[effects]", "[[output.probe]]", "[x]",        "[[grid]]"};
 
 enum class Outcome { read, built, refused, failed };
 
@@ -77,7 +116,9 @@ Outcome fuzz_one(const std::string& text, const std::string& name, std::string& 
   return Outcome::failed;
 }
 
-std::size_t below(Rng& rng, std::size_t n) { return n == 0 ? 0 : std::uniform_int_distribution<std::size_t>(0, n - 1)(rng); }
+std::size_t below(Rng& rng, std::size_t n) {
+  return n == 0 ? 0 : std::uniform_int_distribution<std::size_t>(0, n - 1)(rng);
+}
 
 std::vector<std::string> lines_of(const std::string& text) {
   std::vector<std::string> lines;
@@ -98,8 +139,10 @@ std::vector<std::pair<std::size_t, std::size_t>> numbers_in(const std::string& t
   for (std::size_t i = 0; i < t.size();) {
     if (std::isdigit(static_cast<unsigned char>(t[i]))) {
       std::size_t b = i > 0 && (t[i - 1] == '-' || t[i - 1] == '+') ? i - 1 : i, e = i;
-      while (e < t.size() && (std::isdigit(static_cast<unsigned char>(t[e])) || t[e] == '.' || t[e] == 'e' ||
-                              t[e] == 'E' || ((t[e] == '-' || t[e] == '+') && (t[e - 1] == 'e' || t[e - 1] == 'E'))))
+      while (e < t.size() &&
+             (std::isdigit(static_cast<unsigned char>(t[e])) || t[e] == '.' || t[e] == 'e' ||
+              t[e] == 'E' ||
+              ((t[e] == '-' || t[e] == '+') && (t[e - 1] == 'e' || t[e - 1] == 'E'))))
         ++e;
       spans.push_back({b, e});
       i = e;
@@ -135,8 +178,12 @@ void mutate(std::string& t, const std::vector<std::string>& seeds, Rng& rng) {
     }
     case 2: {  // delete or duplicate a range
       if (t.empty()) break;
-      const std::size_t at = below(rng, t.size()), n = 1 + below(rng, std::min<std::size_t>(64, t.size() - at));
-      if (below(rng, 2)) t.erase(at, n); else t.insert(at, t.substr(at, n));
+      const std::size_t at = below(rng, t.size()),
+                        n = 1 + below(rng, std::min<std::size_t>(64, t.size() - at));
+      if (below(rng, 2))
+        t.erase(at, n);
+      else
+        t.insert(at, t.substr(at, n));
       break;
     }
     case 3:
@@ -159,9 +206,12 @@ void mutate(std::string& t, const std::vector<std::string>& seeds, Rng& rng) {
       if (lines.empty()) break;
       const std::size_t a = below(rng, lines.size()), b = below(rng, lines.size());
       const std::size_t how = below(rng, 3);
-      if (how == 0) lines.erase(lines.begin() + static_cast<std::ptrdiff_t>(a));
-      else if (how == 1) lines.insert(lines.begin() + static_cast<std::ptrdiff_t>(a), lines[b]);
-      else std::swap(lines[a], lines[b]);
+      if (how == 0)
+        lines.erase(lines.begin() + static_cast<std::ptrdiff_t>(a));
+      else if (how == 1)
+        lines.insert(lines.begin() + static_cast<std::ptrdiff_t>(a), lines[b]);
+      else
+        std::swap(lines[a], lines[b]);
       t = joined(lines);
       break;
     }
@@ -169,7 +219,8 @@ void mutate(std::string& t, const std::vector<std::string>& seeds, Rng& rng) {
       auto lines = lines_of(t);
       const auto other = lines_of(seeds[below(rng, seeds.size())]);
       if (other.empty()) break;
-      lines.insert(lines.begin() + static_cast<std::ptrdiff_t>(below(rng, lines.size() + 1)), other[below(rng, other.size())]);
+      lines.insert(lines.begin() + static_cast<std::ptrdiff_t>(below(rng, lines.size() + 1)),
+                   other[below(rng, other.size())]);
       t = joined(lines);
       break;
     }
@@ -208,7 +259,9 @@ void on_alarm(int) {
 }
 
 int usage() {
-  std::fprintf(stderr, "usage: deck_fuzz [--inputs N] [--seed S] [--timeout SECONDS] [--only K] [--dump DIR] SEED_DIR...\n");
+  std::fprintf(stderr,
+               "usage: deck_fuzz [--inputs N] [--seed S] [--timeout SECONDS] [--only K] [--dump "
+               "DIR] SEED_DIR...\n");
   return 1;
 }
 
@@ -223,13 +276,20 @@ int main(int argc, char** argv) {
   for (int i = 1; i < argc; ++i) {
     const std::string a = argv[i];
     const bool has_value = i + 1 < argc;
-    if (a == "--inputs" && has_value) inputs = std::stoull(argv[++i]);
-    else if (a == "--seed" && has_value) seed = std::stoull(argv[++i]);
-    else if (a == "--timeout" && has_value) timeout = static_cast<unsigned>(std::stoul(argv[++i]));
-    else if (a == "--only" && has_value) only = std::stoull(argv[++i]);
-    else if (a == "--dump" && has_value) dump = argv[++i];
-    else if (!a.empty() && a[0] == '-') return usage();
-    else dirs.emplace_back(a);
+    if (a == "--inputs" && has_value)
+      inputs = std::stoull(argv[++i]);
+    else if (a == "--seed" && has_value)
+      seed = std::stoull(argv[++i]);
+    else if (a == "--timeout" && has_value)
+      timeout = static_cast<unsigned>(std::stoul(argv[++i]));
+    else if (a == "--only" && has_value)
+      only = std::stoull(argv[++i]);
+    else if (a == "--dump" && has_value)
+      dump = argv[++i];
+    else if (!a.empty() && a[0] == '-')
+      return usage();
+    else
+      dirs.emplace_back(a);
   }
   std::vector<std::string> seeds;
   std::filesystem::path home;  // the fuzzed decks "live" in the first seed directory
@@ -252,7 +312,8 @@ int main(int argc, char** argv) {
   const std::size_t last = only == static_cast<std::size_t>(-1) ? inputs : only + 1;
   for (std::size_t k = first; k < last; ++k) {
     const std::string text = input(k, seed, seeds);
-    if (!dump.empty()) std::ofstream(std::filesystem::path(dump) / ("input_" + std::to_string(k) + ".toml")) << text;
+    if (!dump.empty())
+      std::ofstream(std::filesystem::path(dump) / ("input_" + std::to_string(k) + ".toml")) << text;
     g_current = k;
     alarm(timeout);
     const auto t0 = std::chrono::steady_clock::now();
@@ -260,7 +321,8 @@ int main(int argc, char** argv) {
     const Outcome outcome = fuzz_one(text, name, failure);
     alarm(0);
     if (outcome == Outcome::failed) {
-      std::fprintf(stderr, "FAIL input %zu (seed %llu): %s\n", k, static_cast<unsigned long long>(seed), failure.c_str());
+      std::fprintf(stderr, "FAIL input %zu (seed %llu): %s\n", k,
+                   static_cast<unsigned long long>(seed), failure.c_str());
       ++failed;
     }
     const double s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
@@ -268,12 +330,15 @@ int main(int argc, char** argv) {
     refused += outcome == Outcome::refused;
     built += outcome == Outcome::built;
   }
-  const double total = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+  const double total =
+      std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
   const std::size_t n = last - first;
-  std::printf("deck_fuzz: %zu inputs from %zu seeds (seed %llu): %zu read (%zu of them built), %zu refused (deck or field errors), "
-              "%zu failed; "
-              "%.1f s, %.0f inputs/s, slowest input %zu at %.3f s\n",
-              n, seeds.size(), static_cast<unsigned long long>(seed), n - refused - failed, built, refused, failed, total,
-              static_cast<double>(n) / total, slowest_input, slowest);
+  std::printf(
+      "deck_fuzz: %zu inputs from %zu seeds (seed %llu): %zu read (%zu of them built), %zu refused "
+      "(deck or field errors), "
+      "%zu failed; "
+      "%.1f s, %.0f inputs/s, slowest input %zu at %.3f s\n",
+      n, seeds.size(), static_cast<unsigned long long>(seed), n - refused - failed, built, refused,
+      failed, total, static_cast<double>(n) / total, slowest_input, slowest);
   return failed == 0 ? 0 : 1;
 }

@@ -81,7 +81,8 @@ scheme = "diamond"
                                    {"angles.n_mu=" + std::to_string(n_mu)});
     double in = 0.0, out = 0.0;
     for (const auto& o : run.sim->quadrature().ordinates())
-      if (o.omega.x > 0) in += o.weight * o.omega.x, out += o.weight * o.omega.x * std::exp(-tau / o.omega.x);
+      if (o.omega.x > 0)
+        in += o.weight * o.omega.x, out += o.weight * o.omega.x * std::exp(-tau / o.omega.x);
     EXPECT_NEAR(run.balance.inflow[0], in, 1e-12);  // partial current of unit isotropic radiance
     const double t = run.balance.outflow[1] / run.balance.inflow[0];
     EXPECT_NEAR(t / (out / in), 1.0, 1e-6) << "n_mu = " << n_mu;
@@ -108,7 +109,8 @@ xmin = { beam = { direction = [0.8, 0.0, 0.6], flux = 2.0 } }
 [solver]
 scheme = "diamond"
 )");
-  // In 1D the beam rides the ordinates whose cosine to x is nearest its own; that cosine sets the decay.
+  // In 1D the beam rides the ordinates whose cosine to x is nearest its own; that cosine sets the
+  // decay.
   const double mu_x = ordinate::testing::beam_carrier(run, 0).x;
   EXPECT_NEAR(run.balance.inflow[0], 2.0, 1e-12);
   EXPECT_NEAR(run.balance.outflow[1] / 2.0, std::exp(-1.2 * 1.5 / mu_x), 1e-5);
@@ -146,10 +148,12 @@ xmin = { beam = { direction = [0.9396926207859084, 0.3420201433256687, 0.0], flu
   EXPECT_NEAR(entering.x, 1.5, 1e-12);
   EXPECT_NEAR(entering.y / entering.x, std::tan(20.0 * std::numbers::pi / 180.0), 1e-12);
   EXPECT_NEAR(entering.z, 0.0, 1e-14);
-  EXPECT_NE(run.sim->beams()[0].find("0.00 deg from the direction asked for"), std::string::npos) << run.sim->beams()[0];
+  EXPECT_NE(run.sim->beams()[0].find("0.00 deg from the direction asked for"), std::string::npos)
+      << run.sim->beams()[0];
   EXPECT_NEAR(run.balance.inflow[0], 1.5, 1e-12);
   double worst_z = 0.0;
-  for (std::size_t c = 0; c < run.moments.cells; ++c) worst_z = std::max(worst_z, std::abs(run.moments.irradiance[3 * c + 2]));
+  for (std::size_t c = 0; c < run.moments.cells; ++c)
+    worst_z = std::max(worst_z, std::abs(run.moments.irradiance[3 * c + 2]));
   EXPECT_LT(worst_z, 1e-14);
 }
 
@@ -264,8 +268,10 @@ upper = [10]
 acceleration = "none"
 tolerance = 1e-10
 )";
-  for (const std::string& phase : {std::string("\"isotropic\""), std::string("{ henyey_greenstein = 0.5 }")}) {
-    const auto run = run_deck_text("[[region]]\nphase = " + phase + deck, {"solver.scattering_order=4"});
+  for (const std::string& phase :
+       {std::string("\"isotropic\""), std::string("{ henyey_greenstein = 0.5 }")}) {
+    const auto run =
+        run_deck_text("[[region]]\nphase = " + phase + deck, {"solver.scattering_order=4"});
     ASSERT_TRUE(run.result.converged) << run.result.diagnosis;
     ASSERT_GT(run.result.iterations, 4);
     const bool isotropic = phase == "\"isotropic\"";
@@ -412,11 +418,12 @@ TEST(FirstCollision, TracedBeamIsExactInAnAbsorberWithAMirror) {
 }
 
 TEST(FirstCollision, ScatteredBeamPhotonsAreConservedByTheCollidedSolve) {
-  const auto run = run_deck_text(kMirroredBeam, {"grid.cells=[12, 12, 12]", "grid.upper=[1.0, 1.0, 1.0]", "angles.n_mu=6",
-                                                 "angles.n_phi=12", "region.1.sigma_a=0.5", "region.1.sigma_s=1.5",
-                                                 "boundary.zmax=vacuum", "solver.tolerance=1e-12",
-                                                 "boundary.xmin={ beam = { direction = [0.9, 0.3, 0.3], flux = 1.0, "
-                                                 "lower = [0.0, 0.3, 0.3], upper = [0.0, 0.7, 0.7] } }"});
+  const auto run = run_deck_text(
+      kMirroredBeam, {"grid.cells=[12, 12, 12]", "grid.upper=[1.0, 1.0, 1.0]", "angles.n_mu=6",
+                      "angles.n_phi=12", "region.1.sigma_a=0.5", "region.1.sigma_s=1.5",
+                      "boundary.zmax=vacuum", "solver.tolerance=1e-12",
+                      "boundary.xmin={ beam = { direction = [0.9, 0.3, 0.3], flux = 1.0, "
+                      "lower = [0.0, 0.3, 0.3], upper = [0.0, 0.7, 0.7] } }"});
   ASSERT_TRUE(run.result.converged) << run.result.diagnosis;
   ASSERT_TRUE(run.result.first_collision.has_value());
   EXPECT_LT(std::abs(run.result.first_collision->collided_imbalance), 1e-10);
@@ -462,7 +469,8 @@ probes = [[0.3, 0.4, 0.55], [0.9, 0.1, 0.8]]
     for (int j = 0; j < n; ++j)
       for (int k = 0; k < n; ++k) {
         const double y = (j + 0.5) / n, z = (k + 0.5) / n;
-        const double r2 = x.x * x.x + (x.y - y) * (x.y - y) + (x.z - z) * (x.z - z), r = std::sqrt(r2);
+        const double r2 = x.x * x.x + (x.y - y) * (x.y - y) + (x.z - z) * (x.z - z),
+                     r = std::sqrt(r2);
         reference += 2.0 * std::exp(-0.7 * r) * x.x / (r2 * r) / (double(n) * n);
       }
     EXPECT_NEAR(computed[p] / reference, 1.0, 2e-3) << "point " << p;

@@ -25,7 +25,8 @@ std::string box(int d, const std::string& walls_value, double size = 1.0) {
     const std::string axis(1, "xyz"[a]);
     walls += axis + "min = " + walls_value + "\n" + axis + "max = " + walls_value + "\n";
   }
-  return "[grid]\ncells = " + cells + "]\nlower = " + lower + "]\nupper = " + upper + "]\n[boundary]\n" + walls;
+  return "[grid]\ncells = " + cells + "]\nlower = " + lower + "]\nupper = " + upper +
+         "]\n[boundary]\n" + walls;
 }
 
 struct Profile {
@@ -45,7 +46,8 @@ n_phi = 8
 sigma_a = "0.3 + x"
 sigma_s = 0.4
 temperature = 1.0
-eta = ")" + std::string(profile.eta) + R"("
+eta = ")" + std::string(profile.eta) +
+                                 R"("
 [solver]
 scheme = "diamond"
 tolerance = 1e-13
@@ -57,18 +59,22 @@ max_iterations = 400
   const double b = planck_bin(0.5, 1.5, 1.0, Units::natural);
   const auto& eta = run.sim->materials().eta;
   for (std::size_t c = 0; c < run.moments.cells; ++c)
-    ASSERT_NEAR(run.moments.incident_radiation[c] / (4 * kPi * eta[c] * eta[c] * b), 1.0, 1e-10) << profile.name << " cell " << c;
+    ASSERT_NEAR(run.moments.incident_radiation[c] / (4 * kPi * eta[c] * eta[c] * b), 1.0, 1e-10)
+        << profile.name << " cell " << c;
   EXPECT_LT(std::abs(run.balance.relative_imbalance()), 1e-10);
 }
 
-INSTANTIATE_TEST_SUITE_P(Profiles, IsothermalGradedIndex,
-                         ::testing::Combine(::testing::Values(1, 2, 3),
-                                            ::testing::Values(Profile{"linear", "1 + 2 * x"},
-                                                              Profile{"sinusoidal", "1.5 + 0.4 * sin(6.28 * x) * cos(3 * y)"},
-                                                              Profile{"jump", "x < 0.5 ? 1 : 3"})),
-                         [](const auto& param_info) {
-                           return std::to_string(std::get<0>(param_info.param)) + "D_" + std::get<1>(param_info.param).name;
-                         });
+INSTANTIATE_TEST_SUITE_P(
+    Profiles, IsothermalGradedIndex,
+    ::testing::Combine(::testing::Values(1, 2, 3),
+                       ::testing::Values(Profile{"linear", "1 + 2 * x"},
+                                         Profile{"sinusoidal",
+                                                 "1.5 + 0.4 * sin(6.28 * x) * cos(3 * y)"},
+                                         Profile{"jump", "x < 0.5 ? 1 : 3"})),
+    [](const auto& param_info) {
+      return std::to_string(std::get<0>(param_info.param)) + "D_" +
+             std::get<1>(param_info.param).name;
+    });
 
 class WallInGradedIndex : public ::testing::TestWithParam<int> {};
 
@@ -78,17 +84,20 @@ class WallInGradedIndex : public ::testing::TestWithParam<int> {};
 // the first cell's eta at the wall this was off by 1.3e-3). Other axes are reflective.
 TEST_P(WallInGradedIndex, IsotropicWallsOfEtaWallSquaredLeaveTheEquilibriumUndisturbed) {
   const int d = GetParam();
-  std::string cells = "[", lower = "[", upper = "[", walls = "xmin = { isotropic = 1.44 }\nxmax = { isotropic = 3.24 }\n";
+  std::string cells = "[", lower = "[", upper = "[",
+              walls = "xmin = { isotropic = 1.44 }\nxmax = { isotropic = 3.24 }\n";
   const int n[3] = {20, 6, 4};
   for (int a = 0; a < d; ++a) {
     cells += std::string(a ? ", " : "") + std::to_string(n[a]);
     lower += std::string(a ? ", " : "") + "0.0";
     upper += std::string(a ? ", " : "") + "1.0";
-    if (a > 0) walls += std::string(1, "xyz"[a]) + "min = \"reflective\"\n" + std::string(1, "xyz"[a]) + "max = \"reflective\"\n";
+    if (a > 0)
+      walls += std::string(1, "xyz"[a]) + "min = \"reflective\"\n" + std::string(1, "xyz"[a]) +
+               "max = \"reflective\"\n";
   }
   for (const char* scheme : {"step", "diamond"}) {
-    const auto run = run_deck_text("[grid]\ncells = " + cells + "]\nlower = " + lower + "]\nupper = " + upper +
-                                   "]\n[boundary]\n" + walls + R"(
+    const auto run = run_deck_text("[grid]\ncells = " + cells + "]\nlower = " + lower +
+                                   "]\nupper = " + upper + "]\n[boundary]\n" + walls + R"(
 [angles]
 n_mu = 6
 n_phi = 8
@@ -99,14 +108,17 @@ source = "(1.2 + 0.6 * x)^2"
 [solver]
 tolerance = 1e-13
 max_iterations = 500
-scheme = ")" + std::string(scheme) + "\"\n");
+scheme = ")" + std::string(scheme) +
+                                   "\"\n");
     ASSERT_TRUE(run.result.converged) << run.result.diagnosis;
     ASSERT_NE(run.sim->refraction(), nullptr);
     const auto& eta = run.sim->materials().eta;
     double worst = 0.0, flux = 0.0;
     for (std::size_t c = 0; c < run.moments.cells; ++c) {
-      worst = std::max(worst, std::abs(run.moments.incident_radiation[c] / (4 * kPi * eta[c] * eta[c]) - 1.0));
-      flux = std::max(flux, std::abs(run.moments.irradiance[3 * c]) / run.moments.incident_radiation[c]);
+      worst = std::max(
+          worst, std::abs(run.moments.incident_radiation[c] / (4 * kPi * eta[c] * eta[c]) - 1.0));
+      flux = std::max(flux,
+                      std::abs(run.moments.irradiance[3 * c]) / run.moments.incident_radiation[c]);
     }
     EXPECT_LT(worst, 1e-9) << d << "D " << scheme;
     EXPECT_LT(flux, 1e-9) << d << "D " << scheme << ": net flux";
@@ -128,7 +140,8 @@ TEST_P(HotWallSlab, HasNoReturningPhotonsAndGApproachesTheCriticalAngleLaw) {
   double previous = 1.0;
   std::vector<double> errors;
   for (int n_mu : {16, 32, 64}) {
-    const auto run = run_deck_text(R"(
+    const auto run =
+        run_deck_text(R"(
 [grid]
 cells = [100]
 lower = [0.0]
@@ -146,7 +159,7 @@ max_iterations = 500
 [output]
 probes = [[0.505]]
 )",
-                                   {"angles.n_mu=" + std::to_string(n_mu), "solver.angular_scheme=" + scheme});
+                      {"angles.n_mu=" + std::to_string(n_mu), "solver.angular_scheme=" + scheme});
     ASSERT_TRUE(run.result.converged) << run.result.diagnosis;
     double current = 0.0;  // sum over mu > 0 of w mu B: the discrete pi eta0^2 B
     for (const auto& o : run.sim->quadrature().ordinates())
@@ -155,8 +168,8 @@ probes = [[0.505]]
     EXPECT_DOUBLE_EQ(eta_wall, 1.0);
     current *= eta_wall * eta_wall;
     EXPECT_NEAR(run.balance.inflow[0], current, 1e-13 * current);
-    EXPECT_LT(run.balance.outflow[0], 1e-14 * current);                     // nothing comes back
-    EXPECT_NEAR(run.balance.outflow[1], current, 1e-12 * current);          // all of it crosses the slab
+    EXPECT_LT(run.balance.outflow[0], 1e-14 * current);             // nothing comes back
+    EXPECT_NEAR(run.balance.outflow[1], current, 1e-12 * current);  // all of it crosses the slab
     const double eta = 1.505, mu_c = std::sqrt(1.0 - 1.0 / (eta * eta));
     const auto& grid = run.sim->grid();
     const std::size_t c = grid.locate({0.505, 0, 0}).value()[0];
@@ -227,8 +240,9 @@ TEST(Refraction, BeamCentroidFollowsTheRayEquationParabola) {
   // with p = eta_eff(y0) cos(a) and eta_eff^2 = eta^2 - (eta w_z)^2 for its ordinate. The
   // beam along x rides the two ordinates at azimuths +-a0 in equal shares (its net flux
   // then points along x), so its centroid follows the mean of their rays: y0 + G x^2 / (4 p^2).
-  const auto run = ordinate::testing::run_deck(ordinate::testing::source_path("examples/bending_beam.toml"),
-                                               {"grid.cells=[80, 80]", "angles.n_phi=32"});
+  const auto run =
+      ordinate::testing::run_deck(ordinate::testing::source_path("examples/bending_beam.toml"),
+                                  {"grid.cells=[80, 80]", "angles.n_phi=32"});
   ASSERT_TRUE(run.result.converged) << run.result.diagnosis;
   const double gradient = 0.3, y0 = 1.0;
   const glm::dvec3 w = ordinate::testing::beam_ordinate(run.sim->quadrature(), {1.0, 0.0, 0.0});
@@ -278,10 +292,11 @@ Spot focal_spot(const ordinate::testing::DeckRun& run) {
   while (lo > 0 && g[lo - 1] > 0.5 * g[top]) --lo;
   while (hi + 1 < g.size() && g[hi + 1] > 0.5 * g[top]) ++hi;
   glm::dvec3 net(0.0);  // the carriers' mean direction (equal shares)
-  for (std::size_t d : run.sim->boundaries().beam_ordinates(0)) net += run.sim->quadrature()[d].omega;
+  for (std::size_t d : run.sim->boundaries().beam_ordinates(0))
+    net += run.sim->quadrature()[d].omega;
   const double angle = std::atan2(net.y, net.x);
-  return {grid.cell_center(i, top, 0).y, 0.5 * static_cast<double>(hi - lo + 1) * grid.spacing(1), g[top],
-          std::sin(angle)};
+  return {grid.cell_center(i, top, 0).y, 0.5 * static_cast<double>(hi - lo + 1) * grid.spacing(1),
+          g[top], std::sin(angle)};
 }
 
 /// The beam of examples/bending_beam.toml, eta^2 = 1 + G y: its centroid bends as
@@ -294,8 +309,8 @@ std::vector<double> beam_curvature_errors(const std::string& angular_scheme) {
     const int n_mu = 4 << level, n_phi = 16 << level;
     const auto run = ordinate::testing::run_deck(
         ordinate::testing::source_path("examples/bending_beam.toml"),
-        {"grid.cells=[100, 100]", "angles.n_mu=" + std::to_string(n_mu), "angles.n_phi=" + std::to_string(n_phi),
-         "solver.angular_scheme=" + angular_scheme});
+        {"grid.cells=[100, 100]", "angles.n_mu=" + std::to_string(n_mu),
+         "angles.n_phi=" + std::to_string(n_phi), "solver.angular_scheme=" + angular_scheme});
     EXPECT_TRUE(run.result.converged) << run.result.diagnosis;
     const auto& grid = run.sim->grid();
     double xx = 0.0, xy = 0.0;  // least squares of (centroid - y0) = kappa x^2
@@ -348,8 +363,11 @@ TEST(Refraction, LuneburgLensFocusesTheBeamOnTheFarRim) {
   const auto fine = ordinate::testing::run_deck(deck);
   ASSERT_TRUE(coarse.result.converged && fine.result.converged);
   const Spot a = focal_spot(coarse), b = focal_spot(fine);
-  std::printf("focus: coarse peak y %.3f (rim point %.3f) half width %.3f G %.3f; fine %.3f (%.3f) %.3f G %.3f\n",
-              a.peak_y, a.expected_y, a.half_width, a.peak_value, b.peak_y, b.expected_y, b.half_width, b.peak_value);
+  std::printf(
+      "focus: coarse peak y %.3f (rim point %.3f) half width %.3f G %.3f; fine %.3f (%.3f) %.3f G "
+      "%.3f\n",
+      a.peak_y, a.expected_y, a.half_width, a.peak_value, b.peak_y, b.expected_y, b.half_width,
+      b.peak_value);
   for (const auto* run : {&coarse, &fine}) {
     const Spot s = focal_spot(*run);
     EXPECT_LT(std::abs(s.peak_y - s.expected_y), run->sim->grid().spacing(1));
@@ -390,8 +408,8 @@ eta = "1 + 0.5 * x + 0.25 * y"
 )");
   const auto dir = std::filesystem::temp_directory_path() / "ordinate_eta_vti";
   std::filesystem::create_directories(dir);
-  io::write_vti(dir, "index", 0, 0.0, source.sim->grid(), source.moments, source.sim->materials(), source.sim->bins(),
-                Units::natural);
+  io::write_vti(dir, "index", 0, 0.0, source.sim->grid(), source.moments, source.sim->materials(),
+                source.sim->bins(), Units::natural);
   for (const char* sampling : {"nearest", "trilinear"}) {
     const std::string deck = std::string(R"(
 [grid]
@@ -400,12 +418,14 @@ lower = [0.0, 0.0]
 upper = [2.0, 1.0]
 [[region]]
 sigma_a = 1.0
-eta = { vti = ")") + (dir / "index_0000.vti").string() + R"(", array = "eta", sampling = ")" + sampling + R"(" }
+eta = { vti = ")") + (dir / "index_0000.vti").string() +
+                             R"(", array = "eta", sampling = ")" + sampling + R"(" }
 )";
     const auto run = run_deck_text(deck);
     const auto& a = source.sim->materials().eta;
     const auto& b = run.sim->materials().eta;
-    for (std::size_t c = 0; c < a.size(); ++c) ASSERT_NEAR(b[c], a[c], 1e-12) << sampling << " cell " << c;
+    for (std::size_t c = 0; c < a.size(); ++c)
+      ASSERT_NEAR(b[c], a[c], 1e-12) << sampling << " cell " << c;
     EXPECT_NE(run.sim->refraction(), nullptr);
   }
   // A finer grid samples between the image's cell centres: trilinear follows the linear
@@ -416,13 +436,15 @@ cells = [32, 16]
 lower = [0.0, 0.0]
 upper = [2.0, 1.0]
 [[region]]
-eta = { vti = ")") + (dir / "index_0000.vti").string() + R"(" }
+eta = { vti = ")") + (dir / "index_0000.vti").string() +
+                                  R"(" }
 )");
   const auto& grid = fine.sim->grid();
   for (std::size_t j = 2; j + 2 < grid.cells(1); ++j)
     for (std::size_t i = 2; i + 2 < grid.cells(0); ++i) {
       const auto p = grid.cell_center(i, j, 0);
-      EXPECT_NEAR(fine.sim->materials().eta[grid.index(i, j, 0)], 1 + 0.5 * p.x + 0.25 * p.y, 1e-12);
+      EXPECT_NEAR(fine.sim->materials().eta[grid.index(i, j, 0)], 1 + 0.5 * p.x + 0.25 * p.y,
+                  1e-12);
     }
   std::filesystem::remove_all(dir);
 }

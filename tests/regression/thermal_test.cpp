@@ -1,9 +1,9 @@
 // Thermal emission: an isothermal enclosure with black walls holds L = B_nu(T) exactly,
 // whatever the absorption, scattering and geometry (PHYSICS.md; eta = 1 here).
-#include <cstdio>
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <cstdio>
 #include <numbers>
 
 #include "solver/core/planck.hpp"
@@ -22,11 +22,12 @@ TEST(Thermal, IsothermalEnclosureHoldsPlanckInEveryBinToRoundOff) {
       cells += std::string(a ? ", " : "") + "5";
       lower += std::string(a ? ", " : "") + "0.0";
       upper += std::string(a ? ", " : "") + "2.0";
-      walls += std::string("xyz").substr(a, 1) + "min = { temperature = 1.3 }\n" + std::string("xyz").substr(a, 1) +
-               "max = { temperature = 1.3 }\n";
+      walls += std::string("xyz").substr(a, 1) + "min = { temperature = 1.3 }\n" +
+               std::string("xyz").substr(a, 1) + "max = { temperature = 1.3 }\n";
     }
-    const auto run = ordinate::testing::run_deck_text(
-        "[grid]\ncells = " + cells + "]\nlower = " + lower + "]\nupper = " + upper + "]\n" + R"(
+    const auto run =
+        ordinate::testing::run_deck_text("[grid]\ncells = " + cells + "]\nlower = " + lower +
+                                         "]\nupper = " + upper + "]\n" + R"(
 [angles]
 n_mu = 4
 n_phi = 8
@@ -54,8 +55,9 @@ per_bin = true
     for (std::size_t g = 0; g < bins.count(); ++g) {
       const double b = planck_bin(bins.edges[g], bins.edges[g + 1], 1.3, Units::natural);
       for (std::size_t c = 0; c < run.moments.cells; ++c)
-        ASSERT_NEAR(run.moments.bin_incident_radiation[g * run.moments.cells + c] / (4.0 * std::numbers::pi * b), 1.0,
-                    1e-11)
+        ASSERT_NEAR(run.moments.bin_incident_radiation[g * run.moments.cells + c] /
+                        (4.0 * std::numbers::pi * b),
+                    1.0, 1e-11)
             << d << "D bin " << g << " cell " << c;
     }
     for (double f : run.moments.irradiance) EXPECT_NEAR(f, 0.0, 1e-11);
@@ -106,24 +108,28 @@ TEST(Thermal, HotWallFollowsTheQuadratureLawAtTheSchemesOrder) {
     std::vector<double> errors;
     for (int n : {20, 40, 80, 160}) {
       const auto run = ordinate::testing::run_deck_text(
-          kHotWallSlab, {"grid.cells=[" + std::to_string(n) + "]", "grid.upper=[2.0]", "angles.n_mu=4",
-                         std::string("solver.scheme=") + scheme});
+          kHotWallSlab, {"grid.cells=[" + std::to_string(n) + "]", "grid.upper=[2.0]",
+                         "angles.n_mu=4", std::string("solver.scheme=") + scheme});
       const double h = 2.0 / n;
       double worst = 0.0;
       for (int c = 0; c < n; ++c) {
         double exact = 0.0;
         for (const auto& o : run.sim->quadrature().ordinates()) {
           const double mu = o.omega.x;
-          if (mu > 0) exact += o.weight * b * mu / h * (std::exp(-c * h / mu) - std::exp(-(c + 1) * h / mu));
+          if (mu > 0)
+            exact += o.weight * b * mu / h * (std::exp(-c * h / mu) - std::exp(-(c + 1) * h / mu));
         }
-        worst = std::max(worst, std::abs(run.moments.incident_radiation[static_cast<std::size_t>(c)] - exact) / exact);
+        worst = std::max(
+            worst,
+            std::abs(run.moments.incident_radiation[static_cast<std::size_t>(c)] - exact) / exact);
       }
       errors.push_back(worst);
     }
     const double expected = std::string(scheme) == "step" ? 1.0 : 2.0;
     for (std::size_t k = 1; k < errors.size(); ++k) {
       const double order = std::log2(errors[k - 1] / errors[k]);
-      std::printf("%s: %d cells, max relative error %.3e, observed order %.3f\n", scheme, 20 << k, errors[k], order);
+      std::printf("%s: %d cells, max relative error %.3e, observed order %.3f\n", scheme, 20 << k,
+                  errors[k], order);
       EXPECT_NEAR(order, expected, 0.15) << scheme << " at " << (20 << k) << " cells";
     }
   }
@@ -132,13 +138,16 @@ TEST(Thermal, HotWallFollowsTheQuadratureLawAtTheSchemesOrder) {
 TEST(Thermal, BinsThatMissTheEmissionAreReported) {
   // T = 1000 in natural units emits around nu ~ 2800; the default bin 0.5 to 1.5 holds
   // ~1e-10 of it. The run works but says so; bins around k T / h say nothing.
-  const std::string deck = "[grid]\ncells = [4]\nlower = [0.0]\nupper = [1.0]\n[angles]\nn_mu = 2\nn_phi = 2\n"
-                           "[[region]]\nsigma_a = 1.0\ntemperature = \"1000 + 10*x\"\n";
+  const std::string deck =
+      "[grid]\ncells = [4]\nlower = [0.0]\nupper = [1.0]\n[angles]\nn_mu = 2\nn_phi = 2\n"
+      "[[region]]\nsigma_a = 1.0\ntemperature = \"1000 + 10*x\"\n";
   const Simulation missed(io::read_deck(ordinate::testing::write_temp_deck(deck)), 1);
   ASSERT_EQ(missed.warnings().size(), 2u);  // coldest and hottest cell
-  EXPECT_NE(missed.warnings()[0].find("of the black-body emission at T = 1001.25"), std::string::npos)
+  EXPECT_NE(missed.warnings()[0].find("of the black-body emission at T = 1001.25"),
+            std::string::npos)
       << missed.warnings()[0];
-  const Simulation held(
-      io::read_deck(ordinate::testing::write_temp_deck(deck + "[frequency]\nmin = 50\nmax = 20000\nbins = 4\n")), 1);
+  const Simulation held(io::read_deck(ordinate::testing::write_temp_deck(
+                            deck + "[frequency]\nmin = 50\nmax = 20000\nbins = 4\n")),
+                        1);
   EXPECT_TRUE(held.warnings().empty());
 }

@@ -54,7 +54,8 @@ FinalState run_transient(const std::string& toml, const std::vector<std::string>
   stepper.run([&](const StepReport& r) {
     EXPECT_TRUE(r.result.converged) << r.result.diagnosis;
     state.g = r.result.moments[kG];
-    state.worst_imbalance = std::max(state.worst_imbalance, std::abs(r.balance.relative_imbalance()));
+    state.worst_imbalance =
+        std::max(state.worst_imbalance, std::abs(r.balance.relative_imbalance()));
     state.steps = r.step;
   });
   return state;
@@ -68,18 +69,21 @@ TEST_P(DecayOrder, MatchesTheScheme) {
   double errors[3];
   for (int level = 0; level < 3; ++level) {
     const double dt = 0.1 / (1 << level);
-    const auto s = run_transient(kDecay, {std::string("time.scheme=") + GetParam().first, "time.step=" + std::to_string(dt)});
+    const auto s = run_transient(kDecay, {std::string("time.scheme=") + GetParam().first,
+                                          "time.step=" + std::to_string(dt)});
     EXPECT_EQ(s.steps, 10 << level);
     EXPECT_LT(s.worst_imbalance, 1e-11);
     errors[level] = std::abs(s.g - exact) / exact;
   }
   const double order = std::log2(errors[1] / errors[2]);
-  std::printf("%s: errors %.3e %.3e %.3e, order %.3f\n", GetParam().first, errors[0], errors[1], errors[2], order);
+  std::printf("%s: errors %.3e %.3e %.3e, order %.3f\n", GetParam().first, errors[0], errors[1],
+              errors[2], order);
   EXPECT_NEAR(order, GetParam().second, 0.15);
 }
 
 INSTANTIATE_TEST_SUITE_P(Schemes, DecayOrder,
-                         ::testing::Values(std::make_pair("backward_euler", 1.0), std::make_pair("bdf2", 2.0)));
+                         ::testing::Values(std::make_pair("backward_euler", 1.0),
+                                           std::make_pair("bdf2", 2.0)));
 
 TEST(Transient, StepsFarBeyondTheCourantLimitStayPositiveAndReachSteadyState) {
   // dt = 100 h / c: implicit steps stay positive and land on the steady answer.
@@ -124,13 +128,18 @@ TEST(Transient, DeckRulesForTime) {
     }
     return std::string("no error");
   };
-  EXPECT_NE(error("[time]\nend = 1.0\nstep = 0.1\n").find("only transient problems have a [time] table"), std::string::npos);
-  EXPECT_NE(error("[problem]\nmode = \"transient\"\n").find("needs a [time] table"), std::string::npos);
-  EXPECT_NE(error("[problem]\nmode = \"transient\"\n[time]\nend = 1.0\n").find("exactly one of 'step' and 'cfl'"),
+  EXPECT_NE(
+      error("[time]\nend = 1.0\nstep = 0.1\n").find("only transient problems have a [time] table"),
+      std::string::npos);
+  EXPECT_NE(error("[problem]\nmode = \"transient\"\n").find("needs a [time] table"),
             std::string::npos);
-  EXPECT_NE(error("[problem]\nmode = \"transient\"\n[time]\nend = 1.0\nstep = 0.1\nscheme = \"rk4\"\n")
-                .find("key 'time.scheme': \"rk4\" is not one of"),
+  EXPECT_NE(error("[problem]\nmode = \"transient\"\n[time]\nend = 1.0\n")
+                .find("exactly one of 'step' and 'cfl'"),
             std::string::npos);
+  EXPECT_NE(
+      error("[problem]\nmode = \"transient\"\n[time]\nend = 1.0\nstep = 0.1\nscheme = \"rk4\"\n")
+          .find("key 'time.scheme': \"rk4\" is not one of"),
+      std::string::npos);
 }
 
 }  // namespace
@@ -171,7 +180,8 @@ tolerance = 1e-13
   const double n0 = 4.0 * std::numbers::pi * 1.0 / 1.0;  // G / nu of bin 0 at t = 0
   // Solve [(1 + s dt) I - s dt P^T] n1 = n0 for bins 0 and 2 (bin 1 stays empty).
   const double s = 2.0, dt = 0.25, a = 1 + s * dt;
-  const double m00 = a - s * dt * 0.7, m02 = -s * dt * 0.2, m20 = -s * dt * 0.3, m22 = a - s * dt * 0.8;
+  const double m00 = a - s * dt * 0.7, m02 = -s * dt * 0.2, m20 = -s * dt * 0.3,
+               m22 = a - s * dt * 0.8;
   const double det = m00 * m22 - m02 * m20;
   const double x0 = m22 * n0 / det, x2 = -m20 * n0 / det;
   TimeStepper stepper(sim);
@@ -190,7 +200,9 @@ tolerance = 1e-13
 namespace {
 
 TEST(Transient, DispersivePulseBinsTravelAtTheirGroupSpeedsExactly) {
-  Simulation sim(io::read_deck(ordinate::testing::source_path("examples/benchmarks/dispersive_pulse.toml")), 2);
+  Simulation sim(
+      io::read_deck(ordinate::testing::source_path("examples/benchmarks/dispersive_pulse.toml")),
+      2);
   const auto& m = sim.materials();
   ASSERT_TRUE(m.dispersive());
   const auto& quad = sim.quadrature();
@@ -224,7 +236,8 @@ TEST(Transient, DispersivePulseBinsTravelAtTheirGroupSpeedsExactly) {
     const double nu = sim.bins().center(g), n_group = 1.0 + 0.2 * nu;
     EXPECT_NEAR(m.group_index[g * nc], n_group, 1e-8);
     const double expected = x0[g] + t_end / n_group * wmu / w;
-    std::printf("bin %zu: n_g %.4f, centroid %.12f, expected %.12f\n", g, m.group_index[g * nc], x1[g], expected);
+    std::printf("bin %zu: n_g %.4f, centroid %.12f, expected %.12f\n", g, m.group_index[g * nc],
+                x1[g], expected);
     EXPECT_NEAR(x1[g], x0[g] + t_end / m.group_index[g * nc] * wmu / w, 1e-10);
     EXPECT_NEAR(x1[g], expected, 1e-6);  // the numerical group index is a central difference
   }
@@ -235,10 +248,15 @@ TEST(Transient, DispersivePulseBinsTravelAtTheirGroupSpeedsExactly) {
 namespace {
 
 TEST(Transient, TimeRefractionConservesPhotonsAndScalesEnergyAsOneOverEta) {
-  Simulation sim(io::read_deck(ordinate::testing::source_path("examples/benchmarks/time_refraction.toml")), 2);
+  Simulation sim(
+      io::read_deck(ordinate::testing::source_path("examples/benchmarks/time_refraction.toml")), 2);
   TimeStepper stepper(sim);
-  const auto photons = [&](const std::vector<double>& raw) { return sim.moments(raw).photon_density[0]; };
-  const auto energy = [&](const std::vector<double>& raw) { return sim.moments(raw).energy_density[0]; };
+  const auto photons = [&](const std::vector<double>& raw) {
+    return sim.moments(raw).photon_density[0];
+  };
+  const auto energy = [&](const std::vector<double>& raw) {
+    return sim.moments(raw).energy_density[0];
+  };
   const auto mean_nu = [&](const std::vector<double>& raw) {
     const MomentFields m = sim.moments(raw);
     return m.energy_density[0] / m.photon_density[0];  // h = 1
@@ -260,8 +278,9 @@ TEST(Transient, TimeRefractionConservesPhotonsAndScalesEnergyAsOneOverEta) {
     t_last = r.time;
   });
   const double eta = 1.0 + t_last;
-  std::printf("photons %.15g -> %.15g (leaked %.3e), energy ratio %.5f, mean nu ratio %.5f, 1/eta %.5f\n", n0,
-              photons(last), leaked, energy(last) / e0, mean_nu(last) / nu0, 1.0 / eta);
+  std::printf(
+      "photons %.15g -> %.15g (leaked %.3e), energy ratio %.5f, mean nu ratio %.5f, 1/eta %.5f\n",
+      n0, photons(last), leaked, energy(last) / e0, mean_nu(last) / nu0, 1.0 / eta);
   EXPECT_LT(leaked, 1e-3 * n0);
   // Backward Euler's first-order time error on nu' = -nu d ln(eta)/dt, 40 steps: ~1%.
   EXPECT_NEAR(energy(last) / e0, 1.0 / eta, 0.02 / eta);
@@ -272,7 +291,9 @@ TEST(Transient, TimeRefractionConservesPhotonsAndScalesEnergyAsOneOverEta) {
   const auto& bins = sim.bins();
   std::size_t peak = 0;
   for (std::size_t g = 0; g < bins.count(); ++g)
-    if (m.bin_incident_radiation[g] / bins.width(g) > m.bin_incident_radiation[peak] / bins.width(peak)) peak = g;
+    if (m.bin_incident_radiation[g] / bins.width(g) >
+        m.bin_incident_radiation[peak] / bins.width(peak))
+      peak = g;
   const double ratio = bins.edges[1] / bins.edges[0];
   EXPECT_GT(bins.edges[peak + 1] * ratio, 2.821 / eta);
   EXPECT_LT(bins.edges[peak] / ratio, 2.821 / eta);
@@ -282,13 +303,15 @@ TEST(Transient, TimeRefractionEnergyErrorHasTheTimeSchemesOrder) {
   // The energy at t = 1 for steps 0.05 ... 0.00625: the differences between successive
   // steps remove the step-independent frequency error, and their ratios give the order of
   // the time error: 1 for backward Euler, 2 for BDF2.
-  for (const auto& [scheme, expected] : {std::pair{"backward_euler", 1.0}, std::pair{"bdf2", 2.0}}) {
+  for (const auto& [scheme, expected] :
+       {std::pair{"backward_euler", 1.0}, std::pair{"bdf2", 2.0}}) {
     std::vector<double> energies;
     for (double step : {0.05, 0.025, 0.0125, 0.00625}) {
-      Simulation sim(io::read_deck(ordinate::testing::source_path("examples/benchmarks/time_refraction.toml"),
-                                   {"time.step=" + std::to_string(step), std::string("time.scheme=") + scheme,
-                                    "frequency.bins=24", "output.vtk=false"}),
-                     2);
+      Simulation sim(
+          io::read_deck(ordinate::testing::source_path("examples/benchmarks/time_refraction.toml"),
+                        {"time.step=" + std::to_string(step), std::string("time.scheme=") + scheme,
+                         "frequency.bins=24", "output.vtk=false"}),
+          2);
       TimeStepper stepper(sim);
       std::vector<double> last;
       stepper.run([&](const StepReport& r) {
@@ -298,8 +321,10 @@ TEST(Transient, TimeRefractionEnergyErrorHasTheTimeSchemesOrder) {
       energies.push_back(sim.moments(last).energy_density[0]);
     }
     for (std::size_t k = 2; k < energies.size(); ++k) {
-      const double order = std::log2((energies[k - 2] - energies[k - 1]) / (energies[k - 1] - energies[k]));
-      std::printf("%s: energy %.10g, observed order in the time step %.3f\n", scheme, energies[k], order);
+      const double order =
+          std::log2((energies[k - 2] - energies[k - 1]) / (energies[k - 1] - energies[k]));
+      std::printf("%s: energy %.10g, observed order in the time step %.3f\n", scheme, energies[k],
+                  order);
       EXPECT_NEAR(order, expected, 0.1) << scheme;
     }
   }
@@ -311,17 +336,22 @@ TEST(Transient, BinsSweptInTurnGiveTheSameShiftAsLaggedBins) {
   // from the top down, each taking this sweep's psi of the bin above). Same spectrum,
   // fewer sweeps in turn. The tolerance is relative to the largest G and the smallest
   // bins are 2e-4 of it: 1e-13 converges each bin to 1e-9 of itself.
-  const std::vector<std::string> common = {"time.end=0.25", "frequency.bins=24", "solver.tolerance=1e-13"};
+  const std::vector<std::string> common = {"time.end=0.25", "frequency.bins=24",
+                                           "solver.tolerance=1e-13"};
   auto last_step = [&](std::vector<std::string> set) {
     set.insert(set.end(), common.begin(), common.end());
-    Simulation sim(io::read_deck(ordinate::testing::source_path("examples/benchmarks/time_refraction.toml"), set), 2);
+    Simulation sim(
+        io::read_deck(ordinate::testing::source_path("examples/benchmarks/time_refraction.toml"),
+                      set),
+        2);
     TimeStepper stepper(sim);
     std::vector<double> spectrum;
     int sweeps = 0;
     stepper.run([&](const StepReport& r) {
       EXPECT_TRUE(r.result.converged) << r.result.diagnosis;
       EXPECT_LT(std::abs(r.balance.relative_imbalance()), 1e-10);
-      const std::vector<double> g = sim.moments(r.result.moments).bin_incident_radiation;  // [bin][cell]
+      const std::vector<double> g =
+          sim.moments(r.result.moments).bin_incident_radiation;  // [bin][cell]
       const std::size_t nc = sim.grid().cell_count();
       spectrum.clear();
       for (std::size_t bin = 0; bin < sim.bins().count(); ++bin) spectrum.push_back(g[bin * nc]);
@@ -330,11 +360,13 @@ TEST(Transient, BinsSweptInTurnGiveTheSameShiftAsLaggedBins) {
     return std::pair{spectrum, sweeps};
   };
   const auto [lagged, lagged_sweeps] = last_step({});
-  const auto [in_turn, turn_sweeps] =
-      last_step({"grid.cells=[64,64]", "grid.lower=[0,0]", "grid.upper=[1,1]", "boundary.ymin=\"reflective\"",
-                 "boundary.ymax=\"reflective\"", "output.probes=[[0.5,0.5]]", "output.vtk=false"});
-  for (std::size_t g = 0; g < lagged.size(); ++g) EXPECT_NEAR(in_turn[g], lagged[g], 1e-9 * lagged[g] + 1e-300);
-  std::printf("sweeps in the last step: lagged bins %d, bins in turn %d\n", lagged_sweeps, turn_sweeps);
+  const auto [in_turn, turn_sweeps] = last_step(
+      {"grid.cells=[64,64]", "grid.lower=[0,0]", "grid.upper=[1,1]", "boundary.ymin=\"reflective\"",
+       "boundary.ymax=\"reflective\"", "output.probes=[[0.5,0.5]]", "output.vtk=false"});
+  for (std::size_t g = 0; g < lagged.size(); ++g)
+    EXPECT_NEAR(in_turn[g], lagged[g], 1e-9 * lagged[g] + 1e-300);
+  std::printf("sweeps in the last step: lagged bins %d, bins in turn %d\n", lagged_sweeps,
+              turn_sweeps);
   EXPECT_LT(turn_sweeps, lagged_sweeps);
 }
 
@@ -437,7 +469,8 @@ phase = { henyey_greenstein = 0.3 }
     io::read_deck(path);
     FAIL() << "accepted";
   } catch (const io::DeckError& e) {
-    EXPECT_NE(std::string(e.what()).find("isotropic, elastic phase only"), std::string::npos) << e.what();
+    EXPECT_NE(std::string(e.what()).find("isotropic, elastic phase only"), std::string::npos)
+        << e.what();
   }
 }
 

@@ -2,7 +2,6 @@
 // refused where it is written, a solution that stops being finite is never reported as
 // converged, and a step count beyond what a run can count is refused.
 #include <gtest/gtest.h>
-
 #include <sys/stat.h>
 #include <unistd.h>
 
@@ -40,12 +39,15 @@ std::string refusal(const std::string& toml) {
 }
 
 TEST(Reliability, NonFiniteNumbersAreRefusedWhereTheyAreWritten) {
-  const std::string boundary = refusal(kSlab + "[[region]]\nsigma_a = 1.0\n[boundary]\nxmin = { isotropic = inf }\n");
+  const std::string boundary =
+      refusal(kSlab + "[[region]]\nsigma_a = 1.0\n[boundary]\nxmin = { isotropic = inf }\n");
   EXPECT_NE(boundary.find("boundary.xmin.isotropic"), std::string::npos) << boundary;
   EXPECT_NE(boundary.find("finite"), std::string::npos) << boundary;
-  const std::string edges = refusal(kSlab + "[frequency]\nedges = [1.0, inf]\n[[region]]\nsigma_a = 1.0\n");
+  const std::string edges =
+      refusal(kSlab + "[frequency]\nedges = [1.0, inf]\n[[region]]\nsigma_a = 1.0\n");
   EXPECT_NE(edges.find("frequency.edges"), std::string::npos) << edges;
-  const std::string probe = refusal(kSlab + "[[region]]\nsigma_a = 1.0\n[output]\nprobes = [[nan]]\n");
+  const std::string probe =
+      refusal(kSlab + "[[region]]\nsigma_a = 1.0\n[output]\nprobes = [[nan]]\n");
   EXPECT_NE(probe.find("finite"), std::string::npos) << probe;
   const std::string bound = refusal(R"(
 [grid]
@@ -71,18 +73,23 @@ TEST(Reliability, ASolutionThatIsNotFiniteIsNeverConverged) {
     EXPECT_NE(run.result.diagnosis.find(", ordinate "), std::string::npos) << run.result.diagnosis;
   }
   // With scattering the first non-finite moment is found mid-iteration, and named with it.
-  const auto iterated = ordinate::testing::run_deck_text(
-      kSlab + "[[region]]\nsigma_a = 1.0\nsigma_s = 0.5\nsource = 1e308\n[solver]\nacceleration = \"none\"\n");
+  const auto iterated =
+      ordinate::testing::run_deck_text(kSlab +
+                                       "[[region]]\nsigma_a = 1.0\nsigma_s = 0.5\nsource = "
+                                       "1e308\n[solver]\nacceleration = \"none\"\n");
   EXPECT_FALSE(iterated.result.converged);
-  EXPECT_NE(iterated.result.diagnosis.find("after iteration 1"), std::string::npos) << iterated.result.diagnosis;
-  EXPECT_NE(iterated.result.diagnosis.find(", ordinate "), std::string::npos) << iterated.result.diagnosis;
+  EXPECT_NE(iterated.result.diagnosis.find("after iteration 1"), std::string::npos)
+      << iterated.result.diagnosis;
+  EXPECT_NE(iterated.result.diagnosis.find(", ordinate "), std::string::npos)
+      << iterated.result.diagnosis;
 }
 
 TEST(Reliability, ADenormalTimeStepStopsTheRunUnconverged) {
-  Simulation sim(io::read_deck(ordinate::testing::write_temp_deck("[problem]\nmode = \"transient\"\n" + kSlab +
-                                                        "[[region]]\nsigma_a = 1.0\nsource = 1.0\n"
-                                                        "[time]\nend = 1e-320\nstep = 1e-320\n")),
-                 2);
+  Simulation sim(
+      io::read_deck(ordinate::testing::write_temp_deck("[problem]\nmode = \"transient\"\n" + kSlab +
+                                                       "[[region]]\nsigma_a = 1.0\nsource = 1.0\n"
+                                                       "[time]\nend = 1e-320\nstep = 1e-320\n")),
+      2);
   TimeStepper stepper(sim);
   const SolveResult last = stepper.run([](const StepReport&) {});
   EXPECT_FALSE(last.converged);
@@ -91,18 +98,24 @@ TEST(Reliability, ADenormalTimeStepStopsTheRunUnconverged) {
 }
 
 TEST(Reliability, ProblemNamesMustBePlainFileNames) {
-  for (const std::string& name : {std::string("../escape"), std::string("a/b"), std::string("x<y>"), std::string(101, 'n')}) {
-    const std::string message = refusal("[problem]\nname = \"" + name + "\"\n" + kSlab + "[[region]]\nsigma_a = 1.0\n");
+  for (const std::string& name :
+       {std::string("../escape"), std::string("a/b"), std::string("x<y>"), std::string(101, 'n')}) {
+    const std::string message =
+        refusal("[problem]\nname = \"" + name + "\"\n" + kSlab + "[[region]]\nsigma_a = 1.0\n");
     EXPECT_NE(message.find("problem.name"), std::string::npos) << name << ": " << message;
   }
-  EXPECT_EQ(refusal("[problem]\nname = \"furnace-2.v1_a\"\n" + kSlab + "[[region]]\nsigma_a = 1.0\n"), "");
+  EXPECT_EQ(
+      refusal("[problem]\nname = \"furnace-2.v1_a\"\n" + kSlab + "[[region]]\nsigma_a = 1.0\n"),
+      "");
 }
 
 TEST(Reliability, FieldImagesAreCheckedBeforeTheyAreRead) {
   // A 700-byte image whose header claims 10^12 points, a FIFO and a file that is no
   // image: each refused with the key, none read (before, the first aborted the program).
-  const std::filesystem::path dir = std::filesystem::path(ordinate::testing::write_temp_deck("")).parent_path();
-  const std::filesystem::path huge = dir / "huge.vti", text = dir / "text.vti", fifo = dir / "fifo.vti";
+  const std::filesystem::path dir =
+      std::filesystem::path(ordinate::testing::write_temp_deck("")).parent_path();
+  const std::filesystem::path huge = dir / "huge.vti", text = dir / "text.vti",
+                              fifo = dir / "fifo.vti";
   std::ofstream(huge) << R"(<?xml version="1.0"?>
 <VTKFile type="ImageData" version="1.0" byte_order="LittleEndian" header_type="UInt64">
   <ImageData WholeExtent="0 9999 0 9999 0 9999" Origin="0 0 0" Spacing="1 1 1">
@@ -115,8 +128,8 @@ TEST(Reliability, FieldImagesAreCheckedBeforeTheyAreRead) {
   ASSERT_EQ(::mkfifo(fifo.c_str(), 0600), 0);
   for (const auto& [file, why] : {std::pair{huge, "limit"}, std::pair{text, "not a VTK ImageData"},
                                   std::pair{fifo, "not a regular file"}}) {
-    const std::string deck = ordinate::testing::write_temp_deck(kSlab + "[[region]]\nsigma_a = 1.0\neta = { vti = \"" +
-                                                               file.string() + "\" }\n");
+    const std::string deck = ordinate::testing::write_temp_deck(
+        kSlab + "[[region]]\nsigma_a = 1.0\neta = { vti = \"" + file.string() + "\" }\n");
     std::string message;
     try {
       io::read_deck(deck);
@@ -133,8 +146,11 @@ TEST(Reliability, AbsentKeysWhoseDefaultFailsACheckAreNamed) {
   // Found by tests/fuzz/deck_fuzz: a check that failed on a key's default (no max above
   // frequency.min = 2, a sphere without a radius) dereferenced the absent node and crashed.
   const std::string max = refusal(kSlab + "[[region]]\nsigma_a = 1.0\n[frequency]\nmin = 2.0\n");
-  EXPECT_NE(max.find("frequency.max' (not set, default used): must exceed frequency.min"), std::string::npos) << max;
-  const std::string radius = refusal(kSlab + "[[region]]\nsigma_a = 1.0\nshape = \"sphere\"\ncenter = [0.5]\n");
+  EXPECT_NE(max.find("frequency.max' (not set, default used): must exceed frequency.min"),
+            std::string::npos)
+      << max;
+  const std::string radius =
+      refusal(kSlab + "[[region]]\nsigma_a = 1.0\nshape = \"sphere\"\ncenter = [0.5]\n");
   EXPECT_NE(radius.find("region.radius' (not set, default used)"), std::string::npos) << radius;
 }
 
@@ -143,7 +159,8 @@ TEST(Reliability, ImagesOutsideTheDecksDirectoryDoNotRevealWhichFilesExist) {
   // is not an image and a directory all give the same message: the deck cannot probe the
   // machine's files. Inside it the diagnosis stays precise.
   namespace fs = std::filesystem;
-  const fs::path root = fs::temp_directory_path() / ("ordinate_images_" + std::to_string(::getpid()));
+  const fs::path root =
+      fs::temp_directory_path() / ("ordinate_images_" + std::to_string(::getpid()));
   fs::create_directories(root / "deck");
   std::ofstream(root / "secret.txt") << "not an image\n";
   std::ofstream(root / "deck" / "text.vti") << "not an image\n";
@@ -174,10 +191,11 @@ TEST(Reliability, ImagesOutsideTheDecksDirectoryDoNotRevealWhichFilesExist) {
 }
 
 TEST(Reliability, FieldsThatGoNegativeLaterInTheRunAreRefusedBeforeItStarts) {
-  Simulation sim(io::read_deck(ordinate::testing::write_temp_deck(
-                     "[problem]\nmode = \"transient\"\n" + kSlab +
-                     "[[region]]\nsigma_a = \"1 - t\"\nsource = 1.0\n[time]\nend = 2.0\nstep = 0.1\n")),
-                 2);
+  Simulation sim(
+      io::read_deck(ordinate::testing::write_temp_deck(
+          "[problem]\nmode = \"transient\"\n" + kSlab +
+          "[[region]]\nsigma_a = \"1 - t\"\nsource = 1.0\n[time]\nend = 2.0\nstep = 0.1\n")),
+      2);
   std::string message;
   try {
     sim.check_fields_over_time(64);
@@ -189,8 +207,8 @@ TEST(Reliability, FieldsThatGoNegativeLaterInTheRunAreRefusedBeforeItStarts) {
 }
 
 TEST(Reliability, StepCountsBeyondTheLimitAreRefused) {
-  const std::string steps =
-      refusal("[problem]\nmode = \"transient\"\n" + kSlab + "[[region]]\nsigma_a = 1.0\n[time]\nend = 1e10\nstep = 1\n");
+  const std::string steps = refusal("[problem]\nmode = \"transient\"\n" + kSlab +
+                                    "[[region]]\nsigma_a = 1.0\n[time]\nend = 1e10\nstep = 1\n");
   EXPECT_NE(steps.find("time.step"), std::string::npos) << steps;
   EXPECT_NE(steps.find("limit"), std::string::npos) << steps;
 }

@@ -51,9 +51,12 @@ double diffusion_symbol(Scheme scheme, Form form, int dim, const double* t, doub
   double s = 1.0 - kC;
   for (int a = 0; a < dim; ++a) {
     const double half = std::sin(t[a] / 2.0);
-    if (form == Form::cell_centred) s += 4.0 / (3.0 * h * h) * half * half;
-    else if (scheme == Scheme::diamond) s += 4.0 / (3.0 * h * h) * std::pow(std::tan(t[a] / 2.0), 2);
-    else s += (1.0 - std::cos(t[a])) / (2.0 * h) + std::pow(std::sin(t[a]), 2) / (3.0 * h * h);
+    if (form == Form::cell_centred)
+      s += 4.0 / (3.0 * h * h) * half * half;
+    else if (scheme == Scheme::diamond)
+      s += 4.0 / (3.0 * h * h) * std::pow(std::tan(t[a] / 2.0), 2);
+    else
+      s += (1.0 - std::cos(t[a])) / (2.0 * h) + std::pow(std::sin(t[a]), 2) / (3.0 * h * h);
   }
   return s;
 }
@@ -68,7 +71,8 @@ double fourier_spectral_radius(Scheme scheme, Form form, int dim, double h) {
     double t[3];
     for (int a = 0; a < dim; ++a) t[a] = 1e-3 + (std::numbers::pi - 2e-3) * index[a] / (n - 1);
     const double s = transport_symbol(scheme, quad, dim, t, h);
-    worst = std::max(worst, std::abs(kC * s + kC * (kC * s - 1.0) / diffusion_symbol(scheme, form, dim, t, h)));
+    worst = std::max(
+        worst, std::abs(kC * s + kC * (kC * s - 1.0) / diffusion_symbol(scheme, form, dim, t, h)));
     int a = 0;
     while (a < dim && ++index[a] == n) index[a++] = 0;
     if (a == dim) break;
@@ -83,9 +87,10 @@ TEST(Dsa, FourierSpectralRadiusBelowPointThreeAtEveryCellThickness) {
     for (int dim = 1; dim <= 3; ++dim)
       for (double h : kThicknesses) {
         const double rho = fourier_spectral_radius(scheme, Form::consistent, dim, h);
-        EXPECT_LE(rho, 0.3) << (scheme == Scheme::step ? "step" : "diamond") << " " << dim << "D sigma dx " << h;
-        std::printf("%-7s %dD sigma dx %6g: Fourier spectral radius %.3f\n", scheme == Scheme::step ? "step" : "diamond",
-                    dim, h, rho);
+        EXPECT_LE(rho, 0.3) << (scheme == Scheme::step ? "step" : "diamond") << " " << dim
+                            << "D sigma dx " << h;
+        std::printf("%-7s %dD sigma dx %6g: Fourier spectral radius %.3f\n",
+                    scheme == Scheme::step ? "step" : "diamond", dim, h, rho);
       }
 }
 
@@ -104,10 +109,13 @@ std::string medium(int dim, int n, double h, const char* scheme, int n_mu, int n
     lower += a ? ", 0.0" : "0.0";
     upper += (a ? ", " : "") + std::to_string(n * h);
   }
-  return "[grid]\ncells = " + cells + "]\nlower = " + lower + "]\nupper = " + upper + "]\n[angles]\nn_mu = " +
-         std::to_string(n_mu) + "\nn_phi = " + std::to_string(n_phi) + (dim == 1 ? "\npolar_axis = \"x\"" : "") +
-         "\n[[region]]\nsigma_a = 1e-4\nsigma_s = 0.9999\nsource = 1.0\n[solver]\nscheme = \"" + scheme +
-         "\"\nacceleration = \"dsa\"\ntolerance = 1e-10\nmax_iterations = 60\n[output]\nvtk = false\n";
+  return "[grid]\ncells = " + cells + "]\nlower = " + lower + "]\nupper = " + upper +
+         "]\n[angles]\nn_mu = " + std::to_string(n_mu) + "\nn_phi = " + std::to_string(n_phi) +
+         (dim == 1 ? "\npolar_axis = \"x\"" : "") +
+         "\n[[region]]\nsigma_a = 1e-4\nsigma_s = 0.9999\nsource = 1.0\n[solver]\nscheme = \"" +
+         scheme +
+         "\"\nacceleration = \"dsa\"\ntolerance = 1e-10\nmax_iterations = 60\n[output]\nvtk = "
+         "false\n";
 }
 
 struct MeasuredCase {
@@ -120,15 +128,17 @@ class DsaMeasured : public ::testing::TestWithParam<MeasuredCase> {};
 TEST_P(DsaMeasured, RateOfSourceIterationWithDsaBelowPointThree) {
   const MeasuredCase m = GetParam();
   for (const char* scheme : {"step", "diamond"}) {
-    const auto run = ordinate::testing::run_deck_text(medium(m.dim, m.cells, m.h, scheme, m.dim == 1 ? 8 : 4, 8));
+    const auto run = ordinate::testing::run_deck_text(
+        medium(m.dim, m.cells, m.h, scheme, m.dim == 1 ? 8 : 4, 8));
     ASSERT_TRUE(run.result.converged) << scheme << ": " << run.result.diagnosis;
     const auto& change = run.result.change_history;
     double rate = 0.0;  // the slowest step after the first three
-    for (std::size_t i = 3; i < change.size(); ++i) rate = std::max(rate, change[i] / change[i - 1]);
+    for (std::size_t i = 3; i < change.size(); ++i)
+      rate = std::max(rate, change[i] / change[i - 1]);
     EXPECT_LE(rate, 0.3) << scheme;
     EXPECT_LE(run.result.iterations, 20) << scheme;
-    std::printf("%-7s %dD %d cells of sigma dx %g: %d iterations, measured rate %.3f\n", scheme, m.dim, m.cells, m.h,
-                run.result.iterations, rate);
+    std::printf("%-7s %dD %d cells of sigma dx %g: %d iterations, measured rate %.3f\n", scheme,
+                m.dim, m.cells, m.h, run.result.iterations, rate);
   }
 }
 
@@ -136,9 +146,10 @@ TEST_P(DsaMeasured, RateOfSourceIterationWithDsaBelowPointThree) {
 INSTANTIATE_TEST_SUITE_P(Thicknesses, DsaMeasured,
                          ::testing::Values(MeasuredCase{1, 2000, 0.01}, MeasuredCase{1, 400, 0.1},
                                            MeasuredCase{1, 100, 1.0}, MeasuredCase{1, 100, 10.0},
-                                           MeasuredCase{1, 100, 100.0}, MeasuredCase{2, 200, 0.1}, MeasuredCase{2, 40, 1.0},
-                                           MeasuredCase{2, 40, 10.0}, MeasuredCase{2, 40, 100.0},
-                                           MeasuredCase{3, 40, 0.5}, MeasuredCase{3, 16, 2.0}, MeasuredCase{3, 16, 10.0},
+                                           MeasuredCase{1, 100, 100.0}, MeasuredCase{2, 200, 0.1},
+                                           MeasuredCase{2, 40, 1.0}, MeasuredCase{2, 40, 10.0},
+                                           MeasuredCase{2, 40, 100.0}, MeasuredCase{3, 40, 0.5},
+                                           MeasuredCase{3, 16, 2.0}, MeasuredCase{3, 16, 10.0},
                                            MeasuredCase{3, 16, 100.0}),
                          [](const ::testing::TestParamInfo<MeasuredCase>& param) {
                            char h[32];
@@ -151,10 +162,11 @@ INSTANTIATE_TEST_SUITE_P(Thicknesses, DsaMeasured,
                          });
 
 TEST(Dsa, HundredMeanFreePathBoxConvergesWithSourceIterationAndDsa) {
-  const std::string deck = ordinate::testing::source_path("tests/stability/thick_diffusive_3d.toml");
+  const std::string deck =
+      ordinate::testing::source_path("tests/stability/thick_diffusive_3d.toml");
   for (const char* scheme : {"step", "diamond"}) {
-    const auto run =
-        ordinate::testing::run_deck(deck, {"solver.acceleration=dsa", std::string("solver.scheme=") + scheme});
+    const auto run = ordinate::testing::run_deck(
+        deck, {"solver.acceleration=dsa", std::string("solver.scheme=") + scheme});
     ASSERT_TRUE(run.result.converged) << scheme << ": " << run.result.diagnosis;
     EXPECT_LE(run.result.iterations, 30) << scheme;
     EXPECT_LT(std::abs(run.balance.relative_imbalance()), 1e-7) << scheme;

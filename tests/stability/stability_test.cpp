@@ -29,7 +29,8 @@ void expect_finite_and_non_negative(const ordinate::testing::DeckRun& run) {
   }
 }
 
-const std::string kThick = ordinate::testing::source_path("tests/stability/thick_diffusive_3d.toml");
+const std::string kThick =
+    ordinate::testing::source_path("tests/stability/thick_diffusive_3d.toml");
 
 TEST(Stability, ThickDiffusiveBoxConvergesInTensOfGmresIterations) {
   for (const char* scheme : {"diamond", "step"}) {
@@ -39,8 +40,8 @@ TEST(Stability, ThickDiffusiveBoxConvergesInTensOfGmresIterations) {
     EXPECT_LT(run.result.spectral_radius, 0.7) << scheme;
     EXPECT_LT(std::abs(run.balance.relative_imbalance()), 1e-7) << scheme;
     expect_finite_and_non_negative(run);
-    std::printf("%s: GMRES + DSA %d iterations, rate %.3f per iteration\n", scheme, run.result.iterations,
-                run.result.spectral_radius);
+    std::printf("%s: GMRES + DSA %d iterations, rate %.3f per iteration\n", scheme,
+                run.result.iterations, run.result.spectral_radius);
   }
 }
 
@@ -48,7 +49,8 @@ TEST(Stability, SourceIterationAloneStopsWithItsSpectralRadius) {
   const auto run = run_deck(kThick, {"solver.acceleration=none", "solver.max_iterations=150"});
   EXPECT_FALSE(run.result.converged);
   EXPECT_GT(run.result.spectral_radius, 0.98);
-  EXPECT_NE(run.result.diagnosis.find("more iterations would be needed"), std::string::npos) << run.result.diagnosis;
+  EXPECT_NE(run.result.diagnosis.find("more iterations would be needed"), std::string::npos)
+      << run.result.diagnosis;
 }
 
 TEST(Stability, DsaWithLaggedPeriodicFacesIsDiagnosedAndGmresConverges) {
@@ -78,8 +80,10 @@ max_iterations = 60
 )deck";
   const auto dsa = ordinate::testing::run_deck_text(deck);
   EXPECT_FALSE(dsa.result.converged);
-  EXPECT_NE(dsa.result.diagnosis.find("lagged a pass at the periodic faces"), std::string::npos) << dsa.result.diagnosis;
-  const auto gmres = ordinate::testing::run_deck_text(deck, {"solver.acceleration=gmres", "solver.max_iterations=400"});
+  EXPECT_NE(dsa.result.diagnosis.find("lagged a pass at the periodic faces"), std::string::npos)
+      << dsa.result.diagnosis;
+  const auto gmres = ordinate::testing::run_deck_text(
+      deck, {"solver.acceleration=gmres", "solver.max_iterations=400"});
   EXPECT_TRUE(gmres.result.converged) << gmres.result.diagnosis;
 }
 
@@ -87,8 +91,9 @@ TEST(Stability, DiamondThroughAGradedIndexVoidStaysFinite) {
   // The Luneburg lens with diamond: after GMRES the lagged angular inflow of some lanes is
   // negative, and the repair zeroed every outflow of a void cell (nothing removes
   // photons there), leaving 0 / 0; the step closure now takes over in that case.
-  const auto run = run_deck(ordinate::testing::source_path("examples/benchmarks/luneburg_lens.toml"),
-                            {"solver.scheme=diamond"});
+  const auto run =
+      run_deck(ordinate::testing::source_path("examples/benchmarks/luneburg_lens.toml"),
+               {"solver.scheme=diamond"});
   ASSERT_TRUE(run.result.converged) << run.result.diagnosis;
   for (double g : run.moments.incident_radiation) ASSERT_TRUE(std::isfinite(g));
   EXPECT_LT(std::abs(run.balance.relative_imbalance()), 1e-6);
@@ -103,7 +108,8 @@ TEST(Stability, AllMethodsAgreeWhereEachConverges) {
     EXPECT_LT(run.result.iterations, si.result.iterations / 4) << acc;
     for (std::size_t c = 0; c < si.moments.cells; ++c)
       ASSERT_NEAR(run.moments.incident_radiation[c], si.moments.incident_radiation[c],
-                  1e-8 * si.moments.incident_radiation[c] + 1e-12) << acc << " cell " << c;
+                  1e-8 * si.moments.incident_radiation[c] + 1e-12)
+          << acc << " cell " << c;
   }
 }
 
@@ -134,7 +140,8 @@ xmin = { beam = { direction = [1, 0, 0], flux = 1e6 } }
     // Diamond's boundary oscillation decays only as (1 - 4 mu / (sigma h))^n per cell, so
     // ten cells from the beam it still shows at the 1e-5 level; step has no such mode.
     const double tolerance = std::string(scheme) == "step" ? 1e-9 : 1e-4;
-    EXPECT_NEAR(run.moments.incident_radiation[10] / (4 * kPi * 1.0 / 1e5), 1.0, tolerance) << scheme;
+    EXPECT_NEAR(run.moments.incident_radiation[10] / (4 * kPi * 1.0 / 1e5), 1.0, tolerance)
+        << scheme;
     if (std::string(scheme) == "diamond") {
       EXPECT_GT(run.result.negative_fixups, 0u);
     }
@@ -255,7 +262,8 @@ source = 1.0
       EXPECT_NEAR(run.moments.incident_radiation[c] / factor, base.moments.incident_radiation[c],
                   1e-10 * base.moments.incident_radiation[c]);
   }
-  for (const char* scale : {"1e-30", "1e30"}) {  // lengths x s, cross sections / s: same optical depths
+  for (const char* scale :
+       {"1e-30", "1e30"}) {  // lengths x s, cross sections / s: same optical depths
     const double s = std::stod(scale);
     std::string scaled = deck;
     scaled.replace(scaled.find("upper = [3]"), 11, "upper = [" + number(3 * s) + "]");
@@ -266,7 +274,8 @@ source = 1.0
     ASSERT_TRUE(run.result.converged) << scale;
     for (std::size_t c = 0; c < base.moments.cells; ++c)
       EXPECT_NEAR(run.moments.incident_radiation[c], base.moments.incident_radiation[c],
-                  1e-8 * base.moments.incident_radiation[c]) << scale;
+                  1e-8 * base.moments.incident_radiation[c])
+          << scale;
   }
 }
 
@@ -314,8 +323,8 @@ TEST_P(RefractiveStability, BeamsThroughSharpAndSteepIndexChangesStayPositiveAnd
   // and with upwind ones: non-negative, finite and balanced to the tolerance.
   const auto c = GetParam();
   for (const char* angular : {"second_order", "upwind"})
-  for (const char* scheme : {"step", "diamond"}) {
-    const auto run = run_deck_text(std::string(R"(
+    for (const char* scheme : {"step", "diamond"}) {
+      const auto run = run_deck_text(std::string(R"(
 [grid]
 cells = [40, 40]
 lower = [0, 0]
@@ -328,26 +337,32 @@ sigma_a = 0.2
 sigma_s = 0.3
 eta = ")") + c.eta + R"("
 [boundary]
-xmin = { beam = { direction = )" + c.beam + R"(, flux = 1.0 } }
+xmin = { beam = { direction = )" + c.beam +
+                                         R"(, flux = 1.0 } }
 [solver]
 tolerance = 1e-10
 max_iterations = 2000
 )",
-                                   {std::string("solver.scheme=") + scheme, std::string("solver.angular_scheme=") + angular});
-    ASSERT_TRUE(run.result.converged) << c.name << " " << scheme << " " << angular << ": " << run.result.diagnosis;
-    EXPECT_EQ(run.sim->refraction()->reconstruction() != nullptr, std::string(angular) == "second_order");
-    expect_finite_and_non_negative(run);
-    EXPECT_LT(std::abs(run.balance.relative_imbalance()), 1e-8) << c.name << " " << scheme << " " << angular;
-    EXPECT_LT(run.sim->refraction()->conservation_defect(), 1e-12);
-  }
+                                     {std::string("solver.scheme=") + scheme,
+                                      std::string("solver.angular_scheme=") + angular});
+      ASSERT_TRUE(run.result.converged)
+          << c.name << " " << scheme << " " << angular << ": " << run.result.diagnosis;
+      EXPECT_EQ(run.sim->refraction()->reconstruction() != nullptr,
+                std::string(angular) == "second_order");
+      expect_finite_and_non_negative(run);
+      EXPECT_LT(std::abs(run.balance.relative_imbalance()), 1e-8)
+          << c.name << " " << scheme << " " << angular;
+      EXPECT_LT(run.sim->refraction()->conservation_defect(), 1e-12);
+    }
 }
 
 INSTANTIATE_TEST_SUITE_P(
     Cases, RefractiveStability,
-    ::testing::Values(RefractiveCase{"jump_by_3_across_one_face", "x < 0.5 ? 1 : 3", "[1.0, 0.3, 0.1]"},
-                      RefractiveCase{"steep_smooth_gradient", "2 + tanh(40 * (x - 0.5))", "[1.0, 0.3, 0.1]"},
-                      // A beam near the polar axis z, where phi-dot ~ 1 / sin(theta) is stiffest.
-                      RefractiveCase{"polar_cap_stiffness", "1 + 2 * y", "[0.1, 0.0, 0.995]"}),
+    ::testing::Values(
+        RefractiveCase{"jump_by_3_across_one_face", "x < 0.5 ? 1 : 3", "[1.0, 0.3, 0.1]"},
+        RefractiveCase{"steep_smooth_gradient", "2 + tanh(40 * (x - 0.5))", "[1.0, 0.3, 0.1]"},
+        // A beam near the polar axis z, where phi-dot ~ 1 / sin(theta) is stiffest.
+        RefractiveCase{"polar_cap_stiffness", "1 + 2 * y", "[0.1, 0.0, 0.995]"}),
     [](const auto& param_info) { return std::string(param_info.param.name); });
 
 TEST(Stability, FastTimeRefractionAcrossManyBinsPerStepAndOutOfRange) {

@@ -1,14 +1,14 @@
 // Refraction's second-order face values (solver/terms/angular_reconstruction.hpp) alone,
 // on the faces of a real graded-index scene: what the scheme promises face by face.
+#include "solver/terms/angular_reconstruction.hpp"
+
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <glm/glm.hpp>
 #include <random>
 #include <vector>
 
-#include <glm/glm.hpp>
-
-#include "solver/terms/angular_reconstruction.hpp"
 #include "tests/support/deck_runner.hpp"
 
 using namespace ordinate;
@@ -24,7 +24,8 @@ struct Faces {
   std::vector<double> mu;
   AngularReconstruction::RatioTargets targets;
   explicit Faces(int n_mu, int n_phi)
-      : run(ordinate::testing::run_deck_text(R"deck(
+      : run(ordinate::testing::run_deck_text(
+            R"deck(
 [grid]
 cells = [6, 5]
 lower = [0, 0]
@@ -35,7 +36,7 @@ eta = "1 + 0.5 * exp(-((x - 0.4)^2 + (y - 0.6)^2) / 0.05)"
 [solver]
 angular_scheme = "upwind"
 )deck",
-                                             {"angles.n_mu=" + std::to_string(n_mu), "angles.n_phi=" + std::to_string(n_phi)})),
+            {"angles.n_mu=" + std::to_string(n_mu), "angles.n_phi=" + std::to_string(n_phi)})),
         fluxes(run.sim->refraction()->face_fluxes()),
         cells(run.sim->grid().cell_count()),
         ordinates(run.sim->quadrature().size()),
@@ -101,7 +102,8 @@ TEST(AngularReconstruction, SmoothRadianceGetsSecondOrderFaceValues) {
     const glm::dvec3 a(0.8, 0.4, 0.3);
     std::vector<double> psi(faces.ordinates * faces.cells);
     for (std::size_t d = 0; d < faces.ordinates; ++d)
-      for (std::size_t c = 0; c < faces.cells; ++c) psi[d * faces.cells + c] = std::exp(glm::dot(a, quad[d].omega));
+      for (std::size_t c = 0; c < faces.cells; ++c)
+        psi[d * faces.cells + c] = std::exp(glm::dot(a, quad[d].omega));
     r.ratios(psi.data(), faces.run.sim->refraction()->gradient(0), faces.cells, faces.targets, 1);
     double e = 0.0, e1 = 0.0;
     const std::size_t c = 7;
@@ -115,15 +117,16 @@ TEST(AngularReconstruction, SmoothRadianceGetsSecondOrderFaceValues) {
       const double s = std::sqrt(1.0 - mu * mu);
       const double exact = std::exp(a.x * s * std::cos(phi) + a.y * s * std::sin(phi) + a.z * mu);
       const bool forward = faces.forward(f, c);
-      const double L_up = psi[(forward ? faces.fluxes[f].from : faces.fluxes[f].to) * faces.cells + c];
+      const double L_up =
+          psi[(forward ? faces.fluxes[f].from : faces.fluxes[f].to) * faces.cells + c];
       e = std::max(e, std::abs(faces.mu[2 * f * faces.cells + c] * L_up / exact - 1.0));
       e1 = std::max(e1, std::abs(L_up / exact - 1.0));
     }
     error[level] = e;
     upwind[level] = e1;
   }
-  std::printf("face values: reconstructed %.3e -> %.3e, upwind %.3e -> %.3e\n", error[0], error[1], upwind[0],
-              upwind[1]);
+  std::printf("face values: reconstructed %.3e -> %.3e, upwind %.3e -> %.3e\n", error[0], error[1],
+              upwind[0], upwind[1]);
   EXPECT_LT(error[1], 0.35 * error[0]);
   EXPECT_GT(upwind[1], 0.4 * upwind[0]);
   EXPECT_LT(error[1], 0.2 * upwind[1]);

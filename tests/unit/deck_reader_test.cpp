@@ -1,9 +1,10 @@
 // Deck validation: every error names the file, the line and the key.
+#include "solver/io/deck_reader.hpp"
+
 #include <gtest/gtest.h>
 
 #include <filesystem>
 
-#include "solver/io/deck_reader.hpp"
 #include "tests/support/deck_runner.hpp"
 
 using ordinate::io::DeckError;
@@ -67,9 +68,11 @@ TEST(DeckReader, BadExpressionNamesLine) {
 }
 
 TEST(DeckReader, DirectionIsAllowedInSourcesAndCoefficientsOnly) {
-  const std::string msg = error_of(std::string(kMinimal) + "[[region]]\ntemperature = \"1 + ox\"\n");
+  const std::string msg =
+      error_of(std::string(kMinimal) + "[[region]]\ntemperature = \"1 + ox\"\n");
   EXPECT_NE(msg.find("DECK:8: key 'region.temperature': bad expression"), std::string::npos) << msg;
-  const std::string path = write_temp_deck(std::string(kMinimal) + "[[region]]\nsource = \"1 + 0.5 * ox\"\n");
+  const std::string path =
+      write_temp_deck(std::string(kMinimal) + "[[region]]\nsource = \"1 + 0.5 * ox\"\n");
   EXPECT_TRUE(read_deck(path).regions[0].source->directional);
   std::filesystem::remove(path);
 }
@@ -79,9 +82,11 @@ TEST(DeckReader, SyntaxErrorNamesLine) {
 }
 
 TEST(DeckReader, TransientNeedsATimeTable) {
-  EXPECT_NE(error_of("[problem]\nmode = \"transient\"\n[grid]\ncells = [4]\nlower = [0.0]\nupper = [1.0]\n")
-                .find("needs a [time] table"),
-            std::string::npos);
+  EXPECT_NE(
+      error_of(
+          "[problem]\nmode = \"transient\"\n[grid]\ncells = [4]\nlower = [0.0]\nupper = [1.0]\n")
+          .find("needs a [time] table"),
+      std::string::npos);
 }
 
 TEST(DeckReader, FaceOfAMissingDimensionIsAnError) {
@@ -98,24 +103,29 @@ TEST(DeckReader, OverridesReplaceKeysAndAreValidatedToo) {
   try {
     read_deck(path, {"solver.shceme=\"diamond\""});
   } catch (const DeckError& e) {
-    EXPECT_EQ(std::string(e.what()), "--set solver.shceme=\"diamond\": key 'solver.shceme': unknown key; did you mean 'solver.scheme'?");
+    EXPECT_EQ(std::string(e.what()),
+              "--set solver.shceme=\"diamond\": key 'solver.shceme': unknown key; did you mean "
+              "'solver.scheme'?");
   }
   std::filesystem::remove(path);
 }
 
 TEST(DeckReader, OverridesReachRegionsByTheirNumber) {
-  const std::string path = write_temp_deck(std::string(kMinimal) + "[[region]]\nsigma_a = 1.0\n" +
-                                           "[[region]]\nshape = \"box\"\nlower = [0.0]\nupper = [0.5]\nsigma_s = 1.0\n");
+  const std::string path =
+      write_temp_deck(std::string(kMinimal) + "[[region]]\nsigma_a = 1.0\n" +
+                      "[[region]]\nshape = \"box\"\nlower = [0.0]\nupper = [0.5]\nsigma_s = 1.0\n");
   const auto s = read_deck(path, {"region.2.sigma_s=0.25", "region.1.sigma_a=\"2 + x\""});
   ASSERT_EQ(s.regions.size(), 2u);
   EXPECT_EQ(s.regions[1].sigma_s->constant, 0.25);
   EXPECT_EQ(s.regions[0].sigma_a->expression, "2 + x");
-  for (const char* bad : {"region.3.sigma_s=1", "region.0.sigma_s=1", "region.two.sigma_s=1", "region.1=1"}) {
+  for (const char* bad :
+       {"region.3.sigma_s=1", "region.0.sigma_s=1", "region.two.sigma_s=1", "region.1=1"}) {
     try {
       read_deck(path, {bad});
       ADD_FAILURE() << bad << " accepted";
     } catch (const DeckError& e) {
-      EXPECT_NE(std::string(e.what()).find("is a list of 2 tables: name one by its number, 1 to 2"), std::string::npos)
+      EXPECT_NE(std::string(e.what()).find("is a list of 2 tables: name one by its number, 1 to 2"),
+                std::string::npos)
           << e.what();
     }
   }
@@ -123,33 +133,46 @@ TEST(DeckReader, OverridesReachRegionsByTheirNumber) {
     read_deck(path, {"region.2.shape=cube"});
     ADD_FAILURE() << "shape cube accepted";
   } catch (const DeckError& e) {
-    EXPECT_NE(std::string(e.what()).find("--set region.2.shape=cube"), std::string::npos) << e.what();
+    EXPECT_NE(std::string(e.what()).find("--set region.2.shape=cube"), std::string::npos)
+        << e.what();
   }
   std::filesystem::remove(path);
 }
 
 TEST(DeckReader, SiTemperaturesNeedFrequencyBins) {
-  const std::string si = "[problem]\nunits = \"si\"\n[grid]\ncells = [4]\nlower = [0.0]\nupper = [1.0]\n";
+  const std::string si =
+      "[problem]\nunits = \"si\"\n[grid]\ncells = [4]\nlower = [0.0]\nupper = [1.0]\n";
   EXPECT_NE(error_of(si + "[[region]]\nsigma_a = 1.0\ntemperature = 1500\n")
-                .find("DECK:7: key 'region.temperature': problem.units = \"si\" with a temperature needs a [frequency] "
+                .find("DECK:7: key 'region.temperature': problem.units = \"si\" with a temperature "
+                      "needs a [frequency] "
                       "table"),
             std::string::npos);
-  const std::string wall = error_of(si + "[[region]]\nsigma_a = 1.0\n[boundary]\nxmin = { temperature = 1500 }\n");
+  const std::string wall =
+      error_of(si + "[[region]]\nsigma_a = 1.0\n[boundary]\nxmin = { temperature = 1500 }\n");
   EXPECT_NE(wall.find("DECK:10: key 'boundary.xmin'"), std::string::npos) << wall;
   EXPECT_NE(wall.find("min = 1.6e+12, max = 6.3e+14"), std::string::npos) << wall;
-  EXPECT_EQ(error_of(si + "[frequency]\nmin = 1e12\nmax = 1e15\n[[region]]\nsigma_a = 1.0\ntemperature = 1500\n"), "no error");
-  EXPECT_EQ(error_of(si + "[[region]]\nsigma_a = 1.0\n"), "no error");  // grey, no temperature: one bin is fine
+  EXPECT_EQ(
+      error_of(
+          si +
+          "[frequency]\nmin = 1e12\nmax = 1e15\n[[region]]\nsigma_a = 1.0\ntemperature = 1500\n"),
+      "no error");
+  EXPECT_EQ(error_of(si + "[[region]]\nsigma_a = 1.0\n"),
+            "no error");  // grey, no temperature: one bin is fine
 }
 
 TEST(DeckReader, TemperaturesMayNotDependOnFrequency) {
-  EXPECT_NE(error_of(std::string(kMinimal) + "[[region]]\nsigma_a = 1.0\ntemperature = \"1 + nu\"\n")
-                .find("DECK:9: key 'region.temperature': may not depend on nu"),
-            std::string::npos);
-  EXPECT_EQ(error_of(std::string(kMinimal) + "[[region]]\nsigma_a = 1.0\ntemperature = \"1 + x\"\n"), "no error");
+  EXPECT_NE(
+      error_of(std::string(kMinimal) + "[[region]]\nsigma_a = 1.0\ntemperature = \"1 + nu\"\n")
+          .find("DECK:9: key 'region.temperature': may not depend on nu"),
+      std::string::npos);
+  EXPECT_EQ(
+      error_of(std::string(kMinimal) + "[[region]]\nsigma_a = 1.0\ntemperature = \"1 + x\"\n"),
+      "no error");
 }
 
 TEST(DeckReader, BeamMustEnterTheDomain) {
-  EXPECT_NE(error_of(std::string(kMinimal) + "[boundary]\nxmin = { beam = { direction = [-1, 0, 0], flux = 1 } }\n")
+  EXPECT_NE(error_of(std::string(kMinimal) +
+                     "[boundary]\nxmin = { beam = { direction = [-1, 0, 0], flux = 1 } }\n")
                 .find("must point into the domain through xmin"),
             std::string::npos);
 }

@@ -3,13 +3,13 @@
 // analysis of tests/stability/dsa_test.cpp assumes; with vacuum, reflective and periodic
 // faces and varying coefficients the operator is symmetric and equals the quadratic form
 // its header states (evaluated here independently, corner by corner).
+#include "solver/core/diffusion.hpp"
+
 #include <gtest/gtest.h>
 
 #include <cmath>
 #include <numbers>
 #include <random>
-
-#include "solver/core/diffusion.hpp"
 
 using namespace ordinate;
 
@@ -57,8 +57,8 @@ TEST(Diffusion, FourierModesAreEigenvectorsWithTheAnalysedSymbols) {
         for (int a = 0; a < 3; ++a) c2[a] = std::pow(std::cos(t[a] / 2.0), 2);
         symbol = sigma * c2[0] * c2[1] * c2[2];
         for (int a = 0; a < 3; ++a)
-          symbol += D * 4.0 / std::pow(grid.spacing(a), 2) * std::pow(std::sin(t[a] / 2.0), 2) * c2[(a + 1) % 3] *
-                    c2[(a + 2) % 3];
+          symbol += D * 4.0 / std::pow(grid.spacing(a), 2) * std::pow(std::sin(t[a] / 2.0), 2) *
+                    c2[(a + 1) % 3] * c2[(a + 2) % 3];
         symbol *= V;
       } else {
         symbol = V * sigma;
@@ -70,19 +70,21 @@ TEST(Diffusion, FourierModesAreEigenvectorsWithTheAnalysedSymbols) {
       for (std::size_t k = 0; k < grid.cells(2); ++k)
         for (std::size_t j = 0; j < grid.cells(1); ++j)
           for (std::size_t i = 0; i < grid.cells(0); ++i)
-            x[grid.index(i, j, k)] = std::cos(t[0] * static_cast<double>(i) + t[1] * static_cast<double>(j) +
-                                               t[2] * static_cast<double>(k) + 0.3);
+            x[grid.index(i, j, k)] =
+                std::cos(t[0] * static_cast<double>(i) + t[1] * static_cast<double>(j) +
+                         t[2] * static_cast<double>(k) + 0.3);
       A->apply(0, x.data(), y.data());
       for (std::size_t v = 0; v < x.size(); ++v)
         ASSERT_NEAR(y[v], symbol * x[v], 1e-12 * symbol + 1e-14)
-            << (scheme == SpatialScheme::diamond ? "vertex" : "upwind") << " mode " << mode[0] << mode[1] << mode[2];
+            << (scheme == SpatialScheme::diamond ? "vertex" : "upwind") << " mode " << mode[0]
+            << mode[1] << mode[2];
     }
   }
 }
 
 // x^T A x of the vertex form from its definition, one cell at a time.
-double vertex_energy(const mesh::StructuredGrid& grid, const MaterialFields& m, const std::array<BoundarySpec, 6>& b,
-                     const std::vector<double>& x) {
+double vertex_energy(const mesh::StructuredGrid& grid, const MaterialFields& m,
+                     const std::array<BoundarySpec, 6>& b, const std::vector<double>& x) {
   const int d = grid.dimension(), corners = 1 << d;
   std::size_t nv[3] = {1, 1, 1};
   for (int a = 0; a < d; ++a) nv[a] = grid.cells(a) + (b[2 * a].kind == FaceKind::periodic ? 0 : 1);
@@ -119,9 +121,10 @@ double vertex_energy(const mesh::StructuredGrid& grid, const MaterialFields& m, 
 TEST(Diffusion, SymmetricAndEqualToItsQuadraticFormWithEveryFaceKind) {
   std::mt19937 random(7);
   std::uniform_real_distribution<double> uniform(-1.0, 1.0);
-  const mesh::StructuredGrid grids[] = {mesh::StructuredGrid(1, {9, 1, 1}, {0, 0, 0}, {3, 1, 1}),
-                                        mesh::StructuredGrid(2, {5, 7, 1}, {0, 0, 0}, {1, 2, 1}),
-                                        mesh::StructuredGrid(3, {4, 3, 5}, {0, 0, 0}, {1, 1.5, 0.5})};
+  const mesh::StructuredGrid grids[] = {
+      mesh::StructuredGrid(1, {9, 1, 1}, {0, 0, 0}, {3, 1, 1}),
+      mesh::StructuredGrid(2, {5, 7, 1}, {0, 0, 0}, {1, 2, 1}),
+      mesh::StructuredGrid(3, {4, 3, 5}, {0, 0, 0}, {1, 1.5, 0.5})};
   auto b = faces(FaceKind::vacuum, FaceKind::periodic, FaceKind::vacuum);
   b[1].kind = FaceKind::reflective;  // xmax
   b[5].kind = FaceKind::reflective;  // zmax
@@ -155,8 +158,8 @@ TEST(Diffusion, SolveReturnsTheCorrectionThatSatisfiesTheSystem) {
   // The step form's unknowns are the cells, so its correction satisfies A e = r: the 1D
   // banded direct solve (band read off by probing) and the 3D conjugate gradients.
   for (int dim : {1, 3}) {
-    const mesh::StructuredGrid grid(dim, {dim == 1 ? 50u : 6u, dim == 1 ? 1u : 5u, dim == 1 ? 1u : 4u}, {0, 0, 0},
-                                    {5, 1, 1});
+    const mesh::StructuredGrid grid(
+        dim, {dim == 1 ? 50u : 6u, dim == 1 ? 1u : 5u, dim == 1 ? 1u : 4u}, {0, 0, 0}, {5, 1, 1});
     const MaterialFields m = media(grid, true);
     const auto b = faces(FaceKind::vacuum, FaceKind::vacuum, FaceKind::vacuum);
     const auto A = DiffusionOperator::make(SpatialScheme::step, grid, m, b);
@@ -164,7 +167,8 @@ TEST(Diffusion, SolveReturnsTheCorrectionThatSatisfiesTheSystem) {
     for (std::size_t c = 0; c < r.size(); ++c) r[c] = std::sin(0.7 * static_cast<double>(c)) + 1.2;
     A->solve(r.data(), e.data(), 1e-12);
     A->apply(0, e.data(), Ae.data());
-    for (std::size_t c = 0; c < r.size(); ++c) ASSERT_NEAR(Ae[c], r[c], 1e-9) << dim << "D cell " << c;
+    for (std::size_t c = 0; c < r.size(); ++c)
+      ASSERT_NEAR(Ae[c], r[c], 1e-9) << dim << "D cell " << c;
   }
 }
 

@@ -1,18 +1,19 @@
 // The Richardson error estimate of one output along one axis (solver/core/error_estimate):
 // exact for Q(h) = Q* + C h^p, the order measured from unequal ratios, and flagged where
 // the companions do not behave asymptotically.
+#include "solver/core/error_estimate.hpp"
+
 #include <gtest/gtest.h>
 
 #include <cmath>
-
-#include "solver/core/error_estimate.hpp"
 
 using namespace ordinate;
 
 namespace {
 
 /// Samples of Q(h) = q_star + c h^p at h, r1 h and r1 r2 h.
-AxisSamples power_law(double q_star, double c, double p, double h, double r1, double r2, double expected) {
+AxisSamples power_law(double q_star, double c, double p, double h, double r1, double r2,
+                      double expected) {
   auto q = [&](double x) { return q_star + c * std::pow(x, p); };
   AxisSamples s;
   s.axis = "space";
@@ -29,7 +30,8 @@ AxisSamples power_law(double q_star, double c, double p, double h, double r1, do
 TEST(ErrorEstimate, ObservedOrderFromUnequalRatios) {
   for (double p : {0.7, 1.0, 2.0, 3.5}) {
     const AxisSamples s = power_law(1.0, 0.3, p, 0.01, 2.0, 5.0 / 3.0, p);
-    EXPECT_NEAR(observed_order(s.run - s.first, s.first - *s.second, s.ratio1, s.ratio2), p, 1e-9) << p;
+    EXPECT_NEAR(observed_order(s.run - s.first, s.first - *s.second, s.ratio1, s.ratio2), p, 1e-9)
+        << p;
   }
   EXPECT_TRUE(std::isnan(observed_order(1.0, -1.0, 2.0, 2.0)));  // differences of opposite sign
   EXPECT_TRUE(std::isnan(observed_order(0.0, 1.0, 2.0, 2.0)));
@@ -67,7 +69,8 @@ TEST(ErrorEstimate, FlagsWhatIsNotAsymptotic) {
   EXPECT_TRUE(e.flagged);
   EXPECT_NE(e.note.find("change sign"), std::string::npos) << e.note;
 
-  const AxisSamples far = power_law(1.0, 0.2, 6.0, 0.01, 2.0, 2.0, 2.0);  // order 6 for a second-order scheme
+  const AxisSamples far =
+      power_law(1.0, 0.2, 6.0, 0.01, 2.0, 2.0, 2.0);  // order 6 for a second-order scheme
   e = estimate_axis_error(far);
   EXPECT_TRUE(e.flagged);
   EXPECT_NE(e.note.find("far from"), std::string::npos) << e.note;

@@ -1,6 +1,6 @@
-#include <gtest/gtest.h>
-
 #include "mesh/grid.hpp"
+
+#include <gtest/gtest.h>
 
 using ordinate::mesh::StructuredGrid;
 

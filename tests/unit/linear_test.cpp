@@ -1,12 +1,11 @@
 // solver/linear: GMRES over a shell operator and the graph Poisson solve, both on PETSc,
 // against systems whose solutions are known.
 #include <gtest/gtest.h>
+#include <petscvec.h>
 
 #include <cmath>
 #include <cstdint>
 #include <random>
-
-#include <petscvec.h>
 
 #include "solver/core/memory.hpp"
 #include "solver/linear/graph_poisson.hpp"
@@ -30,7 +29,8 @@ void apply(const double* x, double* y) {
 
 std::vector<double> known_solution() {
   std::vector<double> x(kN);
-  for (std::size_t i = 0; i < kN; ++i) x[i] = std::sin(0.1 * static_cast<double>(i)) + 0.01 * static_cast<double>(i);
+  for (std::size_t i = 0; i < kN; ++i)
+    x[i] = std::sin(0.1 * static_cast<double>(i)) + 0.01 * static_cast<double>(i);
   return x;
 }
 
@@ -77,7 +77,8 @@ TEST(Gmres, TheObserverStopsTheSolveWithTheIterateSoFar) {
   const std::vector<double> exact = known_solution();
   std::vector<double> b(kN), x(kN, 0.0);
   apply(exact.data(), b.data());
-  const GmresResult r = gmres(apply, {}, b, x, 1e-12, 1000, 30, [](const GmresReport& rep) { return rep.iteration < 5; });
+  const GmresResult r = gmres(apply, {}, b, x, 1e-12, 1000, 30,
+                              [](const GmresReport& rep) { return rep.iteration < 5; });
   EXPECT_FALSE(r.converged);
   EXPECT_EQ(r.iterations, 5);
   double change = 0.0;

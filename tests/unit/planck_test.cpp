@@ -1,10 +1,10 @@
 // Bin-integrated Planck radiance against quadrature and the Stefan-Boltzmann law.
+#include "solver/core/planck.hpp"
+
 #include <gtest/gtest.h>
 
 #include <cmath>
 #include <numbers>
-
-#include "solver/core/planck.hpp"
 
 using namespace ordinate;
 
@@ -23,9 +23,11 @@ double simpson_planck(double nu0, double nu1, double t) {  // natural units
 
 TEST(Planck, BinIntegralsMatchQuadratureAcrossTheSeriesSwitch) {
   for (double t : {0.3, 1.0, 4.0})
-    for (auto [a, b] : {std::pair{0.01, 0.5}, {0.5, 1.9}, {1.9, 2.2}, {2.0, 6.0}, {6.0, 30.0}, {0.1, 40.0}}) {
+    for (auto [a, b] :
+         {std::pair{0.01, 0.5}, {0.5, 1.9}, {1.9, 2.2}, {2.0, 6.0}, {6.0, 30.0}, {0.1, 40.0}}) {
       const double exact = simpson_planck(a * t, b * t, t);
-      EXPECT_NEAR(planck_bin(a * t, b * t, t, Units::natural) / exact, 1.0, 1e-10) << t << " [" << a << ", " << b << "]";
+      EXPECT_NEAR(planck_bin(a * t, b * t, t, Units::natural) / exact, 1.0, 1e-10)
+          << t << " [" << a << ", " << b << "]";
     }
 }
 
@@ -60,7 +62,8 @@ TEST(Planck, FractionsOfTheEmissionAddUpAndLocateThePeak) {
   const double above = planck_fraction(2.8214393721 * kt_h, 60.0 * kt_h, 1500.0, Units::si);
   EXPECT_NEAR(below + above, 1.0, 1e-12);
   EXPECT_NEAR(below, 0.353993427, 1e-8);
-  // The natural-units default bin 0.5 to 1.5 at T = 1 holds 8.95 %; 0.5 Hz to 1.5 Hz at 1500 K none.
+  // The natural-units default bin 0.5 to 1.5 at T = 1 holds 8.95 %; 0.5 Hz to 1.5 Hz at 1500 K
+  // none.
   EXPECT_NEAR(planck_fraction(0.5, 1.5, 1.0, Units::natural), 0.0894867491, 1e-8);
   EXPECT_LT(planck_fraction(0.5, 1.5, 1500.0, Units::si), 1e-30);
 }

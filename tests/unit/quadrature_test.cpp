@@ -39,7 +39,8 @@ TEST_P(ProductQuadratureTest, FirstMomentVanishesAndSecondIsIsotropic) {
   }
   for (int i = 0; i < 3; ++i) {
     EXPECT_NEAR(first[i], 0.0, 1e-13);
-    for (int j = 0; j < 3; ++j) EXPECT_NEAR(second[i][j], i == j ? 4.0 * kPi / 3.0 : 0.0, 1e-13) << i << j;
+    for (int j = 0; j < 3; ++j)
+      EXPECT_NEAR(second[i][j], i == j ? 4.0 * kPi / 3.0 : 0.0, 1e-13) << i << j;
   }
 }
 
@@ -49,7 +50,8 @@ TEST_P(ProductQuadratureTest, ReflectionPartnersNegateOneComponent) {
     for (std::size_t d = 0; d < q.size(); ++d) {
       const auto& a = q[d];
       const auto& b = q[q.reflected(axis, d)];
-      for (int c = 0; c < 3; ++c) EXPECT_NEAR(b.omega[c], c == axis ? -a.omega[c] : a.omega[c], 1e-13);
+      for (int c = 0; c < 3; ++c)
+        EXPECT_NEAR(b.omega[c], c == axis ? -a.omega[c] : a.omega[c], 1e-13);
       EXPECT_DOUBLE_EQ(a.weight, b.weight);
       EXPECT_EQ(q.reflected(axis, q.reflected(axis, d)), d);
     }
@@ -69,8 +71,9 @@ TEST_P(ProductQuadratureTest, OrdinatesAreCellsOfTheSphere) {
 }
 
 INSTANTIATE_TEST_SUITE_P(Sets, ProductQuadratureTest,
-                         ::testing::Values(Case{2, 4, PolarAxis::z}, Case{4, 8, PolarAxis::z}, Case{12, 24, PolarAxis::z},
-                                           Case{16, 4, PolarAxis::x}, Case{8, 16, PolarAxis::x}));
+                         ::testing::Values(Case{2, 4, PolarAxis::z}, Case{4, 8, PolarAxis::z},
+                                           Case{12, 24, PolarAxis::z}, Case{16, 4, PolarAxis::x},
+                                           Case{8, 16, PolarAxis::x}));
 
 TEST(GaussLegendre, IntegratesPolynomialsOfDegreeTwoNMinusOne) {
   for (int n : {2, 5, 16, 64}) {
@@ -94,7 +97,8 @@ TEST(SphericalHarmonics, OrthonormalUnderAFineQuadrature) {
       for (int b = 0; b < n; ++b) gram[a * n + b] += o.weight * y[a] * y[b];
   }
   for (int a = 0; a < n; ++a)
-    for (int b = 0; b < n; ++b) EXPECT_NEAR(gram[a * n + b], a == b ? 1.0 : 0.0, 1e-12) << a << "," << b;
+    for (int b = 0; b < n; ++b)
+      EXPECT_NEAR(gram[a * n + b], a == b ? 1.0 : 0.0, 1e-12) << a << "," << b;
 }
 
 TEST(SphericalHarmonics, AdditionTheoremGivesLegendrePolynomial) {

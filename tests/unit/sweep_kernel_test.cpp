@@ -1,11 +1,11 @@
 // The sweep kernel alone: values computable by hand, and exponential attenuation.
+#include "solver/sweep/sweep_kernel.hpp"
+
 #include <gtest/gtest.h>
 
 #include <array>
 #include <cmath>
 #include <vector>
-
-#include "solver/sweep/sweep_kernel.hpp"
 
 using namespace ordinate;
 
@@ -16,9 +16,10 @@ namespace {
 struct PaddedBatch {
   int lanes;
   std::vector<double> coefficient[3], source_basis, moment_basis, x_face, y_face, z_face, scratch;
-  PaddedBatch(const std::vector<std::array<double, 3>>& a, const std::vector<double>& weights, std::size_t x_cells,
-              std::size_t y_cells, std::size_t z_cells)
-      : lanes(static_cast<int>((a.size() + sweep::kLaneWidth - 1) / sweep::kLaneWidth * sweep::kLaneWidth)) {
+  PaddedBatch(const std::vector<std::array<double, 3>>& a, const std::vector<double>& weights,
+              std::size_t x_cells, std::size_t y_cells, std::size_t z_cells)
+      : lanes(static_cast<int>((a.size() + sweep::kLaneWidth - 1) / sweep::kLaneWidth *
+                               sweep::kLaneWidth)) {
     for (int l = 0; l < lanes; ++l) {
       const bool real = static_cast<std::size_t>(l) < a.size();
       for (int k = 0; k < 3; ++k) coefficient[k].push_back(a[real ? l : 0][k]);
@@ -35,10 +36,12 @@ struct PaddedBatch {
     for (std::size_t i = 0; i < cells; ++i)
       for (int l = 0; l < real; ++l) face[i * lanes + l] = value;
   }
-  sweep::BatchSweep job(const double* sigma_t, const double* source, double* moments, const bool (&positive)[3]) {
+  sweep::BatchSweep job(const double* sigma_t, const double* source, double* moments,
+                        const bool (&positive)[3]) {
     sweep::BatchSweep j;
     j.lanes = lanes;
-    for (int k = 0; k < 3; ++k) j.positive[k] = positive[k], j.coefficient[k] = coefficient[k].data();
+    for (int k = 0; k < 3; ++k)
+      j.positive[k] = positive[k], j.coefficient[k] = coefficient[k].data();
     j.sigma_t = sigma_t;
     j.source = source;
     j.source_basis = source_basis.data();
@@ -54,14 +57,17 @@ struct PaddedBatch {
 struct OneDimensionalSweep {
   std::vector<double> sigma_t, source, moments;
   double x_out = 0.0;
-  OneDimensionalSweep(std::size_t n, double sigma, double q) : sigma_t(n, sigma), source(n, q), moments(n, 0.0) {}
+  OneDimensionalSweep(std::size_t n, double sigma, double q)
+      : sigma_t(n, sigma), source(n, q), moments(n, 0.0) {}
   sweep::SweepCounters run(double omega_x, double inflow, double dx, SpatialScheme scheme) {
     std::fill(moments.begin(), moments.end(), 0.0);
-    PaddedBatch batch({{std::abs(omega_x) / dx, 0.0, 0.0}}, {1.0}, 1, sigma_t.size(), sigma_t.size());
+    PaddedBatch batch({{std::abs(omega_x) / dx, 0.0, 0.0}}, {1.0}, 1, sigma_t.size(),
+                      sigma_t.size());
     batch.x_face[0] = inflow;
     const bool positive[3] = {omega_x > 0.0, true, true};
-    const auto counters = sweep::sweep_batch({sigma_t.size(), 1, 1, dx, 1.0, 1.0},
-                                             batch.job(sigma_t.data(), source.data(), moments.data(), positive), 1, scheme);
+    const auto counters = sweep::sweep_batch(
+        {sigma_t.size(), 1, 1, dx, 1.0, 1.0},
+        batch.job(sigma_t.data(), source.data(), moments.data(), positive), 1, scheme);
     x_out = batch.x_face[0];
     return counters;
   }
@@ -114,8 +120,9 @@ TEST(SweepKernel, ThreeDimensionalUniformSolutionIsQOverSigma) {
   // every lane of a batch whatever its direction cosines.
   const std::size_t n = 4;
   std::vector<double> sigma(n * n * n, 2.0), q(n * n * n, 3.0), m(n * n * n, 0.0);
-  const std::vector<std::array<double, 3>> a = {
-      {0.48 / 0.1, 0.6 / 0.2, 0.64 / 0.3}, {0.3 / 0.1, 0.8 / 0.2, 0.52 / 0.3}, {0.9 / 0.1, 0.1 / 0.2, 0.42 / 0.3}};
+  const std::vector<std::array<double, 3>> a = {{0.48 / 0.1, 0.6 / 0.2, 0.64 / 0.3},
+                                                {0.3 / 0.1, 0.8 / 0.2, 0.52 / 0.3},
+                                                {0.9 / 0.1, 0.1 / 0.2, 0.42 / 0.3}};
   for (auto scheme : {SpatialScheme::step, SpatialScheme::diamond}) {
     std::fill(m.begin(), m.end(), 0.0);
     PaddedBatch batch(a, {0.2, 0.3, 0.5}, n * n, n * n, n * n);
@@ -123,7 +130,8 @@ TEST(SweepKernel, ThreeDimensionalUniformSolutionIsQOverSigma) {
     batch.set_faces(batch.y_face, n * n, 3, 1.5);
     batch.set_faces(batch.z_face, n * n, 3, 1.5);
     const bool positive[3] = {false, true, false};
-    sweep::sweep_batch({n, n, n, 0.1, 0.2, 0.3}, batch.job(sigma.data(), q.data(), m.data(), positive), 3, scheme);
+    sweep::sweep_batch({n, n, n, 0.1, 0.2, 0.3},
+                       batch.job(sigma.data(), q.data(), m.data(), positive), 3, scheme);
     for (double v : m) EXPECT_NEAR(v, 1.5, 1e-14);
     for (std::size_t i = 0; i < n * n; ++i)
       for (int l = 0; l < 3; ++l) EXPECT_NEAR(batch.x_face[i * batch.lanes + l], 1.5, 1e-14);
@@ -142,7 +150,8 @@ TEST(SweepKernel, LanesOfABatchEqualTheirOwnSingleOrdinateSweeps) {
     batch.set_faces(batch.x_face, n, real, 0.7);
     batch.set_faces(batch.y_face, n, real, 0.2);
     const bool positive[3] = {true, true, true};
-    sweep::sweep_batch({n, n, 1, 0.1, 0.1, 1.0}, batch.job(sigma.data(), q.data(), m.data(), positive), 2,
+    sweep::sweep_batch({n, n, 1, 0.1, 0.1, 1.0},
+                       batch.job(sigma.data(), q.data(), m.data(), positive), 2,
                        SpatialScheme::diamond);
     return m;
   };
@@ -167,8 +176,10 @@ TEST(SweepKernel, MomentsByTermEqualMomentsByLane) {
     weights.push_back(0.1 + 0.01 * l);
   }
   PaddedBatch batch(a, weights, n * n, n * n, n * n);
-  const int L = batch.lanes, padded = (terms + sweep::kLaneWidth - 1) / sweep::kLaneWidth * sweep::kLaneWidth;
-  std::vector<double> by_lane(static_cast<std::size_t>(terms * L), 0.0), by_term(static_cast<std::size_t>(L * padded), 0.0);
+  const int L = batch.lanes,
+            padded = (terms + sweep::kLaneWidth - 1) / sweep::kLaneWidth * sweep::kLaneWidth;
+  std::vector<double> by_lane(static_cast<std::size_t>(terms * L), 0.0),
+      by_term(static_cast<std::size_t>(L * padded), 0.0);
   for (int t = 0; t < terms; ++t)
     for (int l = 0; l < real; ++l) {
       const double value = std::cos(0.7 * t + 1.3 * l) * weights[static_cast<std::size_t>(l)];
@@ -182,7 +193,8 @@ TEST(SweepKernel, MomentsByTermEqualMomentsByLane) {
     std::fill(batch.x_face.begin(), batch.x_face.end(), 0.0);
     std::fill(batch.y_face.begin(), batch.y_face.end(), 0.0);
     std::fill(batch.z_face.begin(), batch.z_face.end(), 0.0);
-    sweep::BatchSweep job = batch.job(sigma.data(), source.data(), pass ? second.data() : first.data(), positive);
+    sweep::BatchSweep job =
+        batch.job(sigma.data(), source.data(), pass ? second.data() : first.data(), positive);
     job.moment_basis = by_lane.data();
     job.moment_terms = terms;
     if (pass) job.moment_basis_by_term = by_term.data();
@@ -191,7 +203,8 @@ TEST(SweepKernel, MomentsByTermEqualMomentsByLane) {
   double largest = 0.0;
   for (double v : first) largest = std::max(largest, std::abs(v));
   ASSERT_GT(largest, 0.0);
-  for (std::size_t i = 0; i < first.size(); ++i) EXPECT_NEAR(second[i], first[i], 1e-13 * largest) << i;
+  for (std::size_t i = 0; i < first.size(); ++i)
+    EXPECT_NEAR(second[i], first[i], 1e-13 * largest) << i;
 }
 
 }  // namespace
@@ -214,7 +227,8 @@ TEST(SweepKernel, UpwindOrdersSortEveryCellsLanesByOmegaDotGradient) {
     else
       gradient.insert(gradient.end(), {std::cos(t), std::sin(t), 0.4 * std::cos(2.0 * t)});
   }
-  const std::vector<std::uint16_t> orders = sweep::upwind_orders(direction.data(), lanes, gradient.data(), cells, row);
+  const std::vector<std::uint16_t> orders =
+      sweep::upwind_orders(direction.data(), lanes, gradient.data(), cells, row);
   ASSERT_EQ(orders.size(), cells * static_cast<std::size_t>(lanes));
   for (std::size_t c = 0; c < cells; ++c) {
     const double* g = gradient.data() + 3 * c;

@@ -1,12 +1,12 @@
 // The uncollided integral of solver/core/uncollided.hpp against independent quadratures
 // of the same integrals: fine midpoint rules with the optical depth computed analytically
 // (not by walking the grid), and a fine angular rule from inside a source.
+#include "solver/core/uncollided.hpp"
+
 #include <gtest/gtest.h>
 
 #include <cmath>
 #include <numbers>
-
-#include "solver/core/uncollided.hpp"
 
 namespace ordinate {
 namespace {
@@ -20,7 +20,8 @@ struct Medium {
 
 /// Unit cells on [0, n]^3; sigma_t = a for x < 5, b beyond; a source in the cells of [lo, hi)^3.
 Medium medium(std::size_t n, double a, double b, int lo, int hi) {
-  Medium m{mesh::StructuredGrid(3, {n, n, n}, {0, 0, 0}, {double(n), double(n), double(n)}), {}, {}};
+  Medium m{
+      mesh::StructuredGrid(3, {n, n, n}, {0, 0, 0}, {double(n), double(n), double(n)}), {}, {}};
   m.sigma.resize(n * n * n);
   m.source.resize(n * n * n);
   for (std::size_t k = 0; k < n; ++k)
@@ -28,7 +29,8 @@ Medium medium(std::size_t n, double a, double b, int lo, int hi) {
       for (std::size_t i = 0; i < n; ++i) {
         const std::size_t c = m.grid.index(i, j, k);
         m.sigma[c] = i < 5 ? a : b;
-        const bool in = int(i) >= lo && int(i) < hi && int(j) >= lo && int(j) < hi && int(k) >= lo && int(k) < hi;
+        const bool in = int(i) >= lo && int(i) < hi && int(j) >= lo && int(j) < hi &&
+                        int(k) >= lo && int(k) < hi;
         m.source[c] = in ? kQ : 0.0;
       }
   return m;
@@ -61,7 +63,8 @@ double reference_G(double lo, double hi, const glm::dvec3& x, double a, double b
 TEST(Uncollided, FarPointThroughTwoMediaMatchesAnIndependentIntegral) {
   const Medium m = medium(16, 0.3, 0.05, 1, 3);
   const UncollidedIntegrator integrator({m.grid, 1, m.sigma, m.source, {}});
-  for (const glm::dvec3 x : {glm::dvec3(12.5, 3.0, 2.0), glm::dvec3(9.2, 10.7, 14.1), glm::dvec3(3.5, 2.5, 9.0)}) {
+  for (const glm::dvec3 x :
+       {glm::dvec3(12.5, 3.0, 2.0), glm::dvec3(9.2, 10.7, 14.1), glm::dvec3(3.5, 2.5, 9.0)}) {
     double out[10] = {};
     integrator.add_moments_at(x, 1e-3, out);
     const double reference = reference_G(1.0, 3.0, x, 0.3, 0.05);
@@ -102,9 +105,10 @@ TEST(Uncollided, AReflectiveFaceActsAsTheMirrorImageOfTheSource) {
   // A source against the reflective face x = 0 against the same source and its image
   // in a domain twice as wide, without the mirror.
   const std::size_t n = 8;
-  const mesh::StructuredGrid half(3, {n, n, n}, {0, 0, 0}, {8, 8, 8}), full(3, {2 * n, n, n}, {-8, 0, 0}, {8, 8, 8});
-  std::vector<double> sh(half.cell_count(), 0.1), qh(half.cell_count(), 0.0), sf(full.cell_count(), 0.1),
-      qf(full.cell_count(), 0.0);
+  const mesh::StructuredGrid half(3, {n, n, n}, {0, 0, 0}, {8, 8, 8}),
+      full(3, {2 * n, n, n}, {-8, 0, 0}, {8, 8, 8});
+  std::vector<double> sh(half.cell_count(), 0.1), qh(half.cell_count(), 0.0),
+      sf(full.cell_count(), 0.1), qf(full.cell_count(), 0.0);
   for (std::size_t k = 2; k < 4; ++k)
     for (std::size_t j = 2; j < 4; ++j) {
       qh[half.index(0, j, k)] = kQ;

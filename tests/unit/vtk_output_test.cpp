@@ -1,10 +1,5 @@
 // The .vti written is read back with VTK's own reader and matches memory.
 #include <gtest/gtest.h>
-
-#include <filesystem>
-#include <fstream>
-#include <sstream>
-
 #include <vtkCellData.h>
 #include <vtkDataArray.h>
 #include <vtkDoubleArray.h>
@@ -13,6 +8,10 @@
 #include <vtkNew.h>
 #include <vtkStringArray.h>
 #include <vtkXMLImageDataReader.h>
+
+#include <filesystem>
+#include <fstream>
+#include <sstream>
 
 #include "solver/io/vtk_writer.hpp"
 #include "tests/support/deck_runner.hpp"
@@ -41,8 +40,8 @@ per_bin = true
 )TOML");
   const auto dir = std::filesystem::temp_directory_path() / "ordinate_vtk_test";
   std::filesystem::create_directories(dir);
-  const auto vti = io::write_vti(dir, "case", 0, 0.0, run.sim->grid(), run.moments, run.sim->materials(), run.sim->bins(),
-                                 Units::si);
+  const auto vti = io::write_vti(dir, "case", 0, 0.0, run.sim->grid(), run.moments,
+                                 run.sim->materials(), run.sim->bins(), Units::si);
   io::write_pvd(dir, "case", {{0.0, vti.filename().string()}});
 
   vtkNew<vtkXMLImageDataReader> reader;
@@ -62,15 +61,18 @@ per_bin = true
     ASSERT_EQ(static_cast<std::size_t>(a->GetNumberOfTuples()), n) << name;
     for (std::size_t c = 0; c < n; ++c)
       for (int k = 0; k < components; ++k)
-        EXPECT_EQ(a->GetComponent(static_cast<vtkIdType>(c), k), values[c * components + k]) << name;
+        EXPECT_EQ(a->GetComponent(static_cast<vtkIdType>(c), k), values[c * components + k])
+            << name;
   };
   check("incident_radiation", run.moments.incident_radiation, 1);
   check("energy_density", run.moments.energy_density, 1);
   check("photon_density", run.moments.photon_density, 1);
   check("vector_irradiance", run.moments.irradiance, 3);
   check("pressure_tensor", run.moments.pressure, 9);
-  check("incident_radiation_bin001", std::vector<double>(run.moments.bin_incident_radiation.begin() + n,
-                                                         run.moments.bin_incident_radiation.end()), 1);
+  check("incident_radiation_bin001",
+        std::vector<double>(run.moments.bin_incident_radiation.begin() + n,
+                            run.moments.bin_incident_radiation.end()),
+        1);
   EXPECT_STREQ(image->GetCellData()->GetArray("pressure_tensor")->GetComponentName(5), "YZ");
   EXPECT_NE(image->GetCellData()->GetArray("sigma_t"), nullptr);
   EXPECT_NE(image->GetCellData()->GetArray("eta"), nullptr);
@@ -82,7 +84,8 @@ per_bin = true
 
   std::stringstream pvd;
   pvd << std::ifstream(dir / "case.pvd").rdbuf();
-  EXPECT_NE(pvd.str().find("timestep=\"0\" group=\"\" part=\"0\" file=\"case_0000.vti\""), std::string::npos);
+  EXPECT_NE(pvd.str().find("timestep=\"0\" group=\"\" part=\"0\" file=\"case_0000.vti\""),
+            std::string::npos);
   EXPECT_FALSE(std::filesystem::exists(dir / "case.pvd.tmp"));
   std::filesystem::remove_all(dir);
 }
@@ -118,8 +121,8 @@ temperature = "1 + x"
 )TOML");
   const auto dir = std::filesystem::temp_directory_path() / "ordinate_vtk_test_2d";
   std::filesystem::create_directories(dir);
-  const auto vti = io::write_vti(dir, "flat", 0, 0.0, run.sim->grid(), run.moments, run.sim->materials(),
-                                 run.sim->bins(), Units::natural);
+  const auto vti = io::write_vti(dir, "flat", 0, 0.0, run.sim->grid(), run.moments,
+                                 run.sim->materials(), run.sim->bins(), Units::natural);
   vtkNew<vtkXMLImageDataReader> reader;
   reader->SetFileName(vti.string().c_str());
   reader->Update();
@@ -144,9 +147,11 @@ temperature = "1 + x"
   ASSERT_NE(cells->GetArray("sigma_s"), nullptr);
   EXPECT_EQ(cells->GetArray("sigma_s_bin000"), nullptr);
   ASSERT_NE(cells->GetArray("temperature"), nullptr);
-  EXPECT_NEAR(cells->GetArray("temperature")->GetComponent(0, 0), 1.25, 1e-12);  // x = 0.25 at the first centre
+  EXPECT_NEAR(cells->GetArray("temperature")->GetComponent(0, 0), 1.25,
+              1e-12);  // x = 0.25 at the first centre
   ASSERT_NE(cells->GetArray("emission_bin001"), nullptr);
-  auto* centers = vtkDoubleArray::SafeDownCast(image->GetFieldData()->GetArray("frequency_centers"));
+  auto* centers =
+      vtkDoubleArray::SafeDownCast(image->GetFieldData()->GetArray("frequency_centers"));
   ASSERT_NE(centers, nullptr);
   ASSERT_EQ(centers->GetNumberOfTuples(), 2);
   EXPECT_EQ(centers->GetValue(0), nu0);

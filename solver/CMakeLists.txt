@@ -52,8 +52,14 @@ target_link_libraries(ordinate_io PUBLIC ordinate_core PRIVATE tomlplusplus::tom
 target_compile_definitions(ordinate_io PRIVATE ORDINATE_VERSION="${PROJECT_VERSION}")
 vtk_module_autoinit(TARGETS ordinate_io MODULES ${VTK_LIBRARIES})
 
+# The programs' allocation policy (huge-page fields, freed memory kept): an object the
+# executables link, never the libraries.
+add_library(ordinate_process_allocator OBJECT app/process_allocator.cpp)
+target_include_directories(ordinate_process_allocator PRIVATE ${PROJECT_SOURCE_DIR})
+target_link_libraries(ordinate_process_allocator PRIVATE ordinate_warnings)
+
 add_executable(ordinate app/main.cpp app/commands.cpp app/cost_estimate.cpp app/progress.cpp app/study.cpp
                app/refinement.cpp app/companions.cpp app/target_error.cpp app/distributed.cpp)
 target_compile_definitions(ordinate PRIVATE ORDINATE_SCRIPTS_DIR="${PROJECT_SOURCE_DIR}/scripts")
-target_link_libraries(ordinate PRIVATE ordinate_io CLI11::CLI11 ordinate_warnings)
+target_link_libraries(ordinate PRIVATE ordinate_io ordinate_process_allocator CLI11::CLI11 ordinate_warnings)
 set_target_properties(ordinate PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${PROJECT_BINARY_DIR})

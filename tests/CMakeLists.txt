@@ -29,7 +29,8 @@ ordinate_test(uncollided_test unit unit/uncollided_test.cpp)
 ordinate_test(diffusion_test unit unit/diffusion_test.cpp)
 ordinate_test(error_estimate_test unit unit/error_estimate_test.cpp)
 ordinate_test(linear_test unit unit/linear_test.cpp)
-target_link_libraries(linear_test PRIVATE PkgConfig::PETSC)
+# The programs' allocator too: the memory test checks what `ordinate` allocates.
+target_link_libraries(linear_test PRIVATE PkgConfig::PETSC ordinate_process_allocator)
 ordinate_test(mms_test mms mms/mms_test.cpp)
 ordinate_test(stability_test stability stability/stability_test.cpp)
 ordinate_test(dsa_test stability stability/dsa_test.cpp)
@@ -83,7 +84,7 @@ set_tests_properties(paraview_headless PROPERTIES LABELS paraview)
 
 # Seeded mutation fuzzing of the deck reader (tests/fuzz/deck_fuzz.cpp): a fixed number
 # of inputs here; scripts/sanitize runs more under ASan + UBSan, and longer runs are a
-# matter of --inputs (README, "Fuzzing the deck reader").
+# matter of --inputs (docs/testing.md, "Fuzzing the deck reader").
 add_executable(deck_fuzz fuzz/deck_fuzz.cpp)
 target_link_libraries(deck_fuzz PRIVATE ordinate_io ordinate_warnings)
 add_test(NAME deck_fuzz COMMAND deck_fuzz --inputs 20000 --seed 1 ${PROJECT_SOURCE_DIR}/examples

@@ -1,27 +1,13 @@
 #include "solver/core/memory.hpp"
 
-#include <malloc.h>
 #include <sys/mman.h>
 
 #include <algorithm>
 #include <cstddef>
 #include <cstdlib>
 #include <cstring>
-#include <new>
 
 namespace ordinate::memory {
-
-namespace {
-
-// Freed memory is kept for reuse from the start of the process (before any field is
-// allocated; mallopt may be called at any time).
-const bool kept_when_freed = [] {
-  mallopt(M_MMAP_THRESHOLD, 1 << 30);
-  mallopt(M_TRIM_THRESHOLD, 1 << 30);
-  return true;
-}();
-
-}  // namespace
 
 void* allocate(std::size_t bytes) noexcept {
   if (bytes < kLargeBlock) return std::malloc(bytes == 0 ? 1 : bytes);
@@ -48,18 +34,3 @@ void clear(void* block, std::size_t bytes) noexcept {
 }
 
 }  // namespace ordinate::memory
-
-// The replaceable global allocation functions ([new.delete.single]); libstdc++'s array,
-// and nothrow forms call these.
-void* operator new(std::size_t bytes) {
-  for (;;) {
-    if (void* block = ordinate::memory::allocate(bytes)) return block;
-    const std::new_handler handler = std::get_new_handler();
-    if (!handler) throw std::bad_alloc();
-    handler();
-  }
-}
-
-void operator delete(void* block) noexcept { std::free(block); }
-
-void operator delete(void* block, std::size_t) noexcept { std::free(block); }

@@ -10,8 +10,9 @@
 //    Blocks of kLargeBlock and more are aligned to 2 MiB and advised as transparent huge
 //    pages (where the kernel allows them: `madvise` mode is the common default), which
 //    fault 512 times less often.
-// Every C++ allocation (the replaceable global operator new) and PETSc's (PetscMallocSet,
-// in petsc_runtime.cpp) go through `allocate`.
+// PETSc's allocations (PetscMallocSet, in petsc_runtime.cpp) go through `allocate`, and so
+// do the executables' C++ allocations (solver/app/process_allocator.cpp, linked into the
+// programs only, which also keeps freed memory for reuse).
 
 #include <cstddef>
 

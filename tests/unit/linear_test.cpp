@@ -121,8 +121,9 @@ TEST(Gmres, AZeroStartCostsNoResidualProduct) {
 }
 
 TEST(Memory, FieldSizedBlocksStartOnHugePagesInCxxAndInPetsc) {
-  // The replacement operator new and PETSc's allocator both give a field-sized block a
-  // 2 MiB boundary (what lets the kernel back it by huge pages); small blocks are malloc's.
+  // The programs' operator new (linked into this test) and PETSc's allocator both give a
+  // field-sized block a 2 MiB boundary (what lets the kernel back it by huge pages); small blocks
+  // are malloc's.
   const std::vector<double> field(memory::kLargeBlock / sizeof(double));
   EXPECT_EQ(reinterpret_cast<std::uintptr_t>(field.data()) % memory::kHugePage, 0u);
   linear::ensure_petsc();

@@ -16,7 +16,10 @@ add_library(ordinate_core
   terms/time_derivative.cpp
   terms/frequency_shift.cpp
   terms/term_set.cpp
+  core/sweep_plan.cpp
+  core/block_exchange.cpp
   core/transport_solver.cpp
+  core/transport_sweep.cpp
   core/iterations.cpp
   core/anderson.cpp
   linear/petsc_runtime.cpp

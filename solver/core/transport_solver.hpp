@@ -13,10 +13,12 @@
 
 #include "mesh/grid.hpp"
 #include "quadrature/product_quadrature.hpp"
+#include "solver/core/block_exchange.hpp"
 #include "solver/core/boundary_conditions.hpp"
 #include "solver/core/diffusion.hpp"
 #include "solver/core/materials.hpp"
 #include "solver/core/scene.hpp"
+#include "solver/core/sweep_plan.hpp"
 #include "solver/core/transport_problem.hpp"
 #include "solver/sweep/sweep_layout.hpp"
 #include "solver/terms/term_set.hpp"
@@ -128,18 +130,63 @@ class TransportSolver {
     }
   };
 
+  /// One sweep: psi = L^-1 (source), accumulating `basis`'s moments into `moments`
+  /// (solver/core/transport_sweep.cpp).
+  void sweep(const AngularBasis& basis, const std::vector<double>& source,
+             std::vector<double>& moments, Drive drive, SolveResult& result,
+             Linearity linearity = Linearity::repaired);
+  /// What one sweep reads and writes, decided at its start.
+  struct Pass {
+    const std::vector<double>* source = nullptr;
+    Drive drive = Drive::full;
+    Linearity linearity = Linearity::repaired;
+    bool output = false, full = true;
+    std::size_t K = 1, S = 1;            // moment and source terms
+    const double* own_source = nullptr;  // [bin][ordinate][cell] per-lane source rows, or null
+    double* flux_out = nullptr;          // where psi is stored, or null
+  };
+  /// A task's (bin, batch) items [begin, end) of a direction group, bin-major.
+  struct Items {
+    const std::vector<std::size_t>& group;
+    std::size_t g_begin;
+    SweepPlan::Pipeline pipeline;
+    std::size_t task, begin, end;
+    bool worth_threads;
+    std::pair<std::size_t, std::size_t> of(std::size_t item) const {
+      return {g_begin + item / group.size(), group[item % group.size()]};
+    }
+  };
+  using Faces = std::array<double*, 3>;  // a batch's faces [axis][face cell][lane]
+  Pass begin_pass(const AngularBasis& basis, const std::vector<double>& source, Drive drive,
+                  Linearity linearity);
+  void prepare_inflow(const Pass& pass, std::size_t g_begin, std::size_t g_end);
+  void clear_thread_sums(const Pass& pass);
+  void gather_thread_sums(const Pass& pass, std::vector<double>& moments,
+                          SolveResult& result) const;
+  void sweep_group(const Pass& pass, const std::vector<std::size_t>& group, std::size_t g_begin,
+                   std::size_t g_end, std::size_t turn);
+  // One (bin, batch) item in phases: the domain's inflow (enter), then slab by slab of
+  // cells along the last axis the faces across ranks copied in, the sweep, the faces
+  // across ranks copied out (BlockExchange::cross, sweep_slab), then the domain's outflow
+  // (leave). A serial run has one slab and runs the phases back to back.
+  void sweep_task_whole(const Pass& pass, const Items& items, int tag);
+  void sweep_task_in_slabs(const Pass& pass, const Items& items, int tag);
+  void enter(const Pass& pass, std::size_t g, const SweepBatch& batch, const Faces& faces,
+             ThreadBuffers& tb);
+  void leave(std::size_t g, const SweepBatch& batch, const Faces& faces, ThreadBuffers& tb);
+  void sweep_slab(const Pass& pass, std::size_t g, std::size_t b, const Faces& faces,
+                  ThreadBuffers& tb, const SweepPlan::Slab& slab);
   /// Batch `batch` of bin `bin` through the graded index (output: accumulate the output moments).
   void sweep_refractive(std::size_t batch, std::size_t bin, bool output,
                         const std::vector<double>& source, ThreadBuffers& buffers,
                         Linearity linearity);
-  void sweep(const AngularBasis& basis, const std::vector<double>& source,
-             std::vector<double>& moments, Drive drive, SolveResult& result,
-             Linearity linearity = Linearity::repaired);
   /// Second order in angle (Refraction::reconstruction): every face's value ratio mu
   /// from angular_state_ into face_ratios_, at each sweep's start. The sweep is then
   /// nonlinear, so solve() never hands it to GMRES (anderson_solve instead).
   void update_face_ratios();
   void build_face_ratios();
+  void build_refraction();
+  void build_thread_buffers();
   void build_source(const double* scatter_moments, std::vector<double>& source, Drive drive) const;
   /// DSA: adds D^-1 (sigma_s r V) to the isotropic moment, r the isotropic part of `residual`.
   void diffusion_correction(const std::vector<double>& residual, std::vector<double>& moments,
@@ -202,16 +249,10 @@ class TransportSolver {
       external_inflow_;  // [bin][ordinate][cell] emission and history, when a term has them
   int threads_ = 1;
   static constexpr std::size_t kParallelUnknowns = 1 << 15;  // fewer run on one thread
-  std::unique_ptr<SweepLayout> layout_;
-  std::vector<BatchBases> batch_bases_;           // [batch]
-  std::vector<std::vector<std::size_t>> stages_;  // batches swept concurrently, stage after stage
-  // Each stage as the groups swept in turn: itself, or in a block of a distributed run
-  // its direction groups in the order the upwind ranks finish them (interface_groups).
-  std::vector<std::vector<std::vector<std::size_t>>> stage_groups_;
-  std::vector<ThreadBuffers> thread_buffers_;         // [thread]
-  std::vector<Refraction::BatchCoupling> couplings_;  // [batch], graded index only
-  std::vector<Refraction::BatchCrossing> crossings_;  // [batch], graded index only
-  std::vector<int> batch_of_;                         // [ordinate] its batch, graded index only
+  std::vector<BatchBases> batch_bases_;                      // [batch]
+  std::vector<ThreadBuffers> thread_buffers_;                // [thread]
+  std::vector<Refraction::BatchCoupling> couplings_;         // [batch], graded index only
+  std::vector<Refraction::BatchCrossing> crossings_;         // [batch], graded index only
   std::vector<std::vector<std::uint16_t>>
       upwind_orders_;  // [bin][batch] -> [cell][lane], graded index only
   std::unique_ptr<DiffusionSolver>
@@ -225,73 +266,19 @@ class TransportSolver {
   // Where a term stores psi: the current angular flux, and the per-sweep inflow of the
   // coupling terms (other bins; refraction adds its own batch by batch) plus the external one.
   std::vector<double> angular_state_, angular_inflow_;
-  bool inflow_is_zero_ = false;
+  bool inflow_is_zero_ =
+      false;  // this sweep's angular_inflow_ is zero (no own source, no other bin's)
   // Second order in angle (empty: first order): each (bin, batch)'s face ratios mu
   // [cell][face slot][lane] (RefractiveBatch::face_ratio), where the reconstruction
   // writes each face's, and the crossing faces' pointers into the sending batch's.
   std::vector<std::vector<double>> face_ratios_;                    // [bin * batches + batch]
   std::vector<AngularReconstruction::RatioTargets> ratio_targets_;  // [bin]
   std::vector<std::vector<const double*>> crossing_ratio_;  // [bin * batches + batch] -> [crossing]
-  std::vector<std::vector<std::size_t>>
-      crossing_ratio_stride_;  // [batch] -> [crossing]  // this sweep's angular_inflow_ is zero (no
-                               // own source, no other bin's)
-  // A block of a distributed run: per face [bin][ordinate][face cell], the inflow received
-  // from the rank across it and the outflow to send it (empty for the domain's own faces).
-  std::array<std::vector<double>, 6> interface_inflow_, interface_outflow_;
-  // Periodic faces whose other end is another rank's (RankFaces::wrap): this pass's
-  // outflow [bin][ordinate][face cell], sent there when the pass ends.
-  std::array<std::vector<double>, 6> wrap_outflow_;
-  void exchange_wrapped_faces();
-  static int octant_code(const SweepBatch& batch);
-  std::vector<std::vector<std::size_t>> interface_groups(
-      const std::vector<std::size_t>& stage) const;
-  // KBA pipelining: a direction group's (bin, batch) items are swept in tasks and, in a
-  // distributed straight-ray run, slab by slab of cells along the last axis; each (task,
-  // slab)'s outflow across ranks is sent as soon as it is swept, and all the group's
-  // receives are posted when it starts, so the faces of later slabs and tasks arrive
-  // while earlier ones are swept. How many tasks: pipeline_tasks.
-  static constexpr std::size_t kSlabCells = 4;     // the thinnest slab chosen
-  static constexpr double kGrindSeconds = 1.5e-9;  // per unknown, the sweep (ordinate-bench)
-  static constexpr double kTaskSeconds = 5e-5;     // per task besides its sweep (bench-ranks)
-  std::size_t widest_threads_ = 1;                 // the most threads of any rank
-  std::size_t largest_block_cells_ = 0;            // the largest block's cells
-  struct Slab {
-    std::size_t first = 0, count = 0;  // cells along the last axis
-  };
-  struct Pipeline {
-    std::size_t items = 0, per_task = 0, slabs = 1;  // (bin, batch) items, per task; slabs per task
-    bool ascending = true;                           // the last axis swept upward
-  };
-  Pipeline pipeline_of(const std::vector<std::size_t>& group, std::size_t bins) const;
-  /// The tasks a group of `group_unknowns` unknowns per cell is best cut into (1: serial).
-  std::size_t pipeline_tasks(std::size_t group_unknowns) const;
-  std::size_t items_per_task(std::size_t items, std::size_t group_unknowns) const;
-  std::size_t slab_count(std::size_t items, std::size_t group_unknowns) const;
-  /// The s-th slab swept (of `slabs`), in the direction of the last axis's travel.
-  Slab slab_of(std::size_t s, std::size_t slabs, bool ascending) const;
-  /// The face cells [first, first + count) of the face on `axis` that a slab's sweep
-  /// takes in (or gives out): its layers of the other axes' faces; the last axis's face
-  /// whole in the first slab swept (out: the last), else none.
-  std::pair<std::size_t, std::size_t> face_portion(int axis, const Slab& slab, bool in,
-                                                   bool ascending) const;
-  struct Inbox {
-    int face = 0;
-    std::size_t task = 0, slab = 0, handle = 0;
-    std::vector<double> values;
-  };
-  std::vector<Inbox> inbox_;  // the group's posted receives (buffers kept from sweep to sweep)
+  std::vector<std::vector<std::size_t>> crossing_ratio_stride_;  // [batch] -> [crossing]
+  std::unique_ptr<SweepPlan> plan_;
+  std::unique_ptr<BlockExchange> exchange_;  // a block of a distributed run only
   std::vector<std::array<std::vector<double>, 3>>
-      item_faces_;  // [item of a task][axis] faces kept between slabs
-  /// f(g, d) for every bin and ordinate of task `task` of a group, in the messages' order.
-  template <class F>
-  void for_each_task_slot(const std::vector<std::size_t>& group, std::size_t g_begin,
-                          const Pipeline& p, std::size_t task, F&& f) const;
-  void post_interface_receives(const std::vector<std::size_t>& group, std::size_t g_begin,
-                               const Pipeline& p, int tag);
-  void receive_task(const std::vector<std::size_t>& group, std::size_t g_begin, const Pipeline& p,
-                    std::size_t task, std::size_t slab);
-  void send_task(const std::vector<std::size_t>& group, std::size_t g_begin, const Pipeline& p,
-                 std::size_t task, std::size_t slab, int tag);
+      item_faces_;                     // [item of a task][axis] faces kept between slabs
   double* diagnostic_flux_ = nullptr;  // set: a sweep also stores psi here (non_finite)
 };
 

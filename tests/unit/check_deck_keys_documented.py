@@ -1,13 +1,14 @@
 #!/usr/bin/python3
-"""Every key the deck reader accepts (each allow_only list in solver/io/deck_reader.cpp)
+"""Every key the deck reader accepts (each allow_only list in solver/io/deck_*.cpp)
 appears in docs/decks.md, as an identifier inside a code span or a section header.
 Usage: check_deck_keys_documented.py SOURCE_ROOT
 """
+import glob
 import re
 import sys
 
 root = sys.argv[1]
-source = open(f"{root}/solver/io/deck_reader.cpp").read()
+source = "".join(open(f).read() for f in sorted(glob.glob(f"{root}/solver/io/deck_*.cpp")))
 doc = open(f"{root}/docs/decks.md").read()
 keys = set()
 for allowed in re.findall(r"allow_only\(\{([^}]*)\}\)", source):

@@ -1,0 +1,197 @@
+#include <muParser.h>
+#include <vtkCellData.h>
+#include <vtkDataArray.h>
+#include <vtkImageData.h>
+#include <vtkNew.h>
+#include <vtkPointData.h>
+#include <vtkXMLImageDataReader.h>
+
+#include <cctype>
+#include <cmath>
+#include <filesystem>
+#include <fstream>
+
+#include "solver/io/deck_table.hpp"
+
+// Field values of a deck: numbers, expressions (muparser) and images (VTK .vti).
+
+namespace ordinate::io::deck {
+
+std::size_t edit_distance(const std::string& a, const std::string& b) {
+  std::vector<std::size_t> row(b.size() + 1);
+  for (std::size_t j = 0; j <= b.size(); ++j) row[j] = j;
+  for (std::size_t i = 1; i <= a.size(); ++i) {
+    std::size_t diag = row[0];
+    row[0] = i;
+    for (std::size_t j = 1; j <= b.size(); ++j) {
+      const std::size_t up = row[j];
+      row[j] = std::min({row[j] + 1, row[j - 1] + 1, diag + (a[i - 1] == b[j - 1] ? 0 : 1)});
+      diag = up;
+    }
+  }
+  return row[b.size()];
+}
+
+const toml::table& subtable(const toml::table& root, const std::string& name,
+                            const DeckContext& file) {
+  static const toml::table empty;
+  const toml::node* n = root.get(name);
+  if (!n) return empty;
+  if (auto t = n->as_table()) return *t;
+  throw DeckError(file.where(n->source(), name) + ": key '" + name + "': expected a table [" +
+                  name + "]");
+}
+
+/// Checks that an expression compiles and evaluates with the variables a field may use
+/// (x, y, z, nu and `extra`); returns the variables it uses.
+std::set<std::string> check_expression(const std::string& expr, const TableReader& r,
+                                       const toml::node& n, const std::string& key,
+                                       const std::vector<std::string>& extra) {
+  std::vector<std::string> names{"x", "y", "z", "nu"};
+  names.insert(names.end(), extra.begin(), extra.end());
+  try {
+    mu::Parser p;
+    std::vector<double> vars(names.size(), 0.3);
+    for (std::size_t i = 0; i < names.size(); ++i) p.DefineVar(names[i], &vars[i]);
+    p.SetExpr(expr);
+    (void)p.Eval();
+    std::set<std::string> used;
+    for (const auto& [name, ptr] : p.GetUsedVar()) used.insert(name);
+    return used;
+  } catch (const mu::Parser::exception_type& e) {
+    std::string list;
+    for (const auto& v : names) list += (list.empty() ? "" : ", ") + v;
+    r.fail(n, key, "bad expression \"" + expr + "\": " + e.GetMsg() + " (variables: " + list + ")");
+  }
+}
+
+/// The most points a field image may have: VTK allocates what the header claims before
+/// it reads the data, so a tiny file claiming 10^12 points would exhaust the machine.
+constexpr double kMaxImagePoints = 1e8;
+
+/// Reads the image's WholeExtent from its XML header and refuses one that is malformed
+/// or larger than kMaxImagePoints, before VTK sees the file.
+template <class Fail>
+void check_image_header(const std::filesystem::path& path, Fail&& fail) {
+  std::ifstream in(path, std::ios::binary);
+  std::string head(65536, '\0');
+  in.read(head.data(), static_cast<std::streamsize>(head.size()));
+  head.resize(static_cast<std::size_t>(in.gcount()));
+  const std::size_t at = head.find("WholeExtent=\"");
+  if (head.find("ImageData") == std::string::npos || at == std::string::npos)
+    fail(path.string() + " is not a VTK ImageData (.vti) file: no WholeExtent in its header");
+  std::istringstream extent(head.substr(at + 13, head.find('"', at + 13) - at - 13));
+  double points = 1.0;
+  for (int a = 0; a < 3; ++a) {
+    long long lo = 0, hi = 0;
+    if (!(extent >> lo >> hi) || hi < lo)
+      fail(path.string() + ": malformed WholeExtent in its header");
+    points *= static_cast<double>(hi - lo) + 1.0;
+  }
+  if (points > kMaxImagePoints)
+    fail(path.string() + ": its header claims " + std::to_string(points) +
+         " points, more than the limit of " +
+         std::to_string(static_cast<long long>(kMaxImagePoints)));
+}
+
+/// { vti = "file.vti", array = "name", sampling = "nearest" | "trilinear" }: an image's
+/// cell data (sampled at cell centres) or point data, the path relative to the deck.
+std::shared_ptr<const SampledField> sampled_field(const TableReader& r, const toml::table& t,
+                                                  const std::string& key) {
+  TableReader s(t, r.prefix() + key + ".", r.file());
+  s.allow_only({"vti", "array", "sampling"});
+  const std::string file = s.string("vti", "");
+  if (file.empty()) s.fail_table("missing key 'vti' (the image file)");
+  const std::string name = s.string("array", "eta");
+  const bool trilinear = s.choice("sampling", "trilinear", {"nearest", "trilinear"}) == "trilinear";
+  // Resolved relative to the deck. An image outside the deck's directory gets one message
+  // for every way it can fail, so that a deck from elsewhere cannot probe which files
+  // exist on the machine; inside it, the message says exactly what is wrong.
+  namespace fs = std::filesystem;
+  std::error_code dir_error, path_error, ec;
+  const fs::path deck_dir =
+      fs::weakly_canonical(fs::absolute(fs::path(r.file().path)).parent_path(), dir_error);
+  const fs::path path = fs::path(r.file().path).parent_path() / file;
+  const fs::path resolved = fs::weakly_canonical(fs::absolute(path), path_error);
+  const bool inside =
+      !dir_error && !path_error &&
+      std::mismatch(deck_dir.begin(), deck_dir.end(), resolved.begin(), resolved.end()).first ==
+          deck_dir.end();
+  auto fail_image = [&](const toml::node& at, const std::string& which, const std::string& why) {
+    s.fail(
+        at, which,
+        inside
+            ? why
+            : "'" + file +
+                  "' is outside the deck's directory and cannot be used as a field image (missing, "
+                  "unreadable, not a regular file, or not a VTK ImageData within the limits); "
+                  "images in the "
+                  "deck's directory or below get a precise diagnosis");
+  };
+  const toml::node& vti = *s.get("vti");
+  if (!fs::exists(path, ec)) fail_image(vti, "vti", "no such file: " + path.string());
+  if (!fs::is_regular_file(path, ec))
+    fail_image(vti, "vti",
+               path.string() + " is not a regular file (a FIFO, device or directory is refused)");
+  check_image_header(path, [&](const std::string& why) { fail_image(vti, "vti", why); });
+  vtkNew<vtkXMLImageDataReader> reader;
+  reader->SetFileName(path.string().c_str());
+  reader->Update();
+  vtkImageData* image = reader->GetOutput();
+  if (!image || image->GetNumberOfPoints() == 0)
+    fail_image(vti, "vti", "cannot read " + path.string() + " as image data");
+  vtkDataArray* cells = image->GetCellData()->GetArray(name.c_str());
+  vtkDataArray* points = cells ? nullptr : image->GetPointData()->GetArray(name.c_str());
+  vtkDataArray* array = cells ? cells : points;
+  if (!array || array->GetNumberOfComponents() != 1)
+    fail_image(s.get("array") ? *s.get("array") : vti, "array",
+               "no scalar array '" + name + "' in " + path.string());
+  auto out = std::make_shared<SampledField>();
+  int dims[3];
+  double origin[3], spacing[3];
+  image->GetDimensions(dims);
+  image->GetOrigin(origin);
+  image->GetSpacing(spacing);
+  for (int a = 0; a < 3; ++a) {
+    const int n = cells ? std::max(dims[a] - 1, 1) : dims[a];
+    out->count[a] = static_cast<std::size_t>(n);
+    out->spacing[a] = spacing[a];
+    out->first[a] = origin[a] + (cells && dims[a] > 1 ? 0.5 * spacing[a] : 0.0);
+  }
+  for (int a = 0; a < 3; ++a)
+    if (!std::isfinite(origin[a]) || !std::isfinite(spacing[a]) || !(spacing[a] > 0.0))
+      fail_image(vti, "vti", path.string() + ": origin and spacing must be finite, spacing > 0");
+  out->trilinear = trilinear;
+  for (vtkIdType i = 0; i < array->GetNumberOfTuples(); ++i) {
+    out->values.push_back(array->GetComponent(i, 0));
+    if (!std::isfinite(out->values.back()))
+      fail_image(vti, "vti",
+                 path.string() + ": array '" + name + "' holds a value that is not finite");
+  }
+  return out;
+}
+
+FieldSpec field(const TableReader& r, const std::string& key, const std::string& origin,
+                const std::vector<std::string>& extra) {
+  const toml::node& n = *r.get(key);
+  FieldSpec f;
+  f.origin = r.file().where(n.source(), r.prefix() + key) + " (" + origin + ", " + key + ")";
+  if (auto t = n.as_table()) {
+    f.sampled = sampled_field(r, *t, key);
+    return f;
+  }
+  if (auto s = n.as_string()) {
+    f.expression = s->get();
+    const auto used = check_expression(f.expression, r, n, key, extra);
+    f.directional = std::any_of(kDirection.begin(), kDirection.end(),
+                                [&](const std::string& v) { return used.count(v); });
+    f.time_dependent = used.count("t") > 0;
+    f.frequency_dependent = used.count("nu") > 0;
+  } else {
+    f.constant = r.number(n, key);
+    if (!std::isfinite(f.constant)) r.fail(n, key, "must be finite");
+  }
+  return f;
+}
+
+}  // namespace ordinate::io::deck

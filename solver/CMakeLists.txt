@@ -61,7 +61,7 @@ add_library(ordinate_process_allocator OBJECT app/process_allocator.cpp)
 target_include_directories(ordinate_process_allocator PRIVATE ${PROJECT_SOURCE_DIR})
 target_link_libraries(ordinate_process_allocator PRIVATE ordinate_warnings)
 
-add_executable(ordinate app/main.cpp app/commands.cpp app/cost_estimate.cpp app/progress.cpp app/study.cpp
+add_executable(ordinate app/main.cpp app/commands.cpp app/check_command.cpp app/run_output.cpp app/cost_estimate.cpp app/progress.cpp app/study.cpp
                app/refinement.cpp app/companions.cpp app/target_error.cpp app/distributed.cpp)
 target_compile_definitions(ordinate PRIVATE ORDINATE_SCRIPTS_DIR="${PROJECT_SOURCE_DIR}/scripts")
 target_link_libraries(ordinate PRIVATE ordinate_io ordinate_process_allocator CLI11::CLI11 ordinate_warnings)

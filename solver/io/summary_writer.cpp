@@ -74,196 +74,219 @@ double grind_time_ns(const SolveResult& result, const ProblemSize& size) {
          (static_cast<double>(result.sweeps) * static_cast<double>(size.unknowns()));
 }
 
+/// Who wrote it, the deck, the problem's size, quadrature, scheme, effects and files.
+static void write_problem(JsonWriter& j, const Simulation& sim,
+                          const std::vector<std::string>& files) {
+  const Scene& scene = sim.scene();
+  const ProblemSize size = sim.size();
+  const mesh::StructuredGrid& grid = sim.grid();
+  j.field("ordinate_version", ORDINATE_VERSION);
+  j.field("deck", scene.deck_path);
+  j.field("name", scene.name);
+  j.field("units", scene.units == Units::si ? "si" : "natural");
+  j.key("problem_size").begin_object();
+  j.field("dimension", scene.dimension);
+  j.key("cells_per_axis").begin_array();
+  for (int a = 0; a < scene.dimension; ++a) j.value(grid.cells(a));
+  j.end_array();
+  j.field("cells", size.cells).field("ordinates", size.ordinates).field("bins", size.bins);
+  j.field("unknowns", size.unknowns()).field("memory_bytes_estimate", size.memory_bytes);
+  j.field("threads", sim.options().threads);
+  j.end_object();
+  j.key("quadrature").begin_object();
+  j.field("n_mu", scene.n_mu).field("n_phi", scene.n_phi);
+  j.field("polar_axis", scene.polar_axis == quadrature::PolarAxis::x ? "x" : "z");
+  j.end_object();
+  j.field("scheme", scene.scheme == SpatialScheme::step ? "step" : "diamond");
+  j.key("effects").begin_array();
+  for (const Effect& e : sim.effects())
+    j.begin_object().field("name", e.name).field("on", e.on).field("reason", e.reason).end_object();
+  j.end_array();
+
+  j.key("files").begin_array();  // what this run wrote in its directory
+  for (const std::string& f : files) j.value(f);
+  j.end_array();
+  j.key("beams").begin_array();  // the ordinates each beam rides
+  for (const std::string& b : sim.beams()) j.value(b);
+  j.end_array();
+  j.key("warnings").begin_array();
+  for (const std::string& w : sim.warnings()) j.value(w);
+  j.end_array();
+}
+
+/// How the solve went: convergence, the method that ran, the terms, the change history.
+static void write_iteration(JsonWriter& j, const Scene& scene, const SolveResult& result) {
+  j.key("iteration").begin_object();
+  j.field("converged", result.converged);
+  j.field("diagnosis", result.diagnosis);
+  j.field("interrupted", result.interrupted);
+  j.field("input_invalid", result.input_invalid);  // a field went bad mid-run: partial, exit 1
+  j.field("iterations", result.iterations).field("sweeps", result.sweeps);
+  j.field("tolerance", scene.tolerance);
+  j.field("final_change", result.change_history.empty() ? 0.0 : result.change_history.back());
+  j.field("spectral_radius", result.spectral_radius);
+  j.field("scattering_kernel", result.scattering_kernel);
+  j.field("method", result.method);
+  j.key("terms").begin_array();  // the operator terms the solve was built from
+  for (const std::string& t : result.terms) j.value(t);
+  j.end_array();
+  j.field("diffusion_iterations", result.diffusion_iterations);
+  j.field("negative_fixups_output_sweep", result.negative_fixups);
+  j.field("change_history", result.change_history);
+  j.end_object();
+}
+
+/// Where the time went (and, with a traced first-collision source, what tracing cost).
+static void write_timing(JsonWriter& j, const Simulation& sim, const SolveResult& result,
+                         const RunTimings& timings, const TransientRecord* transient) {
+  const ProblemSize size = sim.size();
+  j.key("timing").begin_object();
+  j.field("setup_seconds", timings.setup_seconds).field("solve_seconds", timings.solve_seconds);
+  j.field("output_seconds", timings.output_seconds).field("sweep_seconds", result.sweep_seconds);
+  if (transient) {
+    SolveResult all;
+    all.sweeps = transient->sweeps;
+    all.sweep_seconds = transient->sweep_seconds;
+    j.field("grind_time_ns", grind_time_ns(all, size));
+  } else {
+    j.field("grind_time_ns", grind_time_ns(result, size));
+  }
+  j.end_object();
+  if (result.first_collision) {  // what tracing the uncollided flux cost (solve_seconds includes
+                                 // it)
+    const SolveResult::FirstCollisionCost& fc = *result.first_collision;
+    j.key("first_collision").begin_object();
+    j.field("ray_tracing_seconds", fc.seconds).field("rays", fc.rays).field("targets", fc.targets);
+    j.field("rays_per_target",
+            fc.targets ? static_cast<double>(fc.rays) / static_cast<double>(fc.targets) : 0.0);
+    j.field("source_boxes", fc.source_boxes);
+    j.field("collided_imbalance", fc.collided_imbalance)
+        .field("uncollided_imbalance", fc.uncollided_imbalance);
+    j.field("cell_tolerance", fc.cell_tolerance).field("point_tolerance", fc.point_tolerance);
+    j.end_object();
+  }
+}
+
+/// A transient's steps: scheme, times and each step's record.
+static void write_transient(JsonWriter& j, const TransientRecord* transient) {
+  j.key("time").begin_object();
+  j.field("scheme", transient->scheme)
+      .field("step", transient->step)
+      .field("steps", transient->steps);
+  j.field("start", transient->start)
+      .field("end", transient->end)
+      .field("output_times", transient->output_times);
+  j.field("restarted_from_step", transient->restarted_from);
+  j.key("history").begin_array();
+  for (const auto& h : transient->history)
+    j.begin_object()
+        .field("time", h.time)
+        .field("iterations", h.iterations)
+        .field("converged", h.converged)
+        .field("relative_imbalance", h.relative_imbalance)
+        .field("storage", h.storage)
+        .end_object();
+  j.end_array().end_object();
+}
+
+/// The balance's gains and losses by name, face by face.
+static void write_balance(JsonWriter& j, const Scene& scene, const Balance& balance) {
+  j.key("balance").begin_object();
+  j.field("emission", balance.emission)
+      .field("absorption", balance.absorption)
+      .field("storage", balance.storage);
+  j.field("frequency_shift_gain", balance.frequency_gain)
+      .field("frequency_shift_loss", balance.frequency_loss);
+  j.field("frequency_leakage", balance.frequency_leakage);
+  j.key("inflow").begin_object();
+  for (int f = 0; f < 2 * scene.dimension; ++f) j.field(kFaceNames[f], balance.inflow[f]);
+  j.end_object();
+  j.key("outflow").begin_object();
+  for (int f = 0; f < 2 * scene.dimension; ++f) j.field(kFaceNames[f], balance.outflow[f]);
+  j.end_object();
+  j.field("relative_imbalance", balance.relative_imbalance());
+  j.end_object();
+}
+
+/// The deck's references against this run, probes, per-bin centroids and box averages.
+static void write_samples(JsonWriter& j, const Simulation& sim, const MomentFields& moments) {
+  const Scene& scene = sim.scene();
+  const mesh::StructuredGrid& grid = sim.grid();
+  j.field("reference_tolerance", scene.reference_tolerance);
+  {  // the deck's reference values against this run: what the run's last line reports
+    const ReferenceComparison ref = compare_with_references(scene, grid, moments);
+    j.key("reference_comparison").begin_object();
+    j.field("compared", ref.compared).field("within_tolerance", ref.within);
+    j.field("worst_relative_error", ref.worst).field("worst_at", ref.worst_at);
+    j.end_object();
+  }
+  j.field("probe_interpolation",
+          moments.exact
+              ? "uncollided part at the point itself; the collided part multilinear between cell "
+                "centres"
+              : "multilinear between cell centres; constant within half a cell of the boundary");
+  j.key("probes").begin_array();
+  for (const glm::dvec3& p : scene.probes) {
+    j.begin_object();
+    j.field("point", components(p, scene.dimension));
+    const MomentFields at = sample(grid, moments, p);
+    j.field("incident_radiation", at.incident_radiation[0]);
+    j.field("energy_density", at.energy_density[0]);
+    j.field("photon_density", at.photon_density[0]);
+    j.field("vector_irradiance", at.irradiance).field("pressure_tensor", at.pressure);
+    const std::size_t index = static_cast<std::size_t>(&p - scene.probes.data());
+    if (index < scene.probe_references.size()) j.field("reference", scene.probe_references[index]);
+    j.end_object();
+  }
+  j.end_array();
+  if (!moments.bin_incident_radiation
+           .empty()) {  // per-bin centroid of G: where each bin's light is
+    j.key("bin_centroids").begin_array();
+    const std::size_t nc = moments.cells;
+    for (std::size_t g = 0; g < sim.bins().count(); ++g) {
+      double sum = 0.0;
+      glm::dvec3 first(0.0);
+      for (std::size_t k = 0; k < grid.cells(2); ++k)
+        for (std::size_t jj = 0; jj < grid.cells(1); ++jj)
+          for (std::size_t i = 0; i < grid.cells(0); ++i) {
+            const double v = moments.bin_incident_radiation[g * nc + grid.index(i, jj, k)];
+            sum += v;
+            first += v * grid.cell_center(i, jj, k);
+          }
+      j.value(components(sum > 0.0 ? first / sum : first, scene.dimension));
+    }
+    j.end_array();
+  }
+  j.key("averages").begin_array();
+  for (const AverageSpec& a : scene.averages) {
+    std::size_t used = 0;
+    const double g = box_average(grid, moments.incident_radiation, a.lower, a.upper, &used);
+    j.begin_object().field("name", a.name).field("lower", components(a.lower, scene.dimension));
+    j.field("upper", components(a.upper, scene.dimension))
+        .field("incident_radiation", g)
+        .field("cells", used);
+    if (a.reference) j.field("reference", *a.reference);
+    j.end_object();
+  }
+  j.end_array();
+}
+
 void write_summary(const std::filesystem::path& file, const Simulation& sim,
                    const SolveResult& result, const MomentFields& moments, const Balance& balance,
                    const RunTimings& timings, const TransientRecord* transient,
                    const std::vector<std::string>& files, const ErrorEstimate* estimate,
                    const std::function<void(JsonWriter&)>& extra_record) {
   const Scene& scene = sim.scene();
-  const ProblemSize size = sim.size();
-  const mesh::StructuredGrid& grid = sim.grid();
   std::ostringstream out;
   {
     JsonWriter j(out);
     j.begin_object();
-    j.field("ordinate_version", ORDINATE_VERSION);
-    j.field("deck", scene.deck_path);
-    j.field("name", scene.name);
-    j.field("units", scene.units == Units::si ? "si" : "natural");
-    j.key("problem_size").begin_object();
-    j.field("dimension", scene.dimension);
-    j.key("cells_per_axis").begin_array();
-    for (int a = 0; a < scene.dimension; ++a) j.value(grid.cells(a));
-    j.end_array();
-    j.field("cells", size.cells).field("ordinates", size.ordinates).field("bins", size.bins);
-    j.field("unknowns", size.unknowns()).field("memory_bytes_estimate", size.memory_bytes);
-    j.field("threads", sim.options().threads);
-    j.end_object();
-    j.key("quadrature").begin_object();
-    j.field("n_mu", scene.n_mu).field("n_phi", scene.n_phi);
-    j.field("polar_axis", scene.polar_axis == quadrature::PolarAxis::x ? "x" : "z");
-    j.end_object();
-    j.field("scheme", scene.scheme == SpatialScheme::step ? "step" : "diamond");
-    j.key("effects").begin_array();
-    for (const Effect& e : sim.effects())
-      j.begin_object()
-          .field("name", e.name)
-          .field("on", e.on)
-          .field("reason", e.reason)
-          .end_object();
-    j.end_array();
-
-    j.key("files").begin_array();  // what this run wrote in its directory
-    for (const std::string& f : files) j.value(f);
-    j.end_array();
-    j.key("beams").begin_array();  // the ordinates each beam rides
-    for (const std::string& b : sim.beams()) j.value(b);
-    j.end_array();
-    j.key("warnings").begin_array();
-    for (const std::string& w : sim.warnings()) j.value(w);
-    j.end_array();
-
-    j.key("iteration").begin_object();
-    j.field("converged", result.converged);
-    j.field("diagnosis", result.diagnosis);
-    j.field("interrupted", result.interrupted);
-    j.field("input_invalid", result.input_invalid);  // a field went bad mid-run: partial, exit 1
-    j.field("iterations", result.iterations).field("sweeps", result.sweeps);
-    j.field("tolerance", scene.tolerance);
-    j.field("final_change", result.change_history.empty() ? 0.0 : result.change_history.back());
-    j.field("spectral_radius", result.spectral_radius);
-    j.field("scattering_kernel", result.scattering_kernel);
-    j.field("method", result.method);
-    j.key("terms").begin_array();  // the operator terms the solve was built from
-    for (const std::string& t : result.terms) j.value(t);
-    j.end_array();
-    j.field("diffusion_iterations", result.diffusion_iterations);
-    j.field("negative_fixups_output_sweep", result.negative_fixups);
-    j.field("change_history", result.change_history);
-    j.end_object();
-
-    j.key("timing").begin_object();
-    j.field("setup_seconds", timings.setup_seconds).field("solve_seconds", timings.solve_seconds);
-    j.field("output_seconds", timings.output_seconds).field("sweep_seconds", result.sweep_seconds);
-    if (transient) {
-      SolveResult all;
-      all.sweeps = transient->sweeps;
-      all.sweep_seconds = transient->sweep_seconds;
-      j.field("grind_time_ns", grind_time_ns(all, size));
-    } else {
-      j.field("grind_time_ns", grind_time_ns(result, size));
-    }
-    j.end_object();
-    if (result.first_collision) {  // what tracing the uncollided flux cost (solve_seconds includes
-                                   // it)
-      const SolveResult::FirstCollisionCost& fc = *result.first_collision;
-      j.key("first_collision").begin_object();
-      j.field("ray_tracing_seconds", fc.seconds)
-          .field("rays", fc.rays)
-          .field("targets", fc.targets);
-      j.field("rays_per_target",
-              fc.targets ? static_cast<double>(fc.rays) / static_cast<double>(fc.targets) : 0.0);
-      j.field("source_boxes", fc.source_boxes);
-      j.field("collided_imbalance", fc.collided_imbalance)
-          .field("uncollided_imbalance", fc.uncollided_imbalance);
-      j.field("cell_tolerance", fc.cell_tolerance).field("point_tolerance", fc.point_tolerance);
-      j.end_object();
-    }
-    if (transient) {
-      j.key("time").begin_object();
-      j.field("scheme", transient->scheme)
-          .field("step", transient->step)
-          .field("steps", transient->steps);
-      j.field("start", transient->start)
-          .field("end", transient->end)
-          .field("output_times", transient->output_times);
-      j.field("restarted_from_step", transient->restarted_from);
-      j.key("history").begin_array();
-      for (const auto& h : transient->history)
-        j.begin_object()
-            .field("time", h.time)
-            .field("iterations", h.iterations)
-            .field("converged", h.converged)
-            .field("relative_imbalance", h.relative_imbalance)
-            .field("storage", h.storage)
-            .end_object();
-      j.end_array().end_object();
-    }
-
-    j.key("balance").begin_object();
-    j.field("emission", balance.emission)
-        .field("absorption", balance.absorption)
-        .field("storage", balance.storage);
-    j.field("frequency_shift_gain", balance.frequency_gain)
-        .field("frequency_shift_loss", balance.frequency_loss);
-    j.field("frequency_leakage", balance.frequency_leakage);
-    j.key("inflow").begin_object();
-    for (int f = 0; f < 2 * scene.dimension; ++f) j.field(kFaceNames[f], balance.inflow[f]);
-    j.end_object();
-    j.key("outflow").begin_object();
-    for (int f = 0; f < 2 * scene.dimension; ++f) j.field(kFaceNames[f], balance.outflow[f]);
-    j.end_object();
-    j.field("relative_imbalance", balance.relative_imbalance());
-    j.end_object();
-
-    j.field("reference_tolerance", scene.reference_tolerance);
-    {  // the deck's reference values against this run: what the run's last line reports
-      const ReferenceComparison ref = compare_with_references(scene, grid, moments);
-      j.key("reference_comparison").begin_object();
-      j.field("compared", ref.compared).field("within_tolerance", ref.within);
-      j.field("worst_relative_error", ref.worst).field("worst_at", ref.worst_at);
-      j.end_object();
-    }
-    j.field("probe_interpolation",
-            moments.exact
-                ? "uncollided part at the point itself; the collided part multilinear between cell "
-                  "centres"
-                : "multilinear between cell centres; constant within half a cell of the boundary");
-    j.key("probes").begin_array();
-    for (const glm::dvec3& p : scene.probes) {
-      j.begin_object();
-      j.field("point", components(p, scene.dimension));
-      const MomentFields at = sample(grid, moments, p);
-      j.field("incident_radiation", at.incident_radiation[0]);
-      j.field("energy_density", at.energy_density[0]);
-      j.field("photon_density", at.photon_density[0]);
-      j.field("vector_irradiance", at.irradiance).field("pressure_tensor", at.pressure);
-      const std::size_t index = static_cast<std::size_t>(&p - scene.probes.data());
-      if (index < scene.probe_references.size())
-        j.field("reference", scene.probe_references[index]);
-      j.end_object();
-    }
-    j.end_array();
-    if (!moments.bin_incident_radiation
-             .empty()) {  // per-bin centroid of G: where each bin's light is
-      j.key("bin_centroids").begin_array();
-      const std::size_t nc = moments.cells;
-      for (std::size_t g = 0; g < sim.bins().count(); ++g) {
-        double sum = 0.0;
-        glm::dvec3 first(0.0);
-        for (std::size_t k = 0; k < grid.cells(2); ++k)
-          for (std::size_t jj = 0; jj < grid.cells(1); ++jj)
-            for (std::size_t i = 0; i < grid.cells(0); ++i) {
-              const double v = moments.bin_incident_radiation[g * nc + grid.index(i, jj, k)];
-              sum += v;
-              first += v * grid.cell_center(i, jj, k);
-            }
-        j.value(components(sum > 0.0 ? first / sum : first, scene.dimension));
-      }
-      j.end_array();
-    }
-    j.key("averages").begin_array();
-    for (const AverageSpec& a : scene.averages) {
-      std::size_t used = 0;
-      const double g = box_average(grid, moments.incident_radiation, a.lower, a.upper, &used);
-      j.begin_object().field("name", a.name).field("lower", components(a.lower, scene.dimension));
-      j.field("upper", components(a.upper, scene.dimension))
-          .field("incident_radiation", g)
-          .field("cells", used);
-      if (a.reference) j.field("reference", *a.reference);
-      j.end_object();
-    }
-    j.end_array();
+    write_problem(j, sim, files);
+    write_iteration(j, scene, result);
+    write_timing(j, sim, result, timings, transient);
+    if (transient) write_transient(j, transient);
+    write_balance(j, scene, balance);
+    write_samples(j, sim, moments);
     if (estimate) write_error_estimate(j, *estimate);
     if (extra_record) extra_record(j);
     j.end_object();

@@ -111,50 +111,187 @@ CurveErrors assign_errors(std::vector<StudyRun*>& curve, const std::vector<doubl
   return out;
 }
 
+using Curves = std::vector<std::pair<std::string, CurveErrors>>;
+
+/// Refuses a study before its first run: unknown axes or schemes, too few levels, and a
+/// coarsest or finest level that is not a valid deck (rather than after hours of the
+/// coarser ones).
+void check_study(const StudyArguments& args, const Scene& base) {
+  for (const auto& axis : args.axes) {
+    if (axis != "space" && axis != "angle" && axis != "frequency" && axis != "time" &&
+        axis != "rays")
+      throw io::DeckError("--refine: unknown axis '" + axis +
+                          "' (space, angle, frequency, time, rays)");
+    if (axis == "rays" && base.first_collision == FirstCollisionMode::off)
+      throw io::DeckError("--refine rays: " + args.deck +
+                          " turns the first-collision source off "
+                          "(solver.first_collision = \"off\"); rays are what it traces");
+    if (axis == "time" && !base.time.transient)
+      throw io::DeckError("--refine time: " + args.deck +
+                          " is a steady problem (problem.mode = \"steady\"); "
+                          "time refinement needs a transient deck");
+  }
+  for (const auto& s : args.schemes)
+    if (s != "step" && s != "diamond" && s != "second_order" && s != "upwind")
+      throw io::DeckError(
+          "--schemes: unknown scheme '" + s +
+          "' (step, diamond in space; second_order, upwind for refraction's angular values)");
+  if (args.levels < 2) throw io::DeckError("--levels must be at least 2");
+  // The coarsest and finest level of every axis must be valid decks: refused here,
+  // before the first run, rather than after hours of the coarser ones.
+  for (const auto& axis : args.axes)
+    for (int l : {-args.coarsen, args.levels - args.coarsen - 1}) {
+      auto overrides = args.overrides;
+      std::string resolution;
+      try {
+        const Refinement level = refine(base, axis, l);
+        resolution = level.resolution;
+        for (const auto& o : level.overrides) overrides.push_back(o);
+        io::read_deck(args.deck, overrides);
+      } catch (const io::DeckError& e) {
+        throw io::DeckError("--refine " + axis + " --levels " + std::to_string(args.levels) +
+                            " --coarsen " + std::to_string(args.coarsen) + ": level " +
+                            std::to_string(l) + " (" + resolution +
+                            ") is not a valid deck: " + e.what());
+      }
+    }
+}
+
+/// One level of one curve, solved `args.repeats` times from scratch (timed as the
+/// minimum: machines are noisy) and its functionals taken.
+StudyRun run_level(const StudyArguments& args, const Scene& base, const std::string& axis,
+                   const std::string& scheme, int l, int threads) {
+  const bool distributed = linear::rank_count() > 1, root = linear::rank() == 0;
+  StudyRun r{axis, scheme, "", l, 0.0, 0, 0, 0.0, 0, 0, false, {}};
+  auto overrides = args.overrides;
+  // A spatial scheme, or refraction's angular one (with the deck's spatial scheme).
+  const bool angular = scheme == "second_order" || scheme == "upwind";
+  overrides.push_back((angular ? "solver.angular_scheme=" : "solver.scheme=") + scheme);
+  const Refinement level = refine(base, axis, l);
+  r.resolution = level.resolution;
+  r.spacing = level.spacing;
+  for (const auto& o : level.overrides) overrides.push_back(o);
+  Scene scene = io::read_deck(args.deck, overrides);
+  apply_order_choice(scene, threads);  // as a run of this level would
+  Simulation sim(scene, threads);
+  if (distributed) {  // each level split across the ranks as a run of it would be
+    if (scene.time.transient)
+      throw DistributedRefused(
+          "a study of a transient deck is not yet distributed across ranks: run it as one "
+          "process");
+    check_distributable(sim, linear::decompose(scene.dimension, scene.cells, scene.process_grid,
+                                               scene.process_grid_where));
+  }
+  if (axis == "rays" && !sim.first_collision())
+    throw io::DeckError("--refine rays: " + args.deck +
+                        " has no first-collision source (its effects report "
+                        "says why: solver.first_collision)");
+  // Timed as the minimum of repeated solves (machines are noisy; the minimum is the
+  // least disturbed), each from scratch; a level past 10 s is not repeated.
+  SolveResult result;
+  r.wall_seconds = INFINITY;
+  for (int repeat = 0; repeat < args.repeats; ++repeat) {
+    const auto t0 = std::chrono::steady_clock::now();
+    if (sim.scene().time.transient) {  // the functionals of the final time
+      TimeStepper stepper(sim);
+      result = stepper.run([](const StepReport&) {});
+    } else if (distributed) {
+      RanksRecord ranks;
+      result = solve_distributed(sim, threads, {}, ranks);
+    } else {
+      result = sim.solve();
+    }
+    // The slowest rank's time: every rank repeats a level as often.
+    const double seconds = linear::max_over_ranks(
+        std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count());
+    r.wall_seconds = std::min(r.wall_seconds, seconds);
+    r.repeats = repeat + 1;
+    if (seconds > 10.0) break;
+  }
+  r.unknowns = sim.size().unknowns();
+  r.memory_bytes = sim.size().memory_bytes;
+  r.iterations = result.iterations;
+  r.converged = result.converged;
+  if (root)
+    r.functionals = functionals(sim, sim.moments(result.moments));  // rank 0 holds the moments
+  if (!args.quiet)
+    std::fprintf(stderr, "  %-9s %-7s level %2d  %-22s %10zu unknowns  %8.3f s\n", axis.c_str(),
+                 scheme.c_str(), l, r.resolution.c_str(), r.unknowns, r.wall_seconds);
+  return r;
+}
+
+void write_study_csv(const std::filesystem::path& dir, const std::vector<StudyRun>& runs,
+                     const Curves& curves_method) {
+  std::ofstream csv(dir / "study.csv");
+  csv << "axis,scheme,level,resolution,spacing,unknowns,memory_bytes,wall_seconds,repeats,"
+         "iterations,converged,error,"
+         "observed_order,error_against,curve_order\n";
+  for (const auto& r : runs) {
+    CurveErrors method;
+    for (const auto& [k, v] : curves_method)
+      if (k == r.axis + "/" + r.scheme) method = v;
+    csv << r.axis << ',' << r.scheme << ',' << r.level << ",\"" << r.resolution << "\","
+        << exact_number(r.spacing) << ',' << r.unknowns << ',' << r.memory_bytes << ','
+        << exact_number(r.wall_seconds) << ',' << r.repeats << ',' << r.iterations << ','
+        << (r.converged ? "true" : "false") << ',' << exact_number(r.error) << ','
+        << exact_number(r.order) << ',' << method.against << ',' << exact_number(method.order)
+        << '\n';
+  }
+}
+
+void write_study_json(const std::filesystem::path& dir, const StudyArguments& args,
+                      const Scene& base, int threads, const std::vector<StudyRun>& runs,
+                      const Curves& curves_method, const std::vector<double>& references) {
+  std::ofstream out(dir / "study.json");
+  io::JsonWriter j(out);
+  j.begin_object().field("deck", args.deck).field("name", base.name).field("threads", threads);
+  j.field("ranks", linear::rank_count());
+  j.field("functionals", references.empty()
+                             ? "probe and average G (or mean G), max relative error"
+                             : "probe and average G against the deck's reference values");
+  j.key("runs").begin_array();
+  for (const auto& r : runs) {
+    j.begin_object().field("axis", r.axis).field("scheme", r.scheme).field("level", r.level);
+    j.field("resolution", r.resolution).field("spacing", r.spacing).field("unknowns", r.unknowns);
+    j.field("memory_bytes_estimate", r.memory_bytes)
+        .field("wall_seconds", r.wall_seconds)
+        .field("repeats", r.repeats);
+    j.field("iterations", r.iterations).field("converged", r.converged).field("error", r.error);
+    j.field("observed_order", r.order).field("functionals", r.functionals).end_object();
+  }
+  j.end_array();
+  j.key("error_against").begin_object();
+  for (const auto& [k, v] : curves_method) j.field(k, v.against);
+  j.end_object();
+  j.key("observed_order").begin_object();  // per curve, and what it was computed from
+  for (const auto& [k, v] : curves_method)
+    j.key(k).begin_object().field("order", v.order).field("from", v.order_from).end_object();
+  j.end_object();
+  j.field("timing", "minimum of up to " + std::to_string(args.repeats) +
+                        " runs per level (a level past 10 s runs once)");
+  j.end_object();
+  out << '\n';
+}
+
+void print_study(const std::vector<StudyRun>& runs, const Curves& curves_method, int repeats) {
+  std::printf("%-9s %-7s %5s  %-22s %10s %9s %11s %7s\n", "axis", "scheme", "level", "resolution",
+              "unknowns", "wall s", "error", "order");
+  for (const auto& r : runs)
+    std::printf("%-9s %-7s %5d  %-22s %10zu %9.3f %11.3e %7.2f\n", r.axis.c_str(), r.scheme.c_str(),
+                r.level, r.resolution.c_str(), r.unknowns, r.wall_seconds, r.error, r.order);
+  for (const auto& [k, v] : curves_method)
+    std::printf("  %s: error against %s; observed order %.2f from the %s\n", k.c_str(),
+                v.against.c_str(), v.order, v.order_from.c_str());
+  std::printf("  wall time: the minimum of up to %d runs per level\n", repeats);
+}
+
 }  // namespace
 
 int study_command(const StudyArguments& args) {
   Scene base;
   try {
     base = io::read_deck(args.deck, args.overrides);
-    for (const auto& axis : args.axes) {
-      if (axis != "space" && axis != "angle" && axis != "frequency" && axis != "time" &&
-          axis != "rays")
-        throw io::DeckError("--refine: unknown axis '" + axis +
-                            "' (space, angle, frequency, time, rays)");
-      if (axis == "rays" && base.first_collision == FirstCollisionMode::off)
-        throw io::DeckError("--refine rays: " + args.deck +
-                            " turns the first-collision source off "
-                            "(solver.first_collision = \"off\"); rays are what it traces");
-      if (axis == "time" && !base.time.transient)
-        throw io::DeckError("--refine time: " + args.deck +
-                            " is a steady problem (problem.mode = \"steady\"); "
-                            "time refinement needs a transient deck");
-    }
-    for (const auto& s : args.schemes)
-      if (s != "step" && s != "diamond" && s != "second_order" && s != "upwind")
-        throw io::DeckError(
-            "--schemes: unknown scheme '" + s +
-            "' (step, diamond in space; second_order, upwind for refraction's angular values)");
-    if (args.levels < 2) throw io::DeckError("--levels must be at least 2");
-    // The coarsest and finest level of every axis must be valid decks: refused here,
-    // before the first run, rather than after hours of the coarser ones.
-    for (const auto& axis : args.axes)
-      for (int l : {-args.coarsen, args.levels - args.coarsen - 1}) {
-        auto overrides = args.overrides;
-        std::string resolution;
-        try {
-          const Refinement level = refine(base, axis, l);
-          resolution = level.resolution;
-          for (const auto& o : level.overrides) overrides.push_back(o);
-          io::read_deck(args.deck, overrides);
-        } catch (const io::DeckError& e) {
-          throw io::DeckError("--refine " + axis + " --levels " + std::to_string(args.levels) +
-                              " --coarsen " + std::to_string(args.coarsen) + ": level " +
-                              std::to_string(l) + " (" + resolution +
-                              ") is not a valid deck: " + e.what());
-        }
-      }
+    check_study(args, base);
   } catch (const io::DeckError& e) {
     std::fprintf(stderr, "error: %s\n", e.what());
     return 1;
@@ -174,72 +311,15 @@ int study_command(const StudyArguments& args) {
           : args.schemes;
 
   std::vector<StudyRun> runs;
-  std::vector<std::pair<std::string, CurveErrors>> curves_method;
+  Curves curves_method;
   const bool distributed = linear::rank_count() > 1, root = linear::rank() == 0;
   bool all_converged = true;
   try {
     for (const auto& axis : args.axes)
       for (const auto& scheme : schemes) {
         for (int l = -args.coarsen; l < args.levels - args.coarsen; ++l) {
-          StudyRun r{axis, scheme, "", l, 0.0, 0, 0, 0.0, 0, 0, false, {}};
-          auto overrides = args.overrides;
-          // A spatial scheme, or refraction's angular one (with the deck's spatial scheme).
-          const bool angular = scheme == "second_order" || scheme == "upwind";
-          overrides.push_back((angular ? "solver.angular_scheme=" : "solver.scheme=") + scheme);
-          const Refinement level = refine(base, axis, l);
-          r.resolution = level.resolution;
-          r.spacing = level.spacing;
-          for (const auto& o : level.overrides) overrides.push_back(o);
-          Scene scene = io::read_deck(args.deck, overrides);
-          apply_order_choice(scene, threads);  // as a run of this level would
-          Simulation sim(scene, threads);
-          if (distributed) {  // each level split across the ranks as a run of it would be
-            if (scene.time.transient)
-              throw DistributedRefused(
-                  "a study of a transient deck is not yet distributed across ranks: run it as one "
-                  "process");
-            check_distributable(sim,
-                                linear::decompose(scene.dimension, scene.cells, scene.process_grid,
-                                                  scene.process_grid_where));
-          }
-          if (axis == "rays" && !sim.first_collision())
-            throw io::DeckError("--refine rays: " + args.deck +
-                                " has no first-collision source (its effects report "
-                                "says why: solver.first_collision)");
-          // Timed as the minimum of repeated solves (machines are noisy; the minimum is the
-          // least disturbed), each from scratch; a level past 10 s is not repeated.
-          SolveResult result;
-          r.wall_seconds = INFINITY;
-          for (int repeat = 0; repeat < args.repeats; ++repeat) {
-            const auto t0 = std::chrono::steady_clock::now();
-            if (sim.scene().time.transient) {  // the functionals of the final time
-              TimeStepper stepper(sim);
-              result = stepper.run([](const StepReport&) {});
-            } else if (distributed) {
-              RanksRecord ranks;
-              result = solve_distributed(sim, threads, {}, ranks);
-            } else {
-              result = sim.solve();
-            }
-            // The slowest rank's time: every rank repeats a level as often.
-            const double seconds = linear::max_over_ranks(
-                std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count());
-            r.wall_seconds = std::min(r.wall_seconds, seconds);
-            r.repeats = repeat + 1;
-            if (seconds > 10.0) break;
-          }
-          r.unknowns = sim.size().unknowns();
-          r.memory_bytes = sim.size().memory_bytes;
-          r.iterations = result.iterations;
-          r.converged = result.converged;
+          StudyRun r = run_level(args, base, axis, scheme, l, threads);
           all_converged = all_converged && r.converged;
-          if (root)
-            r.functionals =
-                functionals(sim, sim.moments(result.moments));  // rank 0 holds the moments
-          if (!args.quiet)
-            std::fprintf(stderr, "  %-9s %-7s level %2d  %-22s %10zu unknowns  %8.3f s\n",
-                         axis.c_str(), scheme.c_str(), l, r.resolution.c_str(), r.unknowns,
-                         r.wall_seconds);
           runs.push_back(std::move(r));
         }
         std::vector<StudyRun*> curve;
@@ -269,64 +349,10 @@ int study_command(const StudyArguments& args) {
                                         ? std::filesystem::path("runs") / (base.name + "_study")
                                         : std::filesystem::path(args.out_dir);
   std::filesystem::create_directories(dir);
-  {
-    std::ofstream csv(dir / "study.csv");
-    csv << "axis,scheme,level,resolution,spacing,unknowns,memory_bytes,wall_seconds,repeats,"
-           "iterations,converged,error,"
-           "observed_order,error_against,curve_order\n";
-    for (const auto& r : runs) {
-      CurveErrors method;
-      for (const auto& [k, v] : curves_method)
-        if (k == r.axis + "/" + r.scheme) method = v;
-      csv << r.axis << ',' << r.scheme << ',' << r.level << ",\"" << r.resolution << "\","
-          << exact_number(r.spacing) << ',' << r.unknowns << ',' << r.memory_bytes << ','
-          << exact_number(r.wall_seconds) << ',' << r.repeats << ',' << r.iterations << ','
-          << (r.converged ? "true" : "false") << ',' << exact_number(r.error) << ','
-          << exact_number(r.order) << ',' << method.against << ',' << exact_number(method.order)
-          << '\n';
-    }
-  }
-  {
-    std::ofstream out(dir / "study.json");
-    io::JsonWriter j(out);
-    j.begin_object().field("deck", args.deck).field("name", base.name).field("threads", threads);
-    j.field("ranks", linear::rank_count());
-    j.field("functionals", references.empty()
-                               ? "probe and average G (or mean G), max relative error"
-                               : "probe and average G against the deck's reference values");
-    j.key("runs").begin_array();
-    for (const auto& r : runs) {
-      j.begin_object().field("axis", r.axis).field("scheme", r.scheme).field("level", r.level);
-      j.field("resolution", r.resolution).field("spacing", r.spacing).field("unknowns", r.unknowns);
-      j.field("memory_bytes_estimate", r.memory_bytes)
-          .field("wall_seconds", r.wall_seconds)
-          .field("repeats", r.repeats);
-      j.field("iterations", r.iterations).field("converged", r.converged).field("error", r.error);
-      j.field("observed_order", r.order).field("functionals", r.functionals).end_object();
-    }
-    j.end_array();
-    j.key("error_against").begin_object();
-    for (const auto& [k, v] : curves_method) j.field(k, v.against);
-    j.end_object();
-    j.key("observed_order").begin_object();  // per curve, and what it was computed from
-    for (const auto& [k, v] : curves_method)
-      j.key(k).begin_object().field("order", v.order).field("from", v.order_from).end_object();
-    j.end_object();
-    j.field("timing", "minimum of up to " + std::to_string(args.repeats) +
-                          " runs per level (a level past 10 s runs once)");
-    j.end_object();
-    out << '\n';
-  }
+  write_study_csv(dir, runs, curves_method);
+  write_study_json(dir, args, base, threads, runs, curves_method, references);
 
-  std::printf("%-9s %-7s %5s  %-22s %10s %9s %11s %7s\n", "axis", "scheme", "level", "resolution",
-              "unknowns", "wall s", "error", "order");
-  for (const auto& r : runs)
-    std::printf("%-9s %-7s %5d  %-22s %10zu %9.3f %11.3e %7.2f\n", r.axis.c_str(), r.scheme.c_str(),
-                r.level, r.resolution.c_str(), r.unknowns, r.wall_seconds, r.error, r.order);
-  for (const auto& [k, v] : curves_method)
-    std::printf("  %s: error against %s; observed order %.2f from the %s\n", k.c_str(),
-                v.against.c_str(), v.order, v.order_from.c_str());
-  std::printf("  wall time: the minimum of up to %d runs per level\n", args.repeats);
+  print_study(runs, curves_method, args.repeats);
 
   const std::string plot = std::string("/usr/bin/python3 \"") + ORDINATE_SCRIPTS_DIR +
                            "/plot_study.py\" \"" + dir.string() + "\"";

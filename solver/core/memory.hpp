@@ -2,14 +2,13 @@
 // How the process takes memory for its fields (angular fluxes, Krylov directions, DSA
 // vectors: megabytes each, allocated per solve and touched in full).
 //
-// Two measured costs, both in the kernel's page faults rather than in Ordinate's loops:
+// Two costs, both in the kernel's page faults rather than in Ordinate's loops:
 //  - glibc returns every freed block over 128 KiB to the kernel, so a temporary the size
-//    of a field page-faults afresh on every use (10-20 % of a solve). Freed memory is kept.
-//  - the first touch of a fresh field faults once per 4 KiB page: on the 2D bump's GMRES
-//    solve (3.3 M angular unknowns, ~20 Krylov directions) about 1 s of a 2.6 s solve.
-//    Blocks of kLargeBlock and more are aligned to 2 MiB and advised as transparent huge
-//    pages (where the kernel allows them: `madvise` mode is the common default), which
-//    fault 512 times less often.
+//    of a field page-faults afresh on every use. The programs keep freed memory.
+//  - the first touch of a fresh field faults once per 4 KiB page, a large share of a
+//    Krylov solve whose directions are fresh fields. Blocks of kLargeBlock and more are
+//    aligned to 2 MiB and advised as transparent huge pages (where the kernel allows
+//    them: `madvise` mode is the common default), which fault 512 times less often.
 // PETSc's allocations (PetscMallocSet, in petsc_runtime.cpp) go through `allocate`, and so
 // do the executables' C++ allocations (solver/app/process_allocator.cpp, linked into the
 // programs only, which also keeps freed memory for reuse).

@@ -62,6 +62,35 @@ void read_solver(const toml::table& root, const DeckContext& file, Scene& s) {
         ": key 'solver.first_collision'";
 }
 
+/// output.target: the outputs --target-error bounds, each naming a probe, an average, the
+/// absorption or a face's outflow of this deck (read after the probes and averages).
+void read_targets(const TableReader& r, Scene& s) {
+  const toml::node* n = r.get("target");
+  if (!n) return;
+  auto arr = n->as_array();
+  if (!arr || arr->empty()) r.fail(*n, "target", "expected a non-empty array of output names");
+  for (const auto& el : *arr) {
+    const auto name = el.value<std::string>();
+    if (!name)
+      r.fail(el, "target",
+             "expected a string such as \"probe 1\", \"average NAME\", \"absorption\" or "
+             "\"outflow xmax\"");
+    bool known = *name == "absorption";
+    for (std::size_t i = 1; i <= s.probes.size(); ++i)
+      known = known || *name == "probe " + std::to_string(i);
+    for (const AverageSpec& a : s.averages) known = known || *name == "average " + a.name;
+    for (int f = 0; f < 2 * s.dimension; ++f)
+      known = known || *name == std::string("outflow ") + kFaceNames[static_cast<std::size_t>(f)];
+    if (!known)
+      r.fail(
+          el, "target",
+          "'" + *name + "' names no output of this deck: \"probe N\" (1 to " +
+              std::to_string(s.probes.size()) +
+              "), \"average NAME\" of an [[output.average]], \"absorption\" or \"outflow FACE\"");
+    s.targets.push_back(*name);
+  }
+}
+
 void read_output(const toml::table& root, const DeckContext& file, Scene& s) {
   TableReader r(subtable(root, "output", file), "output.", file);
   r.allow_only({"vtk", "per_bin", "probes", "probe_references", "average", "reference_tolerance",
@@ -122,30 +151,7 @@ void read_output(const toml::table& root, const DeckContext& file, Scene& s) {
     if (a.has("reference")) spec.reference = a.number(*a.get("reference"), "reference");
     s.averages.push_back(spec);
   });
-  if (const toml::node* n = r.get("target")) {  // after the probes and averages it names
-    auto arr = n->as_array();
-    if (!arr || arr->empty()) r.fail(*n, "target", "expected a non-empty array of output names");
-    for (const auto& el : *arr) {
-      const auto name = el.value<std::string>();
-      if (!name)
-        r.fail(el, "target",
-               "expected a string such as \"probe 1\", \"average NAME\", \"absorption\" or "
-               "\"outflow xmax\"");
-      bool known = *name == "absorption";
-      for (std::size_t i = 1; i <= s.probes.size(); ++i)
-        known = known || *name == "probe " + std::to_string(i);
-      for (const AverageSpec& a : s.averages) known = known || *name == "average " + a.name;
-      for (int f = 0; f < 2 * s.dimension; ++f)
-        known = known || *name == std::string("outflow ") + kFaceNames[static_cast<std::size_t>(f)];
-      if (!known)
-        r.fail(
-            el, "target",
-            "'" + *name + "' names no output of this deck: \"probe N\" (1 to " +
-                std::to_string(s.probes.size()) +
-                "), \"average NAME\" of an [[output.average]], \"absorption\" or \"outflow FACE\"");
-      s.targets.push_back(*name);
-    }
-  }
+  read_targets(r, s);  // after the probes and averages it names
   for_each_table("line", [&](const TableReader& l) {
     l.allow_only({"name", "from", "to", "points", "per_bin"});
     LineSpec line;

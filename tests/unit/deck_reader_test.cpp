@@ -178,3 +178,16 @@ TEST(DeckReader, BeamMustEnterTheDomain) {
 }
 
 }  // namespace
+
+TEST(DeckReader, TargetNamesOnlyOutputsOfTheDeck) {
+  const std::string deck = std::string(kMinimal) + "[output]\nprobes = [[0.5]]\n";
+  EXPECT_EQ(error_of(deck + "target = []\n"),
+            "DECK:9: key 'output.target': expected a non-empty array of output names");
+  EXPECT_EQ(error_of(deck + "target = [\"probe 2\"]\n"),
+            "DECK:9: key 'output.target': 'probe 2' names no output of this deck: \"probe N\" (1 "
+            "to 1), \"average NAME\" of an [[output.average]], \"absorption\" or \"outflow FACE\"");
+  const std::string path = write_temp_deck(deck + "target = [\"probe 1\", \"outflow xmax\"]\n");
+  const auto s = read_deck(path);
+  EXPECT_EQ(s.targets, (std::vector<std::string>{"probe 1", "outflow xmax"}));
+  std::filesystem::remove(path);
+}

@@ -16,6 +16,7 @@ add_library(ordinate_core
   terms/time_derivative.cpp
   terms/frequency_shift.cpp
   terms/term_set.cpp
+  terms/registry.cpp
   core/sweep_plan.cpp
   core/block_exchange.cpp
   core/transport_solver.cpp
@@ -61,8 +62,15 @@ add_library(ordinate_process_allocator OBJECT app/process_allocator.cpp)
 target_include_directories(ordinate_process_allocator PRIVATE ${PROJECT_SOURCE_DIR})
 target_link_libraries(ordinate_process_allocator PRIVATE ordinate_warnings)
 
-add_executable(ordinate app/main.cpp app/commands.cpp app/check_command.cpp app/run_output.cpp app/cost_estimate.cpp app/progress.cpp app/study.cpp
-               app/refinement.cpp app/companions.cpp app/target_error.cpp app/distributed.cpp)
-target_compile_definitions(ordinate PRIVATE ORDINATE_SCRIPTS_DIR="${PROJECT_SOURCE_DIR}/scripts")
-target_link_libraries(ordinate PRIVATE ordinate_io ordinate_process_allocator CLI11::CLI11 ordinate_warnings)
+# The commands (run, check, study, --target-error), independent of the command line: a
+# library, so that a test can run them on a deck with terms of its own (registry.hpp).
+add_library(ordinate_app app/commands.cpp app/check_command.cpp app/run_output.cpp
+            app/cost_estimate.cpp app/progress.cpp app/study.cpp app/refinement.cpp
+            app/companions.cpp app/target_error.cpp app/distributed.cpp)
+target_compile_definitions(ordinate_app PRIVATE ORDINATE_SCRIPTS_DIR="${PROJECT_SOURCE_DIR}/scripts")
+target_link_libraries(ordinate_app PUBLIC ordinate_io PRIVATE ordinate_warnings)
+
+add_executable(ordinate app/main.cpp)
+target_link_libraries(ordinate PRIVATE ordinate_app ordinate_process_allocator CLI11::CLI11
+                      ordinate_warnings)
 set_target_properties(ordinate PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${PROJECT_BINARY_DIR})

@@ -233,12 +233,14 @@ Balance sum_over_ranks(const Balance& b) {
                         b.frequency_loss, b.frequency_leakage, b.storage_scale};
   v.insert(v.end(), b.inflow.begin(), b.inflow.end());
   v.insert(v.end(), b.outflow.begin(), b.outflow.end());
+  v.insert(v.end(), b.registered_loss.begin(), b.registered_loss.end());
   linear::sum_over_ranks(v);
   Balance s;
   s.emission = v[0], s.absorption = v[1], s.storage = v[2], s.frequency_gain = v[3],
   s.frequency_loss = v[4], s.frequency_leakage = v[5], s.storage_scale = v[6];
   std::copy_n(v.begin() + 7, 6, s.inflow.begin());
   std::copy_n(v.begin() + 13, 6, s.outflow.begin());
+  std::copy_n(v.begin() + 19, kMaxRegisteredTerms, s.registered_loss.begin());
   return s;
 }
 

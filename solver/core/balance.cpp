@@ -16,9 +16,15 @@ double Balance::total_outflow() const {
   for (double v : outflow) s += v;
   return s;
 }
+double Balance::total_registered_loss() const {
+  double s = 0.0;
+  for (double v : registered_loss) s += v;
+  return s;
+}
 double Balance::relative_imbalance() const {
   const double gain = emission + total_inflow() + frequency_gain;
-  const double loss = absorption + total_outflow() + storage + frequency_loss;
+  const double loss =
+      absorption + total_registered_loss() + total_outflow() + storage + frequency_loss;
   // A transient step without sources or leaks has both sides ~0: measure against the
   // size of the storage terms instead.
   const double scale = std::max({std::abs(gain), std::abs(loss), storage_scale});
@@ -45,6 +51,7 @@ Balance compute_balance(const SolveResult& result, const MaterialFields& materia
       b.emission += w * materials.angular_source[gd * materials.cells + c] * volume;
   }
   if (result.absorption) b.absorption = *result.absorption;
+  b.registered_loss = result.registered_loss;
   for (int f = 0; f < 6; ++f) {
     for (double v : result.faces[f].inflow) b.inflow[f] += v;
     for (double v : result.faces[f].outflow) b.outflow[f] += v;

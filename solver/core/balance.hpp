@@ -17,11 +17,14 @@ struct Balance {
   double storage = 0.0;  // rate of change of the photon content (transient steps)
   double frequency_gain = 0.0, frequency_loss = 0.0;  // frequency shift into and out of bins
   double frequency_leakage = 0.0;  // part of the loss shifted past the first or last edge
+  /// Photons each registered term removes (negative: adds), by registration index.
+  std::array<double, kMaxRegisteredTerms> registered_loss{};
   double storage_scale =
       0.0;  // |a0 content / dt|: the size of the storage terms, for the relative measure
   double total_inflow() const;
   double total_outflow() const;
-  /// (emission + inflow - absorption - outflow - storage) over the larger side.
+  double total_registered_loss() const;
+  /// (emission + inflow - absorption - registered terms - outflow - storage) over the larger side.
   double relative_imbalance() const;
 };
 

@@ -74,6 +74,8 @@ std::vector<Effect> decide_effects(const Scene& scene, const MaterialFields& m,
                      " steps"});
   else
     e.push_back({"time_dependence", false, "problem.mode = \"steady\""});
+  for (const TermRegistration& r : registered_terms())
+    e.push_back(from_terms(terms, r.section, "no [" + r.section + "] table in the deck"));
   if (!scene.redistribution.empty())
     e.push_back({"frequency_coupling", true,
                  "frequency.redistribution: inelastic scattering moves photons between bins"});

@@ -11,6 +11,7 @@
 #include <vector>
 
 #include "quadrature/product_quadrature.hpp"
+#include "solver/terms/registry.hpp"
 
 namespace ordinate {
 
@@ -164,6 +165,8 @@ struct Scene {
 
   TimeSpec time;
   bool refraction_forced_off = false;  // [effects] refraction = "off"
+  /// The tables of registered terms the deck has (solver/terms/registry.hpp).
+  std::vector<DeckTermTable> deck_terms;
 
   SpatialScheme scheme = SpatialScheme::step;
   AngularScheme angular_scheme = AngularScheme::second_order;  // [solver] angular_scheme

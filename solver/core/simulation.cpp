@@ -99,9 +99,10 @@ Simulation::Simulation(const Scene& scene, int threads, std::shared_ptr<FirstCol
   }
   // The effects report comes from the terms a steady solve of this scene builds.
   const std::vector<double> no_uncollided(first.on ? materials_.bins * materials_.cells : 0, 0.0);
-  const TermSet terms({grid_, quadrature_, bins_, materials_, *boundaries_, nullptr,
-                       refraction_.get(), first.on ? &no_uncollided : nullptr},
-                      options_);
+  const TermSet terms(
+      {grid_, quadrature_, bins_, materials_, *boundaries_, nullptr, refraction_.get(),
+       first.on ? &no_uncollided : nullptr, nullptr, &scene_.deck_terms},
+      options_);
   effects_ = decide_effects(scene, materials_, *boundaries_, terms);
   effects_.push_back({"first_collision", first.on, first.reason});
   warnings_ = emission_warnings(scene, materials_, bins_);
@@ -265,9 +266,10 @@ SolveResult Simulation::solve(const TimeTerm* time, const IterationObserver& obs
   const std::vector<double>* uncollided = first ? &first_collision_->cell_G()
                                           : !time && !block_uncollided_.empty() ? &block_uncollided_
                                                                                 : nullptr;
-  TransportSolver solver({grid_, quadrature_, bins_, materials_, *boundaries_, time,
-                          refraction_.get(), uncollided, rank_faces_ ? &*rank_faces_ : nullptr},
-                         options_);
+  TransportSolver solver(
+      {grid_, quadrature_, bins_, materials_, *boundaries_, time, refraction_.get(), uncollided,
+       rank_faces_ ? &*rank_faces_ : nullptr, &scene_.deck_terms},
+      options_);
   SolveResult result = solver.solve(observer, initial);
   if (first) add_first_collision(result);
   return result;

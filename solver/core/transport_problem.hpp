@@ -9,6 +9,7 @@
 #include "solver/core/boundary_conditions.hpp"
 #include "solver/core/materials.hpp"
 #include "solver/core/scene.hpp"
+#include "solver/terms/registry.hpp"
 
 namespace ordinate {
 
@@ -79,6 +80,8 @@ struct TransportProblem {
   /// replaced by its first scattering (solver/terms/first_collision_source.hpp).
   const std::vector<double>* uncollided = nullptr;
   const RankFaces* ranks = nullptr;  // a block of a distributed run; null: the whole grid
+  /// The deck's tables of registered terms (solver/terms/registry.hpp); null: none.
+  const std::vector<DeckTermTable>* deck_terms = nullptr;
 };
 
 }  // namespace ordinate

@@ -237,6 +237,14 @@ SolveResult TransportSolver::solve(const IterationObserver& observer,
   if (const Absorption* absorption = terms_.absorption())
     result.absorption =
         absorption->absorbed(angular_state_, problem_.quadrature, problem_.grid.cell_volume());
+  if (!terms_.registered().empty()) {
+    std::vector<double> incident(shape_.bins * shape_.cells);
+    for (std::size_t gc = 0; gc < incident.size(); ++gc)
+      incident[gc] = result.moments[gc * kOutputMoments + kG];
+    for (const auto& [index, term] : terms_.registered())
+      result.registered_loss[index] =
+          term->removed_photons(shape_, incident, problem_.grid.cell_volume());
+  }
   return result;
 }
 

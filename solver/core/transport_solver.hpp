@@ -67,6 +67,8 @@ struct SolveResult {
   std::string scattering_kernel;     // "none", "isotropic" or "P<L> Henyey-Greenstein"
   std::vector<std::string> terms;    // "name: reason" of each operator term the solve built
   std::optional<double> absorption;  // set when absorption depends on the direction
+  /// Photons each registered term removes (registry.hpp), by registration index.
+  std::array<double, kMaxRegisteredTerms> registered_loss{};
   /// First-collision runs: what tracing the uncollided flux cost.
   struct FirstCollisionCost {
     double seconds = 0.0;

@@ -224,13 +224,30 @@ void apply_override(toml::table& root, const std::string& text) {
 }
 
 /// Validates a parsed deck into a Scene; `path` names it in messages.
+/// The tables of registered terms (solver/terms/registry.hpp): their own keys, numbers.
+void read_registered_terms(const toml::table& root, const DeckContext& file, Scene& s) {
+  for (const TermRegistration& reg : registered_terms()) {
+    const toml::node* n = root.get(reg.section);
+    if (!n) continue;
+    TableReader r(subtable(root, reg.section, file), reg.section + ".", file);
+    r.allow_only(reg.keys);
+    DeckTermTable table{reg.section, {}, file.where(n->source(), reg.section)};
+    for (const std::string& key : reg.keys)
+      if (r.has(key)) table.numbers[key] = r.number(*r.get(key), key);
+    s.deck_terms.push_back(std::move(table));
+  }
+}
+
 Scene scene_of(toml::table root, const std::string& path,
                const std::vector<std::string>& overrides) {
   for (const auto& o : overrides) apply_override(root, o);
   const DeckContext context{path, overrides};
   TableReader top(root, "", context);
-  top.allow_only({"problem", "grid", "angles", "frequency", "region", "boundary", "time", "solver",
-                  "output", "effects", "parallel"});
+  std::vector<std::string> sections{"problem", "grid",     "angles",  "frequency",
+                                    "region",  "boundary", "time",    "solver",
+                                    "output",  "effects",  "parallel"};
+  for (const TermRegistration& r : registered_terms()) sections.push_back(r.section);
+  top.allow_only(sections);
   Scene s;
   s.deck_path = path;
   read_problem(root, context, s);
@@ -246,6 +263,7 @@ Scene scene_of(toml::table root, const std::string& path,
     r.allow_only({"refraction"});
     s.refraction_forced_off = r.choice("refraction", "auto", {"auto", "off"}) == "off";
   }
+  read_registered_terms(root, context, s);
   read_solver(root, context, s);
   read_output(root, context, s);
   // SI temperatures emit where k T / h lies, 10^12 to 10^15 Hz for furnaces to stars: the

@@ -204,6 +204,12 @@ static void write_balance(JsonWriter& j, const Scene& scene, const Balance& bala
   j.key("outflow").begin_object();
   for (int f = 0; f < 2 * scene.dimension; ++f) j.field(kFaceNames[f], balance.outflow[f]);
   j.end_object();
+  j.key("registered_terms").begin_object();  // what each registered term removes
+  const auto& registrations = registered_terms();
+  for (std::size_t i = 0; i < registrations.size(); ++i)
+    for (const DeckTermTable& t : scene.deck_terms)
+      if (t.section == registrations[i].section) j.field(t.section, balance.registered_loss[i]);
+  j.end_object();
   j.field("relative_imbalance", balance.relative_imbalance());
   j.end_object();
 }

@@ -73,6 +73,13 @@ class Term {
   virtual void add_moment_source(const PhaseShape&, int /*source_terms*/,
                                  double /*isotropic_scale*/,
                                  std::vector<double>& /*source*/) const {}
+  /// For a registered term (registry.hpp): the photons it removes per unit time (negative:
+  /// adds) from the solution's incident radiation G [bin][cell], cells of `cell_volume`.
+  /// The built-in terms' shares are the balance's named fields instead.
+  virtual double removed_photons(const PhaseShape&, const std::vector<double>& /*incident*/,
+                                 double /*cell_volume*/) const {
+    return 0.0;
+  }
 };
 
 }  // namespace ordinate

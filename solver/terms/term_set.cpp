@@ -23,6 +23,15 @@ TermSet::TermSet(const TransportProblem& problem, const SolverOptions& options) 
     owned_.push_back(std::make_unique<TimeDerivative>(*problem.time));
     if (problem.time->shifts()) owned_.push_back(std::make_unique<FrequencyShift>(*problem.time));
   }
+  // Registered terms: built where the deck has their table.
+  const auto& registrations = registered_terms();
+  for (std::size_t i = 0; problem.deck_terms && i < registrations.size(); ++i)
+    for (const DeckTermTable& table : *problem.deck_terms)
+      if (table.section == registrations[i].section)
+        if (std::unique_ptr<Term> term = registrations[i].make(problem, table)) {
+          registered_.emplace_back(i, term.get());
+          owned_.push_back(std::move(term));
+        }
   refraction_ = problem.refraction;
   if (absorption_) terms_.push_back(absorption_.get());
   if (scattering_) terms_.push_back(scattering_.get());

@@ -5,6 +5,7 @@
 
 #include <memory>
 #include <string>
+#include <utility>
 #include <vector>
 
 #include "solver/core/transport_problem.hpp"
@@ -26,6 +27,8 @@ class TermSet {
   const Scattering* scattering() const { return scattering_.get(); }
   const Absorption* absorption() const { return absorption_.get(); }
   const Refraction* refraction() const { return refraction_; }
+  /// The registered terms built (registry.hpp), each with its registration index.
+  const std::vector<std::pair<std::size_t, const Term*>>& registered() const { return registered_; }
   /// "name: reason" of every built term, for the run's report.
   std::vector<std::string> describe() const;
 
@@ -48,6 +51,7 @@ class TermSet {
   std::vector<std::unique_ptr<Term>> owned_;  // the others
   const Refraction* refraction_ = nullptr;    // owned by the Simulation (its setup is costly)
   std::vector<const Term*> terms_;
+  std::vector<std::pair<std::size_t, const Term*>> registered_;
 };
 
 }  // namespace ordinate

@@ -11,7 +11,8 @@ root = sys.argv[1]
 source = "".join(open(f).read() for f in sorted(glob.glob(f"{root}/solver/io/deck_*.cpp")))
 doc = open(f"{root}/docs/decks.md").read()
 keys = set()
-for allowed in re.findall(r"allow_only\(\{([^}]*)\}\)", source):
+for allowed in re.findall(r"allow_only\(\{([^}]*)\}\)", source) + re.findall(
+        r"std::vector<std::string> sections\{([^}]*)\}", source):
     keys.update(re.findall(r'"([^"]+)"', allowed))
 documented = set()
 for span in re.findall(r"`([^`]+)`", doc) + re.findall(r"^#+ (.*)$", doc, flags=re.M):

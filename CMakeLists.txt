@@ -17,6 +17,7 @@ find_package(glm REQUIRED)
 find_package(tomlplusplus REQUIRED)
 find_package(CLI11 REQUIRED)
 find_package(muparser REQUIRED)
+find_package(nlohmann_json 3 REQUIRED)  # JSON written and read (solver/io/json_writer.hpp)
 # Linear algebra and (with MPI) the decomposition: PETSc 3.18 from Debian, built on the
 # same OpenMPI as ParaView's VTK. Only solver/linear includes PETSc's headers.
 find_package(MPI REQUIRED COMPONENTS CXX)

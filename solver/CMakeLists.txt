@@ -51,7 +51,7 @@ target_link_libraries(ordinate_core PUBLIC ordinate_mesh ordinate_quadrature Ope
 
 # Decks in, files out.
 add_library(ordinate_io io/deck_reader.cpp io/deck_sections.cpp io/deck_fields.cpp io/atomic_file.cpp io/csv_writer.cpp io/checkpoint.cpp io/json_writer.cpp io/vtk_writer.cpp io/summary_writer.cpp)
-target_link_libraries(ordinate_io PUBLIC ordinate_core PRIVATE tomlplusplus::tomlplusplus muparser::muparser
+target_link_libraries(ordinate_io PUBLIC ordinate_core nlohmann_json::nlohmann_json PRIVATE tomlplusplus::tomlplusplus muparser::muparser
                       ${VTK_LIBRARIES} ordinate_warnings)
 target_compile_definitions(ordinate_io PRIVATE ORDINATE_VERSION="${PROJECT_VERSION}")
 vtk_module_autoinit(TARGETS ordinate_io MODULES ${VTK_LIBRARIES})

@@ -101,20 +101,23 @@ static std::vector<std::string> csv_files(const Scene& scene) {
   return files;
 }
 
-/// The "files" an Ordinate summary.json lists (empty when it is not one).
-static std::vector<std::string> files_listed_in(const std::filesystem::path& summary) {
+/// An Ordinate summary.json's document, or a discarded value where `summary` is not one.
+static nlohmann::json ordinate_summary(const std::filesystem::path& summary) {
   std::ifstream in(summary);
   const std::string text((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+  nlohmann::json doc = io::parse_json(text);
+  if (!doc.is_object() || !doc.contains("ordinate_version"))
+    return nlohmann::json::value_t::discarded;
+  return doc;
+}
+
+/// The "files" an Ordinate summary.json lists (empty when it is not one).
+static std::vector<std::string> files_listed_in(const std::filesystem::path& summary) {
+  const nlohmann::json doc = ordinate_summary(summary);
   std::vector<std::string> files;
-  if (text.find("\"ordinate_version\"") == std::string::npos) return files;
-  const std::size_t at = text.find("\"files\": ["), end = text.find(']', at);
-  if (at == std::string::npos || end == std::string::npos) return files;
-  for (std::size_t q = text.find('"', at + 9); q < end; q = text.find('"', q + 1)) {
-    const std::size_t close = text.find('"', q + 1);
-    if (close == std::string::npos || close > end) break;
-    files.push_back(text.substr(q + 1, close - q - 1));
-    q = close;
-  }
+  if (doc.is_discarded() || !doc.contains("files") || !doc["files"].is_array()) return files;
+  for (const auto& f : doc["files"])
+    if (f.is_string()) files.push_back(f.get<std::string>());
   return files;
 }
 
@@ -157,12 +160,7 @@ static std::filesystem::path output_dir(const RunArguments& args, const Scene& s
     throw OutputRefused(checkpoint.string() +
                         " exists and is not an Ordinate checkpoint: a run would overwrite it; "
                         "move it or choose another --out");
-  if (std::ifstream old(dir / "summary.json"); old) {
-    std::string head(256, '\0');
-    old.read(head.data(), static_cast<std::streamsize>(head.size()));
-    old.close();
-    if (head.find("\"ordinate_version\"") != std::string::npos) fs::remove(dir / "summary.json");
-  }
+  if (!ordinate_summary(dir / "summary.json").is_discarded()) fs::remove(dir / "summary.json");
   for (const auto& entry : fs::directory_iterator(dir)) {
     const std::string f = entry.path().filename().string();
     if (is_time_level(f, scene.name) && std::find(keep.begin(), keep.end(), f) == keep.end())

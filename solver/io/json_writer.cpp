@@ -1,129 +1,59 @@
 #include "solver/io/json_writer.hpp"
 
-#include <cmath>
-#include <cstdio>
+#include <stdexcept>
 
 namespace ordinate::io {
 
-void JsonWriter::indent() {
-  out_ << '\n';
-  for (std::size_t i = 0; i < first_.size(); ++i) out_ << "  ";
-}
-
-void JsonWriter::separate() {
-  if (after_key_) {
-    after_key_ = false;
-    return;
+JsonWriter::Json& JsonWriter::place(Json v) {
+  if (open_.empty()) {
+    document_ = std::move(v);
+    return document_;
   }
-  if (first_.empty()) return;
-  if (!first_.back()) out_ << ',';
-  first_.back() = false;
-  indent();
+  Json& container = *open_.back();
+  if (container.is_object()) {
+    if (!has_key_) throw std::logic_error("JsonWriter: a value in an object needs a key");
+    has_key_ = false;
+    Json& slot = container[key_];
+    slot = std::move(v);
+    return slot;
+  }
+  container.push_back(std::move(v));
+  return container.back();
 }
 
 JsonWriter& JsonWriter::begin_object() {
-  separate();
-  out_ << '{';
-  first_.push_back(true);
+  open_.push_back(&place(Json::object()));
   return *this;
 }
-JsonWriter& JsonWriter::end_object() {
-  const bool empty = first_.back();
-  first_.pop_back();
-  if (!empty) indent();
-  out_ << '}';
-  return *this;
-}
+
 JsonWriter& JsonWriter::begin_array() {
-  separate();
-  out_ << '[';
-  first_.push_back(true);
+  open_.push_back(&place(Json::array()));
   return *this;
 }
+
+JsonWriter& JsonWriter::end_object() {
+  close();
+  return *this;
+}
+
 JsonWriter& JsonWriter::end_array() {
-  const bool empty = first_.back();
-  first_.pop_back();
-  if (!empty) indent();
-  out_ << ']';
+  close();
   return *this;
 }
+
+void JsonWriter::close() {
+  open_.pop_back();
+  if (open_.empty()) out_ << document_.dump(2);
+}
+
 JsonWriter& JsonWriter::key(std::string_view k) {
-  separate();
-  write_string(k);
-  out_ << ": ";
-  after_key_ = true;
-  return *this;
-}
-JsonWriter& JsonWriter::value(double v) {
-  separate();
-  if (!std::isfinite(v)) {
-    out_ << "null";
-  } else {
-    char buf[32];
-    std::snprintf(buf, sizeof buf, "%.17g", v);
-    out_ << buf;
-  }
-  return *this;
-}
-JsonWriter& JsonWriter::value(long long v) {
-  separate();
-  out_ << v;
-  return *this;
-}
-JsonWriter& JsonWriter::value(bool v) {
-  separate();
-  out_ << (v ? "true" : "false");
-  return *this;
-}
-JsonWriter& JsonWriter::value(std::string_view v) {
-  separate();
-  write_string(v);
+  key_ = std::string(k);
+  has_key_ = true;
   return *this;
 }
 
-void JsonWriter::write_string(std::string_view v) {
-  out_ << '"';
-  for (char ch : v) {
-    switch (ch) {
-      case '"':
-        out_ << "\\\"";
-        break;
-      case '\\':
-        out_ << "\\\\";
-        break;
-      case '\n':
-        out_ << "\\n";
-        break;
-      case '\t':
-        out_ << "\\t";
-        break;
-      default:
-        if (static_cast<unsigned char>(ch) < 0x20) {
-          char buf[8];
-          std::snprintf(buf, sizeof buf, "\\u%04x", ch);
-          out_ << buf;
-        } else {
-          out_ << ch;
-        }
-    }
-  }
-  out_ << '"';
-}
-
-JsonWriter& JsonWriter::value(const std::vector<double>& v) {
-  separate();
-  out_ << '[';
-  for (std::size_t i = 0; i < v.size(); ++i) {
-    if (i) out_ << ", ";
-    char buf[32];
-    if (std::isfinite(v[i]))
-      std::snprintf(buf, sizeof buf, "%.17g", v[i]);
-    else
-      std::snprintf(buf, sizeof buf, "null");
-    out_ << buf;
-  }
-  out_ << ']';
-  return *this;
+nlohmann::json parse_json(const std::string& text) {
+  return nlohmann::json::parse(text, nullptr, /*allow_exceptions=*/false);
 }
 
 }  // namespace ordinate::io

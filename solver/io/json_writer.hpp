@@ -1,7 +1,10 @@
 #pragma once
-// A small streaming JSON writer: objects, arrays, strings, numbers with 17 significant
-// digits (non-finite numbers become null, which JSON requires).
+// Writes JSON (summary.json, study.json, the target-error records) through nlohmann-json:
+// the writers describe the document in order, object by object, and the document is
+// serialized with two-space indentation when its outermost container closes. Keys keep
+// the order they were written in; non-finite numbers become null, as JSON requires.
 
+#include <nlohmann/json.hpp>
 #include <ostream>
 #include <string>
 #include <string_view>
@@ -18,14 +21,14 @@ class JsonWriter {
   JsonWriter& begin_array();
   JsonWriter& end_array();
   JsonWriter& key(std::string_view k);
-  JsonWriter& value(double v);
-  JsonWriter& value(long long v);
-  JsonWriter& value(std::size_t v) { return value(static_cast<long long>(v)); }
-  JsonWriter& value(int v) { return value(static_cast<long long>(v)); }
-  JsonWriter& value(bool v);
-  JsonWriter& value(std::string_view v);
-  JsonWriter& value(const char* v) { return value(std::string_view(v)); }
-  JsonWriter& value(const std::vector<double>& v);
+  JsonWriter& value(double v) { return add(v); }
+  JsonWriter& value(long long v) { return add(v); }
+  JsonWriter& value(std::size_t v) { return add(v); }
+  JsonWriter& value(int v) { return add(v); }
+  JsonWriter& value(bool v) { return add(v); }
+  JsonWriter& value(std::string_view v) { return add(std::string(v)); }
+  JsonWriter& value(const char* v) { return add(std::string(v)); }
+  JsonWriter& value(const std::vector<double>& v) { return add(v); }
   template <class T>
   JsonWriter& field(std::string_view k, const T& v) {
     key(k);
@@ -33,12 +36,24 @@ class JsonWriter {
   }
 
  private:
-  void separate();
-  void write_string(std::string_view v);
-  void indent();
+  using Json = nlohmann::ordered_json;
+  /// Puts `v` into the open container (under the pending key in an object) and returns
+  /// where it went.
+  Json& place(Json v);
+  template <class T>
+  JsonWriter& add(const T& v) {
+    place(Json(v));
+    return *this;
+  }
+  void close();
   std::ostream& out_;
-  std::vector<bool> first_;  // per open container: nothing written yet
-  bool after_key_ = false;
+  Json document_;
+  std::vector<Json*> open_;  // the containers begun and not yet ended, outermost first
+  std::string key_;
+  bool has_key_ = false;
 };
+
+/// The document in `text` (a summary.json, say), or a discarded value where it is not JSON.
+nlohmann::json parse_json(const std::string& text);
 
 }  // namespace ordinate::io

@@ -4,6 +4,7 @@
 #include <span>
 
 #include "solver/core/boundary_conditions.hpp"
+#include "solver/core/phase_space.hpp"
 #include "solver/linear/ranks.hpp"
 
 namespace ordinate {
@@ -39,7 +40,7 @@ void BlockExchange::cross(std::size_t g, const SweepBatch& batch,
     std::vector<double>& across = in ? interface_inflow_[static_cast<std::size_t>(f)]
                                      : interface_outflow_[static_cast<std::size_t>(f)];
     for (int l = 0; l < real; ++l) {
-      double* row = across.data() + (g * nd + batch.ordinates[l]) * n;
+      double* row = across.data() + PhaseShape{bins_, nd, n}.row(g, batch.ordinates[l]);
       for (std::size_t i = first; i < first + count; ++i)
         if (in)
           faces[a][SweepLayout::face_index(i, l, L)] = row[i];
@@ -53,7 +54,7 @@ void BlockExchange::keep_wrapped(int face, std::size_t g, std::size_t d,
                                  std::span<const double> values) {
   std::copy(values.begin(), values.end(),
             wrap_outflow_[static_cast<std::size_t>(face)].data() +
-                (g * quad_.size() + d) * values.size());
+                PhaseShape{bins_, quad_.size(), values.size()}.row(g, d));
 }
 
 template <class F>
@@ -108,7 +109,7 @@ void BlockExchange::receive_task(const std::vector<std::size_t>& group, std::siz
     const double* m = in.values.data();
     std::vector<double>& face = interface_inflow_[static_cast<std::size_t>(in.face)];
     for_each_task_slot(group, g_begin, p, task, [&](std::size_t g, std::size_t d) {
-      std::copy(m, m + count, face.data() + (g * nd + d) * n + begin);
+      std::copy(m, m + count, face.data() + PhaseShape{bins_, nd, n}.index(g, d, begin));
       m += count;
     });
   }
@@ -131,7 +132,7 @@ void BlockExchange::send_task(const std::vector<std::size_t>& group, std::size_t
     std::vector<double> message;
     message.reserve(count * (p.per_task * first.ordinates.size()));
     for_each_task_slot(group, g_begin, p, task, [&](std::size_t g, std::size_t d) {
-      const double* slot = face.data() + (g * nd + d) * n + begin;
+      const double* slot = face.data() + PhaseShape{bins_, nd, n}.index(g, d, begin);
       message.insert(message.end(), slot, slot + count);
     });
     linear::send_to(r.neighbour[static_cast<std::size_t>(f)], tag, message);
@@ -165,7 +166,8 @@ void BlockExchange::exchange_wrapped_faces(BoundaryConditions& boundaries) {
     for (std::size_t g = 0; g < nb; ++g)
       for (std::size_t d = 0; d < nd; ++d)
         if (outflow_face(f / 2, quad[d].omega) == f) {
-          const double* slot = wrap_outflow_[static_cast<std::size_t>(f)].data() + (g * nd + d) * n;
+          const double* slot =
+              wrap_outflow_[static_cast<std::size_t>(f)].data() + PhaseShape{nb, nd, n}.row(g, d);
           message.insert(message.end(), slot, slot + n);
         }
     linear::send_to(r.wrap[static_cast<std::size_t>(f)], kWrapTag + f, message);

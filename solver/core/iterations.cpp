@@ -53,8 +53,8 @@ std::string TransportSolver::non_finite(const std::vector<double>& moments, std:
     // runs once, when the run is already lost).
     std::vector<double> swept;
     const std::vector<double>* psi = angular_state_.empty() ? nullptr : &angular_state_;
-    if (!psi && nb * nd * nc <= kDiagnosticUnknowns) {
-      swept.assign(nb * nd * nc, 0.0);
+    if (!psi && shape_.size() <= kDiagnosticUnknowns) {
+      swept.assign(shape_.size(), 0.0);
       diagnostic_flux_ = swept.data();
       SolveResult scratch;
       std::vector<double> scratch_moments(nb * nc * kOutputMoments, 0.0);
@@ -64,7 +64,7 @@ std::string TransportSolver::non_finite(const std::vector<double>& moments, std:
     }
     if (!psi) return where;
     for (std::size_t d = 0; d < nd; ++d)
-      if (!std::isfinite((*psi)[phase_index(g, d, c, nd, nc)])) {
+      if (!std::isfinite((*psi)[shape_.index(g, d, c)])) {
         char dir[96];
         std::snprintf(dir, sizeof dir, ", ordinate %zu (mu %.4g, phi %.4g)", d,
                       problem_.quadrature[d].mu, problem_.quadrature[d].phi);

@@ -7,6 +7,7 @@
 #include <numbers>
 #include <string>
 
+#include "solver/core/phase_space.hpp"
 #include "solver/core/planck.hpp"
 
 namespace ordinate {
@@ -145,7 +146,7 @@ void apply_directional(const FieldSpec& spec, const RegionSpec& region,
       for (std::size_t d = 0; d < nd; ++d) {
         const double v = eval(p, bins.center(g), &quad[d]);
         check_value(v, spec, p, bins.center(g), false);
-        m.angular_source[(g * nd + d) * nc + c] = v * bins.width(g);
+        m.angular_source[PhaseShape{bins.count(), nd, nc}.index(g, d, c)] = v * bins.width(g);
       }
     }
   });
@@ -165,7 +166,7 @@ void apply_per_direction(const FieldSpec& spec, const RegionSpec& region,
       for (std::size_t d = 0; d < nd; ++d) {
         const double v = eval(p, bins.center(g), &quad[d]);
         check_value(v, spec, p, bins.center(g), true);
-        per_direction[(g * nd + d) * nc + c] = v;
+        per_direction[PhaseShape{bins.count(), nd, nc}.index(g, d, c)] = v;
         mean += quad[d].weight * v / (4.0 * std::numbers::pi);
       }
       mean_out[g * nc + c] = mean;
@@ -180,14 +181,15 @@ std::vector<double> evaluate_radiance_field(const FieldSpec& spec, const mesh::S
                                             const quadrature::ProductQuadrature& quad) {
   FieldEvaluator eval(spec);
   const std::size_t nc = grid.cell_count(), nd = quad.size();
-  std::vector<double> out(bins.count() * nd * nc);
+  const PhaseShape shape{bins.count(), nd, nc};
+  std::vector<double> out(shape.size());
   RegionSpec everywhere;
   for_region_cells(everywhere, grid, [&](std::size_t c, const glm::dvec3& p) {
     for (std::size_t g = 0; g < bins.count(); ++g)
       for (std::size_t d = 0; d < nd; ++d) {
         const double v = eval(p, bins.center(g), &quad[d]);
         check_value(v, spec, p, bins.center(g), true);
-        out[(g * nd + d) * nc + c] = v * bins.width(g);
+        out[shape.index(g, d, c)] = v * bins.width(g);
       }
   });
   return out;
@@ -340,7 +342,7 @@ MaterialFields evaluate_materials(const Scene& scene, const mesh::StructuredGrid
           continue;
         }
         for (std::size_t d = 0; d < m.ordinates; ++d) {
-          const std::size_t i = (g * m.ordinates + d) * m.cells + c;
+          const std::size_t i = PhaseShape{m.bins, m.ordinates, m.cells}.index(g, d, c);
           m.angular_source[i] += m.sigma_a_angular[i] * e2b;
         }
       }

@@ -6,6 +6,7 @@
 #include <stdexcept>
 #include <utility>
 
+#include "solver/core/phase_space.hpp"
 #include "solver/linear/ranks.hpp"
 #include "solver/terms/frequency_shift.hpp"
 
@@ -43,6 +44,7 @@ TimeStepper::TimeStepper(Simulation& sim) : sim_(sim) {
 std::vector<double> TimeStepper::initial_moments() const {
   const auto& quad = sim_.quadrature();
   const std::size_t nc = sim_.grid().cell_count(), nd = quad.size(), nb = sim_.bins().count();
+  const PhaseShape shape{nb, nd, nc};
   std::vector<double> raw(nb * nc * kOutputMoments, 0.0);
   for (std::size_t g = 0; g < nb; ++g)
     for (std::size_t d = 0; d < nd; ++d) {
@@ -50,7 +52,7 @@ std::vector<double> TimeStepper::initial_moments() const {
       const double basis[kOutputMoments] = {1.0,       w.x,       w.y,       w.z,       w.x * w.x,
                                             w.x * w.y, w.x * w.z, w.y * w.y, w.y * w.z, w.z * w.z};
       for (std::size_t c = 0; c < nc; ++c) {
-        const double psi = quad[d].weight * psi_[(g * nd + d) * nc + c];
+        const double psi = quad[d].weight * psi_[shape.index(g, d, c)];
         for (int k = 0; k < kOutputMoments; ++k)
           raw[(g * nc + c) * kOutputMoments + k] += basis[k] * psi;
       }
@@ -109,6 +111,7 @@ SolveResult TimeStepper::run(const std::function<void(const StepReport&)>& on_st
   const auto& quad = sim_.quadrature();
   const MaterialFields& m = sim_.materials();  // follows set_time
   const std::size_t nc = sim_.grid().cell_count(), nd = quad.size(), nb = sim_.bins().count();
+  const PhaseShape shape{nb, nd, nc};
   const double volume = sim_.grid().cell_volume();
   const bool refresh = sim_.time_dependent_fields();
   const bool shifting = FrequencyShift::needed(s);
@@ -222,11 +225,11 @@ SolveResult TimeStepper::run(const std::function<void(const StepReport&)>& on_st
     }
     for (std::size_t g = 0; g < nb; ++g)
       for (std::size_t d = 0; d < nd; ++d) {
-        const std::size_t base = (g * nd + d) * nc;
+        const std::size_t base = shape.row(g, d);
         double storage = 0.0, loss = 0.0, gain = 0.0, leakage = 0.0, content = 0.0;
         if (!shifting) {
-          storage = row_storage[g * nd + d];
-          content = row_content[g * nd + d];
+          storage = row_storage[shape.row_number(g, d)];
+          content = row_content[shape.row_number(g, d)];
         } else {
           for (std::size_t c = 0; c < nc; ++c) {
             const std::size_t gc = g * nc + c;
@@ -235,8 +238,8 @@ SolveResult TimeStepper::run(const std::function<void(const StepReport&)>& on_st
             content += std::abs(a0 * m.group_index[gc] * next[base + c]);
             loss += shift_loss[gc] * next[base + c];
             if (leaking_[gc]) leakage += shift_loss[gc] * next[base + c];
-            if (g + 1 < nb) gain += term.gain_from_above[gc] * next[base + nd * nc + c];
-            if (g > 0) gain += term.gain_from_below[gc] * next[base - nd * nc + c];
+            if (g + 1 < nb) gain += term.gain_from_above[gc] * next[shape.index(g + 1, d, c)];
+            if (g > 0) gain += term.gain_from_below[gc] * next[shape.index(g - 1, d, c)];
           }
         }
         balance.storage += quad[d].weight * storage * volume * inv;

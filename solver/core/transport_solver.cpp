@@ -23,10 +23,10 @@ TransportSolver::TransportSolver(const TransportProblem& problem, const SolverOp
   const TermNeeds needs = terms_.needs();
   // sigma_t per [bin][cell], or per [bin][ordinate][cell] where a removal depends on direction.
   sigma_t_stride_ = needs.removal_per_ordinate ? nc : 0;
-  sigma_t_.assign(needs.removal_per_ordinate ? m.bins * nd * nc : m.bins * nc, 0.0);
+  sigma_t_.assign(needs.removal_per_ordinate ? shape_.size() : shape_.scalar_size(), 0.0);
   terms_.add_removal(shape_, needs.removal_per_ordinate, sigma_t_);
   if (terms_.has_inflow()) {
-    external_inflow_.assign(m.bins * nd * nc, 0.0);
+    external_inflow_.assign(shape_.size(), 0.0);
     terms_.add_external_inflow(shape_, external_inflow_);
   }
 
@@ -60,7 +60,7 @@ TransportSolver::TransportSolver(const TransportProblem& problem, const SolverOp
       std::all_of(harmonics.begin(), harmonics.end(), [](double h) { return h == 1.0; }) &&
       !(scattering && scattering->directional());
   if (needs.stores_flux) {
-    angular_state_.assign(m.bins * nd * nc, 0.0);
+    angular_state_.assign(shape_.size(), 0.0);
     // A refracting sweep with no own source and no other bin's inflow reads no inflow
     // rows (inflow_is_zero_): a field fewer to fill, which on a fresh VM costs ~2 ms/MB.
     if (!problem.refraction || needs.couples_bins || terms_.has_inflow())

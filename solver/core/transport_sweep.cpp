@@ -309,7 +309,7 @@ void TransportSolver::sweep_slab(const Pass& pass, std::size_t g, std::size_t b,
     return;
   }
   const mesh::StructuredGrid& grid = problem_.grid;
-  const std::size_t nc = grid.cell_count(), nd = problem_.quadrature.size();
+  const std::size_t nc = grid.cell_count();
   const int dim = grid.dimension();
   const SweepBatch& batch = plan_->batches()[b];
   const int L = batch.lanes(), real = batch.real_lanes();
@@ -352,7 +352,7 @@ void TransportSolver::sweep_slab(const Pass& pass, std::size_t g, std::size_t b,
   const bool directional = pass.own_source != nullptr;
   if (directional) {
     for (int l = 0; l < L; ++l) {  // padding reads lane 0's rows
-      const std::size_t row = phase_index(g, batch.ordinates[l < real ? l : 0], 0, nd, nc);
+      const std::size_t row = shape_.row(g, batch.ordinates[l < real ? l : 0]);
       if (sigma_t_stride_) tb.sigma_rows[l] = sigma_t_.data() + row + c0;
       tb.source_rows[l] = pass.own_source + row + c0;
     }
@@ -363,9 +363,9 @@ void TransportSolver::sweep_slab(const Pass& pass, std::size_t g, std::size_t b,
   }
   if (pass.flux_out) {
     for (int l = 0; l < L; ++l)  // padding writes to a row of its own
-      tb.flux_rows[l] = (l < real ? pass.flux_out + phase_index(g, batch.ordinates[l], 0, nd, nc)
-                                  : tb.padding_row.data()) +
-                        c0;
+      tb.flux_rows[l] =
+          (l < real ? pass.flux_out + shape_.row(g, batch.ordinates[l]) : tb.padding_row.data()) +
+          c0;
     job.angular_flux = tb.flux_rows.data();
   }
   // The kernel's row buffers, where it reads or writes per-lane rows (sized on first use:
@@ -386,7 +386,7 @@ void TransportSolver::sweep_refractive(std::size_t b, std::size_t g, bool output
                                        const std::vector<double>& source, ThreadBuffers& tb,
                                        Linearity linearity) {
   const mesh::StructuredGrid& grid = problem_.grid;
-  const std::size_t nc = grid.cell_count(), nd = problem_.quadrature.size();
+  const std::size_t nc = grid.cell_count();
   const SweepBatch& batch = plan_->batches()[b];
   const Refraction::BatchCoupling& coupling = couplings_[b];
   const int L = batch.lanes(), real = batch.real_lanes();
@@ -406,19 +406,19 @@ void TransportSolver::sweep_refractive(std::size_t b, std::size_t g, bool output
     constexpr std::size_t kBlock = 8;
     for (std::size_t c0 = 0; c0 < nc; c0 += kBlock)
       for (std::size_t l = 0; l < lanes; ++l) {
-        const double* own = angular_inflow_.data() + phase_index(g, batch.ordinates[l], 0, nd, nc);
+        const double* own = angular_inflow_.data() + shape_.row(g, batch.ordinates[l]);
         for (std::size_t c = c0; c < std::min(nc, c0 + kBlock); ++c)
           tb.inflow[c * lanes + l] = own[c];
       }
   }
   const std::size_t item = g * plan_->batches().size() + b;
   const bool second_order = !face_ratios_.empty();
-  problem_.refraction->batch_inflow(g, angular_state_.data() + g * nd * nc, crossings_[b], lanes,
-                                    tb.inflow.data(),
+  problem_.refraction->batch_inflow(g, angular_state_.data() + shape_.bin_offset(g), crossings_[b],
+                                    lanes, tb.inflow.data(),
                                     second_order ? crossing_ratio_[item].data() : nullptr,
                                     second_order ? crossing_ratio_stride_[b].data() : nullptr);
   for (int l = 0; l < real; ++l) {
-    const std::size_t row = phase_index(g, batch.ordinates[l], 0, nd, nc);
+    const std::size_t row = shape_.row(g, batch.ordinates[l]);
     tb.sigma_rows[l] = sigma_t_.data() + (sigma_t_stride_ ? row : g * nc);
     tb.flux_rows[l] = angular_state_.data() + row;
   }
@@ -517,10 +517,9 @@ void TransportSolver::build_face_ratios() {
 
 void TransportSolver::update_face_ratios() {
   const AngularReconstruction& r = *problem_.refraction->reconstruction();
-  const std::size_t nc = problem_.grid.cell_count(), nd = problem_.quadrature.size(),
-                    nb = problem_.bins.count();
+  const std::size_t nc = problem_.grid.cell_count(), nb = problem_.bins.count();
   for (std::size_t g = 0; g < nb; ++g)
-    r.ratios(angular_state_.data() + g * nd * nc, problem_.refraction->gradient(g), nc,
+    r.ratios(angular_state_.data() + shape_.bin_offset(g), problem_.refraction->gradient(g), nc,
              ratio_targets_[g], threads_);
 }
 

@@ -9,8 +9,7 @@
 // reflective on one side reads the outflow of its partners within the same pass.
 //
 // Arrays of the whole phase space (angular flux, per-ordinate sources and
-// coefficients) stay [bin][ordinate][cell], as `phase_index` says: boundary
-// conditions, couplings and the time stepper stream over one ordinate's cells, and the
+// coefficients) stay [bin][ordinate][cell] (solver/core/phase_space.hpp says why): the
 // kernel reaches them through one row pointer per lane. The per-batch arrays are
 // lane-innermost: face buffers [face cell][lane], bases [term][lane].
 
@@ -22,12 +21,6 @@
 #include "solver/sweep/sweep_kernel.hpp"
 
 namespace ordinate {
-
-/// [bin][ordinate][cell]: the order of every phase-space array.
-inline std::size_t phase_index(std::size_t bin, std::size_t ordinate, std::size_t cell,
-                               std::size_t ordinates, std::size_t cells) {
-  return (bin * ordinates + ordinate) * cells + cell;
-}
 
 struct SweepBatch {
   std::vector<std::size_t> ordinates;  // [lane] the real ordinates; lanes past them are padding

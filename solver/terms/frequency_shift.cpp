@@ -24,14 +24,14 @@ void FrequencyShift::add_coupled_inflow(const PhaseShape& shape, const std::vect
   const auto rows = static_cast<std::ptrdiff_t>(nd);
 #pragma omp parallel for schedule(static) if (nd * nc >= 32768)
   for (std::ptrdiff_t d = 0; d < rows; ++d) {
-    const std::size_t gd = g * nd + static_cast<std::size_t>(d);
-    double* out = inflow.data() + gd * nc;
+    const auto od = static_cast<std::size_t>(d);
+    double* out = inflow.data() + shape.row(g, od);
     if (g + 1 < nb) {
-      const double* from = psi.data() + (gd + nd) * nc;
+      const double* from = psi.data() + shape.row(g + 1, od);
       for (std::size_t c = 0; c < nc; ++c) out[c] += above[g * nc + c] * from[c];
     }
     if (g > 0) {
-      const double* from = psi.data() + (gd - nd) * nc;
+      const double* from = psi.data() + shape.row(g - 1, od);
       for (std::size_t c = 0; c < nc; ++c) out[c] += below[g * nc + c] * from[c];
     }
   }

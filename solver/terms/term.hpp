@@ -15,6 +15,8 @@
 #include <string>
 #include <vector>
 
+#include "solver/core/phase_space.hpp"
+
 namespace ordinate {
 
 /// What a term asks of the solver.
@@ -24,11 +26,6 @@ struct TermNeeds {
   bool couples_bins = false;          // its inflow reads other bins' psi
   bool iterates = false;              // the solve must iterate (one sweep is not exact)
   bool removal_per_ordinate = false;  // its removal depends on the direction
-};
-
-/// The phase space a term writes into: arrays are [bin][ordinate][cell] or [bin][cell].
-struct PhaseShape {
-  std::size_t bins, ordinates, cells;
 };
 
 /// sigma_t += a coefficient given per [bin][cell] (`mean`) or, when `directional` is not
@@ -42,7 +39,8 @@ inline void add_coefficient(const PhaseShape& shape, bool per_ordinate,
     return;
   }
   for (std::size_t i = 0; i < sigma_t.size(); ++i)
-    sigma_t[i] += directional.empty() ? mean[(i / (nd * nc)) * nc + i % nc] : directional[i];
+    sigma_t[i] +=
+        directional.empty() ? mean[shape.scalar_index(i / (nd * nc), i % nc)] : directional[i];
 }
 
 class Term {

@@ -64,6 +64,9 @@ if(ORDINATE_BUILD_TESTS)
   # Formatting is part of the suite: a source that differs from .clang-format fails it.
   add_test(NAME clang_format COMMAND ${PROJECT_SOURCE_DIR}/scripts/check-format)
   set_tests_properties(clang_format PROPERTIES LABELS lint)
+  # The folders' layers: an include upward (a cycle of folders) fails it.
+  add_test(NAME folder_layers COMMAND /usr/bin/python3 ${PROJECT_SOURCE_DIR}/scripts/check-layers)
+  set_tests_properties(folder_layers PROPERTIES LABELS lint)
 endif()
 
 if(ORDINATE_BUILD_BENCHMARKS)

@@ -1,34 +1,46 @@
+# Each folder is a library that links only the folders below it:
+#   problem  -> mesh, quadrature        the scene, materials, boundaries, the problem's layout
+#   linear   -> (MPI, PETSc)            Krylov, graph and diffusion solves; ranks; field memory
+#   sweep    -> problem                 the kernels and the batches they sweep
+#   terms    -> problem, sweep, linear  one operator term per file, the registry
+#   core     -> terms, sweep, linear, problem   the solver, its iterations, DSA, time steps
+#   io       -> core                    decks in, files out
+#   app      -> io                      the commands
+# A call into a folder above fails to link (static libraries resolve in this order), and
+# the folder_layers test refuses an include against it (scripts/check-layers).
+set(ordinate_libraries_private muparser::muparser ordinate_warnings)
+
+add_library(ordinate_problem problem/scene.cpp problem/materials.cpp problem/planck.cpp
+            problem/boundary_conditions.cpp)
+target_include_directories(ordinate_problem PUBLIC ${PROJECT_SOURCE_DIR})
+target_link_libraries(ordinate_problem PUBLIC ordinate_mesh ordinate_quadrature OpenMP::OpenMP_CXX
+                      PRIVATE ${ordinate_libraries_private})
+
+add_library(ordinate_linear linear/memory.cpp linear/petsc_runtime.cpp linear/krylov.cpp
+            linear/graph_poisson.cpp linear/decomposition.cpp linear/ranks.cpp linear/shell_cg.cpp)
+target_include_directories(ordinate_linear PUBLIC ${PROJECT_SOURCE_DIR})
+target_link_libraries(ordinate_linear PUBLIC OpenMP::OpenMP_CXX MPI::MPI_CXX
+                      PRIVATE PkgConfig::PETSC ordinate_warnings)
+
+add_library(ordinate_sweep sweep/sweep_layout.cpp sweep/sweep_kernel.cpp
+            sweep/sweep_kernel_refraction.cpp)
+target_link_libraries(ordinate_sweep PUBLIC ordinate_problem PRIVATE ordinate_warnings)
+
+add_library(ordinate_terms terms/refraction.cpp terms/angular_reconstruction.cpp
+            terms/absorption.cpp terms/scattering.cpp terms/emission.cpp
+            terms/first_collision_source.cpp terms/time_derivative.cpp terms/frequency_shift.cpp
+            terms/term_set.cpp terms/registry.cpp)
+target_link_libraries(ordinate_terms PUBLIC ordinate_problem ordinate_sweep ordinate_linear
+                      PRIVATE ${ordinate_libraries_private})
+
 # Physics and numerics: no I/O here.
 add_library(ordinate_core
-  core/scene.cpp
-  core/materials.cpp
-  core/planck.cpp
-  core/boundary_conditions.cpp
-  sweep/sweep_layout.cpp
-  sweep/sweep_kernel.cpp
-  sweep/sweep_kernel_refraction.cpp
-  terms/refraction.cpp
-  terms/angular_reconstruction.cpp
-  terms/absorption.cpp
-  terms/scattering.cpp
-  terms/emission.cpp
-  terms/first_collision_source.cpp
-  terms/time_derivative.cpp
-  terms/frequency_shift.cpp
-  terms/term_set.cpp
-  terms/registry.cpp
   core/sweep_plan.cpp
   core/block_exchange.cpp
   core/transport_solver.cpp
   core/transport_sweep.cpp
   core/iterations.cpp
   core/anderson.cpp
-  linear/petsc_runtime.cpp
-  linear/krylov.cpp
-  linear/graph_poisson.cpp
-  linear/decomposition.cpp
-  linear/ranks.cpp
-  linear/shell_cg.cpp
   core/diffusion.cpp
   core/diffusion_ranks.cpp
   core/diffusion_upwind.cpp
@@ -42,12 +54,10 @@ add_library(ordinate_core
   core/reference_check.cpp
   core/error_estimate.cpp
   core/problem_size.cpp
-  core/memory.cpp
   core/simulation.cpp
   core/time_stepper.cpp)
-target_include_directories(ordinate_core PUBLIC ${PROJECT_SOURCE_DIR})
-target_link_libraries(ordinate_core PUBLIC ordinate_mesh ordinate_quadrature OpenMP::OpenMP_CXX MPI::MPI_CXX
-                      PRIVATE muparser::muparser PkgConfig::PETSC ordinate_warnings)
+target_link_libraries(ordinate_core PUBLIC ordinate_terms ordinate_sweep ordinate_linear
+                      ordinate_problem PRIVATE muparser::muparser PkgConfig::PETSC ordinate_warnings)
 
 # Decks in, files out.
 add_library(ordinate_io io/deck_reader.cpp io/deck_sections.cpp io/deck_fields.cpp io/atomic_file.cpp io/csv_writer.cpp io/checkpoint.cpp io/json_writer.cpp io/vtk_writer.cpp io/summary_writer.cpp)

@@ -10,7 +10,7 @@
 #include <string>
 #include <vector>
 
-#include "solver/core/scene.hpp"
+#include "solver/problem/scene.hpp"
 
 namespace ordinate::app {
 

@@ -1,7 +1,7 @@
 // The executable's allocation policy: linked into `ordinate` and `ordinate-bench` only
 // (the library leaves the process's allocator alone; a program embedding it keeps its own).
 //
-// Every C++ allocation goes through memory::allocate (solver/core/memory.hpp says why:
+// Every C++ allocation goes through memory::allocate (solver/linear/memory.hpp says why:
 // field-sized blocks on huge pages), and freed memory is kept for reuse instead of being
 // returned to the kernel, so a field-sized temporary does not page-fault afresh each use.
 
@@ -11,7 +11,7 @@
 #include <cstdlib>
 #include <new>
 
-#include "solver/core/memory.hpp"
+#include "solver/linear/memory.hpp"
 
 namespace {
 

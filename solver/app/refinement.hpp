@@ -6,7 +6,7 @@
 #include <string>
 #include <vector>
 
-#include "solver/core/scene.hpp"
+#include "solver/problem/scene.hpp"
 
 namespace ordinate::app {
 

@@ -5,8 +5,8 @@
 #include <array>
 
 #include "mesh/grid.hpp"
-#include "solver/core/materials.hpp"
 #include "solver/core/transport_solver.hpp"
+#include "solver/problem/materials.hpp"
 
 namespace ordinate {
 

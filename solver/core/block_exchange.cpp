@@ -3,9 +3,9 @@
 #include <algorithm>
 #include <span>
 
-#include "solver/core/boundary_conditions.hpp"
-#include "solver/core/phase_space.hpp"
 #include "solver/linear/ranks.hpp"
+#include "solver/problem/boundary_conditions.hpp"
+#include "solver/problem/phase_space.hpp"
 
 namespace ordinate {
 

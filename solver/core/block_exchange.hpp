@@ -11,7 +11,7 @@
 #include <vector>
 
 #include "solver/core/sweep_plan.hpp"
-#include "solver/core/transport_problem.hpp"
+#include "solver/problem/transport_problem.hpp"
 
 namespace ordinate {
 

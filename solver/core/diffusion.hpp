@@ -28,8 +28,8 @@
 #include <vector>
 
 #include "mesh/grid.hpp"
-#include "solver/core/materials.hpp"
-#include "solver/core/scene.hpp"
+#include "solver/problem/materials.hpp"
+#include "solver/problem/scene.hpp"
 
 namespace ordinate {
 

@@ -15,7 +15,7 @@
 #include <vector>
 
 #include "solver/core/diffusion.hpp"
-#include "solver/core/transport_problem.hpp"
+#include "solver/problem/transport_problem.hpp"
 
 namespace ordinate {
 

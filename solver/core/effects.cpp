@@ -3,6 +3,7 @@
 #include <algorithm>
 
 #include "solver/terms/frequency_shift.hpp"
+#include "solver/terms/registry.hpp"
 
 namespace ordinate {
 

@@ -4,9 +4,9 @@
 #include <string>
 #include <vector>
 
-#include "solver/core/boundary_conditions.hpp"
-#include "solver/core/materials.hpp"
-#include "solver/core/scene.hpp"
+#include "solver/problem/boundary_conditions.hpp"
+#include "solver/problem/materials.hpp"
+#include "solver/problem/scene.hpp"
 #include "solver/terms/term_set.hpp"
 
 namespace ordinate {

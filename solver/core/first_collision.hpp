@@ -27,11 +27,11 @@
 #include <vector>
 
 #include "mesh/grid.hpp"
-#include "solver/core/boundary_conditions.hpp"
-#include "solver/core/materials.hpp"
 #include "solver/core/moments.hpp"
-#include "solver/core/scene.hpp"
 #include "solver/core/uncollided.hpp"
+#include "solver/problem/boundary_conditions.hpp"
+#include "solver/problem/materials.hpp"
+#include "solver/problem/scene.hpp"
 
 namespace ordinate {
 

@@ -7,9 +7,9 @@
 #include <memory>
 #include <vector>
 
-#include "solver/core/materials.hpp"
-#include "solver/core/scene.hpp"
 #include "solver/core/transport_solver.hpp"
+#include "solver/problem/materials.hpp"
+#include "solver/problem/scene.hpp"
 
 namespace ordinate {
 

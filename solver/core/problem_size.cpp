@@ -3,8 +3,8 @@
 #include <algorithm>
 
 #include "quadrature/spherical_harmonics.hpp"
-#include "solver/core/boundary_conditions.hpp"
 #include "solver/core/moments.hpp"
+#include "solver/problem/boundary_conditions.hpp"
 #include "solver/terms/frequency_shift.hpp"
 
 namespace ordinate {

@@ -6,7 +6,7 @@
 #include <cstddef>
 
 #include "mesh/grid.hpp"
-#include "solver/core/scene.hpp"
+#include "solver/problem/scene.hpp"
 
 namespace ordinate {
 

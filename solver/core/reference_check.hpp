@@ -9,7 +9,7 @@
 
 #include "mesh/grid.hpp"
 #include "solver/core/moments.hpp"
-#include "solver/core/scene.hpp"
+#include "solver/problem/scene.hpp"
 
 namespace ordinate {
 

@@ -8,9 +8,9 @@
 #include <limits>
 #include <numbers>
 
-#include "solver/core/planck.hpp"
 #include "solver/linear/petsc_runtime.hpp"
 #include "solver/linear/ranks.hpp"
+#include "solver/problem/planck.hpp"
 #include "solver/terms/frequency_shift.hpp"
 
 namespace ordinate {

@@ -10,14 +10,14 @@
 #include "mesh/grid.hpp"
 #include "quadrature/product_quadrature.hpp"
 #include "solver/core/balance.hpp"
-#include "solver/core/boundary_conditions.hpp"
 #include "solver/core/effects.hpp"
 #include "solver/core/first_collision.hpp"
-#include "solver/core/materials.hpp"
 #include "solver/core/moments.hpp"
 #include "solver/core/problem_size.hpp"
-#include "solver/core/scene.hpp"
 #include "solver/core/transport_solver.hpp"
+#include "solver/problem/boundary_conditions.hpp"
+#include "solver/problem/materials.hpp"
+#include "solver/problem/scene.hpp"
 #include "solver/terms/refraction.hpp"
 
 namespace ordinate {

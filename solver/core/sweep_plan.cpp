@@ -3,8 +3,8 @@
 #include <algorithm>
 #include <cmath>
 
-#include "solver/core/boundary_conditions.hpp"
 #include "solver/linear/ranks.hpp"
+#include "solver/problem/boundary_conditions.hpp"
 #include "solver/terms/refraction.hpp"
 
 namespace ordinate {

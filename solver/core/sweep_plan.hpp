@@ -10,7 +10,7 @@
 #include <utility>
 #include <vector>
 
-#include "solver/core/transport_problem.hpp"
+#include "solver/problem/transport_problem.hpp"
 #include "solver/sweep/sweep_layout.hpp"
 
 namespace ordinate {

@@ -6,8 +6,8 @@
 #include <stdexcept>
 #include <utility>
 
-#include "solver/core/phase_space.hpp"
 #include "solver/linear/ranks.hpp"
+#include "solver/problem/phase_space.hpp"
 #include "solver/terms/frequency_shift.hpp"
 
 namespace ordinate {

@@ -13,6 +13,7 @@
 #include <sstream>
 
 #include "solver/io/deck_table.hpp"
+#include "solver/terms/registry.hpp"
 
 namespace ordinate::io {
 namespace deck {

@@ -8,6 +8,7 @@
 #include "solver/core/reference_check.hpp"
 #include "solver/io/atomic_file.hpp"
 #include "solver/io/json_writer.hpp"
+#include "solver/terms/registry.hpp"
 
 namespace ordinate::io {
 namespace {

@@ -6,7 +6,7 @@
 #include <cstring>
 #include <stdexcept>
 
-#include "solver/core/memory.hpp"
+#include "solver/linear/memory.hpp"
 
 namespace ordinate::linear {
 namespace {
@@ -14,7 +14,7 @@ namespace {
 bool started = false;
 
 // PETSc's vectors (GMRES directions, DSA and diffusion vectors) are fields too: they take
-// the same memory as the C++ side (solver/core/memory.hpp says why). PETSc needs
+// the same memory as the C++ side (solver/linear/memory.hpp says why). PETSc needs
 // PETSC_MEMALIGN (16) bytes of alignment, which malloc and the 2 MiB blocks give.
 PetscErrorCode allocate(size_t bytes, PetscBool clear, int, const char[], const char[],
                         void** result) {

@@ -20,7 +20,7 @@
 #include <cstdint>
 #include <vector>
 
-#include "solver/core/scene.hpp"
+#include "solver/problem/scene.hpp"
 
 namespace ordinate::sweep {
 

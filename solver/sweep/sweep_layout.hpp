@@ -9,7 +9,7 @@
 // reflective on one side reads the outflow of its partners within the same pass.
 //
 // Arrays of the whole phase space (angular flux, per-ordinate sources and
-// coefficients) stay [bin][ordinate][cell] (solver/core/phase_space.hpp says why): the
+// coefficients) stay [bin][ordinate][cell] (solver/problem/phase_space.hpp says why): the
 // kernel reaches them through one row pointer per lane. The per-batch arrays are
 // lane-innermost: face buffers [face cell][lane], bases [term][lane].
 

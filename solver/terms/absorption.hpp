@@ -6,7 +6,7 @@
 
 #include <optional>
 
-#include "solver/core/transport_problem.hpp"
+#include "solver/problem/transport_problem.hpp"
 #include "solver/terms/term.hpp"
 
 namespace ordinate {

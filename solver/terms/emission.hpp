@@ -7,7 +7,7 @@
 //   External: absent from the homogeneous (error) equations of the iterations.
 //   Test: tests/regression/analytic_test.cpp (infinite medium q / sigma_a), thermal_test.cpp.
 
-#include "solver/core/transport_problem.hpp"
+#include "solver/problem/transport_problem.hpp"
 #include "solver/terms/term.hpp"
 
 namespace ordinate {

@@ -7,7 +7,7 @@
 //   Test: tests/regression/transient_test.cpp (photons conserved, energy halved), the
 //   manufactured solution of the shift (first order in bins).
 
-#include "solver/core/transport_problem.hpp"
+#include "solver/problem/transport_problem.hpp"
 #include "solver/terms/term.hpp"
 
 namespace ordinate {

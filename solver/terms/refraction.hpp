@@ -18,8 +18,8 @@
 
 #include "mesh/grid.hpp"
 #include "quadrature/product_quadrature.hpp"
-#include "solver/core/materials.hpp"
-#include "solver/core/scene.hpp"
+#include "solver/problem/materials.hpp"
+#include "solver/problem/scene.hpp"
 #include "solver/sweep/sweep_kernel.hpp"
 #include "solver/terms/angular_reconstruction.hpp"
 #include "solver/terms/term.hpp"

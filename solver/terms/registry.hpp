@@ -18,22 +18,12 @@
 #include <string>
 #include <vector>
 
+#include "solver/problem/scene.hpp"
 #include "solver/terms/term.hpp"
 
 namespace ordinate {
 
 struct TransportProblem;
-
-/// The most terms that can be registered: the balance keeps their removals in a fixed
-/// array, so that it stays trivially copyable (checkpoints store it as bytes).
-inline constexpr std::size_t kMaxRegisteredTerms = 8;
-
-/// A registered term's deck table as read: its numbers by key and where the table is.
-struct DeckTermTable {
-  std::string section;
-  std::map<std::string, double> numbers;
-  std::string origin;  // "deck.toml:12"
-};
 
 struct TermRegistration {
   std::string section;            // the deck table [section]; also the term's name()

@@ -14,7 +14,7 @@
 #include <string>
 #include <vector>
 
-#include "solver/core/transport_problem.hpp"
+#include "solver/problem/transport_problem.hpp"
 #include "solver/terms/term.hpp"
 
 namespace ordinate {

@@ -15,7 +15,7 @@
 #include <string>
 #include <vector>
 
-#include "solver/core/phase_space.hpp"
+#include "solver/problem/phase_space.hpp"
 
 namespace ordinate {
 

@@ -5,6 +5,7 @@
 #include "solver/terms/emission.hpp"
 #include "solver/terms/first_collision_source.hpp"
 #include "solver/terms/frequency_shift.hpp"
+#include "solver/terms/registry.hpp"
 #include "solver/terms/time_derivative.hpp"
 
 namespace ordinate {

@@ -8,7 +8,7 @@
 #include <utility>
 #include <vector>
 
-#include "solver/core/transport_problem.hpp"
+#include "solver/problem/transport_problem.hpp"
 #include "solver/terms/absorption.hpp"
 #include "solver/terms/refraction.hpp"
 #include "solver/terms/scattering.hpp"

@@ -6,7 +6,7 @@
 //   coefficients of each step (solver/core/time_stepper.hpp).
 //   Test: tests/regression/transient_test.cpp (decay orders 1 and 2, 100x Courant steps).
 
-#include "solver/core/transport_problem.hpp"
+#include "solver/problem/transport_problem.hpp"
 #include "solver/terms/term.hpp"
 
 namespace ordinate {

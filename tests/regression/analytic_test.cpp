@@ -4,8 +4,8 @@
 #include <cmath>
 #include <numbers>
 
-#include "solver/core/planck.hpp"
 #include "solver/core/probes.hpp"
+#include "solver/problem/planck.hpp"
 #include "tests/support/deck_runner.hpp"
 
 using ordinate::testing::run_deck_text;

@@ -6,7 +6,7 @@
 #include <cmath>
 #include <numbers>
 
-#include "solver/core/planck.hpp"
+#include "solver/problem/planck.hpp"
 #include "tests/support/deck_runner.hpp"
 
 using namespace ordinate;

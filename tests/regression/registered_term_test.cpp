@@ -11,8 +11,8 @@
 #include <sstream>
 
 #include "solver/app/commands.hpp"
-#include "solver/core/transport_problem.hpp"
 #include "solver/io/deck_reader.hpp"
+#include "solver/problem/transport_problem.hpp"
 #include "solver/terms/registry.hpp"
 #include "tests/support/deck_runner.hpp"
 

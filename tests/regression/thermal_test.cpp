@@ -6,8 +6,8 @@
 #include <cstdio>
 #include <numbers>
 
-#include "solver/core/planck.hpp"
 #include "solver/io/deck_reader.hpp"
+#include "solver/problem/planck.hpp"
 #include "tests/support/deck_runner.hpp"
 
 using namespace ordinate;

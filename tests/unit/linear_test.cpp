@@ -7,9 +7,9 @@
 #include <cstdint>
 #include <random>
 
-#include "solver/core/memory.hpp"
 #include "solver/linear/graph_poisson.hpp"
 #include "solver/linear/krylov.hpp"
+#include "solver/linear/memory.hpp"
 #include "solver/linear/petsc_runtime.hpp"
 
 namespace ordinate {

@@ -1,5 +1,5 @@
 // Bin-integrated Planck radiance against quadrature and the Stefan-Boltzmann law.
-#include "solver/core/planck.hpp"
+#include "solver/problem/planck.hpp"
 
 #include <gtest/gtest.h>
 

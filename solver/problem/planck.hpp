@@ -6,7 +6,7 @@
 // pi^4/15 - F(x) = sum_n e^{-n x} (x^3/n + 3 x^2/n^2 + 6 x/n^3 + 6/n^4) above, so that
 // narrow bins far in the Wien tail lose no digits to cancellation.
 
-#include "solver/core/scene.hpp"
+#include "solver/problem/scene.hpp"
 
 namespace ordinate {
 

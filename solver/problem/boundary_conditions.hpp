@@ -10,8 +10,8 @@
 
 #include "mesh/grid.hpp"
 #include "quadrature/product_quadrature.hpp"
-#include "solver/core/materials.hpp"
-#include "solver/core/scene.hpp"
+#include "solver/problem/materials.hpp"
+#include "solver/problem/scene.hpp"
 
 namespace ordinate {
 

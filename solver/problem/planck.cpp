@@ -1,4 +1,4 @@
-#include "solver/core/planck.hpp"
+#include "solver/problem/planck.hpp"
 
 #include <cmath>
 #include <numbers>

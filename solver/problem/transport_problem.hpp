@@ -6,10 +6,9 @@
 
 #include "mesh/grid.hpp"
 #include "quadrature/product_quadrature.hpp"
-#include "solver/core/boundary_conditions.hpp"
-#include "solver/core/materials.hpp"
-#include "solver/core/scene.hpp"
-#include "solver/terms/registry.hpp"
+#include "solver/problem/boundary_conditions.hpp"
+#include "solver/problem/materials.hpp"
+#include "solver/problem/scene.hpp"
 
 namespace ordinate {
 

@@ -1,4 +1,4 @@
-#include "solver/core/memory.hpp"
+#include "solver/linear/memory.hpp"
 
 #include <sys/mman.h>
 

@@ -1,4 +1,4 @@
-#include "solver/core/boundary_conditions.hpp"
+#include "solver/problem/boundary_conditions.hpp"
 
 #include <algorithm>
 #include <bit>
@@ -8,7 +8,7 @@
 #include <limits>
 #include <numbers>
 
-#include "solver/core/planck.hpp"
+#include "solver/problem/planck.hpp"
 
 namespace ordinate {
 

@@ -5,13 +5,13 @@
 #include <array>
 #include <cstddef>
 #include <glm/vec3.hpp>
+#include <map>
 #include <memory>
 #include <optional>
 #include <string>
 #include <vector>
 
 #include "quadrature/product_quadrature.hpp"
-#include "solver/terms/registry.hpp"
 
 namespace ordinate {
 
@@ -141,6 +141,17 @@ struct LineSpec {
   glm::dvec3 from{0.0}, to{0.0};
   int points = 101;
   bool per_bin = false;
+};
+
+/// The most terms that can be registered: the balance keeps their removals in a fixed
+/// array, so that it stays trivially copyable (checkpoints store it as bytes).
+inline constexpr std::size_t kMaxRegisteredTerms = 8;
+
+/// A registered term's deck table as read: its numbers by key and where the table is.
+struct DeckTermTable {
+  std::string section;
+  std::map<std::string, double> numbers;
+  std::string origin;  // "deck.toml:12"
 };
 
 struct Scene {

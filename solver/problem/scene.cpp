@@ -1,4 +1,4 @@
-#include "solver/core/scene.hpp"
+#include "solver/problem/scene.hpp"
 
 #include <algorithm>
 #include <cmath>

@@ -8,7 +8,7 @@
 
 #include "mesh/grid.hpp"
 #include "quadrature/product_quadrature.hpp"
-#include "solver/core/scene.hpp"
+#include "solver/problem/scene.hpp"
 
 namespace ordinate {
 

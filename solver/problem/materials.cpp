@@ -1,4 +1,4 @@
-#include "solver/core/materials.hpp"
+#include "solver/problem/materials.hpp"
 
 #include <muParser.h>
 
@@ -7,8 +7,8 @@
 #include <numbers>
 #include <string>
 
-#include "solver/core/phase_space.hpp"
-#include "solver/core/planck.hpp"
+#include "solver/problem/phase_space.hpp"
+#include "solver/problem/planck.hpp"
 
 namespace ordinate {
 namespace {

@@ -19,23 +19,17 @@ extern "C" void stop_on_signal(int signal) {
   std::signal(signal, SIG_DFL);
 }
 
-}  // namespace
+/// The deck and the options `run` and `check` share.
+void add_common(CLI::App* sub, ordinate::app::RunArguments& args) {
+  sub->add_option("deck", args.deck, "input deck (TOML)")->required()->check(CLI::ExistingFile);
+  sub->add_option("--set", args.overrides, "override a deck key: key.path=value (repeatable)");
+  sub->add_option("--threads", args.threads, "OpenMP threads (default: all)")
+      ->check(CLI::NonNegativeNumber);
+}
 
-int main(int argc, char** argv) {
-  std::signal(SIGINT, stop_on_signal);
-  std::signal(SIGTERM, stop_on_signal);
-  CLI::App cli{"Ordinate: phase-space radiative transfer solver"};
-  cli.require_subcommand(1);
-  ordinate::app::RunArguments args;
-
-  auto add_common = [&args](CLI::App* sub) {
-    sub->add_option("deck", args.deck, "input deck (TOML)")->required()->check(CLI::ExistingFile);
-    sub->add_option("--set", args.overrides, "override a deck key: key.path=value (repeatable)");
-    sub->add_option("--threads", args.threads, "OpenMP threads (default: all)")
-        ->check(CLI::NonNegativeNumber);
-  };
+CLI::App* add_run(CLI::App& cli, ordinate::app::RunArguments& args) {
   CLI::App* run = cli.add_subcommand("run", "solve a deck and write its output");
-  add_common(run);
+  add_common(run, args);
   run->add_option("--out", args.out_dir, "output directory (default: runs/<problem.name>)");
   run->add_flag("--quiet", args.quiet, "no progress or summary on the terminal");
   run->add_option(
@@ -51,8 +45,12 @@ int main(int argc, char** argv) {
                   "continue a transient run from DIR/NAME.checkpoint (output.checkpoint_every), "
                   "writing into DIR")
       ->check(CLI::ExistingDirectory);
+  return run;
+}
+
+CLI::App* add_check(CLI::App& cli, ordinate::app::RunArguments& args) {
   CLI::App* check = cli.add_subcommand("check", "validate a deck and print its size and effects");
-  add_common(check);
+  add_common(check, args);
   check
       ->add_option("--field-memory", args.field_memory_mib,
                    "MiB of fields check may hold for an exact report (default: min(1024, a quarter "
@@ -66,7 +64,10 @@ int main(int argc, char** argv) {
                    "would choose, its predicted error, time and memory")
       ->check(CLI::Range(1e-12, 0.5));
 
-  ordinate::app::StudyArguments study_args;
+  return check;
+}
+
+CLI::App* add_study(CLI::App& cli, ordinate::app::StudyArguments& study_args) {
   CLI::App* study =
       cli.add_subcommand("study", "refine axes and schemes; tables and work-precision plots");
   study->add_option("deck", study_args.deck, "input deck (TOML)")
@@ -94,17 +95,15 @@ int main(int argc, char** argv) {
           "time each level as the minimum of N runs (default 3; a level past 10 s runs once)")
       ->check(CLI::Range(1, 100));
 
-  // Command-line errors exit 1 like deck errors (CLI11's own codes are 105-114); --help 0.
-  try {
-    cli.parse(argc, argv);
-  } catch (const CLI::ParseError& e) {
-    const int code = cli.exit(e);
-    return code == 0 ? 0 : 1;
-  }
-  // Under mpirun every rank starts MPI together, and only rank 0 speaks (every rank
-  // reaches the same verdict on a deck, so the others' messages would only repeat it).
-  // `check` reports the decomposition, `run` and `study` solve scenes split across ranks
-  // (solver/app/distributed.hpp); --target-error is refused before any rank reads the deck.
+  return study;
+}
+
+/// Under mpirun every rank starts MPI together, and only rank 0 speaks (every rank
+/// reaches the same verdict on a deck, so the others' messages would only repeat it).
+/// `check` reports the decomposition, `run` and `study` solve scenes split across ranks
+/// (solver/app/distributed.hpp); --target-error is refused before any rank reads the
+/// deck. False: the command is refused (the message is printed).
+bool start_ranks(bool check, bool whole_run) {
   if (ordinate::linear::launched_by_mpi()) {
     ordinate::linear::ensure_petsc();
     if (ordinate::linear::rank() > 0) {
@@ -112,8 +111,7 @@ int main(int argc, char** argv) {
       std::freopen("/dev/null", "w", stderr);
     }
     const int ranks = ordinate::linear::rank_count();
-    const bool whole_run = (run->parsed() || study->parsed()) && args.target_error <= 0.0;
-    if (ranks > 1 && !check->parsed() && !whole_run) {
+    if (ranks > 1 && !check && !whole_run) {
       std::fprintf(
           stderr,
           "ordinate: error: started on %d MPI ranks, but %s is not yet distributed across ranks: "
@@ -121,9 +119,34 @@ int main(int argc, char** argv) {
           "as one process (without mpirun, or mpirun -np 1) and give it the machine's cores with "
           "--threads\n",
           ranks, "--target-error");
-      return 1;
+      return false;
     }
   }
+  return true;
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  std::signal(SIGINT, stop_on_signal);
+  std::signal(SIGTERM, stop_on_signal);
+  CLI::App cli{"Ordinate: phase-space radiative transfer solver"};
+  cli.require_subcommand(1);
+  ordinate::app::RunArguments args;
+
+  CLI::App* run = add_run(cli, args);
+  CLI::App* check = add_check(cli, args);
+  ordinate::app::StudyArguments study_args;
+  CLI::App* study = add_study(cli, study_args);
+  // Command-line errors exit 1 like deck errors (CLI11's own codes are 105-114); --help 0.
+  try {
+    cli.parse(argc, argv);
+  } catch (const CLI::ParseError& e) {
+    const int code = cli.exit(e);
+    return code == 0 ? 0 : 1;
+  }
+  const bool whole_run = (run->parsed() || study->parsed()) && args.target_error <= 0.0;
+  if (!start_ranks(check->parsed(), whole_run)) return 1;
   if (study->parsed()) return ordinate::app::study_command(study_args);
   if (run->parsed())
     return args.target_error > 0.0 ? ordinate::app::run_to_target(args)

@@ -114,6 +114,132 @@ int run_steady(const RunArguments& args, Simulation& sim, io::RunTimings timings
   return finish(args, sim, result, balance, dir, moments, timings, nullptr);
 }
 
+/// What a transient run has written and measured so far (a checkpoint keeps it).
+struct TransientState {
+  io::TransientRecord record;
+  std::vector<std::pair<double, std::string>> pvd;  // the time levels written
+  std::vector<io::ProbeSample> series;              // the probes at every time level
+  std::vector<double> last_moments;
+  Balance last_balance;
+};
+
+/// A transient run's record before its first step, and its initial moments (the whole
+/// grid's, gathered from the blocks of a distributed run).
+TransientState start_of(const Scene& scene, TimeStepper& stepper, RankBlock* block) {
+  TransientState st;
+  st.last_moments =
+      block ? block->gather(stepper.initial_moments(), static_cast<std::size_t>(kOutputMoments))
+            : stepper.initial_moments();
+  st.record = {scene.time.scheme == TimeScheme::bdf2 ? "bdf2" : "backward_euler",
+               stepper.step_length(),
+               scene.time.start,
+               scene.time.end,
+               stepper.step_count(),
+               {},
+               {},
+               0.0,
+               0,
+               0};
+  return st;
+}
+
+/// How the ranks shared a distributed transient (gathered on rank 0).
+RanksRecord ranks_record(RankBlock& block, double own_sweep_seconds, double solve_seconds) {
+  RanksRecord ranks;
+  ranks.ranks = linear::rank_count();
+  ranks.process_grid = block.decomposition().ranks;
+  ranks.cells =
+      linear::gather_on_root({static_cast<double>(block.simulation().grid().cell_count())});
+  ranks.sweep_seconds = linear::gather_on_root({own_sweep_seconds});
+  ranks.solve_seconds = linear::gather_on_root({solve_seconds});
+  return ranks;
+}
+
+/// Continues where a checkpoint left off: the stepper's state (each rank's block of it),
+/// the record, time levels, probe series and last moments; returns the time levels to keep.
+std::vector<std::string> resume_transient(const RunArguments& args, const Scene& scene,
+                                          const std::string& fingerprint, RankBlock* block,
+                                          TimeStepper& stepper, TransientState& st) {
+  const bool distributed = block != nullptr;
+  std::vector<std::string> keep;
+  if (!args.out_dir.empty() &&
+      std::filesystem::path(args.out_dir) != std::filesystem::path(args.restart_dir))
+    throw RestartRefused("--restart writes into the checkpoint's directory " + args.restart_dir +
+                         "; drop --out");
+  io::Checkpoint c;
+  try {
+    c = io::read_checkpoint(std::filesystem::path(args.restart_dir) / (scene.name + ".checkpoint"));
+  } catch (const std::runtime_error& e) {
+    throw RestartRefused(e.what());
+  }
+  if (c.fingerprint != fingerprint)
+    throw RestartRefused("the checkpoint in " + args.restart_dir + " is of another run (" +
+                         c.fingerprint + "; this one: " + fingerprint +
+                         "): restart with the same deck, --set options and --threads");
+  const int from = c.state.step;
+  if (distributed) {  // each rank continues its block
+    c.state.psi = block->block_of(c.state.psi, 1);
+    c.state.psi_previous = block->block_of(c.state.psi_previous, 1);
+  }
+  try {
+    stepper.resume(std::move(c.state));
+  } catch (const std::invalid_argument& e) {
+    throw RestartRefused(args.restart_dir + ": " + e.what());
+  }
+  st.record.output_times = std::move(c.record.output_times);
+  st.record.history = std::move(c.record.history);
+  st.record.sweeps = c.record.sweeps;
+  st.record.sweep_seconds = c.record.sweep_seconds;
+  st.record.restarted_from = from;
+  st.pvd = std::move(c.pvd);
+  st.series = std::move(c.series);
+  st.last_moments = std::move(c.last_moments);
+  st.last_balance = c.last_balance;
+  for (const auto& level : st.pvd) keep.push_back(level.second);
+  if (!args.quiet)
+    std::printf("restart: from step %d of %d (t = %.6g)\n", from, stepper.step_count(),
+                st.record.history.back().time);
+  return keep;
+}
+
+/// A transient run's end on rank 0: the files it wrote, CSV line-outs and probe series,
+/// the error bars of the final time level where asked, summary.json and the last line.
+int end_transient(const RunArguments& args, const Simulation& sim, const std::filesystem::path& dir,
+                  TransientState& st, const SolveResult& result, io::RunTimings timings,
+                  const RanksRecord* ranks, double output_seconds, Clock::time_point t_solve,
+                  int step_count) {
+  const Scene& scene = sim.scene();
+  std::vector<std::string> files;
+  if (scene.write_vtk) {
+    files.push_back(scene.name + ".pvd");
+    for (const auto& level : st.pvd)
+      for (const std::string& f : levels_listed(dir, scene.name, {level.second}))
+        files.push_back(f);
+  }
+  if (std::filesystem::exists(dir / (scene.name + ".checkpoint")))
+    files.push_back(scene.name + ".checkpoint");
+  const auto t_csv = Clock::now();
+  write_csv_files(dir, sim, st.last_moments, &st.series, files);
+  output_seconds += since(t_csv);
+  timings.solve_seconds = since(t_solve) - output_seconds;
+  timings.output_seconds = output_seconds;
+  const MomentFields final_moments = moments_of(sim, st.last_moments);
+  const bool completed = static_cast<int>(st.record.history.size()) == step_count;
+  const std::optional<ErrorEstimate> estimate =
+      completed ? error_estimate(args, sim, result, final_moments, st.last_balance,
+                                 timings.setup_seconds + timings.solve_seconds)
+                : std::nullopt;
+  if (estimate && !estimate->cell_error.empty() &&
+      scene.write_vtk)  // the final time level again, now with its error (this run wrote it)
+    io::write_vti(dir, scene.name, static_cast<int>(st.pvd.size()) - 1, st.pvd.back().first,
+                  sim.grid(), final_moments, sim.materials(), sim.bins(), scene.units,
+                  error_arrays(estimate, scene.units));
+  io::write_summary(dir / "summary.json", sim, result, final_moments, st.last_balance, timings,
+                    &st.record, files, estimate ? &*estimate : nullptr,
+                    summary_records(args, ranks, scene.dimension));
+  return finish(args, sim, result, st.last_balance, dir, final_moments, timings, &st.record);
+}
+
 int run_transient(const RunArguments& args, Simulation& sim, io::RunTimings timings) {
   const Scene& scene = sim.scene();
   // Across ranks each steps its block (solver/app/distributed.hpp); rank 0 gathers every
@@ -122,67 +248,13 @@ int run_transient(const RunArguments& args, Simulation& sim, io::RunTimings timi
   std::unique_ptr<RankBlock> block;
   if (distributed) block = std::make_unique<RankBlock>(sim, sim.options().threads);
   TimeStepper stepper(distributed ? block->simulation() : sim);
-  io::TransientRecord record{scene.time.scheme == TimeScheme::bdf2 ? "bdf2" : "backward_euler",
-                             stepper.step_length(),
-                             scene.time.start,
-                             scene.time.end,
-                             stepper.step_count(),
-                             {},
-                             {},
-                             0.0,
-                             0,
-                             0};
+  TransientState st = start_of(scene, stepper, block.get());
   const std::string fingerprint =
       io::run_fingerprint(args.deck, args.overrides, sim.size().unknowns(), stepper.step_count(),
                           stepper.step_length(), sim.options().threads);
-  std::vector<std::pair<double, std::string>> pvd;
-  std::vector<io::ProbeSample> series;  // the probes at every time level: a time series
-  std::vector<double> last_moments =    // until a step completes
-      distributed
-          ? block->gather(stepper.initial_moments(), static_cast<std::size_t>(kOutputMoments))
-          : stepper.initial_moments();
-  Balance last_balance;
   std::vector<std::string> keep;
-  if (!args.restart_dir.empty()) {  // continue where the checkpoint left off
-    if (!args.out_dir.empty() &&
-        std::filesystem::path(args.out_dir) != std::filesystem::path(args.restart_dir))
-      throw RestartRefused("--restart writes into the checkpoint's directory " + args.restart_dir +
-                           "; drop --out");
-    io::Checkpoint c;
-    try {
-      c = io::read_checkpoint(std::filesystem::path(args.restart_dir) /
-                              (scene.name + ".checkpoint"));
-    } catch (const std::runtime_error& e) {
-      throw RestartRefused(e.what());
-    }
-    if (c.fingerprint != fingerprint)
-      throw RestartRefused("the checkpoint in " + args.restart_dir + " is of another run (" +
-                           c.fingerprint + "; this one: " + fingerprint +
-                           "): restart with the same deck, --set options and --threads");
-    const int from = c.state.step;
-    if (distributed) {  // each rank continues its block
-      c.state.psi = block->block_of(c.state.psi, 1);
-      c.state.psi_previous = block->block_of(c.state.psi_previous, 1);
-    }
-    try {
-      stepper.resume(std::move(c.state));
-    } catch (const std::invalid_argument& e) {
-      throw RestartRefused(args.restart_dir + ": " + e.what());
-    }
-    record.output_times = std::move(c.record.output_times);
-    record.history = std::move(c.record.history);
-    record.sweeps = c.record.sweeps;
-    record.sweep_seconds = c.record.sweep_seconds;
-    record.restarted_from = from;
-    pvd = std::move(c.pvd);
-    series = std::move(c.series);
-    last_moments = std::move(c.last_moments);
-    last_balance = c.last_balance;
-    for (const auto& level : pvd) keep.push_back(level.second);
-    if (!args.quiet)
-      std::printf("restart: from step %d of %d (t = %.6g)\n", from, stepper.step_count(),
-                  record.history.back().time);
-  }
+  if (!args.restart_dir.empty())
+    keep = resume_transient(args, scene, fingerprint, block.get(), stepper, st);
   const std::optional<std::filesystem::path> dir_or_refused = output_dir_on_root(args, scene, keep);
   if (!dir_or_refused) return 1;
   const std::filesystem::path dir = *dir_or_refused;
@@ -194,31 +266,31 @@ int run_transient(const RunArguments& args, Simulation& sim, io::RunTimings timi
   auto write = [&](double t, const std::vector<double>& raw, const std::vector<double>& block_raw) {
     if (!root && !pieces) return;
     const auto t0 = Clock::now();
-    if (root) record.output_times.push_back(t);
+    if (root) st.record.output_times.push_back(t);
     if (scene.write_vtk) {
-      const int level = static_cast<int>(pvd.size());
-      pvd.push_back(
+      const int level = static_cast<int>(st.pvd.size());
+      st.pvd.push_back(
           {t, pieces ? block->write_pieces(dir, level, t, block_raw)
                      : io::write_vti(dir, scene.name, level, t, sim.grid(), moments_of(sim, raw),
                                      sim.materials(), sim.bins(), scene.units)
                            .filename()
                            .string()});
-      if (root) io::write_pvd(dir, scene.name, pvd);
+      if (root) io::write_pvd(dir, scene.name, st.pvd);
     }
     output_seconds += since(t0);
   };
   if (args.restart_dir.empty()) {
-    write(scene.time.start, last_moments, stepper.initial_moments());
+    write(scene.time.start, st.last_moments, stepper.initial_moments());
     if (root && !scene.probes.empty())
-      series.push_back(io::sample_probes(scene.time.start, scene.probes, sim.grid(),
-                                         moments_of(sim, last_moments)));
+      st.series.push_back(io::sample_probes(scene.time.start, scene.probes, sim.grid(),
+                                            moments_of(sim, st.last_moments)));
   }
   const int every = scene.time.checkpoint_every;
   auto checkpoint = [&](TimeStepper::State state) {
     const auto t0 = Clock::now();
-    io::write_checkpoint(
-        dir / (scene.name + ".checkpoint"),
-        {fingerprint, std::move(state), record, pvd, series, last_moments, last_balance});
+    io::write_checkpoint(dir / (scene.name + ".checkpoint"),
+                         {fingerprint, std::move(state), st.record, st.pvd, st.series,
+                          st.last_moments, st.last_balance});
     output_seconds += since(t0);
   };
   const auto t_solve = Clock::now();
@@ -243,62 +315,30 @@ int run_transient(const RunArguments& args, Simulation& sim, io::RunTimings timi
       if (output_now) write(r.time, {}, r.result.moments);
       return;
     }
-    record.history.push_back({r.time, r.result.iterations, r.result.converged,
-                              balance.relative_imbalance(), balance.storage});
-    record.sweeps += r.result.sweeps;
-    record.sweep_seconds += r.result.sweep_seconds;
-    last_moments = std::move(raw);
-    last_balance = balance;
+    st.record.history.push_back({r.time, r.result.iterations, r.result.converged,
+                                 balance.relative_imbalance(), balance.storage});
+    st.record.sweeps += r.result.sweeps;
+    st.record.sweep_seconds += r.result.sweep_seconds;
+    st.last_moments = std::move(raw);
+    st.last_balance = balance;
     if (!scene.probes.empty())
-      series.push_back(
-          io::sample_probes(r.time, scene.probes, sim.grid(), moments_of(sim, last_moments)));
+      st.series.push_back(
+          io::sample_probes(r.time, scene.probes, sim.grid(), moments_of(sim, st.last_moments)));
     if (!args.quiet && isatty(fileno(stderr)))
       std::fprintf(stderr, "\r  step %d/%d  t = %.6g  iterations %d      ", r.step,
                    stepper.step_count(), r.time, r.result.iterations);
-    if (output_now) write(r.time, last_moments, r.result.moments);
+    if (output_now) write(r.time, st.last_moments, r.result.moments);
     if (checkpoint_now) checkpoint(std::move(state));
   });
   if (!args.quiet && isatty(fileno(stderr))) std::fputc('\n', stderr);
   RanksRecord ranks;
   if (distributed) {
     sum_faces_over_ranks(result);
-    ranks.ranks = linear::rank_count();
-    ranks.process_grid = block->decomposition().ranks;
-    ranks.cells =
-        linear::gather_on_root({static_cast<double>(block->simulation().grid().cell_count())});
-    ranks.sweep_seconds = linear::gather_on_root({own_sweep_seconds});
-    ranks.solve_seconds = linear::gather_on_root({since(t_solve)});
+    ranks = ranks_record(*block, own_sweep_seconds, since(t_solve));
     if (!root) return result.converged ? 0 : 2;
   }
-  std::vector<std::string> files;
-  if (scene.write_vtk) {
-    files.push_back(scene.name + ".pvd");
-    for (const auto& level : pvd)
-      for (const std::string& f : levels_listed(dir, scene.name, {level.second}))
-        files.push_back(f);
-  }
-  if (std::filesystem::exists(dir / (scene.name + ".checkpoint")))
-    files.push_back(scene.name + ".checkpoint");
-  const auto t_csv = Clock::now();
-  write_csv_files(dir, sim, last_moments, &series, files);
-  output_seconds += since(t_csv);
-  timings.solve_seconds = since(t_solve) - output_seconds;
-  timings.output_seconds = output_seconds;
-  const MomentFields final_moments = moments_of(sim, last_moments);
-  const bool completed = static_cast<int>(record.history.size()) == stepper.step_count();
-  const std::optional<ErrorEstimate> estimate =
-      completed ? error_estimate(args, sim, result, final_moments, last_balance,
-                                 timings.setup_seconds + timings.solve_seconds)
-                : std::nullopt;
-  if (estimate && !estimate->cell_error.empty() &&
-      scene.write_vtk)  // the final time level again, now with its error (this run wrote it)
-    io::write_vti(dir, scene.name, static_cast<int>(pvd.size()) - 1, pvd.back().first, sim.grid(),
-                  final_moments, sim.materials(), sim.bins(), scene.units,
-                  error_arrays(estimate, scene.units));
-  io::write_summary(dir / "summary.json", sim, result, final_moments, last_balance, timings,
-                    &record, files, estimate ? &*estimate : nullptr,
-                    summary_records(args, distributed ? &ranks : nullptr, scene.dimension));
-  return finish(args, sim, result, last_balance, dir, final_moments, timings, &record);
+  return end_transient(args, sim, dir, st, result, timings, distributed ? &ranks : nullptr,
+                       output_seconds, t_solve, stepper.step_count());
 }
 
 }  // namespace

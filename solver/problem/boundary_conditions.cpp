@@ -38,7 +38,6 @@ BoundaryConditions::BoundaryConditions(const Scene& scene, const mesh::Structure
 
   // Black walls in contact with a medium of index eta_w emit eta_w^2 B (face cells in the
   // kernel's order: x faces [k][j], y faces [k][i], z faces [j][i]).
-  const auto n = grid.cell_counts();
   for (int f = 0; f < 2 * dim; ++f) {
     const std::vector<double>& w = wall_eta[static_cast<std::size_t>(f)];
     if (!specs_[f].temperature ||
@@ -59,85 +58,95 @@ BoundaryConditions::BoundaryConditions(const Scene& scene, const mesh::Structure
   // Beams carry the flux F dnu on the ordinates nearest the beam direction (see
   // beam_ordinates in the header): their net flux points the way asked, within the
   // resolved plane (or line), as a beam of a 2D (1D) scene must.
-  for (int f = 0; f < 2 * dim; ++f) {
-    if (specs_[f].kind != FaceKind::beam) continue;
-    const int axis = f / 2;
-    const double inward = f % 2 == 0 ? 1.0 : -1.0;
-    // Nearest: the largest cosine to the beam; in 1D the closest normal cosine, the only
-    // part of a direction a slab resolves (the azimuths come in as mirror images below).
-    double best = -std::numeric_limits<double>::infinity();
-    std::size_t nearest = 0;
-    const glm::dvec3 unit = glm::normalize(specs_[f].direction);
+  for (int f = 0; f < 2 * dim; ++f)
+    if (specs_[f].kind == FaceKind::beam) build_beam(f, grid);
+  build_sweep_order(scene);
+}
+
+void BoundaryConditions::build_beam(int f, const mesh::StructuredGrid& grid) {
+  const int dim = grid.dimension();
+  const auto n = grid.cell_counts();
+  const quadrature::ProductQuadrature& quadrature = quadrature_;
+  const int axis = f / 2;
+  const double inward = f % 2 == 0 ? 1.0 : -1.0;
+  // Nearest: the largest cosine to the beam; in 1D the closest normal cosine, the only
+  // part of a direction a slab resolves (the azimuths come in as mirror images below).
+  double best = -std::numeric_limits<double>::infinity();
+  std::size_t nearest = 0;
+  const glm::dvec3 unit = glm::normalize(specs_[f].direction);
+  for (std::size_t d = 0; d < ordinates_; ++d) {
+    const glm::dvec3& w = quadrature[d].omega;
+    if (inward * w[axis] <= 0.0) continue;
+    const double closeness = dim == 1 ? -std::abs(w[axis] - unit[axis]) : glm::dot(w, unit);
+    if (closeness > best) best = closeness, nearest = d;
+  }
+  // Flux shares: in 2D split between the azimuthal neighbours of the nearest polar
+  // level that bracket the beam, so that sum_d share_d omega_d / |omega_d,n| (the
+  // direction of the net flux) has no component across the asked direction.
+  std::vector<std::pair<std::size_t, double>> shares{{nearest, 1.0}};
+  const glm::dvec3 asked = specs_[f].direction;
+  if (dim == 2) {
+    const glm::dvec3 t = glm::normalize(glm::dvec3(asked.x, asked.y, 0.0));
+    const glm::dvec3 across(-t.y, t.x, 0.0);
+    auto lateral = [&](std::size_t d) {  // the in-plane component across t of omega / |omega_n|
+      const glm::dvec3& w = quadrature[d].omega;
+      return glm::dot(w, across) / std::abs(w[axis]);
+    };
+    std::size_t below = ordinates_, above = ordinates_;
     for (std::size_t d = 0; d < ordinates_; ++d) {
       const glm::dvec3& w = quadrature[d].omega;
-      if (inward * w[axis] <= 0.0) continue;
-      const double closeness = dim == 1 ? -std::abs(w[axis] - unit[axis]) : glm::dot(w, unit);
-      if (closeness > best) best = closeness, nearest = d;
+      if (inward * w[axis] <= 0.0 || quadrature[d].mu != quadrature[nearest].mu ||
+          glm::dot(w, t) <= 0.0)
+        continue;
+      const double a = glm::dot(w, across);
+      if (a <= 0.0 && (below == ordinates_ || a > glm::dot(quadrature[below].omega, across)))
+        below = d;
+      if (a >= 0.0 && (above == ordinates_ || a < glm::dot(quadrature[above].omega, across)))
+        above = d;
     }
-    // Flux shares: in 2D split between the azimuthal neighbours of the nearest polar
-    // level that bracket the beam, so that sum_d share_d omega_d / |omega_d,n| (the
-    // direction of the net flux) has no component across the asked direction.
-    std::vector<std::pair<std::size_t, double>> shares{{nearest, 1.0}};
-    const glm::dvec3 asked = specs_[f].direction;
-    if (dim == 2) {
-      const glm::dvec3 t = glm::normalize(glm::dvec3(asked.x, asked.y, 0.0));
-      const glm::dvec3 across(-t.y, t.x, 0.0);
-      auto lateral = [&](std::size_t d) {  // the in-plane component across t of omega / |omega_n|
-        const glm::dvec3& w = quadrature[d].omega;
-        return glm::dot(w, across) / std::abs(w[axis]);
-      };
-      std::size_t below = ordinates_, above = ordinates_;
-      for (std::size_t d = 0; d < ordinates_; ++d) {
-        const glm::dvec3& w = quadrature[d].omega;
-        if (inward * w[axis] <= 0.0 || quadrature[d].mu != quadrature[nearest].mu ||
-            glm::dot(w, t) <= 0.0)
-          continue;
-        const double a = glm::dot(w, across);
-        if (a <= 0.0 && (below == ordinates_ || a > glm::dot(quadrature[below].omega, across)))
-          below = d;
-        if (a >= 0.0 && (above == ordinates_ || a < glm::dot(quadrature[above].omega, across)))
-          above = d;
-      }
-      if (below != ordinates_ && above != ordinates_ && below != above) {
-        const double lb = lateral(below), la = lateral(above);
-        const double share_below = la / (la - lb);
-        shares = {{below, share_below}, {above, 1.0 - share_below}};
-      }
-    }
-    std::vector<std::size_t>& carriers = beam_ordinates_[f];
-    beam_radiance_[f].assign(ordinates_, 0.0);
-    for (const auto& [d0, share] : shares) {
-      std::vector<std::size_t> images{d0};
-      for (int unresolved = dim; unresolved < 3; ++unresolved)
-        for (std::size_t i = 0, n_before = images.size(); i < n_before; ++i) {
-          const std::size_t mirror = quadrature.reflected(unresolved, images[i]);
-          if (std::find(images.begin(), images.end(), mirror) == images.end())
-            images.push_back(mirror);
-        }
-      // Mirror images share the weight and the face-normal cosine: equal radiances.
-      for (std::size_t d : images) {
-        const quadrature::Ordinate& o = quadrature[d];
-        beam_radiance_[f][d] = share / static_cast<double>(images.size()) * specs_[f].normal_flux /
-                               (o.weight * std::abs(o.omega[axis]));
-        carriers.push_back(d);
-      }
-    }
-    if (specs_[f].window) {  // face cells whose centres lie in the window (other axes)
-      const auto& [lo, hi] = *specs_[f].window;
-      for (std::size_t k = 0; k < n[2]; ++k)
-        for (std::size_t j = 0; j < n[1]; ++j)
-          for (std::size_t i = 0; i < n[0]; ++i) {
-            const std::size_t ijk[3] = {i, j, k};
-            if (ijk[axis] != (f % 2 ? n[axis] - 1 : 0)) continue;
-            const glm::dvec3 p = grid.cell_center(i, j, k);
-            bool inside = true;
-            for (int a = 0; a < dim; ++a)
-              if (a != axis) inside = inside && p[a] >= lo[a] && p[a] <= hi[a];
-            beam_lit_[f].push_back(inside ? 1 : 0);
-          }
+    if (below != ordinates_ && above != ordinates_ && below != above) {
+      const double lb = lateral(below), la = lateral(above);
+      const double share_below = la / (la - lb);
+      shares = {{below, share_below}, {above, 1.0 - share_below}};
     }
   }
+  std::vector<std::size_t>& carriers = beam_ordinates_[f];
+  beam_radiance_[f].assign(ordinates_, 0.0);
+  for (const auto& [d0, share] : shares) {
+    std::vector<std::size_t> images{d0};
+    for (int unresolved = dim; unresolved < 3; ++unresolved)
+      for (std::size_t i = 0, n_before = images.size(); i < n_before; ++i) {
+        const std::size_t mirror = quadrature.reflected(unresolved, images[i]);
+        if (std::find(images.begin(), images.end(), mirror) == images.end())
+          images.push_back(mirror);
+      }
+    // Mirror images share the weight and the face-normal cosine: equal radiances.
+    for (std::size_t d : images) {
+      const quadrature::Ordinate& o = quadrature[d];
+      beam_radiance_[f][d] = share / static_cast<double>(images.size()) * specs_[f].normal_flux /
+                             (o.weight * std::abs(o.omega[axis]));
+      carriers.push_back(d);
+    }
+  }
+  if (specs_[f].window) {  // face cells whose centres lie in the window (other axes)
+    const auto& [lo, hi] = *specs_[f].window;
+    for (std::size_t k = 0; k < n[2]; ++k)
+      for (std::size_t j = 0; j < n[1]; ++j)
+        for (std::size_t i = 0; i < n[0]; ++i) {
+          const std::size_t ijk[3] = {i, j, k};
+          if (ijk[axis] != (f % 2 ? n[axis] - 1 : 0)) continue;
+          const glm::dvec3 p = grid.cell_center(i, j, k);
+          bool inside = true;
+          for (int a = 0; a < dim; ++a)
+            if (a != axis) inside = inside && p[a] >= lo[a] && p[a] <= hi[a];
+          beam_lit_[f].push_back(inside ? 1 : 0);
+        }
+  }
+}
 
+void BoundaryConditions::build_sweep_order(const Scene& scene) {
+  const int dim = dimension_;
+  const quadrature::ProductQuadrature& quadrature = quadrature_;
   // Sweep order: the sign pattern of an ordinate over the active axes, with each axis's
   // "first" sign the one travelling toward a face reflective on one side only.
   std::array<double, 3> first_sign{1.0, 1.0, 1.0};

@@ -88,6 +88,10 @@ class BoundaryConditions {
   }
 
  private:
+  /// A beam on face f: the ordinates that carry it, their radiances and its window.
+  void build_beam(int f, const mesh::StructuredGrid& grid);
+  /// The direction groups and the stages their reflective faces order them in.
+  void build_sweep_order(const Scene& scene);
   std::size_t stored_index(std::size_t bin, std::size_t d) const { return bin * ordinates_ + d; }
 
   std::array<BoundarySpec, 6> specs_;

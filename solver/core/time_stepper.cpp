@@ -105,14 +105,119 @@ void TimeStepper::resume(State state) {
   psi_previous_ = std::move(state.psi_previous);
 }
 
+void TimeStepper::history_source(const StepWeights& w, const std::vector<double>& ng_now,
+                                 const std::vector<double>& ng_before, std::vector<double>& source,
+                                 int threads, bool parallel) const {
+  const std::size_t nc = sim_.grid().cell_count(), nd = sim_.quadrature().size(),
+                    nb = sim_.bins().count();
+  const bool bdf2 = w.bdf2;
+  const double h1 = w.h1, h2 = w.h2, inv = w.inv;
+  // Per bin and ordinate, a run of cells (an index split per value by / and % cost
+  // ~15 % of a transient run's time, measured on the line-source deck), the rows
+  // shared among the run's threads.
+  const auto rows = static_cast<std::ptrdiff_t>(nb * nd);
+#pragma omp parallel for schedule(static) num_threads(threads) if (parallel)
+  for (std::ptrdiff_t r = 0; r < rows; ++r) {
+    const std::size_t g = static_cast<std::size_t>(r) / nd;
+    const std::size_t base = static_cast<std::size_t>(r) * nc;
+    const double* n_now = ng_now.data() + g * nc;
+    const double* now = psi_.data() + base;
+    double* out = source.data() + base;
+    if (bdf2) {
+      const double* n_before = ng_before.data() + g * nc;
+      const double* before = psi_previous_.data() + base;
+#pragma omp simd
+      for (std::size_t c = 0; c < nc; ++c)
+        out[c] = (h1 * n_now[c] * now[c] + h2 * n_before[c] * before[c]) * inv;
+    } else {
+#pragma omp simd
+      for (std::size_t c = 0; c < nc; ++c) out[c] = h1 * n_now[c] * now[c] * inv;
+    }
+  }
+}
+
+void TimeStepper::add_step_balance(const StepWeights& w, const std::vector<double>& next,
+                                   const std::vector<double>& ng_now,
+                                   const std::vector<double>& ng_before,
+                                   const std::vector<double>& shift_loss, const TimeTerm& term,
+                                   int threads, bool parallel, Balance& balance) const {
+  const auto& quad = sim_.quadrature();
+  const MaterialFields& m = sim_.materials();
+  const std::size_t nc = sim_.grid().cell_count(), nd = quad.size(), nb = sim_.bins().count();
+  const PhaseShape shape{nb, nd, nc};
+  const double volume = sim_.grid().cell_volume();
+  const bool shifting = term.shifts();
+  const bool bdf2 = w.bdf2;
+  const double a0 = w.a0, h1 = w.h1, h2 = w.h2, inv = w.inv;
+  const auto rows = static_cast<std::ptrdiff_t>(nb * nd);
+  std::vector<double> row_storage(nb * nd, 0.0), row_content(nb * nd, 0.0);
+  // Each row's sums in parallel (no frequency shift: storage alone), then added up in
+  // row order as before, so the balance is bitwise the serial one.
+  if (!shifting) {
+#pragma omp parallel for schedule(static) num_threads(threads) if (parallel)
+    for (std::ptrdiff_t r = 0; r < rows; ++r) {
+      const std::size_t g = static_cast<std::size_t>(r) / nd,
+                        base = static_cast<std::size_t>(r) * nc;
+      double storage = 0.0, content = 0.0;
+      // The storage alone, in vector sums (a scalar sum's chain of adds was most of
+      // the stepper's own time on the line-source deck).
+      const double* ng_next = m.group_index.data() + g * nc;
+      const double* n_now = ng_now.data() + g * nc;
+      const double* level = next.data() + base;
+      const double* now = psi_.data() + base;
+      if (bdf2) {
+        const double* n_before = ng_before.data() + g * nc;
+        const double* before = psi_previous_.data() + base;
+#pragma omp simd reduction(+ : storage, content)
+        for (std::size_t c = 0; c < nc; ++c) {
+          storage +=
+              a0 * ng_next[c] * level[c] - h1 * n_now[c] * now[c] - h2 * n_before[c] * before[c];
+          content += std::abs(a0 * ng_next[c] * level[c]);
+        }
+      } else {
+#pragma omp simd reduction(+ : storage, content)
+        for (std::size_t c = 0; c < nc; ++c) {
+          storage += a0 * ng_next[c] * level[c] - h1 * n_now[c] * now[c];
+          content += std::abs(a0 * ng_next[c] * level[c]);
+        }
+      }
+      row_storage[static_cast<std::size_t>(r)] = storage;
+      row_content[static_cast<std::size_t>(r)] = content;
+    }
+  }
+  for (std::size_t g = 0; g < nb; ++g)
+    for (std::size_t d = 0; d < nd; ++d) {
+      const std::size_t base = shape.row(g, d);
+      double storage = 0.0, loss = 0.0, gain = 0.0, leakage = 0.0, content = 0.0;
+      if (!shifting) {
+        storage = row_storage[shape.row_number(g, d)];
+        content = row_content[shape.row_number(g, d)];
+      } else {
+        for (std::size_t c = 0; c < nc; ++c) {
+          const std::size_t gc = g * nc + c;
+          storage += a0 * m.group_index[gc] * next[base + c] - h1 * ng_now[gc] * psi_[base + c] -
+                     (bdf2 ? h2 * ng_before[gc] * psi_previous_[base + c] : 0.0);
+          content += std::abs(a0 * m.group_index[gc] * next[base + c]);
+          loss += shift_loss[gc] * next[base + c];
+          if (leaking_[gc]) leakage += shift_loss[gc] * next[base + c];
+          if (g + 1 < nb) gain += term.gain_from_above[gc] * next[shape.index(g + 1, d, c)];
+          if (g > 0) gain += term.gain_from_below[gc] * next[shape.index(g - 1, d, c)];
+        }
+      }
+      balance.storage += quad[d].weight * storage * volume * inv;
+      balance.storage_scale += quad[d].weight * content * volume * inv;
+      balance.frequency_gain += quad[d].weight * gain * volume;
+      balance.frequency_loss += quad[d].weight * loss * volume;
+      balance.frequency_leakage += quad[d].weight * leakage * volume;
+    }
+}
+
 SolveResult TimeStepper::run(const std::function<void(const StepReport&)>& on_step,
                              const IterationObserver& observer) {
   const Scene& s = sim_.scene();
   const auto& quad = sim_.quadrature();
   const MaterialFields& m = sim_.materials();  // follows set_time
-  const std::size_t nc = sim_.grid().cell_count(), nd = quad.size(), nb = sim_.bins().count();
-  const PhaseShape shape{nb, nd, nc};
-  const double volume = sim_.grid().cell_volume();
+  const std::size_t nc = sim_.grid().cell_count(), nb = sim_.bins().count();
   const bool refresh = sim_.time_dependent_fields();
   const bool shifting = FrequencyShift::needed(s);
   // The fields at the last completed level (and the one before it, for BDF2 and the
@@ -134,7 +239,6 @@ SolveResult TimeStepper::run(const std::function<void(const StepReport&)>& on_st
   SolveResult result;
   const int threads = std::max(1, sim_.threads());
   const bool parallel = threads > 1 && psi_.size() >= (std::size_t{1} << 16);
-  std::vector<double> row_storage(nb * nd, 0.0), row_content(nb * nd, 0.0);
   for (int step = first_step_; step <= steps_; ++step) {
     const bool bdf2 = s.time.scheme == TimeScheme::bdf2 && step > 1;
     const double a0 = bdf2 ? 1.5 : 1.0, h1 = bdf2 ? 2.0 : 1.0, h2 = bdf2 ? -0.5 : 0.0;
@@ -165,89 +269,11 @@ SolveResult TimeStepper::run(const std::function<void(const StepReport&)>& on_st
     const double inv = 1.0 / (speed_ * dt_);
     for (std::size_t gc = 0; gc < nb * nc; ++gc)
       term.removal[gc] = a0 * inv * m.group_index[gc] + shift_loss[gc];
-    // Per bin and ordinate, a run of cells (an index split per value by / and % cost
-    // ~15 % of a transient run's time, measured on the line-source deck), the rows
-    // shared among the run's threads.
-    const auto rows = static_cast<std::ptrdiff_t>(nb * nd);
-#pragma omp parallel for schedule(static) num_threads(threads) if (parallel)
-    for (std::ptrdiff_t r = 0; r < rows; ++r) {
-      const std::size_t g = static_cast<std::size_t>(r) / nd;
-      const std::size_t base = static_cast<std::size_t>(r) * nc;
-      const double* n_now = ng_now.data() + g * nc;
-      const double* now = psi_.data() + base;
-      double* out = term.source.data() + base;
-      if (bdf2) {
-        const double* n_before = ng_before.data() + g * nc;
-        const double* before = psi_previous_.data() + base;
-#pragma omp simd
-        for (std::size_t c = 0; c < nc; ++c)
-          out[c] = (h1 * n_now[c] * now[c] + h2 * n_before[c] * before[c]) * inv;
-      } else {
-#pragma omp simd
-        for (std::size_t c = 0; c < nc; ++c) out[c] = h1 * n_now[c] * now[c] * inv;
-      }
-    }
+    history_source({bdf2, a0, h1, h2, inv}, ng_now, ng_before, term.source, threads, parallel);
     result = sim_.solve(&term, observer);
     Balance balance = compute_balance(result, m, sim_.grid(), quad);
-    // Each row's sums in parallel (no frequency shift: storage alone), then added up in
-    // row order as before, so the balance is bitwise the serial one.
-    if (!shifting) {
-#pragma omp parallel for schedule(static) num_threads(threads) if (parallel)
-      for (std::ptrdiff_t r = 0; r < rows; ++r) {
-        const std::size_t g = static_cast<std::size_t>(r) / nd,
-                          base = static_cast<std::size_t>(r) * nc;
-        double storage = 0.0, content = 0.0;
-        // The storage alone, in vector sums (a scalar sum's chain of adds was most of
-        // the stepper's own time on the line-source deck).
-        const double* ng_next = m.group_index.data() + g * nc;
-        const double* n_now = ng_now.data() + g * nc;
-        const double* level = next.data() + base;
-        const double* now = psi_.data() + base;
-        if (bdf2) {
-          const double* n_before = ng_before.data() + g * nc;
-          const double* before = psi_previous_.data() + base;
-#pragma omp simd reduction(+ : storage, content)
-          for (std::size_t c = 0; c < nc; ++c) {
-            storage +=
-                a0 * ng_next[c] * level[c] - h1 * n_now[c] * now[c] - h2 * n_before[c] * before[c];
-            content += std::abs(a0 * ng_next[c] * level[c]);
-          }
-        } else {
-#pragma omp simd reduction(+ : storage, content)
-          for (std::size_t c = 0; c < nc; ++c) {
-            storage += a0 * ng_next[c] * level[c] - h1 * n_now[c] * now[c];
-            content += std::abs(a0 * ng_next[c] * level[c]);
-          }
-        }
-        row_storage[static_cast<std::size_t>(r)] = storage;
-        row_content[static_cast<std::size_t>(r)] = content;
-      }
-    }
-    for (std::size_t g = 0; g < nb; ++g)
-      for (std::size_t d = 0; d < nd; ++d) {
-        const std::size_t base = shape.row(g, d);
-        double storage = 0.0, loss = 0.0, gain = 0.0, leakage = 0.0, content = 0.0;
-        if (!shifting) {
-          storage = row_storage[shape.row_number(g, d)];
-          content = row_content[shape.row_number(g, d)];
-        } else {
-          for (std::size_t c = 0; c < nc; ++c) {
-            const std::size_t gc = g * nc + c;
-            storage += a0 * m.group_index[gc] * next[base + c] - h1 * ng_now[gc] * psi_[base + c] -
-                       (bdf2 ? h2 * ng_before[gc] * psi_previous_[base + c] : 0.0);
-            content += std::abs(a0 * m.group_index[gc] * next[base + c]);
-            loss += shift_loss[gc] * next[base + c];
-            if (leaking_[gc]) leakage += shift_loss[gc] * next[base + c];
-            if (g + 1 < nb) gain += term.gain_from_above[gc] * next[shape.index(g + 1, d, c)];
-            if (g > 0) gain += term.gain_from_below[gc] * next[shape.index(g - 1, d, c)];
-          }
-        }
-        balance.storage += quad[d].weight * storage * volume * inv;
-        balance.storage_scale += quad[d].weight * content * volume * inv;
-        balance.frequency_gain += quad[d].weight * gain * volume;
-        balance.frequency_loss += quad[d].weight * loss * volume;
-        balance.frequency_leakage += quad[d].weight * leakage * volume;
-      }
+    add_step_balance({bdf2, a0, h1, h2, inv}, next, ng_now, ng_before, shift_loss, term, threads,
+                     parallel, balance);
     std::swap(psi_previous_, psi_);
     psi_.resize(next.size());
     const auto values = static_cast<std::ptrdiff_t>(next.size());

@@ -54,6 +54,20 @@ class TimeStepper {
                   const IterationObserver& observer = {});
 
  private:
+  /// One step's BDF weights: removal a0, history h1 (level n) and h2 (level n-1), over c dt.
+  struct StepWeights {
+    bool bdf2;
+    double a0, h1, h2, inv;
+  };
+  /// The step's history source (h1 n_g^n L^n + h2 n_g^{n-1} L^{n-1}) / (c dt), row by row.
+  void history_source(const StepWeights& w, const std::vector<double>& ng_now,
+                      const std::vector<double>& ng_before, std::vector<double>& source,
+                      int threads, bool parallel) const;
+  /// The step's storage, frequency gains, losses and leakage, added to `balance`.
+  void add_step_balance(const StepWeights& w, const std::vector<double>& next,
+                        const std::vector<double>& ng_now, const std::vector<double>& ng_before,
+                        const std::vector<double>& shift_loss, const TimeTerm& term, int threads,
+                        bool parallel, Balance& balance) const;
   /// The frequency-shift couplings of a step from the index at its two ends; `loss`
   /// ([bin][cell]) is added to the removal.
   void frequency_shift(const std::vector<double>& eta_old, const std::vector<double>& eta_new,

@@ -61,6 +61,108 @@ std::vector<double> normal_solve(const std::vector<double>& gram, std::size_t de
   return gamma;
 }
 
+/// Anderson mixing of a fixed-point map G: from x and g = G(x), the next x is g less the
+/// combination of the last `depth` differences of G that best cancels those of the
+/// residual f = g - x (least squares through the normal equations, normal_solve), then
+/// projected on x >= 0 where the exact answer is non-negative.
+class AndersonMixer {
+ public:
+  AndersonMixer(std::size_t depth, int threads, bool parallel, bool across_ranks, bool non_negative)
+      : depth_(depth),
+        threads_(threads),
+        parallel_(parallel),
+        across_ranks_(across_ranks),
+        non_negative_(non_negative),
+        dg_(depth),
+        df_(depth),
+        gram_(depth * depth, 0.0) {}
+
+  /// Whether differences are stored (the last x was a mixed one).
+  bool mixing() const { return stored_ > 0; }
+
+  /// Forgets the differences: the next x is a plain sweep's.
+  void restart() {
+    stored_ = 0;
+    previous_g_.clear();
+  }
+
+  /// x <- the mixed next iterate, from x and g = G(x) (g is used up).
+  void next(std::vector<double>& x, std::vector<double>& g) {
+    const std::size_t n = x.size();
+    f_.resize(n);
+    {
+      const double* gi = g.data();
+      const double* xi = x.data();
+      double* fi = f_.data();
+#pragma omp parallel for num_threads(threads_) if (parallel_)
+      for (std::size_t i = 0; i < n; ++i) fi[i] = gi[i] - xi[i];
+    }
+    if (!previous_g_.empty()) add_differences(g);
+    previous_g_.swap(g);  // g is rebuilt by the next sweep
+    previous_f_.swap(f_);
+    if (stored_ == 0) {
+      x = previous_g_;
+      return;
+    }
+    std::vector<double> rhs(stored_, 0.0);
+    for (std::size_t k = 0; k < stored_; ++k) rhs[k] = dot(df_[k], previous_f_);
+    if (across_ranks_) linear::sum_over_ranks(rhs);
+    const std::vector<double> gamma = normal_solve(gram_, depth_, stored_, rhs);
+    std::vector<const double*> columns(stored_);
+    for (std::size_t k = 0; k < stored_; ++k) columns[k] = dg_[k].data();
+    const double* gi = previous_g_.data();
+    const std::size_t stored = stored_;
+    const bool non_negative = non_negative_;
+#pragma omp parallel for num_threads(threads_) if (parallel_)
+    for (std::size_t i = 0; i < n; ++i) {
+      double v = gi[i];
+      for (std::size_t k = 0; k < stored; ++k) v -= gamma[k] * columns[k][i];
+      x[i] = non_negative ? std::max(v, 0.0) : v;
+    }
+  }
+
+ private:
+  double dot(const std::vector<double>& a, const std::vector<double>& b) const {
+    const double* ai = a.data();
+    const double* bi = b.data();
+    const std::size_t n = a.size();
+    double sum = 0.0;
+#pragma omp parallel for reduction(+ : sum) num_threads(threads_) if (parallel_)
+    for (std::size_t i = 0; i < n; ++i) sum += ai[i] * bi[i];
+    return sum;
+  }
+
+  /// The newest differences of G and f into the oldest slot, and its row of the Gram
+  /// matrix (the only one an iteration changes).
+  void add_differences(const std::vector<double>& g) {
+    const std::size_t n = g.size(), j = next_slot_;
+    dg_[j].resize(n);
+    df_[j].resize(n);
+    double* dgj = dg_[j].data();
+    double* dfj = df_[j].data();
+#pragma omp parallel for num_threads(threads_) if (parallel_)
+    for (std::size_t i = 0; i < n; ++i)
+      dgj[i] = g[i] - previous_g_[i], dfj[i] = f_[i] - previous_f_[i];
+    next_slot_ = (next_slot_ + 1) % depth_;
+    stored_ = std::min(stored_ + 1, depth_);
+    std::vector<double> row(stored_, 0.0);
+    for (std::size_t k = 0; k < stored_; ++k) row[k] = dot(df_[j], df_[k]);
+    if (across_ranks_) linear::sum_over_ranks(row);
+    for (std::size_t k = 0; k < stored_; ++k)
+      gram_[std::max(j, k) * depth_ + std::min(j, k)] = row[k];
+  }
+
+  std::size_t depth_;
+  int threads_;
+  bool parallel_, across_ranks_, non_negative_;
+  // The last differences of G and of f, in slots reused oldest first (a fresh vector of
+  // psi's size per iteration would pay its first touch every time).
+  std::vector<std::vector<double>> dg_, df_;
+  std::vector<double> gram_;
+  std::vector<double> f_, previous_g_, previous_f_;
+  std::size_t stored_ = 0, next_slot_ = 0;
+};
+
 }  // namespace
 
 void TransportSolver::anderson_solve(std::vector<double>& phi, bool dsa, SolveResult& result,
@@ -70,19 +172,11 @@ void TransportSolver::anderson_solve(std::vector<double>& phi, bool dsa, SolveRe
   const std::size_t nf = bc.state_size();
   result.method = std::string("source iteration") + (dsa ? " + DSA" : "") +
                   ", Anderson-accelerated (depth " + std::to_string(kAndersonDepth) + ")";
-  std::vector<double> x, g, f, source(np), half(np), residual(np);
+  std::vector<double> x, g, source(np), half(np), residual(np);
   pack_unknowns(phi, x);
   const std::size_t n = x.size();
-  std::vector<double> previous_g, previous_f;
-  // The last differences of G and of f, in slots reused oldest first (a fresh vector of
-  // psi's size per iteration would pay its first touch every time), and the Gram matrix
-  // of the f differences, of which an iteration computes only the new slot's row.
-  const auto depth = static_cast<std::size_t>(kAndersonDepth);
-  std::vector<std::vector<double>> dg(depth), df(depth);
-  std::vector<double> gram(depth * depth, 0.0);
-  std::size_t stored = 0, next_slot = 0;
-  const bool across_ranks = problem_.ranks != nullptr;
-  const auto parallel = n > 65536;
+  AndersonMixer mixer(static_cast<std::size_t>(kAndersonDepth), threads_, n > 65536,
+                      problem_.ranks != nullptr, flux_non_negative_);
   double last = 0.0;
   for (int it = 1; it <= options_.max_iterations; ++it) {
     // G(x): one sweep from x's moments, faces and psi.
@@ -138,68 +232,9 @@ void TransportSolver::anderson_solve(std::vector<double>& phi, bool dsa, SolveRe
       result.converged = true;
       return;
     }
-    if (stored > 0 && change > 10.0 * result.change_history[result.change_history.size() - 2]) {
-      stored = 0;  // the mixing made things worse: restart it from this plain sweep
-      previous_g.clear();
-    }
-    f.resize(n);
-    {
-      const double* gi = g.data();
-      const double* xi = x.data();
-      double* fi = f.data();
-#pragma omp parallel for num_threads(threads_) if (parallel)
-      for (std::size_t i = 0; i < n; ++i) fi[i] = gi[i] - xi[i];
-    }
-    if (!previous_g.empty()) {
-      const std::size_t j = next_slot;
-      dg[j].resize(n);
-      df[j].resize(n);
-      double* dgj = dg[j].data();
-      double* dfj = df[j].data();
-#pragma omp parallel for num_threads(threads_) if (parallel)
-      for (std::size_t i = 0; i < n; ++i)
-        dgj[i] = g[i] - previous_g[i], dfj[i] = f[i] - previous_f[i];
-      next_slot = (next_slot + 1) % depth;
-      stored = std::min(stored + 1, depth);
-      // The new slot's row of the Gram matrix.
-      std::vector<double> row(stored, 0.0);
-      for (std::size_t k = 0; k < stored; ++k) {
-        const double* dfk = df[k].data();
-        double sum = 0.0;
-#pragma omp parallel for reduction(+ : sum) num_threads(threads_) if (parallel)
-        for (std::size_t i = 0; i < n; ++i) sum += dfj[i] * dfk[i];
-        row[k] = sum;
-      }
-      if (across_ranks) linear::sum_over_ranks(row);
-      for (std::size_t k = 0; k < stored; ++k)
-        gram[std::max(j, k) * depth + std::min(j, k)] = row[k];
-    }
-    previous_g.swap(g);  // g is rebuilt by the next sweep
-    previous_f.swap(f);
-    if (stored == 0) x = previous_g;
-    if (stored > 0) {
-      std::vector<double> rhs(stored, 0.0);
-      for (std::size_t k = 0; k < stored; ++k) {
-        const double* dfk = df[k].data();
-        const double* fk = previous_f.data();
-        double sum = 0.0;
-#pragma omp parallel for reduction(+ : sum) num_threads(threads_) if (parallel)
-        for (std::size_t i = 0; i < n; ++i) sum += dfk[i] * fk[i];
-        rhs[k] = sum;
-      }
-      if (across_ranks) linear::sum_over_ranks(rhs);
-      const std::vector<double> gamma = normal_solve(gram, depth, stored, rhs);
-      std::vector<const double*> columns(stored);
-      for (std::size_t k = 0; k < stored; ++k) columns[k] = dg[k].data();
-      const bool non_negative = flux_non_negative_;
-      const double* gi = previous_g.data();
-#pragma omp parallel for num_threads(threads_) if (parallel)
-      for (std::size_t i = 0; i < n; ++i) {
-        double v = gi[i];
-        for (std::size_t k = 0; k < stored; ++k) v -= gamma[k] * columns[k][i];
-        x[i] = non_negative ? std::max(v, 0.0) : v;
-      }
-    }
+    // The mixing made things worse: restart it from this plain sweep.
+    if (change > 10.0 * result.change_history[result.change_history.size() - 2]) mixer.restart();
+    mixer.next(x, g);
   }
   phi = half;
   result.diagnosis = "not converged after " + std::to_string(options_.max_iterations) +

@@ -167,7 +167,7 @@ class AndersonMixer {
 
 void TransportSolver::anderson_solve(std::vector<double>& phi, bool dsa, SolveResult& result,
                                      const IterationObserver& observer, Clock::time_point t0) {
-  const std::size_t S = static_cast<std::size_t>(source_terms_), np = phi.size(), n_flux = np / S;
+  const std::size_t np = phi.size();
   BoundaryConditions& bc = problem_.boundaries;
   const std::size_t nf = bc.state_size();
   result.method = std::string("source iteration") + (dsa ? " + DSA" : "") +
@@ -191,32 +191,12 @@ void TransportSolver::anderson_solve(std::vector<double>& phi, bool dsa, SolveRe
     project_non_negative(half);
     pack_unknowns(half, g);
     result.iterations = it;
-    if (problem_.ranks ? linear::any_over_ranks(stop_requested()) : stop_requested()) {
+    if (stopped(half, source, it, result)) {
       phi = half;
-      result.interrupted = true;
-      result.diagnosis = "interrupted (SIGINT or SIGTERM) after iteration " + std::to_string(it) +
-                         ", not converged";
-      return;
-    }
-    std::string where = non_finite(half, S, source);
-    if (problem_.ranks && linear::any_over_ranks(!where.empty()) && where.empty())
-      where = "a cell of another rank";
-    if (!where.empty()) {
-      phi = half;
-      result.diagnosis =
-          "the solution is not finite (NaN or overflow) at " + where + " after iteration " +
-          std::to_string(it) +
-          "; check the deck's sources, coefficients and time step for extreme values";
       return;
     }
     // The change of the scalar flux, as source iteration measures it.
-    double diff = 0.0, norm = 0.0;
-    for (std::size_t gc = 0; gc < n_flux; ++gc) {
-      diff = std::max(diff, std::abs(half[gc * S] - x[gc * S]));
-      norm = std::max(norm, std::abs(half[gc * S]));
-    }
-    if (problem_.ranks) diff = linear::max_over_ranks(diff), norm = linear::max_over_ranks(norm);
-    const double change = norm > 0.0 ? diff / norm : diff;
+    const double change = relative_change(x, half);
     result.change_history.push_back(change);
     if (last > 0.0) result.spectral_radius = change / last;
     last = change;

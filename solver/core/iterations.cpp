@@ -106,6 +106,51 @@ void TransportSolver::pack_unknowns(const std::vector<double>& moments,
             out.begin() + static_cast<std::ptrdiff_t>(np + nf));
 }
 
+bool TransportSolver::stopped(const std::vector<double>& swept, const std::vector<double>& source,
+                              int it, SolveResult& result) {
+  result.iterations = it;
+  if (problem_.ranks ? linear::any_over_ranks(stop_requested()) : stop_requested()) {
+    result.interrupted = true;
+    result.diagnosis =
+        "interrupted (SIGINT or SIGTERM) after iteration " + std::to_string(it) + ", not converged";
+    return true;
+  }
+  // std::max drops a NaN: a field that is not finite must stop the run, not pass as
+  // converged with change 0.
+  std::string where = non_finite(swept, static_cast<std::size_t>(source_terms_), source);
+  if (problem_.ranks && linear::any_over_ranks(!where.empty()) && where.empty())
+    where = "a cell of another rank";
+  if (where.empty()) return false;
+  result.diagnosis = "the solution is not finite (NaN or overflow) at " + where +
+                     " after iteration " + std::to_string(it) +
+                     "; check the deck's sources, coefficients and time step for extreme values";
+  return true;
+}
+
+double TransportSolver::relative_change(const std::vector<double>& before,
+                                        const std::vector<double>& after) const {
+  const std::size_t S = static_cast<std::size_t>(source_terms_), n = after.size() / S;
+  double diff = 0.0, norm = 0.0;
+  for (std::size_t gc = 0; gc < n; ++gc) {
+    diff = std::max(diff, std::abs(after[gc * S] - before[gc * S]));
+    norm = std::max(norm, std::abs(after[gc * S]));
+  }
+  if (problem_.ranks) diff = linear::max_over_ranks(diff), norm = linear::max_over_ranks(norm);
+  return norm > 0.0 ? diff / norm : diff;
+}
+
+std::string TransportSolver::divergence(double change, bool dsa) const {
+  return "the iteration diverges: the relative change stayed above 0.5 for 10 iterations (last " +
+         three_digits(change) + ")" +
+         (!dsa ? ""
+          : problem_.boundaries.lagged()
+              ? "; DSA corrects the scattering but not the inflow lagged a pass at the " +
+                    std::string(problem_.boundaries.lag_reason()) +
+                    ", and diverges with it: use solver.acceleration = \"gmres\", whose unknowns "
+                    "include those faces"
+              : "; use solver.acceleration = \"gmres\"");
+}
+
 bool TransportSolver::source_iteration(std::vector<double>& phi, bool dsa, SolveResult& result,
                                        const IterationObserver& observer, Clock::time_point t0,
                                        bool may_switch, Handover* handover, bool last_expected) {
@@ -152,34 +197,9 @@ bool TransportSolver::source_iteration(std::vector<double>& phi, bool dsa, Solve
       diffusion_correction(residual, half, result);
       project_non_negative(half);
     }
-    if (problem_.ranks ? linear::any_over_ranks(stop_requested()) : stop_requested()) {
-      result.iterations = it;
-      result.interrupted = true;
-      result.diagnosis = "interrupted (SIGINT or SIGTERM) after iteration " + std::to_string(it) +
-                         ", not converged";
-      return false;
-    }
-    // std::max drops a NaN: a field that is not finite must stop the run, not pass as
-    // converged with change 0.
-    std::string where = non_finite(half, S, source);
-    if (problem_.ranks && linear::any_over_ranks(!where.empty()) && where.empty())
-      where = "a cell of another rank";
-    if (!where.empty()) {
-      result.iterations = it;
-      result.diagnosis =
-          "the solution is not finite (NaN or overflow) at " + where + " after iteration " +
-          std::to_string(it) +
-          "; check the deck's sources, coefficients and time step for extreme values";
-      return false;
-    }
-    double diff = 0.0, norm = 0.0;
-    for (std::size_t gc = 0; gc < n; ++gc) {
-      diff = std::max(diff, std::abs(half[gc * S] - phi[gc * S]));
-      norm = std::max(norm, std::abs(half[gc * S]));
-    }
+    if (stopped(half, source, it, result)) return false;
+    const double change = relative_change(phi, half);
     phi.swap(half);
-    if (problem_.ranks) diff = linear::max_over_ranks(diff), norm = linear::max_over_ranks(norm);
-    const double change = norm > 0.0 ? diff / norm : diff;
     result.iterations = it;
     result.change_history.push_back(change);
     const double rate =
@@ -215,16 +235,7 @@ bool TransportSolver::source_iteration(std::vector<double>& phi, bool dsa, Solve
     const std::size_t h = result.change_history.size();
     if (h >= 15 && std::all_of(result.change_history.end() - 10, result.change_history.end(),
                                [](double c) { return c >= 0.5; })) {
-      result.diagnosis =
-          "the iteration diverges: the relative change stayed above 0.5 for 10 iterations (last " +
-          three_digits(change) + ")" +
-          (!dsa ? ""
-           : problem_.boundaries.lagged()
-               ? "; DSA corrects the scattering but not the inflow lagged a pass at the " +
-                     std::string(problem_.boundaries.lag_reason()) +
-                     ", and diverges with it: use solver.acceleration = \"gmres\", whose unknowns "
-                     "include those faces"
-               : "; use solver.acceleration = \"gmres\"");
+      result.diagnosis = divergence(change, dsa);
       return false;
     }
   }

@@ -222,6 +222,15 @@ class TransportSolver {
   std::string non_finite(const std::vector<double>& moments, std::size_t stride,
                          const std::vector<double>& source);
   static constexpr std::size_t kDiagnosticUnknowns = std::size_t{1} << 25;
+  /// After iteration `it` swept `swept` from `source`: true (with the diagnosis) where the
+  /// run was asked to stop or the moments are not finite.
+  bool stopped(const std::vector<double>& swept, const std::vector<double>& source, int it,
+               SolveResult& result);
+  /// The largest change of the scalar flux over its largest value (over every rank);
+  /// `before` may be longer than `after` (GMRES's unknowns start with the moments).
+  double relative_change(const std::vector<double>& before, const std::vector<double>& after) const;
+  /// Why an iteration whose change stays of order one diverges, and what to use instead.
+  std::string divergence(double change, bool dsa) const;
   /// warm: start from the current moments, stored faces and angular flux, or from
   /// `handover` where it is exact (then without sweeping for b or the first residual;
   /// its vectors are used up).

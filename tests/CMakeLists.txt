@@ -99,6 +99,12 @@ add_test(NAME curved_rays COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/r
          $<TARGET_FILE:ordinate> ${PROJECT_SOURCE_DIR})
 set_tests_properties(curved_rays PROPERTIES LABELS regression)
 
+# The Luneburg lens's focal column (G profile, the focal length) against the rays of the
+# deck's discrete beam (scripts/reference/luneburg_profile.py).
+add_test(NAME luneburg_profile COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/regression/check_luneburg_profile.py
+         $<TARGET_FILE:ordinate> ${PROJECT_SOURCE_DIR})
+set_tests_properties(luneburg_profile PROPERTIES LABELS regression)
+
 # Line-outs, probe spectra and time series against answers known independently of them.
 add_test(NAME output_files COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/regression/check_output_files.py
          $<TARGET_FILE:ordinate>)

@@ -277,8 +277,9 @@ struct Spot {
 /// peak, and the half width at half maximum around it. A Luneburg lens brings a beam
 /// travelling at angle a to the rim point (cos a, sin a). The beam is carried by the
 /// ordinates at the two azimuths that bracket (1, 0, 0), +-a, with equal shares (its net
-/// flux points along x): two foci at y = +-sin a, 0.1 apart here, which these grids do not
-/// resolve, so the spot is centred on the net direction's rim point, y = 0.
+/// flux points along x): two foci near y = +-sin a, about 0.19 apart here (just inside
+/// the rim: the polar level's in-plane index), which these grids do not resolve, so the
+/// spot is centred on the net direction's rim point, y = 0.
 Spot focal_spot(const ordinate::testing::DeckRun& run) {
   const auto& grid = run.sim->grid();
   const std::size_t i = grid.locate({1.0, 0.0, 0}).value()[0];

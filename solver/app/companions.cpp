@@ -246,6 +246,58 @@ std::vector<NamedOutput> named_outputs(const Simulation& sim, const MomentFields
   return out;
 }
 
+/// Why the companion `coarse` (level `level` below the run) cannot serve an estimate
+/// along `axis`, or empty where it can.
+std::string coarsening_refused(const Scene& base, const Simulation& run, const std::string& axis,
+                               int level, const Refinement& at_run, const Refinement& finer,
+                               const Refinement& coarse) {
+  if (!(coarse.spacing > finer.spacing * 1.01))
+    return "the deck's " + at_run.resolution + " cannot be coarsened further";
+  if (axis == "angle" && !(base.dimension == 1 && base.polar_axis == quadrature::PolarAxis::x) &&
+      std::llround(base.n_phi / std::pow(2.0, level)) < 4)
+    // Two azimuths leave a multi-dimensional scene two directions per polar level: no
+    // longer a quadrature whose error behaves like a power of the angular cell size.
+    return "a coarser quadrature than " + finer.resolution + " would have fewer than 4 azimuths";
+  if (axis == "space") {  // every resolved axis keeps at least two cells
+    const mesh::StructuredGrid& g = run.grid();
+    for (int a = 0; a < base.dimension; ++a)
+      if (g.cells(a) >= 2 &&
+          std::llround(static_cast<double>(g.cells(a)) / std::pow(2.0, level)) < 2)
+        return "a coarser grid than " + finer.resolution + " would leave an axis with one cell";
+  }
+  return "";
+}
+
+/// Each output's error along `axis` from the companions `levels` (and `why_not`, why a
+/// second one is missing), and G's per-cell error term added to `cell_sum`.
+void add_axis_errors(const std::string& axis, double order, const Simulation& run,
+                     const MomentFields& run_moments, const std::vector<NamedOutput>& outputs,
+                     const std::vector<CompanionResult>& levels, const std::string& why_not,
+                     ErrorEstimate& e, std::vector<double>& cell_sum) {
+  const Scene& base = run.scene();
+  for (std::size_t i = 0; i < outputs.size(); ++i) {
+    AxisSamples s;
+    s.axis = axis;
+    s.run = outputs[i].value;
+    s.first = value_of(levels[0], outputs[i].name);
+    if (levels.size() > 1) s.second = value_of(levels[1], outputs[i].name);
+    s.ratio1 = levels[0].record.ratio;
+    s.ratio2 = levels.size() > 1 ? levels[1].record.ratio : 2.0;
+    s.expected_order = order;
+    s.noise = 10.0 * base.tolerance * std::max(std::abs(s.run), std::abs(s.first));
+    AxisError a = estimate_axis_error(s);
+    if (levels.size() == 1 && !why_not.empty()) a.note += " (no second companion: " + why_not + ")";
+    e.outputs[i].axes.push_back(a);
+  }
+  // G per cell: the first companion on the run's grid, at the scheme's order.
+  const std::vector<double> coarse =
+      axis == "space" ? prolong(*levels[0].grid, levels[0].incident_radiation, run.grid())
+                      : levels[0].incident_radiation;
+  const double scale = std::pow(levels[0].record.ratio, order) - 1.0;
+  for (std::size_t c = 0; c < cell_sum.size(); ++c)
+    cell_sum[c] += (run_moments.incident_radiation[c] - coarse[c]) / scale;
+}
+
 ErrorEstimate estimate_errors(const std::string& deck, const std::vector<std::string>& overrides,
                               const Simulation& run, const MomentFields& run_moments,
                               const Balance& run_balance, double run_seconds, int threads,
@@ -285,31 +337,8 @@ ErrorEstimate estimate_errors(const std::string& deck, const std::vector<std::st
         why_not = err.what();
         break;
       }
-      if (!(coarse.spacing > finer.spacing * 1.01)) {
-        why_not = "the deck's " + at_run.resolution + " cannot be coarsened further";
-        break;
-      }
-      if (axis == "angle" &&
-          !(base.dimension == 1 && base.polar_axis == quadrature::PolarAxis::x) &&
-          std::llround(base.n_phi / std::pow(2.0, level)) < 4) {
-        // Two azimuths leave a multi-dimensional scene two directions per polar level:
-        // no longer a quadrature whose error behaves like a power of the angular cell size.
-        why_not =
-            "a coarser quadrature than " + finer.resolution + " would have fewer than 4 azimuths";
-        break;
-      }
-      if (axis == "space") {  // every resolved axis keeps at least two cells
-        const mesh::StructuredGrid& g = run.grid();
-        bool enough = true;
-        for (int a = 0; a < base.dimension; ++a)
-          enough = enough && (g.cells(a) < 2 || std::llround(static_cast<double>(g.cells(a)) /
-                                                             std::pow(2.0, level)) >= 2);
-        if (!enough) {
-          why_not =
-              "a coarser grid than " + finer.resolution + " would leave an axis with one cell";
-          break;
-        }
-      }
+      why_not = coarsening_refused(base, run, axis, level, at_run, finer, coarse);
+      if (!why_not.empty()) break;
       std::vector<std::string> o = pinned;
       for (const std::string& x : coarse.overrides) o.push_back(x);
       CompanionResult r;
@@ -350,28 +379,7 @@ ErrorEstimate estimate_errors(const std::string& deck, const std::vector<std::st
       e.axes_not_estimated.push_back(axis + ": " + why_not);
       continue;
     }
-    for (std::size_t i = 0; i < outputs.size(); ++i) {
-      AxisSamples s;
-      s.axis = axis;
-      s.run = outputs[i].value;
-      s.first = value_of(levels[0], outputs[i].name);
-      if (levels.size() > 1) s.second = value_of(levels[1], outputs[i].name);
-      s.ratio1 = levels[0].record.ratio;
-      s.ratio2 = levels.size() > 1 ? levels[1].record.ratio : 2.0;
-      s.expected_order = order;
-      s.noise = 10.0 * base.tolerance * std::max(std::abs(s.run), std::abs(s.first));
-      AxisError a = estimate_axis_error(s);
-      if (levels.size() == 1 && !why_not.empty())
-        a.note += " (no second companion: " + why_not + ")";
-      e.outputs[i].axes.push_back(a);
-    }
-    // G per cell: the first companion on the run's grid, at the scheme's order.
-    const std::vector<double> coarse =
-        axis == "space" ? prolong(*levels[0].grid, levels[0].incident_radiation, run.grid())
-                        : levels[0].incident_radiation;
-    const double scale = std::pow(levels[0].record.ratio, order) - 1.0;
-    for (std::size_t c = 0; c < cell_sum.size(); ++c)
-      cell_sum[c] += (run_moments.incident_radiation[c] - coarse[c]) / scale;
+    add_axis_errors(axis, order, run, run_moments, outputs, levels, why_not, e, cell_sum);
   }
   e.cell_error.resize(cell_sum.size());
   for (std::size_t c = 0; c < cell_sum.size(); ++c) e.cell_error[c] = std::abs(cell_sum[c]);

@@ -321,6 +321,15 @@ void TransportSolver::krylov_solve(std::vector<double>& phi, SolveResult& result
             handed_over ? handover->b_norm : 0.0);
   if (handed_over)
     for (std::size_t i = 0; i < n; ++i) x[i] += handover->before[i];
+  finish_krylov(g, iterations_before, x, phi, result, observer, t0);
+}
+
+void TransportSolver::finish_krylov(const GmresResult& g, int iterations_before,
+                                    const std::vector<double>& x, std::vector<double>& phi,
+                                    SolveResult& result, const IterationObserver& observer,
+                                    Clock::time_point t0) {
+  BoundaryConditions& bc = problem_.boundaries;
+  const std::size_t np = phi.size(), nf = bc.state_size();
   result.iterations = iterations_before + g.iterations;
   result.converged = g.converged;
   const double last = g.residual_history.empty() ? 0.0 : g.residual_history.back();
@@ -329,8 +338,9 @@ void TransportSolver::krylov_solve(std::vector<double>& phi, SolveResult& result
   std::copy(x.begin(), x.begin() + static_cast<std::ptrdiff_t>(np), phi.begin());
   bc.load_state(x.data() + np);
   std::copy(x.begin() + static_cast<std::ptrdiff_t>(np + nf), x.end(), angular_state_.begin());
-  const bool stopped = problem_.ranks ? linear::any_over_ranks(stop_requested()) : stop_requested();
-  if (stopped && !g.converged) {
+  const bool interrupted =
+      problem_.ranks ? linear::any_over_ranks(stop_requested()) : stop_requested();
+  if (interrupted && !g.converged) {
     result.interrupted = true;
     result.diagnosis = "interrupted (SIGINT or SIGTERM) after GMRES iteration " +
                        std::to_string(g.iterations) + ", not converged";

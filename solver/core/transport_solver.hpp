@@ -16,6 +16,7 @@
 #include "solver/core/block_exchange.hpp"
 #include "solver/core/diffusion.hpp"
 #include "solver/core/sweep_plan.hpp"
+#include "solver/linear/krylov.hpp"
 #include "solver/problem/boundary_conditions.hpp"
 #include "solver/problem/materials.hpp"
 #include "solver/problem/scene.hpp"
@@ -237,6 +238,11 @@ class TransportSolver {
   void krylov_solve(std::vector<double>& scatter_moments, SolveResult& result,
                     const IterationObserver& observer, Clock::time_point t0, bool warm = false,
                     Handover* handover = nullptr);
+  /// GMRES's solution x back into the moments, stored faces and angular flux, its counts
+  /// and diagnosis; diamond then finishes with source iterations with the fixup.
+  void finish_krylov(const GmresResult& g, int iterations_before, const std::vector<double>& x,
+                     std::vector<double>& phi, SolveResult& result,
+                     const IterationObserver& observer, Clock::time_point t0);
   static constexpr int kSwitchSweeps = 10;
   /// Source iteration (with DSA where `dsa`) accelerated by Anderson mixing
   /// (core/anderson.cpp): the solve of a nonlinear sweep, the second order in angle.

@@ -230,6 +230,52 @@ bool MaterialFields::any_anisotropy() const {
   return false;
 }
 
+/// The region's index eta per bin and cell and its group index eta + nu d(eta)/d(nu)
+/// (the derivative by central differences); both must be finite and positive.
+static void apply_index(const RegionSpec& r, const mesh::StructuredGrid& grid,
+                        const FrequencyBins& bins, double time, MaterialFields& m) {
+  FieldEvaluator eval(*r.eta, time);
+  for_region_cells(r, grid, [&](std::size_t c, const glm::dvec3& p) {
+    for (std::size_t g = 0; g < m.bins; ++g) {
+      const double nu = bins.center(g), e = eval(p, nu);
+      // Group index eta + nu d(eta)/d(nu), the derivative by central differences.
+      const double h = 1e-5 * nu, slope = (eval(p, nu + h) - eval(p, nu - h)) / (2.0 * h);
+      const double ng = e + nu * slope;
+      if (!(e > 0.0) || !std::isfinite(e) || !(ng > 0.0) || !std::isfinite(ng))
+        throw MaterialError(r.eta->origin + ": index " + std::to_string(e) + " (group index " +
+                            std::to_string(ng) + ") at (" + std::to_string(p.x) + ", " +
+                            std::to_string(p.y) + ", " + std::to_string(p.z) +
+                            "), nu = " + std::to_string(nu) + " must be finite and > 0");
+      m.eta[g * m.cells + c] = e;
+      // A constant or frequency-free expression has no dispersion: keep it exact.
+      m.group_index[g * m.cells + c] = std::abs(slope) < 1e-9 * e ? e : ng;
+    }
+  });
+}
+
+static void add_thermal_emission(const Scene& scene, const FrequencyBins& bins,
+                                 bool directional_absorption, MaterialFields& m) {
+  // Thermal emission Q = sigma_a eta^2 B_bin(T), once the coefficients are final; with a
+  // direction-dependent sigma_a it is emitted per direction (Kirchhoff's law).
+  if (!m.thermal) return;
+  for (std::size_t c = 0; c < m.cells; ++c) {
+    if (std::isnan(m.temperature[c])) continue;
+    for (std::size_t g = 0; g < m.bins; ++g) {
+      const double e2b =
+          m.eta[g * m.cells + c] * m.eta[g * m.cells + c] *
+          planck_bin(bins.edges[g], bins.edges[g + 1], m.temperature[c], scene.units);
+      if (!directional_absorption) {
+        m.source[g * m.cells + c] += m.sigma_a[g * m.cells + c] * e2b;
+        continue;
+      }
+      for (std::size_t d = 0; d < m.ordinates; ++d) {
+        const std::size_t i = PhaseShape{m.bins, m.ordinates, m.cells}.index(g, d, c);
+        m.angular_source[i] += m.sigma_a_angular[i] * e2b;
+      }
+    }
+  }
+}
+
 MaterialFields evaluate_materials(const Scene& scene, const mesh::StructuredGrid& grid,
                                   const FrequencyBins& bins,
                                   const quadrature::ProductQuadrature& quadrature, double time) {
@@ -297,25 +343,7 @@ MaterialFields evaluate_materials(const Scene& scene, const mesh::StructuredGrid
     if (r.henyey_greenstein_g)
       for_region_cells(
           r, grid, [&](std::size_t c, const glm::dvec3&) { m.hg_g[c] = *r.henyey_greenstein_g; });
-    if (r.eta) {
-      FieldEvaluator eval(*r.eta, time);
-      for_region_cells(r, grid, [&](std::size_t c, const glm::dvec3& p) {
-        for (std::size_t g = 0; g < m.bins; ++g) {
-          const double nu = bins.center(g), e = eval(p, nu);
-          // Group index eta + nu d(eta)/d(nu), the derivative by central differences.
-          const double h = 1e-5 * nu, slope = (eval(p, nu + h) - eval(p, nu - h)) / (2.0 * h);
-          const double ng = e + nu * slope;
-          if (!(e > 0.0) || !std::isfinite(e) || !(ng > 0.0) || !std::isfinite(ng))
-            throw MaterialError(r.eta->origin + ": index " + std::to_string(e) + " (group index " +
-                                std::to_string(ng) + ") at (" + std::to_string(p.x) + ", " +
-                                std::to_string(p.y) + ", " + std::to_string(p.z) +
-                                "), nu = " + std::to_string(nu) + " must be finite and > 0");
-          m.eta[g * m.cells + c] = e;
-          // A constant or frequency-free expression has no dispersion: keep it exact.
-          m.group_index[g * m.cells + c] = std::abs(slope) < 1e-9 * e ? e : ng;
-        }
-      });
-    }
+    if (r.eta) apply_index(r, grid, bins, time, m);
     if (r.temperature) {
       if (!m.thermal) m.temperature.assign(m.cells, std::nan(""));
       m.thermal = true;
@@ -328,25 +356,7 @@ MaterialFields evaluate_materials(const Scene& scene, const mesh::StructuredGrid
     }
   }
   m.wall_eta = wall_index(scene, grid, bins, m.eta, time);
-  // Thermal emission Q = sigma_a eta^2 B_bin(T), once the coefficients are final; with a
-  // direction-dependent sigma_a it is emitted per direction (Kirchhoff's law).
-  if (m.thermal)
-    for (std::size_t c = 0; c < m.cells; ++c) {
-      if (std::isnan(m.temperature[c])) continue;
-      for (std::size_t g = 0; g < m.bins; ++g) {
-        const double e2b =
-            m.eta[g * m.cells + c] * m.eta[g * m.cells + c] *
-            planck_bin(bins.edges[g], bins.edges[g + 1], m.temperature[c], scene.units);
-        if (!directional_absorption) {
-          m.source[g * m.cells + c] += m.sigma_a[g * m.cells + c] * e2b;
-          continue;
-        }
-        for (std::size_t d = 0; d < m.ordinates; ++d) {
-          const std::size_t i = PhaseShape{m.bins, m.ordinates, m.cells}.index(g, d, c);
-          m.angular_source[i] += m.sigma_a_angular[i] * e2b;
-        }
-      }
-    }
+  add_thermal_emission(scene, bins, directional_absorption, m);
   return m;
 }
 

@@ -86,7 +86,7 @@ std::size_t UncollidedIntegrator::real_cell(long i, long j, long k) const {
                      static_cast<std::size_t>(r[2]));
 }
 
-void UncollidedIntegrator::build_boxes() {
+std::vector<UncollidedIntegrator::Box> UncollidedIntegrator::uniform_boxes() const {
   const std::size_t nc = grid_.cell_count();
   auto same_emission = [&](std::size_t a, std::size_t b) {
     for (std::size_t g = 0; g < bins_; ++g)
@@ -155,6 +155,11 @@ void UncollidedIntegrator::build_boxes() {
     stack.push_back({first, lower_last});
     stack.push_back({upper_first, last});
   }
+  return real;
+}
+
+void UncollidedIntegrator::build_boxes() {
+  const std::vector<Box> real = uniform_boxes();
   // Images across the reflective faces: every combination of the mirrored axes.
   for (int mask = 0; mask < 8; ++mask) {
     bool valid = true;

@@ -101,6 +101,9 @@ class UncollidedIntegrator {
   void gauss(const Patch& patch, int n, const glm::dvec3& x, double* out) const;
   void gauss(const Box& box, int n, const glm::dvec3& x, double* out) const;
   std::size_t real_cell(long i, long j, long k) const;
+  /// Blocks of cells of one emission value: from the bounding box of the emitting cells,
+  /// split in halves along the longest side until each part emits uniformly (or not at all).
+  std::vector<Box> uniform_boxes() const;
   void build_boxes();
 
   const mesh::StructuredGrid& grid_;

@@ -58,6 +58,40 @@ double RanksRecord::load_imbalance() const {
   return mean > 0.0 ? most / mean - 1.0 : 0.0;
 }
 
+/// A graded index: the face f a block shares with another carries the two cells' mean
+/// eta^2 [bin][face cell], as the whole grid's interior faces do (a wall would take the
+/// index at itself). The block's cells start at `first` and number `count` per axis.
+static std::vector<double> shared_face_eta(const Simulation& sim, int f,
+                                           const std::array<std::size_t, 3>& first,
+                                           const std::array<std::size_t, 3>& count) {
+  const mesh::StructuredGrid& whole = sim.grid();
+  const std::vector<double>& eta = sim.materials().eta;
+  const std::size_t bins = sim.bins().count(), cells = whole.cell_count();
+  const int axis = f / 2;
+  std::vector<std::array<std::size_t, 2>> pairs;  // (own cell, neighbour) in the face's order
+  for (std::size_t k = 0; k < count[2]; ++k)
+    for (std::size_t j = 0; j < count[1]; ++j)
+      for (std::size_t i = 0; i < count[0]; ++i) {
+        std::array<std::size_t, 3> at{i, j, k};
+        if (at[static_cast<std::size_t>(axis)] !=
+            (f % 2 ? count[static_cast<std::size_t>(axis)] - 1 : 0))
+          continue;
+        std::array<std::size_t, 3> own{first[0] + i, first[1] + j, first[2] + k}, other = own;
+        other[static_cast<std::size_t>(axis)] = f % 2 ? own[static_cast<std::size_t>(axis)] + 1
+                                                      : own[static_cast<std::size_t>(axis)] - 1;
+        pairs.push_back(
+            {whole.index(own[0], own[1], own[2]), whole.index(other[0], other[1], other[2])});
+      }
+  std::vector<double> shared;
+  shared.resize(bins * pairs.size());
+  for (std::size_t g = 0; g < bins; ++g)
+    for (std::size_t p = 0; p < pairs.size(); ++p) {
+      const double a = eta[g * cells + pairs[p][0]], b = eta[g * cells + pairs[p][1]];
+      shared[g * pairs.size() + p] = std::sqrt(0.5 * (a * a + b * b));
+    }
+  return shared;
+}
+
 RankBlock::RankBlock(const Simulation& sim, int threads)
     : whole_(sim),
       decomposition_(linear::decompose(sim.scene().dimension, sim.scene().cells,
@@ -107,36 +141,9 @@ RankBlock::RankBlock(const Simulation& sim, int threads)
           BoundarySpec{};  // its inflow comes from that rank
     }
   }
-  // A graded index: the faces shared with another block carry the two cells' mean eta^2,
-  // as the whole grid's interior faces do (a wall would take the index at itself).
-  const mesh::StructuredGrid& whole = sim.grid();
-  const std::vector<double>& eta = sim.materials().eta;
-  const std::size_t bins = sim.bins().count(), cells = whole.cell_count();
-  for (int f = 0; f < 2 * dim; ++f) {
-    if (!faces.interface(f)) continue;
-    const int axis = f / 2;
-    std::vector<std::array<std::size_t, 2>> pairs;  // (own cell, neighbour) in the face's order
-    for (std::size_t k = 0; k < count[2]; ++k)
-      for (std::size_t j = 0; j < count[1]; ++j)
-        for (std::size_t i = 0; i < count[0]; ++i) {
-          std::array<std::size_t, 3> at{i, j, k};
-          if (at[static_cast<std::size_t>(axis)] !=
-              (f % 2 ? count[static_cast<std::size_t>(axis)] - 1 : 0))
-            continue;
-          std::array<std::size_t, 3> own{first[0] + i, first[1] + j, first[2] + k}, other = own;
-          other[static_cast<std::size_t>(axis)] = f % 2 ? own[static_cast<std::size_t>(axis)] + 1
-                                                        : own[static_cast<std::size_t>(axis)] - 1;
-          pairs.push_back(
-              {whole.index(own[0], own[1], own[2]), whole.index(other[0], other[1], other[2])});
-        }
-    std::vector<double>& shared = block.shared_face_eta[static_cast<std::size_t>(f)];
-    shared.resize(bins * pairs.size());
-    for (std::size_t g = 0; g < bins; ++g)
-      for (std::size_t p = 0; p < pairs.size(); ++p) {
-        const double a = eta[g * cells + pairs[p][0]], b = eta[g * cells + pairs[p][1]];
-        shared[g * pairs.size() + p] = std::sqrt(0.5 * (a * a + b * b));
-      }
-  }
+  for (int f = 0; f < 2 * dim; ++f)
+    if (faces.interface(f))
+      block.shared_face_eta[static_cast<std::size_t>(f)] = shared_face_eta(sim, f, first, count);
   // Sampling and estimates belong to the whole scene (rank 0's); the block only solves.
   block.probes.clear();
   block.probe_references.clear();

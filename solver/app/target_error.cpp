@@ -387,6 +387,45 @@ int plan_to_target(const RunArguments& args) {
   });
 }
 
+/// summary.json's "target_error" record: the target, the outputs it bounds, whether it
+/// was met, and each stage's resolution, time and errors.
+void write_target_record(io::JsonWriter& j, const TargetState& state) {
+  j.key("target_error").begin_object().field("target", state.target);
+  j.key("outputs").begin_array();
+  for (const std::string& k : state.keys) j.value(k);
+  j.end_array();
+  j.field("met", state.met).field("safety", kSafety);
+  j.key("stages").begin_array();
+  for (const Stage& s : state.stages)
+    j.begin_object()
+        .field("stage", s.name)
+        .field("resolution", s.resolution)
+        .field("seconds", s.seconds)
+        .field("companion_seconds", s.companion_seconds)
+        .field("predicted_error", s.predicted_error)
+        .field("estimated_error", s.estimated_error)
+        .field("estimate_from", s.estimate_from)
+        .end_object();
+  j.end_array().end_object();
+}
+
+/// The plan (and why) when no resolution within 64x the last one's meets the target.
+void print_unreachable(const RunArguments& args, const Plan& plan, const Model& model,
+                       int attempt) {
+  print_plan("plan", plan, args.target_error);
+  std::fflush(stdout);
+  std::fprintf(stderr,
+               "error: %s: a target error of %.2g is not reachable within 64x the resolution "
+               "of %s along "
+               "each axis%s\n",
+               args.deck.c_str(), args.target_error, attempt == 1 ? "the pilot" : "the first run",
+               model.flagged.empty()
+                   ? ""
+                   : (" by its error model; the estimates of " + model.flagged +
+                      " are flagged as not asymptotic: give the deck a finer resolution")
+                         .c_str());
+}
+
 int run_to_target(const RunArguments& args) {
   if (!args.restart_dir.empty())
     return target_failure(
@@ -406,19 +445,7 @@ int run_to_target(const RunArguments& args) {
     return code;
   for (int attempt = 1; attempt <= 2; ++attempt) {
     if (!plan.reachable) {
-      print_plan("plan", plan, args.target_error);
-      std::fflush(stdout);
-      std::fprintf(stderr,
-                   "error: %s: a target error of %.2g is not reachable within 64x the resolution "
-                   "of %s along "
-                   "each axis%s\n",
-                   args.deck.c_str(), args.target_error,
-                   attempt == 1 ? "the pilot" : "the first run",
-                   model->flagged.empty()
-                       ? ""
-                       : (" by its error model; the estimates of " + model->flagged +
-                          " are flagged as not asymptotic: give the deck a finer resolution")
-                             .c_str());
+      print_unreachable(args, plan, *model, attempt);
       return 1;
     }
     if (!args.quiet) print_plan(attempt == 1 ? "plan" : "plan again", plan, args.target_error);
@@ -464,25 +491,7 @@ int run_to_target(const RunArguments& args) {
       state.stages.push_back(s);
       return std::optional<ErrorEstimate>(std::move(e));
     };
-    run.summary_record = [&state](io::JsonWriter& j) {
-      j.key("target_error").begin_object().field("target", state.target);
-      j.key("outputs").begin_array();
-      for (const std::string& k : state.keys) j.value(k);
-      j.end_array();
-      j.field("met", state.met).field("safety", kSafety);
-      j.key("stages").begin_array();
-      for (const Stage& s : state.stages)
-        j.begin_object()
-            .field("stage", s.name)
-            .field("resolution", s.resolution)
-            .field("seconds", s.seconds)
-            .field("companion_seconds", s.companion_seconds)
-            .field("predicted_error", s.predicted_error)
-            .field("estimated_error", s.estimated_error)
-            .field("estimate_from", s.estimate_from)
-            .end_object();
-      j.end_array().end_object();
-    };
+    run.summary_record = [&state](io::JsonWriter& j) { write_target_record(j, state); };
     const int code = run_command(run);
     if (code != 0) return code;
     const Stage& last = state.stages.back();

@@ -58,6 +58,10 @@ class BlockDiffusion final : public DiffusionSolver {
   int solve(const double* rhs, double* e, double tolerance) const override;
 
  private:
+  /// The DMDA of the unknowns (the cells, or the vertices), its vectors, and each bin's
+  /// conjugate-gradient solver.
+  void build_unknowns(bool vertices, const std::array<std::size_t, 3>& domain,
+                      const std::array<std::vector<std::size_t>, 3>& split, const RankFaces& ranks);
   struct Bin {
     const BlockDiffusion* self = nullptr;
     std::size_t bin = 0;
@@ -206,6 +210,12 @@ BlockDiffusion::BlockDiffusion(SpatialScheme scheme, const mesh::StructuredGrid&
           grown_faces[static_cast<std::size_t>(2 * a + 1)] = BoundarySpec{};
   op_ = DiffusionOperator::make(scheme, *grown_grid_, std::move(grown), grown_faces);
 
+  build_unknowns(vertices, domain, split, ranks);
+}
+
+void BlockDiffusion::build_unknowns(bool vertices, const std::array<std::size_t, 3>& domain,
+                                    const std::array<std::vector<std::size_t>, 3>& split,
+                                    const RankFaces& ranks) {
   // The unknowns: the cells, or the vertices (each rank row owns its block's low layer,
   // the last row the high one too; a periodic axis has as many vertices as cells, and
   // the grown block one more than its cells unless it holds the whole periodic axis).

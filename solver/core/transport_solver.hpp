@@ -145,6 +145,8 @@ class TransportSolver {
     Linearity linearity = Linearity::repaired;
     bool output = false, full = true;
     std::size_t K = 1, S = 1;            // moment and source terms
+    std::size_t moment_values = 0;       // bins x cells x K: each thread's sums
+    bool parallel_sums = false;          // cleared and summed over the threads
     const double* own_source = nullptr;  // [bin][ordinate][cell] per-lane source rows, or null
     double* flux_out = nullptr;          // where psi is stored, or null
   };

@@ -66,6 +66,9 @@ TransportSolver::Pass TransportSolver::begin_pass(const AngularBasis& basis,
   pass.full = drive == Drive::full;
   pass.K = static_cast<std::size_t>(basis.moment_terms);
   pass.S = static_cast<std::size_t>(basis.source_terms);
+  // Each thread's share of the moments, cleared and summed in parallel where large.
+  pass.moment_values = problem_.bins.count() * problem_.grid.cell_count() * pass.K;
+  pass.parallel_sums = pass.moment_values >= kParallelUnknowns && thread_buffers_.size() > 1;
   const bool coupled = !angular_state_.empty();
   const bool store_flux = problem_.time && problem_.time->angular_flux && pass.output;
   // The per-ordinate rows a lane reads: its own source (the couplings' inflow, or the
@@ -98,9 +101,8 @@ void TransportSolver::prepare_inflow(const Pass& pass, std::size_t g_begin, std:
 void TransportSolver::clear_thread_sums(const Pass& pass) {
   // Each thread clears its own share of the moments (tens of MB in an output sweep): in
   // parallel, and on the core that then accumulates into it.
-  const std::size_t moment_values = problem_.bins.count() * problem_.grid.cell_count() * pass.K;
-  const bool parallel_sums = moment_values >= kParallelUnknowns && thread_buffers_.size() > 1;
-#pragma omp parallel num_threads(threads_) if (parallel_sums)
+  const std::size_t moment_values = pass.moment_values;
+#pragma omp parallel num_threads(threads_) if (pass.parallel_sums)
   {
     const auto t = static_cast<std::size_t>(omp_get_thread_num());
     const std::size_t n = static_cast<std::size_t>(omp_get_num_threads());
@@ -117,8 +119,8 @@ void TransportSolver::gather_thread_sums(const Pass& pass, std::vector<double>& 
                                          SolveResult& result) const {
   // The threads' shares summed in thread order, 0 + t0 + t1 + ..., as a serial loop would.
   const std::size_t nb = problem_.bins.count();
-  const std::size_t moment_values = nb * problem_.grid.cell_count() * pass.K;
-  const bool parallel_sums = moment_values >= kParallelUnknowns && thread_buffers_.size() > 1;
+  const std::size_t moment_values = pass.moment_values;
+  const bool parallel_sums = pass.parallel_sums;
   moments.resize(moment_values);
   const auto values = static_cast<std::ptrdiff_t>(moment_values);
 #pragma omp parallel for schedule(static) num_threads(threads_) if (parallel_sums)

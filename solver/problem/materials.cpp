@@ -140,13 +140,14 @@ void apply_directional(const FieldSpec& spec, const RegionSpec& region,
                        const quadrature::ProductQuadrature& quad, MaterialFields& m, double time) {
   FieldEvaluator eval(spec, time);
   const std::size_t nc = grid.cell_count(), nd = quad.size();
+  const PhaseShape shape{bins.count(), nd, nc};
   for_region_cells(region, grid, [&](std::size_t c, const glm::dvec3& p) {
     for (std::size_t g = 0; g < bins.count(); ++g) {
       m.source[g * nc + c] = 0.0;
       for (std::size_t d = 0; d < nd; ++d) {
         const double v = eval(p, bins.center(g), &quad[d]);
         check_value(v, spec, p, bins.center(g), false);
-        m.angular_source[PhaseShape{bins.count(), nd, nc}.index(g, d, c)] = v * bins.width(g);
+        m.angular_source[shape.index(g, d, c)] = v * bins.width(g);
       }
     }
   });
@@ -160,13 +161,14 @@ void apply_per_direction(const FieldSpec& spec, const RegionSpec& region,
                          std::vector<double>& per_direction, std::vector<double>& mean_out) {
   FieldEvaluator eval(spec, time);
   const std::size_t nd = quad.size(), nc = grid.cell_count();
+  const PhaseShape shape{bins.count(), nd, nc};
   for_region_cells(region, grid, [&](std::size_t c, const glm::dvec3& p) {
     for (std::size_t g = 0; g < bins.count(); ++g) {
       double mean = 0.0;
       for (std::size_t d = 0; d < nd; ++d) {
         const double v = eval(p, bins.center(g), &quad[d]);
         check_value(v, spec, p, bins.center(g), true);
-        per_direction[PhaseShape{bins.count(), nd, nc}.index(g, d, c)] = v;
+        per_direction[shape.index(g, d, c)] = v;
         mean += quad[d].weight * v / (4.0 * std::numbers::pi);
       }
       mean_out[g * nc + c] = mean;
@@ -258,6 +260,7 @@ static void add_thermal_emission(const Scene& scene, const FrequencyBins& bins,
   // Thermal emission Q = sigma_a eta^2 B_bin(T), once the coefficients are final; with a
   // direction-dependent sigma_a it is emitted per direction (Kirchhoff's law).
   if (!m.thermal) return;
+  const PhaseShape shape{m.bins, m.ordinates, m.cells};
   for (std::size_t c = 0; c < m.cells; ++c) {
     if (std::isnan(m.temperature[c])) continue;
     for (std::size_t g = 0; g < m.bins; ++g) {
@@ -269,7 +272,7 @@ static void add_thermal_emission(const Scene& scene, const FrequencyBins& bins,
         continue;
       }
       for (std::size_t d = 0; d < m.ordinates; ++d) {
-        const std::size_t i = PhaseShape{m.bins, m.ordinates, m.cells}.index(g, d, c);
+        const std::size_t i = shape.index(g, d, c);
         m.angular_source[i] += m.sigma_a_angular[i] * e2b;
       }
     }

@@ -1,9 +1,10 @@
 # Each folder is a library that links only the folders below it:
 #   problem  -> mesh, quadrature        the scene, materials, boundaries, the problem's layout
+#   rays     -> problem                 curved rays through the index, cameras
 #   linear   -> (MPI, PETSc)            Krylov, graph and diffusion solves; ranks; field memory
 #   sweep    -> problem                 the kernels and the batches they sweep
 #   terms    -> problem, sweep, linear  one operator term per file, the registry
-#   core     -> terms, sweep, linear, problem   the solver, its iterations, DSA, time steps
+#   core     -> terms, sweep, linear, rays, problem  the solver, its iterations, DSA, time steps
 #   io       -> core                    decks in, files out
 #   app      -> io                      the commands
 # A call into a folder above fails to link (static libraries resolve in this order), and
@@ -15,6 +16,10 @@ add_library(ordinate_problem problem/scene.cpp problem/materials.cpp problem/pla
 target_include_directories(ordinate_problem PUBLIC ${PROJECT_SOURCE_DIR})
 target_link_libraries(ordinate_problem PUBLIC ordinate_mesh ordinate_quadrature OpenMP::OpenMP_CXX
                       PRIVATE ${ordinate_libraries_private})
+
+# Curved rays through the index at any point (the ray equation, cells crossed, cameras).
+add_library(ordinate_rays rays/ray_path.cpp)
+target_link_libraries(ordinate_rays PUBLIC ordinate_problem PRIVATE ordinate_warnings)
 
 add_library(ordinate_linear linear/memory.cpp linear/petsc_runtime.cpp linear/krylov.cpp
             linear/graph_poisson.cpp linear/decomposition.cpp linear/ranks.cpp linear/shell_cg.cpp)
@@ -57,7 +62,7 @@ add_library(ordinate_core
   core/simulation.cpp
   core/time_stepper.cpp)
 target_link_libraries(ordinate_core PUBLIC ordinate_terms ordinate_sweep ordinate_linear
-                      ordinate_problem PRIVATE muparser::muparser PkgConfig::PETSC ordinate_warnings)
+                      ordinate_rays ordinate_problem PRIVATE muparser::muparser PkgConfig::PETSC ordinate_warnings)
 
 # Decks in, files out.
 add_library(ordinate_io io/deck_reader.cpp io/deck_sections.cpp io/deck_fields.cpp io/atomic_file.cpp io/csv_writer.cpp io/checkpoint.cpp io/json_writer.cpp io/vtk_writer.cpp io/summary_writer.cpp)

@@ -14,6 +14,7 @@ endfunction()
 
 ordinate_test(quadrature_test unit unit/quadrature_test.cpp)
 ordinate_test(grid_test unit unit/grid_test.cpp)
+ordinate_test(ray_path_test unit unit/ray_path_test.cpp)
 ordinate_test(sweep_kernel_test unit unit/sweep_kernel_test.cpp)
 ordinate_test(angular_reconstruction_test unit unit/angular_reconstruction_test.cpp)
 ordinate_test(deck_reader_test unit unit/deck_reader_test.cpp)

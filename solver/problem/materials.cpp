@@ -5,6 +5,7 @@
 #include <algorithm>
 #include <cmath>
 #include <numbers>
+#include <optional>
 #include <string>
 
 #include "solver/problem/phase_space.hpp"
@@ -361,6 +362,63 @@ MaterialFields evaluate_materials(const Scene& scene, const mesh::StructuredGrid
   m.wall_eta = wall_index(scene, grid, bins, m.eta, time);
   add_thermal_emission(scene, bins, directional_absorption, m);
   return m;
+}
+
+struct PointIndex::Regions {
+  // Last region first: the first that contains a point gives its index.
+  std::vector<const RegionSpec*> regions;
+  std::vector<std::unique_ptr<FieldEvaluator>> evaluators;
+  double nu = 0.0;
+};
+
+PointIndex::PointIndex(const Scene& scene, double nu, double time)
+    : regions_(std::make_unique<Regions>()), dimension_(scene.dimension) {
+  regions_->nu = nu;
+  double extent = 0.0;
+  for (int a = 0; a < scene.dimension; ++a)
+    extent = std::max(extent, scene.upper[static_cast<std::size_t>(a)] -
+                                  scene.lower[static_cast<std::size_t>(a)]);
+  step_ = kGradientStep * extent;
+  std::optional<double> constant;
+  bool covered = false;  // a constant region everywhere sets the index under the others
+  for (auto r = scene.regions.rbegin(); r != scene.regions.rend(); ++r) {
+    if (!r->eta) continue;
+    regions_->regions.push_back(&*r);
+    regions_->evaluators.push_back(std::make_unique<FieldEvaluator>(*r->eta, time));
+    const bool is_constant = !r->eta->is_expression() && !r->eta->sampled;
+    if (!is_constant || (constant && *constant != r->eta->constant)) uniform_ = false;
+    constant = r->eta->constant;
+    covered = covered || r->shape.kind == ShapeKind::everywhere;
+  }
+  // Regions of one constant other than 1 that leave some of the domain at the default 1.
+  if (uniform_ && constant && *constant != 1.0 && !covered) uniform_ = false;
+}
+
+PointIndex::~PointIndex() = default;
+
+double PointIndex::eta(const glm::dvec3& p) const {
+  for (std::size_t n = 0; n < regions_->regions.size(); ++n)
+    if (regions_->regions[n]->shape.contains(p, dimension_))
+      return (*regions_->evaluators[n])(p, regions_->nu);
+  return 1.0;
+}
+
+glm::dvec3 PointIndex::gradient(const glm::dvec3& p) const {
+  glm::dvec3 g(0.0);
+  if (uniform_) return g;
+  const double here = eta(p);
+  for (int a = 0; a < dimension_; ++a) {
+    glm::dvec3 hi = p, lo = p;
+    hi[a] += step_;
+    lo[a] -= step_;
+    const double forward = (eta(hi) - here) / step_, backward = (here - eta(lo)) / step_;
+    // Central where both sides agree; next to a jump, the side that does not cross it.
+    const bool smooth =
+        std::abs(forward - backward) <= 0.5 * (std::abs(forward) + std::abs(backward)) + 1e-6;
+    g[a] = smooth ? 0.5 * (forward + backward)
+                  : (std::abs(forward) < std::abs(backward) ? forward : backward);
+  }
+  return g;
 }
 
 }  // namespace ordinate

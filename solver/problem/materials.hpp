@@ -3,6 +3,7 @@
 
 #include <array>
 #include <cstddef>
+#include <memory>
 #include <stdexcept>
 #include <vector>
 
@@ -89,5 +90,34 @@ MaterialFields evaluate_materials(const Scene& scene, const mesh::StructuredGrid
                                   const FrequencyBins& bins,
                                   const quadrature::ProductQuadrature& quadrature,
                                   double time = 0.0);
+
+/// The index of refraction at any point, not only at cell centres: the last region
+/// whose shape contains the point and that sets eta (1 where none does), its expression
+/// evaluated at the point itself. What curved rays integrate through (solver/rays). Its
+/// gradient is the smooth part: a central difference at kGradientStep times the domain's
+/// largest extent, one-sided next to a jump between regions (which rays cross by Snell's
+/// law, solver/rays/ray_path.hpp). Not re-entrant (an
+/// expression's parser keeps its variables): one per thread.
+class PointIndex {
+ public:
+  static constexpr double kGradientStep = 1e-7;
+  /// Bin centre `nu`, time `time` (an index that depends on t).
+  PointIndex(const Scene& scene, double nu, double time = 0.0);
+  ~PointIndex();
+  PointIndex(const PointIndex&) = delete;
+  PointIndex& operator=(const PointIndex&) = delete;
+
+  double eta(const glm::dvec3& p) const;
+  glm::dvec3 gradient(const glm::dvec3& p) const;
+  /// The same constant everywhere: rays are straight.
+  bool uniform() const { return uniform_; }
+
+ private:
+  struct Regions;
+  std::unique_ptr<Regions> regions_;
+  double step_ = 0.0;
+  int dimension_ = 3;
+  bool uniform_ = true;
+};
 
 }  // namespace ordinate

@@ -26,7 +26,7 @@ pkg_check_modules(PETSC REQUIRED IMPORTED_TARGET PETSc)
 # VTK from ParaView's own packaging (paraview-dev): Debian's python3-paraview, which the
 # real-ParaView test needs, conflicts with python3-vtk9 and hence with libvtk9-dev, so the
 # project builds its writers against the VTK 9.2 that ParaView bundles. One coherent set.
-find_package(VTK REQUIRED COMPONENTS CommonCore CommonDataModel IOXML
+find_package(VTK REQUIRED COMPONENTS CommonCore CommonDataModel IOXML IOImage RenderingFreeType
              PATHS /usr/lib/${CMAKE_LIBRARY_ARCHITECTURE}/cmake/paraview-5.11/vtk NO_DEFAULT_PATH)
 
 # The sweep runs one SIMD lane per ordinate (solver/core/sweep_kernel.hpp): a local build

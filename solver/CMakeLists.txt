@@ -18,7 +18,7 @@ target_link_libraries(ordinate_problem PUBLIC ordinate_mesh ordinate_quadrature 
                       PRIVATE ${ordinate_libraries_private})
 
 # Curved rays through the index at any point (the ray equation, cells crossed, cameras).
-add_library(ordinate_rays rays/ray_path.cpp)
+add_library(ordinate_rays rays/ray_path.cpp rays/camera.cpp)
 target_link_libraries(ordinate_rays PUBLIC ordinate_problem PRIVATE ordinate_warnings)
 
 add_library(ordinate_linear linear/memory.cpp linear/petsc_runtime.cpp linear/krylov.cpp
@@ -65,7 +65,7 @@ target_link_libraries(ordinate_core PUBLIC ordinate_terms ordinate_sweep ordinat
                       ordinate_rays ordinate_problem PRIVATE muparser::muparser PkgConfig::PETSC ordinate_warnings)
 
 # Decks in, files out.
-add_library(ordinate_io io/deck_reader.cpp io/deck_sections.cpp io/deck_fields.cpp io/atomic_file.cpp io/csv_writer.cpp io/checkpoint.cpp io/json_writer.cpp io/vtk_writer.cpp io/summary_writer.cpp)
+add_library(ordinate_io io/deck_reader.cpp io/deck_sections.cpp io/deck_fields.cpp io/atomic_file.cpp io/csv_writer.cpp io/checkpoint.cpp io/json_writer.cpp io/vtk_writer.cpp io/camera_writer.cpp io/summary_writer.cpp)
 target_link_libraries(ordinate_io PUBLIC ordinate_core nlohmann_json::nlohmann_json PRIVATE tomlplusplus::tomlplusplus muparser::muparser
                       ${VTK_LIBRARIES} ordinate_warnings)
 target_compile_definitions(ordinate_io PRIVATE ORDINATE_VERSION="${PROJECT_VERSION}")

@@ -25,6 +25,7 @@ ordinate_test(analytic_test regression regression/analytic_test.cpp)
 ordinate_test(transient_test regression regression/transient_test.cpp)
 ordinate_test(thermal_test regression regression/thermal_test.cpp)
 ordinate_test(refraction_test regression regression/refraction_test.cpp)
+ordinate_test(camera_test regression regression/camera_test.cpp)
 # A term of the test's own, registered and run through check, run and the error estimate.
 ordinate_test(registered_term_test regression regression/registered_term_test.cpp)
 target_link_libraries(registered_term_test PRIVATE ordinate_app)
@@ -123,7 +124,7 @@ add_test(NAME restart_bitwise COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DI
 set_tests_properties(restart_bitwise PROPERTIES LABELS regression)
 
 # The gallery: each scene runs, converges, closes its balance and writes what it lists.
-foreach(deck furnace grin_rod stellar_slab transient_glow)
+foreach(deck furnace grin_rod lens_camera stellar_slab transient_glow)
   add_test(NAME gallery_${deck} COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/examples/check_gallery.py
            $<TARGET_FILE:ordinate> ${PROJECT_SOURCE_DIR}/examples/gallery/${deck}.toml)
   set_tests_properties(gallery_${deck} PROPERTIES LABELS example)

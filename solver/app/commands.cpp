@@ -108,6 +108,7 @@ int run_steady(const RunArguments& args, Simulation& sim, io::RunTimings timings
     for (const std::string& f : levels_listed(dir, scene.name, {level})) files.push_back(f);
   }
   write_csv_files(dir, sim, result.moments, nullptr, files);
+  write_cameras(dir, sim, result.moments, args.quiet, files);
   timings.output_seconds = since(t_out) + pieces_seconds;
   io::write_summary(dir / "summary.json", sim, result, moments, balance, timings, nullptr, files,
                     estimate ? &*estimate : nullptr, record);

@@ -24,6 +24,7 @@
 #include "solver/core/reference_check.hpp"
 #include "solver/core/simulation.hpp"
 #include "solver/core/time_stepper.hpp"
+#include "solver/io/camera_writer.hpp"
 #include "solver/io/checkpoint.hpp"
 #include "solver/io/csv_writer.hpp"
 #include "solver/io/deck_reader.hpp"
@@ -33,6 +34,7 @@
 #include "solver/linear/decomposition.hpp"
 #include "solver/linear/petsc_runtime.hpp"
 #include "solver/linear/ranks.hpp"
+#include "solver/rays/camera.hpp"
 
 // What a run leaves in its output directory and prints at its end: the directory made
 // ready (never a file the program did not create overwritten), CSV files, error bars,
@@ -91,13 +93,16 @@ static std::filesystem::path run_directory(const RunArguments& args, const Scene
                                    : std::filesystem::path(args.out_dir);
 }
 
-/// The CSV files a run of this scene writes beside its .pvd.
-static std::vector<std::string> csv_files(const Scene& scene) {
+/// The CSV files and camera images a run of this scene writes beside its .pvd.
+static std::vector<std::string> beside_files(const Scene& scene) {
   std::vector<std::string> files;
   for (const LineSpec& line : scene.lines) files.push_back(io::line_file(scene.name, line));
   if (!scene.probes.empty()) files.push_back(io::probe_spectra_file(scene.name));
   if (!scene.probes.empty() && scene.time.transient)
     files.push_back(io::probe_series_file(scene.name));
+  for (const CameraSpec& camera : scene.cameras)
+    for (const char* extension : {"vti", "png"})
+      files.push_back(rays::camera_file(scene.name, camera.name, extension));
   return files;
 }
 
@@ -139,10 +144,11 @@ static std::filesystem::path output_dir(const RunArguments& args, const Scene& s
       levels_listed(dir, scene.name, attribute_values(dir / (scene.name + ".pvd"), "file"));
   for (const auto& f : listed)
     if (std::find(keep.begin(), keep.end(), f) == keep.end()) fs::remove(dir / f);
-  const std::vector<std::string> ours = csv_files(scene);
+  const std::vector<std::string> ours = beside_files(scene);
   for (const std::string& f : files_listed_in(dir / "summary.json"))
-    if (f.find('/') == std::string::npos && f.ends_with(".csv") &&
-        f.rfind(scene.name + "_", 0) == 0)
+    if (f.find('/') == std::string::npos && f.rfind(scene.name + "_", 0) == 0 &&
+        (f.ends_with(".csv") || (f.rfind(scene.name + "_camera_", 0) == 0 &&
+                                 (f.ends_with(".vti") || f.ends_with(".png")))))
       fs::remove(dir / f);
   // A checkpoint this program wrote (its magic says so) belongs to the run it continues:
   // a fresh run removes it, so that it can never be mixed with new output; a restart
@@ -193,6 +199,30 @@ void write_csv_files(const std::filesystem::path& dir, const Simulation& sim,
   if (!series) return;
   files.push_back(io::probe_series_file(scene.name));
   io::write_probe_series(dir / files.back(), scene.probes.size(), *series);
+}
+
+void write_cameras(const std::filesystem::path& dir, const Simulation& sim,
+                   const std::vector<double>& raw, bool quiet, std::vector<std::string>& files) {
+  const Scene& scene = sim.scene();
+  if (scene.cameras.empty()) return;
+  const MomentFields binned = sim.moments(raw, true);
+  const rays::CameraScene view{scene,      sim.grid(),       sim.materials(),
+                               sim.bins(), sim.boundaries(), binned.bin_incident_radiation};
+  for (const CameraSpec& camera : scene.cameras) {
+    const rays::CameraImage image = rays::render(camera, view, sim.threads());
+    for (const std::string& f :
+         io::write_camera(dir, scene.name, camera, image, sim.bins(), scene.units))
+      files.push_back(f);
+    if (!quiet)
+      std::printf("camera %s: %d x %d pixels, %zu of them off the domain, %zu ray steps, %.2f s\n",
+                  camera.name.c_str(), image.nx, image.ny, image.missed, image.steps,
+                  image.seconds);
+    if (image.too_long > 0)
+      std::printf(
+          "warning: camera %s: %zu rays travelled 1000 domain sizes without leaving "
+          "(a grazing ray in a 1D or 2D scene's unbounded axes): cut there\n",
+          camera.name.c_str(), image.too_long);
+  }
 }
 
 MomentFields moments_of(const Simulation& sim, const std::vector<double>& raw) {

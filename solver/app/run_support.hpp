@@ -66,6 +66,10 @@ std::vector<std::string> levels_listed(const std::filesystem::path& dir, const s
 void write_csv_files(const std::filesystem::path& dir, const Simulation& sim,
                      const std::vector<double>& raw, const std::vector<io::ProbeSample>* series,
                      std::vector<std::string>& files);
+/// The deck's cameras' images of the final state (solver/rays/camera.hpp), each file's
+/// name appended to `files`.
+void write_cameras(const std::filesystem::path& dir, const Simulation& sim,
+                   const std::vector<double>& raw, bool quiet, std::vector<std::string>& files);
 MomentFields moments_of(const Simulation& sim, const std::vector<double>& raw);
 /// Error bars when the deck or --estimate-error asks for them and the run converged
 /// (an unconverged run's differences would measure the iteration, not the resolution).

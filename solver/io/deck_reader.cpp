@@ -8,6 +8,7 @@
 #include <cstdio>
 #include <filesystem>
 #include <fstream>
+#include <glm/geometric.hpp>
 #include <map>
 #include <set>
 #include <sstream>
@@ -92,10 +93,81 @@ void read_targets(const TableReader& r, Scene& s) {
   }
 }
 
+/// Whether a name can name a file: 1 to 64 letters, digits, '_' or '-'.
+bool plain_name(const std::string& name) {
+  return !name.empty() && name.size() <= 64 && std::all_of(name.begin(), name.end(), [](char c) {
+    return std::isalnum(static_cast<unsigned char>(c)) || c == '_' || c == '-';
+  });
+}
+
+/// One [[output.camera]]; what a camera cannot image yet is refused here, on its line.
+void read_camera(const TableReader& c, const DeckContext& file, Scene& s) {
+  c.allow_only({"name", "projection", "position", "look", "up", "width", "fov", "pixels"});
+  CameraSpec cam;
+  cam.name = c.string("name", "camera" + std::to_string(s.cameras.size() + 1));
+  if (!plain_name(cam.name))
+    c.fail(c.get("name"), "name",
+           "must be 1 to 64 letters, digits, '_' or '-' (it names the image files)");
+  for (const CameraSpec& other : s.cameras)
+    if (other.name == cam.name)
+      c.fail(c.get("name"), "name", "another [[output.camera]] is named \"" + cam.name + "\"");
+  cam.perspective =
+      c.choice("projection", "orthographic", {"orthographic", "perspective"}) == "perspective";
+  if (!c.has("position")) c.fail(nullptr, "position", "is required (x, y, z of the camera)");
+  if (!c.has("look")) c.fail(nullptr, "look", "is required (the direction the camera looks in)");
+  cam.position = c.point("position", 3);
+  cam.look = c.point("look", 3);
+  if (c.has("up")) cam.up = c.point("up", 3);
+  const double look_length = glm::length(cam.look);
+  if (!(look_length > 0.0)) c.fail(c.get("look"), "look", "must not be zero");
+  cam.look /= look_length;
+  cam.up -= glm::dot(cam.up, cam.look) * cam.look;
+  if (!(glm::length(cam.up) > 1e-9))
+    c.fail(c.has("up") ? c.get("up") : c.get("look"), c.has("up") ? "up" : "look",
+           "up (default [0, 0, 1]) must not be parallel to look");
+  cam.up = glm::normalize(cam.up);
+  if (cam.perspective) {
+    if (c.has("width")) c.fail(c.get("width"), "width", "is for orthographic cameras; use fov");
+    cam.fov = c.number("fov", cam.fov);
+    if (!(cam.fov > 0.0 && cam.fov < 180.0))
+      c.fail(c.get("fov"), "fov", "must lie in (0, 180) degrees");
+  } else {
+    if (c.has("fov")) c.fail(c.get("fov"), "fov", "is for perspective cameras; use width");
+    if (!c.has("width")) c.fail(nullptr, "width", "is required (the image's extent along right)");
+    cam.width = c.positive("width", cam.width);
+  }
+  if (const toml::node* n = c.get("pixels")) {
+    const std::vector<double> px = c.numbers(*n, "pixels");
+    if (px.size() != 2 || px[0] != std::floor(px[0]) || px[1] != std::floor(px[1]) || px[0] < 1 ||
+        px[1] < 1 || px[0] > 4096 || px[1] > 4096)
+      c.fail(*n, "pixels", "expected [nx, ny], whole numbers from 1 to 4096");
+    cam.pixels = {static_cast<int>(px[0]), static_cast<int>(px[1])};
+  }
+  cam.origin = file.where(c.get("position")->source(), "output.camera");
+  // What the backward rays integrate: emission, isotropic in-scatter from the solved G,
+  // the walls. The rest is refused rather than imaged wrongly.
+  const auto refuse = [&](const std::string& why) {
+    c.fail(c.get("position"), "position", "cameras " + why);
+  };
+  if (s.time.transient)
+    refuse(
+        "image steady runs only: a transient image needs each ray's retarded time, "
+        "which is not implemented yet");
+  for (const RegionSpec& reg : s.regions) {
+    if (reg.henyey_greenstein_g && *reg.henyey_greenstein_g != 0.0)
+      refuse("take the in-scatter from G, isotropic only: " + reg.origin +
+             " sets henyey_greenstein_g");
+    for (const auto* f : {&reg.source, &reg.sigma_a, &reg.sigma_s})
+      if (*f && (*f)->directional)
+        refuse("need fields that do not depend on the direction: " + (*f)->origin + " does");
+  }
+  s.cameras.push_back(cam);
+}
+
 void read_output(const toml::table& root, const DeckContext& file, Scene& s) {
   TableReader r(subtable(root, "output", file), "output.", file);
   r.allow_only({"vtk", "per_bin", "probes", "probe_references", "average", "reference_tolerance",
-                "line", "checkpoint_every", "target", "pieces"});
+                "line", "checkpoint_every", "target", "pieces", "camera"});
   s.time.checkpoint_every = static_cast<int>(r.integer("checkpoint_every", 0, 0, 1000000000));
   if (s.time.checkpoint_every > 0 && !s.time.transient)
     r.fail(r.get("checkpoint_every"), "checkpoint_every",
@@ -174,6 +246,7 @@ void read_output(const toml::table& root, const DeckContext& file, Scene& s) {
     line.per_bin = l.boolean("per_bin", s.per_bin_moments);
     s.lines.push_back(line);
   });
+  for_each_table("camera", [&](const TableReader& c) { read_camera(c, file, s); });
 }
 
 void apply_override(toml::table& root, const std::string& text) {

@@ -143,6 +143,19 @@ struct LineSpec {
   bool per_bin = false;
 };
 
+/// [[output.camera]]: the radiance reaching a camera, one backward curved ray per pixel
+/// (solver/rays/camera.hpp). The image's columns run along right = look x up, its rows
+/// along up (up made orthogonal to look).
+struct CameraSpec {
+  std::string name;
+  bool perspective = false;
+  glm::dvec3 position{0.0}, look{1.0, 0.0, 0.0}, up{0.0, 0.0, 1.0};
+  double width = 1.0;  // orthographic: the image's extent along right
+  double fov = 40.0;   // perspective: the full angle along right, degrees
+  std::array<int, 2> pixels{64, 64};
+  std::string origin;  // "deck.toml:12"
+};
+
 /// The most terms that can be registered: the balance keeps their removals in a fixed
 /// array, so that it stays trivially copyable (checkpoints store it as bytes).
 inline constexpr std::size_t kMaxRegisteredTerms = 8;
@@ -223,6 +236,7 @@ struct Scene {
   double reference_tolerance = 1e-3;     // relative; what the deck's own check accepts
   std::vector<AverageSpec> averages;
   std::vector<LineSpec> lines;
+  std::vector<CameraSpec> cameras;
   /// [output] target: the outputs --target-error bounds ("probe 2", "average core",
   /// "absorption", "outflow xmax"); empty: every probe and average.
   std::vector<std::string> targets;

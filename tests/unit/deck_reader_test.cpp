@@ -191,3 +191,40 @@ TEST(DeckReader, TargetNamesOnlyOutputsOfTheDeck) {
   EXPECT_EQ(s.targets, (std::vector<std::string>{"probe 1", "outflow xmax"}));
   std::filesystem::remove(path);
 }
+
+namespace {
+
+TEST(DeckReader, CamerasAreCheckedOnTheirLines) {
+  const std::string base = std::string(kMinimal) + "[[region]]\nsigma_a = 1.0\n";
+  const std::string ok = "[[output.camera]]\nposition = [-1.0, 0.5, 0.0]\nlook = [1.0, 0.0, 0.0]\n";
+  {
+    const std::string path = write_temp_deck(base + ok + "width = 1.0\npixels = [4, 1]\n");
+    const auto s = read_deck(path);
+    ASSERT_EQ(s.cameras.size(), 1u);
+    EXPECT_EQ(s.cameras[0].name, "camera1");
+    EXPECT_FALSE(s.cameras[0].perspective);
+    EXPECT_EQ(s.cameras[0].pixels[0], 4);
+    std::filesystem::remove(path);
+  }
+  EXPECT_EQ(error_of(base + ok),
+            "DECK:9: key 'output.camera.width' (not set, default used): "
+            "is required (the image's extent along right)");
+  EXPECT_EQ(error_of(base + ok + "width = 1.0\nup = [2.0, 0.0, 0.0]\n"),
+            "DECK:13: key 'output.camera.up': up (default [0, 0, 1]) must not be parallel to look");
+  EXPECT_EQ(error_of(base + ok + "projection = \"perspective\"\nfov = 190\n"),
+            "DECK:13: key 'output.camera.fov': must lie in (0, 180) degrees");
+  EXPECT_EQ(error_of(base + ok + "width = 1.0\npixels = [0, 4]\n"),
+            "DECK:13: key 'output.camera.pixels': expected [nx, ny], whole numbers from 1 to 4096");
+  EXPECT_EQ(error_of(base + ok + "width = 1.0\n" + ok + "width = 1.0\nname = \"camera1\"\n"),
+            "DECK:17: key 'output.camera.name': another [[output.camera]] is named \"camera1\"");
+  // What a camera cannot image yet is refused, not imaged wrongly.
+  const std::string hg = error_of(
+      std::string(kMinimal) + "[[region]]\nsigma_s = 1.0\nphase = { henyey_greenstein = 0.5 }\n" +
+      ok + "width = 1.0\n");
+  EXPECT_NE(hg.find("key 'output.camera.position': cameras take the in-scatter from G, isotropic "
+                    "only"),
+            std::string::npos)
+      << hg;
+}
+
+}  // namespace

@@ -18,7 +18,7 @@ target_link_libraries(ordinate_problem PUBLIC ordinate_mesh ordinate_quadrature 
                       PRIVATE ${ordinate_libraries_private})
 
 # Curved rays through the index at any point (the ray equation, cells crossed, cameras).
-add_library(ordinate_rays rays/ray_path.cpp rays/camera.cpp)
+add_library(ordinate_rays rays/ray_path.cpp rays/camera.cpp rays/beam_deposition.cpp)
 target_link_libraries(ordinate_rays PUBLIC ordinate_problem PRIVATE ordinate_warnings)
 
 add_library(ordinate_linear linear/memory.cpp linear/petsc_runtime.cpp linear/krylov.cpp

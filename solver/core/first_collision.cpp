@@ -67,15 +67,18 @@ FirstCollisionDecision decide_first_collision(const Scene& scene, const Material
                   [](const BoundarySpec& b) { return b.kind == FaceKind::isotropic; });
   if (!m.any_source() && !beams && !walls)
     return excluded("no volume source, beam or isotropic wall to trace");
-  if (scene.dimension != 3)
-    return excluded(
-        "a " + std::to_string(scene.dimension) +
-        "D grid: its cells extend without end along the unresolved axes, and the uncollided "
-        "integral is implemented for 3D grids");
+  // Beams alone are traced along curved rays, in any dimension; volume sources and walls
+  // by the straight-ray integral, in 3D.
+  const bool curved = graded_index || scene.dimension != 3;
+  if (curved && (m.any_source() || walls))
+    return excluded(std::string(graded_index ? "graded index: rays bend"
+                                             : "a " + std::to_string(scene.dimension) +
+                                                   "D grid: its cells extend without end along "
+                                                   "the unresolved axes") +
+                    ", and the uncollided integral of volume sources and isotropic walls is "
+                    "straight-ray and 3D (beams alone are traced along curved rays)");
   if (scene.time.transient)
     return excluded("transient: uncollided photons arrive late; steady scenes only");
-  if (graded_index)
-    return excluded("graded index: rays bend, so the straight-ray integral does not hold");
   if (!m.angular_source.empty() || !m.sigma_a_angular.empty() || !m.sigma_s_angular.empty())
     return excluded("a coefficient or the emission depends on direction");
   if (m.any_anisotropy())
@@ -100,6 +103,8 @@ FirstCollisionDecision decide_first_collision(const Scene& scene, const Material
   } else if (beams) {
     d.on = true;
     d.reason = "a beam: one direction, which ordinates can only approximate by their own";
+    if (curved)
+      d.reason += graded_index ? "; traced along curved rays through the index" : "; traced";
   } else if (!m.any_source()) {
     d.reason =
         "isotropic walls only: extended sources, no ray effects expected (\"on\" traces them)";
@@ -134,17 +139,17 @@ FirstCollisionDecision decide_first_collision(const Scene& scene, const Material
                " (thin at <= " + three_digits(kThinCell) + ")";
   }
   if (d.on)
-    d.reason +=
-        "; uncollided flux of the volume sources, beams and isotropic walls by ray tracing, "
-        "discrete "
-        "ordinates from the first collision on";
+    d.reason += curved ? " with track-length deposition in each cell, discrete ordinates "
+                         "from the first collision on"
+                       : "; uncollided flux of the volume sources, beams and isotropic walls by "
+                         "ray tracing, discrete ordinates from the first collision on";
   d.reason += " [solver.first_collision = \"" + mode + "\"]";
   return d;
 }
 
 FirstCollision::FirstCollision(const Scene& scene, const mesh::StructuredGrid& grid,
                                const MaterialFields& m, const FrequencyBins& bins,
-                               const BoundaryConditions& boundaries)
+                               const BoundaryConditions& boundaries, bool curved)
     : grid_(grid),
       bins_(bins.count()),
       sigma_t_(total_sigma(m)),
@@ -158,6 +163,16 @@ FirstCollision::FirstCollision(const Scene& scene, const mesh::StructuredGrid& g
     const BoundarySpec& b = scene.boundaries[static_cast<std::size_t>(f)];
     if (b.kind == FaceKind::beam)
       beams_.push_back({f, glm::normalize(b.direction), b.normal_flux, b.window});
+  }
+  if (curved && !beams_.empty()) {
+    std::vector<rays::CollimatedBeam> collimated;
+    for (const Beam& beam : beams_) {
+      rays::CollimatedBeam c{beam.face, beam.direction, {}, beam.window};
+      for (double w : bin_width_) c.flux.push_back(beam.flux * w);
+      collimated.push_back(std::move(c));
+    }
+    deposition_ = std::make_unique<rays::BeamDeposition>(scene, grid, m, std::move(collimated),
+                                                         scene.first_collision_tolerance);
   }
 }
 
@@ -230,6 +245,7 @@ void FirstCollision::add_beams_at(const glm::dvec3& x, double* out, int skip_inw
 }
 
 double FirstCollision::inflow(int face, std::size_t bin) const {
+  if (deposition_) return deposition_->inflow(face, bin);
   double total = 0.0;
   for (const UncollidedWall& w : walls_)  // an isotropic radiance L brings pi L per unit area
     if (w.face == face)
@@ -256,6 +272,10 @@ void FirstCollision::compute(int threads, bool across_ranks) {
   const std::size_t part = across_ranks ? static_cast<std::size_t>(linear::rank()) : 0,
                     parts = across_ranks ? static_cast<std::size_t>(linear::rank_count()) : 1;
   const std::size_t nc = grid_.cell_count(), K = UncollidedIntegrator::kMoments;
+  if (deposition_) {
+    compute_deposition(threads, t0);
+    return;
+  }
   cell_moments_.assign(bins_ * nc * K, 0.0);
   // Every target costs a different number of rays (near sources more): dynamic schedule.
 #pragma omp parallel num_threads(threads)
@@ -318,8 +338,31 @@ void FirstCollision::compute(int threads, bool across_ranks) {
   }
 }
 
+void FirstCollision::compute_deposition(int threads, std::chrono::steady_clock::time_point t0) {
+  static_assert(rays::BeamDeposition::kMoments == UncollidedIntegrator::kMoments,
+                "the deposition's moments are the integrator's");
+  const std::size_t nc = grid_.cell_count(), K = UncollidedIntegrator::kMoments;
+  deposition_->compute(threads);  // every rank all of it: the same values everywhere
+  cell_moments_ = deposition_->moments();
+  cell_G_.assign(bins_ * nc, 0.0);
+  for (std::size_t gc = 0; gc < bins_ * nc; ++gc) cell_G_[gc] = cell_moments_[gc * K];
+  outflow_ = deposition_->outflow();
+  rays_ = deposition_->rays();
+  targets_ = 0;
+  seconds_ = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+}
+
 std::vector<double> FirstCollision::moments_at(const glm::dvec3& x) const {
   std::vector<double> out(bins_ * UncollidedIntegrator::kMoments, 0.0);
+  if (deposition_) {  // a cell average: the deposition has no point values
+    const auto cell = grid_.locate(x);
+    if (!cell) return out;
+    const std::size_t c = grid_.index((*cell)[0], (*cell)[1], (*cell)[2]), nc = grid_.cell_count();
+    for (std::size_t g = 0; g < bins_; ++g)
+      std::copy_n(cell_moments_.data() + (g * nc + c) * UncollidedIntegrator::kMoments,
+                  UncollidedIntegrator::kMoments, out.data() + g * UncollidedIntegrator::kMoments);
+    return out;
+  }
   integrator_.add_moments_at(x, point_tolerance(), out.data());
   add_beams_at(x, out.data());
   return out;

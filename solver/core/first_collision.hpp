@@ -12,11 +12,15 @@
 //
 // Where: 3D grids, steady scenes, straight rays (no graded index), isotropic emission and
 // scattering with coefficients that do not depend on direction; faces vacuum, isotropic
-// or beam, or reflective on at most one side per axis (images). `auto` turns it on where
-// ray effects are expected: sources in at most kLocalizedFraction of the cells and the
+// or beam, or reflective on at most one side per axis (images). In a graded index and in
+// 1D and 2D grids, beams alone (no volume sources or isotropic walls to trace): forward
+// along curved rays with track-length deposition of cell averages
+// (solver/rays/beam_deposition.hpp); a probe's uncollided part is then its cell's. `auto` turns it
+// on where ray effects are expected: sources in at most kLocalizedFraction of the cells and the
 // median cell optically thin (sigma_t dx <= kThinCell), with the numbers in the report.
 
 #include <array>
+#include <chrono>
 #include <cstddef>
 #include <glm/vec3.hpp>
 #include <map>
@@ -32,6 +36,7 @@
 #include "solver/problem/boundary_conditions.hpp"
 #include "solver/problem/materials.hpp"
 #include "solver/problem/scene.hpp"
+#include "solver/rays/beam_deposition.hpp"
 
 namespace ordinate {
 
@@ -51,8 +56,10 @@ FirstCollisionDecision decide_first_collision(const Scene& scene, const Material
 
 class FirstCollision {
  public:
+  /// `curved`: beams along curved rays by deposition (a graded index, or a 1D or 2D grid).
   FirstCollision(const Scene& scene, const mesh::StructuredGrid& grid, const MaterialFields& m,
-                 const FrequencyBins& bins, const BoundaryConditions& boundaries);
+                 const FrequencyBins& bins, const BoundaryConditions& boundaries,
+                 bool curved = false);
 
   /// Traces the uncollided field at every cell centre and boundary face centre (each solve
   /// again, so that what a solve costs includes it). `across_ranks`: every rank of a
@@ -84,6 +91,8 @@ class FirstCollision {
   std::size_t rays() const { return rays_; }        // traced by compute()
   std::size_t targets() const { return targets_; }  // points compute() evaluated
   std::size_t boxes() const { return integrator_.boxes(); }
+  /// The curved beams' deposition, when it traces them (null: straight rays).
+  const rays::BeamDeposition* deposition() const { return deposition_.get(); }
 
  private:
   const mesh::StructuredGrid& grid_;
@@ -102,7 +111,9 @@ class FirstCollision {
     std::optional<std::pair<glm::dvec3, glm::dvec3>> window;
   };
   std::vector<Beam> beams_;
+  std::unique_ptr<rays::BeamDeposition> deposition_;
   std::vector<double> bin_width_;
+  void compute_deposition(int threads, std::chrono::steady_clock::time_point t0);
   /// Adds the uncollided beams at x; skip_inward_through >= 0: leaves out photons that
   /// cross that face inward (at a face's own points, only what leaves counts).
   void add_beams_at(const glm::dvec3& x, double* out, int skip_inward_through = -1) const;

@@ -92,7 +92,8 @@ Simulation::Simulation(const Scene& scene, int threads, std::shared_ptr<FirstCol
              traced->grid().spacing(a) == grid_.spacing(a);
     first_collision_ =
         same ? std::move(traced)
-             : std::make_shared<FirstCollision>(scene_, grid_, materials_, bins_, *boundaries_);
+             : std::make_shared<FirstCollision>(scene_, grid_, materials_, bins_, *boundaries_,
+                                                refraction_ != nullptr || scene_.dimension != 3);
     first_collision_traced_ = same;
     if (first_collision_->traces_beams()) boundaries_->leave_beams_to_first_collision();
     if (first_collision_->traces_walls()) boundaries_->leave_walls_to_first_collision();
@@ -319,6 +320,10 @@ void Simulation::add_first_collision(SolveResult& result) const {
       first_collision_->point_tolerance(),
       collided_gain > 0.0 ? (collided_gain - collided_loss) / collided_gain : collided_loss,
       uncollided_gain > 0.0 ? (uncollided_gain - uncollided_loss) / uncollided_gain : 0.0};
+  if (const rays::BeamDeposition* d = first_collision_->deposition()) {
+    result.first_collision->beam_samples = d->samples();
+    result.first_collision->beam_quadrature_error = d->estimated_error();
+  }
 }
 
 }  // namespace ordinate

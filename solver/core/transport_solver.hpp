@@ -78,6 +78,10 @@ struct SolveResult {
     /// (gain - loss) / gain of each part: the collided solve conserves to round-off; the
     /// uncollided part closes to the quadrature error of its cell- and face-centre values.
     double collided_imbalance = 0.0, uncollided_imbalance = 0.0;
+    /// Beams along curved rays: rays per resolved axis of each lit face cell, and the
+    /// estimated quadrature error of the cells' G relative to the largest (NaN: none).
+    int beam_samples = 0;
+    double beam_quadrature_error = 0.0;
   };
   std::optional<FirstCollisionCost> first_collision;
 };

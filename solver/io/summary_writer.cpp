@@ -164,6 +164,15 @@ static void write_timing(JsonWriter& j, const Simulation& sim, const SolveResult
     j.field("collided_imbalance", fc.collided_imbalance)
         .field("uncollided_imbalance", fc.uncollided_imbalance);
     j.field("cell_tolerance", fc.cell_tolerance).field("point_tolerance", fc.point_tolerance);
+    if (fc.beam_samples > 0) {  // beams along curved rays, deposited per cell
+      j.field("beam_rays_per_face_cell_axis", fc.beam_samples);
+      if (std::isfinite(fc.beam_quadrature_error))
+        j.field("beam_quadrature_error", fc.beam_quadrature_error);
+      else
+        j.field("beam_quadrature_error",
+                "not estimated: the finer deposition would exceed the "
+                "ray limit");
+    }
     j.end_object();
   }
 }

@@ -211,19 +211,28 @@ RayEnd RayTracer::trace(const glm::dvec3& start, const glm::dvec3& direction,
   const auto face_plane = [&](int a, long i) {
     return grid_.lower(a) + static_cast<double>(i) * grid_.spacing(a);
   };
-  // Pieces in one cell from consecutive steps are handed over as one.
+  // Pieces in one cell from consecutive steps are handed over as one, with the chord
+  // from the first piece's start to the last one's end.
   RaySegment pending{index(), 0.0};
-  const auto add = [&](double length) {
+  glm::dvec3 piece_from = s.r, piece_to = s.r;
+  const auto hand_over = [&] {
+    const glm::dvec3 chord = piece_to - piece_from;
+    pending.direction = glm::length(chord) > 0.0 ? glm::normalize(chord) : glm::normalize(s.p);
+    return visit(pending);
+  };
+  const auto add = [&](double length, const glm::dvec3& from, const glm::dvec3& to) {
     if (index() != pending.cell) {
-      const bool go_on = pending.length <= 0.0 || visit(pending);
+      const bool go_on = pending.length <= 0.0 || hand_over();
       pending = {index(), 0.0};
+      piece_from = from;
       if (!go_on) return false;
     }
     pending.length += length;
+    piece_to = to;
     return true;
   };
   const auto finish = [&](RayEnd::Kind kind) {
-    if (kind != RayEnd::Kind::stopped && pending.length > 0.0) visit(pending);
+    if (kind != RayEnd::Kind::stopped && pending.length > 0.0) hand_over();
     end.kind = kind;
     return end;
   };
@@ -258,7 +267,7 @@ RayEnd RayTracer::trace(const glm::dvec3& start, const glm::dvec3& direction,
         const double t = crossing(path, a, up ? hi : lo, at, until);
         if (t < first) first = t, axis = a, to = up ? i + 1 : i - 1;
       }
-      if (!add((first - at) * st.length)) {
+      if (!add((first - at) * st.length, path.at(at), path.at(first))) {
         end.position = path.at(at);
         end.direction = glm::normalize(path.tangent(at));
         end.length += at * st.length;

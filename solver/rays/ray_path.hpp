@@ -34,6 +34,7 @@ namespace ordinate::rays {
 struct RaySegment {
   std::size_t cell;
   double length;
+  glm::dvec3 direction{0.0};  // unit chord from where the ray enters the cell to where it leaves
 };
 
 /// How a ray ended.

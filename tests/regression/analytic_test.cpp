@@ -94,7 +94,7 @@ scheme = "diamond"
 }
 
 TEST(Analytic, BeamDecaysExponentiallyAlongItsRay) {
-  const auto run = run_deck_text(R"(
+  const std::string deck = R"(
 [grid]
 cells = [400]
 lower = [0]
@@ -108,12 +108,18 @@ sigma_a = 1.2
 xmin = { beam = { direction = [0.8, 0.0, 0.6], flux = 2.0 } }
 [solver]
 scheme = "diamond"
-)");
-  // In 1D the beam rides the ordinates whose cosine to x is nearest its own; that cosine sets the
-  // decay.
-  const double mu_x = ordinate::testing::beam_carrier(run, 0).x;
+)";
+  // Traced (the default for a beam): along its own direction, cosine 0.8 to x.
+  const auto run = run_deck_text(deck);
+  ASSERT_TRUE(run.result.first_collision);
   EXPECT_NEAR(run.balance.inflow[0], 2.0, 1e-12);
-  EXPECT_NEAR(run.balance.outflow[1] / 2.0, std::exp(-1.2 * 1.5 / mu_x), 1e-5);
+  EXPECT_NEAR(run.balance.outflow[1] / 2.0, std::exp(-1.2 * 1.5 / 0.8), 1e-12);
+  // Carried by discrete ordinates: the ordinates whose cosine to x is nearest the beam's;
+  // that cosine sets the decay.
+  const auto sn = run_deck_text(deck, {"solver.first_collision=\"off\""});
+  const double mu_x = ordinate::testing::beam_carrier(sn, 0).x;
+  EXPECT_NEAR(sn.balance.inflow[0], 2.0, 1e-12);
+  EXPECT_NEAR(sn.balance.outflow[1] / 2.0, std::exp(-1.2 * 1.5 / mu_x), 1e-5);
 }
 
 TEST(Analytic, TwoDBeamFluxPointsTheWayAskedAndStaysInThePlane) {
@@ -134,6 +140,8 @@ n_phi = 16
 sigma_a = 0.0
 [boundary]
 xmin = { beam = { direction = [0.9396926207859084, 0.3420201433256687, 0.0], flux = 1.5 } }
+[solver]
+first_collision = "off"  # the ordinates' own beam
 )");
   ASSERT_TRUE(run.result.converged) << run.result.diagnosis;
   const auto& bc = run.sim->boundaries();

@@ -225,6 +225,7 @@ sigma_a = 1.0
 xmin = { beam = { direction = [0.02, 0.0, 0.9998], flux = 1.0 } }
 [solver]
 scheme = "diamond"
+first_collision = "off"  # the ordinates' own beam (traced, it is exact: analytic_test)
 )");
   const double mu_x = ordinate::testing::beam_carrier(run, 0).x;
   EXPECT_LT(mu_x, 0.15);

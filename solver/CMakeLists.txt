@@ -18,7 +18,8 @@ target_link_libraries(ordinate_problem PUBLIC ordinate_mesh ordinate_quadrature 
                       PRIVATE ${ordinate_libraries_private})
 
 # Curved rays through the index at any point (the ray equation, cells crossed, cameras).
-add_library(ordinate_rays rays/ray_path.cpp rays/camera.cpp rays/beam_deposition.cpp)
+add_library(ordinate_rays rays/ray_path.cpp rays/ray_radiance.cpp rays/camera.cpp
+            rays/beam_deposition.cpp rays/final_gather.cpp)
 target_link_libraries(ordinate_rays PUBLIC ordinate_problem PRIVATE ordinate_warnings)
 
 add_library(ordinate_linear linear/memory.cpp linear/petsc_runtime.cpp linear/krylov.cpp
@@ -54,6 +55,7 @@ add_library(ordinate_core
   core/balance.cpp
   core/effects.cpp
   core/probes.cpp
+  core/probe_gather.cpp
   core/uncollided.cpp
   core/first_collision.cpp
   core/reference_check.cpp

@@ -27,6 +27,7 @@ ordinate_test(thermal_test regression regression/thermal_test.cpp)
 ordinate_test(refraction_test regression regression/refraction_test.cpp)
 ordinate_test(camera_test regression regression/camera_test.cpp)
 ordinate_test(beam_test regression regression/beam_test.cpp)
+ordinate_test(gather_test regression regression/gather_test.cpp)
 # A term of the test's own, registered and run through check, run and the error estimate.
 ordinate_test(registered_term_test regression regression/registered_term_test.cpp)
 target_link_libraries(registered_term_test PRIVATE ordinate_app)

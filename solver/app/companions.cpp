@@ -226,7 +226,7 @@ std::vector<NamedOutput> named_outputs(const Simulation& sim, const MomentFields
     std::optional<double> ref;
     if (i < s.probe_references.size()) ref = s.probe_references[i];
     out.push_back({name, "probe " + std::to_string(i + 1),
-                   sample(sim.grid(), moments, s.probes[i]).incident_radiation[0], ref});
+                   sample_probe(sim.grid(), moments, s.probes[i]).incident_radiation[0], ref});
   }
   for (const AverageSpec& a : s.averages)
     out.push_back({"average '" + a.name + "' G", "average " + a.name,

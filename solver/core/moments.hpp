@@ -15,6 +15,13 @@ namespace ordinate {
 
 struct ExactPart;
 
+struct MomentFields;
+/// Probe values evaluated at the point itself rather than interpolated (a final gather).
+struct ProbeGather {
+  virtual ~ProbeGather() = default;
+  virtual MomentFields at(const mesh::StructuredGrid& grid, const glm::dvec3& x) const = 0;
+};
+
 struct MomentFields {
   std::size_t cells = 0;
   std::vector<double> incident_radiation;      // [cell]
@@ -27,6 +34,8 @@ struct MomentFields {
   /// A part of the totals known exactly at any point (the uncollided flux of a
   /// first-collision run): probes and lines evaluate it there instead of interpolating.
   std::shared_ptr<const ExactPart> exact;
+  /// Where set, probes take their values from it (sample_probe).
+  std::shared_ptr<const ProbeGather> gather;
 };
 
 /// `group_index` per [bin][cell]: the group speed is c / n_g, so u = n_g G / c and n, P

@@ -89,4 +89,9 @@ MomentFields sample(const mesh::StructuredGrid& grid, const MomentFields& m, con
   return s;
 }
 
+MomentFields sample_probe(const mesh::StructuredGrid& grid, const MomentFields& m,
+                          const glm::dvec3& p) {
+  return m.gather ? m.gather->at(grid, p) : sample(grid, m, p);
+}
+
 }  // namespace ordinate

@@ -18,6 +18,10 @@ double interpolate(const mesh::StructuredGrid& grid, const std::vector<double>& 
 /// part (m.exact), which is evaluated at p itself.
 MomentFields sample(const mesh::StructuredGrid& grid, const MomentFields& m, const glm::dvec3& p);
 
+/// A probe's moments: the fields' gather where they carry one (a final gather), else sample().
+MomentFields sample_probe(const mesh::StructuredGrid& grid, const MomentFields& m,
+                          const glm::dvec3& p);
+
 /// Volume average of field over the cells whose centres lie in [lower, upper].
 double box_average(const mesh::StructuredGrid& grid, const std::vector<double>& field,
                    const glm::dvec3& lower, const glm::dvec3& upper, std::size_t* cells_used);

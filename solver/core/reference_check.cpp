@@ -18,7 +18,7 @@ ReferenceComparison compare_with_references(const Scene& scene, const mesh::Stru
     if (r.worst_at.empty() || error > r.worst) r.worst = error, r.worst_at = where;
   };
   for (std::size_t p = 0; p < scene.probe_references.size() && p < scene.probes.size(); ++p)
-    add(sample(grid, m, scene.probes[p]).incident_radiation[0], scene.probe_references[p],
+    add(sample_probe(grid, m, scene.probes[p]).incident_radiation[0], scene.probe_references[p],
         "probe " + std::to_string(p + 1));
   for (const AverageSpec& a : scene.averages)
     if (a.reference)

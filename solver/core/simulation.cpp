@@ -4,10 +4,13 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstdint>
 #include <cstdio>
+#include <cstring>
 #include <limits>
 #include <numbers>
 
+#include "solver/core/probe_gather.hpp"
 #include "solver/linear/petsc_runtime.hpp"
 #include "solver/linear/ranks.hpp"
 #include "solver/problem/planck.hpp"
@@ -106,6 +109,10 @@ Simulation::Simulation(const Scene& scene, int threads, std::shared_ptr<FirstCol
       options_);
   effects_ = decide_effects(scene, materials_, *boundaries_, terms);
   effects_.push_back({"first_collision", first.on, first.reason});
+  const ProbeGatherDecision gather =
+      decide_probe_gather(scene_, materials_, first_collision_ != nullptr);
+  gather_probes_ = gather.on;
+  effects_.push_back({"final_gather", gather.on, gather.reason});
   warnings_ = emission_warnings(scene, materials_, bins_);
   // A solve that iterates may need a Krylov or diffusion solve: PETSc starts here, so
   // that its start-up is not counted in the solve's time.
@@ -242,6 +249,26 @@ MomentFields Simulation::moments(const std::vector<double>& raw, bool per_bin) c
     exact->constants = constants;
     exact->per_bin = per_bin;
     m.exact = std::move(exact);
+  }
+  if (gather_probes_) {
+    // One cache per solution: a fingerprint of its raw moments says whether it is the last.
+    std::size_t print = 1469598103934665603ull;
+    for (double v : raw) {
+      std::uint64_t bits;
+      std::memcpy(&bits, &v, sizeof bits);
+      print = (print ^ bits) * 1099511628211ull;
+    }
+    if (!gather_cache_ || gather_cache_->fingerprint != print) {
+      gather_cache_ = std::make_shared<GatherCache>();
+      gather_cache_->fingerprint = print;
+    }
+    const std::vector<double> bin_G =
+        per_bin ? m.bin_incident_radiation
+                : compute_moments(raw, materials_.group_index, bins_, constants, true)
+                      .bin_incident_radiation;
+    m.gather = std::make_shared<GatheredProbes>(scene_, grid_, materials_, bins_, *boundaries_,
+                                                bin_G, first_collision_, constants, per_bin,
+                                                options_.threads, gather_cache_);
   }
   return m;
 }

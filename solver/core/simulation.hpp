@@ -112,7 +112,11 @@ class Simulation {
   /// A block of a distributed run whose index moves: the faces shared with other ranks'
   /// blocks take their mean eta^2 at the current time (exchanged with those ranks).
   void share_face_index();
-  bool index_graded_across_ranks() const;  // a block's: the whole domain's index varies in space
+  bool index_graded_across_ranks() const;
+  bool gather_probes_ = false;  // probes by final gather (core/probe_gather.hpp)
+  mutable std::shared_ptr<struct GatherCache>
+      gather_cache_;                       // of the last solution's probes  // a block's: the
+                                           // whole domain's index varies in space
   static constexpr int kIndexTag = 32700;  // + axis: above the sweeps' tags (turn * 8 + octant)
   std::vector<Effect> effects_;
   std::vector<std::string> warnings_;

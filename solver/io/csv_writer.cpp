@@ -62,7 +62,7 @@ void write_probe_spectra(const std::filesystem::path& file, const std::vector<gl
       "probe,x,y,z,bin,nu_low,nu_high,nu_center,incident_radiation,energy_density,"
       "incident_radiation_per_frequency\n";
   for (std::size_t p = 0; p < probes.size(); ++p) {
-    const MomentFields at = sample(grid, m, probes[p]);
+    const MomentFields at = sample_probe(grid, m, probes[p]);
     for (std::size_t g = 0; g < bins.count(); ++g) {
       std::string row = std::to_string(p + 1);
       for (int a = 0; a < 3; ++a) add(row, probes[p][a]);

@@ -166,8 +166,8 @@ void read_camera(const TableReader& c, const DeckContext& file, Scene& s) {
 
 void read_output(const toml::table& root, const DeckContext& file, Scene& s) {
   TableReader r(subtable(root, "output", file), "output.", file);
-  r.allow_only({"vtk", "per_bin", "probes", "probe_references", "average", "reference_tolerance",
-                "line", "checkpoint_every", "target", "pieces", "camera"});
+  r.allow_only({"vtk", "per_bin", "probes", "probe_method", "probe_references", "average",
+                "reference_tolerance", "line", "checkpoint_every", "target", "pieces", "camera"});
   s.time.checkpoint_every = static_cast<int>(r.integer("checkpoint_every", 0, 0, 1000000000));
   if (s.time.checkpoint_every > 0 && !s.time.transient)
     r.fail(r.get("checkpoint_every"), "checkpoint_every",
@@ -197,6 +197,31 @@ void read_output(const toml::table& root, const DeckContext& file, Scene& s) {
     if (!arr) r.fail(*n, "probes", "expected an array of points");
     for (const auto& p : *arr)
       s.probes.push_back(inside(r, p, "probes", r.point(p, "probes", s.dimension)));
+  }
+  {
+    const std::string method =
+        r.choice("probe_method", "auto", {"interpolate", "final_gather", "auto"});
+    s.probe_method = method == "final_gather" ? ProbeMethod::final_gather
+                     : method == "auto"       ? ProbeMethod::automatic
+                                              : ProbeMethod::interpolate;
+    if (const toml::node* n = r.get("probe_method")) {
+      s.probe_method_where = file.where(n->source(), "output.probe_method");
+      if (s.probe_method == ProbeMethod::final_gather) {
+        const auto refuse = [&](const std::string& why) {
+          r.fail(*n, "probe_method", "final_gather " + why);
+        };
+        if (s.time.transient)
+          refuse("gathers steady runs only: a transient needs each ray's retarded time");
+        for (const RegionSpec& reg : s.regions) {
+          if (reg.henyey_greenstein_g && *reg.henyey_greenstein_g != 0.0)
+            refuse("takes the in-scatter from G, isotropic only: " + reg.origin +
+                   " sets a Henyey-Greenstein phase");
+          for (const auto* f : {&reg.source, &reg.sigma_a, &reg.sigma_s})
+            if (*f && (*f)->directional)
+              refuse("needs fields that do not depend on the direction: " + (*f)->origin + " does");
+        }
+      }
+    }
   }
   if (const toml::node* n = r.get("probe_references")) {
     s.probe_references = r.numbers(*n, "probe_references");

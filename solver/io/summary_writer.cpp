@@ -237,7 +237,9 @@ static void write_samples(JsonWriter& j, const Simulation& sim, const MomentFiel
     j.end_object();
   }
   j.field("probe_interpolation",
-          moments.exact
+          moments.gather ? "final gather: curved rays from the point over the sphere through the "
+                           "solved source (output.probe_method)"
+          : moments.exact
               ? "uncollided part at the point itself; the collided part multilinear between cell "
                 "centres"
               : "multilinear between cell centres; constant within half a cell of the boundary");
@@ -245,7 +247,7 @@ static void write_samples(JsonWriter& j, const Simulation& sim, const MomentFiel
   for (const glm::dvec3& p : scene.probes) {
     j.begin_object();
     j.field("point", components(p, scene.dimension));
-    const MomentFields at = sample(grid, moments, p);
+    const MomentFields at = sample_probe(grid, moments, p);
     j.field("incident_radiation", at.incident_radiation[0]);
     j.field("energy_density", at.energy_density[0]);
     j.field("photon_density", at.photon_density[0]);

@@ -69,6 +69,12 @@ struct FieldSpec {
   bool is_expression() const { return !expression.empty(); }
 };
 
+/// [output] probe_method: a probe's value interpolated between cell centres, or gathered
+/// along curved rays from the point itself (solver/rays/final_gather.hpp); automatic:
+/// gathered where ray effects are expected (the first-collision method is on) and the
+/// medium scatters.
+enum class ProbeMethod { interpolate, final_gather, automatic };
+
 enum class ShapeKind { everywhere, box, sphere, cylinder };
 
 struct ShapeSpec {
@@ -232,6 +238,8 @@ struct Scene {
   OutputPieces pieces = OutputPieces::automatic;
   bool per_bin_moments = false;
   std::vector<glm::dvec3> probes;
+  ProbeMethod probe_method = ProbeMethod::automatic;  // [output] probe_method
+  std::string probe_method_where;  // "deck:line: key 'output.probe_method'" when the deck sets it
   std::vector<double> probe_references;  // exact G at each probe (optional), for studies
   double reference_tolerance = 1e-3;     // relative; what the deck's own check accepts
   std::vector<AverageSpec> averages;

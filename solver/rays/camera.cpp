@@ -11,7 +11,7 @@
 #include <optional>
 #include <stdexcept>
 
-#include "solver/rays/ray_path.hpp"
+#include "solver/rays/ray_radiance.hpp"
 
 namespace ordinate::rays {
 
@@ -37,14 +37,6 @@ std::optional<glm::dvec3> entry(const mesh::StructuredGrid& grid, const glm::dve
   glm::dvec3 p = from + t_in * dir;
   for (int a = 0; a < grid.dimension(); ++a) p[a] = std::clamp(p[a], grid.lower(a), grid.upper(a));
   return p;
-}
-
-/// The face cell (the sweep's order: x faces [k][j], y faces [k][i], z faces [j][i]) of
-/// cell c on a face normal to `axis`.
-std::size_t face_cell(const mesh::StructuredGrid& grid, std::size_t c, int axis) {
-  const std::size_t nx = grid.cells(0), ny = grid.cells(1);
-  const std::size_t i = c % nx, j = (c / nx) % ny, k = c / (nx * ny);
-  return axis == 0 ? k * ny + j : axis == 1 ? k * nx + i : j * nx + i;
 }
 
 /// The pixel's ray: its origin and direction.
@@ -82,28 +74,20 @@ CameraImage render(const CameraSpec& cam, const CameraScene& in, int threads) {
   const std::size_t pixels = static_cast<std::size_t>(image.nx) * image.ny;
   image.radiance.assign(nb * pixels, 0.0);
   image.total.assign(pixels, 0.0);
-  // Per bin and cell: sigma_t and the source of L~, (emission + sigma_s G / 4 pi) / eta^2.
-  std::vector<double> sigma_t(nb * nc), source(nb * nc);
-  for (std::size_t i = 0; i < nb * nc; ++i) {
-    sigma_t[i] = m.sigma_a[i] + m.sigma_s[i];
+  // The source of L~ per bin and cell: (emission + sigma_s G / 4 pi) / eta^2.
+  std::vector<double> source(nb * nc);
+  for (std::size_t i = 0; i < nb * nc; ++i)
     source[i] =
         (m.source[i] + m.sigma_s[i] * in.bin_incident_radiation[i] / (4.0 * std::numbers::pi)) /
         (m.eta[i] * m.eta[i]);
-  }
-  std::array<FaceKind, 6> faces{};
-  for (std::size_t f = 0; f < 6; ++f) faces[f] = in.scene.boundaries[f].kind;
-  // One path for every bin unless the index depends on frequency.
-  const std::size_t paths = m.dispersive() ? nb : 1;
-  std::size_t missed = 0, too_long = 0, steps = 0;
+  const RayRadiance radiance(in.scene, grid, m, in.bins, in.boundaries, std::move(source), true);
+  std::size_t missed = 0, too_long = 0, steps = 0, paths = 1;
 #pragma omp parallel num_threads(threads) reduction(+ : missed, too_long, steps)
   {
-    std::vector<std::unique_ptr<PointIndex>> index;
-    std::vector<std::unique_ptr<RayTracer>> tracer;
-    for (std::size_t p = 0; p < paths; ++p) {
-      index.push_back(std::make_unique<PointIndex>(in.scene, in.bins.center(p)));
-      tracer.push_back(std::make_unique<RayTracer>(grid, *index.back(), faces));
-    }
-    std::vector<double> transmitted(nb), seen(nb);
+    const RayRadiance::Tracers tracers(radiance);
+#pragma omp single
+    paths = tracers.paths();
+    std::vector<double> seen(nb);
 #pragma omp for schedule(dynamic, 1)
     for (std::size_t px = 0; px < pixels; ++px) {
       const int column = static_cast<int>(px % image.nx), row = static_cast<int>(px / image.nx);
@@ -113,42 +97,12 @@ CameraImage render(const CameraSpec& cam, const CameraScene& in, int threads) {
         ++missed;
         continue;
       }
-      for (std::size_t p = 0; p < paths; ++p) {
-        const std::size_t first = paths == 1 ? 0 : p, last = paths == 1 ? nb : p + 1;
-        std::fill(transmitted.begin(), transmitted.end(), 1.0);
-        std::fill(seen.begin(), seen.end(), 0.0);
-        std::size_t last_cell = 0;
-        const RayEnd end = tracer[p]->trace(*start, direction, [&](const RaySegment& s) {
-          last_cell = s.cell;
-          bool open = false;
-          for (std::size_t g = first; g < last; ++g) {
-            const double sig = sigma_t[g * nc + s.cell], q = source[g * nc + s.cell];
-            const double attenuation = std::exp(-sig * s.length);
-            seen[g] += transmitted[g] *
-                       (sig * s.length > 1e-8 ? q / sig * (1.0 - attenuation) : q * s.length);
-            transmitted[g] *= attenuation;
-            open = open || transmitted[g] > kOpaque;
-          }
-          return open;
-        });
-        steps += end.steps;
-        if (end.kind == RayEnd::Kind::too_long) ++too_long;
-        if (end.kind == RayEnd::Kind::face &&
-            faces[static_cast<std::size_t>(end.face)] == FaceKind::isotropic) {
-          const int axis = end.face / 2;
-          const std::size_t fc = face_cell(grid, last_cell, axis),
-                            count = BoundaryConditions::face_cells(grid, axis);
-          for (std::size_t g = first; g < last; ++g) {
-            const double eta_w = m.wall_eta[static_cast<std::size_t>(end.face)][g * count + fc];
-            seen[g] +=
-                transmitted[g] * in.boundaries.wall_radiance(end.face, g, fc) / (eta_w * eta_w);
-          }
-        }
-        const double eta_view = index[p]->eta(*start);
-        for (std::size_t g = first; g < last; ++g) {
-          image.radiance[g * pixels + px] = eta_view * eta_view * seen[g];
-          image.total[px] += eta_view * eta_view * seen[g];
-        }
+      const RayRadiance::Seen ray = radiance.along(tracers, *start, direction, seen.data());
+      steps += ray.steps;
+      too_long += ray.too_long ? 1 : 0;
+      for (std::size_t g = 0; g < nb; ++g) {
+        image.radiance[g * pixels + px] = seen[g];
+        image.total[px] += seen[g];
       }
     }
   }

@@ -50,8 +50,6 @@ struct CameraImage {
   double seconds = 0.0;
 };
 
-inline constexpr double kOpaque = 1e-12;  // transmittance below which a ray stops
-
 CameraImage render(const CameraSpec& camera, const CameraScene& scene, int threads);
 
 /// NAME_camera_CAMERA.vti and .png

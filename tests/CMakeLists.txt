@@ -142,3 +142,8 @@ set_tests_properties(scattering_order_by_accuracy PROPERTIES LABELS regression)
 add_test(NAME benchmark_runner COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/examples/check_benchmark_runner.py
          ${PROJECT_SOURCE_DIR})
 set_tests_properties(benchmark_runner PROPERTIES LABELS benchmark)
+
+# SIGINT during first-collision ray tracing stops the run at once (issue 32, item 12).
+add_test(NAME interrupt_tracing COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/regression/check_interrupt_tracing.py
+         $<TARGET_FILE:ordinate> ${PROJECT_SOURCE_DIR})
+set_tests_properties(interrupt_tracing PROPERTIES LABELS regression)

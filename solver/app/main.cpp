@@ -7,8 +7,8 @@
 #include "solver/app/commands.hpp"
 #include "solver/app/study.hpp"
 #include "solver/app/target_error.hpp"
-#include "solver/core/interruption.hpp"
 #include "solver/linear/petsc_runtime.hpp"
+#include "solver/problem/interruption.hpp"
 
 namespace {
 

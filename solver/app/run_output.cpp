@@ -34,6 +34,7 @@
 #include "solver/linear/decomposition.hpp"
 #include "solver/linear/petsc_runtime.hpp"
 #include "solver/linear/ranks.hpp"
+#include "solver/problem/interruption.hpp"
 #include "solver/rays/camera.hpp"
 
 // What a run leaves in its output directory and prints at its end: the directory made
@@ -209,7 +210,9 @@ void write_cameras(const std::filesystem::path& dir, const Simulation& sim,
   const rays::CameraScene view{scene,      sim.grid(),       sim.materials(),
                                sim.bins(), sim.boundaries(), binned.bin_incident_radiation};
   for (const CameraSpec& camera : scene.cameras) {
+    if (stop_requested()) return;  // interrupted: no half-traced image is written
     const rays::CameraImage image = rays::render(camera, view, sim.threads());
+    if (stop_requested()) return;
     for (const std::string& f :
          io::write_camera(dir, scene.name, camera, image, sim.bins(), scene.units))
       files.push_back(f);

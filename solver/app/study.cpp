@@ -1,7 +1,11 @@
 #include "solver/app/study.hpp"
 
 #include <omp.h>
+#include <spawn.h>
+#include <sys/wait.h>
+#include <unistd.h>
 
+#include <cerrno>
 #include <chrono>
 #include <cmath>
 #include <cstdio>
@@ -155,6 +159,19 @@ void check_study(const StudyArguments& args, const Scene& base) {
                             ") is not a valid deck: " + e.what());
       }
     }
+  // Every level must differ from the next: a coarsening that clamps (a grid of one cell,
+  // the fewest ordinates) would repeat a level and report a spurious error of 0.
+  for (const auto& axis : args.axes)
+    for (int l = -args.coarsen; l + 1 < args.levels - args.coarsen; ++l) {
+      const std::string here = refine(base, axis, l).resolution,
+                        next = refine(base, axis, l + 1).resolution;
+      if (here == next)
+        throw io::DeckError("--refine " + axis + " --levels " + std::to_string(args.levels) +
+                            " --coarsen " + std::to_string(args.coarsen) + ": levels " +
+                            std::to_string(l) + " and " + std::to_string(l + 1) +
+                            " have the same resolution (" + here +
+                            "): the deck cannot be coarsened that far along " + axis);
+    }
 }
 
 /// One level of one curve, solved `args.repeats` times from scratch (timed as the
@@ -287,6 +304,19 @@ void print_study(const std::vector<StudyRun>& runs, const Curves& curves_method,
 
 }  // namespace
 
+/// Runs a program with these arguments (no shell) and waits: its exit status, or -1.
+static int run_program(const std::vector<std::string>& argv) {
+  std::vector<char*> args;
+  for (const std::string& a : argv) args.push_back(const_cast<char*>(a.c_str()));
+  args.push_back(nullptr);
+  pid_t child = 0;
+  if (posix_spawn(&child, args[0], nullptr, nullptr, args.data(), environ) != 0) return -1;
+  int status = 0;
+  while (waitpid(child, &status, 0) < 0)
+    if (errno != EINTR) return -1;
+  return WIFEXITED(status) ? WEXITSTATUS(status) : -1;
+}
+
 int study_command(const StudyArguments& args) {
   Scene base;
   try {
@@ -295,6 +325,20 @@ int study_command(const StudyArguments& args) {
   } catch (const io::DeckError& e) {
     std::fprintf(stderr, "error: %s\n", e.what());
     return 1;
+  }
+  // The output directory before the first level is solved: one that cannot be made
+  // fails now, not after every level.
+  const std::filesystem::path dir = args.out_dir.empty()
+                                        ? std::filesystem::path("runs") / (base.name + "_study")
+                                        : std::filesystem::path(args.out_dir);
+  if (linear::rank() == 0) {
+    std::error_code made;
+    std::filesystem::create_directories(dir, made);
+    if (made || !std::filesystem::is_directory(dir)) {
+      std::fprintf(stderr, "error: cannot create the study's output directory %s: %s\n",
+                   dir.string().c_str(), made ? made.message().c_str() : "not a directory");
+      return 1;
+    }
   }
   const int threads = thread_count(args.threads);
   std::vector<double> references;
@@ -345,19 +389,17 @@ int study_command(const StudyArguments& args) {
   }
   if (!root) return all_converged ? 0 : 2;  // rank 0 writes and prints
 
-  const std::filesystem::path dir = args.out_dir.empty()
-                                        ? std::filesystem::path("runs") / (base.name + "_study")
-                                        : std::filesystem::path(args.out_dir);
-  std::filesystem::create_directories(dir);
   write_study_csv(dir, runs, curves_method);
   write_study_json(dir, args, base, threads, runs, curves_method, references);
 
   print_study(runs, curves_method, args.repeats);
 
-  const std::string plot = std::string("/usr/bin/python3 \"") + ORDINATE_SCRIPTS_DIR +
-                           "/plot_study.py\" \"" + dir.string() + "\"";
-  if (std::system(plot.c_str()) != 0) {
-    std::fprintf(stderr, "error: the plots failed (%s)\n", plot.c_str());
+  // The plots by the script itself, its arguments passed as they are (no shell: a
+  // directory name is never a command).
+  const std::string script = std::string(ORDINATE_SCRIPTS_DIR) + "/plot_study.py";
+  if (run_program({"/usr/bin/python3", script, dir.string()}) != 0) {
+    std::fprintf(stderr, "error: the plots failed (/usr/bin/python3 %s %s)\n", script.c_str(),
+                 dir.string().c_str());
     return 3;
   }
   std::printf("output: %s\n", std::filesystem::absolute(dir).string().c_str());

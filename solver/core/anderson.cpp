@@ -16,9 +16,9 @@
 #include <cmath>
 
 #include "solver/core/format.hpp"
-#include "solver/core/interruption.hpp"
 #include "solver/core/transport_solver.hpp"
 #include "solver/linear/ranks.hpp"
+#include "solver/problem/interruption.hpp"
 
 namespace ordinate {
 namespace {

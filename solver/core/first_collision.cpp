@@ -14,6 +14,7 @@
 #include "solver/core/transport_solver.hpp"
 #include "solver/linear/petsc_runtime.hpp"
 #include "solver/linear/ranks.hpp"
+#include "solver/problem/interruption.hpp"
 
 namespace ordinate {
 
@@ -283,7 +284,7 @@ void FirstCollision::compute(int threads, bool across_ranks) {
     std::vector<double> local(bins_ * K);
 #pragma omp for schedule(dynamic, 16)
     for (std::size_t c = 0; c < nc; ++c) {
-      if (c % parts != part) continue;
+      if (c % parts != part || stop_requested()) continue;  // interrupted: the solve says so
       const std::size_t i = c % grid_.cells(0), j = (c / grid_.cells(0)) % grid_.cells(1),
                         k = c / (grid_.cells(0) * grid_.cells(1));
       std::fill(local.begin(), local.end(), 0.0);
@@ -312,7 +313,7 @@ void FirstCollision::compute(int threads, bool across_ranks) {
       std::vector<double> local(bins_ * K), sum(bins_, 0.0);
 #pragma omp for schedule(dynamic, 16) nowait
       for (std::size_t n = 0; n < nb * ne; ++n) {
-        if (n % parts != part) continue;
+        if (n % parts != part || stop_requested()) continue;
         glm::dvec3 x;
         x[a] = f % 2 == 0 ? grid_.lower(a) : grid_.upper(a);
         x[b] = grid_.lower(b) + (static_cast<double>(n % nb) + 0.5) * grid_.spacing(b);

@@ -7,10 +7,10 @@
 #include <numbers>
 
 #include "solver/core/format.hpp"
-#include "solver/core/interruption.hpp"
 #include "solver/core/transport_solver.hpp"
 #include "solver/linear/krylov.hpp"
 #include "solver/linear/ranks.hpp"
+#include "solver/problem/interruption.hpp"
 
 namespace ordinate {
 namespace {

@@ -6,6 +6,7 @@
 #include <cctype>
 #include <cmath>
 #include <cstdio>
+#include <cstring>
 #include <filesystem>
 #include <fstream>
 #include <glm/geometric.hpp>
@@ -18,6 +19,63 @@
 
 namespace ordinate::io {
 namespace deck {
+
+/// A deck's PETSc options are solver knobs only: a deck is data that may come from anyone,
+/// and PETSc's options can read and write files (-options_file, viewers such as
+/// "ascii:FILE" or "binary"). Allowed: -log_view (to the terminal) and, under the prefixes
+/// transport_ and diffusion_ (optionally mg_levels_ or mg_coarse_ inside), ksp_* and pc_*
+/// options whose value, if any, is a plain word or number that names no viewer. Anything
+/// else belongs on the command line or in PETSC_OPTIONS, which are not restricted.
+void check_petsc_options(const TableReader& r, const std::string& options) {
+  static const std::set<std::string> viewers{
+      "binary", "draw", "socket", "hdf5",     "vtk",         "matlab",       "saws",
+      "glvis",  "ams",  "adios",  "exodusii", "mathematica", "pythonviewer", "vu"};
+  std::istringstream words(options);
+  std::vector<std::string> tokens;
+  for (std::string w; words >> w;) tokens.push_back(w);
+  const auto plain = [](const std::string& w, const char* extra) {
+    return !w.empty() && std::all_of(w.begin(), w.end(), [&](char c) {
+      return std::isalnum(static_cast<unsigned char>(c)) || std::strchr(extra, c) != nullptr;
+    });
+  };
+  const auto refuse = [&](const std::string& what) {
+    r.fail(*r.get("petsc_options"), "petsc_options",
+           what +
+               ": a deck may set only solver knobs (-transport_ or -diffusion_ followed by "
+               "ksp_* or pc_*, values plain words or numbers, and -log_view); give other "
+               "PETSc options on the command line or in PETSC_OPTIONS");
+  };
+  for (std::size_t i = 0; i < tokens.size(); ++i) {
+    const std::string& t = tokens[i];
+    if (t.size() < 2 || t[0] != '-' || !plain(t.substr(1), "_"))
+      refuse("'" + t + "' is not an option name");
+    std::string name = t.substr(1);
+    const bool has_value = i + 1 < tokens.size() && tokens[i + 1][0] != '-'
+                               ? true
+                               : i + 1 < tokens.size() && tokens[i + 1].size() > 1 &&
+                                     (std::isdigit(static_cast<unsigned char>(tokens[i + 1][1])) ||
+                                      tokens[i + 1][1] == '.');  // a negative number
+    const std::string value = has_value ? tokens[i + 1] : "";
+    if (has_value) ++i;
+    if (name == "log_view") {
+      if (has_value) refuse("-log_view with a viewer ('" + value + "')");
+      continue;
+    }
+    bool knob = false;
+    for (const char* prefix : {"transport_", "diffusion_"})
+      if (name.rfind(prefix, 0) == 0) {
+        std::string rest = name.substr(std::strlen(prefix));
+        for (const char* level : {"mg_levels_", "mg_coarse_"})
+          if (rest.rfind(level, 0) == 0) rest = rest.substr(std::strlen(level));
+        knob = rest.rfind("ksp_", 0) == 0 || rest.rfind("pc_", 0) == 0;
+      }
+    if (!knob) refuse("-" + name + " is not a solver knob");
+    if (has_value && (!plain(value, "_.+-") || viewers.count(value) > 0))
+      refuse("-" + name + " " + value +
+             ": the value must be a plain word or number, not a viewer "
+             "or a file");
+  }
+}
 
 void read_solver(const toml::table& root, const DeckContext& file, Scene& s) {
   TableReader r(subtable(root, "solver", file), "solver.", file);
@@ -58,6 +116,7 @@ void read_solver(const toml::table& root, const DeckContext& file, Scene& s) {
     r.fail(*r.get("petsc_options"), "petsc_options",
            "must be PETSc options, each starting with '-' (e.g. \"-transport_ksp_monitor "
            "-diffusion_pc_type gamg\")");
+  check_petsc_options(r, s.petsc_options);
   if (r.has("first_collision"))
     s.first_collision_where =
         file.where(r.get("first_collision")->source(), "solver.first_collision") +
@@ -247,6 +306,29 @@ void read_output(const toml::table& root, const DeckContext& file, Scene& s) {
     AverageSpec spec{a.string("name", "average_" + std::to_string(s.averages.size())),
                      a.point("lower", s.dimension), a.point("upper", s.dimension), std::nullopt};
     if (a.has("reference")) spec.reference = a.number(*a.get("reference"), "reference");
+    for (const AverageSpec& other : s.averages)
+      if (other.name == spec.name)
+        a.fail(a.get("name"), "name", "another [[output.average]] is named \"" + spec.name + "\"");
+    // The box must hold at least one cell centre: an empty or inverted one would average
+    // nothing and report 0.
+    std::size_t centres = 1;
+    for (int ax = 0; ax < s.dimension; ++ax) {
+      const auto k = static_cast<std::size_t>(ax);
+      if (!(spec.upper[ax] >= spec.lower[ax]))
+        a.fail(a.get("upper"), "upper",
+               "each component must be at least lower's (an inverted box)");
+      const double h = (s.upper[k] - s.lower[k]) / static_cast<double>(s.cells[k]);
+      std::size_t inside = 0;
+      for (std::size_t i = 0; i < s.cells[k]; ++i) {
+        const double c = s.lower[k] + (static_cast<double>(i) + 0.5) * h;
+        inside += c >= spec.lower[ax] && c <= spec.upper[ax] ? 1 : 0;
+      }
+      centres *= inside;
+    }
+    if (centres == 0)
+      a.fail(a.get("lower"), "lower",
+             "the box [lower, upper] holds no cell centre of the grid: its average would be "
+             "of nothing");
     s.averages.push_back(spec);
   });
   read_targets(r, s);  // after the probes and averages it names

@@ -47,9 +47,24 @@ void read_grid(const toml::table& root, const DeckContext& file, Scene& s) {
     s.cells[a] = static_cast<std::size_t>(v->get());
   }
   const glm::dvec3 lo = r.point("lower", s.dimension), hi = r.point("upper", s.dimension);
+  // Volumes, areas, distances and the balance's terms must stay finite: coordinates within
+  // +-1e100 and cells at least 1e-100 wide keep a 3D cell's volume within 1e-300 to 1e300.
+  constexpr double kLargest = 1e100, kNarrowest = 1e-100;
   for (int a = 0; a < s.dimension; ++a) {
+    for (const char* key : {"lower", "upper"}) {
+      const double v = std::string(key) == "lower" ? lo[a] : hi[a];
+      if (!(std::abs(v) <= kLargest))
+        r.fail(r.get(key), key,
+               "coordinates must lie within +-1e100 (got " + std::to_string(v) +
+                   "), so that volumes, distances and the balance stay finite");
+    }
     if (!(hi[a] > lo[a]))
       r.fail(r.get("upper"), "upper", "each component must exceed grid.lower's");
+    if (!((hi[a] - lo[a]) / static_cast<double>(s.cells[static_cast<std::size_t>(a)]) >=
+          kNarrowest))
+      r.fail(r.get("upper"), "upper",
+             "cells must be at least 1e-100 wide along each axis, so that their volumes stay "
+             "finite and non-zero");
     s.lower[a] = lo[a];
     s.upper[a] = hi[a];
   }

@@ -6,6 +6,7 @@
 #include <cmath>
 #include <memory>
 
+#include "solver/problem/interruption.hpp"
 #include "solver/rays/ray_path.hpp"
 
 namespace ordinate::rays {
@@ -118,6 +119,7 @@ BeamDeposition::Deposit BeamDeposition::deposit(int k, int threads) const {
     for (auto& f : outflow) f.assign(nb, 0.0);
 #pragma omp for schedule(dynamic, 8)
     for (std::size_t n = 0; n < rays.size(); ++n) {
+      if (stop_requested()) continue;  // interrupted: the solve that follows says so
       const BeamRay& ray = rays[n];
       const CollimatedBeam& beam = beams_[ray.beam];
       for (std::size_t p = 0; p < paths; ++p) {
@@ -172,7 +174,7 @@ void BeamDeposition::compute(int threads) {
   Deposit coarse = deposit(k, threads);
   rays_ = coarse.rays;
   for (;;) {
-    if (ray_count(2 * k) > kMaxRays) {
+    if (ray_count(2 * k) > kMaxRays || stop_requested()) {
       // No finer deposition affordable: the last one, with the last estimate (or none).
       moments_ = std::move(coarse.moments);
       outflow_ = coarse.outflow;

@@ -11,6 +11,7 @@
 #include <optional>
 #include <stdexcept>
 
+#include "solver/problem/interruption.hpp"
 #include "solver/rays/ray_radiance.hpp"
 
 namespace ordinate::rays {
@@ -90,6 +91,7 @@ CameraImage render(const CameraSpec& cam, const CameraScene& in, int threads) {
     std::vector<double> seen(nb);
 #pragma omp for schedule(dynamic, 1)
     for (std::size_t px = 0; px < pixels; ++px) {
+      if (stop_requested()) continue;  // interrupted: the image is not written
       const int column = static_cast<int>(px % image.nx), row = static_cast<int>(px / image.nx);
       const auto [origin, direction] = pixel_ray(cam, column, row);
       const std::optional<glm::dvec3> start = entry(grid, origin, direction);

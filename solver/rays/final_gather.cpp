@@ -6,6 +6,8 @@
 #include <cmath>
 #include <numbers>
 
+#include "solver/problem/interruption.hpp"
+
 namespace ordinate::rays {
 
 namespace {
@@ -102,7 +104,7 @@ FinalGather::Gathered FinalGather::at(const glm::dvec3& x, int threads) const {
           {patches[n],
            std::vector<double>(coarse.begin() + static_cast<std::ptrdiff_t>(n * nb * K),
                                coarse.begin() + static_cast<std::ptrdiff_t>((n + 1) * nb * K))});
-      while (!stack.empty()) {
+      while (!stack.empty() && !stop_requested()) {
         auto [p, estimate] = std::move(stack.back());
         stack.pop_back();
         const auto parts = quarters(p);

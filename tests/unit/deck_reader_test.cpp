@@ -228,3 +228,56 @@ TEST(DeckReader, CamerasAreCheckedOnTheirLines) {
 }
 
 }  // namespace
+
+namespace {
+
+TEST(DeckReader, DeckPetscOptionsAreSolverKnobsOnly) {
+  // A deck may come from anyone: no files, no viewers (issue 32, item 4).
+  const std::string base = std::string(kMinimal) + "[solver]\npetsc_options = ";
+  for (const char* bad :
+       {"\"-transport_ksp_view ascii:/tmp/overwritten\"", "\"-options_file /etc/passwd\"",
+        "\"-transport_ksp_view binary\"", "\"-log_view :log.txt\"", "\"-malloc_dump\""}) {
+    const std::string msg = error_of(base + bad + "\n");
+    EXPECT_EQ(msg.rfind("DECK:8: key 'solver.petsc_options': ", 0), 0u) << bad << ": " << msg;
+    EXPECT_NE(msg.find("give other PETSc options on the command line or in PETSC_OPTIONS"),
+              std::string::npos)
+        << msg;
+  }
+  const std::string path =
+      write_temp_deck(base +
+                      "\"-transport_ksp_rtol 1e-9 -diffusion_pc_type gamg -transport_ksp_monitor "
+                      "-diffusion_mg_levels_ksp_max_it 2 -log_view\"\n");
+  EXPECT_NO_THROW(read_deck(path));
+  std::filesystem::remove(path);
+}
+
+TEST(DeckReader, GeometryThatCannotStayFiniteIsRefused) {
+  // upper = 1e308 made infinite emission and a NaN imbalance (issue 32, item 11).
+  const std::string head = "[problem]\nname = \"t\"\n[grid]\ncells = [10]\n";
+  EXPECT_NE(error_of(head + "lower = [0.0]\nupper = [1e308]\n")
+                .find("key 'grid.upper': coordinates must lie within +-1e100"),
+            std::string::npos);
+  EXPECT_NE(error_of(head + "lower = [-1e308]\nupper = [1.0]\n")
+                .find("key 'grid.lower': coordinates must lie within +-1e100"),
+            std::string::npos);
+  EXPECT_NE(error_of(head + "lower = [0.0]\nupper = [1e-300]\n")
+                .find("cells must be at least 1e-100 wide"),
+            std::string::npos);
+}
+
+TEST(DeckReader, AverageBoxesMustHoldCellsAndNamesBeUnique) {
+  // Empty or inverted boxes reported G = 0 (issue 32, item 14).
+  const std::string base = std::string(kMinimal) + "[[region]]\nsigma_a = 1.0\n";
+  EXPECT_NE(error_of(base + "[[output.average]]\nname = \"a\"\nlower = [0.41]\nupper = [0.44]\n")
+                .find("holds no cell centre of the grid"),
+            std::string::npos);
+  EXPECT_NE(error_of(base + "[[output.average]]\nname = \"a\"\nlower = [0.8]\nupper = [0.2]\n")
+                .find("an inverted box"),
+            std::string::npos);
+  EXPECT_NE(error_of(base + "[[output.average]]\nname = \"a\"\nlower = [0.0]\nupper = [0.5]\n" +
+                     "[[output.average]]\nname = \"a\"\nlower = [0.5]\nupper = [1.0]\n")
+                .find("another [[output.average]] is named \"a\""),
+            std::string::npos);
+}
+
+}  // namespace

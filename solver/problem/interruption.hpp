@@ -1,7 +1,9 @@
 #pragma once
 // A request to stop a run early (SIGINT, SIGTERM): the iterations look at it once per
-// iteration, stop at that safe point and say so in the result. A signal handler can do
-// no more than set a flag, so this one flag is process-wide.
+// iteration, stop at that safe point and say so in the result; ray tracing (the
+// first-collision source, beams, gathers, cameras) stops tracing at once, and the solve
+// that follows reports the interruption. Here, below every folder that checks it. A signal handler
+// can do no more than set a flag, so this one flag is process-wide.
 
 #include <atomic>
 

@@ -147,3 +147,8 @@ set_tests_properties(benchmark_runner PROPERTIES LABELS benchmark)
 add_test(NAME interrupt_tracing COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/regression/check_interrupt_tracing.py
          $<TARGET_FILE:ordinate> ${PROJECT_SOURCE_DIR})
 set_tests_properties(interrupt_tracing PROPERTIES LABELS regression)
+
+# One run per output directory, file-size limits and stale temporaries (issue 32, items 2, 6, 7).
+add_test(NAME output_directory_rules COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/regression/check_output_dir.py
+         $<TARGET_FILE:ordinate> ${PROJECT_SOURCE_DIR})
+set_tests_properties(output_directory_rules PROPERTIES LABELS regression)

@@ -130,6 +130,9 @@ bool start_ranks(bool check, bool whole_run) {
 int main(int argc, char** argv) {
   std::signal(SIGINT, stop_on_signal);
   std::signal(SIGTERM, stop_on_signal);
+  // Past a file-size limit a write must fail (EFBIG) into the error path that names the
+  // file and removes its temporary, not kill the run after its whole solve.
+  std::signal(SIGXFSZ, SIG_IGN);
   CLI::App cli{"Ordinate: phase-space radiative transfer solver"};
   cli.require_subcommand(1);
   ordinate::app::RunArguments args;

@@ -1,7 +1,10 @@
+#include <fcntl.h>
 #include <omp.h>
+#include <sys/file.h>
 #include <unistd.h>
 
 #include <algorithm>
+#include <cctype>
 #include <chrono>
 #include <cstdio>
 #include <filesystem>
@@ -127,6 +130,41 @@ static std::vector<std::string> files_listed_in(const std::filesystem::path& sum
   return files;
 }
 
+/// One run at a time per output directory: an advisory lock on the directory itself,
+/// held until the process exits (two runs into one --out would interleave their files).
+static void lock_directory(const std::filesystem::path& dir) {
+  static int held = -1;
+  if (held >= 0) return;  // this process holds it already (a restart, companion runs)
+  const int fd = ::open(dir.c_str(), O_RDONLY | O_DIRECTORY | O_CLOEXEC);
+  if (fd < 0) return;  // cannot be opened for the lock: the writes below will say why
+  if (::flock(fd, LOCK_EX | LOCK_NB) != 0) {
+    ::close(fd);
+    throw OutputRefused("another Ordinate run is writing into " + dir.string() +
+                        " (two runs into one directory would interleave their files): wait "
+                        "for it to end or choose another --out");
+  }
+  held = fd;
+}
+
+/// Files that write_file_atomically left behind when a run was killed while writing one
+/// of this deck's files: FILE.XXXXXX (mkstemp's six letters or digits) where FILE is a
+/// name this deck writes. Removed before a run; nothing else is touched.
+static void remove_stale_temporaries(const std::filesystem::path& dir, const Scene& scene,
+                                     const std::vector<std::string>& ours) {
+  for (const auto& entry : std::filesystem::directory_iterator(dir)) {
+    const std::string f = entry.path().filename().string();
+    if (f.size() < 8 || f[f.size() - 7] != '.' || !entry.is_regular_file()) continue;
+    const std::string base = f.substr(0, f.size() - 7), tail = f.substr(f.size() - 6);
+    if (!std::all_of(tail.begin(), tail.end(),
+                     [](char c) { return std::isalnum(static_cast<unsigned char>(c)); }))
+      continue;
+    const bool named = base == "summary.json" || base == scene.name + ".pvd" ||
+                       base == scene.name + ".checkpoint" || is_time_level(base, scene.name) ||
+                       std::find(ours.begin(), ours.end(), base) != ours.end();
+    if (named) std::filesystem::remove(entry.path());
+  }
+}
+
 /// The run's output directory, created and made ready. A run removes only what the
 /// previous run of this deck wrote: the time levels its NAME.pvd lists (a shorter run
 /// would otherwise leave stale ones), the CSV files its summary.json lists, and that
@@ -140,12 +178,14 @@ static std::filesystem::path output_dir(const RunArguments& args, const Scene& s
   namespace fs = std::filesystem;
   const fs::path dir = run_directory(args, scene);
   fs::create_directories(dir);
+  lock_directory(dir);
   const std::vector<std::string> keep = levels_listed(dir, scene.name, kept);
   const std::vector<std::string> listed =
       levels_listed(dir, scene.name, attribute_values(dir / (scene.name + ".pvd"), "file"));
   for (const auto& f : listed)
     if (std::find(keep.begin(), keep.end(), f) == keep.end()) fs::remove(dir / f);
   const std::vector<std::string> ours = beside_files(scene);
+  remove_stale_temporaries(dir, scene, ours);
   for (const std::string& f : files_listed_in(dir / "summary.json"))
     if (f.find('/') == std::string::npos && f.rfind(scene.name + "_", 0) == 0 &&
         (f.ends_with(".csv") || (f.rfind(scene.name + "_camera_", 0) == 0 &&

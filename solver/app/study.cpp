@@ -331,8 +331,19 @@ int study_command(const StudyArguments& args) {
   const std::filesystem::path dir = args.out_dir.empty()
                                         ? std::filesystem::path("runs") / (base.name + "_study")
                                         : std::filesystem::path(args.out_dir);
+  // Made here, and removed again if the study stops before it writes (a level refused):
+  // a study that writes nothing leaves nothing.
+  struct MadeForNothing {
+    std::filesystem::path dir;
+    bool made = false, used = false;
+    ~MadeForNothing() {
+      std::error_code ignored;
+      if (made && !used) std::filesystem::remove(dir, ignored);  // only while it is empty
+    }
+  } made_dir{dir};
   if (linear::rank() == 0) {
     std::error_code made;
+    made_dir.made = !std::filesystem::exists(dir);
     std::filesystem::create_directories(dir, made);
     if (made || !std::filesystem::is_directory(dir)) {
       std::fprintf(stderr, "error: cannot create the study's output directory %s: %s\n",
@@ -389,6 +400,7 @@ int study_command(const StudyArguments& args) {
   }
   if (!root) return all_converged ? 0 : 2;  // rank 0 writes and prints
 
+  made_dir.used = true;
   write_study_csv(dir, runs, curves_method);
   write_study_json(dir, args, base, threads, runs, curves_method, references);
 

@@ -8,8 +8,11 @@
 
 #include <cctype>
 #include <cmath>
+#include <cstdlib>
 #include <filesystem>
 #include <fstream>
+#include <iterator>
+#include <optional>
 
 #include "solver/io/deck_table.hpp"
 
@@ -69,8 +72,94 @@ std::set<std::string> check_expression(const std::string& expr, const TableReade
 /// it reads the data, so a tiny file claiming 10^12 points would exhaust the machine.
 constexpr double kMaxImagePoints = 1e8;
 
+/// The numbers of an attribute of the header's <ImageData> element (none: absent), each
+/// parsed whole ("nan" is a number to strtod, and refused by the caller as not finite).
+template <class Fail>
+std::optional<std::vector<double>> image_attribute(const std::string& head, const std::string& name,
+                                                   std::size_t count, const std::string& file,
+                                                   Fail&& fail) {
+  const std::size_t element = head.find("<ImageData");
+  const std::size_t end = head.find('>', element);
+  const std::size_t at = head.find(" " + name + "=\"", element);
+  if (element == std::string::npos || at == std::string::npos || at > end) return std::nullopt;
+  const std::size_t from = at + name.size() + 3, to = head.find('"', from);
+  std::istringstream words(head.substr(from, to - from));
+  std::vector<double> values;
+  for (std::string w; words >> w;) {
+    char* stop = nullptr;
+    const double v = std::strtod(w.c_str(), &stop);
+    if (stop != w.c_str() + w.size()) fail(file + ": " + name + " holds '" + w + "', not a number");
+    values.push_back(v);
+  }
+  if (values.size() != count)
+    fail(file + ": " + name + " must hold " + std::to_string(count) + " numbers");
+  return values;
+}
+
+/// Origin and Spacing finite (Spacing > 0) and Direction the identity, read from the
+/// header itself: VTK's reader takes "nan" spacing as 1 and ignores a rotation, so the
+/// image would be sampled where it is not.
+template <class Fail>
+void check_image_geometry(const std::filesystem::path& path, const std::string& head, Fail&& fail) {
+  const std::string file = path.string();
+  if (const auto origin = image_attribute(head, "Origin", 3, file, fail))
+    for (double v : *origin)
+      if (!std::isfinite(v)) fail(file + ": Origin must be finite");
+  if (const auto spacing = image_attribute(head, "Spacing", 3, file, fail))
+    for (double v : *spacing)
+      if (!std::isfinite(v) || !(v > 0.0)) fail(file + ": Spacing must be finite and > 0");
+  if (const auto direction = image_attribute(head, "Direction", 9, file, fail))
+    for (int i = 0; i < 9; ++i)
+      if (std::abs((*direction)[static_cast<std::size_t>(i)] - (i % 4 == 0 ? 1.0 : 0.0)) > 1e-12)
+        fail(file +
+             ": a rotated image (Direction not the identity) is not supported: "
+             "resample it onto the axes");
+}
+
+/// Every ASCII data array holds as many numbers as the extent says (VTK's reader runs past
+/// the end of one that holds fewer). `extent_at`: where WholeExtent's value starts.
+template <class Fail>
+void check_ascii_arrays(const std::filesystem::path& path, std::size_t extent_at, Fail&& fail) {
+  std::ifstream in(path, std::ios::binary);
+  const std::string text((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+  if (text.find("format=\"ascii\"") == std::string::npos) return;
+  std::istringstream extent(
+      text.substr(extent_at + 13, text.find('"', extent_at + 13) - extent_at - 13));
+  double points = 1.0, cells = 1.0;
+  for (int a = 0; a < 3; ++a) {
+    long long lo = 0, hi = 0;
+    extent >> lo >> hi;
+    points *= static_cast<double>(hi - lo + 1);
+    if (hi > lo) cells *= static_cast<double>(hi - lo);
+  }
+  for (const char* section : {"<PointData", "<CellData"}) {
+    const std::size_t begin = text.find(section);
+    if (begin == std::string::npos) continue;
+    const std::size_t close = text.find(std::string("</") + (section + 1), begin);
+    for (std::size_t at = text.find("<DataArray", begin); at != std::string::npos && at < close;
+         at = text.find("<DataArray", at + 1)) {
+      const std::size_t tag_end = text.find('>', at);
+      const std::string tag = text.substr(at, tag_end - at);
+      if (tag.find("format=\"ascii\"") == std::string::npos) continue;
+      double components = 1.0;
+      if (const auto c = tag.find("NumberOfComponents=\""); c != std::string::npos)
+        components = std::strtod(tag.c_str() + c + 20, nullptr);
+      const std::size_t data_end = text.find("</DataArray>", tag_end);
+      std::istringstream values(text.substr(tag_end + 1, data_end - tag_end - 1));
+      double n = 0.0;
+      for (std::string w; values >> w;) n += 1.0;
+      const double expected = (section[1] == 'P' ? points : cells) * components;
+      if (n != expected)
+        fail(path.string() + ": an ASCII data array holds " +
+             std::to_string(static_cast<long long>(n)) + " values where its extent needs " +
+             std::to_string(static_cast<long long>(expected)));
+    }
+  }
+}
+
 /// Reads the image's WholeExtent from its XML header and refuses one that is malformed
-/// or larger than kMaxImagePoints, before VTK sees the file.
+/// or larger than kMaxImagePoints, and its geometry and ASCII arrays, before VTK sees the
+/// file.
 template <class Fail>
 void check_image_header(const std::filesystem::path& path, Fail&& fail) {
   std::ifstream in(path, std::ios::binary);
@@ -92,6 +181,8 @@ void check_image_header(const std::filesystem::path& path, Fail&& fail) {
     fail(path.string() + ": its header claims " + std::to_string(points) +
          " points, more than the limit of " +
          std::to_string(static_cast<long long>(kMaxImagePoints)));
+  check_image_geometry(path, head, fail);
+  check_ascii_arrays(path, at, fail);
 }
 
 /// { vti = "file.vti", array = "name", sampling = "nearest" | "trilinear" }: an image's

@@ -4,6 +4,7 @@
 #include <gtest/gtest.h>
 
 #include <filesystem>
+#include <fstream>
 
 #include "tests/support/deck_runner.hpp"
 
@@ -278,6 +279,54 @@ TEST(DeckReader, AverageBoxesMustHoldCellsAndNamesBeUnique) {
                      "[[output.average]]\nname = \"a\"\nlower = [0.5]\nupper = [1.0]\n")
                 .find("another [[output.average]] is named \"a\""),
             std::string::npos);
+}
+
+}  // namespace
+
+namespace {
+
+/// An ASCII .vti beside `deck` with these ImageData attributes and cell values.
+std::string write_vti(const std::string& deck, const std::string& name,
+                      const std::string& attributes, const std::string& values) {
+  const std::string path = (std::filesystem::path(deck).parent_path() / name).string();
+  std::ofstream(path) << "<?xml version=\"1.0\"?>\n<VTKFile type=\"ImageData\" version=\"1.0\">\n"
+                      << "<ImageData WholeExtent=\"0 2 0 2 0 0\" " << attributes << ">\n"
+                      << "<Piece Extent=\"0 2 0 2 0 0\"><CellData Scalars=\"eta\">\n"
+                      << "<DataArray type=\"Float64\" Name=\"eta\" format=\"ascii\">" << values
+                      << "</DataArray>\n</CellData></Piece>\n</ImageData>\n</VTKFile>\n";
+  return path;
+}
+
+TEST(DeckReader, ImageInputsWithBadGeometryOrTooFewValuesAreRefusedBeforeVtkReadsThem) {
+  // Spacing "nan" was read as 1 and a rotation ignored (issue 32, item 9); an ASCII array
+  // with 2 values for a 2 x 2 extent crashed VTK's reader (item 8).
+  const std::string deck = write_temp_deck(
+      "[problem]\nname = \"t\"\n[grid]\ncells = [4, 4]\nlower = [0.0, 0.0]\nupper = [1.0, 1.0]\n"
+      "[[region]]\nsigma_a = 1.0\neta = { vti = \"image_test.vti\" }\n");
+  const std::string good = "Origin=\"0 0 0\" Spacing=\"0.5 0.5 1\"";
+  struct Case {
+    std::string attributes, values, expected;
+  };
+  for (const Case& c :
+       {Case{"Origin=\"0 0 0\" Spacing=\"nan nan nan\"", "1 1 1 1",
+             "Spacing must be finite and > 0"},
+        Case{good + " Direction=\"0 1 0 -1 0 0 0 0 1\"", "1 1 1 1", "a rotated image"},
+        Case{good, "1.5 1.5", "an ASCII data array holds 2 values where its extent needs 4"},
+        Case{good, "1.5 1.5 1.5 1.5", ""}}) {
+    const std::string image = write_vti(deck, "image_test.vti", c.attributes, c.values);
+    std::string msg = "no error";
+    try {
+      read_deck(deck);
+    } catch (const DeckError& e) {
+      msg = e.what();
+    }
+    if (c.expected.empty())
+      EXPECT_EQ(msg, "no error");
+    else
+      EXPECT_NE(msg.find(c.expected), std::string::npos) << msg;
+    std::filesystem::remove(image);
+  }
+  std::filesystem::remove(deck);
 }
 
 }  // namespace

@@ -179,6 +179,30 @@ static std::filesystem::path output_dir(const RunArguments& args, const Scene& s
   const fs::path dir = run_directory(args, scene);
   fs::create_directories(dir);
   lock_directory(dir);
+  // summary.json and NAME.pvd are replaced only where this program wrote them for this
+  // deck: a user's own, or another deck's summary, is refused.
+  if (fs::exists(dir / "summary.json")) {
+    const nlohmann::json doc = ordinate_summary(dir / "summary.json");
+    if (doc.is_discarded())
+      throw OutputRefused((dir / "summary.json").string() +
+                          " exists and is not an Ordinate summary: a run would overwrite it; "
+                          "move it or choose another --out");
+    if (doc.contains("name") && doc["name"].is_string() && doc["name"] != scene.name)
+      throw OutputRefused((dir / "summary.json").string() +
+                          " belongs to a run of the deck named '" + doc["name"].get<std::string>() +
+                          "': two decks' runs in one directory would remove each other's files; "
+                          "choose another --out");
+  }
+  if (const fs::path pvd = dir / (scene.name + ".pvd"); fs::exists(pvd)) {
+    std::ifstream in(pvd);
+    std::string head(4096, '\0');
+    in.read(head.data(), static_cast<std::streamsize>(head.size()));
+    if (head.find(io::kPvdMark) == std::string::npos)
+      throw OutputRefused(pvd.string() +
+                          " exists and this program did not write it: a run would overwrite it; "
+                          "move it or choose another --out");
+  }
+
   const std::vector<std::string> keep = levels_listed(dir, scene.name, kept);
   const std::vector<std::string> listed =
       levels_listed(dir, scene.name, attribute_values(dir / (scene.name + ".pvd"), "file"));
@@ -207,7 +231,7 @@ static std::filesystem::path output_dir(const RunArguments& args, const Scene& s
     throw OutputRefused(checkpoint.string() +
                         " exists and is not an Ordinate checkpoint: a run would overwrite it; "
                         "move it or choose another --out");
-  if (!ordinate_summary(dir / "summary.json").is_discarded()) fs::remove(dir / "summary.json");
+  fs::remove(dir / "summary.json");  // checked above: this deck's
   for (const auto& entry : fs::directory_iterator(dir)) {
     const std::string f = entry.path().filename().string();
     if (is_time_level(f, scene.name) && std::find(keep.begin(), keep.end(), f) == keep.end())

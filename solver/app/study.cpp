@@ -11,8 +11,10 @@
 #include <cstdio>
 #include <filesystem>
 #include <fstream>
+#include <iterator>
 #include <memory>
 #include <optional>
+#include <sstream>
 
 #include "solver/app/commands.hpp"
 #include "solver/app/companions.hpp"
@@ -23,6 +25,7 @@
 #include "solver/core/probes.hpp"
 #include "solver/core/simulation.hpp"
 #include "solver/core/time_stepper.hpp"
+#include "solver/io/atomic_file.hpp"
 #include "solver/io/deck_reader.hpp"
 #include "solver/io/json_writer.hpp"
 #include "solver/linear/petsc_runtime.hpp"
@@ -239,7 +242,7 @@ StudyRun run_level(const StudyArguments& args, const Scene& base, const std::str
 
 void write_study_csv(const std::filesystem::path& dir, const std::vector<StudyRun>& runs,
                      const Curves& curves_method) {
-  std::ofstream csv(dir / "study.csv");
+  std::ostringstream csv;
   csv << "axis,scheme,level,resolution,spacing,unknowns,memory_bytes,wall_seconds,repeats,"
          "iterations,converged,error,"
          "observed_order,error_against,curve_order\n";
@@ -254,14 +257,19 @@ void write_study_csv(const std::filesystem::path& dir, const std::vector<StudyRu
         << exact_number(r.order) << ',' << method.against << ',' << exact_number(method.order)
         << '\n';
   }
+  io::write_file_atomically(dir / "study.csv", csv.str());  // replaces a link, never follows it
 }
 
 void write_study_json(const std::filesystem::path& dir, const StudyArguments& args,
                       const Scene& base, int threads, const std::vector<StudyRun>& runs,
                       const Curves& curves_method, const std::vector<double>& references) {
-  std::ofstream out(dir / "study.json");
+  std::ostringstream out;
   io::JsonWriter j(out);
-  j.begin_object().field("deck", args.deck).field("name", base.name).field("threads", threads);
+  j.begin_object()
+      .field("ordinate_study", 1)
+      .field("deck", args.deck)
+      .field("name", base.name)
+      .field("threads", threads);
   j.field("ranks", linear::rank_count());
   j.field("functionals", references.empty()
                              ? "probe and average G (or mean G), max relative error"
@@ -288,6 +296,7 @@ void write_study_json(const std::filesystem::path& dir, const StudyArguments& ar
                         " runs per level (a level past 10 s runs once)");
   j.end_object();
   out << '\n';
+  io::write_file_atomically(dir / "study.json", out.str());
 }
 
 void print_study(const std::vector<StudyRun>& runs, const Curves& curves_method, int repeats) {
@@ -342,6 +351,26 @@ int study_command(const StudyArguments& args) {
     }
   } made_dir{dir};
   if (linear::rank() == 0) {
+    // A study replaces only a study's files: study.json must be one this program wrote
+    // (its "ordinate_study" key) wherever any of its files exists.
+    bool any = false;
+    for (const char* f : {"study.csv", "study.json", "work_precision.png", "convergence.png"})
+      any = any || std::filesystem::is_symlink(dir / f) || std::filesystem::exists(dir / f);
+    if (any) {
+      std::ifstream in(dir / "study.json");
+      const std::string text((std::istreambuf_iterator<char>(in)),
+                             std::istreambuf_iterator<char>());
+      const nlohmann::json doc = io::parse_json(text);
+      if (std::filesystem::is_symlink(dir / "study.json") || !doc.is_object() ||
+          !doc.contains("ordinate_study")) {
+        std::fprintf(stderr,
+                     "error: %s holds study files that no earlier study wrote (study.json is "
+                     "missing or not a study's): a study would overwrite them; move them or "
+                     "choose another --out\n",
+                     dir.string().c_str());
+        return 1;
+      }
+    }
     std::error_code made;
     made_dir.made = !std::filesystem::exists(dir);
     std::filesystem::create_directories(dir, made);

@@ -244,7 +244,9 @@ void write_pvd(const std::filesystem::path& dir, const std::string& name,
                const std::vector<std::pair<double, std::string>>& steps) {
   std::ostringstream out;
   {
-    out << "<?xml version=\"1.0\"?>\n<VTKFile type=\"Collection\" version=\"0.1\" "
+    out << "<?xml version=\"1.0\"?>\n"
+        << kPvdMark
+        << "\n<VTKFile type=\"Collection\" version=\"0.1\" "
            "byte_order=\"LittleEndian\">\n"
            "  <Collection>\n";
     for (const auto& [t, f] : steps) {

@@ -65,6 +65,8 @@ std::string level_file(const std::string& name, int step, const char* extension)
 /// NAME_NNNN_pRRRR.vti: a piece file's name.
 std::string piece_file(const std::string& name, int step, int rank);
 
+/// The comment every NAME.pvd this program writes carries: a run replaces only its own.
+inline constexpr const char* kPvdMark = "<!-- written by Ordinate: its time levels -->";
 /// Writes DIR/NAME.pvd listing (time, file) pairs, atomically (temp file + rename).
 void write_pvd(const std::filesystem::path& dir, const std::string& name,
                const std::vector<std::pair<double, std::string>>& steps);

@@ -6,7 +6,10 @@
 - past a file-size limit (ulimit -f) a write fails with exit 3 naming the file, leaving
   no temporary (it used to die of SIGXFSZ after the whole solve, exit 153, no message);
 - temporaries a killed run left under this deck's names are removed by the next run, and
-  a user's file that only looks like one is kept.
+  a user's file that only looks like one is kept;
+- summary.json and NAME.pvd are replaced only where this program wrote them for this deck
+  (a user's own, or another deck's summary, is refused and left as it is; issue 32, item 5),
+  and a study replaces only an earlier study's files, never following a planted link.
 Usage: check_output_dir.py ORDINATE SOURCE_DIR
 """
 import json
@@ -71,4 +74,29 @@ with tempfile.TemporaryDirectory() as work:
            not any(f in left for f in ("reed_0000.vti.Ab12Cd", "summary.json.x9Y8z7", "reed.pvd.QQ11rr")), str(left))
     expect("files that only look like them are kept",
            "notes.txt.abcdef" in left and "reed_0000.vti.toolong7" in left, str(left))
+    # Files of Ordinate's names that are not this deck's own are refused, untouched.
+    for name, text in (("summary.json", '{"mine": true}\n'), ("reed.pvd", "<mine/>\n")):
+        own = os.path.join(work, "own_" + name.replace(".", "_"))
+        os.makedirs(own)
+        open(os.path.join(own, name), "w").write(text)
+        run = subprocess.run([exe, "run", reed, "--out", own, "--quiet"], capture_output=True, text=True)
+        expect(f"a user's {name} is refused", run.returncode == 1 and "a run would overwrite it" in run.stderr,
+               f"exit {run.returncode}: {run.stderr}")
+        expect(f"and left as it was ({name})", open(os.path.join(own, name)).read() == text)
+    shared = os.path.join(work, "two_decks")
+    subprocess.run([exe, "run", reed, "--out", shared, "--quiet"], check=True)
+    slab = os.path.join(src, "examples", "benchmarks", "slab_iso.toml")
+    run = subprocess.run([exe, "run", slab, "--out", shared, "--quiet"], capture_output=True, text=True)
+    expect("a second deck's run into the first's directory is refused",
+           run.returncode == 1 and "belongs to a run of the deck named 'reed'" in run.stderr, run.stderr)
+    expect("and the first deck's summary stays", json.load(open(os.path.join(shared, "summary.json")))["name"] == "reed")
+    study = os.path.join(work, "study")
+    os.makedirs(study)
+    target = os.path.join(work, "precious.txt")
+    open(target, "w").write("precious\n")
+    os.symlink(target, os.path.join(study, "study.csv"))
+    run = subprocess.run([exe, "study", reed, "--refine", "space", "--levels", "2", "--out", study, "--quiet"],
+                         capture_output=True, text=True)
+    expect("a study into files no study wrote is refused", run.returncode == 1, f"exit {run.returncode}: {run.stderr}")
+    expect("and the link's target is untouched", open(target).read() == "precious\n")
 sys.exit(1 if failures else 0)

@@ -313,6 +313,52 @@ void print_study(const std::vector<StudyRun>& runs, const Curves& curves_method,
 
 }  // namespace
 
+/// The study's output directory, checked and made before the first level; removed again
+/// if the study stops before it writes (a level refused): a study that writes nothing
+/// leaves nothing.
+struct StudyDirectory {
+  std::filesystem::path dir;
+  bool made = false, used = false;
+  explicit StudyDirectory(std::filesystem::path where) : dir(std::move(where)) {}
+  StudyDirectory(const StudyDirectory&) = delete;
+  StudyDirectory& operator=(const StudyDirectory&) = delete;
+  ~StudyDirectory() {
+    std::error_code ignored;
+    if (made && !used) std::filesystem::remove(dir, ignored);  // only while it is empty
+  }
+  /// False, having said why, where the directory cannot be made or holds study files
+  /// that no study wrote (a study replaces only a study's: its study.json says so).
+  bool prepare() {
+    bool any = false;
+    for (const char* f : {"study.csv", "study.json", "work_precision.png", "convergence.png"})
+      any = any || std::filesystem::is_symlink(dir / f) || std::filesystem::exists(dir / f);
+    if (any) {
+      std::ifstream in(dir / "study.json");
+      const std::string text((std::istreambuf_iterator<char>(in)),
+                             std::istreambuf_iterator<char>());
+      const nlohmann::json doc = io::parse_json(text);
+      if (std::filesystem::is_symlink(dir / "study.json") || !doc.is_object() ||
+          !doc.contains("ordinate_study")) {
+        std::fprintf(stderr,
+                     "error: %s holds study files that no earlier study wrote (study.json is "
+                     "missing or not a study's): a study would overwrite them; move them or "
+                     "choose another --out\n",
+                     dir.string().c_str());
+        return false;
+      }
+    }
+    std::error_code error;
+    made = !std::filesystem::exists(dir);
+    std::filesystem::create_directories(dir, error);
+    if (error || !std::filesystem::is_directory(dir)) {
+      std::fprintf(stderr, "error: cannot create the study's output directory %s: %s\n",
+                   dir.string().c_str(), error ? error.message().c_str() : "not a directory");
+      return false;
+    }
+    return true;
+  }
+};
+
 /// Runs a program with these arguments (no shell) and waits: its exit status, or -1.
 static int run_program(const std::vector<std::string>& argv) {
   std::vector<char*> args;
@@ -335,51 +381,13 @@ int study_command(const StudyArguments& args) {
     std::fprintf(stderr, "error: %s\n", e.what());
     return 1;
   }
-  // The output directory before the first level is solved: one that cannot be made
-  // fails now, not after every level.
+  // The output directory before the first level is solved: one that cannot be made, or
+  // that holds study files no study wrote, fails now, not after every level.
   const std::filesystem::path dir = args.out_dir.empty()
                                         ? std::filesystem::path("runs") / (base.name + "_study")
                                         : std::filesystem::path(args.out_dir);
-  // Made here, and removed again if the study stops before it writes (a level refused):
-  // a study that writes nothing leaves nothing.
-  struct MadeForNothing {
-    std::filesystem::path dir;
-    bool made = false, used = false;
-    ~MadeForNothing() {
-      std::error_code ignored;
-      if (made && !used) std::filesystem::remove(dir, ignored);  // only while it is empty
-    }
-  } made_dir{dir};
-  if (linear::rank() == 0) {
-    // A study replaces only a study's files: study.json must be one this program wrote
-    // (its "ordinate_study" key) wherever any of its files exists.
-    bool any = false;
-    for (const char* f : {"study.csv", "study.json", "work_precision.png", "convergence.png"})
-      any = any || std::filesystem::is_symlink(dir / f) || std::filesystem::exists(dir / f);
-    if (any) {
-      std::ifstream in(dir / "study.json");
-      const std::string text((std::istreambuf_iterator<char>(in)),
-                             std::istreambuf_iterator<char>());
-      const nlohmann::json doc = io::parse_json(text);
-      if (std::filesystem::is_symlink(dir / "study.json") || !doc.is_object() ||
-          !doc.contains("ordinate_study")) {
-        std::fprintf(stderr,
-                     "error: %s holds study files that no earlier study wrote (study.json is "
-                     "missing or not a study's): a study would overwrite them; move them or "
-                     "choose another --out\n",
-                     dir.string().c_str());
-        return 1;
-      }
-    }
-    std::error_code made;
-    made_dir.made = !std::filesystem::exists(dir);
-    std::filesystem::create_directories(dir, made);
-    if (made || !std::filesystem::is_directory(dir)) {
-      std::fprintf(stderr, "error: cannot create the study's output directory %s: %s\n",
-                   dir.string().c_str(), made ? made.message().c_str() : "not a directory");
-      return 1;
-    }
-  }
+  StudyDirectory made_dir{dir};
+  if (linear::rank() == 0 && !made_dir.prepare()) return 1;
   const int threads = thread_count(args.threads);
   std::vector<double> references;
   bool all_referenced = base.probe_references.size() == base.probes.size();

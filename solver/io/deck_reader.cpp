@@ -223,6 +223,64 @@ void read_camera(const TableReader& c, const DeckContext& file, Scene& s) {
   s.cameras.push_back(cam);
 }
 
+/// One [[output.average]]: a box that holds cell centres, under a name of its own.
+void read_average(const TableReader& a, Scene& s) {
+  a.allow_only({"name", "lower", "upper", "reference"});
+  AverageSpec spec{a.string("name", "average_" + std::to_string(s.averages.size())),
+                   a.point("lower", s.dimension), a.point("upper", s.dimension), std::nullopt};
+  if (a.has("reference")) spec.reference = a.number(*a.get("reference"), "reference");
+  for (const AverageSpec& other : s.averages)
+    if (other.name == spec.name)
+      a.fail(a.get("name"), "name", "another [[output.average]] is named \"" + spec.name + "\"");
+  // The box must hold at least one cell centre: an empty or inverted one would average
+  // nothing and report 0.
+  std::size_t centres = 1;
+  for (int ax = 0; ax < s.dimension; ++ax) {
+    const auto k = static_cast<std::size_t>(ax);
+    if (!(spec.upper[ax] >= spec.lower[ax]))
+      a.fail(a.get("upper"), "upper", "each component must be at least lower's (an inverted box)");
+    const double h = (s.upper[k] - s.lower[k]) / static_cast<double>(s.cells[k]);
+    std::size_t inside = 0;
+    for (std::size_t i = 0; i < s.cells[k]; ++i) {
+      const double c = s.lower[k] + (static_cast<double>(i) + 0.5) * h;
+      inside += c >= spec.lower[ax] && c <= spec.upper[ax] ? 1 : 0;
+    }
+    centres *= inside;
+  }
+  if (centres == 0)
+    a.fail(a.get("lower"), "lower",
+           "the box [lower, upper] holds no cell centre of the grid: its average would be "
+           "of nothing");
+  s.averages.push_back(spec);
+}
+
+/// output.probe_method; an explicit final_gather is refused where the gather cannot work.
+void read_probe_method(const TableReader& r, const DeckContext& file, Scene& s) {
+  const std::string method =
+      r.choice("probe_method", "auto", {"interpolate", "final_gather", "auto"});
+  s.probe_method = method == "final_gather" ? ProbeMethod::final_gather
+                   : method == "auto"       ? ProbeMethod::automatic
+                                            : ProbeMethod::interpolate;
+  if (const toml::node* n = r.get("probe_method")) {
+    s.probe_method_where = file.where(n->source(), "output.probe_method");
+    if (s.probe_method == ProbeMethod::final_gather) {
+      const auto refuse = [&](const std::string& why) {
+        r.fail(*n, "probe_method", "final_gather " + why);
+      };
+      if (s.time.transient)
+        refuse("gathers steady runs only: a transient needs each ray's retarded time");
+      for (const RegionSpec& reg : s.regions) {
+        if (reg.henyey_greenstein_g && *reg.henyey_greenstein_g != 0.0)
+          refuse("takes the in-scatter from G, isotropic only: " + reg.origin +
+                 " sets a Henyey-Greenstein phase");
+        for (const auto* f : {&reg.source, &reg.sigma_a, &reg.sigma_s})
+          if (*f && (*f)->directional)
+            refuse("needs fields that do not depend on the direction: " + (*f)->origin + " does");
+      }
+    }
+  }
+}
+
 void read_output(const toml::table& root, const DeckContext& file, Scene& s) {
   TableReader r(subtable(root, "output", file), "output.", file);
   r.allow_only({"vtk", "per_bin", "probes", "probe_method", "probe_references", "average",
@@ -257,31 +315,7 @@ void read_output(const toml::table& root, const DeckContext& file, Scene& s) {
     for (const auto& p : *arr)
       s.probes.push_back(inside(r, p, "probes", r.point(p, "probes", s.dimension)));
   }
-  {
-    const std::string method =
-        r.choice("probe_method", "auto", {"interpolate", "final_gather", "auto"});
-    s.probe_method = method == "final_gather" ? ProbeMethod::final_gather
-                     : method == "auto"       ? ProbeMethod::automatic
-                                              : ProbeMethod::interpolate;
-    if (const toml::node* n = r.get("probe_method")) {
-      s.probe_method_where = file.where(n->source(), "output.probe_method");
-      if (s.probe_method == ProbeMethod::final_gather) {
-        const auto refuse = [&](const std::string& why) {
-          r.fail(*n, "probe_method", "final_gather " + why);
-        };
-        if (s.time.transient)
-          refuse("gathers steady runs only: a transient needs each ray's retarded time");
-        for (const RegionSpec& reg : s.regions) {
-          if (reg.henyey_greenstein_g && *reg.henyey_greenstein_g != 0.0)
-            refuse("takes the in-scatter from G, isotropic only: " + reg.origin +
-                   " sets a Henyey-Greenstein phase");
-          for (const auto* f : {&reg.source, &reg.sigma_a, &reg.sigma_s})
-            if (*f && (*f)->directional)
-              refuse("needs fields that do not depend on the direction: " + (*f)->origin + " does");
-        }
-      }
-    }
-  }
+  read_probe_method(r, file, s);
   if (const toml::node* n = r.get("probe_references")) {
     s.probe_references = r.numbers(*n, "probe_references");
     if (s.probe_references.size() != s.probes.size())
@@ -301,36 +335,7 @@ void read_output(const toml::table& root, const DeckContext& file, Scene& s) {
       entry(TableReader(*t, "output." + key + ".", file));
     }
   };
-  for_each_table("average", [&](const TableReader& a) {
-    a.allow_only({"name", "lower", "upper", "reference"});
-    AverageSpec spec{a.string("name", "average_" + std::to_string(s.averages.size())),
-                     a.point("lower", s.dimension), a.point("upper", s.dimension), std::nullopt};
-    if (a.has("reference")) spec.reference = a.number(*a.get("reference"), "reference");
-    for (const AverageSpec& other : s.averages)
-      if (other.name == spec.name)
-        a.fail(a.get("name"), "name", "another [[output.average]] is named \"" + spec.name + "\"");
-    // The box must hold at least one cell centre: an empty or inverted one would average
-    // nothing and report 0.
-    std::size_t centres = 1;
-    for (int ax = 0; ax < s.dimension; ++ax) {
-      const auto k = static_cast<std::size_t>(ax);
-      if (!(spec.upper[ax] >= spec.lower[ax]))
-        a.fail(a.get("upper"), "upper",
-               "each component must be at least lower's (an inverted box)");
-      const double h = (s.upper[k] - s.lower[k]) / static_cast<double>(s.cells[k]);
-      std::size_t inside = 0;
-      for (std::size_t i = 0; i < s.cells[k]; ++i) {
-        const double c = s.lower[k] + (static_cast<double>(i) + 0.5) * h;
-        inside += c >= spec.lower[ax] && c <= spec.upper[ax] ? 1 : 0;
-      }
-      centres *= inside;
-    }
-    if (centres == 0)
-      a.fail(a.get("lower"), "lower",
-             "the box [lower, upper] holds no cell centre of the grid: its average would be "
-             "of nothing");
-    s.averages.push_back(spec);
-  });
+  for_each_table("average", [&](const TableReader& a) { read_average(a, s); });
   read_targets(r, s);  // after the probes and averages it names
   for_each_table("line", [&](const TableReader& l) {
     l.allow_only({"name", "from", "to", "points", "per_bin"});

@@ -190,26 +190,46 @@ std::pair<glm::dvec3, glm::dvec3> RayTracer::follow(const glm::dvec3& start,
   return {s.r, s.p / glm::length(s.p)};
 }
 
+std::array<long, 3> RayTracer::start_cell(const glm::dvec3& r, const glm::dvec3& p) const {
+  // Per axis; a point on a face belongs to the cell the ray moves into.
+  std::array<long, 3> cell{0, 0, 0};
+  for (int a = 0; a < grid_.dimension(); ++a) {
+    const double x = (r[a] - grid_.lower(a)) / grid_.spacing(a);
+    long i = static_cast<long>(std::floor(x));
+    if (x == std::floor(x) && p[a] < 0.0) --i;
+    cell[static_cast<std::size_t>(a)] = std::clamp(i, 0L, static_cast<long>(grid_.cells(a)) - 1);
+  }
+  return cell;
+}
+
+bool RayTracer::turn_at_face(int face, glm::dvec3& r, glm::dvec3& t,
+                             std::array<long, 3>& cell) const {
+  const int a = face / 2;
+  const bool up = face % 2 == 1;
+  r[a] = up ? grid_.upper(a) : grid_.lower(a);
+  const FaceKind kind = faces_[static_cast<std::size_t>(face)];
+  if (kind == FaceKind::reflective) {
+    t[a] = -t[a];
+    return true;
+  }
+  if (kind == FaceKind::periodic) {
+    r[a] = up ? grid_.lower(a) : grid_.upper(a);
+    cell[static_cast<std::size_t>(a)] = up ? 0 : static_cast<long>(grid_.cells(a)) - 1;
+    return true;
+  }
+  return false;
+}
+
 RayEnd RayTracer::trace(const glm::dvec3& start, const glm::dvec3& direction,
                         const std::function<bool(const RaySegment&)>& visit) const {
   const int dim = grid_.dimension();
   RayEnd end;
   State s{start, index_.eta(start) * glm::normalize(direction)};
-  // The cell, per axis; a point on a face belongs to the cell the ray moves into.
-  std::array<long, 3> cell{0, 0, 0};
+  std::array<long, 3> cell = start_cell(s.r, s.p);
   const auto n = [&](int a) { return static_cast<long>(grid_.cells(a)); };
-  for (int a = 0; a < dim; ++a) {
-    const double x = (s.r[a] - grid_.lower(a)) / grid_.spacing(a);
-    long i = static_cast<long>(std::floor(x));
-    if (x == std::floor(x) && s.p[a] < 0.0) --i;
-    cell[static_cast<std::size_t>(a)] = std::clamp(i, 0L, n(a) - 1);
-  }
   const auto index = [&] {
     return grid_.index(static_cast<std::size_t>(cell[0]), static_cast<std::size_t>(cell[1]),
                        static_cast<std::size_t>(cell[2]));
-  };
-  const auto face_plane = [&](int a, long i) {
-    return grid_.lower(a) + static_cast<double>(i) * grid_.spacing(a);
   };
   // Pieces in one cell from consecutive steps are handed over as one, with the chord
   // from the first piece's start to the last one's end.
@@ -284,17 +304,8 @@ RayEnd RayTracer::trace(const glm::dvec3& start, const glm::dvec3& direction,
       continue;
     }
     // On a domain face: mirror, wrap or end.
-    const int a = leaves / 2;
-    const bool up = leaves % 2 == 1;
     glm::dvec3 r = path.at(until), t = glm::normalize(path.tangent(until));
-    r[a] = up ? grid_.upper(a) : grid_.lower(a);
-    const FaceKind kind = faces_[static_cast<std::size_t>(leaves)];
-    if (kind == FaceKind::reflective) {
-      t[a] = -t[a];
-    } else if (kind == FaceKind::periodic) {
-      r[a] = up ? grid_.lower(a) : grid_.upper(a);
-      cell[static_cast<std::size_t>(a)] = up ? 0 : n(a) - 1;
-    } else {
+    if (!turn_at_face(leaves, r, t, cell)) {
       end.face = leaves;
       end.position = r;
       end.direction = t;

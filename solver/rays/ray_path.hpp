@@ -85,6 +85,15 @@ class RayTracer {
   static constexpr double kJump = 1e-6;
   State derivative(const State& s) const;
   bool inside(const glm::dvec3& r, int axis) const;
+  /// Coordinate of the face before cell i along axis a.
+  double face_plane(int a, long i) const {
+    return grid_.lower(a) + static_cast<double>(i) * grid_.spacing(a);
+  }
+  /// The cell (per axis) a ray at r moving along p starts in.
+  std::array<long, 3> start_cell(const glm::dvec3& r, const glm::dvec3& p) const;
+  /// At domain face `face`: r put on it, and mirrored (reflective) or wrapped (periodic,
+  /// `cell` too); false where the ray ends there.
+  bool turn_at_face(int face, glm::dvec3& r, glm::dvec3& t, std::array<long, 3>& cell) const;
 
   const mesh::StructuredGrid& grid_;
   const PointIndex& index_;

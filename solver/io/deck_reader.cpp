@@ -159,6 +159,25 @@ bool plain_name(const std::string& name) {
   });
 }
 
+/// What the backward ray integrals (cameras, the final gather) cannot take yet, as the
+/// rest of a sentence whose subject is the rays; empty where the scene is within them:
+/// they integrate emission, the isotropic in-scatter of the solved G and the walls of a
+/// steady run, and refusing is better than imaging the rest wrongly.
+std::string beyond_ray_integrals(const Scene& s) {
+  if (s.time.transient)
+    return "image steady runs only: a transient image needs each ray's retarded time, which "
+           "is not implemented yet";
+  for (const RegionSpec& reg : s.regions) {
+    if (reg.henyey_greenstein_g && *reg.henyey_greenstein_g != 0.0)
+      return "take the in-scatter from G, isotropic only: " + reg.origin +
+             " sets henyey_greenstein_g";
+    for (const auto* f : {&reg.source, &reg.sigma_a, &reg.sigma_s})
+      if (*f && (*f)->directional)
+        return "need fields that do not depend on the direction: " + (*f)->origin + " does";
+  }
+  return "";
+}
+
 /// One [[output.camera]]; what a camera cannot image yet is refused here, on its line.
 void read_camera(const TableReader& c, const DeckContext& file, Scene& s) {
   c.allow_only({"name", "projection", "position", "look", "up", "width", "fov", "pixels"});
@@ -203,23 +222,8 @@ void read_camera(const TableReader& c, const DeckContext& file, Scene& s) {
     cam.pixels = {static_cast<int>(px[0]), static_cast<int>(px[1])};
   }
   cam.origin = file.where(c.get("position")->source(), "output.camera");
-  // What the backward rays integrate: emission, isotropic in-scatter from the solved G,
-  // the walls. The rest is refused rather than imaged wrongly.
-  const auto refuse = [&](const std::string& why) {
+  if (const std::string why = beyond_ray_integrals(s); !why.empty())
     c.fail(c.get("position"), "position", "cameras " + why);
-  };
-  if (s.time.transient)
-    refuse(
-        "image steady runs only: a transient image needs each ray's retarded time, "
-        "which is not implemented yet");
-  for (const RegionSpec& reg : s.regions) {
-    if (reg.henyey_greenstein_g && *reg.henyey_greenstein_g != 0.0)
-      refuse("take the in-scatter from G, isotropic only: " + reg.origin +
-             " sets henyey_greenstein_g");
-    for (const auto* f : {&reg.source, &reg.sigma_a, &reg.sigma_s})
-      if (*f && (*f)->directional)
-        refuse("need fields that do not depend on the direction: " + (*f)->origin + " does");
-  }
   s.cameras.push_back(cam);
 }
 
@@ -263,21 +267,9 @@ void read_probe_method(const TableReader& r, const DeckContext& file, Scene& s) 
                                             : ProbeMethod::interpolate;
   if (const toml::node* n = r.get("probe_method")) {
     s.probe_method_where = file.where(n->source(), "output.probe_method");
-    if (s.probe_method == ProbeMethod::final_gather) {
-      const auto refuse = [&](const std::string& why) {
-        r.fail(*n, "probe_method", "final_gather " + why);
-      };
-      if (s.time.transient)
-        refuse("gathers steady runs only: a transient needs each ray's retarded time");
-      for (const RegionSpec& reg : s.regions) {
-        if (reg.henyey_greenstein_g && *reg.henyey_greenstein_g != 0.0)
-          refuse("takes the in-scatter from G, isotropic only: " + reg.origin +
-                 " sets a Henyey-Greenstein phase");
-        for (const auto* f : {&reg.source, &reg.sigma_a, &reg.sigma_s})
-          if (*f && (*f)->directional)
-            refuse("needs fields that do not depend on the direction: " + (*f)->origin + " does");
-      }
-    }
+    if (const std::string why = beyond_ray_integrals(s);
+        s.probe_method == ProbeMethod::final_gather && !why.empty())
+      r.fail(*n, "probe_method", "final_gather's rays " + why);
   }
 }
 

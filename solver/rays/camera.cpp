@@ -75,13 +75,8 @@ CameraImage render(const CameraSpec& cam, const CameraScene& in, int threads) {
   const std::size_t pixels = static_cast<std::size_t>(image.nx) * image.ny;
   image.radiance.assign(nb * pixels, 0.0);
   image.total.assign(pixels, 0.0);
-  // The source of L~ per bin and cell: (emission + sigma_s G / 4 pi) / eta^2.
-  std::vector<double> source(nb * nc);
-  for (std::size_t i = 0; i < nb * nc; ++i)
-    source[i] =
-        (m.source[i] + m.sigma_s[i] * in.bin_incident_radiation[i] / (4.0 * std::numbers::pi)) /
-        (m.eta[i] * m.eta[i]);
-  const RayRadiance radiance(in.scene, grid, m, in.bins, in.boundaries, std::move(source), true);
+  const RayRadiance radiance(in.scene, grid, m, in.bins, in.boundaries,
+                             solved_source(m, in.bin_incident_radiation, true), true);
   std::size_t missed = 0, too_long = 0, steps = 0, paths = 1;
 #pragma omp parallel num_threads(threads) reduction(+ : missed, too_long, steps)
   {

@@ -12,16 +12,6 @@ namespace ordinate::rays {
 
 namespace {
 
-std::vector<double> gather_source(const MaterialFields& m, const std::vector<double>& bin_G,
-                                  bool uncollided_traced) {
-  std::vector<double> q(m.sigma_s.size());
-  for (std::size_t i = 0; i < q.size(); ++i)
-    q[i] = ((uncollided_traced ? 0.0 : m.source[i]) +
-            m.sigma_s[i] * bin_G[i] / (4.0 * std::numbers::pi)) /
-           (m.eta[i] * m.eta[i]);
-  return q;
-}
-
 struct Patch {
   double mu0, mu1, phi0, phi1;
   int depth;
@@ -33,7 +23,7 @@ FinalGather::FinalGather(const Scene& scene, const mesh::StructuredGrid& grid,
                          const MaterialFields& m, const FrequencyBins& bins,
                          const BoundaryConditions& boundaries, const std::vector<double>& bin_G,
                          bool uncollided_traced, bool walls_traced, double tolerance)
-    : radiance_(scene, grid, m, bins, boundaries, gather_source(m, bin_G, uncollided_traced),
+    : radiance_(scene, grid, m, bins, boundaries, solved_source(m, bin_G, !uncollided_traced),
                 !walls_traced),
       tolerance_(tolerance) {}
 

@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <numbers>
 
 namespace ordinate::rays {
 
@@ -16,6 +17,15 @@ std::size_t face_cell(const mesh::StructuredGrid& grid, std::size_t c, int axis)
 }
 
 }  // namespace
+
+std::vector<double> solved_source(const MaterialFields& m, const std::vector<double>& bin_G,
+                                  bool emission) {
+  std::vector<double> q(m.sigma_s.size());
+  for (std::size_t i = 0; i < q.size(); ++i)
+    q[i] = ((emission ? m.source[i] : 0.0) + m.sigma_s[i] * bin_G[i] / (4.0 * std::numbers::pi)) /
+           (m.eta[i] * m.eta[i]);
+  return q;
+}
 
 RayRadiance::RayRadiance(const Scene& scene, const mesh::StructuredGrid& grid,
                          const MaterialFields& m, const FrequencyBins& bins,

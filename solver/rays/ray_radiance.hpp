@@ -25,6 +25,11 @@ namespace ordinate::rays {
 
 inline constexpr double kOpaque = 1e-12;  // transmittance below which a ray stops
 
+/// q~ per [bin][cell] for RayRadiance from a solved scene: (emission + sigma_s G / 4 pi) /
+/// eta^2, the emission left out where it was traced separately (`emission` false).
+std::vector<double> solved_source(const MaterialFields& m, const std::vector<double>& bin_G,
+                                  bool emission);
+
 class RayRadiance {
  public:
   /// `source` [bin][cell]: q~, the source of L / eta^2 per cell; `walls`: whether the

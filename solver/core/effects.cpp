@@ -1,6 +1,7 @@
 #include "solver/core/effects.hpp"
 
 #include <algorithm>
+#include <cstdio>
 
 #include "solver/terms/frequency_shift.hpp"
 #include "solver/terms/registry.hpp"
@@ -14,6 +15,32 @@ Effect from_terms(const TermSet& terms, const std::string& name, const std::stri
   for (const Term* t : terms.terms())
     if (t->name() == name) return {name, true, t->reason()};
   return {name, false, off_reason};
+}
+
+/// Whether isotropic and thermal walls send in their exact half-range flux (pi L) or
+/// the quadrature's (BoundaryConditions' class comment).
+Effect wall_flux_effect(const Scene& scene, const BoundaryConditions& bc) {
+  std::string scales, grey;
+  for (int f = 0; f < 2 * scene.dimension; ++f) {
+    if (bc.kind(f) != FaceKind::isotropic) continue;
+    char buf[48];
+    std::snprintf(buf, sizeof buf, "%s%s x %.6f", scales.empty() ? "" : ", ", kFaceNames[f],
+                  scene.exact_inflow_flux ? bc.inflow_scale(f) : 1.0);
+    scales += buf;
+    if (bc.grey(f)) grey += std::string(grey.empty() ? "" : ", ") + kFaceNames[f];
+  }
+  if (scales.empty()) return {"exact_wall_flux", false, "no isotropic or thermal wall"};
+  const std::string reflect =
+      grey.empty() ? ""
+                   : "; grey walls (" + grey + ") reflect (1 - e) J diffusely, J / Q per ordinate";
+  if (!scene.exact_inflow_flux)
+    return {"exact_wall_flux", false,
+            "angles.inflow_flux = \"quadrature\": walls send in sum w |w.n| L, an exact "
+            "discrete equilibrium" +
+                reflect};
+  return {"exact_wall_flux", true,
+          "isotropic and thermal inflow scaled by pi / Q (" + scales +
+              ") so that each wall sends in exactly pi L" + reflect};
 }
 
 }  // namespace
@@ -47,6 +74,7 @@ std::vector<Effect> decide_effects(const Scene& scene, const MaterialFields& m,
   e.push_back({"boundary_iteration", bc.lagged(),
                bc.lagged() ? std::string(bc.lag_reason()) + ": inflow lagged between passes"
                            : "every inflow is known or resolved within one pass"});
+  e.push_back(wall_flux_effect(scene, bc));
   if (m.graded_index() && scene.refraction_forced_off) {
     const auto [lo, hi] = std::minmax_element(m.eta.begin(), m.eta.end());
     e.push_back({"refraction", false,

@@ -96,6 +96,12 @@ FirstCollisionDecision decide_first_collision(const Scene& scene, const Material
     if (lo == FaceKind::reflective && hi == FaceKind::reflective)
       return excluded(std::string("reflective faces on both sides of ") + "xyz"[a] +
                       ": the images would never end");
+    for (int f = 2 * a; f < 2 * a + 2 && a < scene.dimension; ++f)
+      if (scene.boundaries[static_cast<std::size_t>(f)].kind == FaceKind::isotropic &&
+          scene.boundaries[static_cast<std::size_t>(f)].grey())
+        return excluded(std::string("a grey wall on ") + kFaceNames[f] +
+                        ": it would reflect the uncollided light, which the tracing does not "
+                        "follow");
   }
   d.possible = true;
   if (scene.first_collision == FirstCollisionMode::on) {

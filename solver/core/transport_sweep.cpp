@@ -21,6 +21,7 @@ void TransportSolver::sweep(const AngularBasis& basis, const std::vector<double>
   const auto t0 = Clock::now();
   const std::size_t nc = problem_.grid.cell_count(), nb = problem_.bins.count();
   const Pass pass = begin_pass(basis, source, drive, linearity);
+  problem_.boundaries.begin_pass();
   // Bins coupled through psi (the frequency shift) are swept one after another in the
   // direction photons move, each taking its upwind neighbour's psi of this sweep
   // (Gauss-Seidel); otherwise all bins at once, the coupling from the last sweep. A bin

@@ -175,6 +175,10 @@ std::string beyond_ray_integrals(const Scene& s) {
       if (*f && (*f)->directional)
         return "need fields that do not depend on the direction: " + (*f)->origin + " does";
   }
+  for (int f = 0; f < 2 * s.dimension; ++f)
+    if (s.boundaries[f].kind == FaceKind::isotropic && s.boundaries[f].grey())
+      return std::string("see walls that only emit: the grey wall on ") + kFaceNames[f] +
+             " reflects, and its reflection along rays is not implemented yet";
   return "";
 }
 

@@ -112,13 +112,14 @@ void read_parallel(const toml::table& root, const DeckContext& file, Scene& s) {
 
 void read_angles(const toml::table& root, const DeckContext& file, Scene& s) {
   TableReader r(subtable(root, "angles", file), "angles.", file);
-  r.allow_only({"n_mu", "n_phi", "polar_axis"});
+  r.allow_only({"n_mu", "n_phi", "polar_axis", "inflow_flux"});
   s.n_mu = static_cast<int>(r.integer("n_mu", s.n_mu, 2, 512));
   s.n_phi = static_cast<int>(r.integer("n_phi", s.n_phi, 2, 1024));
   if (s.n_mu % 2) r.fail(r.get("n_mu"), "n_mu", "must be even (symmetric quadrature)");
   if (s.n_phi % 2) r.fail(r.get("n_phi"), "n_phi", "must be even (reflection partners)");
   s.polar_axis = r.choice("polar_axis", "z", {"z", "x"}) == "x" ? quadrature::PolarAxis::x
                                                                 : quadrature::PolarAxis::z;
+  s.exact_inflow_flux = r.choice("inflow_flux", "exact", {"exact", "quadrature"}) == "exact";
 }
 
 void read_frequency(const toml::table& root, const DeckContext& file, Scene& s) {
@@ -266,6 +267,18 @@ void read_regions(const toml::table& root, const DeckContext& file, Scene& s) {
   }
 }
 
+/// A grey wall's emissivity: one number in [0, 1], or one per frequency bin.
+void read_emissivity(const TableReader& br, std::size_t bins, BoundarySpec& b) {
+  const toml::node& n = *br.get("emissivity");
+  b.emissivity =
+      n.is_array() ? br.numbers(n, "emissivity") : std::vector<double>{br.number(n, "emissivity")};
+  if (n.is_array() && b.emissivity.size() != bins)
+    br.fail(n, "emissivity",
+            "expected one number or " + std::to_string(bins) + " (one per frequency bin)");
+  for (double e : b.emissivity)
+    if (!(e >= 0.0 && e <= 1.0)) br.fail(n, "emissivity", "must lie in [0, 1]");
+}
+
 void read_boundary(const toml::table& root, const DeckContext& file, Scene& s) {
   TableReader r(subtable(root, "boundary", file), "boundary.", file);
   r.allow_only({"xmin", "xmax", "ymin", "ymax", "zmin", "zmax"});
@@ -278,8 +291,8 @@ void read_boundary(const toml::table& root, const DeckContext& file, Scene& s) {
              "the grid is " + std::to_string(s.dimension) + "D: it has no " + key + " face");
     BoundarySpec& b = s.boundaries[f];
     const std::string expected =
-        "expected \"vacuum\", \"reflective\", \"periodic\", { isotropic = L }, { temperature = T } "
-        "or { beam = { direction = [...], flux = F } }";
+        "expected \"vacuum\", \"reflective\", \"periodic\", { isotropic = L }, { temperature = T "
+        "[, emissivity = e] } or { beam = { direction = [...], flux = F } }";
     if (auto str = n->as_string()) {
       const std::string v = str->get();
       if (v == "vacuum")
@@ -292,14 +305,18 @@ void read_boundary(const toml::table& root, const DeckContext& file, Scene& s) {
         r.fail(*n, key, "\"" + v + "\": " + expected);
     } else if (auto t = n->as_table()) {
       TableReader br(*t, "boundary." + key + ".", file);
-      br.allow_only({"isotropic", "beam", "temperature"});
+      br.allow_only({"isotropic", "beam", "temperature", "emissivity"});
       if (static_cast<int>(br.has("isotropic")) + br.has("beam") + br.has("temperature") != 1)
         r.fail(*n, key, expected);
+      if (br.has("emissivity") && !br.has("temperature"))
+        br.fail(*br.get("emissivity"), "emissivity",
+                "belongs to a wall with a temperature: { temperature = T, emissivity = e }");
       if (br.has("temperature")) {
         b.kind = FaceKind::isotropic;
         b.temperature = br.number(*br.get("temperature"), "temperature");
         if (!(*b.temperature >= 0.0))
           br.fail(*br.get("temperature"), "temperature", "must be >= 0");
+        if (br.has("emissivity")) read_emissivity(br, s.frequency_edges.size() - 1, b);
       } else if (br.has("isotropic")) {
         b.kind = FaceKind::isotropic;
         b.radiance = br.number(*br.get("isotropic"), "isotropic");

@@ -31,10 +31,20 @@ BoundaryConditions::BoundaryConditions(const Scene& scene, const mesh::Structure
   for (std::size_t g = 0; g < bins.count(); ++g) bin_width_.push_back(bins.width(g));
   for (int f = 0; f < 6; ++f)
     for (std::size_t g = 0; g < bins.count(); ++g)
-      isotropic_[f].push_back(
-          specs_[f].temperature
-              ? planck_bin(bins.edges[g], bins.edges[g + 1], *specs_[f].temperature, scene.units)
-              : specs_[f].radiance * bins.width(g));
+      isotropic_[f].push_back(specs_[f].temperature
+                                  ? specs_[f].emissivity_of(g) *
+                                        planck_bin(bins.edges[g], bins.edges[g + 1],
+                                                   *specs_[f].temperature, scene.units)
+                                  : specs_[f].radiance * bins.width(g));
+  for (int f = 0; f < 2 * dim; ++f) {
+    const int axis = f / 2;
+    const double inward = f % 2 == 0 ? 1.0 : -1.0;
+    for (std::size_t d = 0; d < ordinates_; ++d)
+      if (inward * quadrature[d].omega[axis] > 0.0)
+        half_range_[f] += quadrature[d].weight * std::abs(quadrature[d].omega[axis]);
+    if (scene.exact_inflow_flux && specs_[f].kind == FaceKind::isotropic)
+      inflow_scale_[f] = std::numbers::pi / half_range_[f];
+  }
 
   // Black walls in contact with a medium of index eta_w emit eta_w^2 B (face cells in the
   // kernel's order: x faces [k][j], y faces [k][i], z faces [j][i]).
@@ -49,9 +59,15 @@ BoundaryConditions::BoundaryConditions(const Scene& scene, const mesh::Structure
   // Outflow storage only where a condition reads it.
   for (int f = 0; f < 2 * dim; ++f) {
     const FaceKind k = specs_[f].kind;
-    if (k == FaceKind::reflective || k == FaceKind::periodic) {
-      const int stored_face = k == FaceKind::reflective ? f : (f ^ 1);
+    const bool grey = k == FaceKind::isotropic && specs_[f].grey();
+    if (k == FaceKind::reflective || k == FaceKind::periodic || grey) {
+      const int stored_face = k == FaceKind::periodic ? (f ^ 1) : f;
       stored_[stored_face].assign(bins.count() * ordinates_ * face_cells_[stored_face], 0.0);
+    }
+    if (grey) {
+      for (std::size_t g = 0; g < bins.count(); ++g)
+        reflectivity_[f].push_back(1.0 - specs_[f].emissivity_of(g));
+      reflected_[f].assign(bins.count() * face_cells_[f], 0.0);
     }
   }
 
@@ -158,6 +174,9 @@ void BoundaryConditions::build_sweep_order(const Scene& scene) {
     if (lo && hi) lagged_ = true, lag_reason_ = "reflective faces on both sides of an axis";
     if (periodic) lagged_ = true, lag_reason_ = "periodic faces";
     for (int f = 2 * axis; f < 2 * axis + 2; ++f)
+      if (specs_[f].kind == FaceKind::isotropic && specs_[f].grey())
+        lagged_ = true, lag_reason_ = "grey walls reflecting diffusely";
+    for (int f = 2 * axis; f < 2 * axis + 2; ++f)
       if (specs_[f].kind != FaceKind::reflective && specs_[f].kind != FaceKind::periodic)
         closed_ = false;
   }
@@ -204,12 +223,48 @@ void BoundaryConditions::load_state(const double* in) {
   }
 }
 
+bool BoundaryConditions::any_grey() const {
+  for (int f = 0; f < 6; ++f)
+    if (grey(f)) return true;
+  return false;
+}
+
+double BoundaryConditions::half_range_outflow(int face, std::size_t bin, std::size_t cell) const {
+  const int axis = face / 2;
+  const double outward = face % 2 == 0 ? -1.0 : 1.0;
+  const std::size_t n = face_cells_[face];
+  double j = 0.0;
+  for (std::size_t d = 0; d < ordinates_; ++d) {
+    const double w_n = outward * quadrature_[d].omega[axis];
+    if (w_n > 0.0)
+      j += quadrature_[d].weight * w_n * stored_[face][stored_index(bin, d) * n + cell];
+  }
+  return j;
+}
+
+void BoundaryConditions::begin_pass() {
+  for (int f = 0; f < 6; ++f) {
+    if (!grey(f)) continue;
+    const std::size_t n = face_cells_[f], bins = reflectivity_[f].size();
+    const double per_ordinate = 1.0 / half_range_[f];
+    for (std::size_t g = 0; g < bins; ++g)
+      for (std::size_t i = 0; i < n; ++i)
+        reflected_[f][g * n + i] = reflectivity_[f][g] * half_range_outflow(f, g, i) * per_ordinate;
+  }
+}
+
+double BoundaryConditions::wall_radiance(int face, std::size_t bin, std::size_t cell) const {
+  double l = isotropic_[face][bin];
+  if (!wall_eta2_[face].empty()) l *= wall_eta2_[face][bin * face_cells_[face] + cell];
+  return l;
+}
+
 void BoundaryConditions::inflow(int face, std::size_t bin, std::size_t d, std::span<double> values,
                                 bool homogeneous) const {
   const BoundarySpec& s = specs_[face];
-  if ((homogeneous && (s.kind == FaceKind::isotropic || s.kind == FaceKind::beam)) ||
-      (beams_traced_ && s.kind == FaceKind::beam) ||
-      (walls_traced_ && s.kind == FaceKind::isotropic)) {
+  const bool emission_off = homogeneous || (walls_traced_ && s.kind == FaceKind::isotropic);
+  if ((homogeneous && s.kind == FaceKind::beam) || (beams_traced_ && s.kind == FaceKind::beam) ||
+      (emission_off && s.kind == FaceKind::isotropic && !grey(face))) {
     std::fill(values.begin(), values.end(), 0.0);
     return;
   }
@@ -217,12 +272,18 @@ void BoundaryConditions::inflow(int face, std::size_t bin, std::size_t d, std::s
     case FaceKind::vacuum:
       std::fill(values.begin(), values.end(), 0.0);
       return;
-    case FaceKind::isotropic:
-      std::fill(values.begin(), values.end(), isotropic_[face][bin]);
-      if (!wall_eta2_[face].empty())
+    case FaceKind::isotropic: {
+      // e eta_w^2 L pi / Q (emission), plus (1 - e) J / Q (a grey wall's reflection).
+      const double emitted = emission_off ? 0.0 : isotropic_[face][bin] * inflow_scale_[face];
+      std::fill(values.begin(), values.end(), emitted);
+      if (!wall_eta2_[face].empty() && emitted != 0.0)
         for (std::size_t i = 0; i < values.size(); ++i)
           values[i] *= wall_eta2_[face][bin * values.size() + i];
+      if (grey(face))
+        for (std::size_t i = 0; i < values.size(); ++i)
+          values[i] += reflected_[face][bin * values.size() + i];
       return;
+    }
     case FaceKind::beam:
       std::fill(values.begin(), values.end(), beam_radiance_[face][d] * bin_width_[bin]);
       if (!beam_lit_[face].empty())

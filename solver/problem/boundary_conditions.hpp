@@ -26,7 +26,14 @@ inline int outflow_face(int axis, const glm::dvec3& omega) {
 
 /// Face boundary conditions. Reflective faces read the outflow of the reflected ordinate
 /// at the same face; periodic faces read the same ordinate's outflow at the opposite
-/// face. Those outflows are stored per [face][bin][ordinate][face cell].
+/// face; grey walls reflect the half-range flux J of their own face's outflow
+/// diffusely. Those outflows are stored per [face][bin][ordinate][face cell].
+///
+/// Isotropic inflow on a quadrature: a face's incoming ordinates carry the half-range
+/// flux Q L, Q = sum over them of w |w . n|, which is pi only in the limit (1.2 % more at
+/// n_mu = 8). With Scene::exact_inflow_flux every isotropic and thermal inflow is scaled by
+/// pi / Q, so that a wall sends in exactly pi L, and a grey wall's reflection is J / Q per
+/// ordinate, so that it sends back exactly the (1 - e) J it reflects.
 class BoundaryConditions {
  public:
   /// `wall_eta` (MaterialFields::wall_eta): a black wall emits eta_w^2 B into the
@@ -38,7 +45,8 @@ class BoundaryConditions {
   static std::size_t face_cells(const mesh::StructuredGrid& grid, int axis);
 
   /// Fills `values` with ordinate d's inflow through `face` in bin `bin`. Homogeneous:
-  /// isotropic and beam faces give nothing (the error equations of the iterations).
+  /// isotropic and beam faces give nothing (the error equations of the iterations), a
+  /// grey wall only its reflection.
   void inflow(int face, std::size_t bin, std::size_t d, std::span<double> values,
               bool homogeneous) const;
   /// The stored outflows that lagged and reflective faces read, as one flat vector, so
@@ -46,6 +54,9 @@ class BoundaryConditions {
   std::size_t state_size() const;
   void save_state(double* out) const;
   void load_state(const double* in);
+  /// At the start of a pass: what the grey walls reflect in it, from the stored outflow
+  /// (the last pass's, or the state a Krylov solve loaded).
+  void begin_pass();
   /// Stores ordinate d's outflow through `face` where a condition reads it; returns the
   /// largest change from the stored value.
   double record_outflow(int face, std::size_t bin, std::size_t d, std::span<const double> values);
@@ -80,12 +91,15 @@ class BoundaryConditions {
   bool beams_traced() const { return beams_traced_; }
   /// Isotropic walls too (the first-collision source traces them).
   void leave_walls_to_first_collision() { walls_traced_ = true; }
-  /// The radiance an isotropic face sends in, per bin, at its face cell `cell` (eta_w^2 B
-  /// for a black wall in a medium of index eta_w).
-  double wall_radiance(int face, std::size_t bin, std::size_t cell) const {
-    const double l = isotropic_[face][bin];
-    return wall_eta2_[face].empty() ? l : l * wall_eta2_[face][bin * face_cells_[face] + cell];
-  }
+  /// The radiance an isotropic face emits, per bin, at its face cell `cell`, as a ray sees
+  /// it: e eta_w^2 B for a wall in a medium of index eta_w (a grey wall's reflection is
+  /// not included: the ray integrals refuse grey walls).
+  double wall_radiance(int face, std::size_t bin, std::size_t cell) const;
+  /// Whether a face is a grey wall (emissivity below 1 in some bin).
+  bool grey(int face) const { return !reflected_[face].empty(); }
+  bool any_grey() const;
+  /// pi / Q of a face (see the class comment): what its isotropic inflow is scaled by.
+  double inflow_scale(int face) const { return inflow_scale_[face]; }
 
  private:
   /// A beam on face f: the ordinates that carry it, their radiances and its window.
@@ -102,7 +116,13 @@ class BoundaryConditions {
       beam_radiance_;  // [ordinate] radiance per unit bin width, 0 off the beam
   std::vector<double> bin_width_;
   std::array<std::vector<double>, 6> stored_;     // [bin][ordinate][face cell], empty when unread
-  std::array<std::vector<double>, 6> isotropic_;  // [bin] incoming radiance of isotropic faces
+  std::array<std::vector<double>, 6> isotropic_;  // [bin] e L of isotropic faces (e: emissivity)
+  std::array<double, 6> half_range_{};            // Q: sum over incoming w |w . n|
+  std::array<double, 6> inflow_scale_{1, 1, 1, 1, 1, 1};  // pi / Q, or 1
+  std::array<std::vector<double>, 6> reflectivity_;       // [bin] 1 - e of grey walls
+  std::array<std::vector<double>, 6> reflected_;  // [bin][face cell] (1 - e) J / Q of grey walls
+  /// J = sum over the ordinates leaving through `face` of w |w . n| psi, at `cell`.
+  double half_range_outflow(int face, std::size_t bin, std::size_t cell) const;
   std::array<std::vector<double>, 6>
       wall_eta2_;  // [bin][face cell] eta^2 of black walls, empty when 1
   std::array<std::vector<char>, 6> beam_lit_;  // [face cell] inside a beam's window, empty: all

@@ -107,9 +107,20 @@ inline constexpr std::array<const char*, 6> kFaceNames{"xmin", "xmax", "ymin",
 struct BoundarySpec {
   FaceKind kind = FaceKind::vacuum;
   double radiance = 0.0;              // isotropic: incoming spectral radiance L_in
-  std::optional<double> temperature;  // isotropic: a black wall at T instead of L_in
-  double normal_flux = 0.0;           // beam: spectral flux F through the face
-  glm::dvec3 direction{0.0};          // beam: unit direction, pointing into the domain
+  std::optional<double> temperature;  // isotropic: a wall at T instead of L_in
+  /// isotropic with a temperature: a grey, diffuse wall emits emissivity B and reflects
+  /// (1 - emissivity) of what reaches it diffusely; one value, or one per bin.
+  std::vector<double> emissivity{1.0};
+  double emissivity_of(std::size_t bin) const {
+    return emissivity.size() == 1 ? emissivity[0] : emissivity[bin];
+  }
+  bool grey() const {
+    for (double e : emissivity)
+      if (e != 1.0) return true;
+    return false;
+  }
+  double normal_flux = 0.0;   // beam: spectral flux F through the face
+  glm::dvec3 direction{0.0};  // beam: unit direction, pointing into the domain
   std::optional<std::pair<glm::dvec3, glm::dvec3>>
       window;  // beam: lit part of the face (box corners)
 };
@@ -184,6 +195,11 @@ struct Scene {
 
   int n_mu = 8, n_phi = 8;
   quadrature::PolarAxis polar_axis = quadrature::PolarAxis::z;
+  /// [angles] inflow_flux: "exact" scales every isotropic, thermal and diffusely
+  /// reflected inflow so that its half-range flux is exactly pi L (J for a reflection) on
+  /// any quadrature; "quadrature" lets L enter as it is (flux sum w |w.n| L), which keeps
+  /// an isothermal enclosure an exact discrete equilibrium.
+  bool exact_inflow_flux = true;
 
   std::vector<double> frequency_edges{0.5, 1.5};
   /// Inelastic scattering: photons scattered in bin g' land in bin g with probability

@@ -83,7 +83,8 @@ scheme = "diamond"
     for (const auto& o : run.sim->quadrature().ordinates())
       if (o.omega.x > 0)
         in += o.weight * o.omega.x, out += o.weight * o.omega.x * std::exp(-tau / o.omega.x);
-    EXPECT_NEAR(run.balance.inflow[0], in, 1e-12);  // partial current of unit isotropic radiance
+    // Unit isotropic radiance enters normalized: exactly pi, whatever the quadrature.
+    EXPECT_NEAR(run.balance.inflow[0], kPi, 1e-12);
     const double t = run.balance.outflow[1] / run.balance.inflow[0];
     EXPECT_NEAR(t / (out / in), 1.0, 1e-6) << "n_mu = " << n_mu;
     const double error = std::abs(t - exact);
@@ -356,6 +357,7 @@ cells = [6, 5]
 lower = [0, 0]
 upper = [1, 1]
 [angles]
+inflow_flux = "quadrature"  # the wall radiance as it is: an exact discrete equilibrium
 n_mu = 4
 n_phi = 8
 [[region]]

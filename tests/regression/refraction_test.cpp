@@ -40,6 +40,7 @@ TEST_P(IsothermalGradedIndex, KeepsEtaSquaredPlanckToRoundOff) {
   const auto [d, profile] = GetParam();
   const auto run = run_deck_text(box(d, "{ temperature = 1.0 }") + R"(
 [angles]
+inflow_flux = "quadrature"  # the wall radiance as it is: an exact discrete equilibrium
 n_mu = 4
 n_phi = 8
 [[region]]
@@ -99,6 +100,7 @@ TEST_P(WallInGradedIndex, IsotropicWallsOfEtaWallSquaredLeaveTheEquilibriumUndis
     const auto run = run_deck_text("[grid]\ncells = " + cells + "]\nlower = " + lower +
                                    "]\nupper = " + upper + "]\n[boundary]\n" + walls + R"(
 [angles]
+inflow_flux = "quadrature"  # the wall radiance as it is: an exact discrete equilibrium
 n_mu = 6
 n_phi = 8
 [[region]]
@@ -161,9 +163,7 @@ probes = [[0.505]]
 )",
                       {"angles.n_mu=" + std::to_string(n_mu), "solver.angular_scheme=" + scheme});
     ASSERT_TRUE(run.result.converged) << run.result.diagnosis;
-    double current = 0.0;  // sum over mu > 0 of w mu B: the discrete pi eta0^2 B
-    for (const auto& o : run.sim->quadrature().ordinates())
-      if (o.omega.x > 0) current += o.weight * o.omega.x * b;
+    double current = std::numbers::pi * b;  // the wall's normalized flux pi eta0^2 B
     const double eta_wall = run.sim->materials().wall_eta[0][0];  // the index at x = 0 itself
     EXPECT_DOUBLE_EQ(eta_wall, 1.0);
     current *= eta_wall * eta_wall;

@@ -29,6 +29,7 @@ TEST(Thermal, IsothermalEnclosureHoldsPlanckInEveryBinToRoundOff) {
         ordinate::testing::run_deck_text("[grid]\ncells = " + cells + "]\nlower = " + lower +
                                          "]\nupper = " + upper + "]\n" + R"(
 [angles]
+inflow_flux = "quadrature"  # the wall radiance as it is: an exact discrete equilibrium
 n_mu = 4
 n_phi = 8
 [frequency]
@@ -90,18 +91,17 @@ TEST(Thermal, HotWallHeatsAColdSlabTowardItsTemperature) {
   for (std::size_t c = 1; c < g.size(); ++c) EXPECT_LT(g[c], g[c - 1]);
   EXPECT_LT(g[0], 4.0 * std::numbers::pi * b);
   EXPECT_GT(g.back(), 0.0);
-  double current = 0.0;  // the quadrature's half-range current of unit radiance (about pi)
-  for (const auto& o : run.sim->quadrature().ordinates())
-    if (o.omega.x > 0) current += o.weight * o.omega.x;
-  EXPECT_NEAR(run.balance.inflow[0], current * b, 1e-12 * current * b);
+  // The wall's inflow is normalized: exactly pi B on any quadrature.
+  EXPECT_NEAR(run.balance.inflow[0], std::numbers::pi * b, 1e-12 * b);
 }
 
 }  // namespace
 
 TEST(Thermal, HotWallFollowsTheQuadratureLawAtTheSchemesOrder) {
-  // A cold absorber behind a black wall: each incoming ordinate carries B e^(-sigma x / mu),
-  // so the cell average of G is exactly sum_(mu > 0) w B (mu / sigma h)(e^(-sigma x_l / mu) -
-  // e^(-sigma x_r / mu)), the law the quadrature makes exact. Its difference from the
+  // A cold absorber behind a black wall: each incoming ordinate carries s B e^(-sigma x / mu)
+  // (s = pi / sum_(mu > 0) w mu normalizes the wall's flux to pi B), so the cell average of G
+  // is exactly sum_(mu > 0) w s B (mu / sigma h)(e^(-sigma x_l / mu) - e^(-sigma x_r / mu)),
+  // the law the quadrature makes exact. Its difference from the
   // computed G falls as h (step) and h^2 (diamond) under grid refinement.
   const double b = planck_bin(0.5, 1.5, 2.0, Units::natural);
   for (const char* scheme : {"step", "diamond"}) {
@@ -111,13 +111,17 @@ TEST(Thermal, HotWallFollowsTheQuadratureLawAtTheSchemesOrder) {
           kHotWallSlab, {"grid.cells=[" + std::to_string(n) + "]", "grid.upper=[2.0]",
                          "angles.n_mu=4", std::string("solver.scheme=") + scheme});
       const double h = 2.0 / n;
+      double half_range = 0.0;
+      for (const auto& o : run.sim->quadrature().ordinates())
+        if (o.omega.x > 0) half_range += o.weight * o.omega.x;
+      const double sb = std::numbers::pi / half_range * b;
       double worst = 0.0;
       for (int c = 0; c < n; ++c) {
         double exact = 0.0;
         for (const auto& o : run.sim->quadrature().ordinates()) {
           const double mu = o.omega.x;
           if (mu > 0)
-            exact += o.weight * b * mu / h * (std::exp(-c * h / mu) - std::exp(-(c + 1) * h / mu));
+            exact += o.weight * sb * mu / h * (std::exp(-c * h / mu) - std::exp(-(c + 1) * h / mu));
         }
         worst = std::max(
             worst,

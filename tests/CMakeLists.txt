@@ -153,3 +153,8 @@ set_tests_properties(interrupt_tracing PROPERTIES LABELS regression)
 add_test(NAME output_directory_rules COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/regression/check_output_dir.py
          $<TARGET_FILE:ordinate> ${PROJECT_SOURCE_DIR})
 set_tests_properties(output_directory_rules PROPERTIES LABELS regression)
+
+# scripts/plot_line.py plots the flux along the line, F · t, not F_x (issue 31, item 7).
+add_test(NAME plot_scripts COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/regression/check_plot_scripts.py
+         ${PROJECT_SOURCE_DIR})
+set_tests_properties(plot_scripts PROPERTIES LABELS regression)

@@ -66,9 +66,21 @@ add_library(ordinate_core
 target_link_libraries(ordinate_core PUBLIC ordinate_terms ordinate_sweep ordinate_linear
                       ordinate_rays ordinate_problem PRIVATE muparser::muparser PkgConfig::PETSC ordinate_warnings)
 
+# The git commit of the sources, regenerated on every build (cmake/build_id.cmake).
+set(ORDINATE_BUILD_ID_CPP ${CMAKE_BINARY_DIR}/generated/build_id.cpp)
+add_custom_target(ordinate_build_id_source
+  COMMAND ${CMAKE_COMMAND} -E make_directory ${CMAKE_BINARY_DIR}/generated
+  COMMAND ${CMAKE_COMMAND} -DSRC=${PROJECT_SOURCE_DIR} -DOUT=${ORDINATE_BUILD_ID_CPP}
+          -P ${PROJECT_SOURCE_DIR}/cmake/build_id.cmake
+  BYPRODUCTS ${ORDINATE_BUILD_ID_CPP}
+  COMMENT "Recording the git commit")
+add_library(ordinate_build_id STATIC ${ORDINATE_BUILD_ID_CPP})
+add_dependencies(ordinate_build_id ordinate_build_id_source)
+target_include_directories(ordinate_build_id PUBLIC ${PROJECT_SOURCE_DIR})
+
 # Decks in, files out.
 add_library(ordinate_io io/deck_reader.cpp io/deck_sections.cpp io/deck_fields.cpp io/atomic_file.cpp io/csv_writer.cpp io/checkpoint.cpp io/json_writer.cpp io/vtk_writer.cpp io/camera_writer.cpp io/summary_writer.cpp)
-target_link_libraries(ordinate_io PUBLIC ordinate_core nlohmann_json::nlohmann_json PRIVATE tomlplusplus::tomlplusplus muparser::muparser
+target_link_libraries(ordinate_io PUBLIC ordinate_core ordinate_build_id nlohmann_json::nlohmann_json PRIVATE tomlplusplus::tomlplusplus muparser::muparser
                       ${VTK_LIBRARIES} ordinate_warnings)
 target_compile_definitions(ordinate_io PRIVATE ORDINATE_VERSION="${PROJECT_VERSION}")
 vtk_module_autoinit(TARGETS ordinate_io MODULES ${VTK_LIBRARIES})
@@ -90,4 +102,5 @@ target_link_libraries(ordinate_app PUBLIC ordinate_io PRIVATE ordinate_warnings)
 add_executable(ordinate app/main.cpp)
 target_link_libraries(ordinate PRIVATE ordinate_app ordinate_process_allocator CLI11::CLI11
                       ordinate_warnings)
+target_compile_definitions(ordinate PRIVATE ORDINATE_VERSION="${PROJECT_VERSION}")
 set_target_properties(ordinate PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${PROJECT_BINARY_DIR})

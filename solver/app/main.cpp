@@ -3,10 +3,12 @@
 #include <CLI/CLI.hpp>
 #include <csignal>
 #include <cstdio>
+#include <string>
 
 #include "solver/app/commands.hpp"
 #include "solver/app/study.hpp"
 #include "solver/app/target_error.hpp"
+#include "solver/io/build_id.hpp"
 #include "solver/linear/petsc_runtime.hpp"
 #include "solver/problem/interruption.hpp"
 
@@ -135,6 +137,8 @@ int main(int argc, char** argv) {
   std::signal(SIGXFSZ, SIG_IGN);
   CLI::App cli{"Ordinate: phase-space radiative transfer solver"};
   cli.require_subcommand(1);
+  cli.set_version_flag("--version", std::string("ordinate ") + ORDINATE_VERSION + " (commit " +
+                                        ordinate::build_commit() + ")");
   ordinate::app::RunArguments args;
 
   CLI::App* run = add_run(cli, args);

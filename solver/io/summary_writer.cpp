@@ -7,6 +7,7 @@
 #include "solver/core/probes.hpp"
 #include "solver/core/reference_check.hpp"
 #include "solver/io/atomic_file.hpp"
+#include "solver/io/build_id.hpp"
 #include "solver/io/json_writer.hpp"
 #include "solver/terms/registry.hpp"
 
@@ -82,6 +83,7 @@ static void write_problem(JsonWriter& j, const Simulation& sim,
   const ProblemSize size = sim.size();
   const mesh::StructuredGrid& grid = sim.grid();
   j.field("ordinate_version", ORDINATE_VERSION);
+  j.field("ordinate_commit", build_commit());
   j.field("deck", scene.deck_path);
   j.field("name", scene.name);
   j.field("units", scene.units == Units::si ? "si" : "natural");

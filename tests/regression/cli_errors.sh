@@ -30,6 +30,10 @@ out=$("$exe" run "$decks/../../../examples/benchmarks/reed.toml" --set solver.ma
 [ $rc -eq 2 ] || { echo "FAIL unconverged: exit $rc"; status=1; }
 grep -q '"converged": false' "$work/unconverged/summary.json" || { echo "FAIL unconverged: summary not labelled"; status=1; }
 [[ "$out" == *"not converged after 3 iterations"* ]] || { echo "FAIL unconverged message: $out"; status=1; }
+# --version names the version and the commit built (a hex id, or "unknown" off git).
+out=$("$exe" --version 2>&1) || { echo "FAIL --version: exit $?"; status=1; }
+[[ "$out" =~ ^ordinate\ [0-9]+\.[0-9]+\.[0-9]+\ \(commit\ ([0-9a-f]{7,}(-dirty)?|unknown)\)$ ]] ||
+  { echo "FAIL --version: '$out'"; status=1; }
 # Command-line errors exit 1 with a message; too many threads are clamped with a warning.
 for bad in "run" "run --bogus $decks/../../../examples/benchmarks/reed.toml" "run $work/no_such_deck.toml" "frobnicate"; do
   "$exe" $bad >/dev/null 2>&1; rc=$?

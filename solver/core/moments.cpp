@@ -1,5 +1,7 @@
 #include "solver/core/moments.hpp"
 
+#include <numbers>
+
 namespace ordinate {
 
 MomentFields compute_moments(const std::vector<double>& raw, const std::vector<double>& group_index,
@@ -38,6 +40,24 @@ MomentFields compute_moments(const std::vector<double>& raw, const std::vector<d
     }
   }
   return m;
+}
+
+void add_radiative_source(MomentFields& m, const std::vector<double>& raw,
+                          const MaterialFields& materials) {
+  if (!materials.sigma_a_angular.empty() || !materials.angular_source.empty()) return;
+  const std::size_t cells = materials.cells, bins = materials.bins;
+  const bool per_bin = !m.bin_incident_radiation.empty();
+  m.radiative_source.assign(cells, 0.0);
+  if (per_bin) m.bin_radiative_source.assign(bins * cells, 0.0);
+  const double four_pi = 4.0 * std::numbers::pi;
+  for (std::size_t g = 0; g < bins; ++g)
+    for (std::size_t c = 0; c < cells; ++c) {
+      const std::size_t gc = g * cells + c;
+      const double q =
+          materials.sigma_a[gc] * raw[gc * kOutputMoments + kG] - four_pi * materials.source[gc];
+      m.radiative_source[c] += q;
+      if (per_bin) m.bin_radiative_source[gc] = q;
+    }
 }
 
 }  // namespace ordinate

@@ -31,6 +31,12 @@ struct MomentFields {
   std::vector<double> pressure;                // [cell][9] XX XY XZ YX YY YZ ZX ZY ZZ
   std::vector<double> bin_incident_radiation;  // [bin][cell], filled on request
   std::vector<double> bin_energy_density;      // [bin][cell], filled on request
+  /// Net power the matter absorbs per volume, sigma_a G - 4 pi S summed over bins (S the
+  /// bin-integrated emission per sr, thermal included): the radiative heat source, which
+  /// is -div F in a steady run. Per bin [bin][cell] on request. Empty where sigma_a or the
+  /// emission depends on direction (it would need psi itself).
+  std::vector<double> radiative_source;
+  std::vector<double> bin_radiative_source;
   /// A part of the totals known exactly at any point (the uncollided flux of a
   /// first-collision run): probes and lines evaluate it there instead of interpolating.
   std::shared_ptr<const ExactPart> exact;
@@ -43,5 +49,10 @@ struct MomentFields {
 MomentFields compute_moments(const std::vector<double>& raw, const std::vector<double>& group_index,
                              const FrequencyBins& bins, const PhysicalConstants& constants,
                              bool per_bin);
+
+/// Fills m.radiative_source (and per bin where m has per-bin fields) from the raw moments
+/// [bin][cell][kOutputMoments] and the coefficients of the same cells.
+void add_radiative_source(MomentFields& m, const std::vector<double>& raw,
+                          const MaterialFields& materials);
 
 }  // namespace ordinate

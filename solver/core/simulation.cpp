@@ -239,6 +239,7 @@ void Simulation::check_fields_over_time(int samples) const {
 MomentFields Simulation::moments(const std::vector<double>& raw, bool per_bin) const {
   const PhysicalConstants constants = PhysicalConstants::of(scene_.units);
   MomentFields m = compute_moments(raw, materials_.group_index, bins_, constants, per_bin);
+  add_radiative_source(m, raw, materials_);
   if (first_collision_ && !first_collision_->cell_moments().empty()) {
     auto exact = std::make_shared<ExactPart>();
     exact->at_cells = compute_moments(first_collision_->cell_moments(), materials_.group_index,
@@ -296,7 +297,7 @@ SolveResult Simulation::solve(const TimeTerm* time, const IterationObserver& obs
                                                                                 : nullptr;
   TransportSolver solver(
       {grid_, quadrature_, bins_, materials_, *boundaries_, time, refraction_.get(), uncollided,
-       rank_faces_ ? &*rank_faces_ : nullptr, &scene_.deck_terms},
+       rank_faces_ ? &*rank_faces_ : nullptr, &scene_.deck_terms, scene_.wall_maps},
       options_);
   SolveResult result = solver.solve(observer, initial);
   if (first) add_first_collision(result);

@@ -40,9 +40,13 @@ bool same_in_every_bin(const std::vector<double>& field, std::size_t cells) {
 }  // namespace
 
 UnitNames unit_names(Units units) {
-  if (units == Units::si) return {"m", "W m^-2", "J m^-3", "m^-3", "m^-1"};
-  return {"length", "radiance*sr (natural units, c = h = 1)", "energy/length^3 (c = h = 1)",
-          "1/length^3 (c = h = 1)", "1/length"};
+  if (units == Units::si) return {"m", "W m^-2", "J m^-3", "m^-3", "m^-1", "W m^-3"};
+  return {"length",
+          "radiance*sr (natural units, c = h = 1)",
+          "energy/length^3 (c = h = 1)",
+          "1/length^3 (c = h = 1)",
+          "1/length",
+          "radiance*sr/length (natural units, c = h = 1)"};
 }
 
 BinnedFields binned_fields(const MaterialFields& m, const FrequencyBins& bins) {
@@ -116,7 +120,12 @@ vtkNew<vtkImageData> image_of(double time, const mesh::StructuredGrid& grid,
     add_array(image, label, m.bin_incident_radiation.data() + g * n, n, 1);
     std::snprintf(label, sizeof label, "energy_density_bin%03zu", g);
     add_array(image, label, m.bin_energy_density.data() + g * n, n, 1);
+    if (m.bin_radiative_source.empty()) continue;
+    std::snprintf(label, sizeof label, "radiative_source_bin%03zu", g);
+    add_array(image, label, m.bin_radiative_source.data() + g * n, n, 1);
   }
+  if (!m.radiative_source.empty())
+    add_array(image, "radiative_source", m.radiative_source.data(), n, 1);
 
   for (const ExtraArray& a : extra) add_array(image, a.name.c_str(), a.values->data(), n, 1);
 
@@ -131,6 +140,8 @@ vtkNew<vtkImageData> image_of(double time, const mesh::StructuredGrid& grid,
        {"length: " + u.length, "incident_radiation: " + u.radiance_integrated,
         "energy_density: " + u.energy_density, "photon_density: " + u.photon_density,
         "vector_irradiance: " + u.radiance_integrated, "pressure_tensor: " + u.energy_density,
+        "radiative_source: " + u.power_density +
+            " (net power absorbed by the matter, sigma_a G - 4 pi S; -div F when steady)",
         "sigma_a: " + u.inverse_length, "sigma_s: " + u.inverse_length,
         "sigma_t: " + u.inverse_length, std::string("eta: dimensionless"),
         "emission: " + u.radiance_integrated + " per sr per " + u.length +

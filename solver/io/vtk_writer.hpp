@@ -73,7 +73,8 @@ void write_pvd(const std::filesystem::path& dir, const std::string& name,
 
 /// Names of the units of each written quantity, for FieldData and the summary.
 struct UnitNames {
-  std::string length, radiance_integrated, energy_density, photon_density, inverse_length;
+  std::string length, radiance_integrated, energy_density, photon_density, inverse_length,
+      power_density;
 };
 UnitNames unit_names(Units units);
 

@@ -155,3 +155,48 @@ TEST(Thermal, BinsThatMissTheEmissionAreReported) {
                         1);
   EXPECT_TRUE(held.warnings().empty());
 }
+
+TEST(Thermal, RadiativeSourceIsMinusTheDivergenceOfTheFlux) {
+  // The heat source sigma_a G - 4 pi S against -dF/dx from the flux itself (central
+  // differences of the cell averages, second order with diamond) in a slab whose
+  // temperature varies, and its volume integral against the net inflow through the faces.
+  const auto run = ordinate::testing::run_deck_text(R"(
+[grid]
+cells = [400]
+lower = [0.0]
+upper = [2.0]
+[angles]
+n_mu = 8
+n_phi = 4
+polar_axis = "x"
+[frequency]
+min = 0.1
+max = 20.0
+bins = 4
+spacing = "log"
+[[region]]
+sigma_a = "0.5 + 0.3 * nu"
+sigma_s = 0.4
+temperature = "1 + 0.5 * x"
+[boundary]
+xmin = { temperature = 2.0 }
+[solver]
+scheme = "diamond"
+tolerance = 1e-12
+)");
+  ASSERT_TRUE(run.result.converged) << run.result.diagnosis;
+  const auto& q = run.moments.radiative_source;
+  const auto& f = run.moments.irradiance;
+  ASSERT_EQ(q.size(), 400u);
+  const double h = 2.0 / 400;
+  double largest = 0.0, worst = 0.0, integral = 0.0;
+  for (double v : q) largest = std::max(largest, std::abs(v));
+  for (std::size_t c = 1; c + 1 < q.size(); ++c)
+    worst = std::max(worst, std::abs(-(f[3 * (c + 1)] - f[3 * (c - 1)]) / (2 * h) - q[c]));
+  for (double v : q) integral += v * h;
+  EXPECT_LT(worst / largest, 2e-3);
+  const double net_in = run.balance.inflow[0] + run.balance.inflow[1] - run.balance.outflow[0] -
+                        run.balance.outflow[1];
+  EXPECT_NEAR(integral, net_in, 1e-9 * std::abs(largest));
+  EXPECT_GT(largest, 0.1);  // the test sees a real source
+}

@@ -62,7 +62,8 @@ add_library(ordinate_core
   core/error_estimate.cpp
   core/problem_size.cpp
   core/simulation.cpp
-  core/time_stepper.cpp)
+  core/time_stepper.cpp
+  core/wall_fluxes.cpp)
 target_link_libraries(ordinate_core PUBLIC ordinate_terms ordinate_sweep ordinate_linear
                       ordinate_rays ordinate_problem PRIVATE muparser::muparser PkgConfig::PETSC ordinate_warnings)
 

@@ -109,9 +109,18 @@ int run_steady(const RunArguments& args, Simulation& sim, io::RunTimings timings
   }
   write_csv_files(dir, sim, result.moments, nullptr, files);
   write_cameras(dir, sim, result.moments, args.quiet, files);
+  const std::vector<WallMap> walls =
+      wall_maps(result, sim.grid(), sim.boundaries(), sim.bins().count());
+  for (const WallMap& m : walls) {
+    files.push_back(io::wall_map_file(scene.name, m.face));
+    io::write_wall_map(dir / files.back(), m);
+  }
   timings.output_seconds = since(t_out) + pieces_seconds;
   io::write_summary(dir / "summary.json", sim, result, moments, balance, timings, nullptr, files,
-                    estimate ? &*estimate : nullptr, record);
+                    estimate ? &*estimate : nullptr, [&](io::JsonWriter& j) {
+                      record(j);
+                      io::write_wall_totals(j, walls);
+                    });
   return finish(args, sim, result, balance, dir, moments, timings, nullptr);
 }
 

@@ -37,6 +37,7 @@ void check_distributable(const Simulation& sim, const linear::Decomposition& d) 
     throw DistributedRefused(what + " is not yet distributed across ranks: run it as one process");
   };
   if (scene.error_estimate) refuse("the error estimate (solver.error_estimate)");
+  if (scene.wall_maps) refuse("the wall maps (output.wall_maps)");
   // DSA's diffusion solve reads 2 cells beyond a block (diffusion_ranks.hpp).
   if (scene.acceleration != Acceleration::none && sim.materials().any_scattering())
     for (int a = 0; a < dim; ++a)

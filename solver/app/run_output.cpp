@@ -107,6 +107,9 @@ static std::vector<std::string> beside_files(const Scene& scene) {
   for (const CameraSpec& camera : scene.cameras)
     for (const char* extension : {"vti", "png"})
       files.push_back(rays::camera_file(scene.name, camera.name, extension));
+  for (int f = 0; f < 2 * scene.dimension && scene.wall_maps; ++f)
+    if (scene.boundaries[static_cast<std::size_t>(f)].kind != FaceKind::periodic)
+      files.push_back(io::wall_map_file(scene.name, f));
   return files;
 }
 

@@ -80,6 +80,10 @@ FirstCollisionDecision decide_first_collision(const Scene& scene, const Material
                     "straight-ray and 3D (beams alone are traced along curved rays)");
   if (scene.time.transient)
     return excluded("transient: uncollided photons arrive late; steady scenes only");
+  if (scene.wall_maps)
+    return excluded(
+        "output.wall_maps: the traced uncollided flux reaching the walls is not mapped per face "
+        "cell");
   if (!m.angular_source.empty() || !m.sigma_a_angular.empty() || !m.sigma_s_angular.empty())
     return excluded("a coefficient or the emission depends on direction");
   if (m.any_anisotropy())

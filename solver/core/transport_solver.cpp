@@ -153,6 +153,10 @@ void TransportSolver::build_thread_buffers() {
       t.row_psi.assign((lanes + sweep::kRowBufferPad) * grid.cells(0), 0.0);
     }
     t.currents = {std::vector<double>(6 * nb, 0.0), std::vector<double>(6 * nb, 0.0)};
+    for (int f = 0; f < 2 * grid.dimension() && problem_.wall_maps; ++f)
+      for (auto& side : t.face_maps)
+        side[static_cast<std::size_t>(f)].assign(nb * BoundaryConditions::face_cells(grid, f / 2),
+                                                 0.0);
   }
 }
 

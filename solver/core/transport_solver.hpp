@@ -42,9 +42,12 @@ struct IterationReport {
 };
 using IterationObserver = std::function<void(const IterationReport&)>;
 
-/// Area-integrated partial currents through one face, per bin.
+/// Area-integrated partial currents through one face, per bin; with wall maps (an
+/// output sweep of TransportProblem::wall_maps) also the partial fluxes per unit area,
+/// [bin][face cell] (face cells in BoundaryConditions' order).
 struct FaceCurrents {
   std::vector<double> inflow, outflow;
+  std::vector<double> inflow_map, outflow_map;
 };
 
 struct SolveResult {
@@ -123,6 +126,9 @@ class TransportSolver {
     std::vector<double*> flux_rows;
     std::vector<double> padding_row;              // [cell] where padding lanes store psi
     std::array<std::vector<double>, 2> currents;  // [in/out][face * bins + bin]
+    /// [in/out][face][bin][face cell] partial fluxes of an output sweep's wall maps
+    /// (empty without them).
+    std::array<std::array<std::vector<double>, 6>, 2> face_maps;
     std::size_t fixups = 0;
   };
   /// Per batch: the bases of AngularBasis transposed to [term][lane].
@@ -182,7 +188,8 @@ class TransportSolver {
   void sweep_task_in_slabs(const Pass& pass, const Items& items, int tag);
   void enter(const Pass& pass, std::size_t g, const SweepBatch& batch, const Faces& faces,
              ThreadBuffers& tb);
-  void leave(std::size_t g, const SweepBatch& batch, const Faces& faces, ThreadBuffers& tb);
+  void leave(const Pass& pass, std::size_t g, const SweepBatch& batch, const Faces& faces,
+             ThreadBuffers& tb);
   void sweep_slab(const Pass& pass, std::size_t g, std::size_t b, const Faces& faces,
                   ThreadBuffers& tb, const SweepPlan::Slab& slab);
   /// Batch `batch` of bin `bin` through the graded index (output: accumulate the output moments).

@@ -111,6 +111,8 @@ void TransportSolver::clear_thread_sums(const Pass& pass) {
       ThreadBuffers& tb = thread_buffers_[i];
       std::fill_n(tb.moments.begin(), moment_values, 0.0);
       for (auto& c : tb.currents) std::fill(c.begin(), c.end(), 0.0);
+      for (auto& side : tb.face_maps)
+        for (auto& m : side) std::fill(m.begin(), m.end(), 0.0);
       tb.fixups = 0;
     }
   }
@@ -131,12 +133,21 @@ void TransportSolver::gather_thread_sums(const Pass& pass, std::vector<double>& 
     moments[static_cast<std::size_t>(i)] = sum;
   }
   for (int f = 0; f < 6; ++f) {
-    result.faces[f].inflow.assign(nb, 0.0);
-    result.faces[f].outflow.assign(nb, 0.0);
+    FaceCurrents& face = result.faces[f];
+    face.inflow.assign(nb, 0.0);
+    face.outflow.assign(nb, 0.0);
     for (const auto& t : thread_buffers_)
       for (std::size_t g = 0; g < nb; ++g) {
-        result.faces[f].inflow[g] += t.currents[0][f * nb + g];
-        result.faces[f].outflow[g] += t.currents[1][f * nb + g];
+        face.inflow[g] += t.currents[0][f * nb + g];
+        face.outflow[g] += t.currents[1][f * nb + g];
+      }
+    if (!pass.output || thread_buffers_.front().face_maps[0][f].empty()) continue;
+    face.inflow_map.assign(thread_buffers_.front().face_maps[0][f].size(), 0.0);
+    face.outflow_map.assign(face.inflow_map.size(), 0.0);
+    for (const auto& t : thread_buffers_)
+      for (std::size_t i = 0; i < face.inflow_map.size(); ++i) {
+        face.inflow_map[i] += t.face_maps[0][f][i];
+        face.outflow_map[i] += t.face_maps[1][f][i];
       }
   }
   result.negative_fixups = 0;
@@ -192,7 +203,7 @@ void TransportSolver::sweep_task_whole(const Pass& pass, const Items& items, int
       if (exchange_) exchange_->cross(g, batches[b], faces, whole, true);
       sweep_slab(pass, g, b, faces, tb, whole);
       if (exchange_) exchange_->cross(g, batches[b], faces, whole, false);
-      leave(g, batches[b], faces, tb);
+      leave(pass, g, batches[b], faces, tb);
     }
   }
   if (exchange_)
@@ -244,7 +255,7 @@ void TransportSolver::sweep_task_in_slabs(const Pass& pass, const Items& items, 
 #pragma omp for schedule(static)
     for (std::size_t item = items.begin; item < items.end; ++item) {
       const auto [g, b] = items.of(item);
-      leave(g, batches[b], faces_of(item), tb);
+      leave(pass, g, batches[b], faces_of(item), tb);
     }
   }
 }
@@ -271,14 +282,16 @@ void TransportSolver::enter(const Pass& pass, std::size_t g, const SweepBatch& b
         faces[a][SweepLayout::face_index(i, l, L)] = values[i];
         sum += values[i];
       }
-      tb.currents[0][f * nb + g] +=
-          quad[d].weight * std::abs(quad[d].omega[a]) * grid.face_area(a) * sum;
+      const double w_n = quad[d].weight * std::abs(quad[d].omega[a]);
+      tb.currents[0][f * nb + g] += w_n * grid.face_area(a) * sum;
+      if (pass.output && !tb.face_maps[0][f].empty())
+        for (std::size_t i = 0; i < n; ++i) tb.face_maps[0][f][g * n + i] += w_n * values[i];
     }
   }
 }
 
-void TransportSolver::leave(std::size_t g, const SweepBatch& batch, const Faces& faces,
-                            ThreadBuffers& tb) {
+void TransportSolver::leave(const Pass& pass, std::size_t g, const SweepBatch& batch,
+                            const Faces& faces, ThreadBuffers& tb) {
   // A batch's outflow through the domain's faces: its current, the boundary's record of
   // it (reflection), and a wrapped face's share for the rank across.
   const mesh::StructuredGrid& grid = problem_.grid;
@@ -297,8 +310,10 @@ void TransportSolver::leave(std::size_t g, const SweepBatch& batch, const Faces&
         values[i] = faces[a][SweepLayout::face_index(i, l, L)];
         sum += values[i];
       }
-      tb.currents[1][f * nb + g] +=
-          quad[d].weight * std::abs(quad[d].omega[a]) * grid.face_area(a) * sum;
+      const double w_n = quad[d].weight * std::abs(quad[d].omega[a]);
+      tb.currents[1][f * nb + g] += w_n * grid.face_area(a) * sum;
+      if (pass.output && !tb.face_maps[1][f].empty())
+        for (std::size_t i = 0; i < n; ++i) tb.face_maps[1][f][g * n + i] += w_n * values[i];
       problem_.boundaries.record_outflow(f, g, d, values);
       if (problem_.ranks && problem_.ranks->wrapped(f)) exchange_->keep_wrapped(f, g, d, values);
     }

@@ -80,6 +80,20 @@ void write_probe_spectra(const std::filesystem::path& file, const std::vector<gl
   write_file_atomically(file, out);
 }
 
+void write_wall_map(const std::filesystem::path& file, const WallMap& map) {
+  std::string out = "x,y,z,incident,leaving,emitted,net_into_wall\n";
+  for (std::size_t i = 0; i < map.incident.size(); ++i) {
+    std::string row;
+    for (int a = 0; a < 3; ++a) add(row, map.centres[i][a]);
+    add(row, map.incident[i]);
+    add(row, map.leaving[i]);
+    add(row, map.emitted[i]);
+    add(row, map.net(i));
+    out += row + '\n';
+  }
+  write_file_atomically(file, out);
+}
+
 ProbeSample sample_probes(double time, const std::vector<glm::dvec3>& probes,
                           const mesh::StructuredGrid& grid, const MomentFields& m) {
   ProbeSample s{time, {}};

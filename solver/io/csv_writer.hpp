@@ -8,6 +8,7 @@
 
 #include "mesh/grid.hpp"
 #include "solver/core/moments.hpp"
+#include "solver/core/wall_fluxes.hpp"
 #include "solver/problem/materials.hpp"
 #include "solver/problem/scene.hpp"
 
@@ -24,6 +25,13 @@ inline std::string probe_spectra_file(const std::string& problem) {
 inline std::string probe_series_file(const std::string& problem) {
   return problem + "_probe_series.csv";
 }
+inline std::string wall_map_file(const std::string& problem, int face) {
+  return problem + "_wall_" + kFaceNames[static_cast<std::size_t>(face)] + ".csv";
+}
+
+/// NAME_wall_FACE.csv: per face cell its centre x, y, z and the fluxes per unit area
+/// incident on the wall, leaving it, emitted by it, and net into it (incident - leaving).
+void write_wall_map(const std::filesystem::path& file, const WallMap& map);
 
 /// NAME_line_LINE.csv: per point the distance s from `from`, x, y, z, and G, u, n, F, P
 /// interpolated there (multilinear between cell centres), then G and u of each bin

@@ -280,7 +280,12 @@ void read_probe_method(const TableReader& r, const DeckContext& file, Scene& s) 
 void read_output(const toml::table& root, const DeckContext& file, Scene& s) {
   TableReader r(subtable(root, "output", file), "output.", file);
   r.allow_only({"vtk", "per_bin", "probes", "probe_method", "probe_references", "average",
-                "reference_tolerance", "line", "checkpoint_every", "target", "pieces", "camera"});
+                "reference_tolerance", "line", "checkpoint_every", "target", "pieces", "camera",
+                "wall_maps"});
+  s.wall_maps = r.boolean("wall_maps", false);
+  if (s.wall_maps && s.time.transient)
+    r.fail(r.get("wall_maps"), "wall_maps",
+           "steady runs only for now (a transient's maps per time level are not written yet)");
   s.time.checkpoint_every = static_cast<int>(r.integer("checkpoint_every", 0, 0, 1000000000));
   if (s.time.checkpoint_every > 0 && !s.time.transient)
     r.fail(r.get("checkpoint_every"), "checkpoint_every",

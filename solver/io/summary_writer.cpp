@@ -70,6 +70,20 @@ void write_error_estimate(JsonWriter& j, const ErrorEstimate& e) {
 
 }  // namespace
 
+void write_wall_totals(JsonWriter& j, const std::vector<WallMap>& maps) {
+  if (maps.empty()) return;
+  j.key("walls").begin_object();
+  for (const WallMap& m : maps) {
+    std::vector<double> net(m.incident.size());
+    for (std::size_t i = 0; i < net.size(); ++i) net[i] = m.net(i);
+    j.key(kFaceNames[static_cast<std::size_t>(m.face)]).begin_object();
+    j.field("incident", m.total(m.incident)).field("leaving", m.total(m.leaving));
+    j.field("emitted", m.total(m.emitted)).field("net_into_wall", m.total(net));
+    j.end_object();
+  }
+  j.end_object();
+}
+
 double grind_time_ns(const SolveResult& result, const ProblemSize& size) {
   if (result.sweeps == 0 || size.unknowns() == 0) return 0.0;
   return 1e9 * result.sweep_seconds /

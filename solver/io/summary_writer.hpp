@@ -10,6 +10,7 @@
 #include "solver/core/error_estimate.hpp"
 #include "solver/core/moments.hpp"
 #include "solver/core/simulation.hpp"
+#include "solver/core/wall_fluxes.hpp"
 
 namespace ordinate::io {
 
@@ -38,6 +39,10 @@ struct TransientRecord {
   int sweeps = 0;
   int restarted_from = 0;  // the checkpoint's step when the run was restarted, else 0
 };
+
+/// summary.json's "walls": per face the area-integrated incident, leaving, emitted and
+/// net (into the wall) fluxes of the wall maps.
+void write_wall_totals(JsonWriter& j, const std::vector<WallMap>& maps);
 
 /// Grind time: sweep seconds per phase-space unknown per sweep, in nanoseconds.
 double grind_time_ns(const SolveResult& result, const ProblemSize& size);

@@ -98,6 +98,13 @@ class BoundaryConditions {
   /// Whether a face is a grey wall (emissivity below 1 in some bin).
   bool grey(int face) const { return !reflected_[face].empty(); }
   bool any_grey() const;
+  /// The fraction of the flux reaching `face` in bin `bin` that it sends back: 1 for a
+  /// reflective face, 1 - e for a grey wall, 0 otherwise.
+  double reflectivity(int face, std::size_t bin) const {
+    return specs_[face].kind == FaceKind::reflective ? 1.0
+           : grey(face)                              ? reflectivity_[face][bin]
+                                                     : 0.0;
+  }
   /// pi / Q of a face (see the class comment): what its isotropic inflow is scaled by.
   double inflow_scale(int face) const { return inflow_scale_[face]; }
 

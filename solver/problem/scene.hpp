@@ -253,6 +253,8 @@ struct Scene {
   bool write_vtk = true;
   OutputPieces pieces = OutputPieces::automatic;
   bool per_bin_moments = false;
+  /// [output] wall_maps: NAME_wall_<face>.csv, each boundary face's fluxes per face cell.
+  bool wall_maps = false;
   std::vector<glm::dvec3> probes;
   ProbeMethod probe_method = ProbeMethod::automatic;  // [output] probe_method
   std::string probe_method_where;  // "deck:line: key 'output.probe_method'" when the deck sets it

@@ -81,6 +81,9 @@ struct TransportProblem {
   const RankFaces* ranks = nullptr;  // a block of a distributed run; null: the whole grid
   /// The deck's tables of registered terms (solver/terms/registry.hpp); null: none.
   const std::vector<DeckTermTable>* deck_terms = nullptr;
+  /// The output sweep maps each boundary face's partial fluxes per face cell
+  /// (FaceCurrents::inflow_map, outflow_map: [output] wall_maps).
+  bool wall_maps = false;
 };
 
 }  // namespace ordinate

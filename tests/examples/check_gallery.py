@@ -24,6 +24,13 @@ with tempfile.TemporaryDirectory() as out:
     missing = [f for f in summary["files"] if not os.path.exists(os.path.join(out, f))]
     if missing:
         failures.append(f"listed but missing: {missing}")
+    # Wall maps: each face's totals are its share of the balance, incident = outflow and
+    # leaving = inflow.
+    for face, w in summary.get("walls", {}).items():
+        for key, side in (("incident", "outflow"), ("leaving", "inflow")):
+            expected = summary["balance"][side][face]
+            if abs(w[key] - expected) > 1e-9 * max(1.0, abs(expected)):
+                failures.append(f"walls.{face}.{key} {w[key]:.6e} != balance {side} {expected:.6e}")
     if summary["warnings"]:
         failures.append(f"warnings: {summary['warnings']}")
     print(f"{os.path.basename(deck)}: {summary['iteration']['method']}, imbalance {imbalance:.2e}, "

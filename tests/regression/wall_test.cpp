@@ -7,6 +7,7 @@
 #include <numbers>
 #include <string>
 
+#include "solver/core/wall_fluxes.hpp"
 #include "solver/io/deck_reader.hpp"
 #include "solver/problem/planck.hpp"
 #include "tests/support/deck_runner.hpp"
@@ -210,6 +211,50 @@ TEST(Walls, EmissivityBelongsToAThermalWallInRange) {
   EXPECT_NE(message("{ temperature = 1, emissivity = [0.5, 0.5] }").find("one per frequency bin"),
             std::string::npos);
   EXPECT_NE(message("{ temperature = 1, emissivity = 0.5 }").find("accepted"), std::string::npos);
+}
+
+}  // namespace
+
+namespace {
+
+TEST(Walls, WallMapsCarryTheGreyPlatesExchangeInEveryFaceCell) {
+  // The grey plates in 2D, laterally infinite by reflective y faces: every face cell of
+  // the plates' maps carries the closed-form net flux and emits e sigma T^4; the maps'
+  // totals are the balance's.
+  std::string deck = plates(1000.0, "0.8", 500.0, "0.3");
+  deck.replace(deck.find("cells = [10]"), 12, "cells = [6, 4]");
+  deck.replace(deck.find("lower = [0.0]"), 13, "lower = [0.0, 0.0]");
+  deck.replace(deck.find("upper = [1.0]"), 13, "upper = [1.0, 2.0]");
+  deck.replace(
+      deck.find("[solver]"), 8,
+      "ymin = \"reflective\"\nymax = \"reflective\"\n[output]\nwall_maps = true\n[solver]");
+  deck.replace(deck.find("n_phi = 4\npolar_axis = \"x\""), 26, "n_mu = 4\nn_phi = 8");
+  const auto run = run_deck_text(deck);
+  ASSERT_TRUE(run.result.converged) << run.result.diagnosis;
+  const auto maps = wall_maps(run.result, run.sim->grid(), run.sim->boundaries(), 60);
+  ASSERT_EQ(maps.size(), 4u);
+  const double q =
+      kStefanBoltzmann * (std::pow(1000.0, 4) - std::pow(500.0, 4)) / (1 / 0.8 + 1 / 0.3 - 1);
+  for (const WallMap& m : maps) {
+    ASSERT_EQ(m.incident.size(), 4u * (m.face < 2) + 6u * (m.face >= 2));
+    for (std::size_t i = 0; i < m.incident.size(); ++i) {
+      if (m.face == 0) {
+        EXPECT_NEAR(m.net(i) / -q, 1.0, 2e-5);
+        EXPECT_NEAR(m.emitted[i] / (0.8 * kStefanBoltzmann * 1e12), 1.0, 2e-5);
+        EXPECT_NEAR(m.centres[i].x, 0.0, 0.0);
+        EXPECT_NEAR(m.centres[i].y, 0.25 + 0.5 * static_cast<double>(i), 1e-12);
+      } else if (m.face == 1) {
+        EXPECT_NEAR(m.net(i) / q, 1.0, 2e-5);
+        EXPECT_NEAR(m.emitted[i] / (0.3 * kStefanBoltzmann * 625e8), 1.0, 2e-5);
+      } else {  // a mirror absorbs nothing and emits nothing
+        EXPECT_NEAR(m.net(i), 0.0, 1e-9 * q);
+        EXPECT_NEAR(m.emitted[i], 0.0, 1e-9 * q);
+      }
+    }
+    EXPECT_NEAR(m.total(m.incident), run.balance.outflow[static_cast<std::size_t>(m.face)],
+                1e-9 * q);
+    EXPECT_NEAR(m.total(m.leaving), run.balance.inflow[static_cast<std::size_t>(m.face)], 1e-9 * q);
+  }
 }
 
 }  // namespace

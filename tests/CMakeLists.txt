@@ -17,6 +17,7 @@ ordinate_test(grid_test unit unit/grid_test.cpp)
 ordinate_test(ray_path_test unit unit/ray_path_test.cpp)
 ordinate_test(sweep_kernel_test unit unit/sweep_kernel_test.cpp)
 ordinate_test(angular_reconstruction_test unit unit/angular_reconstruction_test.cpp)
+ordinate_test(checkpoint_test unit unit/checkpoint_test.cpp)
 ordinate_test(deck_reader_test unit unit/deck_reader_test.cpp)
 ordinate_test(vtk_output_test unit unit/vtk_output_test.cpp)
 target_link_libraries(vtk_output_test PRIVATE ${VTK_LIBRARIES})
@@ -158,3 +159,8 @@ set_tests_properties(output_directory_rules PROPERTIES LABELS regression)
 add_test(NAME plot_scripts COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/regression/check_plot_scripts.py
          ${PROJECT_SOURCE_DIR})
 set_tests_properties(plot_scripts PROPERTIES LABELS regression)
+
+# summary.json's timing adds up over the whole run, transients included (issue 30, item 4).
+add_test(NAME timing_accounts COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/regression/check_timing.py
+         $<TARGET_FILE:ordinate> ${PROJECT_SOURCE_DIR})
+set_tests_properties(timing_accounts PROPERTIES LABELS regression)

@@ -167,9 +167,10 @@ RanksRecord ranks_record(RankBlock& block, double own_sweep_seconds, double solv
 
 /// Continues where a checkpoint left off: the stepper's state (each rank's block of it),
 /// the record, time levels, probe series and last moments; returns the time levels to keep.
-std::vector<std::string> resume_transient(const RunArguments& args, const Scene& scene,
+std::vector<std::string> resume_transient(const RunArguments& args, const Simulation& sim,
                                           const std::string& fingerprint, RankBlock* block,
                                           TimeStepper& stepper, TransientState& st) {
+  const Scene& scene = sim.scene();
   const bool distributed = block != nullptr;
   std::vector<std::string> keep;
   if (!args.out_dir.empty() &&
@@ -185,7 +186,15 @@ std::vector<std::string> resume_transient(const RunArguments& args, const Scene&
   if (c.fingerprint != fingerprint)
     throw RestartRefused("the checkpoint in " + args.restart_dir + " is of another run (" +
                          c.fingerprint + "; this one: " + fingerprint +
-                         "): restart with the same deck, --set options and --threads");
+                         "): restart with the same deck, its input files, --set options, "
+                         "--threads and build");
+  try {
+    io::validate_checkpoint(c, scene.name, stepper.step_count(), sim.size().unknowns(),
+                            sim.bins().count() * sim.grid().cell_count() * kOutputMoments,
+                            scene.probes.size(), scene.time.start, scene.time.end);
+  } catch (const std::runtime_error& e) {
+    throw RestartRefused(args.restart_dir + ": " + e.what());
+  }
   const int from = c.state.step;
   if (distributed) {  // each rank continues its block
     c.state.psi = block->block_of(c.state.psi, 1);
@@ -200,6 +209,7 @@ std::vector<std::string> resume_transient(const RunArguments& args, const Scene&
   st.record.history = std::move(c.record.history);
   st.record.sweeps = c.record.sweeps;
   st.record.sweep_seconds = c.record.sweep_seconds;
+  st.record.dsa_seconds = c.record.dsa_seconds;
   st.record.restarted_from = from;
   st.pvd = std::move(c.pvd);
   st.series = std::move(c.series);
@@ -260,11 +270,11 @@ int run_transient(const RunArguments& args, Simulation& sim, io::RunTimings timi
   TimeStepper stepper(distributed ? block->simulation() : sim);
   TransientState st = start_of(scene, stepper, block.get());
   const std::string fingerprint =
-      io::run_fingerprint(args.deck, args.overrides, sim.size().unknowns(), stepper.step_count(),
+      io::run_fingerprint(scene, args.overrides, sim.size().unknowns(), stepper.step_count(),
                           stepper.step_length(), sim.options().threads);
   std::vector<std::string> keep;
   if (!args.restart_dir.empty())
-    keep = resume_transient(args, scene, fingerprint, block.get(), stepper, st);
+    keep = resume_transient(args, sim, fingerprint, block.get(), stepper, st);
   const std::optional<std::filesystem::path> dir_or_refused = output_dir_on_root(args, scene, keep);
   if (!dir_or_refused) return 1;
   const std::filesystem::path dir = *dir_or_refused;
@@ -328,6 +338,7 @@ int run_transient(const RunArguments& args, Simulation& sim, io::RunTimings timi
     st.record.history.push_back({r.time, r.result.iterations, r.result.converged,
                                  balance.relative_imbalance(), balance.storage});
     st.record.sweeps += r.result.sweeps;
+    st.record.dsa_seconds += r.result.dsa_seconds;
     st.record.sweep_seconds += r.result.sweep_seconds;
     st.last_moments = std::move(raw);
     st.last_balance = balance;

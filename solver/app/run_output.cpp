@@ -223,11 +223,9 @@ static std::filesystem::path output_dir(const RunArguments& args, const Scene& s
   // replaces it as it goes. Any other file under that name is refused below.
   const fs::path checkpoint = dir / (scene.name + ".checkpoint");
   bool foreign_checkpoint = false;
-  if (std::ifstream ck(checkpoint, std::ios::binary); ck) {
-    char magic[8] = {};
-    ck.read(magic, 8);
-    foreign_checkpoint = std::string(magic, 8) != "ORDCKPT1";
-    ck.close();
+  if (fs::exists(fs::symlink_status(checkpoint))) {
+    foreign_checkpoint = !fs::is_regular_file(fs::symlink_status(checkpoint)) ||
+                         !io::written_by_ordinate(checkpoint);
     if (!foreign_checkpoint && args.restart_dir.empty()) fs::remove(checkpoint);
   }
   if (foreign_checkpoint)
@@ -336,7 +334,7 @@ int finish(const RunArguments& args, const Simulation& sim, const SolveResult& r
   if (!args.quiet) {
     SolveResult all;
     all.sweeps = sweeps;
-    all.sweep_seconds = transient ? transient->sweep_seconds : result.sweep_seconds;
+    all.sweep_seconds = io::time_split(result, timings, transient).sweeps;
     std::printf("output: %s (grind time %.2f ns/unknown/sweep, imbalance %.2e)\n",
                 std::filesystem::absolute(dir).string().c_str(), io::grind_time_ns(all, sim.size()),
                 balance.relative_imbalance());
@@ -354,8 +352,13 @@ int finish(const RunArguments& args, const Simulation& sim, const SolveResult& r
       std::snprintf(buf, sizeof buf, "; %d iterations, %d sweeps", result.iterations, sweeps);
     }
     line += buf;
-    std::snprintf(buf, sizeof buf, ", %.3g s",
-                  timings.setup_seconds + timings.solve_seconds + timings.output_seconds);
+    // Where the time went: the run's whole set-up, solve (its sweeps, DSA and the rest)
+    // and output.
+    const io::TimeSplit split = io::time_split(result, timings, transient);
+    std::snprintf(
+        buf, sizeof buf, ", %.3g s (set-up %.3g, sweeps %.3g, DSA %.3g, other %.3g, output %.3g)",
+        timings.setup_seconds + timings.solve_seconds + timings.output_seconds,
+        timings.setup_seconds, split.sweeps, split.dsa, split.other, timings.output_seconds);
     line += buf;
     const ReferenceComparison ref = compare_with_references(sim.scene(), sim.grid(), moments);
     if (ref.compared) {

@@ -90,9 +90,11 @@ void TransportSolver::diffusion_correction(const std::vector<double>& residual,
   // keeps the preconditioned directions (flexible GMRES). 1e-3 leaves the outer
   // iteration counts unchanged (measured: the 100-mfp box, ordinate-bench's deck, and
   // the rates of tests/stability/dsa_test.cpp) at 55-65 % of the CG work of 1e-6.
+  const auto t0 = Clock::now();
   const int iterations = diffusion_->solve(rhs.data(), e.data(), kDiffusionTolerance);
   for (std::size_t gc = 0; gc < m.bins * nc; ++gc) moments[gc * S] += e[gc];
   result.diffusion_iterations += iterations;
+  result.dsa_seconds += std::chrono::duration<double>(Clock::now() - t0).count();
 }
 
 void TransportSolver::pack_unknowns(const std::vector<double>& moments,

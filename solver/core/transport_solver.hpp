@@ -67,6 +67,7 @@ struct SolveResult {
   bool interrupted = false;    // stopped early on request (SIGINT, SIGTERM)
   bool input_invalid = false;  // a deck field became invalid mid-run (a transient's t): exit 1
   double sweep_seconds = 0.0;
+  double dsa_seconds = 0.0;          // in the diffusion solves of the acceleration
   std::size_t negative_fixups = 0;   // diamond cells repaired in the output sweep
   std::string scattering_kernel;     // "none", "isotropic" or "P<L> Henyey-Greenstein"
   std::vector<std::string> terms;    // "name: reason" of each operator term the solve built

@@ -1,5 +1,6 @@
 #include "solver/io/checkpoint.hpp"
 
+#include <cmath>
 #include <cstdint>
 #include <cstdio>
 #include <cstring>
@@ -10,13 +11,22 @@
 #include <type_traits>
 
 #include "solver/io/atomic_file.hpp"
+#include "solver/io/build_id.hpp"
 
 namespace ordinate::io {
 
 namespace {
 
-constexpr char kMagic[8] = {'O', 'R', 'D', 'C', 'K', 'P', 'T', '1'};
+constexpr char kMagic[8] = {'O', 'R', 'D', 'C', 'K', 'P', 'T', '2'};
 static_assert(std::is_trivially_copyable_v<Balance> && std::is_trivially_copyable_v<StepSummary>);
+
+/// 64-bit FNV-1a: any changed byte changes it (a checksum, not a defence against forgery;
+/// validate_checkpoint checks what a crafted file could still get wrong).
+constexpr std::uint64_t kOffsetBasis = 14695981039346656037ull;
+std::uint64_t fnv1a(const char* p, std::size_t n, std::uint64_t h) {
+  for (std::size_t i = 0; i < n; ++i) h = (h ^ static_cast<unsigned char>(p[i])) * 1099511628211ull;
+  return h;
+}
 
 class Writer {
  public:
@@ -81,15 +91,87 @@ class Reader {
 
 }  // namespace
 
-std::string run_fingerprint(const std::string& deck_path, const std::vector<std::string>& overrides,
+std::string run_fingerprint(const Scene& scene, const std::vector<std::string>& overrides,
                             std::size_t unknowns, int steps, double step_length, int threads) {
-  std::ifstream in(deck_path, std::ios::binary);
+  std::ifstream in(scene.deck_path, std::ios::binary);
   std::string text((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
   for (const std::string& o : overrides) text += "\n--set " + o;
-  char buf[160];
-  std::snprintf(buf, sizeof buf, "deck %016zx, %zu unknowns, %d steps of %.17g, %d threads",
-                std::hash<std::string>{}(text), unknowns, steps, step_length, threads);
+  // The image fields as read (a replaced .vti changes them, the deck's text does not).
+  std::uint64_t images = kOffsetBasis;
+  for (const RegionSpec& r : scene.regions)
+    for (const auto* f : {&r.sigma_a, &r.sigma_s, &r.source, &r.temperature, &r.eta})
+      if (*f && (*f)->sampled) {
+        const std::vector<double>& v = (*f)->sampled->values;
+        images = fnv1a(reinterpret_cast<const char*>(v.data()), v.size() * sizeof(double), images);
+      }
+  char buf[240];
+  std::snprintf(
+      buf, sizeof buf,
+      "deck %016zx, images %016llx, %zu unknowns, %d steps of %.17g, %d threads, build %s",
+      std::hash<std::string>{}(text), static_cast<unsigned long long>(images), unknowns, steps,
+      step_length, threads, build_commit());
   return buf;
+}
+
+/// NAME_<digits>.vti or .pvti: a time level this run writes, in its own directory.
+static bool own_time_level(const std::string& file, const std::string& name) {
+  const std::string prefix = name + "_";
+  if (file.compare(0, prefix.size(), prefix) != 0) return false;
+  const std::size_t dot = file.find('.', prefix.size());
+  if (dot == std::string::npos || dot == prefix.size() ||
+      file.find_first_not_of("0123456789", prefix.size()) != dot)
+    return false;
+  const std::string extension = file.substr(dot);
+  return extension == ".vti" || extension == ".pvti";
+}
+
+bool written_by_ordinate(const std::filesystem::path& file) {
+  std::ifstream in(file, std::ios::binary);
+  char mark[7] = {};
+  in.read(mark, 7);
+  return in && std::memcmp(mark, kMagic, 7) == 0;
+}
+
+void validate_checkpoint(const Checkpoint& c, const std::string& name, int steps,
+                         std::size_t unknowns, std::size_t moments, std::size_t probes,
+                         double start, double end) {
+  const auto refuse = [](const std::string& why) {
+    throw std::runtime_error("the checkpoint does not fit this run: " + why);
+  };
+  const int step = c.state.step;
+  if (step < 1 || step > steps)
+    refuse("its step " + std::to_string(step) + " is outside 1.." + std::to_string(steps));
+  if (c.record.history.size() != static_cast<std::size_t>(step))
+    refuse("its record holds " + std::to_string(c.record.history.size()) + " steps, not " +
+           std::to_string(step));
+  double previous = start;
+  for (const StepSummary& h : c.record.history) {
+    if (!(h.time > previous) || h.time > end + 1e-9 * std::abs(end - start))
+      refuse("its step times do not advance from start to end");
+    previous = h.time;
+  }
+  if (c.state.psi.size() != unknowns || c.state.psi_previous.size() != unknowns)
+    refuse("its radiance has " + std::to_string(c.state.psi.size()) + " values, not " +
+           std::to_string(unknowns));
+  for (const auto* v : {&c.state.psi, &c.state.psi_previous, &c.last_moments})
+    for (double x : *v)
+      if (!std::isfinite(x)) refuse("its radiance or moments are not finite");
+  if (c.last_moments.size() != moments) refuse("its last moments do not fit the grid");
+  double level_time = start - 1.0;
+  for (const auto& [t, file] : c.pvd) {
+    if (!(t > level_time) || t > previous) refuse("its time levels are not in order");
+    level_time = t;
+    if (!own_time_level(file, name))
+      refuse("it lists \"" + file + "\", not one of this run's time levels");
+  }
+  previous = start - 1.0;
+  for (const ProbeSample& s : c.series) {
+    if (s.values.size() != 5 * probes) refuse("its probe series are ragged");
+    if (!(s.time > previous)) refuse("its probe series times are not in order");
+    previous = s.time;
+  }
+  if (c.series.size() > c.record.history.size() + 1)
+    refuse("its probe series is longer than its steps");
 }
 
 void write_checkpoint(const std::filesystem::path& file, const Checkpoint& c) {
@@ -102,6 +184,7 @@ void write_checkpoint(const std::filesystem::path& file, const Checkpoint& c) {
   w.values(c.record.output_times);
   w.values(c.record.history);
   w.value(c.record.sweep_seconds);
+  w.value(c.record.dsa_seconds);
   w.value(c.record.sweeps);
   w.value(static_cast<std::uint64_t>(c.pvd.size()));
   for (const auto& [t, f] : c.pvd) {
@@ -115,6 +198,9 @@ void write_checkpoint(const std::filesystem::path& file, const Checkpoint& c) {
   }
   w.values(c.last_moments);
   w.value(c.last_balance);
+  // The checksum of everything before it, so that any changed byte is found.
+  const std::string& bytes = w.bytes();
+  w.value(fnv1a(bytes.data(), bytes.size(), kOffsetBasis));
   write_file_atomically(file, w.bytes());
 }
 
@@ -123,10 +209,21 @@ Checkpoint read_checkpoint(const std::filesystem::path& file) {
   if (!in)
     throw std::runtime_error("no checkpoint " + file.string() +
                              " (output.checkpoint_every writes one)");
-  Reader r(std::string((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>()),
-           file.string());
-  for (char m : kMagic)
-    if (r.value<char>() != m) r.fail("not written by this version of Ordinate");
+  std::string bytes((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+  {
+    Reader head(bytes.substr(0, sizeof kMagic), file.string());
+    for (char m : kMagic)
+      if (head.value<char>() != m) head.fail("not written by this version of Ordinate");
+  }
+  std::uint64_t stored = 0;
+  if (bytes.size() < sizeof kMagic + sizeof stored) Reader(bytes, file.string()).fail("truncated");
+  std::memcpy(&stored, bytes.data() + bytes.size() - sizeof stored, sizeof stored);
+  bytes.resize(bytes.size() - sizeof stored);
+  if (fnv1a(bytes.data(), bytes.size(), kOffsetBasis) != stored)
+    Reader(bytes, file.string())
+        .fail("its checksum does not match: the file was changed or damaged");
+  Reader r(std::move(bytes), file.string());
+  for (char m : kMagic) (void)m, r.value<char>();
   Checkpoint c;
   c.fingerprint = r.text();
   c.state.step = r.value<int>();
@@ -135,6 +232,7 @@ Checkpoint read_checkpoint(const std::filesystem::path& file) {
   c.record.output_times = r.values<double>();
   c.record.history = r.values<StepSummary>();
   c.record.sweep_seconds = r.value<double>();
+  c.record.dsa_seconds = r.value<double>();
   c.record.sweeps = r.value<int>();
   const auto levels = r.value<std::uint64_t>();
   for (std::uint64_t i = 0; i < levels; ++i) {

@@ -1,5 +1,6 @@
 #include "solver/io/summary_writer.hpp"
 
+#include <algorithm>
 #include <cmath>
 #include <sstream>
 
@@ -84,6 +85,15 @@ void write_wall_totals(JsonWriter& j, const std::vector<WallMap>& maps) {
   j.end_object();
 }
 
+TimeSplit time_split(const SolveResult& result, const RunTimings& timings,
+                     const TransientRecord* transient) {
+  TimeSplit s;
+  s.sweeps = transient ? transient->sweep_seconds : result.sweep_seconds;
+  s.dsa = transient ? transient->dsa_seconds : result.dsa_seconds;
+  s.other = std::max(0.0, timings.solve_seconds - s.sweeps - s.dsa);
+  return s;
+}
+
 double grind_time_ns(const SolveResult& result, const ProblemSize& size) {
   if (result.sweeps == 0 || size.unknowns() == 0) return 0.0;
   return 1e9 * result.sweep_seconds /
@@ -158,16 +168,18 @@ static void write_timing(JsonWriter& j, const Simulation& sim, const SolveResult
                          const RunTimings& timings, const TransientRecord* transient) {
   const ProblemSize size = sim.size();
   j.key("timing").begin_object();
+  // Over the whole run: a transient's sweeps and DSA summed over its steps.
+  const TimeSplit split = time_split(result, timings, transient);
   j.field("setup_seconds", timings.setup_seconds).field("solve_seconds", timings.solve_seconds);
-  j.field("output_seconds", timings.output_seconds).field("sweep_seconds", result.sweep_seconds);
-  if (transient) {
-    SolveResult all;
-    all.sweeps = transient->sweeps;
-    all.sweep_seconds = transient->sweep_seconds;
-    j.field("grind_time_ns", grind_time_ns(all, size));
-  } else {
-    j.field("grind_time_ns", grind_time_ns(result, size));
-  }
+  j.field("output_seconds", timings.output_seconds).field("sweep_seconds", split.sweeps);
+  j.field("dsa_seconds", split.dsa).field("other_solve_seconds", split.other);
+  SolveResult all;
+  all.sweeps = transient ? transient->sweeps : result.sweeps;
+  all.sweep_seconds = split.sweeps;
+  j.field("sweeps", all.sweeps).field("grind_time_ns", grind_time_ns(all, size));
+  if (transient && !transient->history.empty())
+    j.field("solve_seconds_per_step",
+            timings.solve_seconds / static_cast<double>(transient->history.size()));
   j.end_object();
   if (result.first_collision) {  // what tracing the uncollided flux cost (solve_seconds includes
                                  // it)

@@ -36,6 +36,7 @@ struct TransientRecord {
   std::vector<double> output_times;
   std::vector<StepSummary> history;
   double sweep_seconds = 0.0;  // over all steps
+  double dsa_seconds = 0.0;    // over all steps
   int sweeps = 0;
   int restarted_from = 0;  // the checkpoint's step when the run was restarted, else 0
 };
@@ -43,6 +44,14 @@ struct TransientRecord {
 /// summary.json's "walls": per face the area-integrated incident, leaving, emitted and
 /// net (into the wall) fluxes of the wall maps.
 void write_wall_totals(JsonWriter& j, const std::vector<WallMap>& maps);
+
+/// Where a run's solve time went, over the whole run: sweeps, the diffusion solves of
+/// DSA, and the rest (sources, Krylov vectors, time steps' set-up, first-collision rays).
+struct TimeSplit {
+  double sweeps = 0.0, dsa = 0.0, other = 0.0;
+};
+TimeSplit time_split(const SolveResult& result, const RunTimings& timings,
+                     const TransientRecord* transient);
 
 /// Grind time: sweep seconds per phase-space unknown per sweep, in nanoseconds.
 double grind_time_ns(const SolveResult& result, const ProblemSize& size);

@@ -4,11 +4,15 @@ checkpoint reproduces the uninterrupted run bitwise: the final .vti, the probe s
 and the spectra are the same bytes. The deck exercises every piece of state a restart
 must carry: BDF2 (two time levels), a time-dependent index (frequency shift between
 bins), scattering solved by GMRES, a time-dependent source, probes.
-A restart with other --set options or without a checkpoint is refused (exit 1).
+A restart with other --set options or without a checkpoint is refused (exit 1), and so
+is a checkpoint with one flipped bit (its checksum) or with a step outside the run whose
+checksum was recomputed (its validation).
 Usage: check_restart.py ORDINATE
 """
 import filecmp
 import os
+import shutil
+import struct
 import signal
 import subprocess
 import sys
@@ -81,4 +85,36 @@ with tempfile.TemporaryDirectory() as work:
     none = subprocess.run([exe, "run", deck, "--restart", empty], capture_output=True, text=True)
     expect("a restart without a checkpoint is refused", none.returncode == 1 and "no checkpoint" in none.stderr,
            none.stderr.strip())
+
+    def fnv1a(data):
+        h = 14695981039346656037
+        for b in data:
+            h = ((h ^ b) * 1099511628211) & 0xFFFFFFFFFFFFFFFF
+        return h
+
+    def restart_tampered(label, change):
+        tampered = os.path.join(work, label)
+        shutil.copytree(parts, tampered)
+        path = os.path.join(tampered, "restart.checkpoint")
+        data = bytearray(open(path, "rb").read())
+        change(data)
+        open(path, "wb").write(bytes(data))
+        return subprocess.run([exe, "run", deck, "--restart", tampered, "--threads", "2"],
+                              capture_output=True, text=True)
+
+    def flip_bit(data):
+        data[len(data) // 2] ^= 0x10
+
+    def step_beyond_the_run(data):  # magic, fingerprint (length + text), then the step
+        at = 8 + 8 + struct.unpack_from("<Q", data, 8)[0]
+        struct.pack_into("<i", data, at, 900)
+        body = bytes(data[:-8])
+        data[-8:] = struct.pack("<Q", fnv1a(body))
+
+    flipped = restart_tampered("flipped", flip_bit)
+    expect("a checkpoint with a flipped bit is refused", flipped.returncode == 1 and "checksum" in flipped.stderr,
+           flipped.stderr.strip()[-200:])
+    crafted = restart_tampered("crafted", step_beyond_the_run)
+    expect("a crafted step beyond the run is refused",
+           crafted.returncode == 1 and "is outside 1..800" in crafted.stderr, crafted.stderr.strip()[-200:])
 finish()

@@ -93,7 +93,7 @@ out=$(ulimit -v 300000; "$exe" check "$decks/large_fields_bad.toml" --field-memo
 # A run ends with one line: converged, the method that ran, its cost, the error against
 # the deck's references; a transient names its steps and final time.
 last=$("$exe" run "$decks/../../../examples/benchmarks/reed.toml" --out "$work/last_line" 2>/dev/null | tail -1)
-[[ "$last" == "converged: GMRES(30) + DSA"*" iterations, "*" sweeps, "*" s; references: worst "*" at "*" of 10 within "* ]] ||
+[[ "$last" == "converged: GMRES(30) + DSA"*" iterations, "*" sweeps, "*" s (set-up "*", sweeps "*", DSA "*", other "*", output "*"); references: worst "*" at "*" of 10 within "* ]] ||
   { echo "FAIL last line of a steady run: $last"; status=1; }
 last=$("$exe" run "$decks/../../../examples/benchmarks/dispersive_pulse.toml" --out "$work/last_line_t" 2>/dev/null | tail -1)
 [[ "$last" == "converged: "*"; 40 of 40 steps to t = 4, "* ]] || { echo "FAIL last line of a transient: $last"; status=1; }

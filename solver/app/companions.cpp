@@ -295,7 +295,7 @@ void add_axis_errors(const std::string& axis, double order, const Simulation& ru
                       : levels[0].incident_radiation;
   const double scale = std::pow(levels[0].record.ratio, order) - 1.0;
   for (std::size_t c = 0; c < cell_sum.size(); ++c)
-    cell_sum[c] += (run_moments.incident_radiation[c] - coarse[c]) / scale;
+    cell_sum[c] += std::abs(run_moments.incident_radiation[c] - coarse[c]) / scale;
 }
 
 ErrorEstimate estimate_errors(const std::string& deck, const std::vector<std::string>& overrides,
@@ -410,6 +410,8 @@ void print_error_estimate(const ErrorEstimate& e) {
     std::printf("\n");
     for (const AxisError& a : o.axes)
       if (a.flagged) std::printf("      FLAGGED %s: %s\n", a.axis.c_str(), a.note.c_str());
+    if (const std::string c = o.cancellation(); !c.empty())
+      std::printf("      FLAGGED sum: %s\n", c.c_str());
   }
 }
 

@@ -80,15 +80,34 @@ AxisError estimate_axis_error(const AxisSamples& s) {
 }
 
 double OutputError::error() const {
+  // Parts of opposite sign are not allowed to cancel: each is an estimate with its own
+  // uncertainty, and a bar smaller than one of its parts would claim more than any says.
   double sum = 0.0;
-  for (const AxisError& a : axes) sum += a.error;
-  return std::abs(sum);
+  for (const AxisError& a : axes) sum += std::abs(a.error);
+  return sum;
+}
+
+std::string OutputError::cancellation() const {
+  double sum = 0.0;
+  bool positive = false, negative = false;
+  for (const AxisError& a : axes) {
+    sum += a.error;
+    positive = positive || a.error > 0.0;
+    negative = negative || a.error < 0.0;
+  }
+  if (!(positive && negative) || std::abs(sum) >= 0.5 * error()) return "";
+  char buf[200];
+  std::snprintf(buf, sizeof buf,
+                "the axes' errors have opposite signs and cancel in part (signed sum %+.2e): "
+                "the bar adds their magnitudes and may be pessimistic",
+                sum);
+  return buf;
 }
 
 bool OutputError::flagged() const {
   for (const AxisError& a : axes)
     if (a.flagged) return true;
-  return false;
+  return !cancellation().empty();
 }
 
 double OutputError::true_error() const { return reference ? std::abs(value - *reference) : NAN; }

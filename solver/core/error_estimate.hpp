@@ -50,8 +50,13 @@ struct OutputError {
   double value = 0.0;
   std::vector<AxisError> axes;
   std::optional<double> reference;  // the deck's (or a caller's) reference value
-  /// |sum of the axes' signed errors|: the estimated distance to the converged value.
+  /// Sum of the axes' |errors|: a bound on the distance to the converged value that no
+  /// part of opposite sign can shrink (the signed parts stay in `axes`).
   double error() const;
+  /// Non-empty where the axes' errors have opposite signs and their signed sum is under
+  /// half the bar: the parts cancel, so the bar (their magnitudes added) may be
+  /// pessimistic and the true error smaller; a flag, not a shrunk bar.
+  std::string cancellation() const;
   bool flagged() const;
   /// |value - reference|, NaN without a reference.
   double true_error() const;

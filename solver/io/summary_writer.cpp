@@ -49,6 +49,7 @@ void write_error_estimate(JsonWriter& j, const ErrorEstimate& e) {
     j.begin_object().field("name", o.name).field("value", o.value).field("error", o.error());
     j.field("relative_error", o.value != 0.0 ? o.error() / std::abs(o.value) : 0.0)
         .field("flagged", o.flagged());
+    if (const std::string c = o.cancellation(); !c.empty()) j.field("cancellation", c);
     if (o.reference)
       j.field("reference", *o.reference)
           .field("true_error", o.true_error())

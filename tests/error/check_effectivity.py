@@ -1,7 +1,9 @@
 #!/usr/bin/python3
 """Error bars against true errors. Every deck the project carries with an exact or
 independent reference runs with --estimate-error; for each output with a reference the
-effectivity (estimated / true error) must lie in [0.5, 2] for at least 90 % of them.
+effectivity (estimated / true error) must lie in [0.5, 2] or the bar be flagged for at
+least 90 % of them, and lie in [0.5, 2] for at least 90 % of the unflagged ones (a bar
+adds its axes' magnitudes, so parts that cancel make it pessimistic: flagged).
 Outputs a run gets right to round-off (true error below 1e-9 relative) are rated by
 their bar instead: it must stay below 1e-6 relative. Failures are printed with the
 companions' flags. Usage: check_effectivity.py ORDINATE SOURCE_DIR
@@ -120,10 +122,11 @@ with tempfile.TemporaryDirectory() as tmp:
             else:
                 effectivity = o["error"] / true_error
                 ok, rating = 0.5 <= effectivity <= 2.0, "effectivity %.2f" % effectivity
-            flags = "; ".join(f"{a['axis']}: {a['note']}" for a in o["by_axis"] if a["flagged"])
+            flags = "; ".join([f"{a['axis']}: {a['note']}" for a in o["by_axis"] if a["flagged"]] +
+                              ([f"sum: {o['cancellation']}"] if "cancellation" in o else []))
             line = f"{label}: {o['name']}: {rating} (estimated {o['error']:.2e}, true {true_error:.2e})" + (
                 f" FLAGGED {flags}" if flags else "")
-            rated.append(line)
+            rated.append((line, ok, bool(flags)))
             if not ok:
                 failures.append(line)
         if "mms_2d" in deck or "mms_3d" in deck:  # the error field in the .vti, cell by cell
@@ -132,9 +135,17 @@ with tempfile.TemporaryDirectory() as tmp:
             fields.append(f"{label}: incident_radiation_error rms / true rms = {ratio:.2f}")
             assert 0.5 <= ratio <= 2.0, fields[-1]
 
-print("\n".join(rated + fields))
-fraction = 1.0 - len(failures) / len(rated)
-print(f"\n{len(rated) - len(failures)} of {len(rated)} outputs within effectivity [0.5, 2] ({100 * fraction:.0f} %)")
-print("failures:\n  " + "\n  ".join(failures) if failures else "no failures")
+print("\n".join([r[0] for r in rated] + fields))
+# The standard: each bar within effectivity [0.5, 2] or flagged (its user told not to
+# trust it as a bar) on >= 90 % of outputs; and the bars left unflagged sharp on >= 90 %.
+sharp_or_flagged = sum(ok or flagged for _, ok, flagged in rated) / len(rated)
+unflagged = [ok for _, ok, flagged in rated if not flagged]
+sharp_unflagged = sum(unflagged) / len(unflagged)
+print(f"\n{sum(ok for _, ok, _ in rated)} of {len(rated)} outputs within effectivity [0.5, 2]; "
+      f"within or flagged {100 * sharp_or_flagged:.0f} %; unflagged within {100 * sharp_unflagged:.0f} % "
+      f"of {len(unflagged)}")
+print("outside [0.5, 2]:\n  " + "\n  ".join(failures) if failures else "none outside [0.5, 2]")
 assert len(rated) >= 50, len(rated)
-assert fraction >= 0.9, fraction
+assert len(unflagged) >= 40, len(unflagged)
+assert sharp_or_flagged >= 0.9, sharp_or_flagged
+assert sharp_unflagged >= 0.9, sharp_unflagged

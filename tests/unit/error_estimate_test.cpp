@@ -90,7 +90,21 @@ TEST(ErrorEstimate, AgreementWithinTheIterationToleranceIsNoError) {
   EXPECT_LT(std::abs(e.error), 1e-15);
 }
 
-TEST(ErrorEstimate, OutputSumsSignedAxisErrors) {
+TEST(ErrorEstimate, OutputAddsTheAxesMagnitudesSoNoPartCancelsAnother) {
+  OutputError o{"probe 1 (0.5) G", "probe 1", 1.0, {}, std::nullopt};
+  o.axes.push_back({"space", -3.2e3, 2.0, 2.0, 2.0, false, ""});
+  o.axes.push_back({"angle", 1.3e3, 2.0, 2.0, 2.0, false, ""});
+  EXPECT_NEAR(o.error(), 4.5e3, 1e-9);  // not |sum| = 1.9e3, smaller than the space part
+  for (const AxisError& a : o.axes) EXPECT_GE(o.error(), std::abs(a.error));
+  // Cancelling to 1.9e3, under half the bar: flagged as possibly pessimistic.
+  EXPECT_NE(o.cancellation().find("opposite signs"), std::string::npos);
+  EXPECT_TRUE(o.flagged());
+  o.axes[1].error = 0.5e3;  // -3.2e3 + 0.5e3 = -2.7e3, over half of 3.7e3: not flagged
+  EXPECT_TRUE(o.cancellation().empty());
+  EXPECT_FALSE(o.flagged());
+}
+
+TEST(ErrorEstimate, OutputSumsSameSignAxisErrors) {
   OutputError o{"probe 1 (0.5) G", "probe 1", 1.0, {}, 1.03};
   o.axes.push_back({"space", 0.02, 2.0, 2.0, 2.0, false, ""});
   o.axes.push_back({"angle", 0.01, 2.0, 2.0, 2.0, true, "x"});

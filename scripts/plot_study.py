@@ -53,10 +53,12 @@ fig.savefig(f"{directory}/work_precision.png", dpi=120)
 fig, ax = plt.subplots(figsize=(6.4, 4.8))
 for (axis, scheme), rs in curves.items():
     pts = [(float(r["spacing"]), float(r["error"])) for r in rs if math.isfinite(float(r["error"])) and float(r["error"]) > 0]
-    # Against references: the order of the two finest levels; against Richardson: the
-    # curve's order from differences of the coarsest levels (not the extrapolation's).
-    orders = finite([float(r["observed_order"]) for r in rs[1:]]) or finite([float(r.get("curve_order", "nan")) for r in rs[:1]])
-    label = f"{axis} ({scheme}), {against(rs)}" + (f", order {orders[-1]:.2f}" if orders else "")
+    # The curve's order: least squares over its printed errors, as study prints it
+    # (empty where the levels give none), marked where it has not settled.
+    order = rs[0].get("curve_order", "")
+    settled = rs[0].get("curve_pre_asymptotic", "false") == "false"
+    label = f"{axis} ({scheme}), {against(rs)}" + (
+        f", order {float(order):.2f}" + ("" if settled else " (pre-asymptotic)") if order else "")
     if pts:
         ax.loglog(*zip(*pts), "o-", label=label)
 ax.set_xlabel("resolution: h (space), 1/ordinates (angle), 1/bins (frequency)")

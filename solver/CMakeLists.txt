@@ -95,7 +95,7 @@ target_link_libraries(ordinate_process_allocator PRIVATE ordinate_warnings)
 # The commands (run, check, study, --target-error), independent of the command line: a
 # library, so that a test can run them on a deck with terms of its own (registry.hpp).
 add_library(ordinate_app app/commands.cpp app/check_command.cpp app/run_output.cpp
-            app/cost_estimate.cpp app/progress.cpp app/study.cpp app/refinement.cpp
+            app/cost_estimate.cpp app/progress.cpp app/study.cpp app/observed_order.cpp app/refinement.cpp
             app/companions.cpp app/target_error.cpp app/distributed.cpp)
 target_compile_definitions(ordinate_app PRIVATE ORDINATE_SCRIPTS_DIR="${PROJECT_SOURCE_DIR}/scripts")
 target_link_libraries(ordinate_app PUBLIC ordinate_io PRIVATE ordinate_warnings)

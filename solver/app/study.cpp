@@ -20,6 +20,7 @@
 #include "solver/app/companions.hpp"
 #include "solver/app/cost_estimate.hpp"
 #include "solver/app/distributed.hpp"
+#include "solver/app/observed_order.hpp"
 #include "solver/app/refinement.hpp"
 #include "solver/core/moments.hpp"
 #include "solver/core/probes.hpp"
@@ -63,25 +64,38 @@ std::vector<double> functionals(const Simulation& sim, const MomentFields& m) {
 /// How a curve's errors were measured, and its observed order.
 struct CurveErrors {
   std::string against;  // "reference", "richardson", or why neither applies
-  double order = NAN;   // reference: of the two finest levels; richardson: see below
+  double order = NAN;   // least squares over the printed errors
   std::string order_from;
+  /// Richardson: the order of the first functional's differences on the three coarsest
+  /// levels, a check independent of the extrapolation when there are four or more.
+  double difference_order = NAN;
+  std::string pre_asymptotic;  // why the order is not to be trusted yet; empty: settled
 };
 
+/// The curve's orders from its printed errors (observed_order.hpp).
+void fit_orders(std::vector<StudyRun*>& curve, CurveErrors& out) {
+  std::vector<double> spacing, error;
+  for (const StudyRun* r : curve) spacing.push_back(r->spacing), error.push_back(r->error);
+  const OrderFit fit = fit_order(spacing, error, out.difference_order);
+  for (std::size_t l = 0; l < curve.size(); ++l) curve[l]->order = fit.level_orders[l];
+  out.order = fit.order;
+  out.order_from = fit.from;
+  out.pre_asymptotic = fit.pre_asymptotic;
+}
+
 /// Errors of one curve: against references when the deck has them for every functional,
-/// otherwise against the Richardson extrapolation of the three finest levels. With
-/// references the order comes from the errors of consecutive levels. With Richardson it
-/// comes from the differences of the three coarsest levels, so that with four or more
-/// levels it is not computed from the same three points the extrapolation used (an order
-/// from those would only echo the extrapolation's own assumption); with three levels it
-/// is, and says so.
+/// otherwise against the Richardson extrapolation of the three finest levels. Either way
+/// the printed orders come from the printed errors (fit_orders); with Richardson the
+/// differences of the three coarsest levels give a second order, independent of the
+/// extrapolation with four or more levels, which a disagreement flags.
 CurveErrors assign_errors(std::vector<StudyRun*>& curve, const std::vector<double>& references) {
   const std::size_t nf = curve.front()->functionals.size();
   std::vector<double> target = references;
-  CurveErrors out{"reference", NAN, ""};
+  CurveErrors out{"reference", NAN, "", NAN, ""};
   if (target.size() != nf) {
     out.against = "richardson";
     target.assign(nf, NAN);
-    if (curve.size() < 3) return {"richardson (needs 3 levels)", NAN, ""};
+    if (curve.size() < 3) return {"richardson (needs 3 levels)", NAN, "", NAN, "needs 3 levels"};
     const auto& q1 = curve[curve.size() - 3]->functionals;
     const auto& q2 = curve[curve.size() - 2]->functionals;
     const auto& q3 = curve[curve.size() - 1]->functionals;
@@ -90,16 +104,11 @@ CurveErrors assign_errors(std::vector<StudyRun*>& curve, const std::vector<doubl
       const double ratio = d1 / d2;
       target[i] = (std::isfinite(ratio) && ratio > 1.0) ? q3[i] + d2 / (ratio - 1.0) : q3[i];
     }
-    // The order from the first functional's differences on the three coarsest levels.
     const auto& c1 = curve[0]->functionals;
     const auto& c2 = curve[1]->functionals;
     const auto& c3 = curve[2]->functionals;
-    out.order = std::log(std::abs((c2[0] - c1[0]) / (c3[0] - c2[0]))) /
-                std::log(curve[0]->spacing / curve[1]->spacing);
-    out.order_from =
-        curve.size() >= 4
-            ? "differences of the three coarsest levels (independent of the extrapolation)"
-            : "differences of the same three levels the extrapolation used (not independent)";
+    out.difference_order = std::log(std::abs((c2[0] - c1[0]) / (c3[0] - c2[0]))) /
+                           std::log(curve[0]->spacing / curve[1]->spacing);
   }
   for (StudyRun* r : curve) {
     double e = 0.0;
@@ -108,13 +117,12 @@ CurveErrors assign_errors(std::vector<StudyRun*>& curve, const std::vector<doubl
                    std::abs(r->functionals[i] - target[i]) / std::max(std::abs(target[i]), 1e-300));
     r->error = e;
   }
-  if (out.against == "reference") {
-    for (std::size_t l = 1; l < curve.size(); ++l)
-      curve[l]->order = std::log(curve[l - 1]->error / curve[l]->error) /
-                        std::log(curve[l - 1]->spacing / curve[l]->spacing);
-    out.order = curve.back()->order;
-    out.order_from = "errors of the two finest levels against the references";
-  }
+  fit_orders(curve, out);
+  if (out.against == "richardson")
+    out.order_from += curve.size() >= 4 ? " against the extrapolation (the coarsest differences "
+                                          "independent of it)"
+                                        : " against the extrapolation (the coarsest differences "
+                                          "use the same three levels: not independent)";
   return out;
 }
 
@@ -245,7 +253,10 @@ void write_study_csv(const std::filesystem::path& dir, const std::vector<StudyRu
   std::ostringstream csv;
   csv << "axis,scheme,level,resolution,spacing,unknowns,memory_bytes,wall_seconds,repeats,"
          "iterations,converged,error,"
-         "observed_order,error_against,curve_order\n";
+         "observed_order,error_against,curve_order,curve_pre_asymptotic\n";
+  // An order the levels do not give (the first level's, a curve without errors) is left
+  // empty rather than written as nan.
+  const auto number = [](double v) { return std::isfinite(v) ? exact_number(v) : std::string(); };
   for (const auto& r : runs) {
     CurveErrors method;
     for (const auto& [k, v] : curves_method)
@@ -254,8 +265,8 @@ void write_study_csv(const std::filesystem::path& dir, const std::vector<StudyRu
         << exact_number(r.spacing) << ',' << r.unknowns << ',' << r.memory_bytes << ','
         << exact_number(r.wall_seconds) << ',' << r.repeats << ',' << r.iterations << ','
         << (r.converged ? "true" : "false") << ',' << exact_number(r.error) << ','
-        << exact_number(r.order) << ',' << method.against << ',' << exact_number(method.order)
-        << '\n';
+        << number(r.order) << ',' << method.against << ',' << number(method.order) << ','
+        << (method.pre_asymptotic.empty() ? "false" : "true") << '\n';
   }
   io::write_file_atomically(dir / "study.csv", csv.str());  // replaces a link, never follows it
 }
@@ -289,8 +300,13 @@ void write_study_json(const std::filesystem::path& dir, const StudyArguments& ar
   for (const auto& [k, v] : curves_method) j.field(k, v.against);
   j.end_object();
   j.key("observed_order").begin_object();  // per curve, and what it was computed from
-  for (const auto& [k, v] : curves_method)
-    j.key(k).begin_object().field("order", v.order).field("from", v.order_from).end_object();
+  for (const auto& [k, v] : curves_method) {
+    j.key(k).begin_object().field("order", v.order).field("from", v.order_from);
+    if (std::isfinite(v.difference_order)) j.field("difference_order", v.difference_order);
+    j.field("pre_asymptotic", !v.pre_asymptotic.empty());
+    if (!v.pre_asymptotic.empty()) j.field("why", v.pre_asymptotic);
+    j.end_object();
+  }
   j.end_object();
   j.field("timing", "minimum of up to " + std::to_string(args.repeats) +
                         " runs per level (a level past 10 s runs once)");
@@ -302,12 +318,20 @@ void write_study_json(const std::filesystem::path& dir, const StudyArguments& ar
 void print_study(const std::vector<StudyRun>& runs, const Curves& curves_method, int repeats) {
   std::printf("%-9s %-7s %5s  %-22s %10s %9s %11s %7s\n", "axis", "scheme", "level", "resolution",
               "unknowns", "wall s", "error", "order");
-  for (const auto& r : runs)
-    std::printf("%-9s %-7s %5d  %-22s %10zu %9.3f %11.3e %7.2f\n", r.axis.c_str(), r.scheme.c_str(),
-                r.level, r.resolution.c_str(), r.unknowns, r.wall_seconds, r.error, r.order);
-  for (const auto& [k, v] : curves_method)
-    std::printf("  %s: error against %s; observed order %.2f from the %s\n", k.c_str(),
+  for (const auto& r : runs) {
+    char order[16] = "      -";  // the first level has no predecessor to take an order from
+    if (std::isfinite(r.order)) std::snprintf(order, sizeof order, "%7.2f", r.order);
+    std::printf("%-9s %-7s %5d  %-22s %10zu %9.3f %11.3e %s\n", r.axis.c_str(), r.scheme.c_str(),
+                r.level, r.resolution.c_str(), r.unknowns, r.wall_seconds, r.error, order);
+  }
+  for (const auto& [k, v] : curves_method) {
+    std::printf("  %s: error against %s; observed order %.2f from the %s", k.c_str(),
                 v.against.c_str(), v.order, v.order_from.c_str());
+    if (std::isfinite(v.difference_order))
+      std::printf("; the coarsest differences give %.2f", v.difference_order);
+    if (!v.pre_asymptotic.empty()) std::printf("; PRE-ASYMPTOTIC: %s", v.pre_asymptotic.c_str());
+    std::printf("\n");
+  }
   std::printf("  wall time: the minimum of up to %d runs per level\n", repeats);
 }
 

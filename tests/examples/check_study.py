@@ -35,8 +35,8 @@ assert all(r["repeats"] == "3" for r in rows), [r["repeats"] for r in rows]  # e
 assert "minimum of up to 3 runs" in summary["timing"], summary["timing"]
 
 # Without references the errors are against a Richardson extrapolation of the three
-# finest levels, and the observed order comes from the three coarsest: with four levels
-# not the same points, so it checks the scheme rather than echo the extrapolation.
+# finest levels; the order is fitted to those printed errors, and the differences of the
+# three coarsest levels (with four levels not the same points) check it independently.
 mms = os.path.join(os.path.dirname(examples), "..", "tests", "mms", "mms_1d.toml")
 with tempfile.TemporaryDirectory() as out:
     subprocess.run([exe, "study", mms, "--refine", "space", "--schemes", "step,diamond", "--levels", "4",
@@ -50,7 +50,12 @@ for curve, low, high in (("space/step", 0.85, 1.15), ("space/diamond", 1.8, 2.2)
     order = summary["observed_order"][curve]
     print(curve, order)
     assert low < order["order"] < high, order
-    assert "three coarsest levels (independent of the extrapolation)" in order["from"], order
+    assert low < order["difference_order"] < high, order
+    assert "least squares over 4 levels' printed errors" in order["from"], order
+    assert "independent of it" in order["from"], order
+    assert order["pre_asymptotic"] is False, order
+for r in rows:  # each level's order from its printed errors; the first has none (empty, not nan)
+    assert (r["observed_order"] == "") == (r["level"] == "0"), r
 print("ok")
 
 # Frequency levels replace the deck's [frequency] table with edges, so a deck that gives

@@ -114,6 +114,7 @@ Simulation::Simulation(const Scene& scene, int threads, std::shared_ptr<FirstCol
   gather_probes_ = gather.on;
   effects_.push_back({"final_gather", gather.on, gather.reason});
   warnings_ = emission_warnings(scene, materials_, bins_);
+  for (const std::string& w : boundaries_->beam_warnings()) warnings_.push_back(w);
   // A solve that iterates may need a Krylov or diffusion solve: PETSc starts here, so
   // that its start-up is not counted in the solve's time.
   if (terms.needs().iterates || boundaries_->lagged() || !scene.petsc_options.empty())

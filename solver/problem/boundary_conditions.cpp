@@ -316,6 +316,49 @@ double BoundaryConditions::record_outflow(int face, std::size_t bin, std::size_t
   return change;
 }
 
+std::vector<std::string> BoundaryConditions::beam_warnings() const {
+  std::vector<std::string> out;
+  if (beams_traced_) return out;
+  constexpr double kDegree = std::numbers::pi / 180.0;
+  for (int f = 0; f < 2 * dimension_; ++f) {
+    if (beam_ordinates_[f].empty()) continue;
+    // The angle in the resolved space (mirror images share it): the plane in 2D, the
+    // slab cosine's polar angle in 1D, the full direction in 3D.
+    glm::dvec3 asked = glm::normalize(specs_[f].direction);
+    for (int a = dimension_; a < 3; ++a) asked[a] = 0.0;
+    double widest = 0.0, largest = 0.0;
+    for (std::size_t d : beam_ordinates_[f]) largest = std::max(largest, beam_radiance_[f][d]);
+    for (std::size_t d : beam_ordinates_[f]) {
+      if (beam_radiance_[f][d] <= 1e-9 * largest) continue;  // a share of nothing: on a node
+      glm::dvec3 w = quadrature_[d].omega;
+      double angle;
+      if (dimension_ == 1) {
+        angle = std::abs(std::acos(std::clamp(w.x, -1.0, 1.0)) -
+                         std::acos(std::clamp(
+                             specs_[f].direction.x / glm::length(specs_[f].direction), -1.0, 1.0)));
+      } else {
+        for (int a = dimension_; a < 3; ++a) w[a] = 0.0;
+        angle =
+            std::acos(std::clamp(glm::dot(glm::normalize(w), glm::normalize(asked)), -1.0, 1.0));
+      }
+      widest = std::max(widest, angle);
+    }
+    if (widest <= 3.0 * kDegree) continue;
+    const std::string remedy =
+        dimension_ == 2   ? "n_phi = 180 (azimuth cells 2 degrees wide) keeps any beam's within 2 "
+                            "degrees, or solver.first_collision = \"auto\" traces it exactly"
+        : dimension_ == 3 ? "solver.first_collision = \"auto\" traces it exactly"
+                          : "a finer angles.n_mu brings the nearest slab cosine closer";
+    char buf[400];
+    std::snprintf(buf, sizeof buf,
+                  "beam on %s: its ordinates lie up to %.1f degrees from its direction, so it "
+                  "travels as beams that far apart; %s",
+                  kFaceNames[static_cast<std::size_t>(f)], widest / kDegree, remedy.c_str());
+    out.emplace_back(buf);
+  }
+  return out;
+}
+
 std::vector<std::string> BoundaryConditions::describe_beams() const {
   std::vector<std::string> out;
   for (int f = 0; f < 6; ++f) {

@@ -85,6 +85,10 @@ class BoundaryConditions {
   /// One line per beam: the ordinates chosen, their net direction and its angle to the
   /// direction asked for.
   std::vector<std::string> describe_beams() const;
+  /// A warning per beam the ordinates carry (not traced) whose carriers lie more than 3
+  /// degrees from its direction in the resolved space: the beam then travels as beams
+  /// that far apart. Says what resolution keeps them within 2 degrees.
+  std::vector<std::string> beam_warnings() const;
   /// The beams are traced exactly by the first-collision source: their faces bring
   /// nothing into the sweep (the traced uncollided beam scatters into it instead).
   void leave_beams_to_first_collision() { beams_traced_ = true; }

@@ -63,3 +63,46 @@ TEST(CurvedBeam, AGradedRodFocusesTheBeamWhereTheRaysDo) {
 }
 
 }  // namespace
+
+namespace {
+
+/// The warnings of a 2D beam deck that the ordinates carry (first collision off).
+std::vector<std::string> beam_warnings_of(const std::string& direction, int n_phi,
+                                          const std::string& first_collision = "off") {
+  const auto sim = ordinate::testing::run_deck_text(
+      R"(
+[grid]
+cells = [4, 4]
+lower = [0, 0]
+upper = [1, 1]
+[angles]
+n_mu = 4
+n_phi = )" +
+      std::to_string(n_phi) +
+      R"(
+[[region]]
+sigma_a = 1.0
+[boundary]
+xmin = { beam = { direction = )" +
+      direction + R"(, flux = 1.0 } }
+[solver]
+first_collision = ")" +
+      first_collision + "\"\n");
+  return sim.sim->warnings();
+}
+
+TEST(BeamWarning, OrdinatesStraddlingABeamWiderThanThreeDegreesAreNamed) {
+  // n_phi = 8: azimuths 22.5 degrees either side of x, the beam travels as two beams.
+  const auto wide = beam_warnings_of("[1.0, 0.0, 0.0]", 8);
+  ASSERT_EQ(wide.size(), 1u);
+  EXPECT_NE(wide[0].find("up to 22.5 degrees"), std::string::npos) << wide[0];
+  EXPECT_NE(wide[0].find("n_phi = 180"), std::string::npos) << wide[0];
+  // n_phi = 96: 1.9 degrees either side, within 3: no warning.
+  EXPECT_TRUE(beam_warnings_of("[1.0, 0.0, 0.0]", 96).empty());
+  // Along an azimuth node (22.5 degrees, n_phi = 8) one azimuth carries it exactly.
+  EXPECT_TRUE(beam_warnings_of("[0.9238795325112867, 0.3826834323650898, 0.0]", 8).empty());
+  // Traced by the first-collision source, the ordinates do not carry it.
+  EXPECT_TRUE(beam_warnings_of("[1.0, 0.0, 0.0]", 8, "auto").empty());
+}
+
+}  // namespace

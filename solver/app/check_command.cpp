@@ -126,8 +126,7 @@ static void print_cost_estimate(const Simulation& sim) {
   }
 }
 
-/// MemAvailable of /proc/meminfo in bytes (0 where it cannot be read).
-static std::size_t available_memory() {
+std::size_t available_memory() {
   std::ifstream meminfo("/proc/meminfo");
   std::string key;
   std::size_t kib = 0;
@@ -138,17 +137,21 @@ static std::size_t available_memory() {
 }
 static double gib(std::size_t bytes) { return static_cast<double>(bytes) / (1 << 30); }
 
-/// A run whose working set would not fit in memory is refused before it allocates it.
-void check_memory(const Simulation& sim) {
+std::string memory_refusal(const Simulation& sim) {
   const std::size_t needed = sim.size().memory_bytes, available = available_memory();
-  if (available == 0 || needed <= available) return;
+  if (available == 0 || needed <= available) return "";
   char buf[320];
   std::snprintf(buf, sizeof buf,
                 "needs about %.2f GiB (the estimate printed by check, Krylov basis included) but "
                 "%.2f GiB are "
                 "available: coarsen the grid, angles or bins, or lower solver.krylov_restart",
                 gib(needed), gib(available));
-  throw MaterialError(sim.scene().deck_path + ": " + buf);
+  return sim.scene().deck_path + ": " + buf;
+}
+
+/// A run whose working set would not fit in memory is refused before it allocates it.
+void check_memory(const Simulation& sim) {
+  if (const std::string why = memory_refusal(sim); !why.empty()) throw MaterialError(why);
 }
 
 MemoryBounds memory_bounds(const Scene& scene, int threads) {
@@ -224,10 +227,13 @@ int check_command(const RunArguments& args) {
     if (linear::rank_count() > 1)
       decomposition = linear::decompose(scene.dimension, scene.cells, scene.process_grid,
                                         scene.process_grid_where);
-    std::printf("%s: valid\n", args.deck.c_str());
+    // A deck whose run would not fit is not valid: its size is reported, then the error
+    // (never "valid" and an error together).
+    const std::string too_large = memory_refusal(sim);
+    if (too_large.empty()) std::printf("%s: valid\n", args.deck.c_str());
     print_size_and_effects(sim);
     if (decomposition) print_decomposition(sim, *decomposition);
-    check_memory(sim);
+    if (!too_large.empty()) throw MaterialError(too_large);
     print_cost_estimate(sim);
     return 0;
   } catch (const io::DeckError& e) {

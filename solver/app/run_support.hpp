@@ -55,6 +55,10 @@ MemoryBounds memory_bounds(const Scene& scene, int threads);
 void check_least_memory(const Scene& scene, const MemoryBounds& b);
 /// A run whose working set would not fit in memory is refused before it allocates it.
 void check_memory(const Simulation& sim);
+/// Why a run of `sim` would not fit in memory (empty: it fits, or MemAvailable is unknown).
+std::string memory_refusal(const Simulation& sim);
+/// MemAvailable of /proc/meminfo in bytes (0 where it cannot be read).
+std::size_t available_memory();
 /// The grid, unknowns, memory and the effects report with their reasons.
 void print_size_and_effects(const Simulation& sim);
 

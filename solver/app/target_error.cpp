@@ -7,6 +7,7 @@
 #include "solver/app/companions.hpp"
 #include "solver/app/cost_estimate.hpp"
 #include "solver/app/refinement.hpp"
+#include "solver/app/run_support.hpp"
 #include "solver/core/problem_size.hpp"
 #include "solver/io/deck_reader.hpp"
 #include "solver/io/json_writer.hpp"
@@ -36,7 +37,8 @@ struct Model {
   std::vector<std::size_t> targets;   // indices into outputs
   double seconds = 0.0;               // setup and solve of this resolution
   double tolerance = 0.0;
-  std::string flagged;  // target outputs whose estimate is flagged, for messages
+  std::string flagged;    // target outputs whose estimate is flagged, for messages
+  MemoryDrivers drivers;  // the pilot's, so that a plan's memory is its run's estimate
 };
 
 struct Plan {
@@ -48,6 +50,7 @@ struct Plan {
   double predicted_seconds = 0.0;
   std::size_t memory_bytes = 0;
   bool reachable = false;
+  std::string unreachable;  // why not, naming the limit (a deck key's range, the memory)
 };
 
 std::vector<std::string> target_keys(const Scene& s) {
@@ -61,9 +64,11 @@ std::vector<std::string> target_keys(const Scene& s) {
 
 bool slab(const Scene& s) { return s.dimension == 1 && s.polar_axis == quadrature::PolarAxis::x; }
 
-Model make_model(const Scene& scene, const std::vector<std::string>& overrides,
+Model make_model(const Simulation& sim, const std::vector<std::string>& overrides,
                  const ErrorEstimate& e, double seconds) {
+  const Scene& scene = sim.scene();
   Model m;
+  m.drivers = sim.memory_drivers();
   m.overrides = overrides;
   m.scene = scene;
   m.seconds = seconds;
@@ -126,7 +131,9 @@ Model make_model(const Scene& scene, const std::vector<std::string>& overrides,
 /// that the run's check against the pilot decides whether it held); cells and bins only
 /// split into or merge whole ones. Rounded resolutions give the factor
 /// the model uses; coarsenings the companions would refuse are left out.
-std::vector<std::pair<double, Refinement>> ladder(const Scene& s, const std::string& axis) {
+std::vector<std::pair<double, Refinement>> ladder(const Scene& s, const std::string& axis,
+                                                  const std::vector<std::string>& pilot,
+                                                  std::string& limit) {
   // Cells and bins split whole (or merge in pairs): every face and edge of the pilot stays,
   // so material interfaces and averaging boxes it resolved stay resolved; a grid whose
   // faces miss them is not on the asymptotic curve the companions measured.
@@ -155,6 +162,20 @@ std::vector<std::pair<double, Refinement>> ladder(const Scene& s, const std::str
       continue;
     if (axis == "angle" && !slab(s) && std::llround(s.n_phi * f) < 4) continue;
     if (!out.empty() && std::abs(out.back().first - actual) < 1e-12) continue;
+    if (f > 1.0) {  // a refinement the deck's keys refuse ends the ladder, and is its limit
+      std::vector<std::string> all = pilot;
+      all.insert(all.end(), r.overrides.begin(), r.overrides.end());
+      try {
+        io::read_deck(s.deck_path, all);
+      } catch (const io::DeckError& e) {
+        const std::string what = e.what();
+        const std::size_t key = what.find("key '");
+        char refined[64];
+        std::snprintf(refined, sizeof refined, "%s refined x%.3g: ", axis.c_str(), actual);
+        limit = refined + (key == std::string::npos ? what : what.substr(key));
+        break;
+      }
+    }
     out.push_back({actual, std::move(r)});
   }
   return out;
@@ -170,7 +191,12 @@ double predicted_relative(const OutputModel& o, const std::vector<double>& f) {
 
 Plan choose(const Model& m, double target, int threads) {
   std::vector<std::vector<std::pair<double, Refinement>>> options;
-  for (const std::string& a : m.axes) options.push_back(ladder(m.scene, a));
+  std::vector<std::string> limits;
+  for (const std::string& a : m.axes) {
+    std::string limit;
+    options.push_back(ladder(m.scene, a, m.overrides, limit));
+    if (!limit.empty()) limits.push_back(limit);
+  }
   Plan best;
   double best_cost = INFINITY;
   std::vector<std::size_t> pick(m.axes.size(), 0), best_pick;
@@ -193,6 +219,12 @@ Plan choose(const Model& m, double target, int threads) {
   };
   search(search, 0, 1.0);
   best.reachable = !best_pick.empty();
+  if (!best.reachable) {
+    best.unreachable = "not reachable within 64x the resolution along each axis";
+    for (std::size_t i = 0; i < limits.size(); ++i)
+      best.unreachable += (i ? "; " : " nor within the deck keys' limits (") + limits[i] +
+                          (i + 1 == limits.size() ? ")" : "");
+  }
   if (!best.reachable)  // report the finest the ladder allows
     for (std::size_t a = 0; a < m.axes.size(); ++a) best_pick.push_back(options[a].size() - 1);
   double cost = 1.0;
@@ -221,8 +253,19 @@ Plan choose(const Model& m, double target, int threads) {
   best.memory_bytes =
       estimate_size(chosen, grid,
                     static_cast<std::size_t>(chosen.n_mu) * static_cast<std::size_t>(chosen.n_phi),
-                    threads, drivers_at_most(chosen))
+                    threads, m.drivers)
           .memory_bytes;
+  const std::size_t available = available_memory();
+  if (best.reachable && available && best.memory_bytes > available) {
+    best.reachable = false;
+    char buf[200];
+    std::snprintf(buf, sizeof buf,
+                  "not reachable within this machine's memory: the cheapest resolution predicted "
+                  "to meet it needs ~%.1f MiB, %.1f MiB are available",
+                  static_cast<double>(best.memory_bytes) / (1 << 20),
+                  static_cast<double>(available) / (1 << 20));
+    best.unreachable = buf;
+  }
   return best;
 }
 
@@ -356,7 +399,7 @@ std::optional<Model> pilot_model(const RunArguments& args, int threads, TargetSt
       estimate_errors(args.deck, args.overrides, *pilot.sim, pilot.moments, pilot.balance,
                       pilot.seconds, threads, !args.quiet, &pilot.result.scatter_moments);
   if (!args.quiet) print_error_estimate(e);
-  Model m = make_model(pilot.sim->scene(), args.overrides, e, pilot.seconds);
+  Model m = make_model(*pilot.sim, args.overrides, e, pilot.seconds);
   state.keys = target_keys(scene);
   Stage s{"pilot",
           "",
@@ -373,6 +416,8 @@ std::optional<Model> pilot_model(const RunArguments& args, int threads, TargetSt
 
 }  // namespace
 
+void print_unreachable(const RunArguments& args, const Plan& plan, const Model& model, int attempt);
+
 int plan_to_target(const RunArguments& args) {
   return with_exit_codes(args.deck, [&] {
     const int threads = thread_count(args.threads);
@@ -381,9 +426,12 @@ int plan_to_target(const RunArguments& args) {
     const std::optional<Model> m = pilot_model(args, threads, state, code);
     if (!m) return code;
     const Plan p = choose(*m, args.target_error, threads);
-    print_plan(p.reachable ? "plan" : "plan (target NOT reachable within 64x per axis)", p,
-               args.target_error);
-    return p.reachable ? 0 : 1;
+    if (p.reachable) {
+      print_plan("plan", p, args.target_error);
+      return 0;
+    }
+    print_unreachable(args, p, *m, 1);
+    return 1;
   });
 }
 
@@ -414,16 +462,13 @@ void print_unreachable(const RunArguments& args, const Plan& plan, const Model& 
                        int attempt) {
   print_plan("plan", plan, args.target_error);
   std::fflush(stdout);
-  std::fprintf(stderr,
-               "error: %s: a target error of %.2g is not reachable within 64x the resolution "
-               "of %s along "
-               "each axis%s\n",
-               args.deck.c_str(), args.target_error, attempt == 1 ? "the pilot" : "the first run",
-               model.flagged.empty()
-                   ? ""
-                   : (" by its error model; the estimates of " + model.flagged +
-                      " are flagged as not asymptotic: give the deck a finer resolution")
-                         .c_str());
+  std::fprintf(
+      stderr, "error: %s: a target error of %.2g (from %s) is %s%s\n", args.deck.c_str(),
+      args.target_error, attempt == 1 ? "the pilot" : "the first run", plan.unreachable.c_str(),
+      model.flagged.empty() ? ""
+                            : (" by its error model; the estimates of " + model.flagged +
+                               " are flagged as not asymptotic: give the deck a finer resolution")
+                                  .c_str());
 }
 
 int run_to_target(const RunArguments& args) {
@@ -486,7 +531,7 @@ int run_to_target(const RunArguments& args) {
         s.estimated_error = worst_estimated(e, state.keys).first;
         s.estimate_from = "its companions";
         state.met = s.estimated_error <= args.target_error;
-        state.refit = make_model(sim.scene(), run_overrides, e, seconds);
+        state.refit = make_model(sim, run_overrides, e, seconds);
       }
       state.stages.push_back(s);
       return std::optional<ErrorEstimate>(std::move(e));

@@ -278,6 +278,10 @@ MomentFields Simulation::moments(const std::vector<double>& raw, bool per_bin) c
 ProblemSize Simulation::size() const { return size_of_block(grid_); }
 
 ProblemSize Simulation::size_of_block(const mesh::StructuredGrid& block) const {
+  return estimate_size(scene_, block, quadrature_.size(), options_.threads, memory_drivers());
+}
+
+MemoryDrivers Simulation::memory_drivers() const {
   MemoryDrivers m;
   m.scattering = materials_.any_scattering();
   m.anisotropic = materials_.any_anisotropy();
@@ -286,7 +290,7 @@ ProblemSize Simulation::size_of_block(const mesh::StructuredGrid& block) const {
   m.angular_source = !materials_.angular_source.empty();
   m.refraction = refraction_ != nullptr;
   m.lagged = boundaries_->lagged();
-  return estimate_size(scene_, block, quadrature_.size(), options_.threads, m);
+  return m;
 }
 
 SolveResult Simulation::solve(const TimeTerm* time, const IterationObserver& observer,

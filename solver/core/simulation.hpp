@@ -55,6 +55,8 @@ class Simulation {
   /// Which ordinates carry each beam, and how far their net direction is from the one asked.
   std::vector<std::string> beams() const { return boundaries_->describe_beams(); }
   ProblemSize size() const;
+  /// What of this scene sets the arrays a solve holds (the same at any resolution of it).
+  MemoryDrivers memory_drivers() const;
   /// The size of the same scene on one block of its grid (a rank's share).
   ProblemSize size_of_block(const mesh::StructuredGrid& block) const;
   /// This scene is one rank's block of a distributed run: its solves exchange the faces

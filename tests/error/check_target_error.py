@@ -56,6 +56,25 @@ with tempfile.TemporaryDirectory() as tmp:
     assert done.returncode == 0 and "plan: cells" in done.stdout and "MiB" in done.stdout, done.stdout + done.stderr
     assert os.listdir(here) == [], os.listdir(here)
 
+    # A target past the deck keys' limits is refused up front, naming the key and its range
+    # (Reed's slab would need n_mu 610 > 512), and check never says "valid" beside an error.
+    done = subprocess.run([exe, "check", f"{bench}/reed.toml", "--target-error", "1e-9", "--threads", "2"], cwd=here,
+                          capture_output=True, text=True)
+    assert done.returncode == 1, done.stdout + done.stderr
+    assert "deck keys' limits" in done.stderr and "angles.n_mu" in done.stderr and "[2, 512]" in done.stderr, done.stderr
+    assert "--set" not in done.stderr, done.stderr  # not the bare override failing later
+
+    # The plan's memory is the estimate of the run it launches (the pilot's drivers, not a
+    # bound): within 10 %.
+    furnace = os.path.join(src, "examples", "gallery", "furnace.toml")
+    done = subprocess.run([exe, "run", furnace, "--target-error", "0.05", "--threads", "2", "--out",
+                           os.path.join(tmp, "furnace")], capture_output=True, text=True)
+    assert done.returncode == 0, done.stdout + done.stderr
+    planned = [float(line.rsplit("~", 1)[1].split()[0]) for line in done.stdout.splitlines() if line.startswith("plan:")]
+    estimate = json.load(open(os.path.join(tmp, "furnace", "summary.json")))["problem_size"]["memory_bytes_estimate"]
+    print("furnace plan", planned, "MiB; run's estimate", estimate / 2**20, "MiB")
+    assert planned and abs(planned[-1] - estimate / 2**20) <= 0.1 * estimate / 2**20, (planned, estimate)
+
     # Refusals: nothing to bound; a target naming no output.
     deck = os.path.join(tmp, "bare.toml")
     open(deck, "w").write("[problem]\nname = \"bare\"\n[grid]\ncells = [20]\nlower = [0.0]\nupper = [1.0]\n[[region]]\nsigma_a = 1.0\nsource = 1.0\n")

@@ -106,6 +106,10 @@ FirstCollisionDecision decide_first_collision(const Scene& scene, const Material
         return excluded(std::string("a grey wall on ") + kFaceNames[f] +
                         ": it would reflect the uncollided light, which the tracing does not "
                         "follow");
+    for (int f = 2 * a; f < 2 * a + 2 && a < scene.dimension; ++f)
+      if (scene.boundaries[static_cast<std::size_t>(f)].varying)
+        return excluded(std::string("the value on ") + kFaceNames[f] +
+                        " varies along the face: the tracing takes a face's value as uniform");
   }
   d.possible = true;
   if (scene.first_collision == FirstCollisionMode::on) {

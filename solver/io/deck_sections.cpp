@@ -267,6 +267,22 @@ void read_regions(const toml::table& root, const DeckContext& file, Scene& s) {
   }
 }
 
+/// A boundary value that varies along its face: an expression in x, y, z (and nu where
+/// `spectral`), checked for finite, non-negative values where BoundaryConditions
+/// evaluates it; not in t (a transient's boundaries are built once).
+FieldSpec face_field(const TableReader& r, const std::string& key, const std::string& face,
+                     bool spectral) {
+  FieldSpec f = field(r, key, "boundary " + face);
+  if (f.time_dependent)
+    r.fail(*r.get(key), key, "boundary values in t are not implemented yet (x, y, z, nu only)");
+  if (f.frequency_dependent && !spectral)
+    r.fail(*r.get(key), key,
+           "may not depend on nu: B_nu(T) over each bin supplies the frequency dependence");
+  if (f.directional)
+    r.fail(*r.get(key), key, "may not depend on the direction: a wall value is isotropic");
+  return f;
+}
+
 /// A grey wall's emissivity: one number in [0, 1], or one per frequency bin.
 void read_emissivity(const TableReader& br, std::size_t bins, BoundarySpec& b) {
   const toml::node& n = *br.get("emissivity");
@@ -313,13 +329,21 @@ void read_boundary(const toml::table& root, const DeckContext& file, Scene& s) {
                 "belongs to a wall with a temperature: { temperature = T, emissivity = e }");
       if (br.has("temperature")) {
         b.kind = FaceKind::isotropic;
-        b.temperature = br.number(*br.get("temperature"), "temperature");
+        if (br.get("temperature")->is_string()) {
+          b.varying = face_field(br, "temperature", key, false);
+          b.temperature = 0.0;
+        } else {
+          b.temperature = br.number(*br.get("temperature"), "temperature");
+        }
         if (!(*b.temperature >= 0.0))
           br.fail(*br.get("temperature"), "temperature", "must be >= 0");
         if (br.has("emissivity")) read_emissivity(br, s.frequency_edges.size() - 1, b);
       } else if (br.has("isotropic")) {
         b.kind = FaceKind::isotropic;
-        b.radiance = br.number(*br.get("isotropic"), "isotropic");
+        if (br.get("isotropic")->is_string())
+          b.varying = face_field(br, "isotropic", key, true);
+        else
+          b.radiance = br.number(*br.get("isotropic"), "isotropic");
         if (!(b.radiance >= 0.0))
           br.fail(*br.get("isotropic"), "isotropic", "radiance must be >= 0");
       } else {
@@ -333,7 +357,10 @@ void read_boundary(const toml::table& root, const DeckContext& file, Scene& s) {
           b.window =
               std::make_pair(beam.point("lower", s.dimension), beam.point("upper", s.dimension));
         b.kind = FaceKind::beam;
-        b.normal_flux = beam.number("flux", 0.0);
+        if (beam.has("flux") && beam.get("flux")->is_string())
+          b.varying = face_field(beam, "flux", key, true);
+        else
+          b.normal_flux = beam.number("flux", 0.0);
         if (!(b.normal_flux >= 0.0)) beam.fail(*beam.get("flux"), "flux", "must be >= 0");
         const auto d = beam.numbers("direction");
         if (d.size() != 3)

@@ -8,6 +8,7 @@
 #include <limits>
 #include <numbers>
 
+#include "solver/problem/field_evaluator.hpp"
 #include "solver/problem/planck.hpp"
 
 namespace ordinate {
@@ -36,6 +37,8 @@ BoundaryConditions::BoundaryConditions(const Scene& scene, const mesh::Structure
                                         planck_bin(bins.edges[g], bins.edges[g + 1],
                                                    *specs_[f].temperature, scene.units)
                                   : specs_[f].radiance * bins.width(g));
+  for (int f = 0; f < 2 * dim; ++f)
+    if (specs_[f].varying) evaluate_along_face(f, scene, grid, bins);
   for (int f = 0; f < 2 * dim; ++f) {
     const int axis = f / 2;
     const double inward = f % 2 == 0 ? 1.0 : -1.0;
@@ -77,6 +80,38 @@ BoundaryConditions::BoundaryConditions(const Scene& scene, const mesh::Structure
   for (int f = 0; f < 2 * dim; ++f)
     if (specs_[f].kind == FaceKind::beam) build_beam(f, grid);
   build_sweep_order(scene);
+}
+
+void BoundaryConditions::evaluate_along_face(int f, const Scene& scene,
+                                             const mesh::StructuredGrid& grid,
+                                             const FrequencyBins& bins) {
+  const BoundarySpec& s = specs_[f];
+  FieldEvaluator eval(*s.varying);
+  const int axis = f / 2, u = axis == 0 ? 1 : 0, v = axis == 2 ? 1 : 2;
+  const auto n = grid.cell_counts();
+  const double plane = f % 2 ? grid.upper(axis) : grid.lower(axis);
+  std::vector<double>& out = along_face_[f];
+  out.assign(bins.count() * face_cells_[f], 0.0);
+  std::size_t i = 0;  // face cells in the sweep's order: x faces [k][j], y [k][i], z [j][i]
+  for (std::size_t b = 0; b < n[static_cast<std::size_t>(v)]; ++b)
+    for (std::size_t a = 0; a < n[static_cast<std::size_t>(u)]; ++a, ++i) {
+      std::size_t ijk[3] = {0, 0, 0};
+      ijk[u] = a, ijk[v] = b;
+      glm::dvec3 p = grid.cell_center(ijk[0], ijk[1], ijk[2]);
+      p[axis] = plane;
+      for (std::size_t g = 0; g < bins.count(); ++g) {
+        const double value = eval(p, bins.center(g));
+        if (!std::isfinite(value) || value < 0.0)
+          throw MaterialError(s.varying->origin + ": value " + std::to_string(value) + " at (" +
+                              std::to_string(p.x) + ", " + std::to_string(p.y) + ", " +
+                              std::to_string(p.z) + ") must be finite and >= 0");
+        out[g * face_cells_[f] + i] =
+            s.kind == FaceKind::beam ? value * bins.width(g)
+            : s.temperature          ? s.emissivity_of(g) *
+                                  planck_bin(bins.edges[g], bins.edges[g + 1], value, scene.units)
+                            : value * bins.width(g);
+      }
+    }
 }
 
 void BoundaryConditions::build_beam(int f, const mesh::StructuredGrid& grid) {
@@ -139,8 +174,9 @@ void BoundaryConditions::build_beam(int f, const mesh::StructuredGrid& grid) {
     // Mirror images share the weight and the face-normal cosine: equal radiances.
     for (std::size_t d : images) {
       const quadrature::Ordinate& o = quadrature[d];
-      beam_radiance_[f][d] = share / static_cast<double>(images.size()) * specs_[f].normal_flux /
-                             (o.weight * std::abs(o.omega[axis]));
+      const double flux = specs_[f].varying ? 1.0 : specs_[f].normal_flux;  // along_face_ scales
+      beam_radiance_[f][d] =
+          share / static_cast<double>(images.size()) * flux / (o.weight * std::abs(o.omega[axis]));
       carriers.push_back(d);
     }
   }
@@ -254,7 +290,8 @@ void BoundaryConditions::begin_pass() {
 }
 
 double BoundaryConditions::wall_radiance(int face, std::size_t bin, std::size_t cell) const {
-  double l = isotropic_[face][bin];
+  double l = along_face_[face].empty() ? isotropic_[face][bin]
+                                       : along_face_[face][bin * face_cells_[face] + cell];
   if (!wall_eta2_[face].empty()) l *= wall_eta2_[face][bin * face_cells_[face] + cell];
   return l;
 }
@@ -276,7 +313,10 @@ void BoundaryConditions::inflow(int face, std::size_t bin, std::size_t d, std::s
       // e eta_w^2 L pi / Q (emission), plus (1 - e) J / Q (a grey wall's reflection).
       const double emitted = emission_off ? 0.0 : isotropic_[face][bin] * inflow_scale_[face];
       std::fill(values.begin(), values.end(), emitted);
-      if (!wall_eta2_[face].empty() && emitted != 0.0)
+      if (!along_face_[face].empty() && !emission_off)
+        for (std::size_t i = 0; i < values.size(); ++i)
+          values[i] = along_face_[face][bin * values.size() + i] * inflow_scale_[face];
+      if (!wall_eta2_[face].empty() && !emission_off)
         for (std::size_t i = 0; i < values.size(); ++i)
           values[i] *= wall_eta2_[face][bin * values.size() + i];
       if (grey(face))
@@ -286,6 +326,9 @@ void BoundaryConditions::inflow(int face, std::size_t bin, std::size_t d, std::s
     }
     case FaceKind::beam:
       std::fill(values.begin(), values.end(), beam_radiance_[face][d] * bin_width_[bin]);
+      if (!along_face_[face].empty())  // F dnu per cell in place of the uniform flux dnu
+        for (std::size_t i = 0; i < values.size(); ++i)
+          values[i] = beam_radiance_[face][d] * along_face_[face][bin * values.size() + i];
       if (!beam_lit_[face].empty())
         for (std::size_t i = 0; i < values.size(); ++i) values[i] *= beam_lit_[face][i];
       return;

@@ -128,7 +128,13 @@ class BoundaryConditions {
   std::vector<double> bin_width_;
   std::array<std::vector<double>, 6> stored_;     // [bin][ordinate][face cell], empty when unread
   std::array<std::vector<double>, 6> isotropic_;  // [bin] e L of isotropic faces (e: emissivity)
-  std::array<double, 6> half_range_{};            // Q: sum over incoming w |w . n|
+  /// [bin][face cell] where a face's value varies along it (BoundarySpec::varying): e L of
+  /// an isotropic face, or a beam's flux F; empty: uniform.
+  std::array<std::vector<double>, 6> along_face_;
+  /// Evaluates a face's `varying` value at its face cells' centres, per bin.
+  void evaluate_along_face(int f, const Scene& scene, const mesh::StructuredGrid& grid,
+                           const FrequencyBins& bins);
+  std::array<double, 6> half_range_{};                    // Q: sum over incoming w |w . n|
   std::array<double, 6> inflow_scale_{1, 1, 1, 1, 1, 1};  // pi / Q, or 1
   std::array<std::vector<double>, 6> reflectivity_;       // [bin] 1 - e of grey walls
   std::array<std::vector<double>, 6> reflected_;  // [bin][face cell] (1 - e) J / Q of grey walls

@@ -111,6 +111,11 @@ struct BoundarySpec {
   /// isotropic with a temperature: a grey, diffuse wall emits emissivity B and reflects
   /// (1 - emissivity) of what reaches it diffusely; one value, or one per bin.
   std::vector<double> emissivity{1.0};
+  /// Set where the face's value varies along it: an expression in x, y, z (and nu, except
+  /// for a temperature) for the isotropic radiance, the wall temperature (`temperature`
+  /// then holds 0 as the mark of a thermal wall) or the beam's flux, evaluated at each
+  /// face cell's centre on the face.
+  std::optional<FieldSpec> varying;
   double emissivity_of(std::size_t bin) const {
     return emissivity.size() == 1 ? emissivity[0] : emissivity[bin];
   }

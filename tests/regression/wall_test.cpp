@@ -258,3 +258,65 @@ TEST(Walls, WallMapsCarryTheGreyPlatesExchangeInEveryFaceCell) {
 }
 
 }  // namespace
+
+namespace {
+
+TEST(Walls, ValuesAlongAFaceBringTheirIntegral) {
+  // Expressions along a face, evaluated at its face cells' centres: a linear radiance and
+  // a linear beam flux bring their exact integrals (the midpoint rule is exact for them),
+  // pi int (1 + x) dx = 1.5 pi and int 2 y dy = 4; a temperature along a face brings the
+  // sum of pi B(T) over its face cells, each B over each bin.
+  const auto run = run_deck_text(R"(
+[grid]
+cells = [8, 6]
+lower = [0, 0]
+upper = [1, 2]
+[frequency]
+min = 0.2
+max = 30
+bins = 5
+spacing = "log"
+[[region]]
+sigma_a = 0.0
+[boundary]
+ymin = { isotropic = "1 + x" }
+ymax = { temperature = "1 + x * x" }
+xmin = { beam = { direction = [1, 0, 0], flux = "2 * y" } }
+[solver]
+first_collision = "off"
+)");
+  ASSERT_TRUE(run.result.converged) << run.result.diagnosis;
+  const auto& bins = run.sim->bins();
+  double width = 0.0;
+  for (std::size_t g = 0; g < bins.count(); ++g) width += bins.width(g);
+  EXPECT_NEAR(run.balance.inflow[2], 1.5 * kPi * width, 1e-12);
+  EXPECT_NEAR(run.balance.inflow[0], 4.0 * width, 1e-12);
+  double thermal = 0.0;
+  for (int i = 0; i < 8; ++i) {
+    const double x = (i + 0.5) / 8, t = 1 + x * x;
+    for (std::size_t g = 0; g < bins.count(); ++g)
+      thermal += kPi * planck_bin(bins.edges[g], bins.edges[g + 1], t, Units::natural) / 8;
+  }
+  EXPECT_NEAR(run.balance.inflow[3] / thermal, 1.0, 1e-12);
+}
+
+TEST(Walls, ValuesAlongAFaceAreCheckedWhereTheyAreUsed) {
+  const std::string base =
+      "[grid]\ncells = [4, 4]\nlower = [0, 0]\nupper = [1, 1]\n[[region]]\nsigma_a = 1.0\n"
+      "[boundary]\n";
+  auto message = [&](const std::string& wall) {
+    try {
+      run_deck_text(base + "ymin = " + wall + "\n");
+    } catch (const std::exception& e) {
+      return std::string(e.what());
+    }
+    return std::string("accepted");
+  };
+  EXPECT_NE(message("{ isotropic = \"1 - 2 * x\" }").find("must be finite and >= 0"),
+            std::string::npos);
+  EXPECT_NE(message("{ temperature = \"nu\" }").find("may not depend on nu"), std::string::npos);
+  EXPECT_NE(message("{ isotropic = \"1 + ox\" }"), "accepted");
+  EXPECT_EQ(message("{ isotropic = \"1 + x\" }"), "accepted");
+}
+
+}  // namespace

@@ -131,6 +131,18 @@ struct TransientState {
   std::vector<io::ProbeSample> series;              // the probes at every time level
   std::vector<double> last_moments;
   Balance last_balance;
+
+  /// A completed step: its line of the history, its cost added to the run's, and its
+  /// moments and balance as the last ones.
+  void add_step(const StepReport& r, const Balance& balance, std::vector<double> raw) {
+    record.history.push_back({r.time, r.result.iterations, r.result.converged,
+                              balance.relative_imbalance(), balance.storage});
+    record.sweeps += r.result.sweeps;
+    record.dsa_seconds += r.result.dsa_seconds;
+    record.sweep_seconds += r.result.sweep_seconds;
+    last_moments = std::move(raw);
+    last_balance = balance;
+  }
 };
 
 /// A transient run's record before its first step, and its initial moments (the whole
@@ -335,13 +347,7 @@ int run_transient(const RunArguments& args, Simulation& sim, io::RunTimings timi
       if (output_now) write(r.time, {}, r.result.moments);
       return;
     }
-    st.record.history.push_back({r.time, r.result.iterations, r.result.converged,
-                                 balance.relative_imbalance(), balance.storage});
-    st.record.sweeps += r.result.sweeps;
-    st.record.dsa_seconds += r.result.dsa_seconds;
-    st.record.sweep_seconds += r.result.sweep_seconds;
-    st.last_moments = std::move(raw);
-    st.last_balance = balance;
+    st.add_step(r, balance, std::move(raw));
     if (!scene.probes.empty())
       st.series.push_back(
           io::sample_probes(r.time, scene.probes, sim.grid(), moments_of(sim, st.last_moments)));

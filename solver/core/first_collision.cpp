@@ -47,6 +47,31 @@ std::vector<double> total_sigma(const MaterialFields& m) {
   return s;
 }
 
+/// Why the faces rule out tracing (empty: they do not): images that never end, or
+/// light a face would send back or spread in ways the tracing does not follow.
+std::string faces_refusal(const Scene& scene) {
+  for (int a = 0; a < 3; ++a) {
+    const FaceKind lo = scene.boundaries[static_cast<std::size_t>(2 * a)].kind,
+                   hi = scene.boundaries[static_cast<std::size_t>(2 * a + 1)].kind;
+    if (lo == FaceKind::periodic || hi == FaceKind::periodic)
+      return std::string("periodic faces on ") + "xyz"[a] + ": the images would never end";
+    if (lo == FaceKind::reflective && hi == FaceKind::reflective)
+      return std::string("reflective faces on both sides of ") + "xyz"[a] +
+             ": the images would never end";
+    for (int f = 2 * a; f < 2 * a + 2 && a < scene.dimension; ++f)
+      if (scene.boundaries[static_cast<std::size_t>(f)].kind == FaceKind::isotropic &&
+          scene.boundaries[static_cast<std::size_t>(f)].grey())
+        return std::string("a grey wall on ") + kFaceNames[f] +
+               ": it would reflect the uncollided light, which the tracing does not "
+               "follow";
+    for (int f = 2 * a; f < 2 * a + 2 && a < scene.dimension; ++f)
+      if (scene.boundaries[static_cast<std::size_t>(f)].varying)
+        return std::string("the value on ") + kFaceNames[f] +
+               " varies along the face: the tracing takes a face's value as uniform";
+  }
+  return "";
+}
+
 }  // namespace
 
 FirstCollisionDecision decide_first_collision(const Scene& scene, const MaterialFields& m,
@@ -91,26 +116,7 @@ FirstCollisionDecision decide_first_collision(const Scene& scene, const Material
         "Henyey-Greenstein scattering needs the uncollided harmonics (not implemented)");
   if (!scene.redistribution.empty())
     return excluded("inelastic scattering: its collided balance is not implemented");
-  for (int a = 0; a < 3; ++a) {
-    const FaceKind lo = scene.boundaries[static_cast<std::size_t>(2 * a)].kind,
-                   hi = scene.boundaries[static_cast<std::size_t>(2 * a + 1)].kind;
-    if (lo == FaceKind::periodic || hi == FaceKind::periodic)
-      return excluded(std::string("periodic faces on ") + "xyz"[a] +
-                      ": the images would never end");
-    if (lo == FaceKind::reflective && hi == FaceKind::reflective)
-      return excluded(std::string("reflective faces on both sides of ") + "xyz"[a] +
-                      ": the images would never end");
-    for (int f = 2 * a; f < 2 * a + 2 && a < scene.dimension; ++f)
-      if (scene.boundaries[static_cast<std::size_t>(f)].kind == FaceKind::isotropic &&
-          scene.boundaries[static_cast<std::size_t>(f)].grey())
-        return excluded(std::string("a grey wall on ") + kFaceNames[f] +
-                        ": it would reflect the uncollided light, which the tracing does not "
-                        "follow");
-    for (int f = 2 * a; f < 2 * a + 2 && a < scene.dimension; ++f)
-      if (scene.boundaries[static_cast<std::size_t>(f)].varying)
-        return excluded(std::string("the value on ") + kFaceNames[f] +
-                        " varies along the face: the tracing takes a face's value as uniform");
-  }
+  if (const std::string why = faces_refusal(scene); !why.empty()) return excluded(why);
   d.possible = true;
   if (scene.first_collision == FirstCollisionMode::on) {
     d.on = true;

@@ -213,10 +213,6 @@ TEST(Walls, EmissivityBelongsToAThermalWallInRange) {
   EXPECT_NE(message("{ temperature = 1, emissivity = 0.5 }").find("accepted"), std::string::npos);
 }
 
-}  // namespace
-
-namespace {
-
 TEST(Walls, WallMapsCarryTheGreyPlatesExchangeInEveryFaceCell) {
   // The grey plates in 2D, laterally infinite by reflective y faces: every face cell of
   // the plates' maps carries the closed-form net flux and emits e sigma T^4; the maps'
@@ -256,10 +252,6 @@ TEST(Walls, WallMapsCarryTheGreyPlatesExchangeInEveryFaceCell) {
     EXPECT_NEAR(m.total(m.leaving), run.balance.inflow[static_cast<std::size_t>(m.face)], 1e-9 * q);
   }
 }
-
-}  // namespace
-
-namespace {
 
 TEST(Walls, ValuesAlongAFaceBringTheirIntegral) {
   // Expressions along a face, evaluated at its face cells' centres: a linear radiance and

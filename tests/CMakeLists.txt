@@ -166,3 +166,8 @@ set_tests_properties(plot_scripts PROPERTIES LABELS regression)
 add_test(NAME timing_accounts COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/regression/check_timing.py
          $<TARGET_FILE:ordinate> ${PROJECT_SOURCE_DIR})
 set_tests_properties(timing_accounts PROPERTIES LABELS regression)
+
+# A field image decodes only its named array, and counts in the memory estimate (issue 32, item 10).
+add_test(NAME image_arrays COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/regression/check_image_arrays.py
+         $<TARGET_FILE:ordinate>)
+set_tests_properties(image_arrays PROPERTIES LABELS regression)

@@ -78,6 +78,10 @@ ProblemSize estimate_size(const Scene& scene, const mesh::StructuredGrid& grid,
     doubles += static_cast<std::size_t>(threads) * (s.ordinates >> grid.dimension()) * s.cells +
                2 * static_cast<std::size_t>(grid.dimension()) * cb + (angular + 3) / 4 +
                (scene.angular_scheme == AngularScheme::second_order ? 4 * angular : 0);
+  // The image fields the deck read, held for the run (sampled at every time level).
+  for (const RegionSpec& r : scene.regions)
+    for (const auto* f : {&r.sigma_a, &r.sigma_s, &r.source, &r.temperature, &r.eta})
+      if (*f && (*f)->sampled) doubles += (*f)->sampled->values.size();
   s.memory_bytes = doubles * sizeof(double);
   return s;
 }

@@ -1,6 +1,7 @@
 #include <muParser.h>
 #include <vtkCellData.h>
 #include <vtkDataArray.h>
+#include <vtkDataArraySelection.h>
 #include <vtkImageData.h>
 #include <vtkNew.h>
 #include <vtkPointData.h>
@@ -227,6 +228,15 @@ std::shared_ptr<const SampledField> sampled_field(const TableReader& r, const to
   check_image_header(path, [&](const std::string& why) { fail_image(vti, "vti", why); });
   vtkNew<vtkXMLImageDataReader> reader;
   reader->SetFileName(path.string().c_str());
+  // Only the named array is decoded: a compressed file's other arrays could each inflate
+  // to the image's full size for nothing.
+  reader->UpdateInformation();
+  vtkDataArraySelection* cell_arrays = reader->GetCellDataArraySelection();
+  vtkDataArraySelection* point_arrays = reader->GetPointDataArraySelection();
+  const bool in_cells = cell_arrays->ArrayExists(name.c_str()) != 0;
+  cell_arrays->DisableAllArrays();
+  point_arrays->DisableAllArrays();
+  (in_cells ? cell_arrays : point_arrays)->EnableArray(name.c_str());
   reader->Update();
   vtkImageData* image = reader->GetOutput();
   if (!image || image->GetNumberOfPoints() == 0)

@@ -219,9 +219,9 @@ std::vector<std::string> resume_transient(const RunArguments& args, const Simula
   }
   st.record.output_times = std::move(c.record.output_times);
   st.record.history = std::move(c.record.history);
-  st.record.sweeps = c.record.sweeps;
-  st.record.sweep_seconds = c.record.sweep_seconds;
-  st.record.dsa_seconds = c.record.dsa_seconds;
+  st.record.sweeps = st.record.restored_sweeps = c.record.sweeps;
+  st.record.sweep_seconds = st.record.restored_sweep_seconds = c.record.sweep_seconds;
+  st.record.dsa_seconds = st.record.restored_dsa_seconds = c.record.dsa_seconds;
   st.record.restarted_from = from;
   st.pvd = std::move(c.pvd);
   st.series = std::move(c.series);

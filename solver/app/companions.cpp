@@ -153,11 +153,13 @@ std::vector<std::string> resolved_axes(const Simulation& run,
   const Scene& s = run.scene();
   std::vector<std::string> axes{"space", "angle"};
   if (s.frequency_edges.size() > 2) {
-    if (s.redistribution.empty())
-      axes.push_back("frequency");
-    else
+    if (!s.redistribution.empty())
       not_estimated.push_back(
           "frequency: frequency.redistribution is a matrix over this deck's bins");
+    else if (const std::string why = per_bin_emissivity(s); !why.empty())
+      not_estimated.push_back("frequency: " + why);
+    else
+      axes.push_back("frequency");
   }
   if (s.time.transient) axes.push_back("time");
   // With a first-collision source the uncollided part (exact at probes and line points)

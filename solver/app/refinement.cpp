@@ -25,6 +25,14 @@ std::string shown(const char* format, double v) {
 
 std::string exact_number(double v) { return shown("%.17g", v); }
 
+std::string per_bin_emissivity(const Scene& s) {
+  for (int f = 0; f < 2 * s.dimension; ++f)
+    if (s.boundaries[static_cast<std::size_t>(f)].emissivity.size() > 1)
+      return std::string("boundary.") + kFaceNames[static_cast<std::size_t>(f)] +
+             ".emissivity is a list per bin of this deck's bins";
+  return "";
+}
+
 Refinement refine(const Scene& base, const std::string& axis, int level) {
   return refine_by(base, axis, std::pow(2.0, level));
 }
@@ -70,6 +78,9 @@ Refinement refine_by(const Scene& base, const std::string& axis, double factor) 
       throw io::DeckError(base.deck_path +
                           ": frequency.redistribution is a matrix per bin of this deck's bins: the "
                           "frequency axis cannot be refined or coarsened");
+    if (const std::string why = per_bin_emissivity(base); !why.empty())
+      throw io::DeckError(base.deck_path + ": " + why +
+                          ": the frequency axis cannot be refined or coarsened");
     // Refining splits every bin into 2^level equal bins; coarsening merges runs of 2^-level
     // (the last run may be shorter), so the levels' edges nest.
     const auto& e = base.frequency_edges;

@@ -32,5 +32,8 @@ Refinement refine_by(const Scene& base, const std::string& axis, double factor);
 
 /// "%.17g": a number as an override writes it, exactly.
 std::string exact_number(double v);
+/// Non-empty (naming the face) where a wall's emissivity is a list per bin of this deck's
+/// bins, which another bin count cannot take.
+std::string per_bin_emissivity(const Scene& s);
 
 }  // namespace ordinate::app

@@ -333,7 +333,7 @@ int finish(const RunArguments& args, const Simulation& sim, const SolveResult& r
   const int sweeps = transient ? transient->sweeps : result.sweeps;
   if (!args.quiet) {
     SolveResult all;
-    all.sweeps = sweeps;
+    all.sweeps = io::time_split(result, timings, transient).sweep_count;
     all.sweep_seconds = io::time_split(result, timings, transient).sweeps;
     std::printf("output: %s (grind time %.2f ns/unknown/sweep, imbalance %.2e)\n",
                 std::filesystem::absolute(dir).string().c_str(), io::grind_time_ns(all, sim.size()),

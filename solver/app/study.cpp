@@ -118,6 +118,10 @@ CurveErrors assign_errors(std::vector<StudyRun*>& curve, const std::vector<doubl
     r->error = e;
   }
   fit_orders(curve, out);
+  if (out.against == "richardson" && curve.size() < 4 && out.pre_asymptotic.empty())
+    out.pre_asymptotic =
+        "three levels against their own extrapolation: the orders cannot disagree, so nothing "
+        "checks them (a fourth level would)";
   if (out.against == "richardson")
     out.order_from += curve.size() >= 4 ? " against the extrapolation (the coarsest differences "
                                           "independent of it)"

@@ -116,7 +116,9 @@ Model make_model(const Simulation& sim, const std::vector<std::string>& override
                           "' has no estimate (a balance term the run leaves out as negligible)");
     m.targets.push_back(found);
     for (const OutputError& o : e.outputs)
-      if (o.key == key && o.flagged()) m.flagged += (m.flagged.empty() ? "" : ", ") + key;
+      if (o.key == key &&
+          std::any_of(o.axes.begin(), o.axes.end(), [](const AxisError& a) { return a.flagged; }))
+        m.flagged += (m.flagged.empty() ? "" : ", ") + key;  // an axis not asymptotic
   }
   if (m.targets.empty())
     throw io::DeckError(

@@ -35,7 +35,8 @@ ProblemSize estimate_size(const Scene& scene, const mesh::StructuredGrid& grid,
   std::size_t faces = 0;
   for (int f = 0; f < 2 * grid.dimension(); ++f)
     if (scene.boundaries[f].kind == FaceKind::reflective ||
-        scene.boundaries[f].kind == FaceKind::periodic)
+        scene.boundaries[f].kind == FaceKind::periodic ||
+        (scene.boundaries[f].kind == FaceKind::isotropic && scene.boundaries[f].grey()))
       faces += s.bins * s.ordinates * BoundaryConditions::face_cells(grid, f / 2);
   doubles += faces;
   const std::size_t angular = s.unknowns();

@@ -88,9 +88,13 @@ void write_wall_totals(JsonWriter& j, const std::vector<WallMap>& maps) {
 
 TimeSplit time_split(const SolveResult& result, const RunTimings& timings,
                      const TransientRecord* transient) {
+  // This process's: a restarted transient's record also holds the steps before it.
   TimeSplit s;
-  s.sweeps = transient ? transient->sweep_seconds : result.sweep_seconds;
-  s.dsa = transient ? transient->dsa_seconds : result.dsa_seconds;
+  s.sweeps = transient ? transient->sweep_seconds - transient->restored_sweep_seconds
+                       : result.sweep_seconds;
+  s.dsa = transient ? transient->dsa_seconds - transient->restored_dsa_seconds : result.dsa_seconds;
+  s.sweep_count = transient ? transient->sweeps - transient->restored_sweeps : result.sweeps;
+  s.steps = transient ? static_cast<int>(transient->history.size()) - transient->restarted_from : 0;
   s.other = std::max(0.0, timings.solve_seconds - s.sweeps - s.dsa);
   return s;
 }
@@ -175,12 +179,11 @@ static void write_timing(JsonWriter& j, const Simulation& sim, const SolveResult
   j.field("output_seconds", timings.output_seconds).field("sweep_seconds", split.sweeps);
   j.field("dsa_seconds", split.dsa).field("other_solve_seconds", split.other);
   SolveResult all;
-  all.sweeps = transient ? transient->sweeps : result.sweeps;
+  all.sweeps = split.sweep_count;
   all.sweep_seconds = split.sweeps;
   j.field("sweeps", all.sweeps).field("grind_time_ns", grind_time_ns(all, size));
-  if (transient && !transient->history.empty())
-    j.field("solve_seconds_per_step",
-            timings.solve_seconds / static_cast<double>(transient->history.size()));
+  if (split.steps > 0)
+    j.field("solve_seconds_per_step", timings.solve_seconds / static_cast<double>(split.steps));
   j.end_object();
   if (result.first_collision) {  // what tracing the uncollided flux cost (solve_seconds includes
                                  // it)

@@ -39,6 +39,10 @@ struct TransientRecord {
   double dsa_seconds = 0.0;    // over all steps
   int sweeps = 0;
   int restarted_from = 0;  // the checkpoint's step when the run was restarted, else 0
+  /// What the steps before a restart cost (in the checkpoint): this process's figures are
+  /// the totals less these.
+  double restored_sweep_seconds = 0.0, restored_dsa_seconds = 0.0;
+  int restored_sweeps = 0;
 };
 
 /// summary.json's "walls": per face the area-integrated incident, leaving, emitted and
@@ -49,6 +53,8 @@ void write_wall_totals(JsonWriter& j, const std::vector<WallMap>& maps);
 /// DSA, and the rest (sources, Krylov vectors, time steps' set-up, first-collision rays).
 struct TimeSplit {
   double sweeps = 0.0, dsa = 0.0, other = 0.0;
+  int sweep_count = 0;  // the sweeps `sweeps` seconds are of
+  int steps = 0;        // a transient's steps this process took (after a restart, since it)
 };
 TimeSplit time_split(const SolveResult& result, const RunTimings& timings,
                      const TransientRecord* transient);

@@ -58,6 +58,16 @@ for r in rows:  # each level's order from its printed errors; the first has none
     assert (r["observed_order"] == "") == (r["level"] == "0"), r
 print("ok")
 
+# A wall's emissivity listed per bin cannot follow other bin counts: refused, naming it.
+with tempfile.TemporaryDirectory() as out:
+    deck = os.path.join(out, "grey.toml")
+    open(deck, "w").write("[grid]\ncells = [10]\nlower = [0]\nupper = [1]\n[frequency]\nedges = [1, 2, 3]\n"
+                          "[[region]]\nsigma_a = 1.0\n[boundary]\nxmin = { temperature = 1, emissivity = [0.3, 0.6] }\n"
+                          "[output]\nprobes = [[0.5]]\n")
+    done = subprocess.run([exe, "study", deck, "--refine", "frequency", "--levels", "2", "--out",
+                           os.path.join(out, "s"), "--quiet"], capture_output=True, text=True)
+    assert done.returncode == 1 and "emissivity is a list per bin" in done.stderr, done.stderr
+
 # Frequency levels replace the deck's [frequency] table with edges, so a deck that gives
 # min/max/bins refines (and coarsens) too.
 shift = os.path.join(os.path.dirname(examples), "..", "tests", "mms", "mms_frequency_shift.toml")

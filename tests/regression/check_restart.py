@@ -10,6 +10,7 @@ checksum was recomputed (its validation).
 Usage: check_restart.py ORDINATE
 """
 import filecmp
+import json
 import os
 import shutil
 import struct
@@ -72,6 +73,13 @@ with tempfile.TemporaryDirectory() as work:
     again = subprocess.run([exe, "run", deck, "--restart", parts, "--threads", "2"], capture_output=True, text=True)
     expect("the restart converges", again.returncode == 0, again.stderr.strip()[-300:])
     print("  " + next((line for line in again.stdout.splitlines() if line.startswith("restart:")), "no restart line"))
+    # The restarted process's timing is its own: its sweeps within its solve, per step over
+    # the steps it took (not the whole run's).
+    t = json.load(open(os.path.join(parts, "summary.json")))["timing"]
+    steps_taken = 800 - json.load(open(os.path.join(parts, "summary.json")))["time"]["restarted_from_step"]
+    expect("the restart's sweeps and DSA lie within its own solve",
+           t["sweep_seconds"] + t["dsa_seconds"] <= t["solve_seconds"] * (1 + 1e-9) and
+           abs(t["solve_seconds_per_step"] * steps_taken - t["solve_seconds"]) <= 1e-9 * t["solve_seconds"], str(t))
     for name in ("restart_0016.vti", "restart.pvd", "restart_probe_series.csv", "restart_probe_spectra.csv"):
         same = os.path.exists(os.path.join(parts, name)) and filecmp.cmp(os.path.join(whole, name),
                                                                           os.path.join(parts, name), shallow=False)

@@ -3,7 +3,9 @@
 checkpoint reproduces the uninterrupted run bitwise: the final .vti, the probe series
 and the spectra are the same bytes. The deck exercises every piece of state a restart
 must carry: BDF2 (two time levels), a time-dependent index (frequency shift between
-bins), scattering solved by GMRES, a time-dependent source, probes.
+bins), scattering solved by GMRES, a time-dependent source, probes, and reflective
+faces on both sides of y, whose inflow is lagged between passes (also bitwise without
+scattering, tried by hand: the boundary store need not be checkpointed).
 A restart with other --set options or without a checkpoint is refused (exit 1), and so
 is a checkpoint with one flipped bit (its checksum) or with a step outside the run whose
 checksum was recomputed (its validation).
@@ -48,6 +50,9 @@ end = 8.0
 step = 0.01
 scheme = "bdf2"
 output_every = 50
+[boundary]
+ymin = "reflective"
+ymax = "reflective"
 [output]
 probes = [[0.5, 0.5]]
 checkpoint_every = 5

@@ -332,9 +332,10 @@ int finish(const RunArguments& args, const Simulation& sim, const SolveResult& r
            const io::RunTimings& timings, const io::TransientRecord* transient) {
   const int sweeps = transient ? transient->sweeps : result.sweeps;
   if (!args.quiet) {
+    const io::TimeSplit split = io::time_split(result, timings, transient);
     SolveResult all;
-    all.sweeps = io::time_split(result, timings, transient).sweep_count;
-    all.sweep_seconds = io::time_split(result, timings, transient).sweeps;
+    all.sweeps = split.sweep_count;
+    all.sweep_seconds = split.sweeps;
     std::printf("output: %s (grind time %.2f ns/unknown/sweep, imbalance %.2e)\n",
                 std::filesystem::absolute(dir).string().c_str(), io::grind_time_ns(all, sim.size()),
                 balance.relative_imbalance());
@@ -354,7 +355,6 @@ int finish(const RunArguments& args, const Simulation& sim, const SolveResult& r
     line += buf;
     // Where the time went: the run's whole set-up, solve (its sweeps, DSA and the rest)
     // and output.
-    const io::TimeSplit split = io::time_split(result, timings, transient);
     std::snprintf(
         buf, sizeof buf, ", %.3g s (set-up %.3g, sweeps %.3g, DSA %.3g, other %.3g, output %.3g)",
         timings.setup_seconds + timings.solve_seconds + timings.output_seconds,

@@ -11,7 +11,6 @@ double WallMap::total(const std::vector<double>& per_cell) const {
 std::vector<WallMap> wall_maps(const SolveResult& result, const mesh::StructuredGrid& grid,
                                const BoundaryConditions& boundaries, std::size_t bins) {
   std::vector<WallMap> maps;
-  const auto n = grid.cell_counts();
   for (int f = 0; f < 2 * grid.dimension(); ++f) {
     const FaceCurrents& face = result.faces[static_cast<std::size_t>(f)];
     if (boundaries.kind(f) == FaceKind::periodic || face.inflow_map.empty()) continue;
@@ -32,17 +31,7 @@ std::vector<WallMap> wall_maps(const SolveResult& result, const mesh::Structured
         m.emitted[i] += out - reflected * in;
       }
     }
-    // Face cells in the sweep's order: x faces [k][j], y faces [k][i], z faces [j][i].
-    const int u = axis == 0 ? 1 : 0, v = axis == 2 ? 1 : 2;
-    const double plane = f % 2 ? grid.upper(axis) : grid.lower(axis);
-    for (std::size_t b = 0; b < n[static_cast<std::size_t>(v)]; ++b)
-      for (std::size_t a = 0; a < n[static_cast<std::size_t>(u)]; ++a) {
-        std::size_t ijk[3] = {0, 0, 0};
-        ijk[u] = a, ijk[v] = b;
-        glm::dvec3 p = grid.cell_center(ijk[0], ijk[1], ijk[2]);
-        p[axis] = plane;
-        m.centres.push_back(p);
-      }
+    m.centres = BoundaryConditions::face_cell_centres(grid, f);
     maps.push_back(std::move(m));
   }
   return maps;

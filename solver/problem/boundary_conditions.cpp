@@ -17,6 +17,24 @@ std::size_t BoundaryConditions::face_cells(const mesh::StructuredGrid& grid, int
   return grid.cell_count() / grid.cells(axis);
 }
 
+std::vector<glm::dvec3> BoundaryConditions::face_cell_centres(const mesh::StructuredGrid& grid,
+                                                              int face) {
+  const int axis = face / 2, u = axis == 0 ? 1 : 0, v = axis == 2 ? 1 : 2;
+  const auto n = grid.cell_counts();
+  const double plane = face % 2 ? grid.upper(axis) : grid.lower(axis);
+  std::vector<glm::dvec3> centres;
+  centres.reserve(face_cells(grid, axis));
+  for (std::size_t b = 0; b < n[static_cast<std::size_t>(v)]; ++b)
+    for (std::size_t a = 0; a < n[static_cast<std::size_t>(u)]; ++a) {
+      std::size_t ijk[3] = {0, 0, 0};
+      ijk[u] = a, ijk[v] = b;
+      glm::dvec3 p = grid.cell_center(ijk[0], ijk[1], ijk[2]);
+      p[axis] = plane;
+      centres.push_back(p);
+    }
+  return centres;
+}
+
 BoundaryConditions::BoundaryConditions(const Scene& scene, const mesh::StructuredGrid& grid,
                                        const quadrature::ProductQuadrature& quadrature,
                                        const FrequencyBins& bins,
@@ -87,31 +105,24 @@ void BoundaryConditions::evaluate_along_face(int f, const Scene& scene,
                                              const FrequencyBins& bins) {
   const BoundarySpec& s = specs_[f];
   FieldEvaluator eval(*s.varying);
-  const int axis = f / 2, u = axis == 0 ? 1 : 0, v = axis == 2 ? 1 : 2;
-  const auto n = grid.cell_counts();
-  const double plane = f % 2 ? grid.upper(axis) : grid.lower(axis);
+  const std::vector<glm::dvec3> centres = face_cell_centres(grid, f);
   std::vector<double>& out = along_face_[f];
   out.assign(bins.count() * face_cells_[f], 0.0);
-  std::size_t i = 0;  // face cells in the sweep's order: x faces [k][j], y [k][i], z [j][i]
-  for (std::size_t b = 0; b < n[static_cast<std::size_t>(v)]; ++b)
-    for (std::size_t a = 0; a < n[static_cast<std::size_t>(u)]; ++a, ++i) {
-      std::size_t ijk[3] = {0, 0, 0};
-      ijk[u] = a, ijk[v] = b;
-      glm::dvec3 p = grid.cell_center(ijk[0], ijk[1], ijk[2]);
-      p[axis] = plane;
-      for (std::size_t g = 0; g < bins.count(); ++g) {
-        const double value = eval(p, bins.center(g));
-        if (!std::isfinite(value) || value < 0.0)
-          throw MaterialError(s.varying->origin + ": value " + std::to_string(value) + " at (" +
-                              std::to_string(p.x) + ", " + std::to_string(p.y) + ", " +
-                              std::to_string(p.z) + ") must be finite and >= 0");
-        out[g * face_cells_[f] + i] =
-            s.kind == FaceKind::beam ? value * bins.width(g)
-            : s.temperature          ? s.emissivity_of(g) *
-                                  planck_bin(bins.edges[g], bins.edges[g + 1], value, scene.units)
-                            : value * bins.width(g);
-      }
+  for (std::size_t i = 0; i < centres.size(); ++i) {
+    const glm::dvec3& p = centres[i];
+    for (std::size_t g = 0; g < bins.count(); ++g) {
+      const double value = eval(p, bins.center(g));
+      if (!std::isfinite(value) || value < 0.0)
+        throw MaterialError(s.varying->origin + ": value " + std::to_string(value) + " at (" +
+                            std::to_string(p.x) + ", " + std::to_string(p.y) + ", " +
+                            std::to_string(p.z) + ") must be finite and >= 0");
+      // A temperature gives e B over the bin; a radiance or a beam's flux its value dnu.
+      out[g * face_cells_[f] + i] =
+          s.temperature ? s.emissivity_of(g) *
+                              planck_bin(bins.edges[g], bins.edges[g + 1], value, scene.units)
+                        : value * bins.width(g);
     }
+  }
 }
 
 void BoundaryConditions::build_beam(int f, const mesh::StructuredGrid& grid) {

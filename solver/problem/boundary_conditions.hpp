@@ -43,6 +43,10 @@ class BoundaryConditions {
                      const std::array<std::vector<double>, 6>& wall_eta);
 
   static std::size_t face_cells(const mesh::StructuredGrid& grid, int axis);
+  /// The centre of each face cell of `face` on the face itself, in the sweep's order (x
+  /// faces [k][j], y faces [k][i], z faces [j][i]): where face values are evaluated and
+  /// wall maps placed.
+  static std::vector<glm::dvec3> face_cell_centres(const mesh::StructuredGrid& grid, int face);
 
   /// Fills `values` with ordinate d's inflow through `face` in bin `bin`. Homogeneous:
   /// isotropic and beam faces give nothing (the error equations of the iterations), a

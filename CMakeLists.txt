@@ -11,6 +11,15 @@ set(CMAKE_EXPORT_COMPILE_COMMANDS ON)
 
 option(ORDINATE_BUILD_TESTS "Build the test suite" ON)
 option(ORDINATE_BUILD_BENCHMARKS "Build ordinate-bench" ON)
+option(ORDINATE_BUILD_PYTHON "Build the Python module (build/python/ordinate)" ON)
+if(ORDINATE_SANITIZE)
+  # A sanitized module would need the sanitizer runtime preloaded into Python.
+  set(ORDINATE_BUILD_PYTHON OFF)
+endif()
+if(ORDINATE_BUILD_PYTHON)
+  # The libraries go into the Python module, a shared object, as well as the programs.
+  set(CMAKE_POSITION_INDEPENDENT_CODE ON)
+endif()
 
 find_package(OpenMP REQUIRED)
 find_package(glm REQUIRED)

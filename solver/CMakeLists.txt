@@ -7,6 +7,7 @@
 #   core     -> terms, sweep, linear, rays, problem  the solver, its iterations, DSA, time steps
 #   io       -> core                    decks in, files out
 #   app      -> io                      the commands
+#   python   -> app                     the Python module over the commands
 # A call into a folder above fails to link (static libraries resolve in this order), and
 # the folder_layers test refuses an include against it (scripts/check-layers).
 set(ordinate_libraries_private muparser::muparser ordinate_warnings)
@@ -105,3 +106,10 @@ target_link_libraries(ordinate PRIVATE ordinate_app ordinate_process_allocator C
                       ordinate_warnings)
 target_compile_definitions(ordinate PRIVATE ORDINATE_VERSION="${PROJECT_VERSION}")
 set_target_properties(ordinate PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${PROJECT_BINARY_DIR})
+
+install(TARGETS ordinate RUNTIME DESTINATION bin)
+
+# The Python module over the commands (solver/python).
+if(ORDINATE_BUILD_PYTHON)
+  add_subdirectory(python)
+endif()

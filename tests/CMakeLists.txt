@@ -171,3 +171,15 @@ set_tests_properties(timing_accounts PROPERTIES LABELS regression)
 add_test(NAME image_arrays COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/regression/check_image_arrays.py
          $<TARGET_FILE:ordinate>)
 set_tests_properties(image_arrays PROPERTIES LABELS regression)
+
+# The Python module (solver/python) against the command line, and the scan example.
+if(ORDINATE_BUILD_PYTHON)
+  set(ordinate_python_env PYTHONPATH=${PROJECT_BINARY_DIR}/python ORDINATE_EXE=$<TARGET_FILE:ordinate>
+      ORDINATE_SOURCE=${PROJECT_SOURCE_DIR})
+  add_test(NAME python_module COMMAND /usr/bin/python3 -m pytest -q -p no:cacheprovider
+           ${CMAKE_CURRENT_SOURCE_DIR}/python)
+  set_tests_properties(python_module PROPERTIES LABELS python ENVIRONMENT "${ordinate_python_env}")
+  add_test(NAME python_scan_example COMMAND /usr/bin/python3
+           ${PROJECT_SOURCE_DIR}/examples/python/scan_slab.py --out ${CMAKE_CURRENT_BINARY_DIR}/python_scan)
+  set_tests_properties(python_scan_example PROPERTIES LABELS python ENVIRONMENT "${ordinate_python_env}")
+endif()

@@ -212,9 +212,39 @@ static int check_in_slabs(const RunArguments& args, const Scene& scene, const Me
   return 0;
 }
 
+CheckedPlan plan_of(const RunArguments& args) {
+  Scene scene = read_scene(args);
+  const int threads = thread_count(args.threads);
+  check_least_memory(scene, memory_bounds(scene, threads));
+  apply_order_choice(scene, threads);
+  const Simulation sim(scene, threads);
+  sim.check_fields_over_time(kTimeSamples);
+  CheckedPlan plan;
+  plan.name = sim.scene().name;
+  plan.dimension = sim.scene().dimension;
+  plan.threads = sim.options().threads;
+  plan.size = sim.size();
+  plan.effects = sim.effects();
+  plan.beams = sim.beams();
+  plan.warnings = sim.warnings();
+  plan.refusal = memory_refusal(sim);
+  if (plan.refusal.empty()) {
+    const TimeStepper::Steps steps =
+        scene.time.transient ? TimeStepper::steps_of(sim) : TimeStepper::Steps{1, 0.0};
+    const CostEstimate e =
+        estimate_cost(sim.scene(), plan.threads, plan.size.unknowns(), steps.count, steps.length);
+    plan.estimated_seconds = e.seconds;
+    plan.grind_ns = e.grind_ns;
+    plan.sweeps = e.sweeps;
+    plan.solves = e.solves;
+    plan.pilot_converged = e.pilot_converged;
+  }
+  return plan;
+}
+
 int check_command(const RunArguments& args) {
   try {
-    Scene scene = io::read_deck(args.deck, args.overrides);
+    Scene scene = read_scene(args);
     const int threads = thread_count(args.threads);
     const MemoryBounds bounds = memory_bounds(scene, threads);
     check_least_memory(scene, bounds);

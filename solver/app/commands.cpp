@@ -54,6 +54,18 @@ int thread_count(int requested) {
   return requested > 0 ? requested : omp_get_max_threads();
 }
 
+Scene read_scene(const RunArguments& args) {
+  return args.deck_text.empty() ? io::read_deck(args.deck, args.overrides)
+                                : io::read_deck_text(args.deck_text, args.deck, args.overrides);
+}
+
+void report_failure(const RunArguments& args, const std::string& message) {
+  if (args.failure)
+    *args.failure = message;
+  else
+    std::fprintf(stderr, "error: %s\n", message.c_str());
+}
+
 namespace {
 
 int run_steady(const RunArguments& args, Simulation& sim, io::RunTimings timings) {
@@ -374,7 +386,7 @@ int run_command(const RunArguments& args) {
   const auto t_setup = Clock::now();
   std::unique_ptr<Simulation> sim;
   try {
-    Scene scene = io::read_deck(args.deck, args.overrides);
+    Scene scene = read_scene(args);
     const int threads = thread_count(args.threads);
     check_least_memory(scene, memory_bounds(scene, threads));
     apply_order_choice(scene, threads);
@@ -382,13 +394,13 @@ int run_command(const RunArguments& args) {
     sim->check_fields_over_time(kTimeSamples);
     check_memory(*sim);
   } catch (const io::DeckError& e) {
-    std::fprintf(stderr, "error: %s\n", e.what());
+    report_failure(args, e.what());
     return 1;
   } catch (const MaterialError& e) {
-    std::fprintf(stderr, "error: %s\n", e.what());
+    report_failure(args, e.what());
     return 1;
   } catch (const std::exception& e) {
-    std::fprintf(stderr, "error: %s: %s\n", args.deck.c_str(), e.what());
+    report_failure(args, args.deck + ": " + e.what());
     return 1;
   }
   try {
@@ -409,7 +421,7 @@ int run_command(const RunArguments& args) {
         decomposition = linear::decompose(scene.dimension, scene.cells, scene.process_grid,
                                           scene.process_grid_where);
       } catch (const std::invalid_argument& e) {
-        std::fprintf(stderr, "error: %s\n", e.what());
+        report_failure(args, e.what());
         return 1;
       }
       check_distributable(*sim, *decomposition);
@@ -417,16 +429,16 @@ int run_command(const RunArguments& args) {
     return sim->scene().time.transient ? run_transient(args, *sim, timings)
                                        : run_steady(args, *sim, timings);
   } catch (const OutputRefused& e) {
-    std::fprintf(stderr, "error: %s\n", e.what());
+    report_failure(args, e.what());
     return 1;
   } catch (const RestartRefused& e) {
-    std::fprintf(stderr, "error: %s\n", e.what());
+    report_failure(args, e.what());
     return 1;
   } catch (const DistributedRefused& e) {
-    std::fprintf(stderr, "error: %s: %s\n", args.deck.c_str(), e.what());
+    report_failure(args, args.deck + ": " + e.what());
     return 1;
   } catch (const std::exception& e) {
-    std::fprintf(stderr, "error: %s: %s\n", args.deck.c_str(), e.what());
+    report_failure(args, args.deck + ": " + e.what());
     // One rank's failure mid-run would leave the others waiting on it.
     if (linear::rank_count() > 1) linear::abort_all_ranks(3);
     return 3;

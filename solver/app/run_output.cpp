@@ -370,15 +370,14 @@ int finish(const RunArguments& args, const Simulation& sim, const SolveResult& r
     std::printf("%s\n", line.c_str());
   }
   if (result.input_invalid) {  // the deck's fault, found mid-run: a deck error with partial output
-    std::fprintf(stderr,
-                 "error: %s (output up to the last completed step written, summary labelled "
-                 "input_invalid)\n",
-                 result.diagnosis.c_str());
+    report_failure(args, result.diagnosis +
+                             " (output up to the last completed step written, summary labelled "
+                             "input_invalid)");
     return 1;
   }
   if (!result.converged) {
-    std::fprintf(stderr, "error: %s: %s (output written, labelled unconverged)\n",
-                 args.deck.c_str(), result.diagnosis.c_str());
+    report_failure(args,
+                   args.deck + ": " + result.diagnosis + " (output written, labelled unconverged)");
     return 2;
   }
   return 0;

@@ -327,11 +327,13 @@ void FirstCollision::compute(int threads, bool across_ranks) {
     const double sign = f % 2 == 0 ? -1.0 : 1.0;
     const std::size_t nb = grid_.cells(b), ne = grid_.cells(e);
     targets_ += nb * ne;
-    std::vector<double> per_bin(bins_, 0.0);
+    // Each face point's current in its own slot, summed in order afterwards: the same
+    // bits whatever thread traced which point.
+    std::vector<double> current(nb * ne * bins_, 0.0), per_bin(bins_, 0.0);
 #pragma omp parallel num_threads(threads)
     {
-      std::vector<double> local(bins_ * K), sum(bins_, 0.0);
-#pragma omp for schedule(dynamic, 16) nowait
+      std::vector<double> local(bins_ * K);
+#pragma omp for schedule(dynamic, 16)
       for (std::size_t n = 0; n < nb * ne; ++n) {
         if (n % parts != part || stop_requested()) continue;
         glm::dvec3 x;
@@ -342,11 +344,11 @@ void FirstCollision::compute(int threads, bool across_ranks) {
         integrator_.add_moments_at(x, tolerance_, local.data());
         add_beams_at(x, local.data(), f);
         for (std::size_t g = 0; g < bins_; ++g)
-          sum[g] += sign * local[g * K + 1 + static_cast<std::size_t>(a)];
+          current[n * bins_ + g] = sign * local[g * K + 1 + static_cast<std::size_t>(a)];
       }
-#pragma omp critical
-      for (std::size_t g = 0; g < bins_; ++g) per_bin[g] += sum[g];
     }
+    for (std::size_t n = 0; n < nb * ne; ++n)
+      for (std::size_t g = 0; g < bins_; ++g) per_bin[g] += current[n * bins_ + g];
     if (across_ranks) linear::sum_over_ranks(per_bin);
     for (std::size_t g = 0; g < bins_; ++g)
       outflow_[static_cast<std::size_t>(f)][g] = per_bin[g] * grid_.face_area(a);

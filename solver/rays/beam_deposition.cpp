@@ -105,6 +105,14 @@ BeamDeposition::Deposit BeamDeposition::deposit(int k, int threads) const {
   Deposit out;
   out.moments.assign(nb * nc * kMoments, 0.0);
   for (auto& f : out.outflow) f.assign(nb, 0.0);
+  // Each thread's deposit kept apart and added in thread order afterwards, the rays dealt
+  // round-robin in small chunks (balanced enough, and the same rays per thread every
+  // run): a run repeats bit for bit, which a dynamic schedule and a critical sum lose.
+  struct Partial {
+    std::vector<double> moments;
+    std::array<std::vector<double>, 6> outflow;
+  };
+  std::vector<Partial> partial(static_cast<std::size_t>(std::max(threads, 1)));
 #pragma omp parallel num_threads(threads)
   {
     std::vector<std::unique_ptr<PointIndex>> index;
@@ -114,10 +122,13 @@ BeamDeposition::Deposit BeamDeposition::deposit(int k, int threads) const {
           index_scene_, 0.5 * (scene_.frequency_edges[p] + scene_.frequency_edges[p + 1])));
       tracer.push_back(std::make_unique<RayTracer>(grid_, *index.back(), faces));
     }
-    std::vector<double> moments(nb * nc * kMoments, 0.0), power(nb);
-    std::array<std::vector<double>, 6> outflow;
+    Partial& mine = partial[static_cast<std::size_t>(omp_get_thread_num())];
+    std::vector<double>& moments = mine.moments;
+    std::array<std::vector<double>, 6>& outflow = mine.outflow;
+    moments.assign(nb * nc * kMoments, 0.0);
     for (auto& f : outflow) f.assign(nb, 0.0);
-#pragma omp for schedule(dynamic, 8)
+    std::vector<double> power(nb);
+#pragma omp for schedule(static, 4)
     for (std::size_t n = 0; n < rays.size(); ++n) {
       if (stop_requested()) continue;  // interrupted: the solve that follows says so
       const BeamRay& ray = rays[n];
@@ -147,12 +158,12 @@ BeamDeposition::Deposit BeamDeposition::deposit(int k, int threads) const {
             outflow[static_cast<std::size_t>(end.face)][g] += power[g];
       }
     }
-#pragma omp critical
-    {
-      for (std::size_t i = 0; i < moments.size(); ++i) out.moments[i] += moments[i];
-      for (std::size_t f = 0; f < 6; ++f)
-        for (std::size_t g = 0; g < nb; ++g) out.outflow[f][g] += outflow[f][g];
-    }
+  }
+  for (const Partial& p : partial) {
+    if (p.moments.empty()) continue;  // a thread the runtime did not start
+    for (std::size_t i = 0; i < p.moments.size(); ++i) out.moments[i] += p.moments[i];
+    for (std::size_t f = 0; f < 6; ++f)
+      for (std::size_t g = 0; g < nb; ++g) out.outflow[f][g] += p.outflow[f][g];
   }
   out.rays = rays.size() * paths;
   return out;

@@ -81,7 +81,7 @@ add_dependencies(ordinate_build_id ordinate_build_id_source)
 target_include_directories(ordinate_build_id PUBLIC ${PROJECT_SOURCE_DIR})
 
 # Decks in, files out.
-add_library(ordinate_io io/deck_reader.cpp io/deck_sections.cpp io/deck_fields.cpp io/atomic_file.cpp io/csv_writer.cpp io/checkpoint.cpp io/json_writer.cpp io/vtk_writer.cpp io/camera_writer.cpp io/summary_writer.cpp)
+add_library(ordinate_io io/deck_reader.cpp io/deck_sections.cpp io/deck_fields.cpp io/image_arrays.cpp io/atomic_file.cpp io/csv_writer.cpp io/checkpoint.cpp io/json_writer.cpp io/vtk_writer.cpp io/camera_writer.cpp io/summary_writer.cpp)
 target_link_libraries(ordinate_io PUBLIC ordinate_core ordinate_build_id nlohmann_json::nlohmann_json PRIVATE tomlplusplus::tomlplusplus muparser::muparser
                       ${VTK_LIBRARIES} ordinate_warnings)
 target_compile_definitions(ordinate_io PRIVATE ORDINATE_VERSION="${PROJECT_VERSION}")

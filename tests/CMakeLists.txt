@@ -101,6 +101,16 @@ target_link_libraries(deck_fuzz PRIVATE ordinate_io ordinate_warnings)
 add_test(NAME deck_fuzz COMMAND deck_fuzz --inputs 20000 --seed 1 ${PROJECT_SOURCE_DIR}/examples
          ${PROJECT_SOURCE_DIR}/tests/regression/decks ${PROJECT_SOURCE_DIR}/tests/bench)
 set_tests_properties(deck_fuzz PROPERTIES LABELS reliability TIMEOUT 600)
+# The same for checkpoints and field images (tests/fuzz/file_fuzz.cpp), each in its own
+# scratch directory under the build.
+add_executable(file_fuzz fuzz/file_fuzz.cpp)
+target_link_libraries(file_fuzz PRIVATE ordinate_io ${VTK_LIBRARIES} ordinate_warnings)
+vtk_module_autoinit(TARGETS file_fuzz MODULES ${VTK_LIBRARIES})
+foreach(kind checkpoint image)
+  add_test(NAME file_fuzz_${kind} COMMAND file_fuzz ${kind} --inputs 20000 --seed 1
+           ${CMAKE_CURRENT_BINARY_DIR})
+  set_tests_properties(file_fuzz_${kind} PROPERTIES LABELS reliability TIMEOUT 600)
+endforeach()
 
 # Refraction's G against exact curved rays (scripts/reference/curved_rays.py).
 add_test(NAME curved_rays COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/regression/check_curved_rays.py

@@ -219,6 +219,15 @@ std::vector<std::string> resume_transient(const RunArguments& args, const Simula
   } catch (const std::runtime_error& e) {
     throw RestartRefused(args.restart_dir + ": " + e.what());
   }
+  // The levels written before the checkpoint stay listed in the .pvd: each must still be
+  // there, or the continued run's .pvd would point at nothing.
+  for (const auto& level : c.pvd)
+    if (std::error_code ec; !std::filesystem::is_regular_file(
+            std::filesystem::path(args.restart_dir) / level.second, ec))
+      throw RestartRefused(args.restart_dir + ": the checkpoint lists the time level " +
+                           level.second +
+                           ", which is no longer there; restore it, or run afresh without "
+                           "--restart");
   const int from = c.state.step;
   if (distributed) {  // each rank continues its block
     c.state.psi = block->block_of(c.state.psi, 1);

@@ -1,5 +1,7 @@
 #include <muParser.h>
+#include <vtkCallbackCommand.h>
 #include <vtkCellData.h>
+#include <vtkCommand.h>
 #include <vtkDataArray.h>
 #include <vtkDataArraySelection.h>
 #include <vtkImageData.h>
@@ -16,6 +18,7 @@
 #include <optional>
 
 #include "solver/io/deck_table.hpp"
+#include "solver/io/image_arrays.hpp"
 
 // Field values of a deck: numbers, expressions (muparser) and images (VTK .vti).
 
@@ -159,7 +162,7 @@ void check_ascii_arrays(const std::filesystem::path& path, std::size_t extent_at
 }
 
 /// Reads the image's WholeExtent from its XML header and refuses one that is malformed
-/// or larger than kMaxImagePoints, and its geometry and ASCII arrays, before VTK sees the
+/// or larger than kMaxImagePoints, and its geometry, ASCII and binary arrays, before VTK sees the
 /// file.
 template <class Fail>
 void check_image_header(const std::filesystem::path& path, Fail&& fail) {
@@ -184,6 +187,7 @@ void check_image_header(const std::filesystem::path& path, Fail&& fail) {
          std::to_string(static_cast<long long>(kMaxImagePoints)));
   check_image_geometry(path, head, fail);
   check_ascii_arrays(path, at, fail);
+  if (const std::string why = binary_array_problem(path); !why.empty()) fail(why);
 }
 
 /// { vti = "file.vti", array = "name", sampling = "nearest" | "trilinear" }: an image's
@@ -237,10 +241,18 @@ std::shared_ptr<const SampledField> sampled_field(const TableReader& r, const to
   cell_arrays->DisableAllArrays();
   point_arrays->DisableAllArrays();
   (in_cells ? cell_arrays : point_arrays)->EnableArray(name.c_str());
+  // VTK's reader reports a damaged array (a bad zlib block, short base64) as an error
+  // event and carries on with what it has: that is a refusal here, not a field.
+  bool error_seen = false;
+  vtkNew<vtkCallbackCommand> on_error;
+  on_error->SetClientData(&error_seen);
+  on_error->SetCallback(
+      [](vtkObject*, unsigned long, void* seen, void*) { *static_cast<bool*>(seen) = true; });
+  reader->AddObserver(vtkCommand::ErrorEvent, on_error);
   reader->Update();
   vtkImageData* image = reader->GetOutput();
-  if (!image || image->GetNumberOfPoints() == 0)
-    fail_image(vti, "vti", "cannot read " + path.string() + " as image data");
+  if (error_seen || !image || image->GetNumberOfPoints() == 0)
+    fail_image(vti, "vti", "cannot read " + path.string() + " as image data (VTK's reader failed)");
   vtkDataArray* cells = image->GetCellData()->GetArray(name.c_str());
   vtkDataArray* points = cells ? nullptr : image->GetPointData()->GetArray(name.c_str());
   vtkDataArray* array = cells ? cells : points;

@@ -130,4 +130,18 @@ with tempfile.TemporaryDirectory() as work:
     crafted = restart_tampered("crafted", step_beyond_the_run)
     expect("a crafted step beyond the run is refused",
            crafted.returncode == 1 and "is outside 1..800" in crafted.stderr, crafted.stderr.strip()[-200:])
+
+    # A time level the checkpoint lists, deleted before the restart: refused, not a .pvd
+    # that points at nothing.
+    missing = os.path.join(work, "missing")
+    shutil.copytree(parts, missing)
+    first_level = os.path.join(missing, "restart_0000.vti")
+    expect("the interrupted run wrote its first level", os.path.exists(first_level))
+    os.remove(first_level)
+    gone = subprocess.run([exe, "run", deck, "--restart", missing, "--threads", "2"],
+                          capture_output=True, text=True)
+    expect("a restart whose listed level is gone is refused",
+           gone.returncode == 1 and "restart_0000.vti, which is no longer there" in gone.stderr,
+           gone.stderr.strip()[-200:])
+    expect("and writes nothing", not os.path.exists(first_level))
 finish()

@@ -3,6 +3,8 @@
 
 #include <gtest/gtest.h>
 
+#include <algorithm>
+#include <cstdint>
 #include <filesystem>
 #include <fstream>
 
@@ -325,6 +327,74 @@ TEST(DeckReader, ImageInputsWithBadGeometryOrTooFewValuesAreRefusedBeforeVtkRead
     else
       EXPECT_NE(msg.find(c.expected), std::string::npos) << msg;
     std::filesystem::remove(image);
+  }
+  std::filesystem::remove(deck);
+}
+
+/// Base64 of `bytes`, as VTK's binary arrays carry them.
+std::string base64(const std::string& bytes) {
+  static const char* digits = "ABCDEFGHIJKLMNOPQRSTUVWXYZabcdefghijklmnopqrstuvwxyz0123456789+/";
+  std::string out;
+  for (std::size_t i = 0; i < bytes.size(); i += 3) {
+    std::uint32_t v = 0;
+    const std::size_t n = std::min<std::size_t>(3, bytes.size() - i);
+    for (std::size_t k = 0; k < 3; ++k)
+      v = (v << 8) | (k < n ? static_cast<unsigned char>(bytes[i + k]) : 0u);
+    for (std::size_t k = 0; k < 4; ++k) out += k <= n ? digits[(v >> (18 - 6 * k)) & 63] : '=';
+  }
+  return out;
+}
+
+template <class T>
+std::string bytes_of(std::initializer_list<T> values) {
+  std::string out;
+  for (T v : values) out.append(reinterpret_cast<const char*>(&v), sizeof v);
+  return out;
+}
+
+TEST(DeckReader, BinaryImageArraysMustStateTheBytesTheirExtentNeeds) {
+  // VTK allocates and loops by the sizes a binary array states: one edited word made a
+  // tiny file claim 2^31 zlib blocks, a hang (issue 32; found by file_fuzz).
+  const std::string deck = write_temp_deck(
+      "[problem]\nname = \"t\"\n[grid]\ncells = [4, 4]\nlower = [0.0, 0.0]\nupper = [1.0, 1.0]\n"
+      "[[region]]\nsigma_a = 1.0\neta = { vti = \"image_test.vti\" }\n");
+  const std::string values = bytes_of<double>({1.5, 1.5, 1.5, 1.5});  // 2 x 2 cells
+  struct Case {
+    std::string compressor, payload, expected;
+  };
+  for (const Case& c : {
+           Case{"", base64(bytes_of<std::uint32_t>({32}) + values), ""},
+           Case{"", base64(bytes_of<std::uint32_t>({64}) + values),
+                "states 64 bytes where its extent needs 32"},
+           Case{"", base64(bytes_of<std::uint32_t>({32}) + values.substr(0, 16)),
+                "ends before its 32 bytes"},
+           Case{" compressor=\"vtkZLibDataCompressor\"",
+                base64(bytes_of<std::uint32_t>({0x80000000u, 32768, 0})),
+                "impossible compression header"},
+           Case{" compressor=\"vtkZLibDataCompressor\"",
+                base64(bytes_of<std::uint32_t>({1, 32768, 16, 12})) + base64("0123456789ab"),
+                "holds 16 bytes where its extent needs 32"},
+       }) {
+    const std::string path =
+        (std::filesystem::path(deck).parent_path() / "image_test.vti").string();
+    std::ofstream(path) << "<?xml version=\"1.0\"?>\n<VTKFile type=\"ImageData\" version=\"1.0\""
+                        << c.compressor << ">\n"
+                        << "<ImageData WholeExtent=\"0 2 0 2 0 0\" Origin=\"0 0 0\" "
+                           "Spacing=\"0.5 0.5 1\">\n<Piece Extent=\"0 2 0 2 0 0\"><CellData>\n"
+                        << "<DataArray type=\"Float64\" Name=\"eta\" format=\"binary\">"
+                        << c.payload
+                        << "</DataArray>\n</CellData></Piece>\n</ImageData>\n</VTKFile>\n";
+    std::string msg = "no error";
+    try {
+      read_deck(deck);
+    } catch (const DeckError& e) {
+      msg = e.what();
+    }
+    if (c.expected.empty())
+      EXPECT_EQ(msg, "no error");
+    else
+      EXPECT_NE(msg.find(c.expected), std::string::npos) << msg;
+    std::filesystem::remove(path);
   }
   std::filesystem::remove(deck);
 }

@@ -82,6 +82,7 @@ class Reader {
  private:
   void take(void* p, std::size_t n) {
     if (n > in_.size() - at_) fail("truncated");
+    if (n == 0) return;  // an empty vector's data() may be null: no memcpy from or to it
     std::memcpy(p, in_.data() + at_, n);
     at_ += n;
   }
@@ -231,6 +232,12 @@ Checkpoint read_checkpoint(const std::filesystem::path& file) {
   c.state.psi_previous = r.values<double>();
   c.record.output_times = r.values<double>();
   c.record.history = r.values<StepSummary>();
+  for (const StepSummary& h : c.record.history) {
+    // A bool holds 0 or 1; any other byte there is a damaged record (and reading it UB).
+    unsigned char flag = 0;
+    std::memcpy(&flag, &h.converged, 1);
+    if (flag > 1) r.fail("its step records are damaged");
+  }
   c.record.sweep_seconds = r.value<double>();
   c.record.dsa_seconds = r.value<double>();
   c.record.sweeps = r.value<int>();

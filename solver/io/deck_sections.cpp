@@ -33,7 +33,8 @@ void read_problem(const toml::table& root, const DeckContext& file, Scene& s) {
 void read_grid(const toml::table& root, const DeckContext& file, Scene& s) {
   if (!root.contains("grid")) throw DeckError(file.path + ":1: missing table [grid]");
   TableReader r(subtable(root, "grid", file), "grid.", file);
-  r.allow_only({"cells", "lower", "upper"});
+  r.allow_only({"cells", "lower", "upper", "volume_fractions"});
+  s.volume_fractions = r.boolean("volume_fractions", true);
   const toml::node* cn = r.get("cells");
   if (!cn) r.fail_table("missing key 'cells'");
   auto arr = cn->as_array();

@@ -79,42 +79,60 @@ void check_value(double v, const FieldSpec& spec, const glm::dvec3& p, double nu
                       (non_negative ? " must be finite and >= 0" : " must be finite"));
 }
 
+/// Calls fn(cell, point, fraction) for every cell the region covers: by the fraction of
+/// the cell inside its shape (fields evaluated at the centroid of that part) where
+/// `fractions`, else wholly where the shape holds the cell centre.
 template <class CellFn>
-void for_region_cells(const RegionSpec& region, const mesh::StructuredGrid& grid, CellFn fn) {
+void for_region_cells(const RegionSpec& region, const mesh::StructuredGrid& grid, bool fractions,
+                      CellFn fn) {
+  const int dim = grid.dimension();
+  glm::dvec3 half{0.0};
+  for (int a = 0; a < dim; ++a) half[a] = 0.5 * grid.spacing(a);
   for (std::size_t k = 0; k < grid.cells(2); ++k)
     for (std::size_t j = 0; j < grid.cells(1); ++j)
       for (std::size_t i = 0; i < grid.cells(0); ++i) {
         const glm::dvec3 p = grid.cell_center(i, j, k);
-        if (region.shape.contains(p, grid.dimension())) fn(grid.index(i, j, k), p);
+        if (!fractions) {
+          if (region.shape.contains(p, dim)) fn(grid.index(i, j, k), p, 1.0);
+          continue;
+        }
+        const ShapeSpec::Share share = region.shape.share_of_cell(p - half, p + half, dim);
+        if (share.fraction > 0.0) fn(grid.index(i, j, k), share.centroid, share.fraction);
       }
 }
 
+/// A region's value v over the fraction f of a cell, the value under it over the rest.
+inline void mix(double& target, double v, double f) {
+  target = f == 1.0 ? v : (1.0 - f) * target + f * v;
+}
+
 void apply(const FieldSpec& spec, const RegionSpec& region, const mesh::StructuredGrid& grid,
-           const FrequencyBins& bins, FieldTarget target, double time) {
+           const FrequencyBins& bins, FieldTarget target, double time, bool fractions) {
   FieldEvaluator eval(spec, time);
   const std::size_t nc = grid.cell_count();
-  for_region_cells(region, grid, [&](std::size_t c, const glm::dvec3& p) {
+  for_region_cells(region, grid, fractions, [&](std::size_t c, const glm::dvec3& p, double f) {
     for (std::size_t g = 0; g < bins.count(); ++g) {
       const double v = eval(p, bins.center(g));
       check_value(v, spec, p, bins.center(g), target.non_negative);
-      target.values[g * nc + c] = target.times_width ? v * bins.width(g) : v;
+      mix(target.values[g * nc + c], target.times_width ? v * bins.width(g) : v, f);
     }
   });
 }
 
 void apply_directional(const FieldSpec& spec, const RegionSpec& region,
                        const mesh::StructuredGrid& grid, const FrequencyBins& bins,
-                       const quadrature::ProductQuadrature& quad, MaterialFields& m, double time) {
+                       const quadrature::ProductQuadrature& quad, MaterialFields& m, double time,
+                       bool fractions) {
   FieldEvaluator eval(spec, time);
   const std::size_t nc = grid.cell_count(), nd = quad.size();
   const PhaseShape shape{bins.count(), nd, nc};
-  for_region_cells(region, grid, [&](std::size_t c, const glm::dvec3& p) {
+  for_region_cells(region, grid, fractions, [&](std::size_t c, const glm::dvec3& p, double f) {
     for (std::size_t g = 0; g < bins.count(); ++g) {
-      m.source[g * nc + c] = 0.0;
+      mix(m.source[g * nc + c], 0.0, f);
       for (std::size_t d = 0; d < nd; ++d) {
         const double v = eval(p, bins.center(g), &quad[d]);
         check_value(v, spec, p, bins.center(g), false);
-        m.angular_source[shape.index(g, d, c)] = v * bins.width(g);
+        mix(m.angular_source[shape.index(g, d, c)], v * bins.width(g), f);
       }
     }
   });
@@ -124,21 +142,21 @@ void apply_directional(const FieldSpec& spec, const RegionSpec& region,
 /// the sphere per [bin][cell].
 void apply_per_direction(const FieldSpec& spec, const RegionSpec& region,
                          const mesh::StructuredGrid& grid, const FrequencyBins& bins,
-                         const quadrature::ProductQuadrature& quad, double time,
+                         const quadrature::ProductQuadrature& quad, double time, bool fractions,
                          std::vector<double>& per_direction, std::vector<double>& mean_out) {
   FieldEvaluator eval(spec, time);
   const std::size_t nd = quad.size(), nc = grid.cell_count();
   const PhaseShape shape{bins.count(), nd, nc};
-  for_region_cells(region, grid, [&](std::size_t c, const glm::dvec3& p) {
+  for_region_cells(region, grid, fractions, [&](std::size_t c, const glm::dvec3& p, double f) {
     for (std::size_t g = 0; g < bins.count(); ++g) {
       double mean = 0.0;
       for (std::size_t d = 0; d < nd; ++d) {
         const double v = eval(p, bins.center(g), &quad[d]);
         check_value(v, spec, p, bins.center(g), true);
-        per_direction[shape.index(g, d, c)] = v;
+        mix(per_direction[shape.index(g, d, c)], v, f);
         mean += quad[d].weight * v / (4.0 * std::numbers::pi);
       }
-      mean_out[g * nc + c] = mean;
+      mix(mean_out[g * nc + c], mean, f);
     }
   });
 }
@@ -153,7 +171,7 @@ std::vector<double> evaluate_radiance_field(const FieldSpec& spec, const mesh::S
   const PhaseShape shape{bins.count(), nd, nc};
   std::vector<double> out(shape.size());
   RegionSpec everywhere;
-  for_region_cells(everywhere, grid, [&](std::size_t c, const glm::dvec3& p) {
+  for_region_cells(everywhere, grid, false, [&](std::size_t c, const glm::dvec3& p, double) {
     for (std::size_t g = 0; g < bins.count(); ++g)
       for (std::size_t d = 0; d < nd; ++d) {
         const double v = eval(p, bins.center(g), &quad[d]);
@@ -202,9 +220,9 @@ bool MaterialFields::any_anisotropy() const {
 /// The region's index eta per bin and cell and its group index eta + nu d(eta)/d(nu)
 /// (the derivative by central differences); both must be finite and positive.
 static void apply_index(const RegionSpec& r, const mesh::StructuredGrid& grid,
-                        const FrequencyBins& bins, double time, MaterialFields& m) {
+                        const FrequencyBins& bins, double time, bool fractions, MaterialFields& m) {
   FieldEvaluator eval(*r.eta, time);
-  for_region_cells(r, grid, [&](std::size_t c, const glm::dvec3& p) {
+  for_region_cells(r, grid, fractions, [&](std::size_t c, const glm::dvec3& p, double f) {
     for (std::size_t g = 0; g < m.bins; ++g) {
       const double nu = bins.center(g), e = eval(p, nu);
       // Group index eta + nu d(eta)/d(nu), the derivative by central differences.
@@ -215,9 +233,9 @@ static void apply_index(const RegionSpec& r, const mesh::StructuredGrid& grid,
                             std::to_string(ng) + ") at (" + std::to_string(p.x) + ", " +
                             std::to_string(p.y) + ", " + std::to_string(p.z) +
                             "), nu = " + std::to_string(nu) + " must be finite and > 0");
-      m.eta[g * m.cells + c] = e;
+      mix(m.eta[g * m.cells + c], e, f);
       // A constant or frequency-free expression has no dispersion: keep it exact.
-      m.group_index[g * m.cells + c] = std::abs(slope) < 1e-9 * e ? e : ng;
+      mix(m.group_index[g * m.cells + c], std::abs(slope) < 1e-9 * e ? e : ng, f);
     }
   });
 }
@@ -282,46 +300,58 @@ MaterialFields evaluate_materials(const Scene& scene, const mesh::StructuredGrid
     m.ordinates = quadrature.size();
     m.sigma_s_angular.assign(m.bins * m.ordinates * m.cells, 0.0);
   }
+  const bool fractions = scene.volume_fractions;
   for (const RegionSpec& r : scene.regions) {
     if (r.sigma_s && directional_scattering)
-      apply_per_direction(*r.sigma_s, r, grid, bins, quadrature, time, m.sigma_s_angular,
+      apply_per_direction(*r.sigma_s, r, grid, bins, quadrature, time, fractions, m.sigma_s_angular,
                           m.sigma_s);
     if (r.sigma_a && directional_absorption) {
-      apply_per_direction(*r.sigma_a, r, grid, bins, quadrature, time, m.sigma_a_angular,
+      apply_per_direction(*r.sigma_a, r, grid, bins, quadrature, time, fractions, m.sigma_a_angular,
                           m.sigma_a);
     } else if (r.sigma_a) {
-      apply(*r.sigma_a, r, grid, bins, {m.sigma_a, true, false}, time);
+      // The isotropic value in every direction; in a cell covered in part, mixed with
+      // the direction-dependent one under it as the mean is.
+      std::vector<double> before;
+      if (directional_absorption) before = m.sigma_a;
+      apply(*r.sigma_a, r, grid, bins, {m.sigma_a, true, false}, time, fractions);
       for (std::size_t gd = 0; gd < m.bins * m.ordinates && directional_absorption; ++gd) {
         const std::size_t g = gd / m.ordinates;
-        for_region_cells(r, grid, [&](std::size_t c, const glm::dvec3&) {
-          m.sigma_a_angular[gd * m.cells + c] = m.sigma_a[g * m.cells + c];
+        for_region_cells(r, grid, fractions, [&](std::size_t c, const glm::dvec3&, double f) {
+          const std::size_t i = g * m.cells + c;
+          const double own = f == 1.0 ? m.sigma_a[i] : (m.sigma_a[i] - (1.0 - f) * before[i]) / f;
+          mix(m.sigma_a_angular[gd * m.cells + c], own, f);
         });
       }
     }
     if (r.sigma_s && !directional_scattering)
-      apply(*r.sigma_s, r, grid, bins, {m.sigma_s, true, false}, time);
+      apply(*r.sigma_s, r, grid, bins, {m.sigma_s, true, false}, time, fractions);
     if (r.source && r.source->directional) {
-      apply_directional(*r.source, r, grid, bins, quadrature, m, time);
+      apply_directional(*r.source, r, grid, bins, quadrature, m, time, fractions);
     } else if (r.source) {
-      apply(*r.source, r, grid, bins, {m.source, false, true}, time);
+      apply(*r.source, r, grid, bins, {m.source, false, true}, time, fractions);
       if (directional)  // an isotropic region overrides an earlier directional one
-        for_region_cells(r, grid, [&](std::size_t c, const glm::dvec3&) {
+        for_region_cells(r, grid, fractions, [&](std::size_t c, const glm::dvec3&, double f) {
           for (std::size_t gd = 0; gd < m.bins * m.ordinates; ++gd)
-            m.angular_source[gd * m.cells + c] = 0.0;
+            mix(m.angular_source[gd * m.cells + c], 0.0, f);
         });
     }
     if (r.henyey_greenstein_g)
-      for_region_cells(
-          r, grid, [&](std::size_t c, const glm::dvec3&) { m.hg_g[c] = *r.henyey_greenstein_g; });
-    if (r.eta) apply_index(r, grid, bins, time, m);
+      for_region_cells(r, grid, fractions, [&](std::size_t c, const glm::dvec3&, double f) {
+        mix(m.hg_g[c], *r.henyey_greenstein_g, f);
+      });
+    if (r.eta) apply_index(r, grid, bins, time, fractions, m);
     if (r.temperature) {
       if (!m.thermal) m.temperature.assign(m.cells, std::nan(""));
       m.thermal = true;
       FieldEvaluator eval(*r.temperature, time);
-      for_region_cells(r, grid, [&](std::size_t c, const glm::dvec3& p) {
+      for_region_cells(r, grid, fractions, [&](std::size_t c, const glm::dvec3& p, double f) {
         const double t = eval(p, bins.center(0));
         check_value(t, *r.temperature, p, bins.center(0), true);
-        m.temperature[c] = t;
+        // A cell covered in part keeps the emitted power sigma T^4 of its parts (by
+        // fraction; no temperature under the region counts as 0 K).
+        const double under = std::isnan(m.temperature[c]) ? 0.0 : m.temperature[c];
+        m.temperature[c] =
+            f == 1.0 ? t : std::pow((1.0 - f) * std::pow(under, 4) + f * std::pow(t, 4), 0.25);
       });
     }
   }

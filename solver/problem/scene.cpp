@@ -56,4 +56,65 @@ bool ShapeSpec::contains(const glm::dvec3& p, int dimension) const {
   return false;
 }
 
+ShapeSpec::Share ShapeSpec::share_of_cell(const glm::dvec3& lo, const glm::dvec3& hi,
+                                          int dimension) const {
+  const glm::dvec3 mid = 0.5 * (lo + hi);
+  switch (kind) {
+    case ShapeKind::everywhere:
+      return {1.0, mid};
+    case ShapeKind::box: {
+      double fraction = 1.0;
+      glm::dvec3 centroid = mid;
+      for (int a = 0; a < dimension; ++a) {
+        const double from = std::max(lo[a], lower[a]), to = std::min(hi[a], upper[a]);
+        if (!(to > from)) return {0.0, mid};
+        fraction *= (to - from) / (hi[a] - lo[a]);
+        centroid[a] = 0.5 * (from + to);
+      }
+      // Faces that coincide with cell faces give 1 exactly: a box on the grid's lines
+      // covers its cells as wholly as the cell centres said.
+      if (fraction > 1.0 - 1e-12) return {1.0, mid};
+      return {fraction, centroid};
+    }
+    case ShapeKind::sphere:
+    case ShapeKind::cylinder: {
+      bool active[3] = {false, false, false};
+      double nearest = 0.0, farthest = 0.0;
+      for (int a = 0; a < dimension; ++a) {
+        if (kind == ShapeKind::cylinder && a == axis) continue;
+        active[a] = true;
+        const double below = lo[a] - center[a], above = hi[a] - center[a];
+        const double near = below > 0.0 ? below : above < 0.0 ? above : 0.0;
+        nearest += near * near;
+        farthest += std::max(below * below, above * above);
+      }
+      const double r2 = radius * radius;
+      if (farthest <= r2) return {1.0, mid};
+      if (nearest > r2) return {0.0, mid};
+      int axes = 0;
+      for (bool a : active) axes += a;
+      const int n = axes == 3 ? 8 : 16;
+      int count[3];
+      for (int a = 0; a < 3; ++a) count[a] = active[a] ? n : 1;
+      std::size_t inside = 0, total = 0;
+      glm::dvec3 sum{0.0};
+      for (int k = 0; k < count[2]; ++k)
+        for (int j = 0; j < count[1]; ++j)
+          for (int i = 0; i < count[0]; ++i) {
+            const int at[3] = {i, j, k};
+            glm::dvec3 p = mid;
+            for (int a = 0; a < 3; ++a)
+              if (active[a]) p[a] = lo[a] + (at[a] + 0.5) / n * (hi[a] - lo[a]);
+            ++total;
+            if (contains(p, dimension)) ++inside, sum += p;
+          }
+      if (inside == 0) return {0.0, mid};
+      if (inside == total) return {1.0, mid};
+      return {static_cast<double>(inside) / static_cast<double>(total),
+              sum / static_cast<double>(inside)};
+    }
+  }
+  return {0.0, mid};
+}
+
 }  // namespace ordinate

@@ -84,10 +84,21 @@ struct ShapeSpec {
   double radius = 0.0;                // sphere, cylinder
   int axis = 2;                       // cylinder axis (0 x, 1 y, 2 z)
   bool contains(const glm::dvec3& p, int dimension) const;
+  /// How much of the cell [lo, hi] (its first `dimension` axes) the shape holds, and the
+  /// centroid of that part (where the region's fields are evaluated for the cell).
+  struct Share {
+    double fraction;
+    glm::dvec3 centroid;
+  };
+  /// Exact for boxes. A sphere's or cylinder's cell is wholly in or out where its nearest
+  /// and farthest points say so; a cell its surface cuts is sampled on a regular
+  /// sub-grid (16 points per axis, 8 in 3D): a fraction to ~1e-3 of the cell.
+  Share share_of_cell(const glm::dvec3& lo, const glm::dvec3& hi, int dimension) const;
 };
 
-/// A region sets the fields it names where its shape contains a cell centre; later
-/// regions override earlier ones.
+/// A region sets the fields it names in the cells its shape covers, later regions over
+/// earlier ones; a cell it covers in part mixes its values with what lies under it by
+/// the covered fraction (Scene::volume_fractions; else by the cell centre alone).
 struct RegionSpec {
   ShapeSpec shape;
   std::optional<FieldSpec> sigma_a, sigma_s, source;
@@ -205,6 +216,10 @@ struct Scene {
   /// any quadrature; "quadrature" lets L enter as it is (flux sum w |w.n| L), which keeps
   /// an isothermal enclosure an exact discrete equilibrium.
   bool exact_inflow_flux = true;
+  /// [grid] volume_fractions: a region covers each cell by the fraction of its volume
+  /// inside the region's shape (coefficients mixed by that fraction), not in or out by the
+  /// cell centre, so that a shape keeps its true volume on any grid.
+  bool volume_fractions = true;
 
   std::vector<double> frequency_edges{0.5, 1.5};
   /// Inelastic scattering: photons scattered in bin g' land in bin g with probability

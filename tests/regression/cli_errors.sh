@@ -88,7 +88,7 @@ out=$(ulimit -v 300000; "$exe" check "$decks/large_fields.toml" --field-memory 6
 [ $rc -eq 0 ] && [[ "$out" == *"checked slab by slab without being kept"* ]] ||
   { echo "FAIL large check: exit $rc: $out"; status=1; }
 out=$(ulimit -v 300000; "$exe" check "$decks/large_fields_bad.toml" --field-memory 64 2>&1); rc=$?
-[ $rc -eq 1 ] && [[ "$out" == *"large_fields_bad.toml:25 (region 2, sigma_s): value -0.000179 at (0.500179, 0.999821"* ]] ||
+[ $rc -eq 1 ] && [[ "$out" == *"large_fields_bad.toml:25 (region 2, sigma_s): value -0.000179 at (0.500179, 0.999571"* ]] ||
   { echo "FAIL large check of an invalid deck: exit $rc: $out"; status=1; }
 # A run ends with one line: converged, the method that ran, its cost, the error against
 # the deck's references; a transient names its steps and final time.

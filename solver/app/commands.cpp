@@ -392,6 +392,7 @@ int run_transient(const RunArguments& args, Simulation& sim, io::RunTimings timi
 }  // namespace
 
 int run_command(const RunArguments& args) {
+  const OutputLockScope lock;
   const auto t_setup = Clock::now();
   std::unique_ptr<Simulation> sim;
   try {

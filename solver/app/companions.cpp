@@ -345,7 +345,9 @@ ErrorEstimate estimate_errors(const std::string& deck, const std::vector<std::st
       for (const std::string& x : coarse.overrides) o.push_back(x);
       CompanionResult r;
       try {
-        Scene scene = io::read_deck(deck, o);
+        Scene scene = run.scene().deck_text.empty()
+                          ? io::read_deck(deck, o)
+                          : io::read_deck_text(run.scene().deck_text, deck, o);
         std::vector<double> start;
         if (warm && !scene.time.transient)
           start = axis == "space" ? restrict_moments(*warm_grid, *warm, run.bins().count(), scene)

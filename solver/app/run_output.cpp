@@ -133,10 +133,21 @@ static std::vector<std::string> files_listed_in(const std::filesystem::path& sum
   return files;
 }
 
+namespace {
+int held_lock = -1;  // the output directory's lock, while a run holds it
+int open_runs = 0;   // OutputLockScope nesting
+}  // namespace
+
+OutputLockScope::OutputLockScope() { ++open_runs; }
+OutputLockScope::~OutputLockScope() {
+  if (--open_runs == 0 && held_lock >= 0) ::close(held_lock), held_lock = -1;
+}
+
 /// One run at a time per output directory: an advisory lock on the directory itself,
-/// held until the process exits (two runs into one --out would interleave their files).
+/// held until the outermost run ends (two runs into one --out would interleave their
+/// files).
 static void lock_directory(const std::filesystem::path& dir) {
-  static int held = -1;
+  int& held = held_lock;
   if (held >= 0) return;  // this process holds it already (a restart, companion runs)
   const int fd = ::open(dir.c_str(), O_RDONLY | O_DIRECTORY | O_CLOEXEC);
   if (fd < 0) return;  // cannot be opened for the lock: the writes below will say why

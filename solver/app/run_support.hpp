@@ -32,6 +32,15 @@ inline double since(Clock::time_point t) {
 /// Times at which fields that depend on t are checked before a transient run starts.
 inline constexpr int kTimeSamples = 64;
 
+/// While one is alive, the output directory a run locks stays locked; the outermost one
+/// releases it, so that a process running again (the Python module) locks afresh.
+struct OutputLockScope {
+  OutputLockScope();
+  ~OutputLockScope();
+  OutputLockScope(const OutputLockScope&) = delete;
+  OutputLockScope& operator=(const OutputLockScope&) = delete;
+};
+
 /// A run that would write over files it did not create: refused before it starts.
 class OutputRefused : public std::runtime_error {
  public:

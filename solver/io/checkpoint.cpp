@@ -94,8 +94,11 @@ class Reader {
 
 std::string run_fingerprint(const Scene& scene, const std::vector<std::string>& overrides,
                             std::size_t unknowns, int steps, double step_length, int threads) {
-  std::ifstream in(scene.deck_path, std::ios::binary);
-  std::string text((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+  std::string text = scene.deck_text;
+  if (text.empty()) {
+    std::ifstream in(scene.deck_path, std::ios::binary);
+    text.assign(std::istreambuf_iterator<char>(in), std::istreambuf_iterator<char>());
+  }
   for (const std::string& o : overrides) text += "\n--set " + o;
   // The image fields as read (a replaced .vti changes them, the deck's text does not).
   std::uint64_t images = kOffsetBasis;

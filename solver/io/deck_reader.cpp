@@ -531,7 +531,9 @@ Scene read_deck_text(std::string_view text, const std::string& path,
     throw DeckError(path + ":" + std::to_string(e.source().begin.line) + ": " +
                     std::string(e.description()));
   }
-  return deck::scene_of(std::move(root), path, overrides);
+  Scene scene = deck::scene_of(std::move(root), path, overrides);
+  scene.deck_text = text;
+  return scene;
 }
 
 }  // namespace ordinate::io

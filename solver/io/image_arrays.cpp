@@ -92,17 +92,33 @@ struct Source {
   }
 };
 
-std::uint64_t word(const std::string& bytes, std::size_t i, std::size_t size) {
+/// Word i of `size` bytes in the file's byte order.
+std::uint64_t word(const std::string& bytes, std::size_t i, std::size_t size, bool big_endian) {
   std::uint64_t v = 0;
-  std::memcpy(&v, bytes.data() + i * size, size);  // little endian, as the header says
+  for (std::size_t b = 0; b < size; ++b) {
+    const auto byte = static_cast<unsigned char>(bytes[i * size + (big_endian ? b : size - 1 - b)]);
+    v = (v << 8) | byte;
+  }
   return v;
 }
 
+/// What the file's header says about its binary arrays.
+struct Layout {
+  std::size_t header;  // bytes per header word: 4 (UInt32) or 8 (UInt64)
+  bool big_endian;
+  bool compressed;
+  bool zlib;  // the compressor's worst case is known: zlib's
+};
+
 /// The problem with one binary array of `expected` bytes, or empty.
-std::string array_problem(const Source& source, std::size_t header, bool compressed,
-                          std::uint64_t expected, const std::string& name) {
+std::string array_problem(const Source& source, const Layout& layout, std::uint64_t expected,
+                          const std::string& name) {
   const std::string where = "data array '" + name + "'";
-  if (!compressed) {
+  const std::size_t header = layout.header;
+  const auto word = [&](const std::string& bytes, std::size_t i, std::size_t size) {
+    return ::ordinate::io::word(bytes, i, size, layout.big_endian);
+  };
+  if (!layout.compressed) {
     const auto head = source.bytes(0, 0, header);
     if (!head) return where + " ends before its size";
     const std::uint64_t stated = word(*head, 0, header);
@@ -134,8 +150,9 @@ std::string array_problem(const Source& source, std::size_t header, bool compres
   std::uint64_t compressed_total = 0;
   for (std::uint64_t b = 0; b < blocks; ++b) {
     const std::uint64_t size = word(*full, static_cast<std::size_t>(3 + b), header);
-    // zlib's worst case stores a block in slightly more than its own size.
-    if (size > block + block / 1000 + 64)
+    // zlib's worst case stores a block in slightly more than its own size (other
+    // compressors' blocks are bounded by the file below).
+    if (layout.zlib && size > block + block / 1000 + 64)
       return where + " states a compressed block larger than zlib can make";
     compressed_total += size;
   }
@@ -179,9 +196,10 @@ std::string binary_array_problem(const std::filesystem::path& path) {
   const std::size_t root = text.find("<VTKFile");
   if (root == std::string::npos) return "";  // the header check says what it is not
   const std::string root_tag = text.substr(root, text.find('>', root) - root);
-  const std::size_t header =
-      attribute(root_tag, "header_type").value_or("UInt32") == "UInt64" ? 8 : 4;
-  const bool compressed = attribute(root_tag, "compressor").has_value();
+  const std::string compressor = attribute(root_tag, "compressor").value_or("");
+  const Layout layout{attribute(root_tag, "header_type").value_or("UInt32") == "UInt64" ? 8u : 4u,
+                      attribute(root_tag, "byte_order").value_or("") == "BigEndian",
+                      !compressor.empty(), compressor == "vtkZLibDataCompressor"};
   // Appended data start after the underscore that follows <AppendedData ...>.
   const std::size_t appended = text.find("<AppendedData");
   std::optional<Source> appended_source;
@@ -211,7 +229,7 @@ std::string binary_array_problem(const std::filesystem::path& path) {
     if (section == 0) continue;  // outside every section: VTK does not read it
     const std::string name = attribute(tag, "Name").value_or("?");
     const std::string type = attribute(tag, "type").value_or("");
-    if (type == "String" && section == after(field)) continue;  // names and units: sized by VTK
+    if (type == "String") continue;  // names and units: no fixed size per tuple
     const std::size_t size = type_size(type);
     if (size == 0) return file + "data array '" + name + "' has an unknown type";
     std::optional<std::uint64_t> count;
@@ -227,12 +245,14 @@ std::string binary_array_problem(const std::filesystem::path& path) {
     const std::string components_text = attribute(tag, "NumberOfComponents").value_or("1");
     char* stop = nullptr;
     const unsigned long long components = std::strtoull(components_text.c_str(), &stop, 10);
-    if (stop == components_text.c_str() || *stop != '\0' || components == 0 || components > 9)
+    if (stop == components_text.c_str() || *stop != '\0' || components == 0 || components > 4096)
       return file + "data array '" + name + "' has a bad NumberOfComponents";
+    if (static_cast<double>(*count) * static_cast<double>(components) > 1e9)
+      return file + "data array '" + name + "' is larger than any field image may be";
     const std::uint64_t expected = *count * components * size;
     std::string problem;
     if (format == "binary") {
-      problem = array_problem(Source{&text, tag_end + 1, true}, header, compressed, expected, name);
+      problem = array_problem(Source{&text, tag_end + 1, true}, layout, expected, name);
     } else if (format == "appended") {
       if (!appended_source) return file + "data array '" + name + "' is appended, but no data is";
       const std::string offset_text = attribute(tag, "offset").value_or("");
@@ -241,7 +261,7 @@ std::string binary_array_problem(const std::filesystem::path& path) {
         return file + "data array '" + name + "' has a bad offset";
       Source source = *appended_source;
       source.at += static_cast<std::size_t>(offset);
-      problem = array_problem(source, header, compressed, expected, name);
+      problem = array_problem(source, layout, expected, name);
     } else {
       return file + "data array '" + name + "' has an unknown format '" + format + "'";
     }

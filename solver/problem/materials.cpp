@@ -264,6 +264,69 @@ static void add_thermal_emission(const Scene& scene, const FrequencyBins& bins,
   }
 }
 
+/// A cell's coefficient summed over bins.
+static double bin_sum(const MaterialFields& m, const std::vector<double>& v, std::size_t c) {
+  double sum = 0.0;
+  for (std::size_t g = 0; g < m.bins; ++g) sum += v[g * m.cells + c];
+  return sum;
+}
+
+static std::vector<double> bin_sums(const MaterialFields& m, const std::vector<double>& v) {
+  std::vector<double> sums(m.cells);
+  for (std::size_t c = 0; c < m.cells; ++c) sums[c] = bin_sum(m, v, c);
+  return sums;
+}
+
+/// In a cell a region covers by f < 1: the weights of its part (f times its own
+/// coefficient, from `now` and what lay `under` it) and of the rest.
+static std::pair<double, double> part_weights(const MaterialFields& m,
+                                              const std::vector<double>& under,
+                                              const std::vector<double>& now, std::size_t c,
+                                              double f) {
+  const double mixed = bin_sum(m, now, c), own = (mixed - (1.0 - f) * under[c]) / f;
+  return {f * std::max(own, 0.0), (1.0 - f) * under[c]};
+}
+
+/// The region's Henyey-Greenstein g; a cut cell's is the sigma_s-weighted mean of its
+/// parts' (the mean cosine of what it scatters).
+static void apply_phase(const RegionSpec& r, const mesh::StructuredGrid& grid, bool fractions,
+                        const std::vector<double>& scattering_under, MaterialFields& m) {
+  for_region_cells(r, grid, fractions, [&](std::size_t c, const glm::dvec3&, double f) {
+    if (f == 1.0) {
+      m.hg_g[c] = *r.henyey_greenstein_g;
+      return;
+    }
+    const auto [own, rest] = part_weights(m, scattering_under, m.sigma_s, c, f);
+    if (own + rest > 0.0)
+      m.hg_g[c] = (own * *r.henyey_greenstein_g + rest * m.hg_g[c]) / (own + rest);
+  });
+}
+
+/// The region's temperature. A cut cell emits sigma_a(mixed) B(T) with T^4 its parts'
+/// sigma_a-weighted mean of T^4: the grey power sigma T^4 of its parts, exactly (no
+/// temperature under the region counts as 0 K).
+static void apply_temperature(const RegionSpec& r, const mesh::StructuredGrid& grid,
+                              const FrequencyBins& bins, double time, bool fractions,
+                              const std::vector<double>& absorption_under, MaterialFields& m) {
+  if (!m.thermal) m.temperature.assign(m.cells, std::nan(""));
+  m.thermal = true;
+  FieldEvaluator eval(*r.temperature, time);
+  for_region_cells(r, grid, fractions, [&](std::size_t c, const glm::dvec3& p, double f) {
+    const double t = eval(p, bins.center(0));
+    check_value(t, *r.temperature, p, bins.center(0), true);
+    if (f == 1.0) {
+      m.temperature[c] = t;
+      return;
+    }
+    const double under = std::isnan(m.temperature[c]) ? 0.0 : m.temperature[c];
+    const auto [own, rest] = part_weights(m, absorption_under, m.sigma_a, c, f);
+    const double t4 = own + rest > 0.0
+                          ? (own * std::pow(t, 4) + rest * std::pow(under, 4)) / (own + rest)
+                          : f * std::pow(t, 4) + (1.0 - f) * std::pow(under, 4);
+    m.temperature[c] = std::pow(t4, 0.25);
+  });
+}
+
 MaterialFields evaluate_materials(const Scene& scene, const mesh::StructuredGrid& grid,
                                   const FrequencyBins& bins,
                                   const quadrature::ProductQuadrature& quadrature, double time) {
@@ -302,6 +365,10 @@ MaterialFields evaluate_materials(const Scene& scene, const mesh::StructuredGrid
   }
   const bool fractions = scene.volume_fractions;
   for (const RegionSpec& r : scene.regions) {
+    const std::vector<double> absorption_under =
+        fractions && r.temperature ? bin_sums(m, m.sigma_a) : std::vector<double>{};
+    const std::vector<double> scattering_under =
+        fractions && r.henyey_greenstein_g ? bin_sums(m, m.sigma_s) : std::vector<double>{};
     if (r.sigma_s && directional_scattering)
       apply_per_direction(*r.sigma_s, r, grid, bins, quadrature, time, fractions, m.sigma_s_angular,
                           m.sigma_s);
@@ -335,25 +402,9 @@ MaterialFields evaluate_materials(const Scene& scene, const mesh::StructuredGrid
             mix(m.angular_source[gd * m.cells + c], 0.0, f);
         });
     }
-    if (r.henyey_greenstein_g)
-      for_region_cells(r, grid, fractions, [&](std::size_t c, const glm::dvec3&, double f) {
-        mix(m.hg_g[c], *r.henyey_greenstein_g, f);
-      });
+    if (r.henyey_greenstein_g) apply_phase(r, grid, fractions, scattering_under, m);
     if (r.eta) apply_index(r, grid, bins, time, fractions, m);
-    if (r.temperature) {
-      if (!m.thermal) m.temperature.assign(m.cells, std::nan(""));
-      m.thermal = true;
-      FieldEvaluator eval(*r.temperature, time);
-      for_region_cells(r, grid, fractions, [&](std::size_t c, const glm::dvec3& p, double f) {
-        const double t = eval(p, bins.center(0));
-        check_value(t, *r.temperature, p, bins.center(0), true);
-        // A cell covered in part keeps the emitted power sigma T^4 of its parts (by
-        // fraction; no temperature under the region counts as 0 K).
-        const double under = std::isnan(m.temperature[c]) ? 0.0 : m.temperature[c];
-        m.temperature[c] =
-            f == 1.0 ? t : std::pow((1.0 - f) * std::pow(under, 4) + f * std::pow(t, 4), 0.25);
-      });
-    }
+    if (r.temperature) apply_temperature(r, grid, bins, time, fractions, absorption_under, m);
   }
   m.wall_eta = wall_index(scene, grid, bins, m.eta, time);
   add_thermal_emission(scene, bins, directional_absorption, m);

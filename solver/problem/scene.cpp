@@ -73,7 +73,9 @@ ShapeSpec::Share ShapeSpec::share_of_cell(const glm::dvec3& lo, const glm::dvec3
       }
       // Faces that coincide with cell faces give 1 exactly: a box on the grid's lines
       // covers its cells as wholly as the cell centres said.
-      if (fraction > 1.0 - 1e-12) return {1.0, mid};
+      // and rounding at a face on a grid line gives neither a sliver nor a gap.
+      if (fraction > 1.0 - 1e-9) return {1.0, mid};
+      if (fraction < 1e-9) return {0.0, mid};
       return {fraction, centroid};
     }
     case ShapeKind::sphere:

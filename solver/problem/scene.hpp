@@ -202,6 +202,9 @@ struct DeckTermTable {
 
 struct Scene {
   std::string deck_path;
+  /// The deck's text where it came as text, not a file (Python's dict decks): what the
+  /// checkpoint fingerprint hashes and the companion runs re-read in place of the file.
+  std::string deck_text;
   std::string name = "ordinate";
   Units units = Units::natural;
 

@@ -18,6 +18,7 @@
 #include <vtkXMLImageDataReader.h>
 
 #include <csignal>
+#include <mutex>
 #include <stdexcept>
 #include <string>
 #include <vector>
@@ -38,6 +39,14 @@ struct DeckFailure : std::runtime_error {
 
 extern "C" void stop_on_signal(int) { ordinate::request_stop(); }
 
+/// One run or check at a time in the process: they share its signal handlers, the stop
+/// flag, the output lock and PETSc's start. A second Python thread waits (without the
+/// GIL, so that the first can finish).
+std::mutex& process_state() {
+  static std::mutex m;
+  return m;
+}
+
 /// While a run holds the process, SIGINT and SIGTERM ask it to stop at its next safe
 /// point (as on the command line, but a second signal does not kill the interpreter);
 /// Python's own handlers come back afterwards.
@@ -54,6 +63,7 @@ class StopOnSignal {
   ~StopOnSignal() {
     sigaction(SIGINT, &saved_int_, nullptr);
     sigaction(SIGTERM, &saved_term_, nullptr);
+    ordinate::stop_flag().store(false);  // the run has reported it; later calls start clear
   }
   StopOnSignal(const StopOnSignal&) = delete;
   StopOnSignal& operator=(const StopOnSignal&) = delete;
@@ -86,8 +96,9 @@ py::tuple run(const std::string& deck, const std::string& text,
   int code = 0;
   bool interrupted = false;
   {
+    const py::gil_scoped_release unlocked;  // first: a thread waiting below holds no GIL
+    const std::lock_guard<std::mutex> one_at_a_time(process_state());
     const StopOnSignal signals;
-    const py::gil_scoped_release unlocked;
     code = ordinate::app::run_command(args);
     interrupted = ordinate::stop_requested();
   }
@@ -101,6 +112,8 @@ py::dict check(const std::string& deck, const std::string& text,
   ordinate::app::CheckedPlan plan;
   try {
     const py::gil_scoped_release unlocked;
+    const std::lock_guard<std::mutex> one_at_a_time(process_state());
+    ordinate::stop_flag().store(false);
     plan = ordinate::app::plan_of(arguments(deck, text, overrides, threads));
   } catch (const ordinate::io::DeckError& e) {
     throw DeckFailure(e.what());

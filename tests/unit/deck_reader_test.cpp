@@ -345,6 +345,8 @@ std::string base64(const std::string& bytes) {
   return out;
 }
 
+std::string reversed(std::string s) { return {s.rbegin(), s.rend()}; }
+
 template <class T>
 std::string bytes_of(std::initializer_list<T> values) {
   std::string out;
@@ -359,11 +361,16 @@ TEST(DeckReader, BinaryImageArraysMustStateTheBytesTheirExtentNeeds) {
       "[problem]\nname = \"t\"\n[grid]\ncells = [4, 4]\nlower = [0.0, 0.0]\nupper = [1.0, 1.0]\n"
       "[[region]]\nsigma_a = 1.0\neta = { vti = \"image_test.vti\" }\n");
   const std::string values = bytes_of<double>({1.5, 1.5, 1.5, 1.5});  // 2 x 2 cells
+  std::string big;
+  for (std::size_t i = 0; i < values.size(); i += 8) big += reversed(values.substr(i, 8));
   struct Case {
     std::string compressor, payload, expected;
   };
   for (const Case& c : {
            Case{"", base64(bytes_of<std::uint32_t>({32}) + values), ""},
+           // A big-endian file states its sizes in its own byte order.
+           Case{" byte_order=\"BigEndian\"", base64(reversed(bytes_of<std::uint32_t>({32})) + big),
+                ""},
            Case{"", base64(bytes_of<std::uint32_t>({64}) + values),
                 "states 64 bytes where its extent needs 32"},
            Case{"", base64(bytes_of<std::uint32_t>({32}) + values.substr(0, 16)),

@@ -43,6 +43,10 @@ class RunError(RuntimeError):
 # ---------------------------------------------------------------- decks as dicts
 
 def _toml_value(value, key):
+    if isinstance(value, numpy.generic):  # before float: numpy.float64 is a float
+        return _toml_value(value.item(), key)
+    if isinstance(value, numpy.ndarray):
+        return _toml_value(value.tolist(), key)
     if isinstance(value, bool):
         return "true" if value else "false"
     if isinstance(value, int):
@@ -52,26 +56,35 @@ def _toml_value(value, key):
             return "nan"
         if math.isinf(value):
             return "inf" if value > 0 else "-inf"
-        return repr(value)
+        return float.__repr__(value)
     if isinstance(value, str):
-        return json.dumps(value)
+        return _toml_string(value)
     if isinstance(value, dict):
         return "{ " + ", ".join(f"{_toml_key(k)} = {_toml_value(v, key + '.' + str(k))}"
                                 for k, v in value.items()) + " }"
     if isinstance(value, (list, tuple)):
         return "[" + ", ".join(_toml_value(v, key) for v in value) + "]"
-    if isinstance(value, numpy.generic):
-        return _toml_value(value.item(), key)
-    if isinstance(value, numpy.ndarray):
-        return _toml_value(value.tolist(), key)
     raise DeckError(f"{DICT_DECK}: key '{key}': a {type(value).__name__} has no TOML form "
                     "(use numbers, strings, booleans, lists and dicts)")
 
 
+def _toml_string(text):
+    """A TOML basic string: quotes, backslashes and control characters escaped."""
+    out = []
+    for c in text:
+        if c in '"\\':
+            out.append("\\" + c)
+        elif ord(c) < 0x20 or ord(c) == 0x7F:
+            out.append(f"\\u{ord(c):04X}")
+        else:
+            out.append(c)
+    return '"' + "".join(out) + '"'
+
+
 def _toml_key(key):
     key = str(key)
-    bare = key and all(c.isalnum() or c in "_-" for c in key)
-    return key if bare else json.dumps(key)
+    bare = key and all(c in "_-" or (c.isascii() and c.isalnum()) for c in key)
+    return key if bare else _toml_string(key)
 
 
 def _table_rows(table, key):

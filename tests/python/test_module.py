@@ -209,3 +209,22 @@ def test_ctrl_c_interrupts_cleanly(tmp_path):
     assert "interrupted" in stdout
     summary = json.loads((tmp_path / "o" / "summary.json").read_text())
     assert summary["iteration"]["interrupted"]
+
+
+def test_the_output_lock_ends_with_the_run(tmp_path):
+    """The directory lock lasts for one run: after a Python run into a directory, the
+    command line (another process) may run into it too."""
+    out = tmp_path / "o"
+    ordinate.run(BENCHMARKS / "reed.toml", threads=2, out=out)
+    cli_run(BENCHMARKS / "reed.toml", out)
+    assert ordinate.run(BENCHMARKS / "reed.toml", threads=2, out=out).converged
+
+
+def test_a_dict_deck_gets_error_bars():
+    """Companion runs re-read a dict deck from its text, not from a file named <dict deck>."""
+    with ordinate.run(SLAB, threads=2, estimate_error=True) as result:
+        estimate = result.error_estimate
+        assert estimate, "no error estimate for a dict deck"
+        assert estimate["axes_not_estimated"] == []
+        assert {c["axis"] for c in estimate["companions"]} == {"space", "angle"}
+        assert all(c["converged"] for c in estimate["companions"])

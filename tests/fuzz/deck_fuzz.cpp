@@ -29,11 +29,14 @@
 
 #include "solver/core/simulation.hpp"
 #include "solver/io/deck_reader.hpp"
+#include "tests/fuzz/fuzz_options.hpp"
 
 namespace {
 
 using ordinate::Scene;
-using Rng = std::mt19937_64;
+namespace fuzz = ordinate::fuzz;
+using fuzz::below;
+using fuzz::Rng;
 
 // Scenes up to this many phase-space unknowns are also built (materials evaluated,
 // boundaries and terms decided) and their fields checked over time; larger ones would
@@ -114,10 +117,6 @@ Outcome fuzz_one(const std::string& text, const std::string& name, std::string& 
     failure = "unexpected non-standard exception";
   }
   return Outcome::failed;
-}
-
-std::size_t below(Rng& rng, std::size_t n) {
-  return n == 0 ? 0 : std::uniform_int_distribution<std::size_t>(0, n - 1)(rng);
 }
 
 std::vector<std::string> lines_of(const std::string& text) {
@@ -240,22 +239,11 @@ void mutate(std::string& t, const std::vector<std::string>& seeds, Rng& rng) {
 }
 
 std::string input(std::size_t k, std::uint64_t seed, const std::vector<std::string>& seeds) {
-  Rng rng(seed * 0x9E3779B97F4A7C15ull + k);
+  Rng rng = fuzz::stream_of(seed, k);
   std::string t = seeds[below(rng, seeds.size())];
   const std::size_t n = 1 + below(rng, 4);
   for (std::size_t m = 0; m < n; ++m) mutate(t, seeds, rng);
   return t;
-}
-
-// The input running when the alarm fires, for the hang report.
-volatile std::size_t g_current = 0;
-
-void on_alarm(int) {
-  char msg[96];
-  const int n = std::snprintf(msg, sizeof msg, "FAIL input %zu: ran past the time limit (a hang)\n",
-                              static_cast<std::size_t>(g_current));
-  if (n > 0) (void)!write(STDERR_FILENO, msg, static_cast<std::size_t>(n));
-  _exit(1);
 }
 
 int usage() {
@@ -268,29 +256,11 @@ int usage() {
 }  // namespace
 
 int main(int argc, char** argv) {
-  std::size_t inputs = 10000, only = static_cast<std::size_t>(-1);
-  std::uint64_t seed = 1;
-  unsigned timeout = 10;
-  std::string dump;
-  std::vector<std::filesystem::path> dirs;
-  for (int i = 1; i < argc; ++i) {
-    const std::string a = argv[i];
-    const bool has_value = i + 1 < argc;
-    if (a == "--inputs" && has_value)
-      inputs = std::stoull(argv[++i]);
-    else if (a == "--seed" && has_value)
-      seed = std::stoull(argv[++i]);
-    else if (a == "--timeout" && has_value)
-      timeout = static_cast<unsigned>(std::stoul(argv[++i]));
-    else if (a == "--only" && has_value)
-      only = std::stoull(argv[++i]);
-    else if (a == "--dump" && has_value)
-      dump = argv[++i];
-    else if (!a.empty() && a[0] == '-')
-      return usage();
-    else
-      dirs.emplace_back(a);
-  }
+  const fuzz::Options options = fuzz::parse_options(argc, argv, 1);
+  if (!options.valid) return usage();
+  const std::uint64_t seed = options.seed;
+  const std::string& dump = options.dump;
+  std::vector<std::filesystem::path> dirs(options.operands.begin(), options.operands.end());
   std::vector<std::string> seeds;
   std::filesystem::path home;  // the fuzzed decks "live" in the first seed directory
   for (const auto& d : dirs)
@@ -303,23 +273,19 @@ int main(int argc, char** argv) {
   if (seeds.empty()) return usage();
   std::sort(seeds.begin(), seeds.end());  // directory order is not portable
   const std::string name = (home / "fuzz_input.toml").string();
-  std::signal(SIGALRM, on_alarm);
   std::size_t refused = 0, failed = 0, built = 0;
   double slowest = 0.0;
   std::size_t slowest_input = 0;
   const auto start = std::chrono::steady_clock::now();
-  const std::size_t first = only == static_cast<std::size_t>(-1) ? 0 : only;
-  const std::size_t last = only == static_cast<std::size_t>(-1) ? inputs : only + 1;
+  const std::size_t first = options.first(), last = options.last();
   for (std::size_t k = first; k < last; ++k) {
     const std::string text = input(k, seed, seeds);
     if (!dump.empty())
       std::ofstream(std::filesystem::path(dump) / ("input_" + std::to_string(k) + ".toml")) << text;
-    g_current = k;
-    alarm(timeout);
     const auto t0 = std::chrono::steady_clock::now();
     std::string failure;
-    const Outcome outcome = fuzz_one(text, name, failure);
-    alarm(0);
+    const Outcome outcome =
+        fuzz::with_hang_alarm(k, options.timeout, [&] { return fuzz_one(text, name, failure); });
     if (outcome == Outcome::failed) {
       std::fprintf(stderr, "FAIL input %zu (seed %llu): %s\n", k,
                    static_cast<unsigned long long>(seed), failure.c_str());

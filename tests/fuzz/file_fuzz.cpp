@@ -49,17 +49,16 @@
 #include "solver/core/simulation.hpp"
 #include "solver/io/checkpoint.hpp"
 #include "solver/io/deck_reader.hpp"
+#include "tests/fuzz/fuzz_options.hpp"
 
 namespace {
 
 namespace fs = std::filesystem;
-using Rng = std::mt19937_64;
+namespace fuzz = ordinate::fuzz;
+using fuzz::below;
+using fuzz::Rng;
 
 enum class Outcome { accepted, refused, failed };
-
-std::size_t below(Rng& rng, std::size_t n) {
-  return n == 0 ? 0 : std::uniform_int_distribution<std::size_t>(0, n - 1)(rng);
-}
 
 std::string read_bytes(const fs::path& file) {
   std::ifstream in(file, std::ios::binary);
@@ -258,16 +257,6 @@ source = 1.0
 
 // ---------------------------------------------------------------- driver
 
-volatile std::size_t g_current = 0;
-
-void on_alarm(int) {
-  char msg[96];
-  const int n = std::snprintf(msg, sizeof msg, "FAIL input %zu: ran past the time limit (a hang)\n",
-                              static_cast<std::size_t>(g_current));
-  if (n > 0) (void)!write(STDERR_FILENO, msg, static_cast<std::size_t>(n));
-  _exit(1);
-}
-
 int usage() {
   std::fprintf(stderr,
                "usage: file_fuzz checkpoint|image [--inputs N] [--seed S] [--timeout SECONDS] "
@@ -281,29 +270,10 @@ int main(int argc, char** argv) {
   if (argc < 2) return usage();
   const std::string kind = argv[1];
   if (kind != "checkpoint" && kind != "image") return usage();
-  std::size_t inputs = 10000, only = static_cast<std::size_t>(-1);
-  std::uint64_t seed = 1;
-  unsigned timeout = 10;
-  std::string dump;
-  fs::path work;
-  for (int i = 2; i < argc; ++i) {
-    const std::string a = argv[i];
-    const bool has_value = i + 1 < argc;
-    if (a == "--inputs" && has_value)
-      inputs = std::stoull(argv[++i]);
-    else if (a == "--seed" && has_value)
-      seed = std::stoull(argv[++i]);
-    else if (a == "--timeout" && has_value)
-      timeout = static_cast<unsigned>(std::stoul(argv[++i]));
-    else if (a == "--only" && has_value)
-      only = std::stoull(argv[++i]);
-    else if (a == "--dump" && has_value)
-      dump = argv[++i];
-    else if (!a.empty() && a[0] == '-')
-      return usage();
-    else
-      work = a;
-  }
+  const fuzz::Options options = fuzz::parse_options(argc, argv, 2);
+  if (!options.valid || options.operands.size() != 1) return usage();
+  const std::uint64_t seed = options.seed;
+  const fs::path work = options.operands.front();
   if (work.empty()) return usage();
   const fs::path dir = work / ("file_fuzz_" + kind);
   fs::create_directories(dir);
@@ -329,30 +299,27 @@ int main(int argc, char** argv) {
   const fs::path input_file = dir / (kind == "checkpoint" ? "input.checkpoint" : "input.vti");
   const std::size_t seeds = kind == "checkpoint" ? checkpoints.size() : images.size();
 
-  std::signal(SIGALRM, on_alarm);
   std::size_t refused = 0, failed = 0;
   double slowest = 0.0;
   std::size_t slowest_input = 0;
   const auto start = std::chrono::steady_clock::now();
-  const std::size_t first = only == static_cast<std::size_t>(-1) ? 0 : only;
-  const std::size_t last = only == static_cast<std::size_t>(-1) ? inputs : only + 1;
+  const std::size_t first = options.first(), last = options.last();
   for (std::size_t k = first; k < last; ++k) {
-    Rng rng(seed * 0x9E3779B97F4A7C15ull + k);
+    Rng rng = fuzz::stream_of(seed, k);
     const std::size_t s = below(rng, seeds);
     std::string bytes = kind == "checkpoint" ? checkpoints[s].bytes : images[s];
     const std::size_t n = 1 + below(rng, 4);
     for (std::size_t m = 0; m < n; ++m) mutate(bytes, rng);
     if (kind == "checkpoint" && below(rng, 4) != 0) resign(bytes);
     write_bytes(input_file, bytes);
-    if (!dump.empty()) write_bytes(fs::path(dump) / ("input_" + std::to_string(k)), bytes);
-    g_current = k;
-    alarm(timeout);
+    if (!options.dump.empty())
+      write_bytes(fs::path(options.dump) / ("input_" + std::to_string(k)), bytes);
     const auto t0 = std::chrono::steady_clock::now();
     std::string failure;
-    const Outcome outcome = kind == "checkpoint"
-                                ? fuzz_checkpoint(checkpoints[s], input_file, failure)
-                                : fuzz_image(kImageDeck, dir / "deck.toml", failure);
-    alarm(0);
+    const Outcome outcome = fuzz::with_hang_alarm(k, options.timeout, [&] {
+      return kind == "checkpoint" ? fuzz_checkpoint(checkpoints[s], input_file, failure)
+                                  : fuzz_image(kImageDeck, dir / "deck.toml", failure);
+    });
     if (outcome == Outcome::failed) {
       std::fprintf(stderr, "FAIL input %zu (seed %llu): %s\n", k,
                    static_cast<unsigned long long>(seed), failure.c_str());

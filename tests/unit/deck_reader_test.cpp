@@ -287,6 +287,20 @@ TEST(DeckReader, AverageBoxesMustHoldCellsAndNamesBeUnique) {
 
 namespace {
 
+/// Reading `deck` fails with a message holding `expected`, or succeeds where it is empty.
+void expect_deck_error(const std::string& deck, const std::string& expected) {
+  std::string msg = "no error";
+  try {
+    read_deck(deck);
+  } catch (const DeckError& e) {
+    msg = e.what();
+  }
+  if (expected.empty())
+    EXPECT_EQ(msg, "no error");
+  else
+    EXPECT_NE(msg.find(expected), std::string::npos) << msg;
+}
+
 /// An ASCII .vti beside `deck` with these ImageData attributes and cell values.
 std::string write_vti(const std::string& deck, const std::string& name,
                       const std::string& attributes, const std::string& values) {
@@ -316,16 +330,7 @@ TEST(DeckReader, ImageInputsWithBadGeometryOrTooFewValuesAreRefusedBeforeVtkRead
         Case{good, "1.5 1.5", "an ASCII data array holds 2 values where its extent needs 4"},
         Case{good, "1.5 1.5 1.5 1.5", ""}}) {
     const std::string image = write_vti(deck, "image_test.vti", c.attributes, c.values);
-    std::string msg = "no error";
-    try {
-      read_deck(deck);
-    } catch (const DeckError& e) {
-      msg = e.what();
-    }
-    if (c.expected.empty())
-      EXPECT_EQ(msg, "no error");
-    else
-      EXPECT_NE(msg.find(c.expected), std::string::npos) << msg;
+    expect_deck_error(deck, c.expected);
     std::filesystem::remove(image);
   }
   std::filesystem::remove(deck);
@@ -391,16 +396,7 @@ TEST(DeckReader, BinaryImageArraysMustStateTheBytesTheirExtentNeeds) {
                         << "<DataArray type=\"Float64\" Name=\"eta\" format=\"binary\">"
                         << c.payload
                         << "</DataArray>\n</CellData></Piece>\n</ImageData>\n</VTKFile>\n";
-    std::string msg = "no error";
-    try {
-      read_deck(deck);
-    } catch (const DeckError& e) {
-      msg = e.what();
-    }
-    if (c.expected.empty())
-      EXPECT_EQ(msg, "no error");
-    else
-      EXPECT_NE(msg.find(c.expected), std::string::npos) << msg;
+    expect_deck_error(deck, c.expected);
     std::filesystem::remove(path);
   }
   std::filesystem::remove(deck);

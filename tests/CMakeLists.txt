@@ -124,6 +124,9 @@ add_test(NAME luneburg_profile COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_D
 set_tests_properties(luneburg_profile PROPERTIES LABELS regression)
 
 # Line-outs, probe spectra and time series against answers known independently of them.
+add_test(NAME time_boundaries COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/regression/check_time_boundaries.py
+         $<TARGET_FILE:ordinate>)
+set_tests_properties(time_boundaries PROPERTIES LABELS regression)
 add_test(NAME volume_fractions COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/regression/check_volume_fractions.py
          $<TARGET_FILE:ordinate>)
 set_tests_properties(volume_fractions PROPERTIES LABELS regression)

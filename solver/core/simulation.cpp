@@ -56,10 +56,11 @@ std::vector<std::string> emission_warnings(const Scene& scene, const MaterialFie
 bool uses_time(const Scene& scene) {
   auto timed = [](const std::optional<FieldSpec>& f) { return f && f->time_dependent; };
   return scene.time.transient &&
-         std::any_of(scene.regions.begin(), scene.regions.end(), [&](const RegionSpec& r) {
-           return timed(r.eta) || timed(r.sigma_a) || timed(r.sigma_s) || timed(r.source) ||
-                  timed(r.temperature);
-         });
+         (BoundaryConditions::time_dependent(scene) ||
+          std::any_of(scene.regions.begin(), scene.regions.end(), [&](const RegionSpec& r) {
+            return timed(r.eta) || timed(r.sigma_a) || timed(r.sigma_s) || timed(r.source) ||
+                   timed(r.temperature);
+          }));
 }
 
 }  // namespace
@@ -163,6 +164,22 @@ void validate_fields(const Scene& scene, int samples, std::size_t slab_bytes) {
       }
     }
   }
+  if (!timed || !BoundaryConditions::time_dependent(scene)) return;
+  // Face values in t at the same times (they need only the faces, not the fields).
+  const mesh::StructuredGrid grid(scene.dimension, scene.cells, scene.lower, scene.upper);
+  std::array<std::vector<double>, 6> unit_eta;
+  for (int f = 0; f < 2 * scene.dimension; ++f)
+    unit_eta[static_cast<std::size_t>(f)].assign(
+        bins.count() * BoundaryConditions::face_cells(grid, f / 2), 1.0);
+  for (int k = 0; k <= samples; ++k) {
+    const double t = scene.time.start + (scene.time.end - scene.time.start) * k / samples;
+    try {
+      const BoundaryConditions faces(scene, grid, quadrature, bins, unit_eta, t);
+    } catch (const MaterialError& e) {
+      throw MaterialError(std::string(e.what()) + " (boundary values checked at " +
+                          std::to_string(samples + 1) + " times across the run)");
+    }
+  }
 }
 
 bool Simulation::time_dependent_fields() const { return uses_time(scene_); }
@@ -170,19 +187,33 @@ bool Simulation::time_dependent_fields() const { return uses_time(scene_); }
 void Simulation::set_time(double t) {
   materials_ = evaluate_materials(scene_, grid_, bins_, quadrature_, t);
   // Walls (eta_w^2 B) and the angular fluxes depend on the index alone: rebuild them only
-  // when it moves, not when just a coefficient or source follows t.
-  if (!FrequencyShift::needed(scene_)) return;  // the index is static
+  // when it moves, not when just a coefficient or source follows t; a face whose value is
+  // an expression in t is evaluated again.
+  const bool index_moves = FrequencyShift::needed(scene_);
+  if (!index_moves) {
+    if (BoundaryConditions::time_dependent(scene_)) rebuild_boundaries(t);
+    return;
+  }
   if (rank_faces_) {
     share_face_index();
     materials_.graded_elsewhere = index_graded_across_ranks();
   }
-  boundaries_ =
-      std::make_unique<BoundaryConditions>(scene_, grid_, quadrature_, bins_, materials_.wall_eta);
+  rebuild_boundaries(t);
   refraction_ =
       Refraction::needed(materials_, scene_)
           ? std::make_unique<Refraction>(grid_, quadrature_, materials_.eta, materials_.wall_eta,
                                          bins_.count(), scene_.angular_scheme)
           : nullptr;
+}
+
+void Simulation::rebuild_boundaries(double t) {
+  boundaries_ = std::make_unique<BoundaryConditions>(scene_, grid_, quadrature_, bins_,
+                                                     materials_.wall_eta, t);
+  // What first collision traces stays its own (as at construction).
+  if (first_collision_ && first_collision_->traces_beams())
+    boundaries_->leave_beams_to_first_collision();
+  if (first_collision_ && first_collision_->traces_walls())
+    boundaries_->leave_walls_to_first_collision();
 }
 
 bool Simulation::index_graded_across_ranks() const {

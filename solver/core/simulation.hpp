@@ -88,6 +88,8 @@ class Simulation {
   void add_first_collision(SolveResult& collided) const;
   /// True when a field depends on t: materials then follow the time levels.
   bool time_dependent_fields() const;
+  /// The boundaries again at time t (the index's wall values, or a face value in t, moved).
+  void rebuild_boundaries(double t);
   /// Re-evaluates the materials (and what depends on the index) at time t.
   void set_time(double t);
   /// Evaluates the fields that depend on t at `samples` + 1 times across the run and

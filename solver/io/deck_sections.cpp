@@ -269,13 +269,12 @@ void read_regions(const toml::table& root, const DeckContext& file, Scene& s) {
 }
 
 /// A boundary value that varies along its face: an expression in x, y, z (and nu where
-/// `spectral`), checked for finite, non-negative values where BoundaryConditions
-/// evaluates it; not in t (a transient's boundaries are built once).
+/// `spectral`, t in transients), checked for finite, non-negative values where
+/// BoundaryConditions evaluates it.
 FieldSpec face_field(const TableReader& r, const std::string& key, const std::string& face,
-                     bool spectral) {
-  FieldSpec f = field(r, key, "boundary " + face);
-  if (f.time_dependent)
-    r.fail(*r.get(key), key, "boundary values in t are not implemented yet (x, y, z, nu only)");
+                     bool spectral, bool transient) {
+  FieldSpec f = field(r, key, "boundary " + face,
+                      transient ? std::vector<std::string>{"t"} : std::vector<std::string>{});
   if (f.frequency_dependent && !spectral)
     r.fail(*r.get(key), key,
            "may not depend on nu: B_nu(T) over each bin supplies the frequency dependence");
@@ -331,7 +330,7 @@ void read_boundary(const toml::table& root, const DeckContext& file, Scene& s) {
       if (br.has("temperature")) {
         b.kind = FaceKind::isotropic;
         if (br.get("temperature")->is_string()) {
-          b.varying = face_field(br, "temperature", key, false);
+          b.varying = face_field(br, "temperature", key, false, s.time.transient);
           b.temperature = 0.0;
         } else {
           b.temperature = br.number(*br.get("temperature"), "temperature");
@@ -342,7 +341,7 @@ void read_boundary(const toml::table& root, const DeckContext& file, Scene& s) {
       } else if (br.has("isotropic")) {
         b.kind = FaceKind::isotropic;
         if (br.get("isotropic")->is_string())
-          b.varying = face_field(br, "isotropic", key, true);
+          b.varying = face_field(br, "isotropic", key, true, s.time.transient);
         else
           b.radiance = br.number(*br.get("isotropic"), "isotropic");
         if (!(b.radiance >= 0.0))
@@ -359,7 +358,7 @@ void read_boundary(const toml::table& root, const DeckContext& file, Scene& s) {
               std::make_pair(beam.point("lower", s.dimension), beam.point("upper", s.dimension));
         b.kind = FaceKind::beam;
         if (beam.has("flux") && beam.get("flux")->is_string())
-          b.varying = face_field(beam, "flux", key, true);
+          b.varying = face_field(beam, "flux", key, true, s.time.transient);
         else
           b.normal_flux = beam.number("flux", 0.0);
         if (!(b.normal_flux >= 0.0)) beam.fail(*beam.get("flux"), "flux", "must be >= 0");

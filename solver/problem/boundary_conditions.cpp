@@ -38,7 +38,8 @@ std::vector<glm::dvec3> BoundaryConditions::face_cell_centres(const mesh::Struct
 BoundaryConditions::BoundaryConditions(const Scene& scene, const mesh::StructuredGrid& grid,
                                        const quadrature::ProductQuadrature& quadrature,
                                        const FrequencyBins& bins,
-                                       const std::array<std::vector<double>, 6>& wall_eta)
+                                       const std::array<std::vector<double>, 6>& wall_eta,
+                                       double time)
     : specs_(scene.boundaries),
       quadrature_(quadrature),
       ordinates_(quadrature.size()),
@@ -56,7 +57,7 @@ BoundaryConditions::BoundaryConditions(const Scene& scene, const mesh::Structure
                                                    *specs_[f].temperature, scene.units)
                                   : specs_[f].radiance * bins.width(g));
   for (int f = 0; f < 2 * dim; ++f)
-    if (specs_[f].varying) evaluate_along_face(f, scene, grid, bins);
+    if (specs_[f].varying) evaluate_along_face(f, scene, grid, bins, time);
   for (int f = 0; f < 2 * dim; ++f) {
     const int axis = f / 2;
     const double inward = f % 2 == 0 ? 1.0 : -1.0;
@@ -100,11 +101,16 @@ BoundaryConditions::BoundaryConditions(const Scene& scene, const mesh::Structure
   build_sweep_order(scene);
 }
 
+bool BoundaryConditions::time_dependent(const Scene& scene) {
+  return std::any_of(scene.boundaries.begin(), scene.boundaries.end(),
+                     [](const BoundarySpec& b) { return b.varying && b.varying->time_dependent; });
+}
+
 void BoundaryConditions::evaluate_along_face(int f, const Scene& scene,
                                              const mesh::StructuredGrid& grid,
-                                             const FrequencyBins& bins) {
+                                             const FrequencyBins& bins, double time) {
   const BoundarySpec& s = specs_[f];
-  FieldEvaluator eval(*s.varying);
+  FieldEvaluator eval(*s.varying, time);
   const std::vector<glm::dvec3> centres = face_cell_centres(grid, f);
   std::vector<double>& out = along_face_[f];
   out.assign(bins.count() * face_cells_[f], 0.0);
@@ -115,7 +121,9 @@ void BoundaryConditions::evaluate_along_face(int f, const Scene& scene,
       if (!std::isfinite(value) || value < 0.0)
         throw MaterialError(s.varying->origin + ": value " + std::to_string(value) + " at (" +
                             std::to_string(p.x) + ", " + std::to_string(p.y) + ", " +
-                            std::to_string(p.z) + ") must be finite and >= 0");
+                            std::to_string(p.z) + ")" +
+                            (s.varying->time_dependent ? ", t = " + std::to_string(time) : "") +
+                            " must be finite and >= 0");
       // A temperature gives e B over the bin; a radiance or a beam's flux its value dnu.
       out[g * face_cells_[f] + i] =
           s.temperature ? s.emissivity_of(g) *

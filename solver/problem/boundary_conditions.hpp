@@ -38,9 +38,13 @@ class BoundaryConditions {
  public:
   /// `wall_eta` (MaterialFields::wall_eta): a black wall emits eta_w^2 B into the
   /// medium, eta_w the index at the wall itself.
+  /// `time`: where a face's value is an expression in t, the time it is evaluated at (a
+  /// transient builds its boundaries again at each time level).
   BoundaryConditions(const Scene& scene, const mesh::StructuredGrid& grid,
                      const quadrature::ProductQuadrature& quadrature, const FrequencyBins& bins,
-                     const std::array<std::vector<double>, 6>& wall_eta);
+                     const std::array<std::vector<double>, 6>& wall_eta, double time = 0.0);
+  /// Whether some face's value is an expression in t.
+  static bool time_dependent(const Scene& scene);
 
   static std::size_t face_cells(const mesh::StructuredGrid& grid, int axis);
   /// The centre of each face cell of `face` on the face itself, in the sweep's order (x
@@ -137,7 +141,7 @@ class BoundaryConditions {
   std::array<std::vector<double>, 6> along_face_;
   /// Evaluates a face's `varying` value at its face cells' centres, per bin.
   void evaluate_along_face(int f, const Scene& scene, const mesh::StructuredGrid& grid,
-                           const FrequencyBins& bins);
+                           const FrequencyBins& bins, double time);
   std::array<double, 6> half_range_{};                    // Q: sum over incoming w |w . n|
   std::array<double, 6> inflow_scale_{1, 1, 1, 1, 1, 1};  // pi / Q, or 1
   std::array<std::vector<double>, 6> reflectivity_;       // [bin] 1 - e of grey walls

@@ -186,6 +186,10 @@ ShapeSpec read_shape(const TableReader& r, int dimension) {
     sh.kind = ShapeKind::box;
     sh.lower = r.point("lower", dimension);
     sh.upper = r.point("upper", dimension);
+    for (int a = 0; a < dimension; ++a)
+      if (!(sh.upper[a] > sh.lower[a]))
+        r.fail(r.get("upper"), "upper",
+               "each component must exceed lower's: an empty or inverted box covers no cell");
   } else {
     forbid({"lower", "upper"});
     sh.kind = kind == "sphere" ? ShapeKind::sphere : ShapeKind::cylinder;

@@ -277,6 +277,11 @@ TEST(DeckReader, AverageBoxesMustHoldCellsAndNamesBeUnique) {
   EXPECT_NE(error_of(base + "[[output.average]]\nname = \"a\"\nlower = [0.8]\nupper = [0.2]\n")
                 .find("an inverted box"),
             std::string::npos);
+  // A region's box likewise: with volume fractions an empty one would cover nothing.
+  EXPECT_NE(error_of(std::string(kMinimal) +
+                     "[[region]]\nshape = \"box\"\nlower = [0.5]\nupper = [0.5]\nsigma_a = 1.0\n")
+                .find("an empty or inverted box covers no cell"),
+            std::string::npos);
   EXPECT_NE(error_of(base + "[[output.average]]\nname = \"a\"\nlower = [0.0]\nupper = [0.5]\n" +
                      "[[output.average]]\nname = \"a\"\nlower = [0.5]\nupper = [1.0]\n")
                 .find("another [[output.average]] is named \"a\""),

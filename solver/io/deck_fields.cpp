@@ -120,47 +120,6 @@ void check_image_geometry(const std::filesystem::path& path, const std::string& 
              "resample it onto the axes");
 }
 
-/// Every ASCII data array holds as many numbers as the extent says (VTK's reader runs past
-/// the end of one that holds fewer). `extent_at`: where WholeExtent's value starts.
-template <class Fail>
-void check_ascii_arrays(const std::filesystem::path& path, std::size_t extent_at, Fail&& fail) {
-  std::ifstream in(path, std::ios::binary);
-  const std::string text((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
-  if (text.find("format=\"ascii\"") == std::string::npos) return;
-  std::istringstream extent(
-      text.substr(extent_at + 13, text.find('"', extent_at + 13) - extent_at - 13));
-  double points = 1.0, cells = 1.0;
-  for (int a = 0; a < 3; ++a) {
-    long long lo = 0, hi = 0;
-    extent >> lo >> hi;
-    points *= static_cast<double>(hi - lo + 1);
-    if (hi > lo) cells *= static_cast<double>(hi - lo);
-  }
-  for (const char* section : {"<PointData", "<CellData"}) {
-    const std::size_t begin = text.find(section);
-    if (begin == std::string::npos) continue;
-    const std::size_t close = text.find(std::string("</") + (section + 1), begin);
-    for (std::size_t at = text.find("<DataArray", begin); at != std::string::npos && at < close;
-         at = text.find("<DataArray", at + 1)) {
-      const std::size_t tag_end = text.find('>', at);
-      const std::string tag = text.substr(at, tag_end - at);
-      if (tag.find("format=\"ascii\"") == std::string::npos) continue;
-      double components = 1.0;
-      if (const auto c = tag.find("NumberOfComponents=\""); c != std::string::npos)
-        components = std::strtod(tag.c_str() + c + 20, nullptr);
-      const std::size_t data_end = text.find("</DataArray>", tag_end);
-      std::istringstream values(text.substr(tag_end + 1, data_end - tag_end - 1));
-      double n = 0.0;
-      for (std::string w; values >> w;) n += 1.0;
-      const double expected = (section[1] == 'P' ? points : cells) * components;
-      if (n != expected)
-        fail(path.string() + ": an ASCII data array holds " +
-             std::to_string(static_cast<long long>(n)) + " values where its extent needs " +
-             std::to_string(static_cast<long long>(expected)));
-    }
-  }
-}
-
 /// Reads the image's WholeExtent from its XML header and refuses one that is malformed
 /// or larger than kMaxImagePoints, and its geometry, ASCII and binary arrays, before VTK sees the
 /// file.
@@ -186,8 +145,7 @@ void check_image_header(const std::filesystem::path& path, Fail&& fail) {
          " points, more than the limit of " +
          std::to_string(static_cast<long long>(kMaxImagePoints)));
   check_image_geometry(path, head, fail);
-  check_ascii_arrays(path, at, fail);
-  if (const std::string why = binary_array_problem(path); !why.empty()) fail(why);
+  if (const std::string why = data_array_problem(path); !why.empty()) fail(why);
 }
 
 /// { vti = "file.vti", array = "name", sampling = "nearest" | "trilinear" }: an image's

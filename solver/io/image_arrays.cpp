@@ -189,7 +189,7 @@ std::optional<std::uint64_t> piece_count(const std::string& text, std::size_t at
 
 }  // namespace
 
-std::string binary_array_problem(const std::filesystem::path& path) {
+std::string data_array_problem(const std::filesystem::path& path) {
   std::ifstream in(path, std::ios::binary);
   const std::string text((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
   const std::string file = path.string() + ": ";
@@ -219,7 +219,6 @@ std::string binary_array_problem(const std::filesystem::path& path) {
     if (tag_end == std::string::npos) return file + "a data array's tag does not end";
     const std::string tag = text.substr(at, tag_end - at);
     const std::string format = attribute(tag, "format").value_or("ascii");
-    if (format == "ascii") continue;  // counted value by value by the ASCII check
     // A point, cell or field array, by the section it sits in: the first two count by
     // their piece's extent, field data (times, units) by NumberOfTuples.
     const std::size_t cells = text.rfind("<CellData", at), points = text.rfind("<PointData", at),
@@ -249,6 +248,17 @@ std::string binary_array_problem(const std::filesystem::path& path) {
       return file + "data array '" + name + "' has a bad NumberOfComponents";
     if (static_cast<double>(*count) * static_cast<double>(components) > 1e9)
       return file + "data array '" + name + "' is larger than any field image may be";
+    if (format == "ascii") {
+      // VTK's reader runs past the end of an ASCII array that holds fewer values.
+      const std::size_t end = text.find("</DataArray>", tag_end);
+      std::istringstream values(text.substr(tag_end + 1, end - tag_end - 1));
+      std::uint64_t n = 0;
+      for (std::string w; values >> w;) ++n;
+      if (n != *count * components)
+        return file + "an ASCII data array holds " + std::to_string(n) +
+               " values where its extent needs " + std::to_string(*count * components);
+      continue;
+    }
     const std::uint64_t expected = *count * components * size;
     std::string problem;
     if (format == "binary") {

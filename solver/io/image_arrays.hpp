@@ -1,6 +1,8 @@
 #pragma once
-// The binary data arrays of a .vti field image, checked before VTK's reader sees them.
+// The data arrays of a .vti field image, checked before VTK's reader sees them.
 //
+// An ASCII array must hold as many values as its extent needs (VTK's reader runs past
+// the end of one that holds fewer).
 // VTK trusts the sizes a file states: the byte count before an uncompressed array, and
 // the block count, block size and compressed sizes before a zlib-compressed one. It
 // allocates and loops by them, so one edited header word makes a tiny file claim 2^32
@@ -13,8 +15,8 @@
 
 namespace ordinate::io {
 
-/// Why the binary arrays of `path` cannot be read safely (empty: they can, or it has
-/// none). Each reason names the file and the array.
-std::string binary_array_problem(const std::filesystem::path& path);
+/// Why the data arrays of `path` cannot be read safely (empty: they can, or it has none).
+/// Each reason names the file and the array.
+std::string data_array_problem(const std::filesystem::path& path);
 
 }  // namespace ordinate::io

@@ -79,12 +79,17 @@ void check_value(double v, const FieldSpec& spec, const glm::dvec3& p, double nu
                       (non_negative ? " must be finite and >= 0" : " must be finite"));
 }
 
-/// Calls fn(cell, point, fraction) for every cell the region covers: by the fraction of
-/// the cell inside its shape (fields evaluated at the centroid of that part) where
-/// `fractions`, else wholly where the shape holds the cell centre.
-template <class CellFn>
-void for_region_cells(const RegionSpec& region, const mesh::StructuredGrid& grid, bool fractions,
-                      CellFn fn) {
+/// The cells a region's surface cuts (ascending), with their shares: where its cover
+/// differs from "wholly, where the shape holds the cell centre". Found once per region
+/// (the sampled shares are what cost); empty where the scene goes by cell centres.
+struct CutCells {
+  std::vector<std::size_t> cells;
+  std::vector<ShapeSpec::Share> shares;
+};
+
+CutCells cut_cells(const RegionSpec& region, const mesh::StructuredGrid& grid, bool fractions) {
+  CutCells cut;
+  if (!fractions || region.shape.kind == ShapeKind::everywhere) return cut;
   const int dim = grid.dimension();
   glm::dvec3 half{0.0};
   for (int a = 0; a < dim; ++a) half[a] = 0.5 * grid.spacing(a);
@@ -92,12 +97,35 @@ void for_region_cells(const RegionSpec& region, const mesh::StructuredGrid& grid
     for (std::size_t j = 0; j < grid.cells(1); ++j)
       for (std::size_t i = 0; i < grid.cells(0); ++i) {
         const glm::dvec3 p = grid.cell_center(i, j, k);
-        if (!fractions) {
-          if (region.shape.contains(p, dim)) fn(grid.index(i, j, k), p, 1.0);
+        const ShapeSpec::Share share = region.shape.share_of_cell(p - half, p + half, dim);
+        const double by_centre = region.shape.contains(p, dim) ? 1.0 : 0.0;
+        if (share.fraction != by_centre) {
+          cut.cells.push_back(grid.index(i, j, k));
+          cut.shares.push_back(share);
+        }
+      }
+  return cut;
+}
+
+/// Calls fn(cell, point, fraction) for every cell the region covers: wholly where the
+/// shape holds the cell centre, except in the `cut` cells, which it covers by their
+/// share (fields evaluated at the centroid of the covered part).
+template <class CellFn>
+void for_region_cells(const RegionSpec& region, const mesh::StructuredGrid& grid,
+                      const CutCells& cut, CellFn fn) {
+  const int dim = grid.dimension();
+  std::size_t next = 0;
+  for (std::size_t k = 0; k < grid.cells(2); ++k)
+    for (std::size_t j = 0; j < grid.cells(1); ++j)
+      for (std::size_t i = 0; i < grid.cells(0); ++i) {
+        const std::size_t c = grid.index(i, j, k);
+        if (next < cut.cells.size() && cut.cells[next] == c) {
+          const ShapeSpec::Share& share = cut.shares[next++];
+          if (share.fraction > 0.0) fn(c, share.centroid, share.fraction);
           continue;
         }
-        const ShapeSpec::Share share = region.shape.share_of_cell(p - half, p + half, dim);
-        if (share.fraction > 0.0) fn(grid.index(i, j, k), share.centroid, share.fraction);
+        const glm::dvec3 p = grid.cell_center(i, j, k);
+        if (region.shape.contains(p, dim)) fn(c, p, 1.0);
       }
 }
 
@@ -107,10 +135,10 @@ inline void mix(double& target, double v, double f) {
 }
 
 void apply(const FieldSpec& spec, const RegionSpec& region, const mesh::StructuredGrid& grid,
-           const FrequencyBins& bins, FieldTarget target, double time, bool fractions) {
+           const FrequencyBins& bins, FieldTarget target, double time, const CutCells& cut) {
   FieldEvaluator eval(spec, time);
   const std::size_t nc = grid.cell_count();
-  for_region_cells(region, grid, fractions, [&](std::size_t c, const glm::dvec3& p, double f) {
+  for_region_cells(region, grid, cut, [&](std::size_t c, const glm::dvec3& p, double f) {
     for (std::size_t g = 0; g < bins.count(); ++g) {
       const double v = eval(p, bins.center(g));
       check_value(v, spec, p, bins.center(g), target.non_negative);
@@ -122,11 +150,11 @@ void apply(const FieldSpec& spec, const RegionSpec& region, const mesh::Structur
 void apply_directional(const FieldSpec& spec, const RegionSpec& region,
                        const mesh::StructuredGrid& grid, const FrequencyBins& bins,
                        const quadrature::ProductQuadrature& quad, MaterialFields& m, double time,
-                       bool fractions) {
+                       const CutCells& cut) {
   FieldEvaluator eval(spec, time);
   const std::size_t nc = grid.cell_count(), nd = quad.size();
   const PhaseShape shape{bins.count(), nd, nc};
-  for_region_cells(region, grid, fractions, [&](std::size_t c, const glm::dvec3& p, double f) {
+  for_region_cells(region, grid, cut, [&](std::size_t c, const glm::dvec3& p, double f) {
     for (std::size_t g = 0; g < bins.count(); ++g) {
       mix(m.source[g * nc + c], 0.0, f);
       for (std::size_t d = 0; d < nd; ++d) {
@@ -142,12 +170,13 @@ void apply_directional(const FieldSpec& spec, const RegionSpec& region,
 /// the sphere per [bin][cell].
 void apply_per_direction(const FieldSpec& spec, const RegionSpec& region,
                          const mesh::StructuredGrid& grid, const FrequencyBins& bins,
-                         const quadrature::ProductQuadrature& quad, double time, bool fractions,
-                         std::vector<double>& per_direction, std::vector<double>& mean_out) {
+                         const quadrature::ProductQuadrature& quad, double time,
+                         const CutCells& cut, std::vector<double>& per_direction,
+                         std::vector<double>& mean_out) {
   FieldEvaluator eval(spec, time);
   const std::size_t nd = quad.size(), nc = grid.cell_count();
   const PhaseShape shape{bins.count(), nd, nc};
-  for_region_cells(region, grid, fractions, [&](std::size_t c, const glm::dvec3& p, double f) {
+  for_region_cells(region, grid, cut, [&](std::size_t c, const glm::dvec3& p, double f) {
     for (std::size_t g = 0; g < bins.count(); ++g) {
       double mean = 0.0;
       for (std::size_t d = 0; d < nd; ++d) {
@@ -171,7 +200,7 @@ std::vector<double> evaluate_radiance_field(const FieldSpec& spec, const mesh::S
   const PhaseShape shape{bins.count(), nd, nc};
   std::vector<double> out(shape.size());
   RegionSpec everywhere;
-  for_region_cells(everywhere, grid, false, [&](std::size_t c, const glm::dvec3& p, double) {
+  for_region_cells(everywhere, grid, CutCells{}, [&](std::size_t c, const glm::dvec3& p, double) {
     for (std::size_t g = 0; g < bins.count(); ++g)
       for (std::size_t d = 0; d < nd; ++d) {
         const double v = eval(p, bins.center(g), &quad[d]);
@@ -220,9 +249,10 @@ bool MaterialFields::any_anisotropy() const {
 /// The region's index eta per bin and cell and its group index eta + nu d(eta)/d(nu)
 /// (the derivative by central differences); both must be finite and positive.
 static void apply_index(const RegionSpec& r, const mesh::StructuredGrid& grid,
-                        const FrequencyBins& bins, double time, bool fractions, MaterialFields& m) {
+                        const FrequencyBins& bins, double time, const CutCells& cut,
+                        MaterialFields& m) {
   FieldEvaluator eval(*r.eta, time);
-  for_region_cells(r, grid, fractions, [&](std::size_t c, const glm::dvec3& p, double f) {
+  for_region_cells(r, grid, cut, [&](std::size_t c, const glm::dvec3& p, double f) {
     for (std::size_t g = 0; g < m.bins; ++g) {
       const double nu = bins.center(g), e = eval(p, nu);
       // Group index eta + nu d(eta)/d(nu), the derivative by central differences.
@@ -289,9 +319,9 @@ static std::pair<double, double> part_weights(const MaterialFields& m,
 
 /// The region's Henyey-Greenstein g; a cut cell's is the sigma_s-weighted mean of its
 /// parts' (the mean cosine of what it scatters).
-static void apply_phase(const RegionSpec& r, const mesh::StructuredGrid& grid, bool fractions,
+static void apply_phase(const RegionSpec& r, const mesh::StructuredGrid& grid, const CutCells& cut,
                         const std::vector<double>& scattering_under, MaterialFields& m) {
-  for_region_cells(r, grid, fractions, [&](std::size_t c, const glm::dvec3&, double f) {
+  for_region_cells(r, grid, cut, [&](std::size_t c, const glm::dvec3&, double f) {
     if (f == 1.0) {
       m.hg_g[c] = *r.henyey_greenstein_g;
       return;
@@ -306,12 +336,12 @@ static void apply_phase(const RegionSpec& r, const mesh::StructuredGrid& grid, b
 /// sigma_a-weighted mean of T^4: the grey power sigma T^4 of its parts, exactly (no
 /// temperature under the region counts as 0 K).
 static void apply_temperature(const RegionSpec& r, const mesh::StructuredGrid& grid,
-                              const FrequencyBins& bins, double time, bool fractions,
+                              const FrequencyBins& bins, double time, const CutCells& cut,
                               const std::vector<double>& absorption_under, MaterialFields& m) {
   if (!m.thermal) m.temperature.assign(m.cells, std::nan(""));
   m.thermal = true;
   FieldEvaluator eval(*r.temperature, time);
-  for_region_cells(r, grid, fractions, [&](std::size_t c, const glm::dvec3& p, double f) {
+  for_region_cells(r, grid, cut, [&](std::size_t c, const glm::dvec3& p, double f) {
     const double t = eval(p, bins.center(0));
     check_value(t, *r.temperature, p, bins.center(0), true);
     if (f == 1.0) {
@@ -365,25 +395,26 @@ MaterialFields evaluate_materials(const Scene& scene, const mesh::StructuredGrid
   }
   const bool fractions = scene.volume_fractions;
   for (const RegionSpec& r : scene.regions) {
+    const CutCells cut = cut_cells(r, grid, fractions);
     const std::vector<double> absorption_under =
         fractions && r.temperature ? bin_sums(m, m.sigma_a) : std::vector<double>{};
     const std::vector<double> scattering_under =
         fractions && r.henyey_greenstein_g ? bin_sums(m, m.sigma_s) : std::vector<double>{};
     if (r.sigma_s && directional_scattering)
-      apply_per_direction(*r.sigma_s, r, grid, bins, quadrature, time, fractions, m.sigma_s_angular,
+      apply_per_direction(*r.sigma_s, r, grid, bins, quadrature, time, cut, m.sigma_s_angular,
                           m.sigma_s);
     if (r.sigma_a && directional_absorption) {
-      apply_per_direction(*r.sigma_a, r, grid, bins, quadrature, time, fractions, m.sigma_a_angular,
+      apply_per_direction(*r.sigma_a, r, grid, bins, quadrature, time, cut, m.sigma_a_angular,
                           m.sigma_a);
     } else if (r.sigma_a) {
       // The isotropic value in every direction; in a cell covered in part, mixed with
       // the direction-dependent one under it as the mean is.
       std::vector<double> before;
       if (directional_absorption) before = m.sigma_a;
-      apply(*r.sigma_a, r, grid, bins, {m.sigma_a, true, false}, time, fractions);
+      apply(*r.sigma_a, r, grid, bins, {m.sigma_a, true, false}, time, cut);
       for (std::size_t gd = 0; gd < m.bins * m.ordinates && directional_absorption; ++gd) {
         const std::size_t g = gd / m.ordinates;
-        for_region_cells(r, grid, fractions, [&](std::size_t c, const glm::dvec3&, double f) {
+        for_region_cells(r, grid, cut, [&](std::size_t c, const glm::dvec3&, double f) {
           const std::size_t i = g * m.cells + c;
           const double own = f == 1.0 ? m.sigma_a[i] : (m.sigma_a[i] - (1.0 - f) * before[i]) / f;
           mix(m.sigma_a_angular[gd * m.cells + c], own, f);
@@ -391,20 +422,20 @@ MaterialFields evaluate_materials(const Scene& scene, const mesh::StructuredGrid
       }
     }
     if (r.sigma_s && !directional_scattering)
-      apply(*r.sigma_s, r, grid, bins, {m.sigma_s, true, false}, time, fractions);
+      apply(*r.sigma_s, r, grid, bins, {m.sigma_s, true, false}, time, cut);
     if (r.source && r.source->directional) {
-      apply_directional(*r.source, r, grid, bins, quadrature, m, time, fractions);
+      apply_directional(*r.source, r, grid, bins, quadrature, m, time, cut);
     } else if (r.source) {
-      apply(*r.source, r, grid, bins, {m.source, false, true}, time, fractions);
+      apply(*r.source, r, grid, bins, {m.source, false, true}, time, cut);
       if (directional)  // an isotropic region overrides an earlier directional one
-        for_region_cells(r, grid, fractions, [&](std::size_t c, const glm::dvec3&, double f) {
+        for_region_cells(r, grid, cut, [&](std::size_t c, const glm::dvec3&, double f) {
           for (std::size_t gd = 0; gd < m.bins * m.ordinates; ++gd)
             mix(m.angular_source[gd * m.cells + c], 0.0, f);
         });
     }
-    if (r.henyey_greenstein_g) apply_phase(r, grid, fractions, scattering_under, m);
-    if (r.eta) apply_index(r, grid, bins, time, fractions, m);
-    if (r.temperature) apply_temperature(r, grid, bins, time, fractions, absorption_under, m);
+    if (r.henyey_greenstein_g) apply_phase(r, grid, cut, scattering_under, m);
+    if (r.eta) apply_index(r, grid, bins, time, cut, m);
+    if (r.temperature) apply_temperature(r, grid, bins, time, cut, absorption_under, m);
   }
   m.wall_eta = wall_index(scene, grid, bins, m.eta, time);
   add_thermal_emission(scene, bins, directional_absorption, m);
